@@ -1,0 +1,362 @@
+//! Uniform elevation grids: heights at the nodes of a regular lattice.
+//!
+//! Node `(ix, iy)` sits at `(origin.x + ix * resolution, origin.y + iy * resolution)`; heights are
+//! stored row-major with rows along y (`heights[iy * nx + ix]`), which is the `(ny, nx)` layout a
+//! numpy user expects from `heights[iy, ix]`. A node whose height is unknown stores `NaN`; use
+//! [`ElevationGrid::height_at_node`] to get an `Option` instead of testing for `NaN`.
+
+use crate::{PointCloud, TerrainError};
+
+/// Default memory guard: at most this many grid nodes (800 MB of `f64` heights).
+pub const DEFAULT_MAX_CELLS: u64 = 100_000_000;
+
+/// How the points that fall on one grid node are combined into that node's height.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Aggregation {
+    /// The highest point (the paper's choice: the robot rests on the top surface).
+    #[default]
+    Max,
+    /// The mean of the points.
+    Mean,
+    /// The lowest point.
+    Min,
+}
+
+impl std::str::FromStr for Aggregation {
+    type Err = TerrainError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "max" => Ok(Aggregation::Max),
+            "mean" => Ok(Aggregation::Mean),
+            "min" => Ok(Aggregation::Min),
+            _ => Err(TerrainError::invalid("aggregation", format!("{s:?}"), "one of \"max\", \"mean\", \"min\"")),
+        }
+    }
+}
+
+/// Axis-aligned rectangle covered by a grid's nodes, in metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bounds {
+    /// Smallest x.
+    pub min_x: f64,
+    /// Largest x.
+    pub max_x: f64,
+    /// Smallest y.
+    pub min_y: f64,
+    /// Largest y.
+    pub max_y: f64,
+}
+
+impl Bounds {
+    /// True when `(x, y)` lies inside or on the border (with a tolerance of a millionth of the
+    /// larger side, to absorb rounding of coordinates computed from node indices).
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        let tol = 1e-9 * (self.width().max(self.height())).max(1.0);
+        x >= self.min_x - tol && x <= self.max_x + tol && y >= self.min_y - tol && y <= self.max_y + tol
+    }
+
+    /// Extent along x.
+    pub fn width(&self) -> f64 {
+        self.max_x - self.min_x
+    }
+
+    /// Extent along y.
+    pub fn height(&self) -> f64 {
+        self.max_y - self.min_y
+    }
+
+    /// Area in square metres.
+    pub fn area(&self) -> f64 {
+        self.width() * self.height()
+    }
+}
+
+/// A uniform elevation grid (a DEM); unknown nodes hold `NaN`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ElevationGrid {
+    nx: usize,
+    ny: usize,
+    resolution: f64,
+    origin: [f64; 2],
+    heights: Vec<f64>,
+}
+
+pub(crate) fn check_resolution(resolution: f64) -> Result<(), TerrainError> {
+    if !(resolution.is_finite() && resolution > 0.0) {
+        return Err(TerrainError::invalid("resolution", resolution, "a finite number of metres > 0"));
+    }
+    Ok(())
+}
+
+pub(crate) fn check_size(nx: u64, ny: u64, limit: u64) -> Result<(), TerrainError> {
+    let cells = nx.saturating_mul(ny);
+    if cells > limit {
+        return Err(TerrainError::GridTooLarge { nx, ny, bytes: cells.saturating_mul(8), limit });
+    }
+    Ok(())
+}
+
+impl ElevationGrid {
+    /// Builds a grid from a ready row-major `(ny, nx)` height array (DEM-style).
+    ///
+    /// `origin` is the position of node `(0, 0)`. `NaN` marks an unknown node; infinite heights
+    /// are rejected. The grid needs at least 2 × 2 nodes and at least one known node.
+    pub fn from_heights(
+        heights: Vec<f64>,
+        nx: usize,
+        ny: usize,
+        resolution: f64,
+        origin: [f64; 2],
+    ) -> Result<Self, TerrainError> {
+        check_resolution(resolution)?;
+        if !(origin[0].is_finite() && origin[1].is_finite()) {
+            return Err(TerrainError::invalid("origin", format!("({}, {})", origin[0], origin[1]), "finite coordinates"));
+        }
+        if heights.len() != nx * ny {
+            return Err(TerrainError::InvalidShape {
+                name: "heights",
+                got: format!("{} values", heights.len()),
+                expected: format!("{ny} rows x {nx} columns = {} values", nx * ny),
+            });
+        }
+        if nx < 2 || ny < 2 {
+            return Err(TerrainError::InvalidShape {
+                name: "heights",
+                got: format!("{ny} x {nx}"),
+                expected: "at least 2 x 2 nodes (rows x columns) to interpolate between".into(),
+            });
+        }
+        if let Some(i) = heights.iter().position(|h| h.is_infinite()) {
+            return Err(TerrainError::invalid(
+                "heights",
+                format!("{} at row {}, column {}", heights[i], i / nx, i % nx),
+                "finite heights (NaN marks an unknown cell)",
+            ));
+        }
+        if heights.iter().all(|h| h.is_nan()) {
+            return Err(TerrainError::AllUnknown { nx, ny });
+        }
+        Ok(ElevationGrid { nx, ny, resolution, origin, heights })
+    }
+
+    /// Bins points onto a grid of the given resolution covering their x-y bounding box.
+    ///
+    /// Node `(0, 0)` sits at the smallest x and y of the cloud; each point goes to its nearest
+    /// node, and the points of one node are combined by `aggregation`. Nodes that receive no
+    /// point are unknown (`NaN`), never 0. Refuses, before allocating, a grid of more than
+    /// `max_cells` nodes.
+    pub fn from_points(
+        cloud: &PointCloud,
+        resolution: f64,
+        aggregation: Aggregation,
+        max_cells: u64,
+    ) -> Result<Self, TerrainError> {
+        check_resolution(resolution)?;
+        let Some((lo, hi)) = cloud.bounds() else {
+            let dropped = cloud.dropped_non_finite();
+            return Err(TerrainError::NotEnoughPoints {
+                message: if dropped > 0 {
+                    format!("the cloud has no finite point ({dropped} dropped for NaN or infinite coordinates)")
+                } else {
+                    "the cloud is empty".into()
+                },
+            });
+        };
+        let span_x = ((hi[0] - lo[0]) / resolution).round();
+        let span_y = ((hi[1] - lo[1]) / resolution).round();
+        if !(span_x.is_finite() && span_y.is_finite()) || span_x > 1e15 || span_y > 1e15 {
+            return Err(TerrainError::GridTooLarge { nx: u64::MAX, ny: u64::MAX, bytes: u64::MAX, limit: max_cells });
+        }
+        let (nx, ny) = (span_x as u64 + 1, span_y as u64 + 1);
+        check_size(nx, ny, max_cells)?;
+        if nx < 2 || ny < 2 {
+            return Err(TerrainError::NotEnoughPoints {
+                message: format!(
+                    "{} point(s) span {:.6} m in x and {:.6} m in y, which is {nx} x {ny} node(s) at resolution {resolution} m; \
+                     a terrain needs an extent of at least one resolution step in both x and y",
+                    cloud.len(),
+                    hi[0] - lo[0],
+                    hi[1] - lo[1]
+                ),
+            });
+        }
+        let (nx, ny) = (nx as usize, ny as usize);
+        let mut acc = vec![f64::NAN; nx * ny];
+        let mut counts: Vec<u32> = if aggregation == Aggregation::Mean { vec![0; nx * ny] } else { Vec::new() };
+        for p in cloud.points() {
+            let ix = (((p[0] - lo[0]) / resolution).round() as usize).min(nx - 1);
+            let iy = (((p[1] - lo[1]) / resolution).round() as usize).min(ny - 1);
+            let k = iy * nx + ix;
+            let a = &mut acc[k];
+            match aggregation {
+                Aggregation::Max => *a = if a.is_nan() { p[2] } else { a.max(p[2]) },
+                Aggregation::Min => *a = if a.is_nan() { p[2] } else { a.min(p[2]) },
+                Aggregation::Mean => {
+                    *a = if a.is_nan() { p[2] } else { *a + p[2] };
+                    counts[k] += 1;
+                }
+            }
+        }
+        if aggregation == Aggregation::Mean {
+            for (a, &c) in acc.iter_mut().zip(&counts) {
+                if c > 0 {
+                    *a /= c as f64;
+                }
+            }
+        }
+        Ok(ElevationGrid { nx, ny, resolution, origin: [lo[0], lo[1]], heights: acc })
+    }
+
+    /// Columns (nodes along x).
+    pub fn nx(&self) -> usize {
+        self.nx
+    }
+
+    /// Rows (nodes along y).
+    pub fn ny(&self) -> usize {
+        self.ny
+    }
+
+    /// `(rows, columns)` = `(ny, nx)`, numpy's shape of [`ElevationGrid::heights`].
+    pub fn shape(&self) -> (usize, usize) {
+        (self.ny, self.nx)
+    }
+
+    /// Node spacing in metres.
+    pub fn resolution(&self) -> f64 {
+        self.resolution
+    }
+
+    /// Position of node `(0, 0)`.
+    pub fn origin(&self) -> [f64; 2] {
+        self.origin
+    }
+
+    /// Row-major heights, `NaN` where unknown.
+    pub fn heights(&self) -> &[f64] {
+        &self.heights
+    }
+
+    /// Mutable row-major heights, for processing steps inside the crate.
+    pub(crate) fn heights_mut(&mut self) -> &mut [f64] {
+        &mut self.heights
+    }
+
+    /// Consumes the grid, returning its row-major heights.
+    pub fn into_heights(self) -> Vec<f64> {
+        self.heights
+    }
+
+    /// The rectangle spanned by the nodes.
+    pub fn bounds(&self) -> Bounds {
+        Bounds {
+            min_x: self.origin[0],
+            max_x: self.origin[0] + (self.nx - 1) as f64 * self.resolution,
+            min_y: self.origin[1],
+            max_y: self.origin[1] + (self.ny - 1) as f64 * self.resolution,
+        }
+    }
+
+    /// Row-major index of node `(ix, iy)`.
+    #[inline]
+    pub fn index(&self, ix: usize, iy: usize) -> usize {
+        iy * self.nx + ix
+    }
+
+    /// Height of node `(ix, iy)`, or `None` when unknown or out of range.
+    #[inline]
+    pub fn height_at_node(&self, ix: usize, iy: usize) -> Option<f64> {
+        if ix >= self.nx || iy >= self.ny {
+            return None;
+        }
+        let h = self.heights[iy * self.nx + ix];
+        (!h.is_nan()).then_some(h)
+    }
+
+    /// True when node `(ix, iy)` exists and its height is known.
+    #[inline]
+    pub fn is_known(&self, ix: usize, iy: usize) -> bool {
+        self.height_at_node(ix, iy).is_some()
+    }
+
+    /// Position `[x, y]` of node `(ix, iy)`.
+    #[inline]
+    pub fn node_position(&self, ix: usize, iy: usize) -> [f64; 2] {
+        [self.origin[0] + ix as f64 * self.resolution, self.origin[1] + iy as f64 * self.resolution]
+    }
+
+    /// The node nearest to `(x, y)`, clamped into the grid.
+    pub fn nearest_node(&self, x: f64, y: f64) -> (usize, usize) {
+        let fx = ((x - self.origin[0]) / self.resolution).round().clamp(0.0, (self.nx - 1) as f64);
+        let fy = ((y - self.origin[1]) / self.resolution).round().clamp(0.0, (self.ny - 1) as f64);
+        (fx as usize, fy as usize)
+    }
+
+    /// Number of nodes with a known height.
+    pub fn known_count(&self) -> usize {
+        self.heights.iter().filter(|h| !h.is_nan()).count()
+    }
+
+    /// Smallest and largest known height.
+    pub fn height_range(&self) -> (f64, f64) {
+        self.heights
+            .iter()
+            .filter(|h| !h.is_nan())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &h| (lo.min(h), hi.max(h)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn binning_keeps_max_and_marks_empty_nodes_unknown() {
+        let cloud = PointCloud::from_points([[0.0, 0.0, 1.0], [0.0, 0.0, 3.0], [1.0, 1.0, 2.0], [0.02, 0.96, f64::NAN]]);
+        assert_eq!(cloud.dropped_non_finite(), 1);
+        let g = ElevationGrid::from_points(&cloud, 0.5, Aggregation::Max, DEFAULT_MAX_CELLS).unwrap();
+        assert_eq!((g.nx(), g.ny()), (3, 3));
+        assert_eq!(g.height_at_node(0, 0), Some(3.0));
+        assert_eq!(g.height_at_node(2, 2), Some(2.0));
+        assert_eq!(g.height_at_node(1, 1), None);
+        assert!(g.heights()[g.index(1, 1)].is_nan());
+        let g = ElevationGrid::from_points(&cloud, 0.5, Aggregation::Mean, DEFAULT_MAX_CELLS).unwrap();
+        assert_eq!(g.height_at_node(0, 0), Some(2.0));
+        let g = ElevationGrid::from_points(&cloud, 0.5, Aggregation::Min, DEFAULT_MAX_CELLS).unwrap();
+        assert_eq!(g.height_at_node(0, 0), Some(1.0));
+    }
+
+    #[test]
+    fn refuses_huge_grids_before_allocating() {
+        let cloud = PointCloud::from_points([[0.0, 0.0, 0.0], [1e6, 1e6, 0.0]]);
+        let err = ElevationGrid::from_points(&cloud, 0.01, Aggregation::Max, DEFAULT_MAX_CELLS).unwrap_err();
+        assert!(matches!(err, TerrainError::GridTooLarge { .. }), "{err}");
+    }
+
+    #[test]
+    fn rejects_degenerate_inputs() {
+        assert!(matches!(
+            ElevationGrid::from_points(&PointCloud::default(), 0.1, Aggregation::Max, DEFAULT_MAX_CELLS),
+            Err(TerrainError::NotEnoughPoints { .. })
+        ));
+        let line = PointCloud::from_points((0..10).map(|i| [i as f64, 0.0, 0.0]));
+        assert!(matches!(
+            ElevationGrid::from_points(&line, 0.1, Aggregation::Max, DEFAULT_MAX_CELLS),
+            Err(TerrainError::NotEnoughPoints { .. })
+        ));
+        for r in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(matches!(
+                ElevationGrid::from_heights(vec![0.0; 4], 2, 2, r, [0.0, 0.0]),
+                Err(TerrainError::InvalidParameter { name: "resolution", .. })
+            ));
+        }
+        assert!(matches!(
+            ElevationGrid::from_heights(vec![0.0; 3], 3, 1, 1.0, [0.0, 0.0]),
+            Err(TerrainError::InvalidShape { .. })
+        ));
+        assert_eq!(
+            ElevationGrid::from_heights(vec![f64::NAN; 4], 2, 2, 1.0, [0.0, 0.0]),
+            Err(TerrainError::AllUnknown { nx: 2, ny: 2 })
+        );
+    }
+}

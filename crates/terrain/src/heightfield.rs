@@ -1,0 +1,468 @@
+//! The continuous heightfield h(x, y) over an elevation grid.
+//!
+//! Two interpolants are offered:
+//!
+//! * [`Interpolation::Bilinear`]: continuous (C⁰); its gradient jumps across cell borders.
+//! * [`Interpolation::Bicubic`]: bicubic Hermite patches whose node derivatives `∂h/∂x`,
+//!   `∂h/∂y` and `∂²h/∂x∂y` are estimated by central differences (second-order one-sided ones at
+//!   the border of the known data). Neighbouring patches share value and first derivatives on
+//!   their common edge, so the surface is C¹; it reproduces polynomials up to degree 2 exactly.
+//!
+//! The height function is defined on the union of the closed cells whose four corner nodes are
+//! known. A query outside the grid's bounds, or in a cell with an unknown corner, returns `None`
+//! (or an error from the `try_` methods): never a made-up height.
+
+use nalgebra::{Point2, Vector2, Vector3};
+
+use crate::{Bounds, ElevationGrid, TerrainError};
+
+/// Which interpolant the heightfield uses between nodes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Interpolation {
+    /// Bilinear, C⁰.
+    Bilinear,
+    /// Bicubic Hermite, C¹ (the default).
+    #[default]
+    Bicubic,
+}
+
+impl std::str::FromStr for Interpolation {
+    type Err = TerrainError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "bilinear" | "linear" => Ok(Interpolation::Bilinear),
+            "bicubic" | "cubic" => Ok(Interpolation::Bicubic),
+            _ => Err(TerrainError::invalid("interpolation", format!("{s:?}"), "\"bilinear\" or \"bicubic\"")),
+        }
+    }
+}
+
+/// Height and gradient of the heightfield at one point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// h(x, y) in metres.
+    pub height: f64,
+    /// ∇h = (∂h/∂x, ∂h/∂y), dimensionless.
+    pub gradient: Vector2<f64>,
+}
+
+impl Sample {
+    /// Upward unit normal `(-hx, -hy, 1) / ‖·‖`.
+    pub fn normal(&self) -> Vector3<f64> {
+        Vector3::new(-self.gradient.x, -self.gradient.y, 1.0).normalize()
+    }
+
+    /// Angle between the normal and the vertical, in radians: `atan(‖∇h‖)`.
+    pub fn slope(&self) -> f64 {
+        self.gradient.norm().atan()
+    }
+}
+
+/// The paper's default step of the three-point slope stencil, in metres.
+pub const THREE_POINT_DELTA: f64 = 1e-3;
+
+/// A continuous heightfield over an [`ElevationGrid`].
+#[derive(Debug, Clone)]
+pub struct Heightfield {
+    grid: ElevationGrid,
+    interpolation: Interpolation,
+    /// Per cell `(ix, iy)` (row-major over `(ny-1) x (nx-1)`): all four corners known.
+    cell_known: Vec<bool>,
+    all_known: bool,
+    /// Node derivatives in index units (per node step), bicubic only.
+    dx: Vec<f64>,
+    dy: Vec<f64>,
+    dxy: Vec<f64>,
+}
+
+/// Derivative along one lattice line at position `i` of `n`, in index units, from the values
+/// `get(k)` (None = unknown). Central where possible, else second-order one-sided, else first
+/// order, else 0.
+#[inline]
+fn line_derivative(i: usize, n: usize, get: impl Fn(usize) -> Option<f64>) -> f64 {
+    let c = match get(i) {
+        Some(c) => c,
+        None => return 0.0,
+    };
+    let prev = if i >= 1 { get(i - 1) } else { None };
+    let next = if i + 1 < n { get(i + 1) } else { None };
+    match (prev, next) {
+        (Some(p), Some(q)) => 0.5 * (q - p),
+        (None, Some(q)) => match if i + 2 < n { get(i + 2) } else { None } {
+            Some(r) => 0.5 * (-3.0 * c + 4.0 * q - r),
+            None => q - c,
+        },
+        (Some(p), None) => match if i >= 2 { get(i - 2) } else { None } {
+            Some(r) => 0.5 * (3.0 * c - 4.0 * p + r),
+            None => c - p,
+        },
+        (None, None) => 0.0,
+    }
+}
+
+/// Cubic Hermite basis values and derivatives at t: (A0, A1, B0, B1), (A0', A1', B0', B1').
+#[inline]
+fn hermite(t: f64) -> ([f64; 4], [f64; 4]) {
+    let t2 = t * t;
+    let t3 = t2 * t;
+    (
+        [2.0 * t3 - 3.0 * t2 + 1.0, -2.0 * t3 + 3.0 * t2, t3 - 2.0 * t2 + t, t3 - t2],
+        [6.0 * t2 - 6.0 * t, -6.0 * t2 + 6.0 * t, 3.0 * t2 - 4.0 * t + 1.0, 3.0 * t2 - 2.0 * t],
+    )
+}
+
+impl Heightfield {
+    /// Builds the heightfield over `grid` with the chosen interpolant.
+    pub fn new(grid: ElevationGrid, interpolation: Interpolation) -> Self {
+        let (nx, ny) = (grid.nx(), grid.ny());
+        let mut cell_known = vec![false; (nx - 1) * (ny - 1)];
+        for iy in 0..ny - 1 {
+            for ix in 0..nx - 1 {
+                cell_known[iy * (nx - 1) + ix] = grid.is_known(ix, iy)
+                    && grid.is_known(ix + 1, iy)
+                    && grid.is_known(ix, iy + 1)
+                    && grid.is_known(ix + 1, iy + 1);
+            }
+        }
+        let all_known = grid.known_count() == nx * ny;
+        let (mut dx, mut dy, mut dxy) = (Vec::new(), Vec::new(), Vec::new());
+        if interpolation == Interpolation::Bicubic {
+            dx = vec![0.0; nx * ny];
+            dy = vec![0.0; nx * ny];
+            dxy = vec![0.0; nx * ny];
+            for iy in 0..ny {
+                for ix in 0..nx {
+                    let k = iy * nx + ix;
+                    dx[k] = line_derivative(ix, nx, |j| grid.height_at_node(j, iy));
+                    dy[k] = line_derivative(iy, ny, |j| grid.height_at_node(ix, j));
+                }
+            }
+            for iy in 0..ny {
+                for ix in 0..nx {
+                    let known = |j: usize| grid.is_known(j, iy).then(|| dy[iy * nx + j]);
+                    dxy[iy * nx + ix] = line_derivative(ix, nx, known);
+                }
+            }
+        }
+        Heightfield { grid, interpolation, cell_known, all_known, dx, dy, dxy }
+    }
+
+    /// The underlying grid.
+    pub fn grid(&self) -> &ElevationGrid {
+        &self.grid
+    }
+
+    /// The interpolant in use.
+    pub fn interpolation(&self) -> Interpolation {
+        self.interpolation
+    }
+
+    /// Node spacing in metres.
+    pub fn resolution(&self) -> f64 {
+        self.grid.resolution()
+    }
+
+    /// The rectangle covered by the grid's nodes.
+    pub fn bounds(&self) -> Bounds {
+        self.grid.bounds()
+    }
+
+    /// True when every node is known, so every in-bounds point has a height.
+    pub fn is_fully_known(&self) -> bool {
+        self.all_known
+    }
+
+    /// True when all four corners of cell `(ix, iy)` (between nodes `ix..=ix+1`, `iy..=iy+1`) are known.
+    #[inline]
+    pub fn cell_is_known(&self, ix: usize, iy: usize) -> bool {
+        ix + 1 < self.grid.nx() && iy + 1 < self.grid.ny() && self.cell_known[iy * (self.grid.nx() - 1) + ix]
+    }
+
+    /// Finds a fully known cell containing `p` and the local coordinates in it.
+    #[inline]
+    fn locate(&self, p: Point2<f64>) -> Result<(usize, usize, f64, f64), TerrainError> {
+        let g = &self.grid;
+        let (nx, ny) = (g.nx(), g.ny());
+        let o = g.origin();
+        let r = g.resolution();
+        let fx = (p.x - o[0]) / r;
+        let fy = (p.y - o[1]) / r;
+        const TOL: f64 = 1e-9;
+        if !(fx >= -TOL && fx <= (nx - 1) as f64 + TOL && fy >= -TOL && fy <= (ny - 1) as f64 + TOL) {
+            let b = g.bounds();
+            return Err(TerrainError::OutOfBounds {
+                x: p.x,
+                y: p.y,
+                min_x: b.min_x,
+                max_x: b.max_x,
+                min_y: b.min_y,
+                max_y: b.max_y,
+            });
+        }
+        let fx = fx.clamp(0.0, (nx - 1) as f64);
+        let fy = fy.clamp(0.0, (ny - 1) as f64);
+        let ix = (fx.floor() as usize).min(nx - 2);
+        let iy = (fy.floor() as usize).min(ny - 2);
+        let (u, v) = (fx - ix as f64, fy - iy as f64);
+        if self.all_known || self.cell_known[iy * (nx - 1) + ix] {
+            return Ok((ix, iy, u, v));
+        }
+        // On a cell border the point also belongs to the neighbouring cell(s).
+        let xs: &[(usize, f64)] = &[(ix, u), (ix.wrapping_sub(1), u + 1.0), (ix + 1, u - 1.0)];
+        let ys: &[(usize, f64)] = &[(iy, v), (iy.wrapping_sub(1), v + 1.0), (iy + 1, v - 1.0)];
+        for &(cx, cu) in xs {
+            if !(-TOL..=1.0 + TOL).contains(&cu) || cx + 1 >= nx {
+                continue;
+            }
+            for &(cy, cv) in ys {
+                if !(-TOL..=1.0 + TOL).contains(&cv) || cy + 1 >= ny {
+                    continue;
+                }
+                if self.cell_known[cy * (nx - 1) + cx] {
+                    return Ok((cx, cy, cu.clamp(0.0, 1.0), cv.clamp(0.0, 1.0)));
+                }
+            }
+        }
+        Err(TerrainError::UnknownCell { x: p.x, y: p.y })
+    }
+
+    /// True when `p` has a height.
+    pub fn contains(&self, p: Point2<f64>) -> bool {
+        self.locate(p).is_ok()
+    }
+
+    /// Height and gradient at `p`, or why there is none.
+    pub fn try_sample(&self, p: Point2<f64>) -> Result<Sample, TerrainError> {
+        let (ix, iy, u, v) = self.locate(p)?;
+        Ok(self.eval(ix, iy, u, v))
+    }
+
+    /// Height and gradient at `p`, or `None` outside the known area.
+    #[inline]
+    pub fn sample(&self, p: Point2<f64>) -> Option<Sample> {
+        self.try_sample(p).ok()
+    }
+
+    /// h(p), or `None` outside the known area.
+    #[inline]
+    pub fn height(&self, p: Point2<f64>) -> Option<f64> {
+        self.sample(p).map(|s| s.height)
+    }
+
+    /// ∇h(p), or `None` outside the known area.
+    pub fn gradient(&self, p: Point2<f64>) -> Option<Vector2<f64>> {
+        self.sample(p).map(|s| s.gradient)
+    }
+
+    /// Upward unit normal at `p`.
+    pub fn normal(&self, p: Point2<f64>) -> Option<Vector3<f64>> {
+        self.sample(p).map(|s| s.normal())
+    }
+
+    /// Slope angle at `p` (normal against the vertical), radians, from the analytic gradient.
+    pub fn slope(&self, p: Point2<f64>) -> Option<f64> {
+        self.sample(p).map(|s| s.slope())
+    }
+
+    /// The paper's three-point slope: the normal of the triangle `Pa = (x, y+Δ)`,
+    /// `Pb = (x+Δ, y−Δ)`, `Pc = (x−Δ, y−Δ)` lifted onto h, against the vertical, in radians.
+    ///
+    /// Near the border the stencil is shifted inwards so that it stays in bounds; returns
+    /// `None` when a stencil point has no height.
+    pub fn three_point_slope(&self, p: Point2<f64>, delta: f64) -> Option<f64> {
+        let b = self.bounds();
+        if !b.contains(p.x, p.y) || !(delta > 0.0) {
+            return None;
+        }
+        let x = p.x.clamp(b.min_x + delta, (b.max_x - delta).max(b.min_x + delta));
+        let y = p.y.clamp(b.min_y + delta, (b.max_y - delta).max(b.min_y + delta));
+        let lift = |px: f64, py: f64| self.height(Point2::new(px, py)).map(|h| Vector3::new(px, py, h));
+        let pa = lift(x, y + delta)?;
+        let pb = lift(x + delta, y - delta)?;
+        let pc = lift(x - delta, y - delta)?;
+        let n = (pa - pb).cross(&(pa - pc));
+        Some((n.z.abs() / n.norm()).clamp(-1.0, 1.0).acos())
+    }
+
+    #[inline]
+    fn eval(&self, ix: usize, iy: usize, u: f64, v: f64) -> Sample {
+        let g = &self.grid;
+        let nx = g.nx();
+        let h = g.heights();
+        let k00 = iy * nx + ix;
+        let (k10, k01, k11) = (k00 + 1, k00 + nx, k00 + nx + 1);
+        let inv_r = 1.0 / g.resolution();
+        match self.interpolation {
+            Interpolation::Bilinear => {
+                let (h00, h10, h01, h11) = (h[k00], h[k10], h[k01], h[k11]);
+                let a = h00 + u * (h10 - h00);
+                let b = h01 + u * (h11 - h01);
+                let height = a + v * (b - a);
+                let du = (h10 - h00) + v * ((h11 - h01) - (h10 - h00));
+                let dv = b - a;
+                Sample { height, gradient: Vector2::new(du * inv_r, dv * inv_r) }
+            }
+            Interpolation::Bicubic => {
+                let (bu, dbu) = hermite(u);
+                let (bv, dbv) = hermite(v);
+                // Per corner (a, b) in {0,1}²: value, d/du, d/dv, d²/dudv.
+                let corners = [(k00, 0, 0), (k10, 1, 0), (k01, 0, 1), (k11, 1, 1)];
+                let (mut f, mut fu, mut fv) = (0.0, 0.0, 0.0);
+                for (k, a, b) in corners {
+                    let (val, ddx, ddy, ddxy) = (h[k], self.dx[k], self.dy[k], self.dxy[k]);
+                    // A_a, B_a along u; A_b, B_b along v.
+                    let (au, bu_) = (bu[a], bu[2 + a]);
+                    let (av, bv_) = (bv[b], bv[2 + b]);
+                    let (dau, dbu_) = (dbu[a], dbu[2 + a]);
+                    let (dav, dbv_) = (dbv[b], dbv[2 + b]);
+                    f += val * au * av + ddx * bu_ * av + ddy * au * bv_ + ddxy * bu_ * bv_;
+                    fu += val * dau * av + ddx * dbu_ * av + ddy * dau * bv_ + ddxy * dbu_ * bv_;
+                    fv += val * au * dav + ddx * bu_ * dav + ddy * au * dbv_ + ddxy * bu_ * dbv_;
+                }
+                Sample { height: f, gradient: Vector2::new(fu * inv_r, fv * inv_r) }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn grid_of(f: impl Fn(f64, f64) -> f64, nx: usize, ny: usize, r: f64, o: [f64; 2]) -> ElevationGrid {
+        let mut h = Vec::with_capacity(nx * ny);
+        for iy in 0..ny {
+            for ix in 0..nx {
+                h.push(f(o[0] + ix as f64 * r, o[1] + iy as f64 * r));
+            }
+        }
+        ElevationGrid::from_heights(h, nx, ny, r, o).unwrap()
+    }
+
+    fn probe_points() -> Vec<Point2<f64>> {
+        let mut pts = Vec::new();
+        for i in 0..23 {
+            for j in 0..19 {
+                pts.push(Point2::new(-1.0 + 3.0 * i as f64 / 22.0, 0.5 + 2.0 * j as f64 / 18.0));
+            }
+        }
+        pts
+    }
+
+    #[test]
+    fn both_interpolants_reproduce_a_plane_and_its_gradient_exactly() {
+        let plane = |x: f64, y: f64| 0.3 * x - 0.7 * y + 2.0;
+        for interp in [Interpolation::Bilinear, Interpolation::Bicubic] {
+            let hf = Heightfield::new(grid_of(plane, 16, 11, 0.2, [-1.0, 0.5]), interp);
+            for p in probe_points() {
+                let s = hf.sample(p).unwrap();
+                assert_relative_eq!(s.height, plane(p.x, p.y), epsilon = 1e-12);
+                assert_relative_eq!(s.gradient.x, 0.3, epsilon = 1e-11);
+                assert_relative_eq!(s.gradient.y, -0.7, epsilon = 1e-11);
+            }
+        }
+    }
+
+    #[test]
+    fn bicubic_reproduces_a_quadratic_and_bilinear_is_close() {
+        let q = |x: f64, y: f64| 0.5 * x * x - 0.2 * x * y + 0.3 * y * y + x;
+        let g = grid_of(q, 31, 21, 0.1, [-1.0, 0.5]);
+        let cubic = Heightfield::new(g.clone(), Interpolation::Bicubic);
+        let linear = Heightfield::new(g, Interpolation::Bilinear);
+        for p in probe_points() {
+            assert_relative_eq!(cubic.height(p).unwrap(), q(p.x, p.y), epsilon = 1e-10);
+            // Bilinear reproduces x·y exactly; its error is at most r²/8 · (|h_xx| + |h_yy|).
+            assert!((linear.height(p).unwrap() - q(p.x, p.y)).abs() <= 0.01 / 8.0 * 1.6 + 1e-12);
+        }
+    }
+
+    #[test]
+    fn nodes_are_reproduced_exactly() {
+        let f = |x: f64, y: f64| (3.0 * x).sin() * (2.0 * y).cos();
+        let g = grid_of(f, 12, 9, 0.25, [0.0, 0.0]);
+        for interp in [Interpolation::Bilinear, Interpolation::Bicubic] {
+            let hf = Heightfield::new(g.clone(), interp);
+            for iy in 0..9 {
+                for ix in 0..12 {
+                    let [x, y] = g.node_position(ix, iy);
+                    assert_eq!(hf.height(Point2::new(x, y)).unwrap(), g.height_at_node(ix, iy).unwrap());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn gradients_match_central_differences() {
+        let f = |x: f64, y: f64| (1.3 * x).sin() + 0.4 * (2.1 * y).cos() * x;
+        let g = grid_of(f, 30, 25, 0.1, [0.0, 0.0]);
+        for interp in [Interpolation::Bilinear, Interpolation::Bicubic] {
+            let hf = Heightfield::new(g.clone(), interp);
+            let e = 1e-6;
+            for i in 0..40 {
+                // Off-node points, away from cell borders (bilinear's gradient jumps there).
+                let p = Point2::new(0.23 + 0.061 * i as f64, 0.17 + 0.052 * i as f64);
+                let s = hf.sample(p).unwrap();
+                let hx = (hf.height(Point2::new(p.x + e, p.y)).unwrap() - hf.height(Point2::new(p.x - e, p.y)).unwrap()) / (2.0 * e);
+                let hy = (hf.height(Point2::new(p.x, p.y + e)).unwrap() - hf.height(Point2::new(p.x, p.y - e)).unwrap()) / (2.0 * e);
+                assert_relative_eq!(s.gradient.x, hx, epsilon = 1e-6);
+                assert_relative_eq!(s.gradient.y, hy, epsilon = 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn bicubic_gradient_is_continuous_across_cell_borders() {
+        let f = |x: f64, y: f64| (2.0 * x).sin() * (1.5 * y).cos() + 0.1 * x * y * y;
+        let hf = Heightfield::new(grid_of(f, 20, 20, 0.1, [0.0, 0.0]), Interpolation::Bicubic);
+        let e = 1e-9;
+        for k in 3..15 {
+            let xb = k as f64 * 0.1;
+            for j in 0..10 {
+                let y = 0.13 + 0.11 * j as f64;
+                let l = hf.sample(Point2::new(xb - e, y)).unwrap();
+                let r = hf.sample(Point2::new(xb + e, y)).unwrap();
+                assert!((l.gradient - r.gradient).norm() < 1e-6, "jump at x = {xb}");
+                let d = hf.sample(Point2::new(y, xb - e)).unwrap();
+                let u = hf.sample(Point2::new(y, xb + e)).unwrap();
+                assert!((d.gradient - u.gradient).norm() < 1e-6, "jump at y = {xb}");
+            }
+        }
+    }
+
+    #[test]
+    fn inclined_plane_slope_equals_its_angle_and_three_point_agrees() {
+        for deg in [0.0f64, 5.0, 20.0, 35.0, 60.0] {
+            let t = deg.to_radians().tan();
+            let (c, s) = (0.6f64, 0.8f64); // downhill direction (0.6, 0.8)
+            let g = grid_of(|x, y| t * (c * x + s * y), 20, 20, 0.3, [-3.0, -3.0]);
+            for interp in [Interpolation::Bilinear, Interpolation::Bicubic] {
+                let hf = Heightfield::new(g.clone(), interp);
+                for p in [Point2::new(0.1, 0.2), Point2::new(-2.99, 2.6), Point2::new(2.7, -3.0)] {
+                    assert_relative_eq!(hf.slope(p).unwrap(), deg.to_radians(), epsilon = 1e-10);
+                    assert_relative_eq!(hf.three_point_slope(p, THREE_POINT_DELTA).unwrap(), deg.to_radians(), epsilon = 1e-7);
+                    let n = hf.normal(p).unwrap();
+                    assert_relative_eq!(n.z, deg.to_radians().cos(), epsilon = 1e-10);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn outside_and_unknown_queries_have_no_height() {
+        let mut h = vec![1.0; 25];
+        h[12] = f64::NAN; // centre node of a 5 x 5 grid
+        let hf = Heightfield::new(ElevationGrid::from_heights(h, 5, 5, 1.0, [0.0, 0.0]).unwrap(), Interpolation::Bicubic);
+        assert!(matches!(hf.try_sample(Point2::new(-0.1, 2.0)), Err(TerrainError::OutOfBounds { .. })));
+        assert!(matches!(hf.try_sample(Point2::new(2.0, 4.5)), Err(TerrainError::OutOfBounds { .. })));
+        assert!(matches!(hf.try_sample(Point2::new(2.5, 2.5)), Err(TerrainError::UnknownCell { .. })));
+        assert!(matches!(hf.try_sample(Point2::new(1.5, 1.5)), Err(TerrainError::UnknownCell { .. })));
+        assert_eq!(hf.height(Point2::new(0.5, 0.5)), Some(1.0));
+        // Node (1, 0) is shared by known cells; (2, 2) itself is unknown.
+        assert_eq!(hf.height(Point2::new(1.0, 0.0)), Some(1.0));
+        assert_eq!(hf.height(Point2::new(2.0, 2.0)), None);
+        // On the border between a known and an unknown cell.
+        assert_eq!(hf.height(Point2::new(1.0, 0.5)), Some(1.0));
+        assert_eq!(hf.height(Point2::new(4.0, 4.0)), Some(1.0));
+    }
+}

@@ -1,0 +1,29 @@
+//! Terrain model of roughplan: point clouds → uniform elevation grids → continuous heightfields.
+//!
+//! ```
+//! use roughplan_terrain::{Heightfield, Interpolation, SyntheticKind, synthetic};
+//! use nalgebra::Point2;
+//!
+//! // A 20 m x 20 m inclined plane at 0.25 m resolution, rising 10 degrees along x.
+//! let grid = synthetic(SyntheticKind::Incline { angle_deg: 10.0 }, [20.0, 20.0], 0.25, 0).unwrap();
+//! let field = Heightfield::new(grid, Interpolation::Bicubic);
+//! let slope = field.slope(Point2::new(3.0, 4.0)).unwrap();
+//! assert!((slope.to_degrees() - 10.0).abs() < 1e-9);
+//! // Outside the bounds there is no height, never a made-up one.
+//! assert!(field.height(Point2::new(100.0, 0.0)).is_none());
+//! ```
+
+mod error;
+mod grid;
+mod heightfield;
+pub mod io;
+mod points;
+pub mod process;
+mod synthetic;
+
+pub use error::TerrainError;
+pub use grid::{Aggregation, Bounds, DEFAULT_MAX_CELLS, ElevationGrid};
+pub use heightfield::{Heightfield, Interpolation, Sample, THREE_POINT_DELTA};
+pub use nalgebra;
+pub use points::PointCloud;
+pub use synthetic::{SyntheticKind, synthetic};

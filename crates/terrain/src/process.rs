@@ -1,0 +1,1 @@
+//! Grid processing: hole filling, smoothing, decimation and resampling.

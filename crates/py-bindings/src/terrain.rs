@@ -1,0 +1,349 @@
+//! `roughplan.Terrain`: the continuous heightfield, seen from Python.
+
+use std::sync::Arc;
+
+use nalgebra::Point2;
+use numpy::ndarray::{Array1, Array2};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike2, PyUntypedArrayMethods,
+};
+use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+use roughplan_terrain::{
+    Aggregation, DEFAULT_MAX_CELLS, ElevationGrid, Heightfield, Interpolation, PointCloud, Sample,
+    SyntheticKind, TerrainError, synthetic,
+};
+
+use crate::errors::{terrain_err, value_err};
+use crate::points::extract_points;
+
+/// A terrain: a uniform elevation grid and the continuous heightfield h(x, y) over it.
+///
+/// Build one with `Terrain.from_file`, `Terrain.from_points`, `Terrain.from_heights` or
+/// `Terrain.synthetic`. Heights are in metres, the frame is the input's (x, y horizontal, z up).
+/// Unknown cells (no data) have no height: queries there raise (or give NaN with
+/// `strict=False`), never a made-up value.
+#[pyclass(name = "Terrain", module = "roughplan._native", frozen)]
+pub struct PyTerrain {
+    pub(crate) field: Arc<Heightfield>,
+    pub(crate) dropped_points: usize,
+}
+
+impl PyTerrain {
+    pub(crate) fn new(grid: ElevationGrid, interpolation: &str) -> PyResult<Self> {
+        let interpolation: Interpolation = interpolation.parse().map_err(terrain_err)?;
+        Ok(PyTerrain {
+            field: Arc::new(Heightfield::new(grid, interpolation)),
+            dropped_points: 0,
+        })
+    }
+}
+
+fn parse_aggregation(s: &str) -> PyResult<Aggregation> {
+    s.parse().map_err(terrain_err)
+}
+
+/// What one query returns per point.
+enum Query {
+    Height,
+    Gradient,
+    Normal,
+    Slope { degrees: bool },
+}
+
+impl Query {
+    fn width(&self) -> usize {
+        match self {
+            Query::Height | Query::Slope { .. } => 1,
+            Query::Gradient => 2,
+            Query::Normal => 3,
+        }
+    }
+
+    fn write(&self, s: &Sample, out: &mut [f64]) {
+        match self {
+            Query::Height => out[0] = s.height,
+            Query::Gradient => out.copy_from_slice(&[s.gradient.x, s.gradient.y]),
+            Query::Normal => {
+                let n = s.normal();
+                out.copy_from_slice(&[n.x, n.y, n.z]);
+            }
+            Query::Slope { degrees } => {
+                out[0] = if *degrees {
+                    s.slope().to_degrees()
+                } else {
+                    s.slope()
+                }
+            }
+        }
+    }
+}
+
+impl PyTerrain {
+    fn query<'py>(
+        &self,
+        py: Python<'py>,
+        xy: &Bound<'py, PyAny>,
+        q: Query,
+        strict: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let pts = extract_points::<2>(xy, "xy")?;
+        let w = q.width();
+        let field = Arc::clone(&self.field);
+        let rows = pts.rows;
+        let result: Result<Vec<f64>, (usize, [f64; 2], TerrainError)> = py.detach(move || {
+            let mut out = vec![f64::NAN; rows.len() * w];
+            for (i, p) in rows.iter().enumerate() {
+                match field.try_sample(Point2::new(p[0], p[1])) {
+                    Ok(s) => q.write(&s, &mut out[i * w..(i + 1) * w]),
+                    Err(e) if strict => return Err((i, *p, e)),
+                    Err(_) => {}
+                }
+            }
+            Ok(out)
+        });
+        let out = result.map_err(|(i, p, e)| {
+            value_err(format!(
+                "xy[{i}] = ({}, {}): {e} (pass strict=False to get NaN instead)",
+                p[0], p[1]
+            ))
+        })?;
+        let n = out.len() / w;
+        Ok(match (pts.single, w) {
+            (true, 1) => out[0].into_pyobject(py)?.into_any(),
+            (true, _) => Array1::from(out).into_pyarray(py).into_any(),
+            (false, 1) => Array1::from(out).into_pyarray(py).into_any(),
+            (false, _) => Array2::from_shape_vec((n, w), out)
+                .expect("n * w values")
+                .into_pyarray(py)
+                .into_any(),
+        })
+    }
+}
+
+#[pymethods]
+impl PyTerrain {
+    /// Builds a terrain from a ready 2-D height array of shape (rows, columns) = (ny, nx):
+    /// `heights[iy, ix]` is the height at `(origin[0] + ix * resolution, origin[1] + iy * resolution)`.
+    /// NaN marks an unknown cell. The array is copied.
+    #[staticmethod]
+    #[pyo3(signature = (heights, resolution, origin = (0.0, 0.0), *, interpolation = "bicubic"))]
+    fn from_heights(
+        heights: PyArrayLike2<'_, f64, AllowTypeChange>,
+        resolution: f64,
+        origin: (f64, f64),
+        interpolation: &str,
+    ) -> PyResult<Self> {
+        let shape = heights.shape();
+        let (ny, nx) = (shape[0], shape[1]);
+        let data: Vec<f64> = heights.as_array().iter().copied().collect();
+        let grid = ElevationGrid::from_heights(data, nx, ny, resolution, [origin.0, origin.1])
+            .map_err(terrain_err)?;
+        PyTerrain::new(grid, interpolation)
+    }
+
+    /// Builds a terrain from an (N, 3) array of x, y, z points binned onto a grid of the given
+    /// resolution (node (0, 0) at the smallest x and y). Points with NaN or infinite coordinates
+    /// are dropped and counted in `dropped_points`.
+    #[staticmethod]
+    #[pyo3(signature = (points, *, resolution = 0.1, aggregation = "max", interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS))]
+    fn from_points(
+        py: Python<'_>,
+        points: &Bound<'_, PyAny>,
+        resolution: f64,
+        aggregation: &str,
+        interpolation: &str,
+        max_cells: u64,
+    ) -> PyResult<Self> {
+        let pts = extract_points::<3>(points, "points")?;
+        if pts.single {
+            return Err(value_err(
+                "points must have shape (N, 3); got a single point of shape (3,)",
+            ));
+        }
+        let aggregation = parse_aggregation(aggregation)?;
+        let cloud = PointCloud::from_points(pts.rows);
+        let dropped = cloud.dropped_non_finite();
+        let grid = py
+            .detach(|| ElevationGrid::from_points(&cloud, resolution, aggregation, max_cells))
+            .map_err(terrain_err)?;
+        let mut t = PyTerrain::new(grid, interpolation)?;
+        t.dropped_points = dropped;
+        Ok(t)
+    }
+
+    /// A seeded synthetic terrain: kind is "flat", "incline:DEG" (rising along +x),
+    /// "hills", "ridges" or "motocross". `size` is (width, depth) in metres.
+    #[staticmethod]
+    #[pyo3(signature = (kind = "motocross", *, size = None, resolution = 0.1, seed = 0, interpolation = "bicubic"))]
+    fn synthetic(
+        py: Python<'_>,
+        kind: &str,
+        size: Option<(f64, f64)>,
+        resolution: f64,
+        seed: u64,
+        interpolation: &str,
+    ) -> PyResult<Self> {
+        let kind: SyntheticKind = kind.parse().map_err(terrain_err)?;
+        let size = size
+            .map(|(w, d)| [w, d])
+            .unwrap_or_else(|| kind.default_size());
+        let grid = py
+            .detach(|| synthetic(kind, size, resolution, seed))
+            .map_err(terrain_err)?;
+        PyTerrain::new(grid, interpolation)
+    }
+
+    /// Heights as a (ny, nx) float64 array, NaN where unknown. A copy: changing it does not
+    /// change the terrain.
+    #[getter]
+    fn heights<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let g = self.field.grid();
+        Array2::from_shape_vec((g.ny(), g.nx()), g.heights().to_vec())
+            .expect("ny * nx heights")
+            .into_pyarray(py)
+    }
+
+    /// Node spacing in metres.
+    #[getter]
+    fn resolution(&self) -> f64 {
+        self.field.resolution()
+    }
+
+    /// (min_x, max_x, min_y, max_y) of the grid's nodes, metres.
+    #[getter]
+    fn bounds(&self) -> (f64, f64, f64, f64) {
+        let b = self.field.bounds();
+        (b.min_x, b.max_x, b.min_y, b.max_y)
+    }
+
+    /// (ny, nx): rows along y, columns along x.
+    #[getter]
+    fn shape(&self) -> (usize, usize) {
+        self.field.grid().shape()
+    }
+
+    /// Position (x, y) of node (0, 0), i.e. of `heights[0, 0]`.
+    #[getter]
+    fn origin(&self) -> (f64, f64) {
+        let o = self.field.grid().origin();
+        (o[0], o[1])
+    }
+
+    /// "bilinear" or "bicubic".
+    #[getter]
+    fn interpolation(&self) -> &'static str {
+        match self.field.interpolation() {
+            Interpolation::Bilinear => "bilinear",
+            Interpolation::Bicubic => "bicubic",
+        }
+    }
+
+    /// Fraction of grid nodes with a known height.
+    #[getter]
+    fn known_fraction(&self) -> f64 {
+        let g = self.field.grid();
+        g.known_count() as f64 / (g.nx() * g.ny()) as f64
+    }
+
+    /// Points dropped while building from a cloud because a coordinate was NaN or infinite.
+    #[getter]
+    fn dropped_points(&self) -> usize {
+        self.dropped_points
+    }
+
+    /// (min, max) of the known heights.
+    #[getter]
+    fn height_range(&self) -> (f64, f64) {
+        self.field.grid().height_range()
+    }
+
+    /// h at each point of an (N, 2) array (or one (2,) point, giving a float). Raises
+    /// ValueError naming the first point outside the known area, unless `strict=False`, which
+    /// gives NaN there.
+    #[pyo3(signature = (xy, *, strict = true))]
+    fn height<'py>(
+        &self,
+        py: Python<'py>,
+        xy: &Bound<'py, PyAny>,
+        strict: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        self.query(py, xy, Query::Height, strict)
+    }
+
+    /// ∇h = (∂h/∂x, ∂h/∂y) at each point: an (N, 2) array.
+    #[pyo3(signature = (xy, *, strict = true))]
+    fn gradient<'py>(
+        &self,
+        py: Python<'py>,
+        xy: &Bound<'py, PyAny>,
+        strict: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        self.query(py, xy, Query::Gradient, strict)
+    }
+
+    /// Upward unit normal at each point: an (N, 3) array.
+    #[pyo3(signature = (xy, *, strict = true))]
+    fn normal<'py>(
+        &self,
+        py: Python<'py>,
+        xy: &Bound<'py, PyAny>,
+        strict: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        self.query(py, xy, Query::Normal, strict)
+    }
+
+    /// Slope angle (normal against the vertical) at each point, degrees by default.
+    #[pyo3(signature = (xy, *, degrees = true, strict = true))]
+    fn slope<'py>(
+        &self,
+        py: Python<'py>,
+        xy: &Bound<'py, PyAny>,
+        degrees: bool,
+        strict: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        self.query(py, xy, Query::Slope { degrees }, strict)
+    }
+
+    /// The paper's three-point slope (degrees) at each point, stencil step `delta` metres;
+    /// NaN where the stencil has no height.
+    #[pyo3(signature = (xy, *, delta = 1e-3))]
+    fn three_point_slope<'py>(
+        &self,
+        py: Python<'py>,
+        xy: &Bound<'py, PyAny>,
+        delta: f64,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        if !(delta.is_finite() && delta > 0.0) {
+            return Err(value_err(format!(
+                "delta must be a finite number of metres > 0, got {delta}"
+            )));
+        }
+        let pts = extract_points::<2>(xy, "xy")?;
+        let out: Vec<f64> = pts
+            .rows
+            .iter()
+            .map(|p| {
+                self.field
+                    .three_point_slope(Point2::new(p[0], p[1]), delta)
+                    .map_or(f64::NAN, f64::to_degrees)
+            })
+            .collect();
+        Ok(Array1::from(out).into_pyarray(py))
+    }
+
+    fn __repr__(&self) -> String {
+        let (ny, nx) = self.shape();
+        let (min_x, max_x, min_y, max_y) = self.bounds();
+        format!(
+            "Terrain(shape=({ny}, {nx}), resolution={}, x={min_x:.3}..{max_x:.3}, y={min_y:.3}..{max_y:.3}, known={:.1}%, {})",
+            self.resolution(),
+            100.0 * self.known_fraction(),
+            self.interpolation()
+        )
+    }
+
+    fn __getnewargs__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, [self.resolution()])
+    }
+}

@@ -1,0 +1,652 @@
+//! The RRT* planner of Karaman & Frazzoli (2011), the paper's Algorithm 1, with an incremental
+//! kd-tree, lazy choose-parent, subtree cost propagation and optional informed sampling.
+
+use std::time::Instant;
+
+use kiddo::{MutableKdTree, SquaredEuclidean};
+use nalgebra::{Point2, Point3};
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+use roughplan_terrain::{Bounds, Heightfield};
+
+use super::sampler::{Ellipse, Sampler};
+use super::{RrtStarConfig, RrtStarResult, Tree};
+use crate::{Limits, Metric, PlanError, PreparedLimits};
+
+/// Marks "no vertex" in the parent / child / sibling links.
+const NONE: u32 = u32::MAX;
+
+/// Most cells the free-area estimate looks at (coarser strides beyond).
+const AREA_SAMPLES: usize = 1 << 18;
+
+/// Everything about a query that does not depend on the seed: validated once, shared by the runs
+/// of a batch.
+#[derive(Debug, Clone)]
+pub(crate) struct Problem {
+    start: Point2<f64>,
+    goal: Point2<f64>,
+    bounds: Bounds,
+    pub(crate) eta: f64,
+    pub(crate) gamma: f64,
+    radius: Option<f64>,
+    /// Segments need `Limits::segment_allowed` (false when the field is fully known and there
+    /// are no limits: every in-bounds segment is then allowed).
+    check_segments: bool,
+    /// Planar rate of the metric when informed sampling is on and possible.
+    informed_rate: Option<f64>,
+    limits: PreparedLimits,
+}
+
+/// Estimated area (m²) of the allowed part of the terrain: known cells whose centre the limits
+/// allow, at most [`AREA_SAMPLES`] of them looked at (on a regular stride).
+fn free_area(field: &Heightfield, limits: &PreparedLimits, no_limits: bool) -> f64 {
+    let b = field.bounds();
+    if no_limits && field.is_fully_known() {
+        return b.width() * b.height();
+    }
+    let g = field.grid();
+    let (cx, cy) = (g.nx() - 1, g.ny() - 1);
+    let stride = ((cx * cy) as f64 / AREA_SAMPLES as f64)
+        .sqrt()
+        .ceil()
+        .max(1.0) as usize;
+    let r = g.resolution();
+    let (mut looked, mut free) = (0usize, 0usize);
+    for iy in (0..cy).step_by(stride) {
+        for ix in (0..cx).step_by(stride) {
+            looked += 1;
+            if !field.cell_is_known(ix, iy) {
+                continue;
+            }
+            let o = g.node_position(ix, iy);
+            if no_limits || limits.point_allowed(field, Point2::new(o[0] + 0.5 * r, o[1] + 0.5 * r))
+            {
+                free += 1;
+            }
+        }
+    }
+    let area = (cx * cy) as f64 * r * r * free as f64 / looked.max(1) as f64;
+    area.max(r * r)
+}
+
+impl Problem {
+    pub(crate) fn new<M: Metric + ?Sized>(
+        field: &Heightfield,
+        start: Point2<f64>,
+        goal: Point2<f64>,
+        metric: &M,
+        limits: &Limits,
+        config: &RrtStarConfig,
+    ) -> Result<Self, PlanError> {
+        config.validate()?;
+        limits.check_endpoint(field, "start", start)?;
+        limits.check_endpoint(field, "goal", goal)?;
+        let prepared = limits.prepare()?;
+        let bounds = field.bounds();
+        let no_limits = limits.is_unlimited();
+        let eta = config
+            .steer_length
+            .unwrap_or_else(|| (bounds.width() * bounds.height()).sqrt() / 20.0);
+        let gamma = match config.gamma {
+            Some(g) => g,
+            None => {
+                // γ = 2 (1 + 1/d)^(1/d) (area_free / π)^(1/d), d = 2.
+                let area = free_area(field, &prepared, no_limits);
+                2.0 * 1.5f64.sqrt() * (area / std::f64::consts::PI).sqrt()
+            }
+        };
+        let k = metric.planar_rate();
+        let informed_rate = (config.informed && k.is_finite() && k > 0.0).then_some(k);
+        Ok(Problem {
+            start,
+            goal,
+            bounds,
+            eta,
+            gamma,
+            radius: config.radius,
+            check_segments: !(no_limits && field.is_fully_known()),
+            informed_rate,
+            limits: prepared,
+        })
+    }
+}
+
+/// One tree vertex; 64 bytes, so that the fields a near-set scan reads share a cache line.
+#[derive(Debug, Clone, Copy)]
+struct Vertex {
+    x: f64,
+    y: f64,
+    z: f64,
+    /// Cost-to-come from the root.
+    cost: f64,
+    /// Cost of the edge parent → this vertex.
+    edge: f64,
+    parent: u32,
+    first_child: u32,
+    next_sibling: u32,
+    prev_sibling: u32,
+    in_goal: bool,
+}
+
+impl Vertex {
+    #[inline]
+    fn xy(&self) -> Point2<f64> {
+        Point2::new(self.x, self.y)
+    }
+    #[inline]
+    fn xyz(&self) -> Point3<f64> {
+        Point3::new(self.x, self.y, self.z)
+    }
+}
+
+struct Planner<'a, M: Metric + ?Sized> {
+    field: &'a Heightfield,
+    metric: &'a M,
+    problem: &'a Problem,
+    goal_radius: f64,
+    v: Vec<Vertex>,
+    kd: MutableKdTree<f64, 2>,
+    /// Reused buffers: the near set, choose-parent candidates, the subtree walk.
+    near: Vec<u32>,
+    candidates: Vec<(f64, u32)>,
+    stack: Vec<u32>,
+    best_cost: f64,
+    best_vertex: u32,
+}
+
+impl<'a, M: Metric + ?Sized> Planner<'a, M> {
+    fn new(
+        field: &'a Heightfield,
+        metric: &'a M,
+        problem: &'a Problem,
+        config: &RrtStarConfig,
+    ) -> Result<Self, PlanError> {
+        let s = problem.start;
+        let z = field.height(s).ok_or_else(|| PlanError::InvalidEndpoint {
+            which: "start",
+            x: s.x,
+            y: s.y,
+            reason: "has no height".into(),
+        })?;
+        let cap = config.iterations.clamp(1, 1 << 20) + 2;
+        let mut planner = Planner {
+            field,
+            metric,
+            problem,
+            goal_radius: config.goal_radius,
+            v: Vec::with_capacity(cap),
+            kd: MutableKdTree::default(),
+            near: Vec::with_capacity(256),
+            candidates: Vec::with_capacity(256),
+            stack: Vec::with_capacity(256),
+            best_cost: f64::INFINITY,
+            best_vertex: NONE,
+        };
+        planner.kd.add(&[s.x, s.y], 0).map_err(|e| {
+            PlanError::invalid("start", format!("({}, {})", s.x, s.y), e.to_string())
+        })?;
+        planner.push_vertex(s, z, 0.0, 0.0, NONE);
+        Ok(planner)
+    }
+
+    fn in_goal(&self, p: Point2<f64>) -> bool {
+        (p - self.problem.goal).norm_squared() <= self.goal_radius * self.goal_radius
+    }
+
+    /// Appends a vertex, links it below `parent` and updates the best goal vertex.
+    fn push_vertex(&mut self, p: Point2<f64>, z: f64, cost: f64, edge: f64, parent: u32) -> u32 {
+        let id = self.v.len() as u32;
+        let in_goal = self.in_goal(p);
+        self.v.push(Vertex {
+            x: p.x,
+            y: p.y,
+            z,
+            cost,
+            edge,
+            parent: NONE,
+            first_child: NONE,
+            next_sibling: NONE,
+            prev_sibling: NONE,
+            in_goal,
+        });
+        if parent != NONE {
+            self.link(parent, id);
+        }
+        if in_goal && cost < self.best_cost {
+            self.best_cost = cost;
+            self.best_vertex = id;
+        }
+        id
+    }
+
+    fn link(&mut self, parent: u32, child: u32) {
+        let head = self.v[parent as usize].first_child;
+        let c = &mut self.v[child as usize];
+        c.parent = parent;
+        c.prev_sibling = NONE;
+        c.next_sibling = head;
+        if head != NONE {
+            self.v[head as usize].prev_sibling = child;
+        }
+        self.v[parent as usize].first_child = child;
+    }
+
+    fn unlink(&mut self, child: u32) {
+        let Vertex {
+            parent,
+            prev_sibling: prev,
+            next_sibling: next,
+            ..
+        } = self.v[child as usize];
+        if prev != NONE {
+            self.v[prev as usize].next_sibling = next;
+        } else {
+            self.v[parent as usize].first_child = next;
+        }
+        if next != NONE {
+            self.v[next as usize].prev_sibling = prev;
+        }
+        let c = &mut self.v[child as usize];
+        c.parent = NONE;
+        c.prev_sibling = NONE;
+        c.next_sibling = NONE;
+    }
+
+    /// The metric's cost of `a → b`: `None` when not drivable (no height, or an infinite
+    /// cost); an error for a NaN or negative cost, which would break the tree's invariants.
+    #[inline]
+    fn segment_cost(&self, a: Point2<f64>, b: Point2<f64>) -> Result<Option<f64>, PlanError> {
+        match self.metric.segment_cost(self.field, a, b) {
+            Some(c) if (0.0..f64::INFINITY).contains(&c) => Ok(Some(c)),
+            Some(c) if c == f64::INFINITY => Ok(None),
+            Some(c) => Err(PlanError::invalid(
+                "segment cost",
+                c,
+                format!(
+                    "a cost >= 0 (or +inf) from the metric {:?} for the segment ({}, {}) -> ({}, {})",
+                    self.metric.name(),
+                    a.x,
+                    a.y,
+                    b.x,
+                    b.y
+                ),
+            )),
+            None => Ok(None),
+        }
+    }
+
+    #[inline]
+    fn segment_allowed(&self, a: Point2<f64>, b: Point2<f64>) -> bool {
+        !self.problem.check_segments || self.problem.limits.segment_allowed(self.field, a, b)
+    }
+
+    /// One RRT* extension towards `target`: nearest, steer, choose parent, insert, rewire.
+    /// Returns the new vertex, or `None` when nothing was added.
+    fn extend(&mut self, target: Point2<f64>) -> Result<Option<u32>, PlanError> {
+        let nn = self
+            .kd
+            .query(&[target.x, target.y])
+            .nearest_one::<SquaredEuclidean<f64>>()
+            .execute();
+        let nearest = nn.item;
+        let d = nn.distance.sqrt();
+        if d.is_nan() || d <= 0.0 {
+            return Ok(None);
+        }
+        let eta = self.problem.eta;
+        let x_near = self.v[nearest as usize].xy();
+        let x_new = if d <= eta {
+            target
+        } else {
+            x_near + (target - x_near) * (eta / d)
+        };
+        if !self.segment_allowed(x_near, x_new) {
+            return Ok(None);
+        }
+        let Some(z_new) = self.field.height(x_new) else {
+            return Ok(None);
+        };
+        let p_new = Point3::new(x_new.x, x_new.y, z_new);
+
+        // Near set, always holding the nearest vertex.
+        let n = (self.v.len() + 1) as f64;
+        let r = self
+            .problem
+            .radius
+            .unwrap_or_else(|| (self.problem.gamma * (n.ln() / n).sqrt()).min(eta));
+        let mut near = std::mem::take(&mut self.near);
+        near.clear();
+        self.kd
+            .query(&[x_new.x, x_new.y])
+            .within::<SquaredEuclidean<f64>>(r * r)
+            .unsorted()
+            .visit(|hit| near.push(hit.item));
+        if !near.contains(&nearest) {
+            near.push(nearest);
+        }
+        // Rewiring in index order makes the result independent of the kd-tree's layout.
+        near.sort_unstable();
+
+        // Choose parent: candidates in order of a lower bound of their total, so that the
+        // metric (and the limits) are evaluated only while a candidate can still win.
+        let mut candidates = std::mem::take(&mut self.candidates);
+        candidates.clear();
+        for &i in &near {
+            let u = &self.v[i as usize];
+            candidates.push((u.cost + self.metric.lower_bound(u.xyz(), p_new), i));
+        }
+        candidates.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let (mut best, mut parent, mut edge) = (f64::INFINITY, NONE, 0.0);
+        let mut failure = None;
+        for &(key, i) in &candidates {
+            if key >= best {
+                break;
+            }
+            let u = self.v[i as usize];
+            let c = match self.segment_cost(u.xy(), x_new) {
+                Ok(Some(c)) => c,
+                Ok(None) => continue,
+                Err(e) => {
+                    failure = Some(e);
+                    break;
+                }
+            };
+            let total = u.cost + c;
+            if total < best && (i == nearest || self.segment_allowed(u.xy(), x_new)) {
+                (best, parent, edge) = (total, i, c);
+            }
+        }
+        self.candidates = candidates;
+        if let Some(e) = failure {
+            self.near = near;
+            return Err(e);
+        }
+        if parent == NONE
+            || self.v.len() >= NONE as usize - 1
+            || self
+                .kd
+                .add(&[x_new.x, x_new.y], self.v.len() as u32)
+                .is_err()
+        {
+            self.near = near;
+            return Ok(None);
+        }
+        let id = self.push_vertex(x_new, z_new, best, edge, parent);
+
+        // Rewire the near vertices through the new one where that is cheaper.
+        let mut result = Ok(Some(id));
+        for &i in &near {
+            if i == parent {
+                continue;
+            }
+            let u = self.v[i as usize];
+            if best + self.metric.lower_bound(p_new, u.xyz()) >= u.cost {
+                continue;
+            }
+            let c = match self.segment_cost(x_new, u.xy()) {
+                Ok(Some(c)) => c,
+                Ok(None) => continue,
+                Err(e) => {
+                    result = Err(e);
+                    break;
+                }
+            };
+            if best + c < u.cost && self.segment_allowed(x_new, u.xy()) {
+                self.rewire(i, id, c);
+            }
+        }
+        self.near = near;
+        result
+    }
+
+    /// Makes `new_parent` the parent of `child` (edge cost `edge`) and propagates the new
+    /// cost-to-come to the whole subtree of `child`, iteratively.
+    fn rewire(&mut self, child: u32, new_parent: u32, edge: f64) {
+        self.unlink(child);
+        self.link(new_parent, child);
+        let base = self.v[new_parent as usize].cost;
+        let c = &mut self.v[child as usize];
+        c.edge = edge;
+        c.cost = base + edge;
+        let mut stack = std::mem::take(&mut self.stack);
+        stack.clear();
+        stack.push(child);
+        while let Some(u) = stack.pop() {
+            let Vertex {
+                cost,
+                in_goal,
+                first_child,
+                ..
+            } = self.v[u as usize];
+            if in_goal && cost < self.best_cost {
+                self.best_cost = cost;
+                self.best_vertex = u;
+            }
+            let mut ch = first_child;
+            while ch != NONE {
+                let w = &mut self.v[ch as usize];
+                w.cost = cost + w.edge;
+                stack.push(ch);
+                ch = w.next_sibling;
+            }
+        }
+        self.stack = stack;
+    }
+
+    /// Verifies the tree (see [`RrtStarConfig::check_invariants`]); panics on a violation.
+    fn check_invariants(&self) {
+        let n = self.v.len();
+        let mut seen = vec![false; n];
+        let mut recomputed = vec![0.0; n];
+        let mut queue = std::collections::VecDeque::from([0u32]);
+        assert_eq!(self.v[0].parent, NONE, "the root has a parent");
+        assert_eq!(self.v[0].cost, 0.0, "the root's cost is not 0");
+        seen[0] = true;
+        let mut count = 1;
+        while let Some(u) = queue.pop_front() {
+            let pu = self.v[u as usize];
+            let mut ch = pu.first_child;
+            let mut prev = NONE;
+            while ch != NONE {
+                let w = self.v[ch as usize];
+                assert!(
+                    !seen[ch as usize],
+                    "vertex {ch} reached twice: the tree has a cycle or a shared child"
+                );
+                seen[ch as usize] = true;
+                count += 1;
+                assert_eq!(
+                    w.parent, u,
+                    "vertex {ch} is a child of {u} but its parent is {}",
+                    w.parent
+                );
+                assert_eq!(w.prev_sibling, prev, "sibling links of {ch} are broken");
+                let c = self
+                    .metric
+                    .segment_cost(self.field, pu.xy(), w.xy())
+                    .unwrap_or_else(|| panic!("tree edge {u} -> {ch} has no cost"));
+                let expected = recomputed[u as usize] + c;
+                recomputed[ch as usize] = expected;
+                let tol = 1e-9 * expected.abs().max(1.0);
+                assert!(
+                    (w.cost - expected).abs() <= tol,
+                    "vertex {ch}: stored cost-to-come {} but {} along its parent chain",
+                    w.cost,
+                    expected
+                );
+                queue.push_back(ch);
+                prev = ch;
+                ch = w.next_sibling;
+            }
+        }
+        assert_eq!(
+            count,
+            n,
+            "{} vertices are not reachable from the root",
+            n - count
+        );
+        let mut best = f64::INFINITY;
+        for (i, u) in self.v.iter().enumerate() {
+            assert_eq!(u.in_goal, self.in_goal(u.xy()), "goal flag of vertex {i}");
+            if u.in_goal {
+                best = best.min(u.cost);
+            }
+        }
+        assert_eq!(best, self.best_cost, "best goal cost is stale");
+        if best.is_finite() {
+            assert_eq!(
+                self.v[self.best_vertex as usize].cost, best,
+                "best goal vertex is stale"
+            );
+        }
+    }
+
+    fn best_path(&self) -> Vec<Point3<f64>> {
+        if self.best_vertex == NONE {
+            return Vec::new();
+        }
+        let mut path = Vec::new();
+        let mut u = self.best_vertex;
+        while u != NONE {
+            let w = &self.v[u as usize];
+            path.push(w.xyz());
+            u = w.parent;
+        }
+        path.reverse();
+        path
+    }
+
+    fn tree(&self) -> Tree {
+        Tree {
+            vertices: self.v.iter().map(Vertex::xyz).collect(),
+            parents: self
+                .v
+                .iter()
+                .map(|u| (u.parent != NONE).then_some(u.parent))
+                .collect(),
+            costs: self.v.iter().map(|u| u.cost).collect(),
+        }
+    }
+}
+
+/// Runs one RRT* query of a prepared problem with the given seed.
+pub(crate) fn run<M: Metric + ?Sized>(
+    problem: &Problem,
+    field: &Heightfield,
+    metric: &M,
+    config: &RrtStarConfig,
+    seed: u64,
+) -> Result<RrtStarResult, PlanError> {
+    let clock = Instant::now();
+    let mut planner = Planner::new(field, metric, problem, config)?;
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let sampler = Sampler {
+        bounds: problem.bounds,
+        check_points: problem.check_segments,
+        goal: problem.goal,
+        goal_bias: config.goal_bias,
+    };
+    let every = config.history_every;
+    let mut history = Vec::with_capacity(
+        config
+            .iterations
+            .checked_div(every)
+            .unwrap_or(0)
+            .min(1 << 22),
+    );
+    let exact_goal = config.goal_radius == 0.0;
+    let mut ellipse: Option<Ellipse> = None;
+    let mut ellipse_cost = f64::INFINITY;
+    let mut iterations = 0usize;
+    loop {
+        if config.iterations > 0 && iterations >= config.iterations {
+            break;
+        }
+        if let Some(budget) = config.time_budget
+            && clock.elapsed().as_secs_f64() >= budget
+        {
+            break;
+        }
+        if planner.v.len() >= NONE as usize - 2 {
+            break;
+        }
+        iterations += 1;
+        if let Some(k) = problem.informed_rate
+            && planner.best_cost < ellipse_cost
+        {
+            // A path of cost c ending within the goal radius has planar length <= c / k, so a
+            // point on a cheaper one satisfies |x - start| + |x - goal| <= c / k + radius.
+            ellipse_cost = planner.best_cost;
+            ellipse = Some(Ellipse {
+                f1: problem.start,
+                f2: problem.goal,
+                a: 0.5 * (ellipse_cost / k + config.goal_radius),
+            });
+        }
+        if let Some(target) = sampler.sample(&mut rng, field, &problem.limits, ellipse.as_ref())
+            && let Some(id) = planner.extend(target)?
+        {
+            // Exact goal: connect it as soon as a vertex is within one steer length.
+            let p = planner.v[id as usize].xy();
+            if exact_goal
+                && !planner.best_cost.is_finite()
+                && (p - problem.goal).norm() <= problem.eta
+            {
+                planner.extend(problem.goal)?;
+            }
+        }
+        if config.check_invariants {
+            planner.check_invariants();
+        }
+        if every > 0 && iterations.is_multiple_of(every) {
+            history.push(planner.best_cost);
+        }
+    }
+    let found = planner.best_cost.is_finite();
+    Ok(RrtStarResult {
+        path: planner.best_path(),
+        cost: planner.best_cost,
+        found,
+        seconds: clock.elapsed().as_secs_f64(),
+        iterations,
+        nodes: planner.v.len(),
+        cost_history: history,
+        informed: problem.informed_rate.is_some(),
+        steer_length: problem.eta,
+        gamma: problem.gamma,
+        tree: config.keep_tree.then(|| planner.tree()),
+    })
+}
+
+/// Plans a path from `start` to the goal region around `goal` with RRT* on the continuous
+/// heightfield, minimising `metric` and never crossing `limits`.
+///
+/// Errors on an invalid configuration ([`RrtStarConfig::validate`]), an unusable start or goal
+/// ([`Limits::check_endpoint`]), or a metric returning a NaN or negative segment cost. An
+/// unreached goal is not an error (`found == false`).
+///
+/// ```
+/// use nalgebra::Point2;
+/// use roughplan_planners::{Distance, Limits, RrtStarConfig, rrt_star};
+/// use roughplan_terrain::{Heightfield, Interpolation, SyntheticKind, synthetic};
+///
+/// let grid = synthetic(SyntheticKind::Incline { angle_deg: 10.0 }, [10.0, 10.0], 0.25, 0).unwrap();
+/// let field = Heightfield::new(grid, Interpolation::Bicubic);
+/// let config = RrtStarConfig { iterations: 3_000, seed: 1, ..Default::default() };
+/// let (start, goal) = (Point2::new(1.0, 1.0), Point2::new(9.0, 9.0));
+/// let result = rrt_star(&field, start, goal, &Distance, &Limits::none(), &config).unwrap();
+/// assert!(result.found);
+/// // Not much longer than the straight line over the incline (~ 11.4 m).
+/// assert!(result.cost < 1.1 * 11.4);
+/// ```
+pub fn rrt_star<M: Metric + ?Sized>(
+    field: &Heightfield,
+    start: Point2<f64>,
+    goal: Point2<f64>,
+    metric: &M,
+    limits: &Limits,
+    config: &RrtStarConfig,
+) -> Result<RrtStarResult, PlanError> {
+    let problem = Problem::new(field, start, goal, metric, limits, config)?;
+    run(&problem, field, metric, config, config.seed)
+}

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any, Optional, Tuple, Union
+import os
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -26,6 +27,21 @@ class Terrain:
         *,
         resolution: float = 0.1,
         aggregation: str = "max",
+        fill: Optional[str] = None,
+        smoothing: Optional[str] = None,
+        decimate: int = 1,
+        interpolation: str = "bicubic",
+        max_cells: int = 100000000,
+    ) -> Terrain: ...
+    @staticmethod
+    def from_file(
+        path: Union[str, "os.PathLike[str]"],
+        *,
+        resolution: float = 0.1,
+        aggregation: str = "max",
+        fill: Optional[str] = None,
+        smoothing: Optional[str] = None,
+        decimate: int = 1,
         interpolation: str = "bicubic",
         max_cells: int = 100000000,
     ) -> Terrain: ...
@@ -63,3 +79,164 @@ class Terrain:
         self, xy: ArrayLike, *, degrees: bool = True, strict: bool = True
     ) -> Union[float, npt.NDArray[np.float64]]: ...
     def three_point_slope(self, xy: ArrayLike, *, delta: float = 1e-3) -> npt.NDArray[np.float64]: ...
+
+class Distance:
+    def __init__(self) -> None: ...
+
+class HeightVariation:
+    def __init__(self, rule: str = "three_point", step: Optional[float] = None) -> None: ...
+    @property
+    def rule(self) -> str: ...
+
+class Slope:
+    def __init__(self, rule: str = "analytic", delta: float = 1e-3) -> None: ...
+
+class Combined:
+    def __init__(
+        self,
+        weights: Tuple[float, float, float] = ...,
+        scales: Optional[Tuple[float, float, float]] = None,
+    ) -> None: ...
+    def for_terrain(self, terrain: Terrain, limits: Optional[Limits] = None) -> Combined: ...
+    @property
+    def weights(self) -> Tuple[float, float, float]: ...
+    @property
+    def scales(self) -> Optional[Tuple[float, float, float]]: ...
+
+class Energy:
+    def __init__(self, mass: float = 30.0, gravity: float = 9.81, rolling_resistance: float = 0.1) -> None: ...
+    @property
+    def mass(self) -> float: ...
+
+Metric = Union[Distance, HeightVariation, Slope, Combined, Energy, str]
+
+class Limits:
+    def __init__(self, max_slope: Optional[float] = None, no_go: Sequence[ArrayLike] = ...) -> None: ...
+    @property
+    def max_slope(self) -> Optional[float]: ...
+    @property
+    def no_go_count(self) -> int: ...
+
+class PlanResult:
+    @property
+    def path(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def cost(self) -> float: ...
+    @property
+    def found(self) -> bool: ...
+    @property
+    def nodes_expanded(self) -> int: ...
+    @property
+    def seconds(self) -> float: ...
+    @property
+    def planner(self) -> str: ...
+    @property
+    def metric(self) -> str: ...
+    def __bool__(self) -> bool: ...
+
+class RrtStarResult:
+    @property
+    def path(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def cost(self) -> float: ...
+    @property
+    def found(self) -> bool: ...
+    @property
+    def seconds(self) -> float: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def nodes(self) -> int: ...
+    @property
+    def nodes_expanded(self) -> int: ...
+    @property
+    def cost_history(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def informed(self) -> bool: ...
+    @property
+    def steer_length(self) -> float: ...
+    @property
+    def gamma(self) -> float: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def metric(self) -> str: ...
+    @property
+    def planner(self) -> str: ...
+    @property
+    def tree_vertices(self) -> Optional[npt.NDArray[np.float64]]: ...
+    @property
+    def tree_parents(self) -> Optional[npt.NDArray[np.int64]]: ...
+    def __bool__(self) -> bool: ...
+
+def dijkstra(
+    terrain: Terrain,
+    start: ArrayLike,
+    goal: ArrayLike,
+    *,
+    metric: Optional[Metric] = None,
+    limits: Optional[Limits] = None,
+) -> PlanResult: ...
+def astar(
+    terrain: Terrain,
+    start: ArrayLike,
+    goal: ArrayLike,
+    *,
+    metric: Optional[Metric] = None,
+    limits: Optional[Limits] = None,
+) -> PlanResult: ...
+def cost_to_come(
+    terrain: Terrain,
+    start: ArrayLike,
+    *,
+    metric: Optional[Metric] = None,
+    limits: Optional[Limits] = None,
+) -> npt.NDArray[np.float64]: ...
+def rrt_star(
+    terrain: Terrain,
+    start: ArrayLike,
+    goal: ArrayLike,
+    *,
+    metric: Optional[Metric] = None,
+    limits: Optional[Limits] = None,
+    iterations: int = 10000,
+    time_budget: Optional[float] = None,
+    steer_length: Optional[float] = None,
+    gamma: Optional[float] = None,
+    radius: Optional[float] = None,
+    goal_radius: float = 0.5,
+    goal_bias: float = 0.05,
+    seed: int = 0,
+    informed: bool = False,
+    keep_tree: bool = False,
+    history_every: int = 1,
+) -> RrtStarResult: ...
+def rrt_star_batch(
+    terrain: Terrain,
+    start: ArrayLike,
+    goal: ArrayLike,
+    *,
+    seeds: Optional[Sequence[int]] = None,
+    threads: Optional[int] = None,
+    metric: Optional[Metric] = None,
+    limits: Optional[Limits] = None,
+    iterations: int = 10000,
+    time_budget: Optional[float] = None,
+    steer_length: Optional[float] = None,
+    gamma: Optional[float] = None,
+    radius: Optional[float] = None,
+    goal_radius: float = 0.5,
+    goal_bias: float = 0.05,
+    informed: bool = False,
+    keep_tree: bool = False,
+    history_every: int = 1,
+) -> List[RrtStarResult]: ...
+def summarize(results: Sequence[RrtStarResult]) -> Dict[str, Any]: ...
+def evaluate(
+    path: ArrayLike,
+    terrain: Terrain,
+    *,
+    step: Optional[float] = None,
+    metrics: Sequence[Metric] = ...,
+    limits: Optional[Limits] = None,
+) -> Dict[str, Any]: ...

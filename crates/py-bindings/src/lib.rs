@@ -6,6 +6,8 @@
 use pyo3::prelude::*;
 
 mod errors;
+mod metrics;
+mod planners;
 mod points;
 mod terrain;
 
@@ -14,5 +16,20 @@ mod terrain;
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<terrain::PyTerrain>()?;
+    m.add_class::<metrics::PyDistance>()?;
+    m.add_class::<metrics::PyHeightVariation>()?;
+    m.add_class::<metrics::PySlope>()?;
+    m.add_class::<metrics::PyCombined>()?;
+    m.add_class::<metrics::PyEnergy>()?;
+    m.add_class::<metrics::PyLimits>()?;
+    m.add_class::<planners::PyPlanResult>()?;
+    m.add_class::<planners::PyRrtStarResult>()?;
+    m.add_function(wrap_pyfunction!(planners::py_dijkstra, m)?)?;
+    m.add_function(wrap_pyfunction!(planners::py_astar, m)?)?;
+    m.add_function(wrap_pyfunction!(planners::py_cost_to_come, m)?)?;
+    m.add_function(wrap_pyfunction!(planners::py_rrt_star, m)?)?;
+    m.add_function(wrap_pyfunction!(planners::py_rrt_star_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(planners::summarize, m)?)?;
+    m.add_function(wrap_pyfunction!(planners::evaluate, m)?)?;
     Ok(())
 }

@@ -10,8 +10,9 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use roughplan_terrain::{
-    Aggregation, DEFAULT_MAX_CELLS, ElevationGrid, Heightfield, Interpolation, PointCloud, Sample,
-    SyntheticKind, TerrainError, synthetic,
+    Aggregation, DEFAULT_MAX_CELLS, ElevationGrid, GridOptions, Heightfield, HoleFill,
+    Interpolation, PointCloud, Sample, Smoothing, SyntheticKind, TerrainError, read_point_cloud,
+    synthetic,
 };
 
 use crate::errors::{terrain_err, value_err};
@@ -41,6 +42,74 @@ impl PyTerrain {
 
 fn parse_aggregation(s: &str) -> PyResult<Aggregation> {
     s.parse().map_err(terrain_err)
+}
+
+/// `fill`: None, "harmonic" (interior holes), "harmonic_all" (every unknown node) or
+/// "idw:RADIUS" (inverse-distance weighting within RADIUS metres, power 2).
+fn parse_fill(s: Option<&str>) -> PyResult<Option<HoleFill>> {
+    let Some(s) = s else { return Ok(None) };
+    let bad = || {
+        value_err(format!(
+            "fill must be None, \"harmonic\", \"harmonic_all\" or \"idw:RADIUS\", got {s:?}"
+        ))
+    };
+    Ok(Some(match s {
+        "harmonic" => HoleFill::Harmonic {
+            max_hole_cells: None,
+        },
+        "harmonic_all" => HoleFill::HarmonicAll,
+        _ => match s.strip_prefix("idw:") {
+            Some(r) => HoleFill::InverseDistance {
+                radius_m: r.parse().map_err(|_| bad())?,
+                power: 2.0,
+            },
+            None => return Err(bad()),
+        },
+    }))
+}
+
+/// `smoothing`: None, "paper" (= "butterworth": order 3, cutoff 0.8 of Nyquist, zero phase),
+/// "butterworth:ORDER:CUTOFF" or "gaussian:SIGMA" (metres).
+fn parse_smoothing(s: Option<&str>) -> PyResult<Smoothing> {
+    let Some(s) = s else {
+        return Ok(Smoothing::None);
+    };
+    let bad = || {
+        value_err(format!(
+            "smoothing must be None, \"paper\", \"butterworth\", \"butterworth:ORDER:CUTOFF\" or \"gaussian:SIGMA\", got {s:?}"
+        ))
+    };
+    let parts: Vec<&str> = s.split(':').collect();
+    Ok(match parts.as_slice() {
+        ["none"] => Smoothing::None,
+        ["paper"] | ["butterworth"] => Smoothing::paper(),
+        ["butterworth", o, c] => Smoothing::Butterworth {
+            order: o.parse().map_err(|_| bad())?,
+            cutoff: c.parse().map_err(|_| bad())?,
+        },
+        ["gaussian", sigma] => Smoothing::Gaussian {
+            sigma_m: sigma.parse().map_err(|_| bad())?,
+        },
+        _ => return Err(bad()),
+    })
+}
+
+fn grid_options(
+    resolution: f64,
+    aggregation: &str,
+    fill: Option<&str>,
+    smoothing: Option<&str>,
+    decimate: usize,
+    max_cells: u64,
+) -> PyResult<GridOptions> {
+    Ok(GridOptions {
+        resolution,
+        aggregation: parse_aggregation(aggregation)?,
+        fill: parse_fill(fill)?,
+        smoothing: parse_smoothing(smoothing)?,
+        decimate,
+        max_cells,
+    })
 }
 
 /// What one query returns per point.
@@ -143,15 +212,21 @@ impl PyTerrain {
     }
 
     /// Builds a terrain from an (N, 3) array of x, y, z points binned onto a grid of the given
-    /// resolution (node (0, 0) at the smallest x and y). Points with NaN or infinite coordinates
-    /// are dropped and counted in `dropped_points`.
+    /// resolution (node (0, 0) at the smallest x and y; each point to its nearest node, combined
+    /// by `aggregation`: "max", "mean" or "min"); nodes without a point are unknown. Then, in
+    /// order: hole filling (`fill`), smoothing (`smoothing`), decimation by an integer factor.
+    /// Points with NaN or infinite coordinates are dropped and counted in `dropped_points`.
     #[staticmethod]
-    #[pyo3(signature = (points, *, resolution = 0.1, aggregation = "max", interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS))]
+    #[pyo3(signature = (points, *, resolution = 0.1, aggregation = "max", fill = None, smoothing = None, decimate = 1,
+        interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS))]
     fn from_points(
         py: Python<'_>,
         points: &Bound<'_, PyAny>,
         resolution: f64,
         aggregation: &str,
+        fill: Option<&str>,
+        smoothing: Option<&str>,
+        decimate: usize,
         interpolation: &str,
         max_cells: u64,
     ) -> PyResult<Self> {
@@ -161,11 +236,55 @@ impl PyTerrain {
                 "points must have shape (N, 3); got a single point of shape (3,)",
             ));
         }
-        let aggregation = parse_aggregation(aggregation)?;
+        let options = grid_options(
+            resolution,
+            aggregation,
+            fill,
+            smoothing,
+            decimate,
+            max_cells,
+        )?;
         let cloud = PointCloud::from_points(pts.rows);
         let dropped = cloud.dropped_non_finite();
         let grid = py
-            .detach(|| ElevationGrid::from_points(&cloud, resolution, aggregation, max_cells))
+            .detach(|| ElevationGrid::from_points_with(&cloud, &options))
+            .map_err(terrain_err)?;
+        let mut t = PyTerrain::new(grid, interpolation)?;
+        t.dropped_points = dropped;
+        Ok(t)
+    }
+
+    /// Reads a point cloud (.pcd ascii/binary, .ply ascii/binary, .xyz/.csv/.txt) and builds a
+    /// terrain from it as `from_points` does. `roughplan.PAPER` holds the paper's
+    /// preprocessing (0.1 m, max, harmonic fill, Butterworth, decimate 3).
+    #[staticmethod]
+    #[pyo3(signature = (path, *, resolution = 0.1, aggregation = "max", fill = None, smoothing = None, decimate = 1,
+        interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS))]
+    fn from_file(
+        py: Python<'_>,
+        path: std::path::PathBuf,
+        resolution: f64,
+        aggregation: &str,
+        fill: Option<&str>,
+        smoothing: Option<&str>,
+        decimate: usize,
+        interpolation: &str,
+        max_cells: u64,
+    ) -> PyResult<Self> {
+        let options = grid_options(
+            resolution,
+            aggregation,
+            fill,
+            smoothing,
+            decimate,
+            max_cells,
+        )?;
+        let (grid, dropped) = py
+            .detach(|| {
+                let cloud = read_point_cloud(&path)?;
+                let dropped = cloud.dropped_non_finite();
+                ElevationGrid::from_points_with(&cloud, &options).map(|g| (g, dropped))
+            })
             .map_err(terrain_err)?;
         let mut t = PyTerrain::new(grid, interpolation)?;
         t.dropped_points = dropped;

@@ -1,0 +1,289 @@
+//! Metric and limit objects for Python: `Distance()`, `HeightVariation()`, `Slope()`,
+//! `Combined(weights, scales)`, `Energy(mass)` and `Limits(max_slope, no_go)`.
+
+use nalgebra::Point2;
+use pyo3::prelude::*;
+use roughplan_planners::{
+    Combined, Distance, Energy, HeightRule, HeightVariation, Limits, Metric, MetricKind, Slope,
+    SlopeRule,
+};
+use roughplan_terrain::{Heightfield, THREE_POINT_DELTA};
+
+use crate::errors::{plan_err, value_err};
+use crate::points::extract_points;
+
+/// The paper's distance metric: 3D length of each segment's chord over the terrain (metres).
+#[pyclass(name = "Distance", module = "roughplan._native", frozen)]
+#[derive(Clone)]
+pub struct PyDistance;
+
+#[pymethods]
+impl PyDistance {
+    #[new]
+    fn new() -> Self {
+        PyDistance
+    }
+    fn __repr__(&self) -> &'static str {
+        "Distance()"
+    }
+}
+
+/// Height variation: the line integral of ‖∇h‖ along the path over its planar length (metres).
+/// `rule="three_point"` is the paper's rule per segment; `"subsampled"` applies it on pieces of
+/// about `step` metres (default: the grid resolution), so long segments cannot jump over relief.
+#[pyclass(name = "HeightVariation", module = "roughplan._native", frozen)]
+#[derive(Clone)]
+pub struct PyHeightVariation {
+    pub(crate) inner: HeightVariation,
+}
+
+#[pymethods]
+impl PyHeightVariation {
+    #[new]
+    #[pyo3(signature = (rule = "three_point", step = None))]
+    fn new(rule: &str, step: Option<f64>) -> PyResult<Self> {
+        let inner = match (rule, step) {
+            ("three_point", None) => HeightVariation::three_point(),
+            ("three_point", Some(_)) => {
+                return Err(value_err("step is only used with rule=\"subsampled\""));
+            }
+            ("subsampled", s) => HeightVariation::subsampled(s),
+            _ => {
+                return Err(value_err(format!(
+                    "rule must be \"three_point\" or \"subsampled\", got {rule:?}"
+                )));
+            }
+        };
+        inner.validate().map_err(plan_err)?;
+        Ok(PyHeightVariation { inner })
+    }
+    #[getter]
+    fn rule(&self) -> &'static str {
+        match self.inner.rule {
+            HeightRule::ThreePoint => "three_point",
+            HeightRule::Subsampled { .. } => "subsampled",
+        }
+    }
+    fn __repr__(&self) -> String {
+        match self.inner.rule {
+            HeightRule::ThreePoint => "HeightVariation(rule='three_point')".into(),
+            HeightRule::Subsampled { step } => {
+                format!("HeightVariation(rule='subsampled', step={step:?})")
+            }
+        }
+    }
+}
+
+/// The paper's slope metric: θ(p1) + θ(p2) + θ(m) + max(θ(p1), θ(p2), θ(m)) per segment, in
+/// degrees, with θ from the heightfield's analytic normal (`rule="analytic"`) or the paper's
+/// three-point stencil (`rule="three_point"`, step `delta`).
+#[pyclass(name = "Slope", module = "roughplan._native", frozen)]
+#[derive(Clone)]
+pub struct PySlope {
+    pub(crate) inner: Slope,
+}
+
+#[pymethods]
+impl PySlope {
+    #[new]
+    #[pyo3(signature = (rule = "analytic", delta = THREE_POINT_DELTA))]
+    fn new(rule: &str, delta: f64) -> PyResult<Self> {
+        let inner = match rule {
+            "analytic" => Slope::analytic(),
+            "three_point" => Slope {
+                rule: SlopeRule::ThreePoint { delta },
+            },
+            _ => {
+                return Err(value_err(format!(
+                    "rule must be \"analytic\" or \"three_point\", got {rule:?}"
+                )));
+            }
+        };
+        inner.validate().map_err(plan_err)?;
+        Ok(PySlope { inner })
+    }
+    fn __repr__(&self) -> String {
+        match self.inner.rule {
+            SlopeRule::Analytic => "Slope(rule='analytic')".into(),
+            SlopeRule::ThreePoint { delta } => format!("Slope(rule='three_point', delta={delta})"),
+        }
+    }
+}
+
+/// β1·D/s1 + β2·H/s2 + β3·S/s3 with weights β > 0 summing to 1. Without `scales`, each s_i is
+/// the terrain's mean cost per planar metre of that metric (computed when planning, or once with
+/// `for_terrain`), so that the weights mean what they say.
+#[pyclass(name = "Combined", module = "roughplan._native", frozen)]
+#[derive(Clone)]
+pub struct PyCombined {
+    pub(crate) weights: [f64; 3],
+    pub(crate) scales: Option<[f64; 3]>,
+}
+
+#[pymethods]
+impl PyCombined {
+    #[new]
+    #[pyo3(signature = (weights = (1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0), scales = None))]
+    fn new(weights: (f64, f64, f64), scales: Option<(f64, f64, f64)>) -> PyResult<Self> {
+        let weights = [weights.0, weights.1, weights.2];
+        let scales = scales.map(|s| [s.0, s.1, s.2]);
+        // Validate now, so that a bad weight fails at construction.
+        Combined::with_scales(weights, scales.unwrap_or([1.0; 3])).map_err(plan_err)?;
+        Ok(PyCombined { weights, scales })
+    }
+
+    /// The same weights with the scales of `terrain` (under `limits`) fixed.
+    #[pyo3(signature = (terrain, limits = None))]
+    fn for_terrain(
+        &self,
+        py: Python<'_>,
+        terrain: &crate::terrain::PyTerrain,
+        limits: Option<&PyLimits>,
+    ) -> PyResult<PyCombined> {
+        let limits = limits.map(|l| l.inner.clone()).unwrap_or_default();
+        let field = terrain.field.clone();
+        let weights = self.weights;
+        let c = py
+            .detach(|| Combined::for_terrain(&field, weights, &limits))
+            .map_err(plan_err)?;
+        Ok(PyCombined {
+            weights,
+            scales: Some(c.scales()),
+        })
+    }
+
+    #[getter]
+    fn weights(&self) -> (f64, f64, f64) {
+        (self.weights[0], self.weights[1], self.weights[2])
+    }
+    #[getter]
+    fn scales(&self) -> Option<(f64, f64, f64)> {
+        self.scales.map(|s| (s[0], s[1], s[2]))
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Combined(weights={:?}, scales={:?})",
+            self.weights(),
+            self.scales()
+        )
+    }
+}
+
+/// Energy in joules: work against gravity on climbs (m·g·Δh, descents give nothing back) plus
+/// rolling resistance m·g·C_rr per planar metre. Defaults: the EspeleoRobô's 30 kg, g = 9.81,
+/// C_rr = 0.1.
+#[pyclass(name = "Energy", module = "roughplan._native", frozen)]
+#[derive(Clone)]
+pub struct PyEnergy {
+    pub(crate) inner: Energy,
+}
+
+#[pymethods]
+impl PyEnergy {
+    #[new]
+    #[pyo3(signature = (mass = 30.0, gravity = 9.81, rolling_resistance = 0.1))]
+    fn new(mass: f64, gravity: f64, rolling_resistance: f64) -> PyResult<Self> {
+        Ok(PyEnergy {
+            inner: Energy::new(mass, gravity, rolling_resistance).map_err(plan_err)?,
+        })
+    }
+    #[getter]
+    fn mass(&self) -> f64 {
+        self.inner.mass_kg
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Energy(mass={}, gravity={}, rolling_resistance={})",
+            self.inner.mass_kg, self.inner.gravity, self.inner.rolling_resistance
+        )
+    }
+}
+
+/// Hard limits: nothing is planned across unknown cells, slopes above `max_slope` degrees, or
+/// into a no-go polygon (each an (N, 2) array of vertices, N ≥ 3).
+#[pyclass(name = "Limits", module = "roughplan._native", frozen)]
+#[derive(Clone)]
+pub struct PyLimits {
+    pub(crate) inner: Limits,
+}
+
+#[pymethods]
+impl PyLimits {
+    #[new]
+    #[pyo3(signature = (max_slope = None, no_go = Vec::new()))]
+    fn new(max_slope: Option<f64>, no_go: Vec<Bound<'_, PyAny>>) -> PyResult<Self> {
+        let mut polygons = Vec::with_capacity(no_go.len());
+        for (i, poly) in no_go.iter().enumerate() {
+            let pts = extract_points::<2>(poly, &format!("no_go[{i}]"))?;
+            polygons.push(pts.rows.iter().map(|p| Point2::new(p[0], p[1])).collect());
+        }
+        Ok(PyLimits {
+            inner: Limits::new(max_slope, polygons).map_err(plan_err)?,
+        })
+    }
+    #[getter]
+    fn max_slope(&self) -> Option<f64> {
+        self.inner.max_slope_deg
+    }
+    #[getter]
+    fn no_go_count(&self) -> usize {
+        self.inner.no_go.len()
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Limits(max_slope={:?}, no_go=<{} polygon(s)>)",
+            self.inner.max_slope_deg,
+            self.inner.no_go.len()
+        )
+    }
+}
+
+/// Resolves a Python metric argument (an object above or its name) into a [`MetricKind`].
+pub fn metric_kind(
+    py: Python<'_>,
+    obj: Option<&Bound<'_, PyAny>>,
+    field: &Heightfield,
+    limits: &Limits,
+) -> PyResult<MetricKind> {
+    let Some(obj) = obj else {
+        return Ok(MetricKind::Distance(Distance));
+    };
+    if let Ok(name) = obj.extract::<String>() {
+        return py
+            .detach(|| MetricKind::from_name(&name, field, limits))
+            .map_err(plan_err);
+    }
+    if obj.cast::<PyDistance>().is_ok() {
+        return Ok(MetricKind::Distance(Distance));
+    }
+    if let Ok(m) = obj.cast::<PyHeightVariation>() {
+        return Ok(MetricKind::Height(m.get().inner));
+    }
+    if let Ok(m) = obj.cast::<PySlope>() {
+        return Ok(MetricKind::Slope(m.get().inner));
+    }
+    if let Ok(m) = obj.cast::<PyEnergy>() {
+        return Ok(MetricKind::Energy(m.get().inner));
+    }
+    if let Ok(m) = obj.cast::<PyCombined>() {
+        let m = m.get();
+        let c = match m.scales {
+            Some(s) => Combined::with_scales(m.weights, s),
+            None => py.detach(|| Combined::for_terrain(field, m.weights, limits)),
+        }
+        .map_err(plan_err)?;
+        return Ok(MetricKind::Combined(c));
+    }
+    Err(value_err(format!(
+        "metric must be Distance(), HeightVariation(), Slope(), Combined(...), Energy(...) or one of the names {:?}, got {}",
+        MetricKind::NAMES,
+        obj.repr()
+            .map(|r| r.to_string())
+            .unwrap_or_else(|_| "an unprintable object".into())
+    )))
+}
+
+/// The limits argument: `None` for no limits.
+pub fn limits_of(obj: Option<&PyLimits>) -> Limits {
+    obj.map(|l| l.inner.clone()).unwrap_or_default()
+}

@@ -1,0 +1,528 @@
+//! Planner functions and result objects for Python.
+
+use nalgebra::{Point2, Point3};
+use numpy::ndarray::{Array1, Array2};
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use roughplan_planners::{
+    BatchSummary, Metric, MetricKind, PlanResult, RrtStarConfig, RrtStarResult, astar,
+    cost_to_come, dijkstra, evaluate_with, rrt_star, rrt_star_batch,
+};
+
+use crate::errors::{plan_err, value_err};
+use crate::metrics::{PyLimits, limits_of, metric_kind};
+use crate::points::{extract_points, extract_xy};
+use crate::terrain::PyTerrain;
+
+pub(crate) fn path_array<'py>(py: Python<'py>, path: &[Point3<f64>]) -> Bound<'py, PyArray2<f64>> {
+    let flat: Vec<f64> = path.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+    Array2::from_shape_vec((path.len(), 3), flat)
+        .expect("3 values per point")
+        .into_pyarray(py)
+}
+
+/// The result of a grid planner (Dijkstra or A*).
+///
+/// An unreachable goal is not an exception: `found` is False, `path` is empty (shape (0, 3))
+/// and `cost` is infinite.
+#[pyclass(name = "PlanResult", module = "roughplan._native", frozen)]
+pub struct PyPlanResult {
+    inner: PlanResult,
+    planner: &'static str,
+    metric: String,
+}
+
+#[pymethods]
+impl PyPlanResult {
+    /// The path, an (N, 3) array of x, y, z points on the terrain.
+    #[getter]
+    fn path<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        path_array(py, &self.inner.path)
+    }
+    /// The path's cost in the planner's metric.
+    #[getter]
+    fn cost(&self) -> f64 {
+        self.inner.cost
+    }
+    /// Whether a path was found.
+    #[getter]
+    fn found(&self) -> bool {
+        self.inner.found
+    }
+    /// Nodes taken from the priority queue.
+    #[getter]
+    fn nodes_expanded(&self) -> usize {
+        self.inner.nodes_expanded
+    }
+    /// Wall-clock seconds spent planning.
+    #[getter]
+    fn seconds(&self) -> f64 {
+        self.inner.seconds
+    }
+    /// "dijkstra" or "astar".
+    #[getter]
+    fn planner(&self) -> &'static str {
+        self.planner
+    }
+    /// The metric's name.
+    #[getter]
+    fn metric(&self) -> &str {
+        &self.metric
+    }
+    fn __bool__(&self) -> bool {
+        self.inner.found
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "PlanResult(planner={:?}, metric={:?}, found={}, cost={:.6}, points={}, nodes_expanded={}, seconds={:.4})",
+            self.planner,
+            self.metric,
+            if self.inner.found { "True" } else { "False" },
+            self.inner.cost,
+            self.inner.path.len(),
+            self.inner.nodes_expanded,
+            self.inner.seconds
+        )
+    }
+}
+
+/// The result of an RRT* run: the grid planners' fields plus `iterations`, `cost_history`
+/// and, with `keep_tree=True`, the tree (`tree_vertices` (M, 3), `tree_parents` (M,), -1 for
+/// the root).
+#[pyclass(name = "RrtStarResult", module = "roughplan._native", frozen)]
+pub struct PyRrtStarResult {
+    pub(crate) inner: RrtStarResult,
+    metric: String,
+    seed: u64,
+}
+
+#[pymethods]
+impl PyRrtStarResult {
+    /// The best path, an (N, 3) array from the start to a vertex in the goal region.
+    #[getter]
+    fn path<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        path_array(py, &self.inner.path)
+    }
+    #[getter]
+    fn cost(&self) -> f64 {
+        self.inner.cost
+    }
+    #[getter]
+    fn found(&self) -> bool {
+        self.inner.found
+    }
+    #[getter]
+    fn seconds(&self) -> f64 {
+        self.inner.seconds
+    }
+    /// Iterations done.
+    #[getter]
+    fn iterations(&self) -> usize {
+        self.inner.iterations
+    }
+    /// Tree vertices (the start included); also available as `nodes_expanded`.
+    #[getter]
+    fn nodes(&self) -> usize {
+        self.inner.nodes
+    }
+    #[getter]
+    fn nodes_expanded(&self) -> usize {
+        self.inner.nodes
+    }
+    /// Best cost after each `history_every`-th iteration (inf before the first solution).
+    #[getter]
+    fn cost_history<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        Array1::from(self.inner.cost_history.clone()).into_pyarray(py)
+    }
+    /// Whether informed sampling was used (requested and the metric allows it).
+    #[getter]
+    fn informed(&self) -> bool {
+        self.inner.informed
+    }
+    #[getter]
+    fn steer_length(&self) -> f64 {
+        self.inner.steer_length
+    }
+    #[getter]
+    fn gamma(&self) -> f64 {
+        self.inner.gamma
+    }
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.seed
+    }
+    #[getter]
+    fn metric(&self) -> &str {
+        &self.metric
+    }
+    #[getter]
+    fn planner(&self) -> &'static str {
+        "rrtstar"
+    }
+    /// Tree vertices, (M, 3), or None when the tree was not kept.
+    #[getter]
+    fn tree_vertices<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f64>>> {
+        self.inner
+            .tree
+            .as_ref()
+            .map(|t| path_array(py, &t.vertices))
+    }
+    /// Parent index of each tree vertex (-1 for the root), or None when the tree was not kept.
+    #[getter]
+    fn tree_parents<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<i64>>> {
+        self.inner
+            .tree
+            .as_ref()
+            .map(|t| Array1::from(t.parent_indices()).into_pyarray(py))
+    }
+    fn __bool__(&self) -> bool {
+        self.inner.found
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "RrtStarResult(metric={:?}, seed={}, found={}, cost={:.6}, points={}, iterations={}, nodes={}, seconds={:.4})",
+            self.metric,
+            self.seed,
+            if self.inner.found { "True" } else { "False" },
+            self.inner.cost,
+            self.inner.path.len(),
+            self.inner.iterations,
+            self.inner.nodes,
+            self.inner.seconds
+        )
+    }
+}
+
+struct Query {
+    start: Point2<f64>,
+    goal: Point2<f64>,
+    metric: MetricKind,
+    limits: roughplan_planners::Limits,
+}
+
+fn query(
+    py: Python<'_>,
+    terrain: &PyTerrain,
+    start: &Bound<'_, PyAny>,
+    goal: &Bound<'_, PyAny>,
+    metric: Option<&Bound<'_, PyAny>>,
+    limits: Option<&PyLimits>,
+) -> PyResult<Query> {
+    let s = extract_xy(start, "start")?;
+    let g = extract_xy(goal, "goal")?;
+    let limits = limits_of(limits);
+    let metric = metric_kind(py, metric, &terrain.field, &limits)?;
+    Ok(Query {
+        start: Point2::new(s[0], s[1]),
+        goal: Point2::new(g[0], g[1]),
+        metric,
+        limits,
+    })
+}
+
+fn grid_plan(
+    py: Python<'_>,
+    planner: &'static str,
+    terrain: &PyTerrain,
+    start: &Bound<'_, PyAny>,
+    goal: &Bound<'_, PyAny>,
+    metric: Option<&Bound<'_, PyAny>>,
+    limits: Option<&PyLimits>,
+) -> PyResult<PyPlanResult> {
+    let q = query(py, terrain, start, goal, metric, limits)?;
+    let field = terrain.field.clone();
+    let result = py
+        .detach(|| {
+            if planner == "astar" {
+                astar(&field, q.start, q.goal, &q.metric, &q.limits)
+            } else {
+                dijkstra(&field, q.start, q.goal, &q.metric, &q.limits)
+            }
+        })
+        .map_err(plan_err)?;
+    Ok(PyPlanResult {
+        inner: result,
+        planner,
+        metric: q.metric.name().to_string(),
+    })
+}
+
+/// Dijkstra on the implicit 8-connected grid of the terrain's nodes. `start` and `goal` are
+/// (x, y) anywhere in the known area: each is joined to its nearest traversable node by a
+/// straight segment whose cost is counted. The GIL is released while planning.
+#[pyfunction(name = "dijkstra")]
+#[pyo3(signature = (terrain, start, goal, *, metric = None, limits = None))]
+pub fn py_dijkstra(
+    py: Python<'_>,
+    terrain: &PyTerrain,
+    start: &Bound<'_, PyAny>,
+    goal: &Bound<'_, PyAny>,
+    metric: Option<&Bound<'_, PyAny>>,
+    limits: Option<&PyLimits>,
+) -> PyResult<PyPlanResult> {
+    grid_plan(py, "dijkstra", terrain, start, goal, metric, limits)
+}
+
+/// A* on the same graph as `dijkstra`, with the metric's admissible heuristic: the same cost,
+/// usually far fewer nodes expanded.
+#[pyfunction(name = "astar")]
+#[pyo3(signature = (terrain, start, goal, *, metric = None, limits = None))]
+pub fn py_astar(
+    py: Python<'_>,
+    terrain: &PyTerrain,
+    start: &Bound<'_, PyAny>,
+    goal: &Bound<'_, PyAny>,
+    metric: Option<&Bound<'_, PyAny>>,
+    limits: Option<&PyLimits>,
+) -> PyResult<PyPlanResult> {
+    grid_plan(py, "astar", terrain, start, goal, metric, limits)
+}
+
+/// The whole cost-to-come field from `start`: a (ny, nx) array of each node's least cost
+/// (inf where unreachable).
+#[pyfunction(name = "cost_to_come")]
+#[pyo3(signature = (terrain, start, *, metric = None, limits = None))]
+pub fn py_cost_to_come<'py>(
+    py: Python<'py>,
+    terrain: &PyTerrain,
+    start: &Bound<'py, PyAny>,
+    metric: Option<&Bound<'py, PyAny>>,
+    limits: Option<&PyLimits>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let s = extract_xy(start, "start")?;
+    let limits = limits_of(limits);
+    let metric = metric_kind(py, metric, &terrain.field, &limits)?;
+    let field = terrain.field.clone();
+    let cf = py
+        .detach(|| cost_to_come(&field, Point2::new(s[0], s[1]), &metric, &limits))
+        .map_err(plan_err)?;
+    let (ny, nx) = cf.shape();
+    Ok(Array2::from_shape_vec((ny, nx), cf.costs().to_vec())
+        .expect("ny * nx costs")
+        .into_pyarray(py))
+}
+
+fn rrt_config(
+    iterations: usize,
+    time_budget: Option<f64>,
+    steer_length: Option<f64>,
+    gamma: Option<f64>,
+    radius: Option<f64>,
+    goal_radius: f64,
+    goal_bias: f64,
+    seed: u64,
+    informed: bool,
+    keep_tree: bool,
+    history_every: usize,
+) -> PyResult<RrtStarConfig> {
+    let c = RrtStarConfig {
+        iterations,
+        time_budget,
+        steer_length,
+        gamma,
+        radius,
+        goal_radius,
+        goal_bias,
+        seed,
+        informed,
+        keep_tree,
+        check_invariants: false,
+        history_every,
+    };
+    c.validate().map_err(plan_err)?;
+    Ok(c)
+}
+
+/// RRT* (Karaman & Frazzoli) on the continuous heightfield, optionally informed (Gammell et
+/// al.). Deterministic for a given seed unless `time_budget` is set. The GIL is released.
+#[pyfunction(name = "rrt_star")]
+#[pyo3(signature = (terrain, start, goal, *, metric = None, limits = None, iterations = 10_000, time_budget = None,
+    steer_length = None, gamma = None, radius = None, goal_radius = 0.5, goal_bias = 0.05, seed = 0,
+    informed = false, keep_tree = false, history_every = 1))]
+pub fn py_rrt_star(
+    py: Python<'_>,
+    terrain: &PyTerrain,
+    start: &Bound<'_, PyAny>,
+    goal: &Bound<'_, PyAny>,
+    metric: Option<&Bound<'_, PyAny>>,
+    limits: Option<&PyLimits>,
+    iterations: usize,
+    time_budget: Option<f64>,
+    steer_length: Option<f64>,
+    gamma: Option<f64>,
+    radius: Option<f64>,
+    goal_radius: f64,
+    goal_bias: f64,
+    seed: u64,
+    informed: bool,
+    keep_tree: bool,
+    history_every: usize,
+) -> PyResult<PyRrtStarResult> {
+    let config = rrt_config(
+        iterations,
+        time_budget,
+        steer_length,
+        gamma,
+        radius,
+        goal_radius,
+        goal_bias,
+        seed,
+        informed,
+        keep_tree,
+        history_every,
+    )?;
+    let q = query(py, terrain, start, goal, metric, limits)?;
+    let field = terrain.field.clone();
+    let r = py
+        .detach(|| rrt_star(&field, q.start, q.goal, &q.metric, &q.limits, &config))
+        .map_err(plan_err)?;
+    Ok(PyRrtStarResult {
+        inner: r,
+        metric: q.metric.name().to_string(),
+        seed,
+    })
+}
+
+/// One RRT* run per seed, in parallel on `threads` threads (None: all cores); results in seed
+/// order, identical whatever the thread count.
+#[pyfunction(name = "rrt_star_batch")]
+#[pyo3(signature = (terrain, start, goal, *, seeds = None, threads = None, metric = None, limits = None,
+    iterations = 10_000, time_budget = None, steer_length = None, gamma = None, radius = None, goal_radius = 0.5,
+    goal_bias = 0.05, informed = false, keep_tree = false, history_every = 1))]
+pub fn py_rrt_star_batch(
+    py: Python<'_>,
+    terrain: &PyTerrain,
+    start: &Bound<'_, PyAny>,
+    goal: &Bound<'_, PyAny>,
+    seeds: Option<Vec<u64>>,
+    threads: Option<usize>,
+    metric: Option<&Bound<'_, PyAny>>,
+    limits: Option<&PyLimits>,
+    iterations: usize,
+    time_budget: Option<f64>,
+    steer_length: Option<f64>,
+    gamma: Option<f64>,
+    radius: Option<f64>,
+    goal_radius: f64,
+    goal_bias: f64,
+    informed: bool,
+    keep_tree: bool,
+    history_every: usize,
+) -> PyResult<Vec<PyRrtStarResult>> {
+    let seeds = seeds.unwrap_or_else(|| (0..5).collect());
+    let config = rrt_config(
+        iterations,
+        time_budget,
+        steer_length,
+        gamma,
+        radius,
+        goal_radius,
+        goal_bias,
+        0,
+        informed,
+        keep_tree,
+        history_every,
+    )?;
+    let q = query(py, terrain, start, goal, metric, limits)?;
+    let field = terrain.field.clone();
+    let runs = py
+        .detach(|| {
+            rrt_star_batch(
+                &field, q.start, q.goal, &q.metric, &q.limits, &config, &seeds, threads,
+            )
+        })
+        .map_err(plan_err)?;
+    let name = q.metric.name().to_string();
+    Ok(runs
+        .into_iter()
+        .zip(seeds)
+        .map(|(r, seed)| PyRrtStarResult {
+            inner: r,
+            metric: name.clone(),
+            seed,
+        })
+        .collect())
+}
+
+/// Summary statistics of a batch, as a dict: runs, found, and for "cost" (found runs) and
+/// "seconds" a dict of min, q1, median, q3, max (None when empty).
+#[pyfunction]
+pub fn summarize<'py>(
+    py: Python<'py>,
+    results: Vec<PyRef<'py, PyRrtStarResult>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let inner: Vec<RrtStarResult> = results.iter().map(|r| r.inner.clone()).collect();
+    let s = BatchSummary::from_results(&inner);
+    let d = PyDict::new(py);
+    d.set_item("runs", s.runs)?;
+    d.set_item("found", s.found)?;
+    for (key, q) in [("cost", s.cost), ("seconds", s.seconds)] {
+        match q {
+            None => d.set_item(key, py.None())?,
+            Some(q) => {
+                let e = PyDict::new(py);
+                e.set_item("min", q.min)?;
+                e.set_item("q1", q.q1)?;
+                e.set_item("median", q.median)?;
+                e.set_item("q3", q.q3)?;
+                e.set_item("max", q.max)?;
+                d.set_item(key, e)?;
+            }
+        }
+    }
+    Ok(d)
+}
+
+/// Measures any path (an (N, 2) or (N, 3) array; heights are re-read from the terrain) in the
+/// paper's Table 1 columns and energy, plus the total cost of each metric in `metrics`.
+///
+/// `step=None` uses the path's own vertices (a planner's sampling: its reported cost equals
+/// the evaluator's); `step=s` cuts every segment into pieces of at most s metres first, so
+/// that paths from different planners are measured alike. Returns a dict.
+#[pyfunction]
+#[pyo3(signature = (path, terrain, *, step = None, metrics = Vec::new(), limits = None))]
+pub fn evaluate<'py>(
+    py: Python<'py>,
+    path: &Bound<'py, PyAny>,
+    terrain: &PyTerrain,
+    step: Option<f64>,
+    metrics: Vec<Bound<'py, PyAny>>,
+    limits: Option<&PyLimits>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let pts: Vec<Point2<f64>> = match extract_points::<3>(path, "path") {
+        Ok(p) => p.rows.iter().map(|r| Point2::new(r[0], r[1])).collect(),
+        Err(_) => extract_points::<2>(path, "path")
+            .map_err(|_| value_err("path must be an array of shape (N, 2) or (N, 3)"))?
+            .rows
+            .iter()
+            .map(|r| Point2::new(r[0], r[1]))
+            .collect(),
+    };
+    let limits = limits_of(limits);
+    let kinds: Vec<MetricKind> = metrics
+        .iter()
+        .map(|m| metric_kind(py, Some(m), &terrain.field, &limits))
+        .collect::<PyResult<_>>()?;
+    let field = terrain.field.clone();
+    let e = py
+        .detach(|| {
+            let refs: Vec<&dyn Metric> = kinds.iter().map(|k| k as &dyn Metric).collect();
+            evaluate_with(&pts, &field, step, &refs)
+        })
+        .map_err(plan_err)?;
+    let d = PyDict::new(py);
+    d.set_item("distance", e.distance)?;
+    d.set_item("planar_length", e.planar_length)?;
+    d.set_item("height_variation", e.height_variation)?;
+    d.set_item("inclination_deg", e.inclination_deg)?;
+    d.set_item("max_slope_deg", e.max_slope_deg)?;
+    d.set_item("energy_j", e.energy_j)?;
+    d.set_item("samples", e.samples)?;
+    let costs = PyDict::new(py);
+    for (name, c) in &e.metrics {
+        costs.set_item(name, c)?;
+    }
+    d.set_item("costs", costs)?;
+    Ok(d)
+}

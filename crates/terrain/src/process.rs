@@ -1,1 +1,0 @@
-//! Grid processing: hole filling, smoothing, decimation and resampling.

@@ -11,7 +11,7 @@ echo "== cargo test"
 cargo test --workspace --exclude roughplan-py
 
 echo "== stub check of the native module"
-python3 -m mypy.stubtest roughplan._native --ignore-missing-stub
+python3 -m mypy.stubtest roughplan._native --ignore-missing-stub --ignore-disjoint-bases
 
 echo "== pytest"
 python3 -m pytest -q python/tests

@@ -10,20 +10,23 @@ import numpy.typing as npt
 
 __version__: str
 
-ArrayLike = npt.ArrayLike
+from typing import final
 
+_ArrayLike = npt.ArrayLike
+
+@final
 class Terrain:
     @staticmethod
     def from_heights(
-        heights: ArrayLike,
+        heights: _ArrayLike,
         resolution: float,
-        origin: Tuple[float, float] = (0.0, 0.0),
+        origin: Tuple[float, float] = ...,
         *,
         interpolation: str = "bicubic",
     ) -> Terrain: ...
     @staticmethod
     def from_points(
-        points: ArrayLike,
+        points: _ArrayLike,
         *,
         resolution: float = 0.1,
         aggregation: str = "max",
@@ -31,7 +34,7 @@ class Terrain:
         smoothing: Optional[str] = None,
         decimate: int = 1,
         interpolation: str = "bicubic",
-        max_cells: int = 100000000,
+        max_cells: int = ...,
     ) -> Terrain: ...
     @staticmethod
     def from_file(
@@ -43,7 +46,7 @@ class Terrain:
         smoothing: Optional[str] = None,
         decimate: int = 1,
         interpolation: str = "bicubic",
-        max_cells: int = 100000000,
+        max_cells: int = ...,
     ) -> Terrain: ...
     @staticmethod
     def synthetic(
@@ -72,51 +75,58 @@ class Terrain:
     def dropped_points(self) -> int: ...
     @property
     def height_range(self) -> Tuple[float, float]: ...
-    def height(self, xy: ArrayLike, *, strict: bool = True) -> Union[float, npt.NDArray[np.float64]]: ...
-    def gradient(self, xy: ArrayLike, *, strict: bool = True) -> npt.NDArray[np.float64]: ...
-    def normal(self, xy: ArrayLike, *, strict: bool = True) -> npt.NDArray[np.float64]: ...
+    def height(self, xy: _ArrayLike, *, strict: bool = True) -> Union[float, npt.NDArray[np.float64]]: ...
+    def gradient(self, xy: _ArrayLike, *, strict: bool = True) -> npt.NDArray[np.float64]: ...
+    def normal(self, xy: _ArrayLike, *, strict: bool = True) -> npt.NDArray[np.float64]: ...
     def slope(
-        self, xy: ArrayLike, *, degrees: bool = True, strict: bool = True
+        self, xy: _ArrayLike, *, degrees: bool = True, strict: bool = True
     ) -> Union[float, npt.NDArray[np.float64]]: ...
-    def three_point_slope(self, xy: ArrayLike, *, delta: float = 1e-3) -> npt.NDArray[np.float64]: ...
+    def three_point_slope(self, xy: _ArrayLike, *, delta: float = 1e-3) -> npt.NDArray[np.float64]: ...
 
+@final
 class Distance:
-    def __init__(self) -> None: ...
+    def __new__(cls) -> Distance: ...
 
+@final
 class HeightVariation:
-    def __init__(self, rule: str = "three_point", step: Optional[float] = None) -> None: ...
+    def __new__(cls, rule: str = "three_point", step: Optional[float] = None) -> HeightVariation: ...
     @property
     def rule(self) -> str: ...
 
+@final
 class Slope:
-    def __init__(self, rule: str = "analytic", delta: float = 1e-3) -> None: ...
+    def __new__(cls, rule: str = "analytic", delta: float = ...) -> Slope: ...
 
+@final
 class Combined:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         weights: Tuple[float, float, float] = ...,
         scales: Optional[Tuple[float, float, float]] = None,
-    ) -> None: ...
+    ) -> Combined: ...
     def for_terrain(self, terrain: Terrain, limits: Optional[Limits] = None) -> Combined: ...
     @property
     def weights(self) -> Tuple[float, float, float]: ...
     @property
     def scales(self) -> Optional[Tuple[float, float, float]]: ...
 
+@final
 class Energy:
-    def __init__(self, mass: float = 30.0, gravity: float = 9.81, rolling_resistance: float = 0.1) -> None: ...
+    def __new__(cls, mass: float = 30.0, gravity: float = 9.81, rolling_resistance: float = 0.1) -> Energy: ...
     @property
     def mass(self) -> float: ...
 
-Metric = Union[Distance, HeightVariation, Slope, Combined, Energy, str]
+_Metric = Union[Distance, HeightVariation, Slope, Combined, Energy, str]
 
+@final
 class Limits:
-    def __init__(self, max_slope: Optional[float] = None, no_go: Sequence[ArrayLike] = ...) -> None: ...
+    def __new__(cls, max_slope: Optional[float] = None, no_go: Sequence[_ArrayLike] = ...) -> Limits: ...
     @property
     def max_slope(self) -> Optional[float]: ...
     @property
     def no_go_count(self) -> int: ...
 
+@final
 class PlanResult:
     @property
     def path(self) -> npt.NDArray[np.float64]: ...
@@ -134,6 +144,7 @@ class PlanResult:
     def metric(self) -> str: ...
     def __bool__(self) -> bool: ...
 
+@final
 class RrtStarResult:
     @property
     def path(self) -> npt.NDArray[np.float64]: ...
@@ -171,33 +182,33 @@ class RrtStarResult:
 
 def dijkstra(
     terrain: Terrain,
-    start: ArrayLike,
-    goal: ArrayLike,
+    start: _ArrayLike,
+    goal: _ArrayLike,
     *,
-    metric: Optional[Metric] = None,
+    metric: Optional[_Metric] = None,
     limits: Optional[Limits] = None,
 ) -> PlanResult: ...
 def astar(
     terrain: Terrain,
-    start: ArrayLike,
-    goal: ArrayLike,
+    start: _ArrayLike,
+    goal: _ArrayLike,
     *,
-    metric: Optional[Metric] = None,
+    metric: Optional[_Metric] = None,
     limits: Optional[Limits] = None,
 ) -> PlanResult: ...
 def cost_to_come(
     terrain: Terrain,
-    start: ArrayLike,
+    start: _ArrayLike,
     *,
-    metric: Optional[Metric] = None,
+    metric: Optional[_Metric] = None,
     limits: Optional[Limits] = None,
 ) -> npt.NDArray[np.float64]: ...
 def rrt_star(
     terrain: Terrain,
-    start: ArrayLike,
-    goal: ArrayLike,
+    start: _ArrayLike,
+    goal: _ArrayLike,
     *,
-    metric: Optional[Metric] = None,
+    metric: Optional[_Metric] = None,
     limits: Optional[Limits] = None,
     iterations: int = 10000,
     time_budget: Optional[float] = None,
@@ -213,12 +224,12 @@ def rrt_star(
 ) -> RrtStarResult: ...
 def rrt_star_batch(
     terrain: Terrain,
-    start: ArrayLike,
-    goal: ArrayLike,
+    start: _ArrayLike,
+    goal: _ArrayLike,
     *,
     seeds: Optional[Sequence[int]] = None,
     threads: Optional[int] = None,
-    metric: Optional[Metric] = None,
+    metric: Optional[_Metric] = None,
     limits: Optional[Limits] = None,
     iterations: int = 10000,
     time_budget: Optional[float] = None,
@@ -233,10 +244,10 @@ def rrt_star_batch(
 ) -> List[RrtStarResult]: ...
 def summarize(results: Sequence[RrtStarResult]) -> Dict[str, Any]: ...
 def evaluate(
-    path: ArrayLike,
+    path: _ArrayLike,
     terrain: Terrain,
     *,
     step: Optional[float] = None,
-    metrics: Sequence[Metric] = ...,
+    metrics: Sequence[_Metric] = ...,
     limits: Optional[Limits] = None,
 ) -> Dict[str, Any]: ...

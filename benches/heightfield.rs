@@ -7,12 +7,12 @@
 
 use std::hint::black_box;
 
-use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 use roughplan::terrain::nalgebra::Point2;
 use roughplan::terrain::{
-    ElevationGrid, HoleFill, Heightfield, Interpolation, Smoothing, SyntheticKind, synthetic,
+    ElevationGrid, Heightfield, HoleFill, Interpolation, Smoothing, SyntheticKind, synthetic,
 };
 
 const NODES: usize = 1024;
@@ -82,11 +82,14 @@ fn grid_steps(c: &mut Criterion) {
     group.throughput(Throughput::Elements((NODES * NODES) as u64));
     for interpolation in [Interpolation::Bilinear, Interpolation::Bicubic] {
         let name = format!("{interpolation:?}").to_lowercase();
-        group.bench_with_input(
-            BenchmarkId::new("heightfield_new", &name),
-            &grid,
-            |b, g| b.iter(|| black_box(Heightfield::new(g.clone(), interpolation))),
-        );
+        // The grid's copy is made in the untimed set-up.
+        group.bench_with_input(BenchmarkId::new("heightfield_new", &name), &grid, |b, g| {
+            b.iter_batched(
+                || g.clone(),
+                |g| black_box(Heightfield::new(g, interpolation)),
+                BatchSize::LargeInput,
+            )
+        });
     }
     group.bench_with_input(
         BenchmarkId::new("smooth", "butterworth_3_0.8"),

@@ -566,7 +566,8 @@ impl Motocross {
             track,
             buckets: Vec::new(),
             bucket_origin: [0.0, 0.0],
-            bucket_size: 2.0,
+            // 2 m buckets, coarser on huge fields so that there are at most ~512 x 512.
+            bucket_size: (size[0].max(size[1]) / 512.0).max(2.0),
             bucket_nx: 0,
             bucket_ny: 0,
             jumps,
@@ -976,6 +977,11 @@ mod tests {
                 synthetic(SyntheticKind::Incline { angle_deg }, [1.0, 1.0], 0.1, 0),
                 Err(TerrainError::InvalidParameter { .. })
             ));
+        }
+        // Extreme but valid extents stay cheap (the motocross track index is capped).
+        for size in [[1e7, 2e6], [0.3, 0.2]] {
+            let g = synthetic(SyntheticKind::Motocross, size, size[1] / 20.0, 0).unwrap();
+            assert!(g.heights().iter().all(|h| h.is_finite()));
         }
     }
 }

@@ -21,6 +21,23 @@ pub const MAX_BUTTERWORTH_ORDER: usize = 8;
 
 /// A causal IIR filter in transfer-function form,
 /// `H(z) = (b₀ + b₁z⁻¹ + … ) / (1 + a₁z⁻¹ + …)`, normalised so that `a[0] = 1`.
+///
+/// [`IirFilter::butterworth_lowpass`] designs Matlab's and scipy's `butter`: the analog
+/// prototype's poles `exp(iπ(2k + n − 1) / (2n))`, `k = 1..n`, scaled to the prewarped cutoff
+/// `tan(π·Wn / 2)` and mapped by the bilinear transform `z = (1 + s) / (1 − s)`; the zeros lie
+/// at `z = −1`. [`IirFilter::filtfilt`] has Matlab's `filtfilt` semantics: odd reflection
+/// padding of `3·(len − 1)` samples, initial conditions from the step steady state
+/// ([`IirFilter::lfilter_zi`]) scaled by the first sample, forward pass, reverse pass.
+///
+/// ```
+/// use roughplan_terrain::IirFilter;
+///
+/// let f = IirFilter::butterworth_lowpass(3, 0.8).unwrap(); // the paper's filter
+/// assert!((f.b()[0] - 0.52762438).abs() < 1e-8 && (f.a()[1] - 1.76004188).abs() < 1e-8);
+/// assert!((f.gain(0.0) - 1.0).abs() < 1e-12 && f.gain(1.0) < 1e-12);
+/// let y = f.filtfilt(&[1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0]);
+/// assert_eq!(y.len(), 12);
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct IirFilter {
     b: Vec<f64>,

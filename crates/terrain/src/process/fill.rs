@@ -8,6 +8,12 @@
 use crate::{ElevationGrid, TerrainError};
 
 /// How [`ElevationGrid::fill_holes`] fills unknown nodes.
+///
+/// A *hole* is a 4-connected component of unknown nodes that contains no node on the grid's
+/// border: a gap inside the scanned area, enclosed by known nodes (which form an 8-connected
+/// ring around it). Unknown regions connected to the border lie outside the scanned area and
+/// stay unknown, except with [`HoleFill::HarmonicAll`]. [`ElevationGrid::interior_holes`]
+/// lists the holes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum HoleFill {
     /// Solve Laplace's equation `∇²h = 0` (5-point stencil) on the nodes of each interior hole,
@@ -507,6 +513,30 @@ mod tests {
                 truth.fill_holes(HoleFill::InverseDistance { radius_m, power }),
                 Err(TerrainError::InvalidParameter { .. })
             ));
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn random_holes_in_a_plane_are_filled_exactly(
+            a in -2.0f64..2.0,
+            b in -2.0f64..2.0,
+            discs in proptest::collection::vec((0.0f64..30.0, 0.0f64..20.0, 0.5f64..5.0), 1..6),
+        ) {
+            let truth = grid_of(|x, y| a * x + b * y + 0.3, 30, 20, 0.1);
+            let holed = punch(&truth, &discs);
+            let filled = holed.fill_holes(HoleFill::Harmonic { max_hole_cells: None }).unwrap();
+            let interior: usize = holed.interior_holes().iter().map(|c| c.len()).sum();
+            proptest::prop_assert_eq!(filled.known_count(), holed.known_count() + interior);
+            for k in 0..truth.heights().len() {
+                let (t, h, f) = (truth.heights()[k], holed.heights()[k], filled.heights()[k]);
+                if !h.is_nan() {
+                    proptest::prop_assert_eq!(f, h);
+                } else if !f.is_nan() {
+                    proptest::prop_assert!((f - t).abs() < 1e-8, "{} vs {}", f, t);
+                }
+            }
+            proptest::prop_assert!(filled.interior_holes().is_empty());
         }
     }
 

@@ -3,7 +3,8 @@
 
 use std::time::Instant;
 
-use kiddo::{MutableKdTree, SquaredEuclidean};
+use kiddo::kd_tree::QueryScratch;
+use kiddo::{Eytzinger, MutableKdTree, SquaredEuclidean};
 use nalgebra::{Point2, Point3};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
@@ -79,6 +80,7 @@ impl Problem {
         config: &RrtStarConfig,
     ) -> Result<Self, PlanError> {
         config.validate()?;
+        metric.validate()?;
         limits.check_endpoint(field, "start", start)?;
         limits.check_endpoint(field, "goal", goal)?;
         let prepared = limits.prepare()?;
@@ -111,8 +113,10 @@ impl Problem {
     }
 }
 
-/// One tree vertex; 64 bytes, so that the fields a near-set scan reads share a cache line.
+/// One tree vertex: 64 bytes, aligned to a cache line, so that reading a near vertex or
+/// walking a subtree costs one cache miss per vertex.
 #[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
 struct Vertex {
     x: f64,
     y: f64,
@@ -150,6 +154,7 @@ struct Planner<'a, M: Metric + ?Sized> {
     near: Vec<u32>,
     candidates: Vec<(f64, u32)>,
     stack: Vec<u32>,
+    scratch: QueryScratch<Eytzinger, f64, 2>,
     best_cost: f64,
     best_vertex: u32,
 }
@@ -179,6 +184,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             near: Vec::with_capacity(256),
             candidates: Vec::with_capacity(256),
             stack: Vec::with_capacity(256),
+            scratch: QueryScratch::new(),
             best_cost: f64::INFINITY,
             best_vertex: NONE,
         };
@@ -314,34 +320,48 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             .problem
             .radius
             .unwrap_or_else(|| (self.problem.gamma * (n.ln() / n).sqrt()).min(eta));
+        // Choose parent: candidates by increasing lower bound of their total (ties by index),
+        // evaluated with the metric (and the limits) only while one can still win. Usually the
+        // first one wins, so the next is found by a linear scan instead of a sort. The bounds
+        // are computed as the kd-tree reports the near vertices, which overlaps the vertices'
+        // cache misses with the tree walk.
         let mut near = std::mem::take(&mut self.near);
+        let mut candidates = std::mem::take(&mut self.candidates);
         near.clear();
+        candidates.clear();
+        let (v, metric) = (&self.v, self.metric);
+        let key = |i: u32| {
+            let u = &v[i as usize];
+            u.cost + metric.lower_bound(u.xyz(), p_new)
+        };
+        let mut has_nearest = false;
         self.kd
             .query(&[x_new.x, x_new.y])
             .within::<SquaredEuclidean<f64>>(r * r)
             .unsorted()
-            .visit(|hit| near.push(hit.item));
-        if !near.contains(&nearest) {
+            .with_scratch(&mut self.scratch)
+            .visit(|hit| {
+                has_nearest |= hit.item == nearest;
+                near.push(hit.item);
+                candidates.push((key(hit.item), hit.item));
+            });
+        if !has_nearest {
             near.push(nearest);
+            candidates.push((key(nearest), nearest));
         }
-        // Rewiring in index order makes the result independent of the kd-tree's layout.
-        near.sort_unstable();
-
-        // Choose parent: candidates in order of a lower bound of their total, so that the
-        // metric (and the limits) are evaluated only while a candidate can still win.
-        let mut candidates = std::mem::take(&mut self.candidates);
-        candidates.clear();
-        for &i in &near {
-            let u = &self.v[i as usize];
-            candidates.push((u.cost + self.metric.lower_bound(u.xyz(), p_new), i));
-        }
-        candidates.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let (mut best, mut parent, mut edge) = (f64::INFINITY, NONE, 0.0);
         let mut failure = None;
-        for &(key, i) in &candidates {
-            if key >= best {
-                break;
+        loop {
+            let mut pick = None;
+            let mut least = (best, NONE);
+            for (j, &(key, i)) in candidates.iter().enumerate() {
+                if key < least.0 || (key == least.0 && i < least.1 && pick.is_some()) {
+                    pick = Some(j);
+                    least = (key, i);
+                }
             }
+            let Some(j) = pick else { break };
+            let (_, i) = candidates.swap_remove(j);
             let u = self.v[i as usize];
             let c = match self.segment_cost(u.xy(), x_new) {
                 Ok(Some(c)) => c,
@@ -356,8 +376,8 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                 (best, parent, edge) = (total, i, c);
             }
         }
-        self.candidates = candidates;
         if let Some(e) = failure {
+            self.candidates = candidates;
             self.near = near;
             return Err(e);
         }
@@ -368,19 +388,32 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                 .add(&[x_new.x, x_new.y], self.v.len() as u32)
                 .is_err()
         {
+            self.candidates = candidates;
             self.near = near;
             return Ok(None);
         }
         let id = self.push_vertex(x_new, z_new, best, edge, parent);
 
-        // Rewire the near vertices through the new one where that is cheaper.
-        let mut result = Ok(Some(id));
+        // Rewire the near vertices through the new one where that is cheaper, in index order
+        // (so that the result does not depend on the kd-tree's layout). Costs only decrease
+        // while rewiring, so the vertices the lower bound rules out now stay ruled out: sort
+        // only the survivors.
+        candidates.clear();
         for &i in &near {
-            if i == parent {
+            let u = &self.v[i as usize];
+            if i == parent || u.cost <= best {
                 continue;
             }
+            let bound = self.metric.lower_bound(p_new, u.xyz());
+            if best + bound < u.cost {
+                candidates.push((bound, i));
+            }
+        }
+        candidates.sort_unstable_by_key(|&(_, i)| i);
+        let mut result = Ok(Some(id));
+        for &(bound, i) in &candidates {
             let u = self.v[i as usize];
-            if best + self.metric.lower_bound(p_new, u.xyz()) >= u.cost {
+            if best + bound >= u.cost {
                 continue;
             }
             let c = match self.segment_cost(x_new, u.xy()) {
@@ -395,6 +428,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                 self.rewire(i, id, c);
             }
         }
+        self.candidates = candidates;
         self.near = near;
         result
     }

@@ -1,23 +1,51 @@
-"""The ``roughplan`` command line."""
+"""The ``roughplan`` command line: ``terrain``, ``plan`` and ``reproduce``.
+
+Bad arguments are reported as one line on stderr (``roughplan: error: ...``) with a non-zero
+exit code, never a traceback.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
+import re
 import sys
-from typing import List, Optional, Sequence
+import textwrap
+from typing import Any, Dict, List, NoReturn, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+import roughplan
 from roughplan._native import Terrain
+
+#: The metric names of the command line.
+METRICS = ("distance", "height", "slope", "combined", "energy")
+#: The planner names of the command line.
+PLANNERS = ("dijkstra", "astar", "rrtstar")
+#: The default synthetic terrain and planning resolution.
+DEFAULT_TERRAIN = "synthetic:motocross"
+DEFAULT_RESOLUTION = 0.3
+#: The default resampling step of the evaluator, metres.
+DEFAULT_STEP = 0.1
 
 
 class UsageError(Exception):
     """A bad command-line argument: reported as one line, exit code 2."""
 
 
-def parse_xy(text: str, name: str) -> tuple:
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line (raised, so ``main`` reports them)."""
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+# --------------------------------------------------------------------------- argument parsing
+
+
+def parse_xy(text: str, name: str) -> Tuple[float, float]:
     parts = text.split(",")
     try:
         if len(parts) != 2:
@@ -30,14 +58,231 @@ def parse_xy(text: str, name: str) -> tuple:
     return (x, y)
 
 
-def load_terrain(spec: Optional[str], resolution: Optional[float]) -> Terrain:
-    """Loads ``synthetic:KIND`` (default: the built-in motocross-like field) or a point-cloud file."""
-    spec = spec or "synthetic:motocross"
+def parse_weights(text: str) -> Tuple[float, float, float]:
+    """``b1,b2,b3``: three weights > 0 summing to 1 (within 1e-6; then normalised exactly)."""
+    parts = text.split(",")
+    try:
+        if len(parts) != 3:
+            raise ValueError
+        w = [float(p) for p in parts]
+    except ValueError:
+        raise UsageError(
+            f"--weights must be three numbers b1,b2,b3 (distance, height, slope), got {text!r}"
+        ) from None
+    if not all(math.isfinite(v) and v > 0 for v in w):
+        raise UsageError(f"--weights must all be > 0 (the paper's beta_i > 0), got {text!r}")
+    total = sum(w)
+    if abs(total - 1.0) > 1e-6:
+        raise UsageError(f"--weights must sum to 1, got {text!r} (sum {total:g})")
+    return (w[0] / total, w[1] / total, w[2] / total)
+
+
+def positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return v
+
+
+def positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number > 0, got {text!r}")
+    return v
+
+
+def nonnegative_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
+    return v
+
+
+def slope_degrees(text: str) -> float:
+    v = positive_float(text)
+    if v >= 90:
+        raise argparse.ArgumentTypeError(f"expected an angle in degrees in (0, 90), got {text!r}")
+    return v
+
+
+# --------------------------------------------------------------------------- terrains
+
+
+def file_options(resolution: float, preprocess: str = "paper") -> Dict[str, Any]:
+    """``Terrain.from_file`` keyword arguments that give a grid of final resolution ``resolution``.
+
+    ``preprocess="paper"``: the paper's pipeline (:data:`roughplan.PAPER`: highest point per
+    cell, harmonic hole filling, zero-phase Butterworth), binning at 0.1 m and decimating by
+    ``round(R / 0.1)`` when R is a whole multiple of 0.1 m (0.3 m: the paper's bin 0.1,
+    decimate 3), else binning at R without decimation. ``"none"``: highest point per cell of
+    an R grid, no filling, no smoothing (cells without points stay unknown).
+    """
+    if preprocess == "none":
+        return {"resolution": resolution, "aggregation": "max"}
+    if preprocess != "paper":
+        raise UsageError(f"--preprocess must be 'paper' or 'none', got {preprocess!r}")
+    base = float(roughplan.PAPER["resolution"])
+    k = round(resolution / base)
+    if k >= 1 and abs(k * base - resolution) < 1e-6:
+        return {**roughplan.PAPER, "resolution": base, "decimate": int(k)}
+    return {**roughplan.PAPER, "resolution": resolution, "decimate": 1}
+
+
+def is_synthetic(spec: Optional[str]) -> bool:
+    return (spec or DEFAULT_TERRAIN).startswith("synthetic:")
+
+
+def load_terrain(spec: Optional[str], resolution: Optional[float], preprocess: str = "paper") -> Terrain:
+    """Loads ``synthetic:KIND`` (default: the built-in motocross-like field) or a point-cloud
+    file (preprocessed by :func:`file_options`) at final resolution ``resolution``
+    (default 0.3 m)."""
+    spec = spec or DEFAULT_TERRAIN
+    r = resolution or DEFAULT_RESOLUTION
     if spec.startswith("synthetic:"):
-        return Terrain.synthetic(spec[len("synthetic:"):], resolution=resolution or 0.1, seed=0)
-    if not os.path.exists(spec):
-        raise UsageError(f"--terrain {spec!r}: no such file (give a .pcd/.ply/.xyz/.csv point cloud or synthetic:KIND)")
-    return Terrain.from_file(spec, resolution=resolution or 0.1)  # type: ignore[attr-defined]
+        return Terrain.synthetic(spec[len("synthetic:"):], resolution=r, seed=0)
+    if not os.path.isfile(spec):
+        raise UsageError(
+            f"--terrain {spec!r}: no such file (give a .pcd/.ply/.xyz/.csv point cloud or synthetic:KIND)"
+        )
+    terrain = Terrain.from_file(spec, **file_options(r, preprocess))
+    if terrain.known_fraction < 0.25:
+        warn(
+            f"only {100 * terrain.known_fraction:.0f}% of the grid's cells have data: the cloud is "
+            f"sparser than the {r:g} m grid (try a coarser --resolution, or --preprocess none)"
+        )
+    return terrain
+
+
+def warn(message: str) -> None:
+    print(f"roughplan: warning: {message}", file=sys.stderr)
+
+
+def check_point(terrain: Terrain, xy: Tuple[float, float], name: str) -> None:
+    """A start or goal must lie on a known part of the terrain."""
+    min_x, max_x, min_y, max_y = terrain.bounds
+    x, y = xy
+    if not (min_x <= x <= max_x and min_y <= y <= max_y):
+        raise UsageError(
+            f"--{name} {x:g},{y:g} is outside the terrain (x {min_x:.2f}..{max_x:.2f} m, "
+            f"y {min_y:.2f}..{max_y:.2f} m)"
+        )
+    if not np.isfinite(float(terrain.height([x, y], strict=False))):
+        raise UsageError(f"--{name} {x:g},{y:g} lies on a part of the terrain without data (unknown cells)")
+
+
+def default_query(terrain: Terrain) -> Tuple[Tuple[float, float], Tuple[float, float]]:
+    """The paper's start and goal when both lie on the terrain (the paper's field and the
+    built-in synthetic one), else two known points near either end of the longer axis."""
+    s, g = roughplan.PAPER_START, roughplan.PAPER_GOAL
+    known = np.isfinite(np.asarray(terrain.height([s, g], strict=False), dtype=float))
+    if known.all():
+        return (float(s[0]), float(s[1])), (float(g[0]), float(g[1]))
+    min_x, max_x, min_y, max_y = terrain.bounds
+    cx, cy = 0.5 * (min_x + max_x), 0.5 * (min_y + max_y)
+    if max_x - min_x >= max_y - min_y:
+        wanted = [(min_x + 0.1 * (max_x - min_x), cy), (max_x - 0.1 * (max_x - min_x), cy)]
+    else:
+        wanted = [(cx, min_y + 0.1 * (max_y - min_y)), (cx, max_y - 0.1 * (max_y - min_y))]
+    from roughplan.plot import node_grid
+
+    x, y = node_grid(terrain)
+    ok = np.isfinite(terrain.heights)
+    if not ok.any():
+        raise UsageError("the terrain has no known cells")
+    kx, ky = x[ok], y[ok]
+    out = []
+    for wx, wy in wanted:
+        i = int(np.argmin((kx - wx) ** 2 + (ky - wy) ** 2))
+        out.append((float(kx[i]), float(ky[i])))
+    return out[0], out[1]
+
+
+# --------------------------------------------------------------------------- metrics and paths
+
+
+def make_metric(
+    name: str,
+    planner: str,
+    terrain: Terrain,
+    weights: Optional[Tuple[float, float, float]] = None,
+    limits: Optional[Any] = None,
+) -> Any:
+    """The metric object for a command-line metric name. RRT* plans the height metric with
+    the subsampled rule (its segments are long: the three-point rule would jump over relief);
+    grid planners use the paper's three-point rule. The combined metric's scales are fixed
+    for the terrain, so the evaluator measures with the same scales the planner used."""
+    if name == "distance":
+        return roughplan.Distance()
+    if name == "height":
+        return roughplan.HeightVariation(rule="subsampled" if planner == "rrtstar" else "three_point")
+    if name == "slope":
+        return roughplan.Slope()
+    if name == "combined":
+        c = roughplan.Combined(weights=weights) if weights else roughplan.Combined()
+        return c.for_terrain(terrain, limits)
+    if name == "energy":
+        return roughplan.Energy()
+    raise UsageError(f"unknown metric {name!r} (choose from {', '.join(METRICS)})")
+
+
+def headings_deg(path: np.ndarray) -> np.ndarray:
+    """Heading of travel at each vertex in degrees, counter-clockwise from +x, in (-180, 180]:
+    the direction of the segment leaving the vertex (the last vertex keeps the previous one;
+    repeated points keep the heading before them)."""
+    p = np.asarray(path, dtype=float)
+    n = len(p)
+    out = np.zeros(n)
+    if n < 2:
+        return out
+    d = np.diff(p[:, :2], axis=0)
+    h = np.degrees(np.arctan2(d[:, 1], d[:, 0]))
+    moving = np.hypot(d[:, 0], d[:, 1]) > 0
+    last = float(h[moving][0]) if moving.any() else 0.0
+    for i in range(n - 1):
+        if moving[i]:
+            last = float(h[i])
+        out[i] = last
+    out[-1] = out[-2]
+    return out
+
+
+def write_path(path: np.ndarray, out_dir: str, meta: Dict[str, Any]) -> Tuple[str, str]:
+    """Writes path.csv (x, y, z, heading_deg) and path.json (the same columns and ``meta``)."""
+    p = np.asarray(path, dtype=float)
+    h = headings_deg(p)
+    csv_path = os.path.join(out_dir, "path.csv")
+    with open(csv_path, "w") as f:
+        f.write("x,y,z,heading_deg\n")
+        for (x, y, z), hd in zip(p[:, :3], h):
+            f.write(f"{float(x)!r},{float(y)!r},{float(z)!r},{float(hd)!r}\n")
+    json_path = os.path.join(out_dir, "path.json")
+    with open(json_path, "w") as f:
+        json.dump(
+            {
+                **meta,
+                "frame": "terrain frame, metres; heading in degrees counter-clockwise from +x",
+                "points": len(p),
+                "x": p[:, 0].tolist(),
+                "y": p[:, 1].tolist(),
+                "z": p[:, 2].tolist(),
+                "heading_deg": h.tolist(),
+            },
+            f,
+            indent=1,
+        )
+    return csv_path, json_path
+
+
+# --------------------------------------------------------------------------- subcommands
 
 
 def terrain_summary(terrain: Terrain, name: str) -> dict:
@@ -62,19 +307,18 @@ def terrain_summary(terrain: Terrain, name: str) -> dict:
 
 
 def cmd_terrain(args: argparse.Namespace) -> int:
-    from roughplan.plot import terrain_figure
+    from roughplan.plot import save, terrain_figure
 
-    terrain = load_terrain(args.terrain, args.resolution)
+    terrain = load_terrain(args.terrain, args.resolution, args.preprocess)
     os.makedirs(args.out, exist_ok=True)
-    name = args.terrain or "synthetic:motocross"
+    name = args.terrain or DEFAULT_TERRAIN
     summary = terrain_summary(terrain, name)
-    fig = terrain_figure(terrain, title=f"{name}: {terrain.shape[1]} x {terrain.shape[0]} nodes at {terrain.resolution} m")
-    png = os.path.join(args.out, "terrain.png")
-    fig.savefig(png, dpi=130)
+    fig = terrain_figure(terrain, title=f"{name}: {terrain.shape[1]} x {terrain.shape[0]} nodes at {terrain.resolution:g} m")
+    png = save(fig, os.path.join(args.out, "terrain.png"))
     with open(os.path.join(args.out, "terrain.json"), "w") as f:
         json.dump(summary, f, indent=2)
     b = summary["bounds_m"]
-    print(f"terrain {name}: {terrain.shape[1]} x {terrain.shape[0]} nodes at {terrain.resolution} m")
+    print(f"terrain {name}: {terrain.shape[1]} x {terrain.shape[0]} nodes at {terrain.resolution:g} m")
     print(f"  x {b['min_x']:.2f}..{b['max_x']:.2f} m, y {b['min_y']:.2f}..{b['max_y']:.2f} m")
     print(f"  heights {summary['height_range_m'][0]:.2f}..{summary['height_range_m'][1]:.2f} m, "
           f"{100 * summary['known_fraction']:.1f}% of cells known")
@@ -84,32 +328,363 @@ def cmd_terrain(args: argparse.Namespace) -> int:
     return 0
 
 
+def evaluation_markdown(ev: Dict[str, Any]) -> str:
+    e = ev["evaluation"]
+    p = ev["planner"]
+    rows = [
+        ("total distance (3D)", f"{e['distance_m']:.3f}", "m"),
+        ("planar length", f"{e['planar_length_m']:.3f}", "m"),
+        ("total height variation", f"{e['height_variation_m']:.3f}", "m"),
+        ("total inclination (slope metric summed)", f"{e['inclination_deg']:.2f}", "deg"),
+        ("max slope angle", f"{e['max_slope_deg']:.2f}", "deg"),
+        ("energy (30 kg)", f"{e['energy_j']:.1f}", "J"),
+    ]
+    lines = [
+        f"# Path evaluation: {p['name']}, {ev['metric']} metric",
+        "",
+        f"Terrain `{ev['terrain']['spec']}` at {ev['terrain']['resolution_m']:g} m; start "
+        f"({ev['start'][0]:g}, {ev['start'][1]:g}), goal ({ev['goal'][0]:g}, {ev['goal'][1]:g}).",
+        "",
+        f"Evaluated by the one evaluator at a fixed step of {e['step_m']:g} m "
+        f"({e['samples']} samples; heights re-read from the terrain).",
+        "",
+        "| quantity | value | unit |",
+        "|---|---:|---|",
+    ]
+    lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
+    lines += [
+        "",
+        f"Cost of the path in every metric at the {e['step_m']:g} m step:",
+        "",
+        "| metric | cost |",
+        "|---|---:|",
+    ]
+    lines += [f"| {k} | {v:.4f} |" for k, v in e["costs"].items()]
+    lines += [
+        "",
+        "Planner:",
+        "",
+        "| planner | metric | own cost | cost re-measured on its vertices | nodes expanded | time (s) |",
+        "|---|---|---:|---:|---:|---:|",
+        f"| {p['name']} | {ev['metric']} | {p['cost']:.4f} | {p['cost_on_own_vertices']:.4f} | "
+        f"{p['nodes_expanded']} | {p['seconds']:.4f} |",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from roughplan.plot import PLANNER_NAMES, save, terrain_figure
+
+    if args.weights is not None and args.metric != "combined":
+        raise UsageError("--weights only applies to --metric combined")
+    if args.planner != "rrtstar":
+        for opt, val in (("--iterations", args.iterations), ("--seed", args.seed),
+                         ("--goal-radius", args.goal_radius)):
+            if val is not None:
+                raise UsageError(f"{opt} only applies to --planner rrtstar")
+        if args.informed:
+            raise UsageError("--informed only applies to --planner rrtstar")
+    weights = parse_weights(args.weights) if args.weights is not None else None
+    start = parse_xy(args.start, "start") if args.start else None
+    goal = parse_xy(args.goal, "goal") if args.goal else None
+    terrain = load_terrain(args.terrain, args.resolution, args.preprocess)
+    if start is None or goal is None:
+        ds, dg = default_query(terrain)
+        start, goal = start or ds, goal or dg
+    check_point(terrain, start, "start")
+    check_point(terrain, goal, "goal")
+    limits = roughplan.Limits(max_slope=args.max_slope) if args.max_slope is not None else None
+    metric = make_metric(args.metric, args.planner, terrain, weights, limits)
+
+    r: Union[roughplan.PlanResult, roughplan.RrtStarResult]
+    if args.planner == "rrtstar":
+        iterations = args.iterations if args.iterations is not None else 10000
+        seed = args.seed if args.seed is not None else 0
+        r = roughplan.rrt_star(
+            terrain, start, goal, metric=metric, limits=limits, iterations=iterations, seed=seed,
+            informed=args.informed, goal_radius=args.goal_radius if args.goal_radius is not None else 0.5,
+        )
+        extra: Dict[str, Any] = {"iterations": r.iterations, "seed": r.seed, "informed": r.informed,
+                                 "steer_length_m": r.steer_length, "tree_nodes": r.nodes}
+    else:
+        fn = roughplan.dijkstra if args.planner == "dijkstra" else roughplan.astar
+        r = fn(terrain, start, goal, metric=metric, limits=limits)
+        extra = {}
+    name = PLANNER_NAMES[args.planner]
+    if not r.found:
+        hint = " (try more --iterations)" if args.planner == "rrtstar" else ""
+        lim = f" under a max slope of {args.max_slope:g} deg" if args.max_slope is not None else ""
+        raise UsageError(
+            f"{name} found no path from {start[0]:g},{start[1]:g} to {goal[0]:g},{goal[1]:g}{lim}{hint}"
+        )
+
+    os.makedirs(args.out, exist_ok=True)
+    eval_metrics = [roughplan.Distance(), roughplan.HeightVariation(), roughplan.Slope(),
+                    make_metric("combined", args.planner, terrain, weights, limits), roughplan.Energy()]
+    e = roughplan.evaluate(r.path, terrain, step=args.step, metrics=eval_metrics, limits=limits)
+    own = roughplan.evaluate(r.path, terrain, step=None, metrics=[metric], limits=limits)
+    spec = args.terrain or DEFAULT_TERRAIN
+    ev: Dict[str, Any] = {
+        "terrain": {"spec": spec, "resolution_m": terrain.resolution, "shape": list(terrain.shape),
+                    "bounds_m": list(terrain.bounds),
+                    "preprocess": None if is_synthetic(spec) else args.preprocess},
+        "start": list(start),
+        "goal": list(goal),
+        "metric": args.metric,
+        "weights": list(weights) if weights else None,
+        "max_slope_deg": args.max_slope,
+        "planner": {
+            "name": name,
+            "cost": r.cost,
+            "cost_on_own_vertices": float(next(iter(own["costs"].values()))),
+            "found": r.found,
+            "nodes_expanded": r.nodes_expanded,
+            "seconds": r.seconds,
+            **extra,
+        },
+        "evaluation": {
+            "step_m": args.step,
+            "distance_m": e["distance"],
+            "planar_length_m": e["planar_length"],
+            "height_variation_m": e["height_variation"],
+            "inclination_deg": e["inclination_deg"],
+            "max_slope_deg": e["max_slope_deg"],
+            "energy_j": e["energy_j"],
+            "samples": e["samples"],
+            "costs": dict(e["costs"]),
+        },
+    }
+    meta = {"planner": name, "metric": args.metric, "cost": r.cost, "start": list(start), "goal": list(goal),
+            "terrain": spec}
+    csv_path, json_path = write_path(r.path, args.out, meta)
+    with open(os.path.join(args.out, "evaluation.json"), "w") as f:
+        json.dump(ev, f, indent=2)
+    with open(os.path.join(args.out, "evaluation.md"), "w") as f:
+        f.write(evaluation_markdown(ev))
+    title = (f"{name}, {args.metric} metric on {spec} ({terrain.resolution:g} m): "
+             f"{e['distance']:.2f} m, max slope {e['max_slope_deg']:.1f} deg")
+    fig = terrain_figure(terrain, title=title, paths=[(f"{name} path ({args.metric})", r.path)],
+                         start=start, goal=goal)
+    png = save(fig, os.path.join(args.out, "plan.png"))
+
+    print(f"{name} on {spec} at {terrain.resolution:g} m, {args.metric} metric: "
+          f"{'found' if r.found else 'no path'} in {r.seconds:.3f} s, cost {r.cost:.4f}, "
+          f"{len(r.path)} vertices")
+    print(f"  evaluated at {args.step:g} m: distance {e['distance']:.3f} m, height {e['height_variation']:.3f} m, "
+          f"inclination {e['inclination_deg']:.1f} deg, max slope {e['max_slope_deg']:.2f} deg, "
+          f"energy {e['energy_j']:.1f} J")
+    print(f"wrote {csv_path}, {json_path}, {os.path.join(args.out, 'evaluation.json')}, "
+          f"{os.path.join(args.out, 'evaluation.md')} and {png}")
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from roughplan import reproduce
+
+    start = parse_xy(args.start, "start") if args.start else None
+    goal = parse_xy(args.goal, "goal") if args.goal else None
+    if args.terrain and not is_synthetic(args.terrain) and not os.path.isfile(args.terrain):
+        raise UsageError(f"--terrain {args.terrain!r}: no such file (give a .pcd/.ply/.xyz/.csv point cloud)")
+    config = reproduce.Config.make(
+        terrain=args.terrain,
+        start=start,
+        goal=goal,
+        runs=args.runs,
+        quick=args.quick,
+        threads=args.threads,
+        out=args.out,
+        paper_reference=True if args.paper_reference else None,
+        iterations=args.iterations,
+        step=args.step,
+        simulate=not args.no_simulate,
+        preprocess=args.preprocess,
+    )
+    reproduce.run(config)
+    return 0
+
+
+# --------------------------------------------------------------------------- the parser
+
+_TERRAIN_HELP = ("point-cloud file (.pcd/.ply/.xyz/.csv) or synthetic:KIND (flat, incline:DEG, hills, "
+                 "ridges, motocross); default synthetic:motocross (x -19..19 m, y -13.5..13.5 m)")
+_PREPROCESS_HELP = (
+    "for files: 'paper' (default) = the paper's pipeline: highest point per cell, harmonic hole "
+    "filling, zero-phase Butterworth; to reach the final --resolution R it bins at 0.1 m and "
+    "decimates by round(R/0.1) when R is a multiple of 0.1 m (0.3 m = bin 0.1, decimate 3, as in "
+    "the paper), else it bins at R without decimation. 'none' = highest point per R cell, no "
+    "filling or smoothing. Ignored for synthetic terrains"
+)
+
+_PLAN_EPILOG = """\
+outputs (in --out):
+  path.csv, path.json   the path: x, y, z (m) and heading (deg, counter-clockwise from +x)
+  evaluation.json/.md   the evaluator's table at --step (distance, height, inclination, max
+                        slope, energy, every metric's cost) and the planner's own cost
+  plan.png              the path over a hillshade and a slope map
+
+the height metric: Dijkstra/A* use the paper's three-point rule; RRT* uses the subsampled
+rule (its segments are long). The combined metric's three costs are divided by the terrain's
+mean cost per metre of each, so the weights mean what they say.
+
+examples:
+  roughplan plan --out out/plan
+  roughplan plan --planner astar --metric slope --max-slope 30 --out out/slope
+  roughplan plan --planner rrtstar --metric combined --weights 0.5,0.25,0.25 --iterations 20000 --seed 3 --out out/rrt
+  roughplan plan --terrain ../shared/data/campinhoremaster3.pcd --start 13.8,-4.1 --goal -15,1.25 --metric height --out out/field
+"""
+
+_REPRODUCE_EPILOG = """\
+what it does (the paper's section 5, on the given terrain or the built-in synthetic one):
+  Fig. 7  fig7_time.png      planning time vs RRT* iterations (500 ... 20000) and vs Dijkstra
+                             resolution (0.1 ... 0.5 m), --runs runs each (distance metric)
+  Fig. 8  fig8_distance.png  total path distance vs the same (RRT*: box plots over the runs)
+  Fig. 9  fig9_paths.png     Dijkstra and RRT* paths for the distance, height, slope and
+                             combined metrics over the terrain (and the driven paths when the
+                             simulation is available)
+  Table 1 table1.md/.csv     every planner x metric measured by one evaluator at --step, with
+                             the planning time (and the paper's numbers on the paper's field)
+  report.md                  all of it with the parameters, machine and versions
+  results.json               every number behind the figures
+
+Dijkstra plans on the 0.3 m grid (as in the paper); RRT* on the same heightfield, --runs seeds,
+the median-cost run per metric; RRT* plans the height metric with the subsampled rule.
+
+examples:
+  roughplan reproduce --out out/repro
+  roughplan reproduce --quick --out out/quick
+  roughplan reproduce --terrain ../shared/data/campinhoremaster3.pcd --start 13.8,-4.1 --goal -15,1.25 --out out/paper
+"""
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="roughplan",
         description="Path planning for ground robots over rough terrain.",
+        epilog=textwrap.dedent("""\
+            subcommands:
+              terrain    a terrain's hillshade/slope map and summary
+              plan       plan one path and evaluate it
+              reproduce  the paper's experiment (Figs. 7-9, Table 1, report)
+
+            run 'roughplan SUBCOMMAND --help' for each one's options and examples."""),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    sub = p.add_subparsers(dest="command", required=True)
-    t = sub.add_parser("terrain", help="load a terrain and write a hillshade/slope map and a summary")
-    t.add_argument("--terrain", help="point-cloud file (.pcd/.ply/.xyz/.csv) or synthetic:KIND "
-                   "(flat, incline:DEG, hills, ridges, motocross); default synthetic:motocross")
-    t.add_argument("--resolution", type=float, help="grid resolution in metres (default 0.1)")
+    p.add_argument("--version", action="version", version=f"roughplan {roughplan.__version__}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{terrain,plan,reproduce}")
+
+    t = sub.add_parser(
+        "terrain", help="load a terrain and write a hillshade/slope map and a summary",
+        description="Loads a terrain and writes terrain.png (hillshade and slope maps) and terrain.json.",
+        epilog="examples:\n  roughplan terrain --out out\n"
+               "  roughplan terrain --terrain ../shared/data/campinhoremaster3.pcd --resolution 0.3 --out out/field\n",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    t.add_argument("--terrain", help=_TERRAIN_HELP)
+    t.add_argument("--resolution", type=positive_float, default=0.1,
+                   help="final grid resolution in metres (default 0.1)")
+    t.add_argument("--preprocess", choices=("paper", "none"), default="paper", help=_PREPROCESS_HELP)
     t.add_argument("--out", default="out", help="output folder (default: out)")
     t.set_defaults(func=cmd_terrain)
+
+    pl = sub.add_parser(
+        "plan", help="plan a path, evaluate it, and draw it",
+        description="Plans one path over a terrain with Dijkstra, A* or RRT* under a mobility metric,\n"
+                    "evaluates it with the one evaluator and draws it.",
+        epilog=_PLAN_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    pl.add_argument("--terrain", help=_TERRAIN_HELP)
+    pl.add_argument("--resolution", type=positive_float, default=DEFAULT_RESOLUTION,
+                    help="final grid resolution in metres (default 0.3, the paper's); see --preprocess")
+    pl.add_argument("--preprocess", choices=("paper", "none"), default="paper", help=_PREPROCESS_HELP)
+    pl.add_argument("--start", metavar="X,Y",
+                    help="start in the terrain frame, metres (default: the paper's 13.8,-4.1 when it "
+                         "lies on the terrain, else a point near one end)")
+    pl.add_argument("--goal", metavar="X,Y", help="goal, metres (default: the paper's -15,1.25, or near the other end)")
+    pl.add_argument("--planner", choices=PLANNERS, default="dijkstra", help="default dijkstra")
+    pl.add_argument("--metric", choices=METRICS, default="distance",
+                    help="distance (3D length), height (height variation), slope, combined "
+                         "(b1 distance + b2 height + b3 slope, each on a per-metre scale) or energy "
+                         "(30 kg robot); default distance")
+    pl.add_argument("--weights", metavar="B1,B2,B3",
+                    help="combined metric weights > 0 summing to 1 (default 1/3,1/3,1/3)")
+    pl.add_argument("--max-slope", type=slope_degrees, metavar="DEG",
+                    help="hard limit: never cross slopes steeper than DEG degrees")
+    pl.add_argument("--iterations", type=positive_int, metavar="N", help="RRT* iterations (default 10000)")
+    pl.add_argument("--seed", type=nonnegative_int, metavar="S", help="RRT* random seed (default 0)")
+    pl.add_argument("--goal-radius", type=positive_float, metavar="M",
+                    help="RRT* goal region radius in metres (default 0.5)")
+    pl.add_argument("--informed", action="store_true", help="informed RRT* (ellipse sampling once a path exists)")
+    pl.add_argument("--step", type=positive_float, default=DEFAULT_STEP, metavar="M",
+                    help="the evaluator's resampling step in metres (default 0.1)")
+    pl.add_argument("--out", default="out", help="output folder (default: out)")
+    pl.set_defaults(func=cmd_plan)
+
+    r = sub.add_parser(
+        "reproduce", help="run the paper's experiment: Figs. 7-9, Table 1 and a report",
+        description="Runs the paper's whole experiment (section 5) and writes figures, Table 1 and report.md.",
+        epilog=_REPRODUCE_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    r.add_argument("--terrain", help="point-cloud file, or synthetic:KIND; default the built-in synthetic "
+                                     "motocross-like terrain")
+    r.add_argument("--preprocess", choices=("paper", "none"), default="paper",
+                   help="for files: the paper's preprocessing (default) or none; see 'roughplan plan --help'")
+    r.add_argument("--start", metavar="X,Y", help="start, metres (default: the paper's 13.8,-4.1 when on the terrain)")
+    r.add_argument("--goal", metavar="X,Y", help="goal, metres (default: the paper's -15,1.25 when on the terrain)")
+    r.add_argument("--runs", type=positive_int, default=None,
+                   help="runs (RRT* seeds 0..runs-1) per configuration (default 5; 2 with --quick)")
+    r.add_argument("--iterations", type=positive_int, metavar="N", default=None,
+                   help="RRT* iterations for Table 1 and Fig. 9 (default 10000; 1000 with --quick)")
+    r.add_argument("--quick", action="store_true",
+                   help="a small version that takes seconds: RRT* 250, 500, 1000, 2000 iterations, Dijkstra "
+                        "0.2, 0.3, 0.5 m, 2 runs, 2000 RRT* iterations for Table 1")
+    r.add_argument("--threads", type=positive_int, default=None,
+                   help="threads for the RRT* batches (default: all cores)")
+    r.add_argument("--step", type=positive_float, default=DEFAULT_STEP, metavar="M",
+                   help="the one evaluator's resampling step in metres (default 0.1)")
+    r.add_argument("--paper-reference", action="store_true",
+                   help="show the paper's Table 1 numbers beside ours (automatic when the terrain file "
+                        "is campinhoremaster3)")
+    r.add_argument("--no-simulate", action="store_true",
+                   help="skip driving the paths even when the simulation is available")
+    r.add_argument("--out", default="out/reproduce", help="output folder (default: out/reproduce)")
+    r.set_defaults(func=cmd_reproduce)
     return p
+
+
+_XY_OPTIONS = ("--start", "--goal", "--weights")
+
+
+def _join_negative_values(argv: Sequence[str]) -> List[str]:
+    """``--goal -15,1.25`` as ``--goal=-15,1.25``: argparse would take ``-15,1.25`` for an option."""
+    out: List[str] = []
+    i = 0
+    while i < len(argv):
+        tok = argv[i]
+        if tok in _XY_OPTIONS and i + 1 < len(argv) and re.match(r"^-[\d.]", argv[i + 1]):
+            out.append(f"{tok}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
+        args = parser.parse_args(_join_negative_values(sys.argv[1:] if argv is None else list(argv)))
         return int(args.func(args))
     except UsageError as e:
         print(f"roughplan: error: {e}", file=sys.stderr)
         return 2
     except (ValueError, OSError) as e:
-        print(f"roughplan: error: {e}", file=sys.stderr)
+        msg = " ".join(str(e).split())
+        print(f"roughplan: error: {msg}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print("roughplan: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover

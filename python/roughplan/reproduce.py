@@ -1,0 +1,844 @@
+"""The paper's experiment (Viana et al., SBAI 2021, section 5) on any terrain.
+
+:func:`run` plans, measures and draws everything the paper reports and writes it to a folder:
+
+* Fig. 7 (``fig7_time.png``): planning time against RRT* iterations and Dijkstra resolution;
+* Fig. 8 (``fig8_distance.png``): total path distance against the same;
+* Fig. 9 (``fig9_paths.png``): the Dijkstra and RRT* paths of the four metrics over the terrain
+  (and the driven paths when ``roughplan.simulate`` exists);
+* Table 1 (``table1.md``, ``table1.csv``): every planner × metric measured by one evaluator at
+  one step, beside the paper's numbers on the paper's field;
+* ``report.md`` tying it together, and ``results.json`` with every number.
+
+>>> from roughplan import reproduce
+>>> cfg = reproduce.Config.make(quick=True, out="out/quick")  # doctest: +SKIP
+>>> summary = reproduce.run(cfg)  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+import roughplan
+from roughplan import cli
+from roughplan.report import Progress, fmt, markdown_table, write_csv
+
+#: Table 1's metrics: the paper's four, then energy as an extra row group.
+PAPER_METRICS = ("distance", "height", "slope", "combined")
+TABLE_METRICS = PAPER_METRICS + ("energy",)
+PLANNERS = ("dijkstra", "rrtstar")
+PLANNER_NAMES = {"dijkstra": "Dijkstra", "rrtstar": "RRT*"}
+
+#: The paper's Table 1 (paper.md section 5): (distance m, height m, inclination deg, max angle
+#: deg), planned (Matlab estimate) and driven (simulation).
+PAPER_TABLE1: Dict[Tuple[str, str], Dict[str, Tuple[float, float, float, float]]] = {
+    ("rrtstar", "distance"): {"planned": (30.121, 15.697, 4329.90, 39.63), "driven": (32.603, 4.811, 1699.24, 39.75)},
+    ("rrtstar", "height"): {"planned": (36.197, 5.370, 1675.27, 26.43), "driven": (37.579, 3.720, 661.48, 33.55)},
+    ("rrtstar", "slope"): {"planned": (35.680, 6.051, 1612.19, 26.32), "driven": (36.304, 4.077, 642.55, 32.20)},
+    ("rrtstar", "combined"): {"planned": (33.922, 6.031, 1953.91, 32.42), "driven": (36.157, 3.728, 701.90, 36.01)},
+    ("dijkstra", "distance"): {"planned": (31.944, 10.318, 3297.49, 56.36), "driven": (34.628, 4.670, 964.68, 38.64)},
+    ("dijkstra", "height"): {"planned": (39.163, 5.297, 1522.69, 26.72), "driven": (40.203, 3.638, 657.80, 32.04)},
+    ("dijkstra", "slope"): {"planned": (40.848, 5.578, 1503.57, 25.81), "driven": (40.446, 3.661, 632.75, 31.63)},
+    ("dijkstra", "combined"): {"planned": (35.193, 5.614, 1904.28, 26.50), "driven": (36.576, 3.668, 719.23, 32.93)},
+}
+#: The paper's field is recognised by this file name.
+PAPER_FIELD_NAME = "campinhoremaster3"
+
+#: (column, label, unit) of the evaluator's measures in Table 1.
+COLUMN_NAMES = {"distance_m": "total distance", "height_m": "total height",
+                "inclination_deg": "total inclination", "max_angle_deg": "max angle"}
+
+MEASURES = (
+    ("distance_m", "distance", "m"),
+    ("height_m", "height", "m"),
+    ("inclination_deg", "inclination", "deg"),
+    ("max_angle_deg", "max angle", "deg"),
+)
+
+TABLE_COLUMNS = [
+    "planner", "metric", "found", "step_m",
+    "distance_m", "height_m", "inclination_deg", "max_angle_deg", "energy_j", "combined_cost",
+    "planar_length_m", "samples",
+    "planning_s", "planner_cost",
+    "own_cost_distance", "own_cost_height", "own_cost_slope", "own_cost_combined", "own_cost_energy",
+    "iterations", "rrt_seed", "rrt_runs", "rrt_found", "rrt_cost_min", "rrt_cost_median", "rrt_cost_max",
+    "rrt_seconds_median",
+    "paper_distance_m", "paper_height_m", "paper_inclination_deg", "paper_max_angle_deg",
+    "paper_driven_distance_m", "paper_driven_height_m", "paper_driven_inclination_deg", "paper_driven_max_angle_deg",
+    "driven_outcome", "driven_distance_m", "driven_height_m", "driven_inclination_deg", "driven_max_angle_deg",
+    "driven_max_cross_track_m", "driven_max_tilt", "driven_error",
+]
+
+
+@dataclass
+class Config:
+    """Everything :func:`run` needs; build it with :meth:`make` for the defaults."""
+
+    out: str
+    terrain: Optional[str] = None
+    start: Optional[Tuple[float, float]] = None
+    goal: Optional[Tuple[float, float]] = None
+    runs: int = 5
+    quick: bool = False
+    threads: Optional[int] = None
+    paper_reference: bool = False
+    iterations_sweep: List[int] = field(default_factory=lambda: [500, 1000, 2000, 5000, 10000, 20000])
+    resolutions: List[float] = field(default_factory=lambda: [0.1, 0.2, 0.3, 0.4, 0.5])
+    table_iterations: int = 10000
+    resolution: float = 0.3
+    step: float = cli.DEFAULT_STEP
+    simulate: bool = True
+    preprocess: str = "paper"
+    progress: bool = True
+
+    @classmethod
+    def make(
+        cls,
+        out: str,
+        terrain: Optional[str] = None,
+        start: Optional[Tuple[float, float]] = None,
+        goal: Optional[Tuple[float, float]] = None,
+        runs: Optional[int] = None,
+        quick: bool = False,
+        threads: Optional[int] = None,
+        paper_reference: Optional[bool] = None,
+        iterations: Optional[int] = None,
+        step: float = cli.DEFAULT_STEP,
+        simulate: bool = True,
+        preprocess: str = "paper",
+        progress: bool = True,
+    ) -> "Config":
+        """The full experiment, or with ``quick`` a small one (iterations 250..2000, resolutions
+        0.2/0.3/0.5 m, 2 runs, 2000 RRT* iterations for Table 1). ``paper_reference=None``
+        detects the paper's field by its file name."""
+        if paper_reference is None:
+            paper_reference = bool(terrain) and PAPER_FIELD_NAME in os.path.basename(str(terrain))
+        c = cls(out=out, terrain=terrain, start=start, goal=goal, quick=quick, threads=threads,
+                paper_reference=bool(paper_reference), step=step, simulate=simulate, preprocess=preprocess,
+                progress=progress)
+        if quick:
+            c.iterations_sweep = [250, 500, 1000, 2000]
+            c.resolutions = [0.2, 0.3, 0.5]
+            c.runs = 2
+            c.table_iterations = 2000
+        if runs is not None:
+            c.runs = runs
+        if iterations is not None:
+            c.table_iterations = iterations
+        if c.resolution not in c.resolutions:
+            c.resolutions = sorted(c.resolutions + [c.resolution])
+        return c
+
+    def command(self) -> str:
+        """The command line that runs this configuration."""
+        parts = ["roughplan", "reproduce"]
+        if self.terrain:
+            parts += ["--terrain", self.terrain]
+        if self.start:
+            parts += ["--start", f"{self.start[0]:g},{self.start[1]:g}"]
+        if self.goal:
+            parts += ["--goal", f"{self.goal[0]:g},{self.goal[1]:g}"]
+        if self.quick:
+            parts.append("--quick")
+        parts += ["--runs", str(self.runs)]
+        if self.table_iterations != (2000 if self.quick else 10000):
+            parts += ["--iterations", str(self.table_iterations)]
+        if self.threads:
+            parts += ["--threads", str(self.threads)]
+        if self.step != cli.DEFAULT_STEP:
+            parts += ["--step", f"{self.step:g}"]
+        if self.paper_reference:
+            parts.append("--paper-reference")
+        if not self.simulate:
+            parts.append("--no-simulate")
+        parts += ["--out", self.out]
+        return " ".join(parts)
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def planning_metrics(planner: str, terrain: roughplan.Terrain) -> Dict[str, Any]:
+    """The metric objects a planner plans Table 1 with (the combined scales fixed for the
+    terrain; RRT*'s height metric with the subsampled rule)."""
+    return {m: cli.make_metric(m, planner, terrain) for m in TABLE_METRICS}
+
+
+def resample_polyline(xy: np.ndarray, step: float) -> np.ndarray:
+    """Points every ``step`` metres of arc length along a polyline (ends kept), for driven
+    trajectories whose samples are much denser (and uneven) than a planned path's."""
+    p = np.asarray(xy, dtype=float)[:, :2]
+    if len(p) < 2:
+        return p
+    seg = np.hypot(*np.diff(p, axis=0).T)
+    keep = np.concatenate([[True], seg > 1e-12])
+    p = p[keep]
+    if len(p) < 2:
+        return p
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
+    n = max(int(math.ceil(s[-1] / step)), 1)
+    q = np.linspace(0.0, s[-1], n + 1)
+    return np.column_stack([np.interp(q, s, p[:, 0]), np.interp(q, s, p[:, 1])])
+
+
+def measure(path: np.ndarray, terrain: roughplan.Terrain, step: float, fixed: Sequence[Any]) -> Dict[str, Any]:
+    """The one evaluator's Table 1 columns of a path at ``step``."""
+    e = roughplan.evaluate(path, terrain, step=step, metrics=list(fixed))
+    costs = list(e["costs"].values())
+    return {
+        "distance_m": e["distance"],
+        "height_m": e["height_variation"],
+        "inclination_deg": e["inclination_deg"],
+        "max_angle_deg": e["max_slope_deg"],
+        "energy_j": e["energy_j"],
+        "combined_cost": costs[0] if costs else None,
+        "planar_length_m": e["planar_length"],
+        "samples": e["samples"],
+    }
+
+
+def own_costs(path: np.ndarray, terrain: roughplan.Terrain, metrics: Dict[str, Any]) -> Dict[str, float]:
+    """The path's cost in each of its planner's metrics on its own vertices (what planners minimise)."""
+    e = roughplan.evaluate(path, terrain, step=None, metrics=list(metrics.values()))
+    return {f"own_cost_{name}": float(c) for name, c in zip(metrics, e["costs"].values())}
+
+
+def median_run(runs: Sequence[Any]) -> Optional[Any]:
+    """The median-cost run among the found ones (the lower middle one for an even count)."""
+    found = sorted((r for r in runs if r.found), key=lambda r: r.cost)
+    return found[(len(found) - 1) // 2] if found else None
+
+
+def _finite(values: Sequence[float]) -> List[float]:
+    return [float(v) for v in values if v is not None and math.isfinite(float(v))]
+
+
+def _median(values: Sequence[float]) -> float:
+    v = _finite(values)
+    return float(np.median(v)) if v else float("nan")
+
+
+def machine() -> Dict[str, Any]:
+    import matplotlib
+
+    try:
+        load = os.getloadavg()
+    except (AttributeError, OSError):
+        load = None
+    return {
+        "cpu_count": os.cpu_count(),
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "python": platform.python_version(),
+        "roughplan": roughplan.__version__,
+        "numpy": np.__version__,
+        "matplotlib": matplotlib.__version__,
+        "load_average_at_start": list(load) if load else None,
+    }
+
+
+def simulation_available() -> bool:
+    return hasattr(roughplan, "simulate")
+
+
+def drive(terrain: roughplan.Terrain, path: np.ndarray, step: float) -> Dict[str, Any]:
+    """Drives a path with ``roughplan.simulate`` and measures the driven trajectory with the
+    same evaluator (resampled every ``step`` metres of arc length first)."""
+    sim = roughplan.simulate(terrain, path)  # type: ignore[attr-defined]
+    traj = np.asarray(sim.trajectory, dtype=float)
+    out: Dict[str, Any] = {
+        "driven_outcome": str(getattr(sim, "outcome", "")),
+        "driven_max_cross_track_m": _float(getattr(sim, "max_cross_track_error", None)),
+        "driven_max_tilt": _float(getattr(sim, "max_tilt", None)),
+        "driven_xy": traj[:, 1:3],
+    }
+    try:
+        e = roughplan.evaluate(resample_polyline(traj[:, 1:3], step), terrain, step=step)
+        out.update({
+            "driven_distance_m": e["distance"],
+            "driven_height_m": e["height_variation"],
+            "driven_inclination_deg": e["inclination_deg"],
+            "driven_max_angle_deg": e["max_slope_deg"],
+        })
+    except ValueError as ex:
+        out["driven_error"] = " ".join(str(ex).split())
+    return out
+
+
+def _float(v: Any) -> Optional[float]:
+    try:
+        return None if v is None else float(v)
+    except (TypeError, ValueError):
+        return None
+
+
+# --------------------------------------------------------------------------- the experiment
+
+
+def run(config: Config) -> Dict[str, Any]:
+    """Runs the experiment described by ``config`` and writes its outputs to ``config.out``.
+    Returns the results (also written to ``results.json``)."""
+    t_begin = time.perf_counter()
+    os.makedirs(config.out, exist_ok=True)
+    spec = config.terrain or cli.DEFAULT_TERRAIN
+    mach = machine()
+    timings: Dict[str, float] = {}
+
+    t0 = time.perf_counter()
+    terrain = cli.load_terrain(spec, config.resolution, config.preprocess)
+    timings["terrain"] = time.perf_counter() - t0
+    if config.start is None or config.goal is None:
+        ds, dg = cli.default_query(terrain)
+        start = config.start or ds
+        goal = config.goal or dg
+    else:
+        start, goal = config.start, config.goal
+    cli.check_point(terrain, start, "start")
+    cli.check_point(terrain, goal, "goal")
+    simulate = config.simulate and simulation_available()
+    seeds = list(range(config.runs))
+
+    total = (len(config.iterations_sweep) * config.runs + len(config.resolutions) * config.runs
+             + len(TABLE_METRICS) * (1 + config.runs) + (2 * len(TABLE_METRICS) if simulate else 0))
+    bar = Progress(total, enabled=config.progress)
+    log = sys.stderr if config.progress else None
+    if log:
+        print(f"roughplan reproduce: {spec} at {terrain.resolution:g} m ({terrain.shape[1]} x {terrain.shape[0]} "
+              f"nodes), start {start}, goal {goal}, {config.runs} runs, {mach['cpu_count']} cores"
+              f"{', quick' if config.quick else ''}", file=log)
+
+    # ---- Figs. 7 and 8: RRT* against iterations
+    t0 = time.perf_counter()
+    distance = roughplan.Distance()
+    rrt_sweep = []
+    for n in config.iterations_sweep:
+        bar.stage(f"Fig. 7/8: RRT* {n} iterations x {config.runs}")
+        runs = roughplan.rrt_star_batch(terrain, start, goal, seeds=seeds, threads=config.threads,
+                                        iterations=n, metric=distance)
+        entries = []
+        for r in runs:
+            d = roughplan.evaluate(r.path, terrain, step=config.step)["distance"] if r.found else float("nan")
+            entries.append({"seed": r.seed, "found": r.found, "seconds": r.seconds,
+                            "cost": r.cost if r.found else float("nan"), "distance_m": d})
+        rrt_sweep.append({"iterations": n, "runs": entries})
+        bar.advance(config.runs)
+    timings["rrt_sweep"] = time.perf_counter() - t0
+
+    # ---- Figs. 7 and 8: Dijkstra against resolution
+    t0 = time.perf_counter()
+    dijkstra_sweep = []
+    for res in config.resolutions:
+        bar.stage(f"Fig. 7/8: Dijkstra {res:g} m x {config.runs}")
+        tl = time.perf_counter()
+        t_r = terrain if abs(res - config.resolution) < 1e-12 else cli.load_terrain(spec, res, config.preprocess)
+        load_s = time.perf_counter() - tl if t_r is not terrain else timings["terrain"]
+        entry: Dict[str, Any] = {"resolution_m": res, "shape": list(t_r.shape), "terrain_seconds": load_s,
+                                 "seconds": [], "found": False, "distance_m": float("nan"),
+                                 "cost": float("nan"), "nodes_expanded": 0}
+        try:
+            result = None
+            for _ in seeds:
+                result = roughplan.dijkstra(t_r, start, goal, metric=distance)
+                entry["seconds"].append(result.seconds)
+            if result is not None and result.found:
+                entry.update(found=True, cost=result.cost, nodes_expanded=result.nodes_expanded,
+                             distance_m=roughplan.evaluate(result.path, t_r, step=config.step)["distance"])
+        except ValueError as ex:  # the start or goal on an unknown cell of this grid
+            entry["error"] = " ".join(str(ex).split())
+        dijkstra_sweep.append(entry)
+        bar.advance(config.runs)
+    timings["dijkstra_sweep"] = time.perf_counter() - t0
+
+    # ---- Table 1 and Fig. 9
+    t0 = time.perf_counter()
+    fixed = [cli.make_metric("combined", "dijkstra", terrain)]
+    plan_metrics = {p: planning_metrics(p, terrain) for p in PLANNERS}
+    rows: List[Dict[str, Any]] = []
+    paths: Dict[Tuple[str, str], np.ndarray] = {}
+    for m in TABLE_METRICS:
+        bar.stage(f"Table 1: Dijkstra {m}")
+        d = roughplan.dijkstra(terrain, start, goal, metric=plan_metrics["dijkstra"][m])
+        row: Dict[str, Any] = {"planner": "dijkstra", "metric": m, "found": d.found, "step_m": config.step,
+                               "planning_s": d.seconds, "planner_cost": d.cost if d.found else None}
+        if d.found:
+            paths[("dijkstra", m)] = d.path
+            row.update(measure(d.path, terrain, config.step, fixed))
+            row.update(own_costs(d.path, terrain, plan_metrics["dijkstra"]))
+        rows.append(row)
+        bar.advance(1)
+
+        bar.stage(f"Table 1: RRT* {m}, {config.table_iterations} iterations x {config.runs}")
+        runs = roughplan.rrt_star_batch(terrain, start, goal, seeds=seeds, threads=config.threads,
+                                        iterations=config.table_iterations, metric=plan_metrics["rrtstar"][m])
+        best = median_run(runs)
+        found_costs = [x.cost for x in runs if x.found]
+        row = {"planner": "rrtstar", "metric": m, "found": best is not None, "step_m": config.step,
+               "iterations": config.table_iterations, "rrt_runs": len(runs), "rrt_found": len(found_costs),
+               "rrt_cost_min": min(found_costs) if found_costs else None,
+               "rrt_cost_median": _median(found_costs) if found_costs else None,
+               "rrt_cost_max": max(found_costs) if found_costs else None,
+               "rrt_seconds_median": _median([x.seconds for x in runs])}
+        if best is not None:
+            paths[("rrtstar", m)] = best.path
+            row.update(planning_s=best.seconds, planner_cost=best.cost, rrt_seed=best.seed)
+            row.update(measure(best.path, terrain, config.step, fixed))
+            row.update(own_costs(best.path, terrain, plan_metrics["rrtstar"]))
+        rows.append(row)
+        bar.advance(config.runs)
+    rows.sort(key=lambda r: (PLANNERS.index(r["planner"]), TABLE_METRICS.index(r["metric"])))
+    timings["table1"] = time.perf_counter() - t0
+
+    if config.paper_reference:
+        for row in rows:
+            ref = PAPER_TABLE1.get((row["planner"], row["metric"]))
+            if ref:
+                for kind, prefix in (("planned", "paper_"), ("driven", "paper_driven_")):
+                    for (col, _, _), v in zip(MEASURES, ref[kind]):
+                        row[prefix + col] = v
+
+    # ---- driving the paths
+    driven: Dict[Tuple[str, str], np.ndarray] = {}
+    if simulate:
+        t0 = time.perf_counter()
+        for row in rows:
+            key = (row["planner"], row["metric"])
+            bar.stage(f"simulation: {PLANNER_NAMES[key[0]]} {key[1]}")
+            if key in paths:
+                try:
+                    d = drive(terrain, paths[key], config.step)
+                    driven[key] = d.pop("driven_xy")
+                    row.update(d)
+                except (ValueError, RuntimeError) as ex:
+                    row["driven_error"] = " ".join(str(ex).split())
+            bar.advance(1)
+        timings["simulation"] = time.perf_counter() - t0
+    bar.close("writing figures and report")
+
+    # ---- outputs
+    t0 = time.perf_counter()
+    results: Dict[str, Any] = {
+        "config": {**asdict(config), "command": config.command()},
+        "terrain": {"spec": spec, "resolution_m": terrain.resolution, "shape": list(terrain.shape),
+                    "bounds_m": list(terrain.bounds), "known_fraction": terrain.known_fraction,
+                    "height_range_m": list(terrain.height_range),
+                    "preprocess": None if cli.is_synthetic(spec) else config.preprocess},
+        "start": list(start),
+        "goal": list(goal),
+        "machine": mach,
+        "simulation": simulate,
+        "rrt_sweep": rrt_sweep,
+        "dijkstra_sweep": dijkstra_sweep,
+        "table1": rows,
+        "combined_scales": list(fixed[0].scales or ()),
+    }
+    figures = write_figures(config, terrain, start, goal, results, paths, driven)
+    results["figures"] = figures
+    results["checks"] = checks(results)
+    write_csv(os.path.join(config.out, "table1.csv"), rows, TABLE_COLUMNS)
+    with open(os.path.join(config.out, "table1.md"), "w") as f:
+        f.write(table1_markdown(results))
+    timings["outputs"] = time.perf_counter() - t0
+    timings["total"] = time.perf_counter() - t_begin
+    results["timings_s"] = timings
+    with open(os.path.join(config.out, "report.md"), "w") as f:
+        f.write(report_markdown(results))
+    with open(os.path.join(config.out, "results.json"), "w") as f:
+        json.dump(_jsonable(results), f, indent=1)
+    if config.progress:
+        print(summary_text(results), file=sys.stdout)
+    return results
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        return float(x) if math.isfinite(float(x)) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+# --------------------------------------------------------------------------- figures
+
+
+def write_figures(
+    config: Config,
+    terrain: roughplan.Terrain,
+    start: Tuple[float, float],
+    goal: Tuple[float, float],
+    results: Dict[str, Any],
+    paths: Dict[Tuple[str, str], np.ndarray],
+    driven: Dict[Tuple[str, str], np.ndarray],
+) -> Dict[str, str]:
+    from roughplan import plot
+
+    mach = results["machine"]
+    threads = config.threads or mach["cpu_count"]
+    its = [e["iterations"] for e in results["rrt_sweep"]]
+    res = [e["resolution_m"] for e in results["dijkstra_sweep"]]
+    note7 = (f"Times of this library (Rust, release build) on this machine ({mach['cpu_count']} cores, RRT* runs "
+             f"{threads} at a time, each timed in its own thread); not the paper's Matlab times. "
+             f"Dijkstra time excludes building the grid.")
+    fig = plot.time_figure(
+        its, [[r["seconds"] for r in e["runs"]] for e in results["rrt_sweep"]],
+        res, [e["seconds"] for e in results["dijkstra_sweep"]], config.runs, note=note7)
+    f7 = plot.save(fig, os.path.join(config.out, "fig7_time.png"))
+
+    note8 = (f"Distance = the evaluator's 3D length at a {config.step:g} m step, heights re-read from the terrain the "
+             f"path was planned on (RRT*: the {config.resolution:g} m heightfield; Dijkstra: each grid's own).")
+    rrt_d = [_finite([r["distance_m"] for r in e["runs"]]) for e in results["rrt_sweep"]]
+    fig = plot.distance_figure(its, rrt_d, res, [e["distance_m"] for e in results["dijkstra_sweep"]], config.runs,
+                               reference_resolution=config.resolution, note=note8)
+    f8 = plot.save(fig, os.path.join(config.out, "fig8_distance.png"))
+
+    def labelled(planner: str, source: Dict[Tuple[str, str], np.ndarray], col: str) -> List[Tuple[str, str, np.ndarray]]:
+        out = []
+        for m in PAPER_METRICS:
+            if (planner, m) in source:
+                row = next(r for r in results["table1"] if r["planner"] == planner and r["metric"] == m)
+                d = row.get(col)
+                label = f"{m} ({d:.1f} m)" if isinstance(d, float) and math.isfinite(d) else m
+                out.append((label, m, source[(planner, m)]))
+        return out
+
+    panels = []
+    for p in PLANNERS:
+        name = PLANNER_NAMES[p]
+        iters = f", median of {config.runs} runs at {config.table_iterations} iterations" if p == "rrtstar" else \
+            f" on the {config.resolution:g} m grid"
+        title = f"{name} planned{iters}"
+        panels.append((title, labelled(p, paths, "distance_m")))
+        if driven:
+            panels.append((f"{name} driven in simulation", labelled(p, driven, "driven_distance_m")))
+    fig = plot.paths_figure(terrain, panels, start, goal, ncols=2,
+                            title=f"Fig. 9: paths of the four metrics on {os.path.basename(results['terrain']['spec'])}",
+                            note="" if driven else "Driven paths: the simulation is not available in this build.")
+    f9 = plot.save(fig, os.path.join(config.out, "fig9_paths.png"))
+    return {"fig7": os.path.basename(f7), "fig8": os.path.basename(f8), "fig9": os.path.basename(f9)}
+
+
+# --------------------------------------------------------------------------- checks ("reading")
+
+
+def _row(rows: List[Dict[str, Any]], planner: str, metric: str) -> Optional[Dict[str, Any]]:
+    return next((r for r in rows if r["planner"] == planner and r["metric"] == metric and r.get("found")), None)
+
+
+def checks(results: Dict[str, Any]) -> List[Dict[str, Any]]:
+    """The automatic reading: each claim of the paper, whether it holds here, and the numbers."""
+    rows = results["table1"]
+    out: List[Dict[str, Any]] = []
+
+    def add(claim: str, holds: Optional[bool], detail: str) -> None:
+        out.append({"claim": claim, "holds": holds, "detail": detail})
+
+    own_column = (("distance", "distance_m"), ("height", "height_m"), ("slope", "inclination_deg"),
+                  ("slope", "max_angle_deg"))
+    for p in PLANNERS:
+        name = PLANNER_NAMES[p]
+        for metric, col in own_column:
+            what = COLUMN_NAMES[col]
+            cand = {m: _row(rows, p, m) for m in PAPER_METRICS}
+            vals = {m: r[col] for m, r in cand.items() if r is not None and r.get(col) is not None}
+            claim = f"{name}: the {metric} path has the least {what} of the four {name} paths"
+            if metric not in vals:
+                add(claim, None, "no path")
+                continue
+            best = min(vals, key=lambda m: vals[m])
+            holds = vals[metric] <= vals[best] + 1e-9
+            detail = ", ".join(f"{m} {v:.3f}" for m, v in vals.items())
+            if not holds:
+                detail += f" (least: the {best} path)"
+            add(claim, holds, detail)
+    # The planners' own measure (each path on its own vertices, in its planner's metrics).
+    for p, why in (("dijkstra", "grid optimality"), ("rrtstar", "what RRT* minimises, approximately")):
+        for metric in PAPER_METRICS:
+            col = f"own_cost_{metric}"
+            vals = {m: r[col] for m in PAPER_METRICS if (r := _row(rows, p, m)) is not None and col in r}
+            if metric in vals:
+                best = min(vals, key=lambda m: vals[m])
+                holds = vals[metric] <= vals[best] * (1 + 1e-9) + 1e-12
+                detail = ", ".join(f"{m} {v:.3f}" for m, v in vals.items())
+                if not holds:
+                    detail += f" (least: the {best} path)"
+                add(f"{PLANNER_NAMES[p]}: the {metric} path has the least {metric} cost on its own vertices ({why})",
+                    holds, detail)
+    rd, dd = _row(rows, "rrtstar", "distance"), _row(rows, "dijkstra", "distance")
+    if rd and dd:
+        add("RRT* distance (distance metric) <= Dijkstra distance, by the evaluator", rd["distance_m"] <= dd["distance_m"],
+            f"RRT* {rd['distance_m']:.3f} m vs Dijkstra {dd['distance_m']:.3f} m (planners' own costs: "
+            f"RRT* {rd['planner_cost']:.3f}, Dijkstra {dd['planner_cost']:.3f})")
+    sweep = sorted((e for e in results["dijkstra_sweep"] if e.get("found")), key=lambda e: e["resolution_m"])
+    if len(sweep) >= 2:
+        ds = [e["distance_m"] for e in sweep]
+        monotone = all(a >= b - 1e-9 for a, b in zip(ds, ds[1:]))
+        add(f"Dijkstra distance grows as the grid gets finer ({sweep[0]['resolution_m']:g} m vs "
+            f"{sweep[-1]['resolution_m']:g} m)", ds[0] > ds[-1],
+            ", ".join(f"{e['resolution_m']:g} m: {e['distance_m']:.3f}" for e in sweep)
+            + ("" if monotone else " (not monotone)"))
+    meds = [(e["iterations"], _median([r["distance_m"] for r in e["runs"]])) for e in results["rrt_sweep"]]
+    meds = [(n, d) for n, d in meds if math.isfinite(d)]
+    if len(meds) >= 2:
+        holds = meds[-1][1] <= meds[0][1]
+        monotone = all(a[1] >= b[1] - 1e-9 for a, b in zip(meds, meds[1:]))
+        add(f"RRT* median distance decreases with iterations ({meds[0][0]} vs {meds[-1][0]})", holds,
+            ", ".join(f"{n}: {d:.3f}" for n, d in meds) + ("" if monotone else " (not monotone)"))
+    if results["config"]["paper_reference"] and dd:
+        res = results["terrain"]["resolution_m"]
+        add(f"Dijkstra distance at {res:g} m is about 32 m (paper 31.944 m)", abs(dd["distance_m"] - 31.944) <= 1.0,
+            f"{dd['distance_m']:.3f} m by the evaluator, {dd['planner_cost']:.3f} m planner's own cost")
+    return out
+
+
+# --------------------------------------------------------------------------- text outputs
+
+
+def table1_markdown(results: Dict[str, Any]) -> str:
+    rows = results["table1"]
+    paper = results["config"]["paper_reference"]
+    sim = results["simulation"]
+    step = results["config"]["step"]
+    header = ["planner", "metric", "distance (m)", "height (m)", "inclination (deg)", "max angle (deg)",
+              "energy (J)", "planning time (s)"]
+    if paper:
+        header += ["paper: distance", "paper: height", "paper: inclination (max)"]
+    if sim:
+        header += ["driven: distance", "driven: height", "driven: inclination (max)", "outcome"]
+        if paper:
+            header += ["paper driven: distance", "paper driven: height", "paper driven: inclination (max)"]
+    body = []
+    for r in rows:
+        line = [PLANNER_NAMES[r["planner"]], r["metric"], fmt(r.get("distance_m")), fmt(r.get("height_m")),
+                fmt(r.get("inclination_deg"), 1), fmt(r.get("max_angle_deg"), 2), fmt(r.get("energy_j"), 1),
+                fmt(r.get("planning_s"), 4)]
+        if paper:
+            line += [fmt(r.get("paper_distance_m")), fmt(r.get("paper_height_m")),
+                     _inc(r.get("paper_inclination_deg"), r.get("paper_max_angle_deg"))]
+        if sim:
+            line += [fmt(r.get("driven_distance_m")), fmt(r.get("driven_height_m")),
+                     _inc(r.get("driven_inclination_deg"), r.get("driven_max_angle_deg")),
+                     r.get("driven_outcome") or r.get("driven_error") or "–"]
+            if paper:
+                line += [fmt(r.get("paper_driven_distance_m")), fmt(r.get("paper_driven_height_m")),
+                         _inc(r.get("paper_driven_inclination_deg"), r.get("paper_driven_max_angle_deg"))]
+        body.append(line)
+    cfg = results["config"]
+    notes = [
+        "# Table 1",
+        "",
+        f"Terrain `{results['terrain']['spec']}` at {results['terrain']['resolution_m']:g} m; start "
+        f"({results['start'][0]:g}, {results['start'][1]:g}), goal ({results['goal'][0]:g}, {results['goal'][1]:g}).",
+        "",
+        markdown_table(header, body, "ll" + "r" * (len(header) - 2)),
+        "",
+        f"Every path is measured by one evaluator (`roughplan.evaluate`) at a fixed step of {step:g} m: each "
+        f"segment is cut into pieces of at most {step:g} m and heights are re-read from the "
+        f"{results['terrain']['resolution_m']:g} m heightfield. distance = 3D length; height = the height-variation "
+        f"metric (paper's three-point rule over each piece's planar length); inclination = the slope metric "
+        f"(θ1 + θm + θ2 + max) summed over the pieces; max angle = the steepest slope at any piece end or midpoint; "
+        f"energy = the energy metric (30 kg).",
+        "",
+        f"Dijkstra: the {cfg['resolution']:g} m 8-connected grid. RRT*: {cfg['table_iterations']} iterations, "
+        f"the median-cost run of {cfg['runs']} seeds (0..{cfg['runs'] - 1}); the height metric planned with the "
+        f"subsampled rule (RRT*'s segments are long). Combined: weights 1/3 each, each cost divided by the "
+        f"terrain's mean cost per metre of it (scales {', '.join(f'{s:.4g}' for s in results['combined_scales'])}). "
+        f"Energy is an extra row group (not in the paper). Planning time is the planner's own time, without "
+        f"building the grid.",
+    ]
+    if paper:
+        notes += ["", "Paper columns: the paper's Table 1 (Matlab estimates, each with its own sampling of the "
+                      "path, so their height and inclination totals are not on our evaluator's scale)."]
+    if sim:
+        notes += ["", f"Driven columns: `roughplan.simulate` drives each path; the trajectory (sampled every "
+                      f"time step, far denser than {step:g} m) is first resampled every {step:g} m of arc length, "
+                      f"then measured by the same evaluator. A planned path's segments are cut into ceil(L / "
+                      f"{step:g} m) pieces instead, so its pieces are a little shorter on average (a 0.3 m grid "
+                      f"diagonal gives five of 0.085 m): its inclination total, a sum over pieces, comes out a few "
+                      f"per cent larger than a driven path's along the same line."]
+    return "\n".join(notes) + "\n"
+
+
+def _inc(total: Any, mx: Any) -> str:
+    if total is None or (isinstance(total, float) and not math.isfinite(total)):
+        return "–"
+    return f"{total:.1f} ({fmt(mx, 2)})"
+
+
+def report_markdown(results: Dict[str, Any]) -> str:
+    cfg = results["config"]
+    mach = results["machine"]
+    t = results["terrain"]
+    tim = results["timings_s"]
+    figs = results["figures"]
+    load = mach["load_average_at_start"]
+    lines = [
+        "# Reproduction of the paper's experiment",
+        "",
+        "Viana et al., *Análise e Comparação dos Algoritmos RRT\\* e Dijkstra para Planejamento de Caminhos em "
+        "Terrenos Acidentados* (SBAI 2021), section 5, re-run with roughplan.",
+        "",
+        f"Command: `{cfg['command']}`",
+        "",
+        "## Parameters",
+        "",
+        markdown_table(["parameter", "value"], [
+            ["terrain", f"`{t['spec']}`" + (f" (preprocessing: {t['preprocess']})" if t["preprocess"] else "")],
+            ["grid", f"{t['shape'][1]} x {t['shape'][0]} nodes at {t['resolution_m']:g} m, "
+                     f"{100 * t['known_fraction']:.1f}% known, heights {t['height_range_m'][0]:.2f}..{t['height_range_m'][1]:.2f} m"],
+            ["bounds", "x {:.2f}..{:.2f} m, y {:.2f}..{:.2f} m".format(*t["bounds_m"])],
+            ["start, goal", f"({results['start'][0]:g}, {results['start'][1]:g}), ({results['goal'][0]:g}, {results['goal'][1]:g})"],
+            ["runs per configuration", f"{cfg['runs']} (RRT* seeds 0..{cfg['runs'] - 1})"],
+            ["Fig. 7/8 RRT* iterations", ", ".join(str(n) for n in cfg["iterations_sweep"])],
+            ["Fig. 7/8 Dijkstra resolutions", ", ".join(f"{r:g} m" for r in cfg["resolutions"])],
+            ["Table 1 RRT* iterations", str(cfg["table_iterations"])],
+            ["evaluator step", f"{cfg['step']:g} m"],
+            ["RRT* threads", str(cfg["threads"] or f"all ({mach['cpu_count']})")],
+            ["quick", "yes" if cfg["quick"] else "no"],
+            ["paper's numbers shown", "yes" if cfg["paper_reference"] else "no"],
+            ["simulation", "yes" if results["simulation"] else "not available in this build" if cfg["simulate"]
+             else "skipped (--no-simulate)"],
+        ], "ll"),
+        "",
+        "## Machine and versions",
+        "",
+        markdown_table(["", ""], [
+            ["cores (os.cpu_count())", str(mach["cpu_count"])],
+            ["platform", mach["platform"]],
+            ["processor", mach["processor"]],
+            ["load average at start (1, 5, 15 min)", ", ".join(f"{x:.2f}" for x in load) if load else "–"],
+            ["Python", mach["python"]],
+            ["roughplan", mach["roughplan"]],
+            ["numpy", mach["numpy"]],
+            ["matplotlib", mach["matplotlib"]],
+        ], "ll"),
+        "",
+        "## Time taken",
+        "",
+        markdown_table(["stage", "seconds"], [[k.replace("_", " "), f"{v:.2f}"] for k, v in tim.items()], "lr"),
+        "",
+        "## Fig. 7: processing time",
+        "",
+        f"![Fig. 7]({figs['fig7']})",
+        "",
+        "Planning time of RRT* (distance metric) against the number of iterations, and of Dijkstra against the "
+        "grid resolution. These are this library's times on this machine, not the paper's Matlab times.",
+        "",
+        fig7_table(results),
+        "",
+        "## Fig. 8: total path distance",
+        "",
+        f"![Fig. 8]({figs['fig8']})",
+        "",
+        fig8_table(results),
+        "",
+        "## Fig. 9: the paths",
+        "",
+        f"![Fig. 9]({figs['fig9']})",
+        "",
+        "## Table 1",
+        "",
+        table1_markdown(results).split("\n", 2)[2].strip(),
+        "",
+        "## Reading",
+        "",
+    ]
+    for c in results["checks"]:
+        mark = {True: "holds", False: "**does not hold**", None: "n/a"}[c["holds"]]
+        lines.append(f"- {c['claim']}: {mark}. {c['detail']}.")
+    lines += ["", reading_notes(results), ""]
+    return "\n".join(lines)
+
+
+def reading_notes(results: Dict[str, Any]) -> str:
+    notes = []
+    failed = [c["claim"] for c in results["checks"] if c["holds"] is False]
+    if any("total inclination" in c for c in failed):
+        notes.append(
+            "Why the slope path need not have the least total inclination at a fixed step: the paper's slope "
+            "metric costs a segment θ1 + θm + θ2 + max whatever its length, so a planner minimises the angles "
+            "summed per segment (on the grid a diagonal edge costs what an axis edge costs). Cut into pieces of "
+            "one length, the same sum becomes a length-weighted integral of the slope along the path, which the "
+            "height-variation metric (∫‖∇h‖ ds) minimises nearly directly. Measured on each path's own vertices "
+            "instead (the `own_cost_*` columns of table1.csv), each metric's own Dijkstra path is best by "
+            "construction.")
+    if any(c.startswith("RRT*: the slope path") for c in failed):
+        notes.append(
+            "RRT* plans the slope metric on its own long segments (up to the steer length): θ is read at the two "
+            "ends and the midpoint only, so steep stretches between them go unseen (the height metric has a "
+            "subsampled rule for this; the slope metric has none), which is why RRT*'s slope path can cross "
+            "steeper ground than its height path.")
+    if any("RRT* distance" in c for c in failed):
+        notes.append("RRT* took a longer route than Dijkstra here by the evaluator's distance.")
+    if any("grid gets finer" in c for c in failed):
+        notes.append(
+            "The Dijkstra distance does not grow as the grid gets finer on this terrain: a finer 8-connected grid "
+            "also lets the path run closer to straight, which shortens it; the paper's effect (finer grids capture "
+            "more relief) needs relief that the coarser grids smooth away.")
+    notes.append(
+        "RRT*'s own cost of a path is measured on its long segments, so it misses relief between the vertices; "
+        "the evaluator at a fixed step does not, hence the gap between `planner_cost` and `distance_m` for RRT* "
+        "in table1.csv.")
+    return "\n\n".join(notes)
+
+
+def fig7_table(results: Dict[str, Any]) -> str:
+    rows = []
+    for e in results["rrt_sweep"]:
+        s = [r["seconds"] for r in e["runs"]]
+        rows.append([f"RRT* {e['iterations']} iterations", f"{1e3 * _median(s):.2f}", f"{1e3 * min(s):.2f}",
+                     f"{1e3 * max(s):.2f}", f"{sum(r['found'] for r in e['runs'])}/{len(e['runs'])}"])
+    for e in results["dijkstra_sweep"]:
+        s = e["seconds"] or [float("nan")]
+        rows.append([f"Dijkstra {e['resolution_m']:g} m ({e['shape'][1]} x {e['shape'][0]} nodes)",
+                     f"{1e3 * _median(s):.2f}", f"{1e3 * min(s):.2f}", f"{1e3 * max(s):.2f}",
+                     "yes" if e["found"] else "no"])
+    return markdown_table(["configuration", "median (ms)", "min (ms)", "max (ms)", "found"], rows)
+
+
+def fig8_table(results: Dict[str, Any]) -> str:
+    rows = []
+    for e in results["rrt_sweep"]:
+        d = _finite([r["distance_m"] for r in e["runs"]])
+        rows.append([f"RRT* {e['iterations']} iterations", fmt(_median(d)), fmt(min(d) if d else None),
+                     fmt(max(d) if d else None)])
+    for e in results["dijkstra_sweep"]:
+        rows.append([f"Dijkstra {e['resolution_m']:g} m", fmt(e["distance_m"]), "", ""])
+    return markdown_table(["configuration", "distance median (m)", "min (m)", "max (m)"], rows)
+
+
+def summary_text(results: Dict[str, Any]) -> str:
+    out = results["config"]["out"]
+    lines = [
+        "",
+        f"roughplan reproduce: done in {results['timings_s']['total']:.1f} s "
+        f"({results['machine']['cpu_count']} cores)",
+        "Table 1 (evaluator at {:g} m):".format(results["config"]["step"]),
+        f"  {'planner':9s} {'metric':9s} {'distance':>9s} {'height':>8s} {'inclin.':>9s} {'max deg':>8s} {'time s':>8s}",
+    ]
+    for r in results["table1"]:
+        lines.append(
+            f"  {PLANNER_NAMES[r['planner']]:9s} {r['metric']:9s} {fmt(r.get('distance_m')):>9s} "
+            f"{fmt(r.get('height_m')):>8s} {fmt(r.get('inclination_deg'), 1):>9s} {fmt(r.get('max_angle_deg'), 2):>8s} "
+            f"{fmt(r.get('planning_s'), 4):>8s}")
+    lines.append("The paper's claims here (see report.md for the numbers and the reasons):")
+    for c in results["checks"]:
+        mark = {True: "yes", False: "NO ", None: "n/a"}[c["holds"]]
+        lines.append(f"  [{mark}] {c['claim']}")
+    lines.append(f"wrote {', '.join(os.path.join(out, f) for f in results['figures'].values())}, "
+                 f"{os.path.join(out, 'table1.md')}, {os.path.join(out, 'table1.csv')}, "
+                 f"{os.path.join(out, 'report.md')} and {os.path.join(out, 'results.json')}")
+    return "\n".join(lines)

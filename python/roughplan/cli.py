@@ -195,10 +195,12 @@ def default_query(terrain: Terrain) -> Tuple[Tuple[float, float], Tuple[float, f
     from roughplan.plot import node_grid
 
     x, y = node_grid(terrain)
-    ok = np.isfinite(terrain.heights)
+    xy = np.column_stack([x.ravel(), y.ravel()])
+    ok = np.isfinite(np.asarray(terrain.height(xy, strict=False), dtype=float))
     if not ok.any():
-        raise UsageError("the terrain has no known cells")
-    kx, ky = x[ok], y[ok]
+        raise UsageError("no point of the terrain has a height (too few known cells); give --start and --goal "
+                         "on known ground or a coarser --resolution")
+    kx, ky = xy[ok, 0], xy[ok, 1]
     out = []
     for wx, wy in wanted:
         i = int(np.argmin((kx - wx) ** 2 + (ky - wy) ** 2))

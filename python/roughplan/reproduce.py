@@ -308,7 +308,7 @@ def run(config: Config) -> Dict[str, Any]:
     seeds = list(range(config.runs))
 
     total = (len(config.iterations_sweep) * config.runs + len(config.resolutions) * config.runs
-             + len(TABLE_METRICS) * (1 + config.runs) + (2 * len(TABLE_METRICS) if simulate else 0))
+             + len(TABLE_METRICS) * (1 + config.runs) + (2 * len(TABLE_METRICS) if simulate else 0) + 3)
     bar = Progress(total, enabled=config.progress)
     log = sys.stderr if config.progress else None
     if log:
@@ -421,7 +421,6 @@ def run(config: Config) -> Dict[str, Any]:
                     row["driven_error"] = " ".join(str(ex).split())
             bar.advance(1)
         timings["simulation"] = time.perf_counter() - t0
-    bar.close("writing figures and report")
 
     # ---- outputs
     t0 = time.perf_counter()
@@ -440,7 +439,8 @@ def run(config: Config) -> Dict[str, Any]:
         "table1": rows,
         "combined_scales": list(fixed[0].scales or ()),
     }
-    figures = write_figures(config, terrain, start, goal, results, paths, driven)
+    figures = write_figures(config, terrain, start, goal, results, paths, driven, bar)
+    bar.close("figures written")
     results["figures"] = figures
     results["checks"] = checks(results)
     write_csv(os.path.join(config.out, "table1.csv"), rows, TABLE_COLUMNS)
@@ -483,9 +483,12 @@ def write_figures(
     results: Dict[str, Any],
     paths: Dict[Tuple[str, str], np.ndarray],
     driven: Dict[Tuple[str, str], np.ndarray],
+    bar: Optional[Progress] = None,
 ) -> Dict[str, str]:
     from roughplan import plot
 
+    bar = bar or Progress(3, enabled=False)
+    bar.stage("Fig. 7")
     mach = results["machine"]
     threads = config.threads or mach["cpu_count"]
     its = [e["iterations"] for e in results["rrt_sweep"]]
@@ -497,6 +500,8 @@ def write_figures(
         its, [[r["seconds"] for r in e["runs"]] for e in results["rrt_sweep"]],
         res, [e["seconds"] for e in results["dijkstra_sweep"]], config.runs, note=note7)
     f7 = plot.save(fig, os.path.join(config.out, "fig7_time.png"))
+    bar.advance(1)
+    bar.stage("Fig. 8")
 
     note8 = (f"Distance = the evaluator's 3D length at a {config.step:g} m step, heights re-read from the terrain the "
              f"path was planned on (RRT*: the {config.resolution:g} m heightfield; Dijkstra: each grid's own).")
@@ -504,6 +509,8 @@ def write_figures(
     fig = plot.distance_figure(its, rrt_d, res, [e["distance_m"] for e in results["dijkstra_sweep"]], config.runs,
                                reference_resolution=config.resolution, note=note8)
     f8 = plot.save(fig, os.path.join(config.out, "fig8_distance.png"))
+    bar.advance(1)
+    bar.stage("Fig. 9")
 
     def labelled(planner: str, source: Dict[Tuple[str, str], np.ndarray], col: str) -> List[Tuple[str, str, np.ndarray]]:
         out = []
@@ -528,6 +535,7 @@ def write_figures(
                             title=f"Fig. 9: paths of the four metrics on {os.path.basename(results['terrain']['spec'])}",
                             note="" if driven else "Driven paths: the simulation is not available in this build.")
     f9 = plot.save(fig, os.path.join(config.out, "fig9_paths.png"))
+    bar.advance(1)
     return {"fig7": os.path.basename(f7), "fig8": os.path.basename(f8), "fig9": os.path.basename(f9)}
 
 

@@ -1,0 +1,398 @@
+//! Settings of the robot, the path follower and the run.
+
+use crate::SimError;
+
+fn positive(name: &'static str, v: f64, unit: &str) -> Result<(), SimError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(SimError::invalid(
+            name,
+            v,
+            format!("a finite number of {unit} > 0"),
+        ))
+    }
+}
+
+/// The robot: a rigid box chassis on six wheels, three a side, skid-steered (all three wheels
+/// of a side turn at that side's speed).
+///
+/// The defaults follow the proportions of the EspeleoRobô, the six-wheeled inspection robot the
+/// paper plans for: a 0.55 m × 0.35 m × 0.12 m chassis, 30 kg in all, wheels of radius 0.15 m.
+///
+/// Frame of the chassis: x forward, y to the left, z up; its origin is the chassis box's centre.
+/// The wheels' axles are parallel to y, at x = −wheelbase/2, 0 and +wheelbase/2 and
+/// y = ±track_width/2, at the height that leaves `ground_clearance` between the bottom of the
+/// chassis and flat ground.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotConfig {
+    /// Chassis length along x, metres.
+    pub chassis_length: f64,
+    /// Chassis width along y, metres.
+    pub chassis_width: f64,
+    /// Chassis height along z, metres.
+    pub chassis_height: f64,
+    /// Total mass (chassis and wheels), kg. The chassis gets `mass − 6 · wheel_mass`.
+    pub mass: f64,
+    /// Wheel radius, metres.
+    pub wheel_radius: f64,
+    /// Wheel width, metres.
+    pub wheel_width: f64,
+    /// Mass of one wheel, kg.
+    pub wheel_mass: f64,
+    /// Moment of inertia of one wheel about its axle, including the reflected inertia of its
+    /// motor and gearbox (rotor inertia × gear ratio²), kg·m².
+    pub wheel_inertia: f64,
+    /// Distance between the front and the rear axle, metres (the middle axle is halfway).
+    pub wheelbase: f64,
+    /// Distance between the centre planes of the left and the right wheels, metres (B).
+    pub track_width: f64,
+    /// Gap between the bottom of the chassis and flat ground, metres.
+    pub ground_clearance: f64,
+    /// Coulomb friction coefficient of the wheels on the terrain.
+    pub wheel_friction: f64,
+    /// Coulomb friction coefficient of the chassis on the terrain (when it scrapes).
+    pub chassis_friction: f64,
+    /// Largest torque one wheel motor can apply, N·m.
+    pub max_wheel_torque: f64,
+    /// Gain of the wheel velocity motors, 1/s: the motor's torque is this gain times the
+    /// speed error, scaled by the wheel's inertia, capped by `max_wheel_torque` (rapier's
+    /// acceleration-based velocity motor). Large values make the wheels track their command
+    /// tightly.
+    pub motor_gain: f64,
+}
+
+impl Default for RobotConfig {
+    fn default() -> Self {
+        RobotConfig {
+            chassis_length: 0.55,
+            chassis_width: 0.35,
+            chassis_height: 0.12,
+            mass: 30.0,
+            wheel_radius: 0.15,
+            wheel_width: 0.07,
+            wheel_mass: 0.5,
+            wheel_inertia: 0.05,
+            wheelbase: 0.54,
+            track_width: 0.44,
+            ground_clearance: 0.08,
+            wheel_friction: 1.0,
+            chassis_friction: 0.5,
+            max_wheel_torque: 30.0,
+            motor_gain: 1.0e6,
+        }
+    }
+}
+
+impl RobotConfig {
+    /// Mass of the chassis alone, kg.
+    pub fn chassis_mass(&self) -> f64 {
+        self.mass - 6.0 * self.wheel_mass
+    }
+
+    /// Height of the chassis centre above flat ground, metres.
+    pub fn chassis_centre_height(&self) -> f64 {
+        self.ground_clearance + 0.5 * self.chassis_height
+    }
+
+    /// Wheel-centre positions in the chassis frame, `[x, y, z]`: left front, left middle, left
+    /// rear, right front, right middle, right rear.
+    pub fn wheel_positions(&self) -> [[f64; 3]; 6] {
+        let z = self.wheel_radius - self.chassis_centre_height();
+        let (hx, hy) = (0.5 * self.wheelbase, 0.5 * self.track_width);
+        [
+            [hx, hy, z],
+            [0.0, hy, z],
+            [-hx, hy, z],
+            [hx, -hy, z],
+            [0.0, -hy, z],
+            [-hx, -hy, z],
+        ]
+    }
+
+    /// Checks every parameter.
+    pub fn validate(&self) -> Result<(), SimError> {
+        positive("robot.chassis_length", self.chassis_length, "metres")?;
+        positive("robot.chassis_width", self.chassis_width, "metres")?;
+        positive("robot.chassis_height", self.chassis_height, "metres")?;
+        positive("robot.mass", self.mass, "kg")?;
+        positive("robot.wheel_radius", self.wheel_radius, "metres")?;
+        positive("robot.wheel_width", self.wheel_width, "metres")?;
+        positive("robot.wheel_mass", self.wheel_mass, "kg")?;
+        positive("robot.wheel_inertia", self.wheel_inertia, "kg·m²")?;
+        positive("robot.wheelbase", self.wheelbase, "metres")?;
+        positive("robot.track_width", self.track_width, "metres")?;
+        positive("robot.ground_clearance", self.ground_clearance, "metres")?;
+        positive(
+            "robot.wheel_friction",
+            self.wheel_friction,
+            "(dimensionless)",
+        )?;
+        positive("robot.max_wheel_torque", self.max_wheel_torque, "N·m")?;
+        positive("robot.motor_gain", self.motor_gain, "1/s")?;
+        if !(self.chassis_friction.is_finite() && self.chassis_friction >= 0.0) {
+            return Err(SimError::invalid(
+                "robot.chassis_friction",
+                self.chassis_friction,
+                "a finite number >= 0",
+            ));
+        }
+        if self.chassis_mass() <= 0.0 {
+            return Err(SimError::invalid(
+                "robot.mass",
+                self.mass,
+                format!(
+                    "more than the six wheels' mass 6 x {} = {} kg",
+                    self.wheel_mass,
+                    6.0 * self.wheel_mass
+                ),
+            ));
+        }
+        if self.track_width <= self.wheel_width {
+            return Err(SimError::invalid(
+                "robot.track_width",
+                self.track_width,
+                format!(
+                    "more than the wheel width {} m (the wheels of both sides would overlap)",
+                    self.wheel_width
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The path follower: a vector field around the path, tracked by feedback linearization (see
+/// [`PathFollower`](crate::PathFollower) for the equations).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerConfig {
+    /// Reference speed of the controlled point along the field, m/s (v_ref).
+    pub speed: f64,
+    /// Convergence gain of the field, 1/m (k_f in G = (2/π) atan(k_f d)).
+    pub field_gain: f64,
+    /// Distance of the controlled point ahead of the axle centre, metres (d_fl).
+    pub lookahead: f64,
+    /// Skid factor χ ≥ 1: the wheel speeds are computed with an effective track width χ · B,
+    /// to make up for the sideways slip of skid steering (1 = ideal differential drive). The
+    /// default 2 matches the default robot: turning on the spot on flat ground with friction 1,
+    /// its measured yaw rate is 0.3 to 0.5 of the ideal `(ω_R − ω_L) r / B`.
+    pub skid_factor: f64,
+    /// Largest forward or backward speed commanded, m/s.
+    pub max_speed: f64,
+    /// Largest yaw rate commanded, rad/s.
+    pub max_yaw_rate: f64,
+    /// Largest wheel angular speed commanded, rad/s.
+    pub max_wheel_speed: f64,
+    /// The goal is reached when the axle centre is within this distance of the path's last
+    /// point, metres.
+    pub goal_tolerance: f64,
+    /// Over the last stretch of this length the speed falls in proportion to the remaining
+    /// length, metres.
+    pub slow_down_distance: f64,
+    /// The speed never falls below this while driving, m/s (so the goal is reached).
+    pub min_speed: f64,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        ControllerConfig {
+            speed: 0.4,
+            field_gain: 2.0,
+            lookahead: 0.2,
+            skid_factor: 2.0,
+            max_speed: 0.6,
+            max_yaw_rate: 1.5,
+            max_wheel_speed: 6.0,
+            goal_tolerance: 0.15,
+            slow_down_distance: 1.0,
+            min_speed: 0.1,
+        }
+    }
+}
+
+impl ControllerConfig {
+    /// Checks every parameter.
+    pub fn validate(&self) -> Result<(), SimError> {
+        positive("controller.speed", self.speed, "m/s")?;
+        positive("controller.field_gain", self.field_gain, "1/m")?;
+        positive("controller.lookahead", self.lookahead, "metres")?;
+        positive("controller.max_speed", self.max_speed, "m/s")?;
+        positive("controller.max_yaw_rate", self.max_yaw_rate, "rad/s")?;
+        positive("controller.max_wheel_speed", self.max_wheel_speed, "rad/s")?;
+        positive("controller.goal_tolerance", self.goal_tolerance, "metres")?;
+        positive(
+            "controller.slow_down_distance",
+            self.slow_down_distance,
+            "metres",
+        )?;
+        positive("controller.min_speed", self.min_speed, "m/s")?;
+        if !(self.skid_factor.is_finite() && self.skid_factor >= 1.0) {
+            return Err(SimError::invalid(
+                "controller.skid_factor",
+                self.skid_factor,
+                "a finite number >= 1",
+            ));
+        }
+        if self.min_speed > self.speed {
+            return Err(SimError::invalid(
+                "controller.min_speed",
+                self.min_speed,
+                format!("at most controller.speed = {} m/s", self.speed),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Which model of the robot is simulated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SimModel {
+    /// Rigid-body physics (rapier): chassis, six wheels on motorised revolute joints, contact
+    /// and friction with the terrain.
+    #[default]
+    Physics,
+    /// The kinematic unicycle: the commanded speeds are followed exactly, the robot is laid on
+    /// the heightfield (no slip, no dynamics). Fast.
+    Kinematic,
+}
+
+impl std::str::FromStr for SimModel {
+    type Err = SimError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "physics" => Ok(SimModel::Physics),
+            "kinematic" => Ok(SimModel::Kinematic),
+            _ => Err(SimError::invalid(
+                "model",
+                format!("{s:?}"),
+                "\"physics\" or \"kinematic\"",
+            )),
+        }
+    }
+}
+
+/// Settings of one run.
+///
+/// The physics defaults (dt = 1/120 s, 8 solver iterations of rapier's soft-constraint solver)
+/// were checked by convergence on a rough terrain: a 40 m drive with two sharp turns took
+/// 110 s with a mean cross-track error of 0.029 m; with 4 iterations 107 s and 0.031 m, with
+/// dt = 1/240 s 115 s and 0.043 m (the spread comes from the on-the-spot turns at the
+/// corners). 8 rather than 4 iterations because the parked robot's creep falls from 2-5 mm/s
+/// to 0.5 mm/s.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimConfig {
+    /// Robot model.
+    pub model: SimModel,
+    /// Time step, seconds (physics step and control period).
+    pub dt: f64,
+    /// Driving time after which the run ends with [`Outcome::Timeout`](crate::Outcome::Timeout), seconds.
+    pub max_time: f64,
+    /// Rapier solver iterations (substeps) per step.
+    pub solver_iterations: usize,
+    /// Time the robot is left to settle on the terrain, wheels braked, before driving, seconds
+    /// (physics only; not part of the recorded time).
+    pub settle_time: f64,
+    /// The run ends with [`Outcome::Stuck`](crate::Outcome::Stuck) when, for this long, the
+    /// progress along the path has not grown by `stuck_distance` and the heading has not turned
+    /// by `stuck_yaw_deg`, seconds.
+    pub stuck_time: f64,
+    /// Progress (metres of arc length) that resets the stuck timer.
+    pub stuck_distance: f64,
+    /// A change of heading (degrees) that also resets the stuck timer, so that a robot turning
+    /// on the spot at a sharp corner is not taken for stuck.
+    pub stuck_yaw_deg: f64,
+    /// The run ends with [`Outcome::TippedOver`](crate::Outcome::TippedOver) when the chassis'
+    /// roll or pitch exceeds this, degrees.
+    pub tip_limit_deg: f64,
+    /// A trajectory sample is recorded every this many seconds (at least every step; 0 = every
+    /// step). The error statistics use every step regardless.
+    pub record_period: f64,
+    /// Each grid cell is split into `n × n` collider cells whose node heights are sampled from
+    /// the heightfield's interpolant (1 = the grid's own nodes).
+    pub terrain_subdivision: usize,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            model: SimModel::Physics,
+            dt: 1.0 / 120.0,
+            max_time: 300.0,
+            solver_iterations: 8,
+            settle_time: 1.0,
+            stuck_time: 5.0,
+            stuck_distance: 0.05,
+            stuck_yaw_deg: 10.0,
+            tip_limit_deg: 60.0,
+            record_period: 0.05,
+            terrain_subdivision: 1,
+        }
+    }
+}
+
+impl SimConfig {
+    /// The defaults with the given time step and time limit.
+    pub fn new(dt: f64, max_time: f64) -> Self {
+        SimConfig {
+            dt,
+            max_time,
+            ..Default::default()
+        }
+    }
+
+    /// Checks every parameter.
+    pub fn validate(&self) -> Result<(), SimError> {
+        positive("dt", self.dt, "seconds")?;
+        if self.dt > 0.1 {
+            return Err(SimError::invalid("dt", self.dt, "at most 0.1 seconds"));
+        }
+        positive("max_time", self.max_time, "seconds")?;
+        if self.max_time / self.dt > 1e9 {
+            return Err(SimError::invalid(
+                "max_time",
+                self.max_time,
+                format!("at most 1e9 steps of dt = {} s", self.dt),
+            ));
+        }
+        if !(1..=100).contains(&self.solver_iterations) {
+            return Err(SimError::invalid(
+                "solver_iterations",
+                self.solver_iterations,
+                "1 to 100",
+            ));
+        }
+        for (name, v) in [
+            ("settle_time", self.settle_time),
+            ("record_period", self.record_period),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(SimError::invalid(
+                    name,
+                    v,
+                    "a finite number of seconds >= 0",
+                ));
+            }
+        }
+        positive("stuck_time", self.stuck_time, "seconds")?;
+        positive("stuck_distance", self.stuck_distance, "metres")?;
+        positive("stuck_yaw_deg", self.stuck_yaw_deg, "degrees")?;
+        if !(self.tip_limit_deg.is_finite()
+            && self.tip_limit_deg > 0.0
+            && self.tip_limit_deg <= 180.0)
+        {
+            return Err(SimError::invalid(
+                "tip_limit_deg",
+                self.tip_limit_deg,
+                "degrees in (0, 180]",
+            ));
+        }
+        if !(1..=16).contains(&self.terrain_subdivision) {
+            return Err(SimError::invalid(
+                "terrain_subdivision",
+                self.terrain_subdivision,
+                "1 to 16",
+            ));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,416 @@
+//! Driving a path: the run loop shared by the physics and the kinematic model, and the batch.
+
+use std::time::Instant;
+
+use nalgebra::{Matrix3, Point2, Point3, Vector3};
+use rayon::prelude::*;
+use roughplan_terrain::Heightfield;
+
+use crate::path::Polyline;
+use crate::robot::{ChassisState, PhysicsRobot, terrain_frame};
+use crate::{
+    Command, ControllerConfig, CrossTrackStats, Outcome, PathFollower, RobotConfig, SimConfig,
+    SimError, SimModel, SimResult, TrajectorySample,
+};
+
+/// Drives `path` over `field` with the physics model, the default run settings and the given
+/// time step `dt` and time limit `max_time` (seconds). See [`simulate_with`].
+pub fn simulate(
+    field: &Heightfield,
+    path: &[Point3<f64>],
+    robot: &RobotConfig,
+    controller: &ControllerConfig,
+    dt: f64,
+    max_time: f64,
+) -> Result<SimResult, SimError> {
+    simulate_with(
+        field,
+        path,
+        robot,
+        controller,
+        &SimConfig::new(dt, max_time),
+    )
+}
+
+/// Drives `path` with the kinematic unicycle model (no physics; see [`SimModel::Kinematic`]).
+pub fn simulate_kinematic(
+    field: &Heightfield,
+    path: &[Point3<f64>],
+    robot: &RobotConfig,
+    controller: &ControllerConfig,
+    dt: f64,
+    max_time: f64,
+) -> Result<SimResult, SimError> {
+    let sim = SimConfig {
+        model: SimModel::Kinematic,
+        ..SimConfig::new(dt, max_time)
+    };
+    simulate_with(field, path, robot, controller, &sim)
+}
+
+/// Drives `path` (its x and y; the heights come from the terrain) over `field`.
+///
+/// The robot is put at the path's first point, heading along the first segment, laid on the
+/// terrain; with the physics model it is then left `settle_time` seconds, wheels braked, to
+/// come to rest. Then the [`PathFollower`] drives it, one command per step, until the first of:
+/// the axle centre leaves the known terrain ([`Outcome::LeftTerrain`]), roll or pitch exceed
+/// the tip limit ([`Outcome::TippedOver`]), the centre is within the goal tolerance of the last
+/// point ([`Outcome::GoalReached`]), for `stuck_time` neither the progress along the path has
+/// grown by `stuck_distance` nor the heading turned by `stuck_yaw_deg` ([`Outcome::Stuck`]),
+/// or `max_time` has passed ([`Outcome::Timeout`]).
+///
+/// The run is deterministic: the same inputs give a bit-identical trajectory (rapier runs
+/// single-threaded here).
+///
+/// Errors: invalid settings, a path of fewer than 2 distinct finite points, a path point with
+/// no terrain under it, or a physics state that became non-finite.
+pub fn simulate_with(
+    field: &Heightfield,
+    path: &[Point3<f64>],
+    robot: &RobotConfig,
+    controller: &ControllerConfig,
+    sim: &SimConfig,
+) -> Result<SimResult, SimError> {
+    let clock = Instant::now();
+    robot.validate()?;
+    controller.validate()?;
+    sim.validate()?;
+    let line = Polyline::from_path(path)?;
+    for (index, p) in path.iter().enumerate() {
+        if let Err(e) = field.try_sample(Point2::new(p.x, p.y)) {
+            return Err(SimError::PathOutsideTerrain {
+                index,
+                x: p.x,
+                y: p.y,
+                reason: e.to_string(),
+            });
+        }
+    }
+    let follower = PathFollower::new(path, controller, robot.track_width, robot.wheel_radius)?;
+    let start = line.points()[0];
+    let d = line.direction(0);
+    let yaw = d.y.atan2(d.x);
+    let mut result = match sim.model {
+        SimModel::Physics => {
+            let mut plant = PhysicsRobot::new(field, start, yaw, robot, sim)?;
+            let settle = (sim.settle_time / sim.dt).round() as usize;
+            for _ in 0..settle {
+                plant.step();
+            }
+            run(&mut plant, follower, &line, field, sim)?
+        }
+        SimModel::Kinematic => {
+            let mut plant = Unicycle {
+                field,
+                x: start.x,
+                y: start.y,
+                yaw,
+                cmd: Command::default(),
+                centre_height: robot.chassis_centre_height(),
+            };
+            run(&mut plant, follower, &line, field, sim)?
+        }
+    };
+    result.wall_seconds = clock.elapsed().as_secs_f64();
+    Ok(result)
+}
+
+/// Drives every path of `paths` (as [`simulate`] does, with the default run settings and the
+/// given `dt` and `max_time`) in parallel on `threads` threads (0 = one per core). The results
+/// are in the order of `paths` and do not depend on the number of threads.
+pub fn simulate_batch(
+    field: &Heightfield,
+    paths: &[Vec<Point3<f64>>],
+    robot: &RobotConfig,
+    controller: &ControllerConfig,
+    dt: f64,
+    max_time: f64,
+    threads: usize,
+) -> Vec<Result<SimResult, SimError>> {
+    simulate_batch_with(
+        field,
+        paths,
+        robot,
+        controller,
+        &SimConfig::new(dt, max_time),
+        threads,
+    )
+}
+
+/// [`simulate_with`] over many paths in parallel on `threads` threads (0 = one per core),
+/// results in input order.
+pub fn simulate_batch_with(
+    field: &Heightfield,
+    paths: &[Vec<Point3<f64>>],
+    robot: &RobotConfig,
+    controller: &ControllerConfig,
+    sim: &SimConfig,
+    threads: usize,
+) -> Vec<Result<SimResult, SimError>> {
+    let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+        Ok(pool) => pool,
+        Err(e) => {
+            let err = SimError::ThreadPool {
+                threads,
+                message: e.to_string(),
+            };
+            return paths.iter().map(|_| Err(err.clone())).collect();
+        }
+    };
+    pool.install(|| {
+        paths
+            .par_iter()
+            .map(|p| simulate_with(field, p, robot, controller, sim))
+            .collect()
+    })
+}
+
+/// A robot model the run loop can drive.
+trait Plant {
+    /// The chassis' state, `None` if it is not finite.
+    fn state(&self) -> Option<ChassisState>;
+    /// Sets the command for the next step.
+    fn apply(&mut self, cmd: &Command);
+    /// Advances one step of `dt`.
+    fn step(&mut self, dt: f64);
+}
+
+impl Plant for PhysicsRobot {
+    fn state(&self) -> Option<ChassisState> {
+        PhysicsRobot::state(self)
+    }
+    fn apply(&mut self, cmd: &Command) {
+        PhysicsRobot::apply(self, cmd)
+    }
+    fn step(&mut self, _dt: f64) {
+        PhysicsRobot::step(self)
+    }
+}
+
+/// The kinematic unicycle laid on the heightfield: `ẋ = v cos ψ`, `ẏ = v sin ψ`, `ψ̇ = ω`,
+/// integrated exactly over each step for the constant command (an arc of a circle). The chassis
+/// sits `chassis_centre_height` above h(x, y), its z axis on the terrain's normal.
+struct Unicycle<'a> {
+    field: &'a Heightfield,
+    x: f64,
+    y: f64,
+    yaw: f64,
+    cmd: Command,
+    centre_height: f64,
+}
+
+impl Plant for Unicycle<'_> {
+    fn state(&self) -> Option<ChassisState> {
+        let (h, rotation) = match self.field.sample(Point2::new(self.x, self.y)) {
+            Some(s) => (
+                s.height,
+                terrain_frame([s.gradient.x, s.gradient.y], self.yaw),
+            ),
+            // Off the terrain: the run loop stops on the missing ground height.
+            None => (0.0, terrain_frame([0.0, 0.0], self.yaw)),
+        };
+        Some(ChassisState {
+            position: Vector3::new(self.x, self.y, h + self.centre_height),
+            rotation,
+            forward_speed: self.cmd.v,
+            yaw_rate: self.cmd.omega,
+        })
+    }
+    fn apply(&mut self, cmd: &Command) {
+        self.cmd = *cmd;
+    }
+    fn step(&mut self, dt: f64) {
+        let Command { v, omega, .. } = self.cmd;
+        let dpsi = omega * dt;
+        if dpsi.abs() > 1e-9 {
+            let r = v / omega;
+            self.x += r * ((self.yaw + dpsi).sin() - self.yaw.sin());
+            self.y -= r * ((self.yaw + dpsi).cos() - self.yaw.cos());
+        } else {
+            // Second-order in dpsi: exact to rounding for |dpsi| <= 1e-9.
+            let mid = self.yaw + 0.5 * dpsi;
+            self.x += v * dt * mid.cos();
+            self.y += v * dt * mid.sin();
+        }
+        self.yaw = wrap_angle(self.yaw + dpsi);
+    }
+}
+
+/// Wraps an angle into (−π, π].
+fn wrap_angle(a: f64) -> f64 {
+    let w = a.rem_euclid(std::f64::consts::TAU);
+    if w > std::f64::consts::PI {
+        w - std::f64::consts::TAU
+    } else {
+        w
+    }
+}
+
+/// Z-Y-X angles `(roll, pitch, yaw)` of a rotation `R = Rz(yaw) Ry(pitch) Rx(roll)`.
+pub(crate) fn roll_pitch_yaw(r: &Matrix3<f64>) -> (f64, f64, f64) {
+    let pitch = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
+    let roll = r[(2, 1)].atan2(r[(2, 2)]);
+    let yaw = r[(1, 0)].atan2(r[(0, 0)]);
+    (roll, pitch, yaw)
+}
+
+fn run<P: Plant>(
+    plant: &mut P,
+    mut follower: PathFollower,
+    line: &Polyline,
+    field: &Heightfield,
+    sim: &SimConfig,
+) -> Result<SimResult, SimError> {
+    let max_steps = (sim.max_time / sim.dt).ceil() as usize;
+    let record_every = ((sim.record_period / sim.dt).round() as usize).max(1);
+    let tip_limit = sim.tip_limit_deg.to_radians();
+    let mut trajectory = Vec::new();
+    let (mut sum, mut sum_sq, mut max_xte) = (0.0, 0.0, 0.0f64);
+    let (mut max_tilt, mut max_roll, mut max_pitch) = (0.0f64, 0.0f64, 0.0f64);
+    let stuck_yaw = sim.stuck_yaw_deg.to_radians();
+    let (mut best_progress, mut best_step, mut ref_yaw) = (0.0f64, 0usize, None::<f64>);
+    let mut driven = 0.0;
+    let mut last_xy: Option<Point2<f64>> = None;
+    let mut step = 0usize;
+    let mut next_record = 0usize;
+    let outcome = loop {
+        let t = step as f64 * sim.dt;
+        let st = plant.state().ok_or(SimError::Diverged { time: t })?;
+        let xy = Point2::new(st.position.x, st.position.y);
+        if let Some(q) = last_xy {
+            driven += (xy - q).norm();
+        }
+        last_xy = Some(xy);
+        let (roll, pitch, yaw) = roll_pitch_yaw(&st.rotation);
+        let tilt = st.rotation[(2, 2)].clamp(-1.0, 1.0).acos();
+        max_tilt = max_tilt.max(tilt);
+        max_roll = max_roll.max(roll.abs());
+        max_pitch = max_pitch.max(pitch.abs());
+        let xte = line.closest(xy).distance;
+        sum += xte;
+        sum_sq += xte * xte;
+        max_xte = max_xte.max(xte);
+        let ground = field.height(xy);
+
+        let ended = if ground.is_none() {
+            Some(Outcome::LeftTerrain)
+        } else if roll.abs() > tip_limit || pitch.abs() > tip_limit {
+            Some(Outcome::TippedOver)
+        } else if follower.goal_reached(xy.x, xy.y) {
+            Some(Outcome::GoalReached)
+        } else if (step - best_step) as f64 * sim.dt >= sim.stuck_time {
+            Some(Outcome::Stuck)
+        } else if step >= max_steps {
+            Some(Outcome::Timeout)
+        } else {
+            None
+        };
+        let cmd = if ended.is_some() {
+            Command::default()
+        } else {
+            follower.command(xy.x, xy.y, yaw)
+        };
+        let turned = ref_yaw.is_some_and(|r| wrap_angle(yaw - r).abs() >= stuck_yaw);
+        if follower.progress() >= best_progress + sim.stuck_distance || turned || ref_yaw.is_none()
+        {
+            best_progress = best_progress.max(follower.progress());
+            best_step = step;
+            ref_yaw = Some(yaw);
+        }
+        if step == next_record || ended.is_some() {
+            next_record = step + record_every;
+            trajectory.push(TrajectorySample {
+                t,
+                x: st.position.x,
+                y: st.position.y,
+                z: st.position.z,
+                ground_z: ground.unwrap_or(f64::NAN),
+                roll,
+                pitch,
+                yaw,
+                cmd_v: cmd.v,
+                cmd_omega: cmd.omega,
+                cmd_left: cmd.left,
+                cmd_right: cmd.right,
+                v: st.forward_speed,
+                omega: st.yaw_rate,
+                cross_track: xte,
+            });
+        }
+        if let Some(o) = ended {
+            break o;
+        }
+        plant.apply(&cmd);
+        plant.step(sim.dt);
+        step += 1;
+    };
+    let n = (step + 1) as f64;
+    let last = trajectory.last().copied();
+    let final_goal_distance =
+        last.map_or(f64::NAN, |s| (Point2::new(s.x, s.y) - line.end()).norm());
+    Ok(SimResult {
+        outcome,
+        model: sim.model,
+        trajectory,
+        cross_track: CrossTrackStats {
+            max: max_xte,
+            mean: sum / n,
+            rms: (sum_sq / n).sqrt(),
+        },
+        max_tilt_deg: max_tilt.to_degrees(),
+        max_roll_deg: max_roll.to_degrees(),
+        max_pitch_deg: max_pitch.to_degrees(),
+        duration: step as f64 * sim.dt,
+        steps: step,
+        path_length: line.length(),
+        progress: follower.progress(),
+        final_goal_distance,
+        distance_driven: driven,
+        wall_seconds: 0.0,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use nalgebra::Rotation3;
+
+    #[test]
+    fn euler_angles_round_trip() {
+        for &(r, p, y) in &[
+            (0.1, -0.2, 0.3),
+            (-1.0, 0.5, 3.0),
+            (0.0, 0.0, -2.0),
+            (2.5, -1.2, 0.7),
+        ] {
+            let m = Rotation3::from_euler_angles(r, p, y).into_inner();
+            let (r2, p2, y2) = roll_pitch_yaw(&m);
+            assert_relative_eq!(r2, r, epsilon = 1e-12);
+            assert_relative_eq!(p2, p, epsilon = 1e-12);
+            assert_relative_eq!(y2, y, epsilon = 1e-12);
+        }
+    }
+
+    #[test]
+    fn terrain_frame_lies_on_the_plane_and_keeps_the_heading() {
+        // Plane rising 30 degrees along x; heading 40 degrees.
+        let t = 30f64.to_radians().tan();
+        let yaw = 40f64.to_radians();
+        let m = terrain_frame([t, 0.0], yaw);
+        assert_relative_eq!(m.determinant(), 1.0, epsilon = 1e-12);
+        assert_relative_eq!(m.transpose() * m, Matrix3::identity(), epsilon = 1e-12);
+        let n = Vector3::new(-t, 0.0, 1.0).normalize();
+        assert_relative_eq!(m.column(2).into_owned(), n, epsilon = 1e-12);
+        let (_, pitch, y) = roll_pitch_yaw(&m);
+        assert_relative_eq!(y, yaw, epsilon = 1e-12);
+        // Uphill component along the heading: slope along heading = t cos(yaw); pitch is nose-down positive.
+        assert_relative_eq!(pitch, -(t * yaw.cos()).atan(), epsilon = 1e-12);
+        assert_relative_eq!(
+            wrap_angle(3.0 * std::f64::consts::PI),
+            std::f64::consts::PI,
+            epsilon = 1e-12
+        );
+        assert_relative_eq!(wrap_angle(-0.5), -0.5, epsilon = 1e-15);
+    }
+}

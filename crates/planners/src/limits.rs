@@ -1,17 +1,41 @@
 //! Hard limits: what the robot cannot traverse at any cost.
+//!
+//! Three kinds: cells of unknown height, slopes steeper than the robot can drive, and no-go
+//! polygons. The polygon geometry (point in polygon, segment against polygon edges) is
+//! parry2d's.
 
 use nalgebra::Point2;
+use parry2d_f64::math::Vector2;
+use parry2d_f64::utils::{point_in_poly2d, segments_intersection2d};
 use roughplan_terrain::Heightfield;
 
-/// Hard traversability limits. A point is traversable when the heightfield has a height there
-/// (unknown cells are never traversable), its slope does not exceed `max_slope_deg`, and it
-/// lies in no no-go zone. A segment is traversable when every sample along it, taken at most
-/// half a grid resolution apart, is.
+use crate::PlanError;
+use crate::metric::{lerp, pieces};
+
+/// Hard traversability limits.
+///
+/// A point is traversable when the heightfield has a height there (unknown cells are never
+/// traversable), its slope (analytic normal against the vertical) does not exceed
+/// `max_slope_deg`, and it lies in no no-go zone (a zone is closed: its border is inside).
+///
+/// A segment is traversable when
+/// * it lies entirely in the known area: checked exactly, cell by cell, so a segment that
+///   clips the corner of an unknown cell is rejected;
+/// * the slope at samples at most half a grid resolution apart (both ends included) is
+///   within the limit;
+/// * it touches no no-go zone: its ends are outside every zone and it crosses no zone's
+///   border, so a segment that cuts a zone's corner is rejected even when no sample falls
+///   inside.
+///
+/// The planners call [`Limits::prepare`] once per query, which validates the limits and
+/// converts the polygons; [`PreparedLimits`] answers the same questions without converting
+/// them again.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Limits {
-    /// Maximum slope angle the robot can drive, degrees; `None` for no limit.
+    /// Maximum slope angle the robot can drive, degrees (0 to 90); `None` for no limit.
     pub max_slope_deg: Option<f64>,
-    /// Polygons (lists of vertices, either orientation) the robot must not enter.
+    /// Polygons (lists of at least 3 vertices, either orientation, implicitly closed) the
+    /// robot must not enter.
     pub no_go: Vec<Vec<Point2<f64>>>,
 }
 
@@ -21,42 +45,127 @@ impl Limits {
         Self::default()
     }
 
-    /// True when `p` is traversable.
-    pub fn point_allowed(&self, field: &Heightfield, p: Point2<f64>) -> bool {
-        let Some(s) = field.sample(p) else { return false };
-        if let Some(max) = self.max_slope_deg {
-            if s.slope().to_degrees() > max {
-                return false;
+    /// Validated limits.
+    pub fn new(
+        max_slope_deg: Option<f64>,
+        no_go: Vec<Vec<Point2<f64>>>,
+    ) -> Result<Self, PlanError> {
+        let limits = Limits {
+            max_slope_deg,
+            no_go,
+        };
+        limits.validate()?;
+        Ok(limits)
+    }
+
+    /// Checks the slope limit (finite, 0 to 90 degrees) and the polygons (at least 3
+    /// vertices, all finite).
+    pub fn validate(&self) -> Result<(), PlanError> {
+        if let Some(max) = self.max_slope_deg
+            && !(max.is_finite() && (0.0..=90.0).contains(&max))
+        {
+            return Err(PlanError::invalid(
+                "max_slope_deg",
+                max,
+                "an angle in degrees from 0 to 90, or None for no limit",
+            ));
+        }
+        for (i, zone) in self.no_go.iter().enumerate() {
+            if zone.len() < 3 {
+                return Err(PlanError::invalid(
+                    "no_go",
+                    format!("zone {i} with {} vertices", zone.len()),
+                    "polygons of at least 3 vertices",
+                ));
+            }
+            if let Some((j, v)) = zone
+                .iter()
+                .enumerate()
+                .find(|(_, v)| !(v.x.is_finite() && v.y.is_finite()))
+            {
+                return Err(PlanError::invalid(
+                    "no_go",
+                    format!("zone {i}, vertex {j} = ({}, {})", v.x, v.y),
+                    "finite vertex coordinates",
+                ));
             }
         }
-        true
+        Ok(())
+    }
+
+    /// Validates the limits and prepares them for many queries.
+    pub fn prepare(&self) -> Result<PreparedLimits, PlanError> {
+        self.validate()?;
+        Ok(self.prepare_unchecked())
+    }
+
+    fn prepare_unchecked(&self) -> PreparedLimits {
+        PreparedLimits {
+            max_slope_deg: self.max_slope_deg,
+            zones: self.no_go.iter().map(|z| Zone::new(z)).collect(),
+        }
+    }
+
+    /// True when there is neither a slope limit nor a no-go zone.
+    pub fn is_unlimited(&self) -> bool {
+        self.max_slope_deg.is_none() && self.no_go.is_empty()
+    }
+
+    /// True when `p` is traversable.
+    pub fn point_allowed(&self, field: &Heightfield, p: Point2<f64>) -> bool {
+        if self.no_go.is_empty() {
+            point_terrain_allowed(self.max_slope_deg, field, p)
+        } else {
+            self.prepare_unchecked().point_allowed(field, p)
+        }
     }
 
     /// True when the straight segment `a → b` is traversable.
     pub fn segment_allowed(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> bool {
-        let step = 0.5 * field.resolution();
-        let n = ((b - a).norm() / step).ceil().max(1.0) as usize;
-        (0..=n).all(|i| self.point_allowed(field, a + (b - a) * (i as f64 / n as f64)))
+        if self.no_go.is_empty() {
+            PreparedLimits {
+                max_slope_deg: self.max_slope_deg,
+                zones: Vec::new(),
+            }
+            .segment_allowed(field, a, b)
+        } else {
+            self.prepare_unchecked().segment_allowed(field, a, b)
+        }
     }
-}
 
-impl Limits {
-    /// Checks that a start or goal point can be used, saying why not: outside the terrain,
-    /// on an unknown cell, beyond the slope limit or inside a no-go zone.
+    /// The index of a no-go zone containing `p` (border included), if any.
+    pub fn no_go_at(&self, p: Point2<f64>) -> Option<usize> {
+        if self.no_go.is_empty() {
+            None
+        } else {
+            self.prepare_unchecked().no_go_at(p)
+        }
+    }
+
+    /// Checks that a start or goal point can be used, saying why not: invalid limits, outside
+    /// the terrain, on an unknown cell, beyond the slope limit or inside a no-go zone.
     pub fn check_endpoint(
         &self,
         field: &Heightfield,
         which: &'static str,
         p: Point2<f64>,
-    ) -> Result<(), crate::PlanError> {
-        let fail = |reason: String| crate::PlanError::InvalidEndpoint { which, x: p.x, y: p.y, reason };
+    ) -> Result<(), PlanError> {
+        self.validate()?;
+        let fail = |reason: String| PlanError::InvalidEndpoint {
+            which,
+            x: p.x,
+            y: p.y,
+            reason,
+        };
         if !(p.x.is_finite() && p.y.is_finite()) {
             return Err(fail("is not a finite point".into()));
         }
         let sample = field.try_sample(p).map_err(|e| {
             let b = field.bounds();
             match e {
-                roughplan_terrain::TerrainError::UnknownCell { .. } => fail("lies in a cell of unknown height".into()),
+                roughplan_terrain::TerrainError::UnknownCell { .. } => {
+                    fail("lies in a cell of unknown height".into())
+                }
                 _ => fail(format!(
                     "is outside the terrain bounds x {}..{}, y {}..{}",
                     b.min_x, b.max_x, b.min_y, b.max_y
@@ -66,12 +175,428 @@ impl Limits {
         if let Some(max) = self.max_slope_deg {
             let deg = sample.slope().to_degrees();
             if deg > max {
-                return Err(fail(format!("lies on a slope of {deg:.2} degrees, beyond the limit of {max} degrees")));
+                return Err(fail(format!(
+                    "lies on a slope of {deg:.2} degrees, beyond the limit of {max} degrees"
+                )));
             }
         }
-        if !self.point_allowed(field, p) {
-            return Err(fail("lies inside a no-go zone".into()));
+        if let Some(i) = self.no_go_at(p) {
+            return Err(fail(format!("lies inside no-go zone {i}")));
         }
         Ok(())
+    }
+}
+
+/// Known height and slope limit at `p` (no zones).
+#[inline]
+fn point_terrain_allowed(max_slope_deg: Option<f64>, field: &Heightfield, p: Point2<f64>) -> bool {
+    let Some(s) = field.sample(p) else {
+        return false;
+    };
+    match max_slope_deg {
+        Some(max) => s.slope().to_degrees() <= max,
+        None => true,
+    }
+}
+
+#[inline]
+fn v2(p: Point2<f64>) -> Vector2 {
+    Vector2::new(p.x, p.y)
+}
+
+/// A no-go polygon in parry's vector type, with its bounding box.
+#[derive(Debug, Clone)]
+struct Zone {
+    vertices: Vec<Vector2>,
+    min: Vector2,
+    max: Vector2,
+}
+
+impl Zone {
+    fn new(vertices: &[Point2<f64>]) -> Self {
+        let vertices: Vec<Vector2> = vertices.iter().map(|&p| v2(p)).collect();
+        let min = vertices
+            .iter()
+            .fold(Vector2::splat(f64::INFINITY), |m, v| m.min(*v));
+        let max = vertices
+            .iter()
+            .fold(Vector2::splat(f64::NEG_INFINITY), |m, v| m.max(*v));
+        Zone { vertices, min, max }
+    }
+
+    /// Edges `(c, d)` of the closed polygon.
+    fn edges(&self) -> impl Iterator<Item = (Vector2, Vector2)> + '_ {
+        let n = self.vertices.len();
+        (0..n).map(move |i| (self.vertices[i], self.vertices[(i + 1) % n]))
+    }
+
+    /// Inside or on the border.
+    fn contains(&self, p: Vector2) -> bool {
+        if p.x < self.min.x || p.x > self.max.x || p.y < self.min.y || p.y > self.max.y {
+            return false;
+        }
+        if point_in_poly2d(p, &self.vertices) {
+            return true;
+        }
+        // The border belongs to the zone (parry's test leaves it to rounding).
+        let tol = 1e-12 * (1.0 + p.x.abs().max(p.y.abs()));
+        self.edges().any(|(c, d)| {
+            let e = d - c;
+            let len2 = e.length_squared();
+            let t = if len2 > 0.0 {
+                ((p - c).dot(e) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (c + e * t - p).length() <= tol
+        })
+    }
+
+    /// True when the segment `a → b` meets the zone's border.
+    fn crosses_border(&self, a: Vector2, b: Vector2) -> bool {
+        let (lo, hi) = (a.min(b), a.max(b));
+        if hi.x < self.min.x || lo.x > self.max.x || hi.y < self.min.y || lo.y > self.max.y {
+            return false;
+        }
+        let ab = (b - a).length();
+        self.edges().any(|(c, d)| {
+            let eps = 1e-12 * ab * (d - c).length();
+            segments_intersection2d(a, b, c, d, eps).is_some()
+        })
+    }
+}
+
+/// [`Limits`] validated and prepared for many queries (the no-go polygons converted to
+/// parry's types once, with their bounding boxes).
+#[derive(Debug, Clone)]
+pub struct PreparedLimits {
+    max_slope_deg: Option<f64>,
+    zones: Vec<Zone>,
+}
+
+impl PreparedLimits {
+    /// The slope limit in degrees.
+    pub fn max_slope_deg(&self) -> Option<f64> {
+        self.max_slope_deg
+    }
+
+    /// True when there is at least one no-go zone.
+    pub fn has_no_go(&self) -> bool {
+        !self.zones.is_empty()
+    }
+
+    /// True when there is neither a slope limit nor a no-go zone.
+    pub fn is_unlimited(&self) -> bool {
+        self.max_slope_deg.is_none() && self.zones.is_empty()
+    }
+
+    /// The index of a no-go zone containing `p` (border included), if any.
+    pub fn no_go_at(&self, p: Point2<f64>) -> Option<usize> {
+        let q = v2(p);
+        self.zones.iter().position(|z| z.contains(q))
+    }
+
+    /// True when `p` is traversable (see [`Limits`]).
+    #[inline]
+    pub fn point_allowed(&self, field: &Heightfield, p: Point2<f64>) -> bool {
+        point_terrain_allowed(self.max_slope_deg, field, p) && self.no_go_at(p).is_none()
+    }
+
+    /// True when the straight segment `a → b` is traversable (see [`Limits`]).
+    pub fn segment_allowed(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> bool {
+        self.point_allowed(field, a)
+            && self.point_allowed(field, b)
+            && (field.is_fully_known() || covered(field, a, b))
+            && self.slope_between_allowed(field, a, b)
+            && !self.crosses_no_go(a, b)
+    }
+
+    /// True when the segment `a → b` meets the border of a no-go zone.
+    #[inline]
+    pub(crate) fn crosses_no_go(&self, a: Point2<f64>, b: Point2<f64>) -> bool {
+        let (a, b) = (v2(a), v2(b));
+        self.zones.iter().any(|z| z.crosses_border(a, b))
+    }
+
+    /// True when a no-go zone's bounding box, grown by `margin` on every side, contains `p`.
+    pub(crate) fn near_no_go(&self, p: Point2<f64>, margin: f64) -> bool {
+        self.zones.iter().any(|z| {
+            p.x >= z.min.x - margin
+                && p.x <= z.max.x + margin
+                && p.y >= z.min.y - margin
+                && p.y <= z.max.y + margin
+        })
+    }
+
+    /// The slope limit at the interior samples of `a → b` (at most half a resolution apart;
+    /// the ends are not checked here).
+    #[inline]
+    pub(crate) fn slope_between_allowed(
+        &self,
+        field: &Heightfield,
+        a: Point2<f64>,
+        b: Point2<f64>,
+    ) -> bool {
+        let Some(max) = self.max_slope_deg else {
+            return true;
+        };
+        let n = pieces((b - a).norm(), 0.5 * field.resolution());
+        (1..n).all(|i| {
+            field
+                .sample(lerp(a, b, i, n))
+                .is_some_and(|s| s.slope().to_degrees() <= max)
+        })
+    }
+}
+
+/// Parameters `t` in (0, 1), increasing, where `f0 + t (f1 - f0)` crosses an integer.
+fn crossings(f0: f64, f1: f64) -> impl Iterator<Item = f64> {
+    let d = f1 - f0;
+    let (first, last, step): (i64, i64, i64) = if d.abs() < 1e-12 || !d.is_finite() {
+        (1, 0, 1)
+    } else if d > 0.0 {
+        (f0.floor() as i64 + 1, f1.ceil() as i64 - 1, 1)
+    } else {
+        (f0.ceil() as i64 - 1, f1.floor() as i64 + 1, -1)
+    };
+    let count = if d.abs() < 1e-12 || !d.is_finite() {
+        0
+    } else {
+        ((last - first) * step + 1).max(0)
+    };
+    (0..count).map(move |i| ((first + i * step) as f64 - f0) / d)
+}
+
+/// True when the whole segment `a → b` lies in the known area of `field` (the union of the
+/// closed cells with four known corners). Exact up to rounding: the segment is cut where it
+/// crosses grid lines, each piece lies in one closed cell, and the piece's midpoint decides.
+pub(crate) fn covered(field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> bool {
+    let g = field.grid();
+    let o = g.origin();
+    let r = g.resolution();
+    let (fx0, fx1) = ((a.x - o[0]) / r, (b.x - o[0]) / r);
+    let (fy0, fy1) = ((a.y - o[1]) / r, (b.y - o[1]) / r);
+    if !(fx0.is_finite() && fx1.is_finite() && fy0.is_finite() && fy1.is_finite()) {
+        return false;
+    }
+    let limit = (g.nx() + g.ny()) as f64 + 2.0;
+    if fx0.abs().max(fx1.abs()) > 4.0 * limit || fy0.abs().max(fy1.abs()) > 4.0 * limit {
+        return false;
+    }
+    let mut xs = crossings(fx0, fx1).peekable();
+    let mut ys = crossings(fy0, fy1).peekable();
+    let mut t0 = 0.0;
+    loop {
+        let t1 = match (xs.peek().copied(), ys.peek().copied()) {
+            (Some(x), Some(y)) if x <= y => xs.next().unwrap_or(1.0),
+            (Some(_), Some(_)) => ys.next().unwrap_or(1.0),
+            (Some(_), None) => xs.next().unwrap_or(1.0),
+            (None, Some(_)) => ys.next().unwrap_or(1.0),
+            (None, None) => 1.0,
+        };
+        if t1 > t0 || t1 >= 1.0 {
+            let tm = 0.5 * (t0 + t1.min(1.0));
+            if !field.contains(a + (b - a) * tm) {
+                return false;
+            }
+            t0 = t1;
+        }
+        if t1 >= 1.0 {
+            return true;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metric::test_support::field_of;
+    use roughplan_terrain::{ElevationGrid, Interpolation};
+
+    fn flat_with_unknown(nx: usize, ny: usize, unknown: &[(usize, usize)]) -> Heightfield {
+        let mut h = vec![0.0; nx * ny];
+        for &(ix, iy) in unknown {
+            h[iy * nx + ix] = f64::NAN;
+        }
+        Heightfield::new(
+            ElevationGrid::from_heights(h, nx, ny, 1.0, [0.0, 0.0]).unwrap(),
+            Interpolation::Bicubic,
+        )
+    }
+
+    /// Brute force: dense samples along the segment.
+    fn covered_dense(field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> bool {
+        (0..=4000).all(|i| field.contains(a + (b - a) * (i as f64 / 4000.0)))
+    }
+
+    #[test]
+    fn segment_cutting_a_polygon_corner_is_rejected() {
+        let field = field_of(|_, _| 0.0, 11, 1.0, [0.0, 0.0], Interpolation::Bicubic);
+        let square = vec![
+            Point2::new(4.0, 4.0),
+            Point2::new(6.0, 4.0),
+            Point2::new(6.0, 6.0),
+            Point2::new(4.0, 6.0),
+        ];
+        let limits = Limits::new(None, vec![square]).unwrap();
+        // Clips the corner (6, 6) (the line x + y = 11.96): every half-resolution sample is outside.
+        let (a, b) = (Point2::new(4.9, 7.06), Point2::new(7.1, 4.86));
+        let n = pieces((b - a).norm(), 0.5);
+        assert!((0..=n).all(|i| limits.no_go_at(lerp(a, b, i, n)).is_none()));
+        assert!(!limits.segment_allowed(&field, a, b));
+        // Passing just outside the corner (x + y = 12.04) is fine.
+        assert!(limits.segment_allowed(&field, Point2::new(4.9, 7.14), Point2::new(7.1, 4.94)));
+        // Inside, on the border, outside.
+        assert_eq!(limits.no_go_at(Point2::new(5.0, 5.0)), Some(0));
+        assert_eq!(limits.no_go_at(Point2::new(6.0, 5.0)), Some(0));
+        assert_eq!(limits.no_go_at(Point2::new(6.01, 5.0)), None);
+        assert!(!limits.point_allowed(&field, Point2::new(4.5, 4.5)));
+        // A segment through the whole zone, ends outside.
+        assert!(!limits.segment_allowed(&field, Point2::new(3.0, 5.0), Point2::new(7.0, 5.0)));
+    }
+
+    #[test]
+    fn segment_crossing_a_thin_unknown_strip_is_rejected() {
+        // One unknown node makes its four cells unknown: the strip x in (4, 6) at y in (4, 6).
+        let field = flat_with_unknown(11, 11, &[(5, 5)]);
+        let limits = Limits::none();
+        assert!(!limits.segment_allowed(&field, Point2::new(1.0, 5.0), Point2::new(9.0, 5.0)));
+        // Clipping the corner (4, 4) of the unknown area (the line x + y = 8.02): no
+        // half-resolution sample falls inside.
+        let (a, b) = (Point2::new(2.52, 5.5), Point2::new(5.5, 2.52));
+        let n = pieces((b - a).norm(), 0.5);
+        assert!((0..=n).all(|i| field.contains(lerp(a, b, i, n))));
+        assert!(!limits.segment_allowed(&field, a, b));
+        assert!(limits.segment_allowed(&field, Point2::new(2.48, 5.5), Point2::new(5.5, 2.48)));
+        // Along the border of the unknown area: the neighbouring cell is known.
+        assert!(limits.segment_allowed(&field, Point2::new(1.0, 4.0), Point2::new(9.0, 4.0)));
+    }
+
+    #[test]
+    fn exact_coverage_matches_dense_sampling() {
+        let field = flat_with_unknown(9, 8, &[(3, 3), (6, 2), (0, 7), (5, 6), (4, 4)]);
+        let mut state = 12345u64;
+        let mut rnd = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut disagree = 0;
+        for _ in 0..3000 {
+            let a = Point2::new(rnd() * 8.0, rnd() * 7.0);
+            let b = if rnd() < 0.3 {
+                Point2::new(a.x.round(), (a.y + 2.0 * rnd()).min(7.0))
+            } else {
+                Point2::new(rnd() * 8.0, rnd() * 7.0)
+            };
+            if covered(&field, a, b) != covered_dense(&field, a, b) {
+                // Dense sampling can only miss a sliver; never claim coverage it disproves.
+                assert!(!covered(&field, a, b), "{a} -> {b}");
+                disagree += 1;
+            }
+        }
+        assert!(disagree < 10, "{disagree}");
+    }
+
+    #[test]
+    fn slope_limit_rejects_steep_points_and_segments() {
+        // Steep ridge around x = 5 (slope up to ~63 degrees), flat elsewhere.
+        let field = field_of(
+            |x, _| 2.0 * (-(x - 5.0) * (x - 5.0)).exp(),
+            41,
+            0.25,
+            [0.0, 0.0],
+            Interpolation::Bicubic,
+        );
+        let limits = Limits::new(Some(30.0), vec![]).unwrap();
+        assert!(limits.point_allowed(&field, Point2::new(1.0, 5.0)));
+        assert!(!limits.point_allowed(&field, Point2::new(4.5, 5.0)));
+        // Both ends flat, the middle crosses the ridge.
+        assert!(!limits.segment_allowed(&field, Point2::new(1.0, 5.0), Point2::new(9.0, 5.0)));
+        assert!(limits.segment_allowed(&field, Point2::new(1.0, 1.0), Point2::new(1.0, 9.0)));
+        assert!(Limits::none().segment_allowed(
+            &field,
+            Point2::new(1.0, 5.0),
+            Point2::new(9.0, 5.0)
+        ));
+        let err = limits
+            .check_endpoint(&field, "goal", Point2::new(4.5, 5.0))
+            .unwrap_err();
+        assert!(
+            matches!(err, PlanError::InvalidEndpoint { which: "goal", .. }),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn invalid_limits_are_rejected_with_the_value() {
+        let tri = vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(1.0, 0.0),
+            Point2::new(0.0, 1.0),
+        ];
+        for bad in [-1.0, 91.0, f64::NAN] {
+            assert!(matches!(
+                Limits::new(Some(bad), vec![]),
+                Err(PlanError::InvalidParameter {
+                    name: "max_slope_deg",
+                    ..
+                })
+            ));
+        }
+        let err = Limits::new(None, vec![tri.clone(), tri[..2].to_vec()]).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "invalid no_go = zone 1 with 2 vertices: expected polygons of at least 3 vertices"
+        );
+        let err = Limits::new(
+            None,
+            vec![vec![
+                Point2::new(0.0, 0.0),
+                Point2::new(f64::NAN, 0.0),
+                Point2::new(0.0, 1.0),
+            ]],
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("zone 0, vertex 1"), "{err}");
+        // check_endpoint validates too.
+        let field = field_of(|_, _| 0.0, 5, 1.0, [0.0, 0.0], Interpolation::Bicubic);
+        let bad = Limits {
+            max_slope_deg: None,
+            no_go: vec![tri[..2].to_vec()],
+        };
+        assert!(matches!(
+            bad.check_endpoint(&field, "start", Point2::new(3.0, 3.0)),
+            Err(PlanError::InvalidParameter { .. })
+        ));
+    }
+
+    #[test]
+    fn endpoints_outside_unknown_or_in_a_zone_are_named() {
+        let field = flat_with_unknown(6, 6, &[(3, 3)]);
+        let zone = vec![
+            Point2::new(0.5, 0.5),
+            Point2::new(1.5, 0.5),
+            Point2::new(1.0, 1.5),
+        ];
+        let limits = Limits::new(None, vec![zone]).unwrap();
+        let reason = |p: Point2<f64>| match limits.check_endpoint(&field, "start", p) {
+            Err(PlanError::InvalidEndpoint {
+                which: "start",
+                reason,
+                ..
+            }) => reason,
+            other => panic!("{other:?}"),
+        };
+        assert!(reason(Point2::new(-1.0, 2.0)).contains("outside"));
+        assert!(reason(Point2::new(3.2, 2.9)).contains("unknown"));
+        assert!(reason(Point2::new(1.0, 0.8)).contains("no-go zone 0"));
+        assert!(reason(Point2::new(f64::NAN, 0.8)).contains("finite"));
+        assert!(
+            limits
+                .check_endpoint(&field, "start", Point2::new(4.5, 0.5))
+                .is_ok()
+        );
     }
 }

@@ -1,0 +1,80 @@
+//! Grid planner benchmarks: Dijkstra and A* corner to corner, and the full cost-to-come field,
+//! with the distance metric on synthetic Hills grids of 256², 1024² and 2048² nodes (0.1 m
+//! resolution, so 25.5 m to 204.7 m square). Throughput is in grid nodes per second.
+//!
+//! Short settings: `cargo bench --bench grid_planners -- --warm-up-time 1 --measurement-time 3`.
+
+use std::hint::black_box;
+
+use criterion::{
+    BenchmarkId, Criterion, SamplingMode, Throughput, criterion_group, criterion_main,
+};
+use roughplan::planners::{Distance, Limits, astar, cost_to_come, dijkstra};
+use roughplan::terrain::nalgebra::Point2;
+use roughplan::terrain::{Heightfield, Interpolation, SyntheticKind, synthetic};
+
+const RESOLUTION: f64 = 0.1;
+
+fn hills(nodes: usize) -> Heightfield {
+    let side = (nodes - 1) as f64 * RESOLUTION;
+    let grid = synthetic(SyntheticKind::Hills, [side, side], RESOLUTION, 1).expect("valid size");
+    assert_eq!((grid.nx(), grid.ny()), (nodes, nodes));
+    Heightfield::new(grid, Interpolation::Bicubic)
+}
+
+fn corners(field: &Heightfield) -> (Point2<f64>, Point2<f64>) {
+    let b = field.bounds();
+    (Point2::new(b.min_x, b.min_y), Point2::new(b.max_x, b.max_y))
+}
+
+fn grid_planners(c: &mut Criterion) {
+    let limits = Limits::none();
+    for nodes in [256usize, 1024, 2048] {
+        let field = hills(nodes);
+        let (start, goal) = corners(&field);
+        let mut group = c.benchmark_group("grid_distance_hills");
+        group.throughput(Throughput::Elements((nodes * nodes) as u64));
+        if nodes > 256 {
+            group.sample_size(10).sampling_mode(SamplingMode::Flat);
+        }
+        group.bench_with_input(
+            BenchmarkId::new("dijkstra_corner_to_corner", nodes),
+            &field,
+            |b, f| {
+                b.iter(|| {
+                    black_box(
+                        dijkstra(f, start, goal, &Distance, &limits)
+                            .expect("valid query")
+                            .cost,
+                    )
+                })
+            },
+        );
+        group.bench_with_input(
+            BenchmarkId::new("astar_corner_to_corner", nodes),
+            &field,
+            |b, f| {
+                b.iter(|| {
+                    black_box(
+                        astar(f, start, goal, &Distance, &limits)
+                            .expect("valid query")
+                            .cost,
+                    )
+                })
+            },
+        );
+        group.bench_with_input(BenchmarkId::new("cost_to_come", nodes), &field, |b, f| {
+            b.iter(|| {
+                black_box(
+                    cost_to_come(f, start, &Distance, &limits)
+                        .expect("valid query")
+                        .nodes_expanded,
+                )
+            })
+        });
+        group.finish();
+    }
+}
+
+criterion_group!(benches, grid_planners);
+criterion_main!(benches);

@@ -1,0 +1,280 @@
+//! The implicit 8-connected grid graph of a query: which nodes and edges are traversable.
+
+use nalgebra::Point2;
+use roughplan_terrain::Heightfield;
+
+use crate::limits::PreparedLimits;
+use crate::{Limits, PlanError};
+
+const ALLOWED: u8 = 1;
+const NEAR_NO_GO: u8 = 2;
+
+/// The 8 neighbour offsets `(dx, dy)`.
+pub(crate) const NEIGHBOURS: [(isize, isize); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (-1, 1),
+    (1, -1),
+    (-1, -1),
+];
+
+/// The grid graph of one query: node `k = iy * nx + ix` is traversable when its position is
+/// ([`PreparedLimits::point_allowed`]); the edge between two traversable 8-neighbours is
+/// traversable when the segment between them is ([`PreparedLimits::segment_allowed`]).
+///
+/// Per-node flags are computed once (one byte per node); edges are checked on demand with
+/// shortcuts that give the same answer as `segment_allowed`: the known-area test reads the
+/// one or two cells the edge runs through or along, and the no-go test only runs for edges
+/// whose end lies in a zone's bounding box grown by one resolution. When the field is fully
+/// known and there are no limits, everything is traversable and nothing is stored.
+#[derive(Debug)]
+pub(crate) struct Graph<'a> {
+    field: &'a Heightfield,
+    nx: usize,
+    ny: usize,
+    limits: PreparedLimits,
+    /// Empty when `trivial`.
+    flags: Vec<u8>,
+    trivial: bool,
+}
+
+impl<'a> Graph<'a> {
+    /// Prepares the graph of `field` under `limits` (validated here).
+    pub(crate) fn new(field: &'a Heightfield, limits: &Limits) -> Result<Self, PlanError> {
+        let limits = limits.prepare()?;
+        let g = field.grid();
+        let (nx, ny) = (g.nx(), g.ny());
+        if (nx as u64) * (ny as u64) >= u32::MAX as u64 {
+            return Err(PlanError::invalid(
+                "grid size",
+                format!("{nx} x {ny} nodes"),
+                format!("fewer than {} nodes (node indices are 32-bit)", u32::MAX),
+            ));
+        }
+        let trivial = limits.is_unlimited() && field.is_fully_known();
+        let mut flags = Vec::new();
+        if !trivial {
+            flags = vec![0u8; nx * ny];
+            let margin = g.resolution() * (1.0 + 1e-9);
+            for iy in 0..ny {
+                for ix in 0..nx {
+                    let [x, y] = g.node_position(ix, iy);
+                    let p = Point2::new(x, y);
+                    let allowed = if limits.max_slope_deg().is_none() {
+                        // Same answer as `point_allowed`, without evaluating the interpolant: a
+                        // node has a height when it is known and one of its cells is.
+                        g.is_known(ix, iy)
+                            && (field.cell_is_known(ix, iy)
+                                || (ix > 0 && field.cell_is_known(ix - 1, iy))
+                                || (iy > 0 && field.cell_is_known(ix, iy - 1))
+                                || (ix > 0 && iy > 0 && field.cell_is_known(ix - 1, iy - 1)))
+                            && limits.no_go_at(p).is_none()
+                    } else {
+                        g.is_known(ix, iy) && limits.point_allowed(field, p)
+                    };
+                    let near = limits.has_no_go() && limits.near_no_go(p, margin);
+                    flags[iy * nx + ix] = ((allowed as u8) * ALLOWED) | ((near as u8) * NEAR_NO_GO);
+                }
+            }
+        }
+        Ok(Graph {
+            field,
+            nx,
+            ny,
+            limits,
+            flags,
+            trivial,
+        })
+    }
+
+    /// Columns.
+    #[inline]
+    pub(crate) fn nx(&self) -> usize {
+        self.nx
+    }
+
+    /// Rows.
+    #[inline]
+    pub(crate) fn ny(&self) -> usize {
+        self.ny
+    }
+
+    /// The prepared limits.
+    pub(crate) fn limits(&self) -> &PreparedLimits {
+        &self.limits
+    }
+
+    /// True when every node and edge is traversable.
+    #[inline]
+    pub(crate) fn is_trivial(&self) -> bool {
+        self.trivial
+    }
+
+    /// True when node `k` is traversable.
+    #[inline]
+    pub(crate) fn node_allowed(&self, k: usize) -> bool {
+        self.trivial || self.flags[k] & ALLOWED != 0
+    }
+
+    /// True when the edge between the traversable 8-neighbours `a` (index `ka`) and `b`
+    /// (index `kb`) is traversable.
+    #[inline]
+    pub(crate) fn edge_allowed(
+        &self,
+        ka: usize,
+        kb: usize,
+        a: (usize, usize),
+        b: (usize, usize),
+    ) -> bool {
+        if self.trivial {
+            return true;
+        }
+        let f = self.field;
+        if !f.is_fully_known() {
+            let (cx, cy) = (a.0.min(b.0), a.1.min(b.1));
+            let known = if a.0 != b.0 && a.1 != b.1 {
+                f.cell_is_known(cx, cy)
+            } else if a.1 == b.1 {
+                f.cell_is_known(cx, cy) || (cy > 0 && f.cell_is_known(cx, cy - 1))
+            } else {
+                f.cell_is_known(cx, cy) || (cx > 0 && f.cell_is_known(cx - 1, cy))
+            };
+            if !known {
+                return false;
+            }
+        }
+        let near = (self.flags[ka] | self.flags[kb]) & NEAR_NO_GO != 0;
+        if self.limits.max_slope_deg().is_none() && !near {
+            return true;
+        }
+        let g = f.grid();
+        let [ax, ay] = g.node_position(a.0, a.1);
+        let [bx, by] = g.node_position(b.0, b.1);
+        let (pa, pb) = (Point2::new(ax, ay), Point2::new(bx, by));
+        self.limits.slope_between_allowed(f, pa, pb) && !(near && self.limits.crosses_no_go(pa, pb))
+    }
+
+    /// Calls `f(a, b)` once for every traversable edge, in one of its two directions.
+    pub(crate) fn for_each_edge(
+        &self,
+        field: &Heightfield,
+        mut f: impl FnMut((usize, usize), (usize, usize)),
+    ) {
+        debug_assert!(std::ptr::eq(field, self.field));
+        let nx = self.nx;
+        for iy in 0..self.ny {
+            for ix in 0..nx {
+                let ka = iy * nx + ix;
+                if !self.node_allowed(ka) {
+                    continue;
+                }
+                for (dx, dy) in [(1isize, 0isize), (0, 1), (1, 1), (-1, 1)] {
+                    let (Some(jx), jy) = (ix.checked_add_signed(dx), iy + dy as usize) else {
+                        continue;
+                    };
+                    if jx >= nx || jy >= self.ny {
+                        continue;
+                    }
+                    let kb = jy * nx + jx;
+                    if self.node_allowed(kb) && self.edge_allowed(ka, kb, (ix, iy), (jx, jy)) {
+                        f((ix, iy), (jx, jy));
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metric::test_support::field_of;
+    use roughplan_terrain::{ElevationGrid, Interpolation};
+
+    /// Every node flag and every edge answer equals the public, unoptimised limit checks.
+    #[test]
+    fn shortcuts_agree_with_the_limit_checks() {
+        let (nx, ny, r) = (13usize, 11usize, 0.5);
+        let mut h = Vec::new();
+        for iy in 0..ny {
+            for ix in 0..nx {
+                let (x, y) = (ix as f64 * r, iy as f64 * r);
+                h.push(if (ix * 7 + iy * 3) % 11 == 0 {
+                    f64::NAN
+                } else {
+                    (1.7 * x).sin() * (1.1 * y).cos() * 0.8
+                });
+            }
+        }
+        let field = Heightfield::new(
+            ElevationGrid::from_heights(h, nx, ny, r, [1.0, -2.0]).unwrap(),
+            Interpolation::Bicubic,
+        );
+        let zone = vec![
+            Point2::new(2.6, -0.4),
+            Point2::new(4.1, 0.3),
+            Point2::new(3.0, 1.7),
+        ];
+        let full = field_of(
+            |x, y| 0.3 * (x * y).sin(),
+            9,
+            0.5,
+            [0.0, 0.0],
+            Interpolation::Bilinear,
+        );
+        for (field, limits) in [
+            (&field, Limits::none()),
+            (&field, Limits::new(Some(35.0), vec![]).unwrap()),
+            (&field, Limits::new(None, vec![zone.clone()]).unwrap()),
+            (&field, Limits::new(Some(40.0), vec![zone]).unwrap()),
+            (&full, Limits::none()),
+            (&full, Limits::new(Some(20.0), vec![]).unwrap()),
+        ] {
+            let graph = Graph::new(field, &limits).unwrap();
+            let g = field.grid();
+            let pos = |ix: usize, iy: usize| {
+                let [x, y] = g.node_position(ix, iy);
+                Point2::new(x, y)
+            };
+            let (mut nodes, mut edges) = (0, 0);
+            for iy in 0..g.ny() {
+                for ix in 0..g.nx() {
+                    let ka = g.index(ix, iy);
+                    assert_eq!(
+                        graph.node_allowed(ka),
+                        limits.point_allowed(field, pos(ix, iy)),
+                        "node ({ix}, {iy})"
+                    );
+                    nodes += graph.node_allowed(ka) as usize;
+                    if !graph.node_allowed(ka) {
+                        continue;
+                    }
+                    for (dx, dy) in NEIGHBOURS {
+                        let (Some(jx), Some(jy)) =
+                            (ix.checked_add_signed(dx), iy.checked_add_signed(dy))
+                        else {
+                            continue;
+                        };
+                        if jx >= g.nx() || jy >= g.ny() || !graph.node_allowed(g.index(jx, jy)) {
+                            continue;
+                        }
+                        let fast = graph.edge_allowed(ka, g.index(jx, jy), (ix, iy), (jx, jy));
+                        assert_eq!(
+                            fast,
+                            limits.segment_allowed(field, pos(ix, iy), pos(jx, jy)),
+                            "edge ({ix}, {iy}) -> ({jx}, {jy})"
+                        );
+                        edges += fast as usize;
+                    }
+                }
+            }
+            let mut once = 0;
+            graph.for_each_edge(field, |_, _| once += 1);
+            assert_eq!(2 * once, edges);
+            assert!(nodes > 10 && edges > 10, "{limits:?}: {nodes} {edges}");
+        }
+    }
+}

@@ -1,0 +1,269 @@
+//! Unit tests of the grid planners (the oracle comparisons live in the workspace's
+//! `tests/grid_planners.rs`).
+
+use super::*;
+use crate::metric::test_support::{bumpy, field_of};
+use crate::{Distance, Energy, Slope, evaluate::path_cost};
+use approx::assert_relative_eq;
+use roughplan_terrain::{ElevationGrid, Interpolation};
+
+fn flat(n: usize, r: f64) -> Heightfield {
+    field_of(|_, _| 0.0, n, r, [0.0, 0.0], Interpolation::Bicubic)
+}
+
+#[test]
+fn flat_grid_distance_is_the_octile_distance() {
+    let field = flat(8, 1.0);
+    let (s, g) = (Point2::new(0.0, 0.0), Point2::new(5.0, 3.0));
+    for res in [
+        dijkstra(&field, s, g, &Distance, &Limits::none()).unwrap(),
+        astar(&field, s, g, &Distance, &Limits::none()).unwrap(),
+    ] {
+        assert!(res.found);
+        assert_relative_eq!(res.cost, 3.0 * 2f64.sqrt() + 2.0, max_relative = 1e-12);
+        // Exactly on nodes: no join segments, 6 nodes for 5 steps.
+        assert_eq!(res.path.len(), 6);
+        assert_eq!(res.path[0], Point3::new(0.0, 0.0, 0.0));
+        assert_eq!(*res.path.last().unwrap(), Point3::new(5.0, 3.0, 0.0));
+    }
+    let d = dijkstra(&field, s, g, &Distance, &Limits::none()).unwrap();
+    let a = astar(&field, s, g, &Distance, &Limits::none()).unwrap();
+    assert!(
+        a.nodes_expanded < d.nodes_expanded,
+        "{} vs {}",
+        a.nodes_expanded,
+        d.nodes_expanded
+    );
+}
+
+#[test]
+fn off_node_endpoints_are_joined_and_their_cost_counted() {
+    let field = field_of(bumpy, 15, 0.5, [0.0, 0.0], Interpolation::Bicubic);
+    let (s, g) = (Point2::new(0.7, 0.45), Point2::new(6.1, 5.3));
+    let res = dijkstra(&field, s, g, &Energy::default(), &Limits::none()).unwrap();
+    assert_eq!((res.path[0].x, res.path[0].y), (s.x, s.y));
+    let last = res.path.last().unwrap();
+    assert_eq!((last.x, last.y), (g.x, g.y));
+    assert_relative_eq!(res.path[0].z, field.height(s).unwrap());
+    // The start joins its nearest node (0.5, 0.5).
+    assert_eq!((res.path[1].x, res.path[1].y), (0.5, 0.5));
+    let evaluated = path_cost(&res.path, &field, None, &Energy::default()).unwrap();
+    assert_relative_eq!(res.cost, evaluated, max_relative = 1e-9);
+}
+
+#[test]
+fn start_equal_to_goal_is_a_one_point_path() {
+    let field = flat(5, 1.0);
+    let p = Point2::new(1.3, 2.2);
+    let res = astar(&field, p, p, &Slope::default(), &Limits::none()).unwrap();
+    assert!(res.found);
+    assert_eq!((res.cost, res.path.len(), res.nodes_expanded), (0.0, 1, 0));
+}
+
+#[test]
+fn unreachable_goal_is_not_an_error() {
+    // A column of unknown nodes at x = 3 cuts the grid in two.
+    let (nx, ny) = (7, 5);
+    let h: Vec<f64> = (0..nx * ny)
+        .map(|k| if k % nx == 3 { f64::NAN } else { 0.0 })
+        .collect();
+    let field = Heightfield::new(
+        ElevationGrid::from_heights(h, nx, ny, 1.0, [0.0, 0.0]).unwrap(),
+        Interpolation::Bicubic,
+    );
+    for res in [
+        dijkstra(
+            &field,
+            Point2::new(0.5, 1.0),
+            Point2::new(5.5, 3.0),
+            &Distance,
+            &Limits::none(),
+        )
+        .unwrap(),
+        astar(
+            &field,
+            Point2::new(0.5, 1.0),
+            Point2::new(5.5, 3.0),
+            &Distance,
+            &Limits::none(),
+        )
+        .unwrap(),
+    ] {
+        assert!(!res.found);
+        assert!(res.path.is_empty() && res.cost == f64::INFINITY);
+        assert!(res.nodes_expanded > 0);
+    }
+    // A no-go wall does the same on a fully known field.
+    let field = flat(7, 1.0);
+    let wall = vec![
+        Point2::new(2.9, -1.0),
+        Point2::new(3.1, -1.0),
+        Point2::new(3.1, 7.0),
+        Point2::new(2.9, 7.0),
+    ];
+    let limits = Limits::new(None, vec![wall]).unwrap();
+    let res = dijkstra(
+        &field,
+        Point2::new(0.0, 0.0),
+        Point2::new(6.0, 6.0),
+        &Distance,
+        &limits,
+    )
+    .unwrap();
+    assert!(!res.found);
+}
+
+#[test]
+fn bad_endpoints_and_metrics_are_errors_naming_them() {
+    let field = flat(6, 1.0);
+    let zone = vec![
+        Point2::new(3.5, 3.5),
+        Point2::new(5.0, 3.5),
+        Point2::new(5.0, 5.0),
+    ];
+    let limits = Limits::new(None, vec![zone]).unwrap();
+    let err = dijkstra(
+        &field,
+        Point2::new(-0.5, 1.0),
+        Point2::new(1.0, 1.0),
+        &Distance,
+        &limits,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(err, PlanError::InvalidEndpoint { which: "start", .. }),
+        "{err}"
+    );
+    let err = astar(
+        &field,
+        Point2::new(1.0, 1.0),
+        Point2::new(4.8, 4.0),
+        &Distance,
+        &limits,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(err, PlanError::InvalidEndpoint { which: "goal", .. }),
+        "{err}"
+    );
+    let err = dijkstra(
+        &field,
+        Point2::new(1.0, 1.0),
+        Point2::new(2.0, 2.0),
+        &Energy {
+            mass_kg: -1.0,
+            ..Energy::default()
+        },
+        &limits,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            PlanError::InvalidParameter {
+                name: "mass_kg",
+                ..
+            }
+        ),
+        "{err}"
+    );
+
+    struct Negative;
+    impl Metric for Negative {
+        fn name(&self) -> &str {
+            "negative"
+        }
+        fn segment_cost(&self, _: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> Option<f64> {
+            Some(if a == b { 0.0 } else { -1.0 })
+        }
+        fn grid_edge_cost(
+            &self,
+            _: &Heightfield,
+            _: (usize, usize),
+            _: (usize, usize),
+        ) -> Option<f64> {
+            Some(-1.0)
+        }
+    }
+    let err = dijkstra(
+        &field,
+        Point2::new(1.0, 1.0),
+        Point2::new(2.0, 2.0),
+        &Negative,
+        &Limits::none(),
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("metric cost"), "{err}");
+}
+
+#[test]
+fn snapping_skips_nodes_the_join_cannot_reach() {
+    // The nearest node (2, 2) of the start lies behind a thin no-go sliver.
+    let field = flat(6, 1.0);
+    let sliver = vec![
+        Point2::new(1.75, 1.5),
+        Point2::new(1.8, 1.5),
+        Point2::new(1.8, 2.6),
+        Point2::new(1.75, 2.6),
+    ];
+    let limits = Limits::new(None, vec![sliver]).unwrap();
+    let start = Point2::new(1.6, 2.1);
+    let res = dijkstra(&field, start, Point2::new(4.0, 4.0), &Distance, &limits).unwrap();
+    assert_eq!((res.path[1].x, res.path[1].y), (1.0, 2.0));
+    for w in res.path.windows(2) {
+        assert!(limits.segment_allowed(
+            &field,
+            Point2::new(w[0].x, w[0].y),
+            Point2::new(w[1].x, w[1].y)
+        ));
+    }
+}
+
+#[test]
+fn cost_to_come_matches_dijkstra_and_extracts_paths() {
+    let field = field_of(bumpy, 12, 0.4, [1.0, -1.0], Interpolation::Bicubic);
+    let limits = Limits::new(Some(28.0), vec![]).unwrap();
+    let start = Point2::new(1.9, -0.3);
+    let ctc = cost_to_come(&field, start, &Energy::default(), &limits).unwrap();
+    assert_eq!(ctc.shape(), (12, 12));
+    let mut reachable = 0;
+    for iy in 0..12 {
+        for ix in 0..12 {
+            let [x, y] = field.grid().node_position(ix, iy);
+            let c = ctc.cost(ix, iy).unwrap();
+            if !limits.point_allowed(&field, Point2::new(x, y)) {
+                assert_eq!(c, f64::INFINITY);
+                assert!(ctc.path_to_node(&field, ix, iy).is_none());
+                continue;
+            }
+            let d = dijkstra(
+                &field,
+                start,
+                Point2::new(x, y),
+                &Energy::default(),
+                &limits,
+            )
+            .unwrap();
+            if !d.found {
+                assert_eq!(c, f64::INFINITY);
+                continue;
+            }
+            reachable += 1;
+            assert_relative_eq!(c, d.cost, max_relative = 1e-12);
+            let path = ctc.path_to_node(&field, ix, iy).unwrap();
+            assert_eq!((path[0].x, path[0].y), (start.x, start.y));
+            assert_relative_eq!(
+                path_cost(&path, &field, None, &Energy::default()).unwrap(),
+                c,
+                max_relative = 1e-9
+            );
+        }
+    }
+    assert!(reachable > 50, "{reachable}");
+    assert_eq!(ctc.cost(12, 0), None);
+    assert_eq!(ctc.costs().len(), 144);
+    assert_eq!(
+        ctc.parents()[field.grid().index(ctc.start_node().0, ctc.start_node().1)],
+        u32::MAX
+    );
+}

@@ -1,0 +1,159 @@
+//! A metric picked by name.
+
+use nalgebra::{Point2, Point3};
+use roughplan_terrain::Heightfield;
+
+use super::{Combined, Distance, Energy, HeightVariation, Metric, Slope};
+use crate::{Limits, PlanError};
+
+/// One of the built-in metrics, chosen at run time (by the Python bindings or a command
+/// line). It implements [`Metric`] by delegation (a `match`, no dynamic dispatch), so the
+/// planners stay monomorphised.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MetricKind {
+    /// [`Distance`].
+    Distance(Distance),
+    /// [`HeightVariation`].
+    Height(HeightVariation),
+    /// [`Slope`].
+    Slope(Slope),
+    /// [`Combined`].
+    Combined(Combined),
+    /// [`Energy`].
+    Energy(Energy),
+}
+
+impl MetricKind {
+    /// The names [`MetricKind::from_name`] accepts.
+    pub const NAMES: [&'static str; 5] = ["distance", "height", "slope", "combined", "energy"];
+
+    /// The metric called `name` (case-insensitive, one of [`MetricKind::NAMES`]) with its
+    /// default parameters. `"combined"` gets equal weights (1/3 each) and the terrain's scales
+    /// ([`Combined::for_terrain`] on `field` under `limits`); the others ignore `field` and
+    /// `limits`.
+    pub fn from_name(name: &str, field: &Heightfield, limits: &Limits) -> Result<Self, PlanError> {
+        Ok(match name.to_ascii_lowercase().as_str() {
+            "distance" => MetricKind::Distance(Distance),
+            "height" | "height_variation" => MetricKind::Height(HeightVariation::default()),
+            "slope" => MetricKind::Slope(Slope::default()),
+            "energy" => MetricKind::Energy(Energy::default()),
+            "combined" => {
+                MetricKind::Combined(Combined::for_terrain(field, [1.0 / 3.0; 3], limits)?)
+            }
+            _ => {
+                return Err(PlanError::invalid(
+                    "metric",
+                    format!("{name:?}"),
+                    "one of \"distance\", \"height\", \"slope\", \"combined\", \"energy\"",
+                ));
+            }
+        })
+    }
+}
+
+macro_rules! delegate {
+    ($self:ident, $m:ident => $e:expr) => {
+        match $self {
+            MetricKind::Distance($m) => $e,
+            MetricKind::Height($m) => $e,
+            MetricKind::Slope($m) => $e,
+            MetricKind::Combined($m) => $e,
+            MetricKind::Energy($m) => $e,
+        }
+    };
+}
+
+impl Metric for MetricKind {
+    fn name(&self) -> &str {
+        delegate!(self, m => m.name())
+    }
+    #[inline]
+    fn segment_cost(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> Option<f64> {
+        delegate!(self, m => m.segment_cost(field, a, b))
+    }
+    #[inline]
+    fn lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
+        delegate!(self, m => m.lower_bound(a, b))
+    }
+    fn planar_rate(&self) -> f64 {
+        delegate!(self, m => m.planar_rate())
+    }
+    #[inline]
+    fn grid_edge_cost(
+        &self,
+        field: &Heightfield,
+        a: (usize, usize),
+        b: (usize, usize),
+    ) -> Option<f64> {
+        delegate!(self, m => m.grid_edge_cost(field, a, b))
+    }
+    fn validate(&self) -> Result<(), PlanError> {
+        delegate!(self, m => m.validate())
+    }
+}
+
+impl From<Distance> for MetricKind {
+    fn from(m: Distance) -> Self {
+        MetricKind::Distance(m)
+    }
+}
+impl From<HeightVariation> for MetricKind {
+    fn from(m: HeightVariation) -> Self {
+        MetricKind::Height(m)
+    }
+}
+impl From<Slope> for MetricKind {
+    fn from(m: Slope) -> Self {
+        MetricKind::Slope(m)
+    }
+}
+impl From<Combined> for MetricKind {
+    fn from(m: Combined) -> Self {
+        MetricKind::Combined(m)
+    }
+}
+impl From<Energy> for MetricKind {
+    fn from(m: Energy) -> Self {
+        MetricKind::Energy(m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metric::test_support::{bumpy, field_of};
+    use roughplan_terrain::Interpolation;
+
+    #[test]
+    fn names_pick_the_metrics_and_delegate() {
+        let field = field_of(bumpy, 10, 0.3, [0.0, 0.0], Interpolation::Bicubic);
+        let (a, b) = (Point2::new(0.2, 0.3), Point2::new(1.9, 2.4));
+        for name in MetricKind::NAMES {
+            let m = MetricKind::from_name(name, &field, &Limits::none()).unwrap();
+            assert_eq!(m.name(), name);
+            let direct: Box<dyn Metric> = match m {
+                MetricKind::Distance(d) => Box::new(d),
+                MetricKind::Height(d) => Box::new(d),
+                MetricKind::Slope(d) => Box::new(d),
+                MetricKind::Combined(d) => Box::new(d),
+                MetricKind::Energy(d) => Box::new(d),
+            };
+            assert_eq!(
+                m.segment_cost(&field, a, b),
+                direct.segment_cost(&field, a, b)
+            );
+            assert_eq!(
+                m.grid_edge_cost(&field, (1, 1), (2, 2)),
+                direct.grid_edge_cost(&field, (1, 1), (2, 2))
+            );
+        }
+        assert!(matches!(
+            MetricKind::from_name("Distance", &field, &Limits::none()),
+            Ok(MetricKind::Distance(_))
+        ));
+        assert!(matches!(
+            MetricKind::from_name("speed", &field, &Limits::none()),
+            Err(PlanError::InvalidParameter { name: "metric", .. })
+        ));
+    }
+}

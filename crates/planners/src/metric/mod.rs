@@ -1,0 +1,238 @@
+//! Mobility metrics: the cost of driving a straight segment over the heightfield.
+//!
+//! Every metric implements [`Metric`]; the cost of a path is the sum of the costs of its
+//! segments. The built-in metrics follow the paper (§2 of the specification):
+//!
+//! | metric | cost of a segment `p1 → p2` | unit |
+//! |---|---|---|
+//! | [`Distance`] | 3D chord length | m |
+//! | [`HeightVariation`] | planar length × mean ‖∇h‖ (line integral of ‖∇h‖) | m |
+//! | [`Slope`] | θ(p1) + θ(m) + θ(p2) + max(θ…) | degrees |
+//! | [`Combined`] | β1·D/s1 + β2·H/s2 + β3·S/s3 | dimensionless |
+//! | [`Energy`] | m·g·(climb + C_rr · planar length) | J |
+//!
+//! [`MetricKind`] picks one of them by name (for the Python bindings and the command line).
+
+mod combined;
+mod distance;
+mod energy;
+mod height;
+mod kind;
+mod slope;
+
+pub use combined::Combined;
+pub use distance::Distance;
+pub use energy::Energy;
+pub use height::{HeightRule, HeightVariation};
+pub use kind::MetricKind;
+pub use slope::{Slope, SlopeRule};
+
+use nalgebra::{Point2, Point3};
+use roughplan_terrain::Heightfield;
+
+use crate::PlanError;
+
+/// A mobility metric: the cost of the straight segment `a → b` over a heightfield.
+///
+/// The cost of a path is the sum of the costs of its segments. Metrics only read the
+/// heightfield, so every method takes `&self`, and metrics are `Send + Sync` so that batch
+/// planners can share one across threads.
+///
+/// Implement [`Metric::segment_cost`] for a custom metric; override the provided methods to give
+/// A* an admissible heuristic and the grid planners a faster edge cost.
+///
+/// ```
+/// use nalgebra::Point2;
+/// use roughplan_planners::Metric;
+/// use roughplan_terrain::Heightfield;
+///
+/// /// Planar length only: ignores the relief.
+/// struct Planar;
+///
+/// impl Metric for Planar {
+///     fn name(&self) -> &str {
+///         "planar"
+///     }
+///     fn segment_cost(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> Option<f64> {
+///         field.height(a)?;
+///         field.height(b)?;
+///         Some((b - a).norm())
+///     }
+/// }
+/// ```
+pub trait Metric: Send + Sync {
+    /// A short name for reports, e.g. `"distance"`.
+    fn name(&self) -> &str;
+
+    /// Cost of the straight segment from `a` to `b` (planar points; heights come from `field`).
+    /// `None` when the segment leaves the area where the heightfield is defined.
+    fn segment_cost(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> Option<f64>;
+
+    /// A lower bound of the cost of *any* path over the terrain from `a` to `b` (points on the
+    /// terrain, z = height). Must never exceed the true cost; 0 when nothing better is known.
+    /// A* uses it as its heuristic.
+    ///
+    /// A* returns optimal paths for any such (admissible) bound; it is fastest when the bound
+    /// is also consistent, `lower_bound(a, c) ≤ segment_cost(a, b) + lower_bound(b, c)`, which
+    /// every built-in metric's bound is.
+    fn lower_bound(&self, _a: Point3<f64>, _b: Point3<f64>) -> f64 {
+        0.0
+    }
+
+    /// A rate `k ≥ 0` such that the cost of every path is at least `k` times its planar
+    /// length. `k > 0` makes the metric usable by Informed RRT*'s ellipse sampling.
+    fn planar_rate(&self) -> f64 {
+        0.0
+    }
+
+    /// Cost of the grid edge between nodes `a = (ix, iy)` and `b` (8-neighbours).
+    ///
+    /// Must equal `segment_cost` between the nodes' positions; override it only to compute the
+    /// same value faster (e.g. from node heights directly).
+    fn grid_edge_cost(
+        &self,
+        field: &Heightfield,
+        a: (usize, usize),
+        b: (usize, usize),
+    ) -> Option<f64> {
+        let g = field.grid();
+        let pa = g.node_position(a.0, a.1);
+        let pb = g.node_position(b.0, b.1);
+        self.segment_cost(field, Point2::new(pa[0], pa[1]), Point2::new(pb[0], pb[1]))
+    }
+
+    /// Checks the metric's parameters; planners call it before they start, so that a bad
+    /// parameter is reported as an error instead of producing meaningless costs.
+    fn validate(&self) -> Result<(), PlanError> {
+        Ok(())
+    }
+}
+
+impl<M: Metric + ?Sized> Metric for &M {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    #[inline]
+    fn segment_cost(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> Option<f64> {
+        (**self).segment_cost(field, a, b)
+    }
+    #[inline]
+    fn lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
+        (**self).lower_bound(a, b)
+    }
+    fn planar_rate(&self) -> f64 {
+        (**self).planar_rate()
+    }
+    #[inline]
+    fn grid_edge_cost(
+        &self,
+        field: &Heightfield,
+        a: (usize, usize),
+        b: (usize, usize),
+    ) -> Option<f64> {
+        (**self).grid_edge_cost(field, a, b)
+    }
+    fn validate(&self) -> Result<(), PlanError> {
+        (**self).validate()
+    }
+}
+
+impl<M: Metric + ?Sized> Metric for Box<M> {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    #[inline]
+    fn segment_cost(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> Option<f64> {
+        (**self).segment_cost(field, a, b)
+    }
+    #[inline]
+    fn lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
+        (**self).lower_bound(a, b)
+    }
+    fn planar_rate(&self) -> f64 {
+        (**self).planar_rate()
+    }
+    #[inline]
+    fn grid_edge_cost(
+        &self,
+        field: &Heightfield,
+        a: (usize, usize),
+        b: (usize, usize),
+    ) -> Option<f64> {
+        (**self).grid_edge_cost(field, a, b)
+    }
+    fn validate(&self) -> Result<(), PlanError> {
+        (**self).validate()
+    }
+}
+
+/// Number of equal pieces a segment of length `len` is cut into so that none is longer than
+/// `step`: `ceil(len / step)`, at least 1. A relative slack of 1e-9 absorbs rounding, so that a
+/// grid edge of exactly one step is one piece whichever way its length was computed.
+#[inline]
+pub(crate) fn pieces(len: f64, step: f64) -> usize {
+    let n = (len / step * (1.0 - 1e-9)).ceil();
+    if n.is_finite() && n >= 1.0 {
+        n.min(1e9) as usize
+    } else {
+        1
+    }
+}
+
+/// The point at fraction `t` of `a → b`; exactly `b` at `t = 1`.
+#[inline]
+pub(crate) fn lerp(a: Point2<f64>, b: Point2<f64>, i: usize, n: usize) -> Point2<f64> {
+    if i == n {
+        b
+    } else {
+        a + (b - a) * (i as f64 / n as f64)
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod test_support {
+    use roughplan_terrain::{ElevationGrid, Heightfield, Interpolation};
+
+    /// A heightfield sampled from `f` on an `n × n` grid of resolution `r` from `origin`.
+    pub fn field_of(
+        f: impl Fn(f64, f64) -> f64,
+        n: usize,
+        r: f64,
+        origin: [f64; 2],
+        interp: Interpolation,
+    ) -> Heightfield {
+        let mut h = Vec::with_capacity(n * n);
+        for iy in 0..n {
+            for ix in 0..n {
+                h.push(f(origin[0] + ix as f64 * r, origin[1] + iy as f64 * r));
+            }
+        }
+        Heightfield::new(
+            ElevationGrid::from_heights(h, n, n, r, origin).unwrap(),
+            interp,
+        )
+    }
+
+    /// A bumpy test terrain.
+    pub fn bumpy(x: f64, y: f64) -> f64 {
+        0.4 * (1.3 * x).sin() * (0.9 * y).cos() + 0.15 * x - 0.05 * y * y
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pieces_cover_the_step_and_absorb_rounding() {
+        assert_eq!(pieces(0.0, 0.3), 1);
+        assert_eq!(pieces(0.3, 0.3), 1);
+        assert_eq!(pieces(0.3 * (1.0 + 1e-14), 0.3), 1);
+        assert_eq!(pieces(0.3 * 2f64.sqrt(), 0.3), 2);
+        assert_eq!(pieces(1.0, 0.3), 4);
+        assert_eq!(pieces(f64::NAN, 0.3), 1);
+        let (a, b) = (Point2::new(0.1, 0.7), Point2::new(0.3, -0.2));
+        assert_eq!(lerp(a, b, 0, 3), a);
+        assert_eq!(lerp(a, b, 3, 3), b);
+    }
+}

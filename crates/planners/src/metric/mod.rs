@@ -80,7 +80,9 @@ pub trait Metric: Send + Sync {
     }
 
     /// A rate `k ≥ 0` such that the cost of every path is at least `k` times its planar
-    /// length. `k > 0` makes the metric usable by Informed RRT*'s ellipse sampling.
+    /// length. `k > 0` makes the metric usable by Informed RRT*'s ellipse sampling, and lets the
+    /// grid planners skip computing edge costs that cannot improve a node (so a rate that is
+    /// too high gives wrong paths; 0 is always safe).
     fn planar_rate(&self) -> f64 {
         0.0
     }

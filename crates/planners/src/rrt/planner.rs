@@ -143,6 +143,28 @@ impl Vertex {
     }
 }
 
+/// The two smallest choose-parent keys `(key, vertex, position in the candidate list)`,
+/// ordered by key, then vertex index.
+#[derive(Debug, Clone, Copy, Default)]
+struct Top2 {
+    first: Option<(f64, u32, usize)>,
+    second: Option<(f64, u32, usize)>,
+}
+
+impl Top2 {
+    #[inline]
+    fn offer(&mut self, key: f64, i: u32, j: usize) {
+        let before =
+            |o: Option<(f64, u32, usize)>| o.is_none_or(|(k, v, _)| key < k || (key == k && i < v));
+        if before(self.first) {
+            self.second = self.first;
+            self.first = Some((key, i, j));
+        } else if before(self.second) {
+            self.second = Some((key, i, j));
+        }
+    }
+}
+
 struct Planner<'a, M: Metric + ?Sized> {
     field: &'a Heightfield,
     metric: &'a M,
@@ -289,97 +311,147 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
     /// One RRT* extension towards `target`: nearest, steer, choose parent, insert, rewire.
     /// Returns the new vertex, or `None` when nothing was added.
     fn extend(&mut self, target: Point2<f64>) -> Result<Option<u32>, PlanError> {
-        let nn = self
-            .kd
-            .query(&[target.x, target.y])
-            .nearest_one::<SquaredEuclidean<f64>>()
-            .execute();
-        let nearest = nn.item;
-        let d = nn.distance.sqrt();
-        if d.is_nan() || d <= 0.0 {
-            return Ok(None);
-        }
-        let eta = self.problem.eta;
-        let x_near = self.v[nearest as usize].xy();
-        let x_new = if d <= eta {
-            target
-        } else {
-            x_near + (target - x_near) * (eta / d)
-        };
-        if !self.segment_allowed(x_near, x_new) {
-            return Ok(None);
-        }
-        let Some(z_new) = self.field.height(x_new) else {
-            return Ok(None);
-        };
-        let p_new = Point3::new(x_new.x, x_new.y, z_new);
+        let mut near = std::mem::take(&mut self.near);
+        let mut candidates = std::mem::take(&mut self.candidates);
+        let result = self.extend_with(target, &mut near, &mut candidates);
+        self.near = near;
+        self.candidates = candidates;
+        result
+    }
 
-        // Near set, always holding the nearest vertex.
+    /// Gathers the vertices within `r` of `centre` into `near`, with their choose-parent keys
+    /// (cost-to-come plus the metric's lower bound to `p_new`) into `candidates`, computed as
+    /// the kd-tree reports them (which overlaps the vertices' cache misses with the tree walk).
+    /// Returns the closest of them and its squared distance; `top` gets the two smallest keys.
+    fn gather_near(
+        &mut self,
+        centre: Point2<f64>,
+        p_new: Point3<f64>,
+        r: f64,
+        near: &mut Vec<u32>,
+        candidates: &mut Vec<(f64, u32)>,
+        top: &mut Top2,
+    ) -> Option<(u32, f64)> {
+        near.clear();
+        candidates.clear();
+        *top = Top2::default();
+        let (v, metric) = (&self.v, self.metric);
+        let mut closest: Option<(u32, f64)> = None;
+        self.kd
+            .query(&[centre.x, centre.y])
+            .within::<SquaredEuclidean<f64>>(r * r)
+            .unsorted()
+            .with_scratch(&mut self.scratch)
+            .visit(|hit| {
+                let i = hit.item;
+                let u = &v[i as usize];
+                let key = u.cost + metric.lower_bound(u.xyz(), p_new);
+                near.push(i);
+                top.offer(key, i, candidates.len());
+                candidates.push((key, i));
+                if closest.is_none_or(|(j, d)| hit.distance < d || (hit.distance == d && i < j)) {
+                    closest = Some((i, hit.distance));
+                }
+            });
+        closest
+    }
+
+    fn extend_with(
+        &mut self,
+        target: Point2<f64>,
+        near: &mut Vec<u32>,
+        candidates: &mut Vec<(f64, u32)>,
+    ) -> Result<Option<u32>, PlanError> {
+        let eta = self.problem.eta;
         let n = (self.v.len() + 1) as f64;
         let r = self
             .problem
             .radius
             .unwrap_or_else(|| (self.problem.gamma * (n.ln() / n).sqrt()).min(eta));
-        // Choose parent: candidates by increasing lower bound of their total (ties by index),
-        // evaluated with the metric (and the limits) only while one can still win. Usually the
-        // first one wins, so the next is found by a linear scan instead of a sort. The bounds
-        // are computed as the kd-tree reports the near vertices, which overlaps the vertices'
-        // cache misses with the tree walk.
-        let mut near = std::mem::take(&mut self.near);
-        let mut candidates = std::mem::take(&mut self.candidates);
-        near.clear();
-        candidates.clear();
-        let (v, metric) = (&self.v, self.metric);
-        let key = |i: u32| {
-            let u = &v[i as usize];
-            u.cost + metric.lower_bound(u.xyz(), p_new)
+
+        // Usually a vertex lies within r <= η of the sample: then the sample itself is the new
+        // vertex, its nearest vertex is the closest of its near set, and one kd-tree query
+        // serves both. Otherwise: nearest vertex, steer by at most η, then the near set.
+        let mut found = None;
+        let mut top = Top2::default();
+        if let Some(z) = self.field.height(target) {
+            let p = Point3::new(target.x, target.y, z);
+            if let Some((i, d2)) = self.gather_near(target, p, r, near, candidates, &mut top)
+                && d2 <= eta * eta
+            {
+                found = Some((i, d2, target, p));
+            }
+        }
+        let (nearest, x_new, p_new) = match found {
+            Some((i, d2, x, p)) => {
+                if d2.is_nan() || d2 <= 0.0 {
+                    return Ok(None);
+                }
+                (i, x, p)
+            }
+            None => {
+                let nn = self
+                    .kd
+                    .query(&[target.x, target.y])
+                    .nearest_one::<SquaredEuclidean<f64>>()
+                    .execute();
+                let nearest = nn.item;
+                let d = nn.distance.sqrt();
+                if d.is_nan() || d <= 0.0 {
+                    return Ok(None);
+                }
+                let x_near = self.v[nearest as usize].xy();
+                let x_new = if d <= eta {
+                    target
+                } else {
+                    x_near + (target - x_near) * (eta / d)
+                };
+                let Some(z) = self.field.height(x_new) else {
+                    return Ok(None);
+                };
+                let p_new = Point3::new(x_new.x, x_new.y, z);
+                self.gather_near(x_new, p_new, r, near, candidates, &mut top);
+                // The near set always holds the nearest vertex.
+                if !near.contains(&nearest) {
+                    let u = &self.v[nearest as usize];
+                    let key = u.cost + self.metric.lower_bound(u.xyz(), p_new);
+                    near.push(nearest);
+                    top.offer(key, nearest, candidates.len());
+                    candidates.push((key, nearest));
+                }
+                (nearest, x_new, p_new)
+            }
         };
-        let mut has_nearest = false;
-        self.kd
-            .query(&[x_new.x, x_new.y])
-            .within::<SquaredEuclidean<f64>>(r * r)
-            .unsorted()
-            .with_scratch(&mut self.scratch)
-            .visit(|hit| {
-                has_nearest |= hit.item == nearest;
-                near.push(hit.item);
-                candidates.push((key(hit.item), hit.item));
-            });
-        if !has_nearest {
-            near.push(nearest);
-            candidates.push((key(nearest), nearest));
+        let x_near = self.v[nearest as usize].xy();
+        if !self.segment_allowed(x_near, x_new) {
+            return Ok(None);
         }
+
+        // Choose parent: candidates by increasing key (ties by index), evaluated with the
+        // metric (and the limits) only while a key is below the best total so far. Usually the
+        // first one wins: the two smallest keys come from the kd-tree walk, and the list is
+        // scanned only when the second could still win.
         let (mut best, mut parent, mut edge) = (f64::INFINITY, NONE, 0.0);
-        let mut failure = None;
-        loop {
-            let mut pick = None;
-            let mut least = (best, NONE);
-            for (j, &(key, i)) in candidates.iter().enumerate() {
-                if key < least.0 || (key == least.0 && i < least.1 && pick.is_some()) {
-                    pick = Some(j);
-                    least = (key, i);
-                }
-            }
-            let Some(j) = pick else { break };
-            let (_, i) = candidates.swap_remove(j);
+        while let Some((key, i, j)) = top.first
+            && key < best
+        {
+            let next_key = top.second.map_or(f64::INFINITY, |s| s.0);
+            candidates[j].0 = f64::INFINITY; // evaluated
             let u = self.v[i as usize];
-            let c = match self.segment_cost(u.xy(), x_new) {
-                Ok(Some(c)) => c,
-                Ok(None) => continue,
-                Err(e) => {
-                    failure = Some(e);
-                    break;
+            if let Some(c) = self.segment_cost(u.xy(), x_new)? {
+                let total = u.cost + c;
+                if total < best && (i == nearest || self.segment_allowed(u.xy(), x_new)) {
+                    (best, parent, edge) = (total, i, c);
                 }
-            };
-            let total = u.cost + c;
-            if total < best && (i == nearest || self.segment_allowed(u.xy(), x_new)) {
-                (best, parent, edge) = (total, i, c);
             }
-        }
-        if let Some(e) = failure {
-            self.candidates = candidates;
-            self.near = near;
-            return Err(e);
+            top = Top2::default();
+            if next_key < best {
+                for (j, &(k, i)) in candidates.iter().enumerate() {
+                    if k < best {
+                        top.offer(k, i, j);
+                    }
+                }
+            }
         }
         if parent == NONE
             || self.v.len() >= NONE as usize - 1
@@ -388,18 +460,16 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                 .add(&[x_new.x, x_new.y], self.v.len() as u32)
                 .is_err()
         {
-            self.candidates = candidates;
-            self.near = near;
             return Ok(None);
         }
-        let id = self.push_vertex(x_new, z_new, best, edge, parent);
+        let id = self.push_vertex(x_new, p_new.z, best, edge, parent);
 
         // Rewire the near vertices through the new one where that is cheaper, in index order
         // (so that the result does not depend on the kd-tree's layout). Costs only decrease
         // while rewiring, so the vertices the lower bound rules out now stay ruled out: sort
         // only the survivors.
         candidates.clear();
-        for &i in &near {
+        for &i in near.iter() {
             let u = &self.v[i as usize];
             if i == parent || u.cost <= best {
                 continue;
@@ -410,27 +480,19 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             }
         }
         candidates.sort_unstable_by_key(|&(_, i)| i);
-        let mut result = Ok(Some(id));
-        for &(bound, i) in &candidates {
+        for &(bound, i) in candidates.iter() {
             let u = self.v[i as usize];
             if best + bound >= u.cost {
                 continue;
             }
-            let c = match self.segment_cost(x_new, u.xy()) {
-                Ok(Some(c)) => c,
-                Ok(None) => continue,
-                Err(e) => {
-                    result = Err(e);
-                    break;
-                }
-            };
-            if best + c < u.cost && self.segment_allowed(x_new, u.xy()) {
+            if let Some(c) = self.segment_cost(x_new, u.xy())?
+                && best + c < u.cost
+                && self.segment_allowed(x_new, u.xy())
+            {
                 self.rewire(i, id, c);
             }
         }
-        self.candidates = candidates;
-        self.near = near;
-        result
+        Ok(Some(id))
     }
 
     /// Makes `new_parent` the parent of `child` (edge cost `edge`) and propagates the new

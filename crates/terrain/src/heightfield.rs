@@ -211,11 +211,11 @@ impl Heightfield {
         let xs: &[(usize, f64)] = &[(ix, u), (ix.wrapping_sub(1), u + 1.0), (ix + 1, u - 1.0)];
         let ys: &[(usize, f64)] = &[(iy, v), (iy.wrapping_sub(1), v + 1.0), (iy + 1, v - 1.0)];
         for &(cx, cu) in xs {
-            if !(-TOL..=1.0 + TOL).contains(&cu) || cx + 1 >= nx {
+            if !(-TOL..=1.0 + TOL).contains(&cu) || cx >= nx - 1 {
                 continue;
             }
             for &(cy, cv) in ys {
-                if !(-TOL..=1.0 + TOL).contains(&cv) || cy + 1 >= ny {
+                if !(-TOL..=1.0 + TOL).contains(&cv) || cy >= ny - 1 {
                     continue;
                 }
                 if self.cell_known[cy * (nx - 1) + cx] {

@@ -24,7 +24,7 @@ impl PointCloud {
 
     /// Builds a cloud from a flat row-major `[x0, y0, z0, x1, y1, z1, ...]` buffer.
     pub fn from_flat(xyz: &[f64]) -> Result<Self, TerrainError> {
-        if xyz.len() % 3 != 0 {
+        if !xyz.len().is_multiple_of(3) {
             return Err(TerrainError::InvalidShape {
                 name: "points",
                 got: format!("{} values", xyz.len()),

@@ -149,6 +149,9 @@ pub fn path_cost<P: PathPoint, M: Metric + ?Sized>(
 }
 
 /// The resampled points, each with the index of the input segment it ends (0 for the first).
+/// Most samples the evaluator makes of one path (a guard against a step that is too small).
+pub const MAX_SAMPLES: usize = 20_000_000;
+
 fn resample<P: PathPoint>(
     path: &[P],
     field: &Heightfield,
@@ -173,6 +176,18 @@ fn resample<P: PathPoint>(
                 "path",
                 format!("point {i} = ({}, {})", q.x, q.y),
                 "points where the terrain has a height (inside the bounds, on a known cell)",
+            ));
+        }
+    }
+    if let Some(s) = step {
+        let total: f64 = path.windows(2).map(|w| pieces((w[1].xy() - w[0].xy()).norm(), s) as f64).sum();
+        if total > MAX_SAMPLES as f64 {
+            return Err(PlanError::invalid(
+                "step",
+                s,
+                format!(
+                    "a step that cuts the path into at most {MAX_SAMPLES} samples (this one gives {total:.0}); use a larger step"
+                ),
             ));
         }
     }

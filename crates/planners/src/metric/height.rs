@@ -6,6 +6,10 @@ use roughplan_terrain::Heightfield;
 use super::{Metric, lerp, pieces};
 use crate::PlanError;
 
+/// The smallest sub-sampling step [`HeightRule::Subsampled`] accepts, metres: a smaller one
+/// would make a long segment cost millions of samples.
+pub const MIN_STEP: f64 = 1e-3;
+
 /// How [`HeightVariation`] approximates the line integral of ‖∇h‖ along a segment.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum HeightRule {
@@ -90,12 +94,12 @@ impl Metric for HeightVariation {
 
     fn validate(&self) -> Result<(), PlanError> {
         if let HeightRule::Subsampled { step: Some(s) } = self.rule
-            && !(s.is_finite() && s > 0.0)
+            && !(s.is_finite() && s >= MIN_STEP)
         {
             return Err(PlanError::invalid(
                 "height step",
                 s,
-                "a finite number of metres > 0 (or None for the grid resolution)",
+                format!("a finite number of metres >= {MIN_STEP} (or None for the grid resolution)"),
             ));
         }
         Ok(())

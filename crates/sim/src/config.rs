@@ -203,7 +203,7 @@ impl Default for ControllerConfig {
             max_speed: 0.6,
             max_yaw_rate: 1.5,
             max_wheel_speed: 6.0,
-            goal_tolerance: 0.15,
+            goal_tolerance: 0.25,
             slow_down_distance: 1.0,
             min_speed: 0.1,
         }

@@ -33,7 +33,11 @@ pub struct Command {
 /// ```
 ///
 /// far from the path (G → 1) the field points at the path, on it (G = 0) along it. The path is
-/// extended beyond its last point along its last segment, so the field stays defined there.
+/// extended beyond its last point along the direction of its last metre, so the field stays
+/// defined there. The closest points are tracked: the axle centre's is searched near the
+/// previous one, the controlled point's only forward of its previous one and at most
+/// `d_fl + 0.5 m` (plus twice the centre's distance to the path) ahead of the centre's, so
+/// that neither jumps to another stretch of a path that passes near itself.
 ///
 /// **Speed.** The controlled point moves at `v_ref · u(p)`, slowed in proportion to the
 /// remaining length `L − s` (s = arc length of the axle centre's closest point) over the last
@@ -83,8 +87,10 @@ impl PathFollower {
             }
         }
         let path = Polyline::from_path(path)?;
-        let field_path =
-            path.extended(controller.lookahead + 2.0 * controller.goal_tolerance + 1.0);
+        let field_path = path.extended(
+            controller.lookahead + 2.0 * controller.goal_tolerance + 1.0,
+            1.0,
+        );
         Ok(PathFollower {
             cfg: controller.clone(),
             track_width,
@@ -119,12 +125,12 @@ impl PathFollower {
     }
 
     /// True when `(x, y)` is within the goal tolerance of the goal and the progress (as of the
-    /// last [`PathFollower::command`]) is within twice the tolerance of the path's length (so
-    /// that a path ending where it starts is not finished at once).
+    /// last [`PathFollower::command`]) has come within `2 × tolerance + d_fl + 0.5 m` of the
+    /// path's length (so that a path ending where it starts is not finished at once).
     pub fn goal_reached(&self, x: f64, y: f64) -> bool {
         let tol = self.cfg.goal_tolerance;
-        (Point2::new(x, y) - self.goal()).norm() <= tol
-            && self.progress >= self.path.length() - 2.0 * tol
+        let near_end = self.path.length() - (2.0 * tol + self.cfg.lookahead + 0.5);
+        (Point2::new(x, y) - self.goal()).norm() <= tol && self.progress >= near_end
     }
 
     /// The field's unit direction at `p`, with the closest point searched over the whole
@@ -163,7 +169,11 @@ impl PathFollower {
             // path that ends where it starts, it is not caught by the extension).
             self.point.start_at(c.s, c.distance);
         }
-        let cp = self.point.update(&self.field_path, p);
+        // The controlled point's closest point may not run ahead of the centre's by more than
+        // the look-ahead and a margin: it cannot jump onto a later branch of the path (or the
+        // extension) that happens to pass nearby.
+        let limit = c.s + self.cfg.lookahead + 0.5 + 2.0 * c.distance;
+        let cp = self.point.update_until(&self.field_path, p, limit);
         let u = self.direction_from(p, &cp);
         let remaining = (self.path.length() - c.s).max(0.0);
         let speed = (self.cfg.speed * remaining / self.cfg.slow_down_distance)
@@ -308,7 +318,7 @@ mod tests {
         assert_relative_eq!(near.v, cfg.speed * 0.5, epsilon = 1e-9);
         let last = f.command(9.99, 0.0, 0.0);
         assert_relative_eq!(last.v, cfg.min_speed, epsilon = 1e-12);
-        assert!(f.goal_reached(9.9, 0.05) && !f.goal_reached(9.8, 0.0));
+        assert!(f.goal_reached(9.8, 0.05) && !f.goal_reached(9.7, 0.0));
         // A path that ends where it starts is not finished at its start.
         let mut loop_ = follower(&[(0.0, 0.0), (5.0, 0.0), (5.0, 5.0), (0.0, 0.0)], &cfg);
         loop_.command(0.0, 0.0, 0.0);

@@ -98,17 +98,33 @@ impl Polyline {
         self.points[self.points.len() - 1]
     }
 
+    /// The point at arc length `s` (clamped to the polyline).
+    pub fn point_at(&self, s: f64) -> Point2<f64> {
+        let s = s.clamp(0.0, self.length());
+        let i = self.cum[1..]
+            .partition_point(|&c| c < s)
+            .min(self.segments() - 1);
+        self.points[i] + self.direction(i) * (s - self.cum[i])
+    }
+
     /// Unit direction of segment `i`.
     pub fn direction(&self, i: usize) -> Vector2<f64> {
         (self.points[i + 1] - self.points[i]) / (self.cum[i + 1] - self.cum[i])
     }
 
     /// The same polyline with a straight extension of `length` beyond its last vertex, along the
-    /// last segment's direction.
-    pub fn extended(&self, length: f64) -> Polyline {
+    /// direction from the point `approach` before the end (along the polyline) to the end: the
+    /// final approach, which a short last segment (a grid path's hop onto its goal) does not
+    /// turn.
+    pub fn extended(&self, length: f64, approach: f64) -> Polyline {
         let mut points = self.points.clone();
         let mut cum = self.cum.clone();
-        let d = self.direction(self.segments() - 1);
+        let chord = self.end() - self.point_at(self.length() - approach);
+        let d = if chord.norm() > 1e-9 {
+            chord.normalize()
+        } else {
+            self.direction(self.segments() - 1)
+        };
         points.push(self.end() + d * length);
         cum.push(self.length() + length);
         Polyline { points, cum }
@@ -259,10 +275,16 @@ impl Tracker {
     /// The first time, the window starts at the beginning of the polyline and is
     /// `2 m + 2 × (distance to the polyline)` long.
     pub fn update(&mut self, line: &Polyline, p: Point2<f64>) -> Closest {
+        self.update_until(line, p, f64::INFINITY)
+    }
+
+    /// [`Tracker::update`] with the window ending at arc length `limit` at the latest (but
+    /// never before the last closest point).
+    pub fn update_until(&mut self, line: &Polyline, p: Point2<f64>, limit: f64) -> Closest {
         if !self.started {
             let d = line.closest(p).distance;
             self.start_at(0.0, d);
-            let c = line.closest_in_window(p, 0.0, 2.0 + 2.0 * d);
+            let c = line.closest_in_window(p, 0.0, (2.0 + 2.0 * d).min(limit.max(0.0)));
             self.s = c.s;
             self.distance = c.distance;
             return c;
@@ -375,8 +397,15 @@ mod tests {
         assert_relative_eq!(t, Vector2::new(1.0, 1.0).normalize(), epsilon = 1e-12);
         let mid = line.closest(Point2::new(1.0, 0.5));
         assert_relative_eq!(line.tangent(&mid), Vector2::new(1.0, 0.0), epsilon = 1e-12);
-        let ext = line.extended(1.0);
+        assert_relative_eq!(line.point_at(3.0), Point2::new(2.0, 1.0), epsilon = 1e-12);
+        assert_relative_eq!(line.point_at(-1.0), Point2::new(0.0, 0.0), epsilon = 1e-12);
+        assert_relative_eq!(line.point_at(9.0), Point2::new(2.0, 2.0), epsilon = 1e-12);
+        let ext = line.extended(1.0, 0.5);
         assert_relative_eq!(ext.end(), Point2::new(2.0, 3.0), epsilon = 1e-12);
         assert_relative_eq!(ext.length(), 5.0, epsilon = 1e-12);
+        // A short hop back at the end does not turn the extension around.
+        let hop = Polyline::new(pts(&[(0.0, 0.0), (2.0, 0.0), (1.9, 0.0)])).unwrap();
+        let ext = hop.extended(1.0, 1.0);
+        assert_relative_eq!(ext.end(), Point2::new(2.9, 0.0), epsilon = 1e-12);
     }
 }

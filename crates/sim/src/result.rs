@@ -188,6 +188,46 @@ impl SimResult {
         out
     }
 
+    /// The driven path resampled every `spacing` metres of planar arc length (the recorded
+    /// chassis positions joined by straight lines, heights interpolated from the samples'
+    /// terrain heights), from the first sample to the last. Samples over unknown terrain are
+    /// skipped.
+    ///
+    /// Sums over segments (the total height variation and inclination of the planners'
+    /// evaluator) depend on the number of segments: to compare a driven path with a planned
+    /// one, resample it at the evaluator's step and evaluate both with that step.
+    ///
+    /// `spacing` must be finite and positive; otherwise (or with fewer than two usable
+    /// samples) the points of [`SimResult::driven_path`] are returned.
+    pub fn driven_path_resampled(&self, spacing: f64) -> Vec<Point3<f64>> {
+        let pts = self.driven_path();
+        if !(spacing.is_finite() && spacing > 0.0) || pts.len() < 2 {
+            return pts;
+        }
+        // Slightly under the spacing, so that no chord exceeds it after rounding.
+        let step = spacing * (1.0 - 1e-9);
+        let mut out = vec![pts[0]];
+        let mut carried = 0.0; // arc length since the last output point
+        for w in pts.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let len = (b.xy() - a.xy()).norm();
+            let mut at = step - carried; // distance along this piece of the next output point
+            while at <= len {
+                out.push(a + (b - a) * (at / len));
+                at += step;
+            }
+            carried = len - (at - step);
+        }
+        let last = pts[pts.len() - 1];
+        if out
+            .last()
+            .is_some_and(|q| (q.xy() - last.xy()).norm() > 1e-6)
+        {
+            out.push(last);
+        }
+        out
+    }
+
     /// The trajectory as a row-major `(samples, 15)` array of
     /// [`TrajectorySample::COLUMNS`].
     pub fn trajectory_array(&self) -> Vec<f64> {
@@ -201,5 +241,77 @@ impl SimResult {
         } else {
             f64::INFINITY
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Point2;
+
+    fn result_with(points: &[(f64, f64)]) -> SimResult {
+        let trajectory = points
+            .iter()
+            .enumerate()
+            .map(|(i, &(x, y))| TrajectorySample {
+                t: i as f64,
+                x,
+                y,
+                z: 0.2,
+                ground_z: 0.5 * x,
+                roll: 0.0,
+                pitch: 0.0,
+                yaw: 0.0,
+                cmd_v: 0.0,
+                cmd_omega: 0.0,
+                cmd_left: 0.0,
+                cmd_right: 0.0,
+                v: 0.0,
+                omega: 0.0,
+                cross_track: 0.0,
+            })
+            .collect();
+        SimResult {
+            outcome: Outcome::GoalReached,
+            model: SimModel::Kinematic,
+            trajectory,
+            cross_track: CrossTrackStats::default(),
+            max_tilt_deg: 0.0,
+            max_roll_deg: 0.0,
+            max_pitch_deg: 0.0,
+            duration: 0.0,
+            steps: 0,
+            path_length: 0.0,
+            progress: 0.0,
+            final_goal_distance: 0.0,
+            distance_driven: 0.0,
+            wall_seconds: 0.0,
+        }
+    }
+
+    #[test]
+    fn driven_path_skips_standstill_and_resampling_is_uniform() {
+        let r = result_with(&[
+            (0.0, 0.0),
+            (0.0, 0.0),
+            (0.3, 0.0),
+            (0.3, 0.4),
+            (0.3, 0.4),
+            (1.0, 0.4),
+        ]);
+        let d = r.driven_path();
+        assert_eq!(d.len(), 4);
+        assert_eq!(d[1], Point3::new(0.3, 0.0, 0.15));
+        let s = r.driven_path_resampled(0.1);
+        // 0.3 + 0.4 + 0.7 = 1.4 m: 14 steps of 0.1 m, plus the start.
+        assert_eq!(s.len(), 15, "{s:?}");
+        for w in s.windows(2) {
+            let chord = (w[1].xy() - w[0].xy()).norm();
+            assert!(chord <= 0.1 && chord > 0.07, "{chord}");
+        }
+        assert!((s[14].xy() - Point2::new(1.0, 0.4)).norm() < 1e-6);
+        // Heights follow the samples' ground heights (0.5 x here).
+        assert!(s.iter().all(|p| (p.z - 0.5 * p.x).abs() < 1e-12));
+        assert_eq!(r.driven_path_resampled(0.0), d);
     }
 }

@@ -13,6 +13,9 @@ use crate::{
     SimError, SimModel, SimResult, TrajectorySample,
 };
 
+/// The robot starts heading towards the path's point this far along it, metres.
+const INITIAL_HEADING_DISTANCE: f64 = 1.0;
+
 /// Drives `path` over `field` with the physics model, the default run settings and the given
 /// time step `dt` and time limit `max_time` (seconds). See [`simulate_with`].
 pub fn simulate(
@@ -50,8 +53,8 @@ pub fn simulate_kinematic(
 
 /// Drives `path` (its x and y; the heights come from the terrain) over `field`.
 ///
-/// The robot is put at the path's first point, heading along the first segment, laid on the
-/// terrain; with the physics model it is then left `settle_time` seconds, wheels braked, to
+/// The robot is put at the path's first point, heading towards the path's point 1 m along it
+/// (along the first segment when that is longer), laid on the terrain; with the physics model it is then left `settle_time` seconds, wheels braked, to
 /// come to rest. Then the [`PathFollower`] drives it, one command per step, until the first of:
 /// the axle centre leaves the known terrain ([`Outcome::LeftTerrain`]), roll or pitch exceed
 /// the tip limit ([`Outcome::TippedOver`]), the centre is within the goal tolerance of the last
@@ -88,7 +91,10 @@ pub fn simulate_with(
     }
     let follower = PathFollower::new(path, controller, robot.track_width, robot.wheel_radius)?;
     let start = line.points()[0];
-    let d = line.direction(0);
+    // Heading: towards the path's point one metre along (the first segment's direction when it
+    // is longer), so that a short first segment (a grid path's hop from the start onto the
+    // grid) does not set the heading.
+    let d = line.point_at(INITIAL_HEADING_DISTANCE) - start;
     let yaw = d.y.atan2(d.x);
     let mut result = match sim.model {
         SimModel::Physics => {

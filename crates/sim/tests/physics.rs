@@ -202,7 +202,8 @@ fn physics_follows_a_straight_path_on_flat_ground() {
     // The driven path is on the terrain and goes from the start to the goal.
     let driven = r.driven_path();
     assert!((driven[0].xy() - Point2::new(2.0, 5.0)).norm() < 0.05);
-    assert!((driven.last().unwrap().xy() - Point2::new(15.0, 5.0)).norm() <= 0.15);
+    let tol = ControllerConfig::default().goal_tolerance;
+    assert!((driven.last().unwrap().xy() - Point2::new(15.0, 5.0)).norm() <= tol);
     assert!(driven.iter().all(|p| p.z == 0.0));
 }
 

@@ -1,7 +1,9 @@
 //! The simulation across crates: driven paths measured by the planners' evaluator, and planned
 //! paths driven on the paper's field.
 
-use roughplan::planners::{Distance, Evaluation, Limits, MetricKind, dijkstra, evaluate};
+use roughplan::planners::{
+    Distance, Evaluation, Limits, MetricKind, RrtStarConfig, dijkstra, evaluate, rrt_star,
+};
 use roughplan::sim::{
     ControllerConfig, Outcome, RobotConfig, SimConfig, SimResult, simulate, simulate_batch_with,
 };
@@ -110,17 +112,41 @@ fn paper_field() -> Option<Heightfield> {
     Some(Heightfield::new(grid, Interpolation::Bicubic))
 }
 
-/// Plans Dijkstra paths for `names` on the paper's field and drives them (2 threads).
-fn drive_paper_paths(field: &Heightfield, names: &[&str]) -> Vec<(Vec<Point3<f64>>, SimResult)> {
+/// Plans paths for the metrics `names` on the paper's field, with Dijkstra or (with
+/// `rrt = true`) RRT* at its defaults, under an optional slope limit, and drives them
+/// (2 threads).
+fn drive_paper_paths(
+    field: &Heightfield,
+    names: &[&str],
+    rrt: bool,
+    max_slope_deg: Option<f64>,
+) -> Vec<(Vec<Point3<f64>>, SimResult)> {
     let (start, goal) = (Point2::new(START.0, START.1), Point2::new(GOAL.0, GOAL.1));
-    let limits = Limits::none();
+    let limits = Limits {
+        max_slope_deg,
+        ..Limits::none()
+    };
     let plans: Vec<Vec<Point3<f64>>> = names
         .iter()
         .map(|n| {
             let metric = MetricKind::from_name(n, field, &limits).unwrap();
-            let p = dijkstra(field, start, goal, &metric, &limits).unwrap();
-            assert!(p.found, "{n}");
-            p.path
+            let (found, path) = if rrt {
+                let r = rrt_star(
+                    field,
+                    start,
+                    goal,
+                    &metric,
+                    &limits,
+                    &RrtStarConfig::default(),
+                )
+                .unwrap();
+                (r.found, r.path)
+            } else {
+                let r = dijkstra(field, start, goal, &metric, &limits).unwrap();
+                (r.found, r.path)
+            };
+            assert!(found, "{n}");
+            path
         })
         .collect();
     let sim = SimConfig {
@@ -145,7 +171,7 @@ fn drive_paper_paths(field: &Heightfield, names: &[&str]) -> Vec<(Vec<Point3<f64
 #[test]
 fn a_dijkstra_path_is_driven_to_the_goal_on_the_paper_field() {
     let Some(field) = paper_field() else { return };
-    let runs = drive_paper_paths(&field, &["combined"]);
+    let runs = drive_paper_paths(&field, &["combined"], false, None);
     let (plan, run) = &runs[0];
     let (planned, driven) = planned_and_driven(plan, run, &field);
     println!(
@@ -160,21 +186,24 @@ fn a_dijkstra_path_is_driven_to_the_goal_on_the_paper_field() {
     assert!(run.max_tilt_deg > 10.0 && run.max_tilt_deg < 45.0);
 }
 
-/// The paper's Table 1, planned / driven, for the Dijkstra paths of every metric. Slow in a
-/// debug build (about 500 simulated seconds): `cargo test --release --test sim -- --ignored`.
+/// The paper's Table 1, planned / driven, for the Dijkstra and RRT* paths of every metric,
+/// without limits and with a 35 degree slope limit. Slow in a debug build (about 2000
+/// simulated seconds): `cargo test --release --test sim -- --ignored --nocapture`.
 #[test]
 #[ignore]
-fn paper_field_table_of_planned_and_driven_dijkstra_paths() {
+fn paper_field_table_of_planned_and_driven_paths() {
     let Some(field) = paper_field() else { return };
     let names = ["distance", "height", "slope", "combined", "energy"];
-    let runs = drive_paper_paths(&field, &names);
-    println!("{TABLE_HEADER}");
-    for (name, (plan, run)) in names.iter().zip(&runs) {
-        let (planned, driven) = planned_and_driven(plan, run, &field);
-        println!(
-            "{}",
-            table_row(&format!("dijkstra {name}"), run, &planned, &driven)
-        );
-        assert!(!run.trajectory.is_empty());
+    for max_slope in [None, Some(35.0)] {
+        println!("\nslope limit: {max_slope:?} degrees\n{TABLE_HEADER}");
+        for (planner, rrt) in [("dijkstra", false), ("rrt*", true)] {
+            let runs = drive_paper_paths(&field, &names, rrt, max_slope);
+            for (name, (plan, run)) in names.iter().zip(&runs) {
+                let (planned, driven) = planned_and_driven(plan, run, &field);
+                let label = format!("{planner} {name}");
+                println!("{}", table_row(&label, run, &planned, &driven));
+                assert!(!run.trajectory.is_empty());
+            }
+        }
     }
 }

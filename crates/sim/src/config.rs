@@ -173,9 +173,10 @@ pub struct ControllerConfig {
     /// Distance of the controlled point ahead of the axle centre, metres (d_fl).
     pub lookahead: f64,
     /// Skid factor χ ≥ 1: the wheel speeds are computed with an effective track width χ · B,
-    /// to make up for the sideways slip of skid steering (1 = ideal differential drive). The
-    /// default 2 matches the default robot: turning on the spot on flat ground with friction 1,
-    /// its measured yaw rate is 0.3 to 0.5 of the ideal `(ω_R − ω_L) r / B`.
+    /// to make up for the sideways slip of skid steering (1 = ideal differential drive). Turning
+    /// on the spot on flat ground with friction 1, the default robot's measured yaw rate is
+    /// 0.55 to 0.65 of the ideal `(ω_R − ω_L) r / B` (χ ≈ 1.7); the default 2 was measured to
+    /// track as well as 1.6 or 2.5 (the field's feedback makes up the rest).
     pub skid_factor: f64,
     /// Largest forward or backward speed commanded, m/s.
     pub max_speed: f64,
@@ -274,11 +275,11 @@ impl std::str::FromStr for SimModel {
 /// Settings of one run.
 ///
 /// The physics defaults (dt = 1/120 s, 8 solver iterations of rapier's soft-constraint solver)
-/// were checked by convergence on a rough terrain: a 40 m drive with two sharp turns took
-/// 110 s with a mean cross-track error of 0.029 m; with 4 iterations 107 s and 0.031 m, with
-/// dt = 1/240 s 115 s and 0.043 m (the spread comes from the on-the-spot turns at the
-/// corners). 8 rather than 4 iterations because the parked robot's creep falls from 2-5 mm/s
-/// to 0.5 mm/s.
+/// were checked by convergence on a rough terrain (hills with slopes up to 28°): a 40 m drive
+/// with two sharp turns took 104.4 s with a cross-track error of 0.312 m at most and 0.022 m
+/// on average; with 4 iterations 104.3 s, 0.305 m and 0.029 m; with dt = 1/240 s and 16
+/// iterations 104.6 s, 0.321 m and 0.023 m. 8 rather than 4 iterations because the parked
+/// robot's creep falls from 2-5 mm/s to 0.5 mm/s.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimConfig {
     /// Robot model.

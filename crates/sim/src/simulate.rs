@@ -65,6 +65,9 @@ pub fn simulate_kinematic(
 /// The run is deterministic: the same inputs give a bit-identical trajectory (rapier runs
 /// single-threaded here).
 ///
+/// Only the path's points are checked against the terrain: a segment that crosses unknown
+/// cells is driven, and the run ends with [`Outcome::LeftTerrain`] when the robot gets there.
+///
 /// Errors: invalid settings, a path of fewer than 2 distinct finite points, a path point with
 /// no terrain under it, or a physics state that became non-finite.
 pub fn simulate_with(

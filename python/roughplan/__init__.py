@@ -24,6 +24,7 @@ from roughplan._native import (
     Limits,
     PlanResult,
     RrtStarResult,
+    SimResult,
     Slope,
     Terrain,
     __version__,
@@ -33,6 +34,8 @@ from roughplan._native import (
     evaluate,
     rrt_star,
     rrt_star_batch,
+    simulate,
+    simulate_batch,
     summarize,
 )
 
@@ -62,6 +65,7 @@ __all__ = [
     "PAPER_START",
     "PlanResult",
     "RrtStarResult",
+    "SimResult",
     "Slope",
     "Terrain",
     "__version__",
@@ -71,5 +75,7 @@ __all__ = [
     "evaluate",
     "rrt_star",
     "rrt_star_batch",
+    "simulate",
+    "simulate_batch",
     "summarize",
 ]

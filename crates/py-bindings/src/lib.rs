@@ -9,6 +9,7 @@ mod errors;
 mod metrics;
 mod planners;
 mod points;
+mod sim;
 mod terrain;
 
 /// The native module; the Python package `roughplan` re-exports its contents.
@@ -31,5 +32,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(planners::py_rrt_star_batch, m)?)?;
     m.add_function(wrap_pyfunction!(planners::summarize, m)?)?;
     m.add_function(wrap_pyfunction!(planners::evaluate, m)?)?;
+    m.add_class::<sim::PySimResult>()?;
+    m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::simulate_batch, m)?)?;
     Ok(())
 }

@@ -1,0 +1,370 @@
+//! `roughplan.simulate`: drive a path with the physics (or kinematic) robot model.
+
+use nalgebra::Point3;
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray2};
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use roughplan_sim::{
+    ControllerConfig, RobotConfig, SimConfig, SimError, SimModel, SimResult, TrajectorySample,
+    simulate_batch_with, simulate_with,
+};
+
+use crate::errors::{terrain_err, value_err};
+use crate::planners::path_array;
+use crate::points::extract_points;
+use crate::terrain::PyTerrain;
+
+fn sim_err(e: SimError) -> PyErr {
+    match e {
+        SimError::Terrain(t) => terrain_err(t),
+        SimError::Diverged { .. } => PyRuntimeError::new_err(e.to_string()),
+        other => value_err(other.to_string()),
+    }
+}
+
+/// Sets the named fields of a config struct from a dict of overrides; an unknown key is a
+/// ValueError listing the valid ones.
+macro_rules! overrides {
+    ($dict:expr, $what:literal, $cfg:expr, [$($field:ident),* $(,)?]) => {{
+        if let Some(d) = $dict {
+            for (k, v) in d.iter() {
+                let key: String = k.extract().map_err(|_| value_err(concat!($what, " keys must be strings")))?;
+                match key.as_str() {
+                    $(stringify!($field) => {
+                        $cfg.$field = v.extract().map_err(|_| {
+                            value_err(format!("{}[{:?}] must be a number, got {}", $what, key, v))
+                        })?;
+                    })*
+                    _ => {
+                        return Err(value_err(format!(
+                            "unknown {} parameter {:?}; expected one of {:?}",
+                            $what,
+                            key,
+                            [$(stringify!($field)),*]
+                        )))
+                    }
+                }
+            }
+        }
+    }};
+}
+
+fn robot_config(d: Option<&Bound<'_, PyDict>>) -> PyResult<RobotConfig> {
+    let mut r = RobotConfig::default();
+    overrides!(
+        d,
+        "robot",
+        r,
+        [
+            chassis_length,
+            chassis_width,
+            chassis_height,
+            mass,
+            wheel_radius,
+            wheel_width,
+            wheel_mass,
+            wheel_inertia,
+            wheelbase,
+            track_width,
+            ground_clearance,
+            wheel_friction,
+            chassis_friction,
+            max_wheel_torque,
+            motor_gain,
+        ]
+    );
+    Ok(r)
+}
+
+fn controller_config(d: Option<&Bound<'_, PyDict>>) -> PyResult<ControllerConfig> {
+    let mut c = ControllerConfig::default();
+    overrides!(
+        d,
+        "controller",
+        c,
+        [
+            speed,
+            field_gain,
+            lookahead,
+            skid_factor,
+            max_speed,
+            max_yaw_rate,
+            max_wheel_speed,
+            goal_tolerance,
+            slow_down_distance,
+            min_speed,
+        ]
+    );
+    Ok(c)
+}
+
+fn sim_config(
+    dt: f64,
+    max_time: f64,
+    model: &str,
+    tip_limit: f64,
+    stuck_time: f64,
+    terrain_subdivision: usize,
+) -> PyResult<SimConfig> {
+    let model: SimModel = model.parse().map_err(|_| {
+        value_err(format!(
+            "model must be \"physics\" or \"kinematic\", got {model:?}"
+        ))
+    })?;
+    Ok(SimConfig {
+        model,
+        tip_limit_deg: tip_limit,
+        stuck_time,
+        terrain_subdivision,
+        ..SimConfig::new(dt, max_time)
+    })
+}
+
+fn path_of(obj: &Bound<'_, PyAny>, terrain: &PyTerrain, name: &str) -> PyResult<Vec<Point3<f64>>> {
+    let rows: Vec<[f64; 2]> = match extract_points::<3>(obj, name) {
+        Ok(p) => p.rows.iter().map(|r| [r[0], r[1]]).collect(),
+        Err(_) => {
+            extract_points::<2>(obj, name)
+                .map_err(|_| {
+                    value_err(format!("{name} must be an array of shape (N, 2) or (N, 3)"))
+                })?
+                .rows
+        }
+    };
+    // Heights come from the terrain, so a path given in 2-D or with other z is driven alike.
+    Ok(rows
+        .iter()
+        .map(|r| {
+            let z = terrain
+                .field
+                .height(nalgebra::Point2::new(r[0], r[1]))
+                .unwrap_or(f64::NAN);
+            Point3::new(r[0], r[1], z)
+        })
+        .collect())
+}
+
+/// How a simulated drive went: `outcome` ("goal_reached", "tipped_over", "stuck", "timeout" or
+/// "left_terrain"), the recorded `trajectory` (T, 15) with `columns`, cross-track error
+/// statistics and the largest tilt.
+#[pyclass(name = "SimResult", module = "roughplan._native", frozen)]
+pub struct PySimResult {
+    inner: SimResult,
+}
+
+#[pymethods]
+impl PySimResult {
+    #[getter]
+    fn outcome(&self) -> &'static str {
+        self.inner.outcome.as_str()
+    }
+    /// "physics" or "kinematic".
+    #[getter]
+    fn model(&self) -> &'static str {
+        match self.inner.model {
+            SimModel::Physics => "physics",
+            SimModel::Kinematic => "kinematic",
+        }
+    }
+    /// (T, 15) array, one row per recorded sample; see `columns` (angles in radians).
+    #[getter]
+    fn trajectory<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let n = self.inner.trajectory.len();
+        let w = TrajectorySample::COLUMNS.len();
+        Array2::from_shape_vec((n, w), self.inner.trajectory_array())
+            .expect("n x w values")
+            .into_pyarray(py)
+    }
+    /// Names of the trajectory's columns.
+    #[getter]
+    fn columns(&self) -> Vec<&'static str> {
+        TrajectorySample::COLUMNS.to_vec()
+    }
+    /// The driven path (x, y, z of the chassis over the ground), (N, 3).
+    #[getter]
+    fn driven_path<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        path_array(py, &self.inner.driven_path())
+    }
+    /// The driven path resampled every `spacing` metres along it, for the evaluator.
+    fn driven_path_resampled<'py>(
+        &self,
+        py: Python<'py>,
+        spacing: f64,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        if !(spacing.is_finite() && spacing > 0.0) {
+            return Err(value_err(format!(
+                "spacing must be a finite number of metres > 0, got {spacing}"
+            )));
+        }
+        Ok(path_array(py, &self.inner.driven_path_resampled(spacing)))
+    }
+    #[getter]
+    fn max_cross_track_error(&self) -> f64 {
+        self.inner.cross_track.max
+    }
+    #[getter]
+    fn mean_cross_track_error(&self) -> f64 {
+        self.inner.cross_track.mean
+    }
+    #[getter]
+    fn rms_cross_track_error(&self) -> f64 {
+        self.inner.cross_track.rms
+    }
+    /// Largest tilt of the chassis (angle of its up axis from the vertical), degrees.
+    #[getter]
+    fn max_tilt(&self) -> f64 {
+        self.inner.max_tilt_deg
+    }
+    #[getter]
+    fn max_roll(&self) -> f64 {
+        self.inner.max_roll_deg
+    }
+    #[getter]
+    fn max_pitch(&self) -> f64 {
+        self.inner.max_pitch_deg
+    }
+    /// Simulated seconds.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration
+    }
+    /// Arc length along the path of the robot's closest point at the end, metres.
+    #[getter]
+    fn progress(&self) -> f64 {
+        self.inner.progress
+    }
+    /// Length of the commanded path, metres.
+    #[getter]
+    fn path_length(&self) -> f64 {
+        self.inner.path_length
+    }
+    #[getter]
+    fn final_goal_distance(&self) -> f64 {
+        self.inner.final_goal_distance
+    }
+    #[getter]
+    fn distance_driven(&self) -> f64 {
+        self.inner.distance_driven
+    }
+    /// Wall-clock seconds the simulation took.
+    #[getter]
+    fn wall_seconds(&self) -> f64 {
+        self.inner.wall_seconds
+    }
+    /// Simulated seconds per wall-clock second.
+    #[getter]
+    fn real_time_factor(&self) -> f64 {
+        self.inner.real_time_factor()
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "SimResult(outcome={:?}, model={:?}, duration={:.2}, progress={:.2} of {:.2} m, max_cross_track_error={:.4}, max_tilt={:.2})",
+            self.outcome(),
+            self.model(),
+            self.inner.duration,
+            self.inner.progress,
+            self.inner.path_length,
+            self.inner.cross_track.max,
+            self.inner.max_tilt_deg
+        )
+    }
+}
+
+/// Drives `path` ((N, 2) or (N, 3); heights from the terrain) with a six-wheeled skid-steer
+/// robot (physics on rapier3d, or `model="kinematic"` for the unicycle model) and a
+/// vector-field path follower. `robot` and `controller` are dicts of overrides of the
+/// defaults (EspeleoRobô proportions). Deterministic; the GIL is released.
+#[pyfunction]
+#[pyo3(signature = (terrain, path, *, robot = None, controller = None, dt = 1.0 / 120.0, max_time = 300.0,
+    model = "physics", tip_limit = 60.0, stuck_time = 5.0, terrain_subdivision = 1))]
+pub fn simulate(
+    py: Python<'_>,
+    terrain: &PyTerrain,
+    path: &Bound<'_, PyAny>,
+    robot: Option<&Bound<'_, PyDict>>,
+    controller: Option<&Bound<'_, PyDict>>,
+    dt: f64,
+    max_time: f64,
+    model: &str,
+    tip_limit: f64,
+    stuck_time: f64,
+    terrain_subdivision: usize,
+) -> PyResult<PySimResult> {
+    let robot = robot_config(robot)?;
+    let controller = controller_config(controller)?;
+    let config = sim_config(
+        dt,
+        max_time,
+        model,
+        tip_limit,
+        stuck_time,
+        terrain_subdivision,
+    )?;
+    let path = path_of(path, terrain, "path")?;
+    let field = terrain.field.clone();
+    let r = py
+        .detach(|| simulate_with(&field, &path, &robot, &controller, &config))
+        .map_err(sim_err)?;
+    Ok(PySimResult { inner: r })
+}
+
+/// Drives many paths in parallel (`threads`: None for all cores); results in input order. A
+/// path that cannot be driven (bad input) raises ValueError naming its index.
+#[pyfunction]
+#[pyo3(signature = (terrain, paths, *, robot = None, controller = None, dt = 1.0 / 120.0, max_time = 300.0,
+    model = "physics", tip_limit = 60.0, stuck_time = 5.0, terrain_subdivision = 1, threads = None))]
+pub fn simulate_batch(
+    py: Python<'_>,
+    terrain: &PyTerrain,
+    paths: Vec<Bound<'_, PyAny>>,
+    robot: Option<&Bound<'_, PyDict>>,
+    controller: Option<&Bound<'_, PyDict>>,
+    dt: f64,
+    max_time: f64,
+    model: &str,
+    tip_limit: f64,
+    stuck_time: f64,
+    terrain_subdivision: usize,
+    threads: Option<usize>,
+) -> PyResult<Vec<PySimResult>> {
+    if threads == Some(0) {
+        return Err(value_err(
+            "threads must be at least 1, or None for all cores",
+        ));
+    }
+    let robot = robot_config(robot)?;
+    let controller = controller_config(controller)?;
+    let config = sim_config(
+        dt,
+        max_time,
+        model,
+        tip_limit,
+        stuck_time,
+        terrain_subdivision,
+    )?;
+    let paths: Vec<Vec<Point3<f64>>> = paths
+        .iter()
+        .enumerate()
+        .map(|(i, p)| path_of(p, terrain, &format!("paths[{i}]")))
+        .collect::<PyResult<_>>()?;
+    let field = terrain.field.clone();
+    let runs = py.detach(|| {
+        simulate_batch_with(
+            &field,
+            &paths,
+            &robot,
+            &controller,
+            &config,
+            threads.unwrap_or(0),
+        )
+    });
+    runs.into_iter()
+        .enumerate()
+        .map(|(i, r)| {
+            r.map(|inner| PySimResult { inner })
+                .map_err(|e| value_err(format!("paths[{i}]: {e}")))
+        })
+        .collect()
+}

@@ -24,6 +24,8 @@ mod synthetic;
 pub use error::TerrainError;
 pub use grid::{Aggregation, Bounds, DEFAULT_MAX_CELLS, ElevationGrid};
 pub use heightfield::{Heightfield, Interpolation, Sample, THREE_POINT_DELTA};
+pub use io::{parse_point_cloud, read_point_cloud};
 pub use nalgebra;
 pub use points::PointCloud;
+pub use process::{GridOptions, HoleFill, IirFilter, Smoothing};
 pub use synthetic::{SyntheticKind, synthetic};

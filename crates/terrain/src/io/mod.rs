@@ -1,1 +1,417 @@
 //! Point-cloud readers and writers: PCD, PLY and XYZ/CSV text.
+//!
+//! [`read_point_cloud`] picks the reader from the file's extension (case-insensitive): `.pcd`
+//! ([PCL's format](https://pointclouds.org/documentation/tutorials/pcd_file_format.html),
+//! `DATA ascii`, `binary` and `binary_compressed`), `.ply` (ascii, binary little- and big-endian)
+//! and `.xyz`, `.csv`, `.txt` (columns of numbers). Each reader also exists for bytes already in
+//! memory ([`parse_pcd`], [`parse_ply`], [`parse_xyz`]), and each writer for any
+//! [`std::io::Write`] ([`write_pcd_to`], [`write_ply_to`], [`write_xyz_to`]).
+//!
+//! Only x, y and z are kept; other fields (colour, intensity, normals, faces) are read past.
+//! Points with a NaN or infinite coordinate are dropped and counted by the [`PointCloud`].
+//! A malformed file gives [`TerrainError::Parse`] with the location (`line N` or
+//! `byte offset N`) and what was expected there; a reader never panics and never allocates
+//! more than the file's own size justifies, whatever counts its header claims.
+//!
+//! The writers store f64 coordinates exactly (PCD `F 8`, PLY `double`, shortest round-trip
+//! decimals in text), and write through a temporary file in the target's folder that is renamed
+//! over the target at the end, so a failed write never leaves half a file behind.
+//!
+//! ```
+//! use roughplan_terrain::{PointCloud, io};
+//!
+//! let cloud = PointCloud::from_points([[0.0, 0.0, 1.5], [0.1, -2.0, 1e-300], [1e300, 4.0, -0.25]]);
+//! let path = std::env::temp_dir().join(format!("roughplan-io-doc-{}.ply", std::process::id()));
+//! io::write_ply(&path, &cloud, io::PlyEncoding::BinaryLittleEndian).unwrap();
+//! let back = roughplan_terrain::read_point_cloud(&path).unwrap();
+//! assert_eq!(back, cloud);
+//! std::fs::remove_file(&path).unwrap();
+//!
+//! // Malformed input says where and what.
+//! let err = io::parse_xyz(b"1 2 3\n4 five 6\n", "cloud.xyz".as_ref()).unwrap_err();
+//! assert_eq!(err.to_string(), "cloud.xyz: line 2: cannot parse \"five\" as a number (column 2, y)");
+//! ```
+
+mod pcd;
+mod ply;
+mod xyz;
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+use crate::{PointCloud, TerrainError};
+
+pub use pcd::{PcdEncoding, parse_pcd, read_pcd, write_pcd, write_pcd_to};
+pub use ply::{PlyEncoding, parse_ply, read_ply, write_ply, write_ply_to};
+pub use xyz::{parse_xyz, read_xyz, write_xyz, write_xyz_to};
+
+/// The point-cloud formats, as chosen from a file's extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Format {
+    Pcd,
+    Ply,
+    Xyz,
+}
+
+fn format_of(path: &Path) -> Result<Format, TerrainError> {
+    let extension = path.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_default();
+    match extension.to_ascii_lowercase().as_str() {
+        "pcd" => Ok(Format::Pcd),
+        "ply" => Ok(Format::Ply),
+        "xyz" | "csv" | "txt" => Ok(Format::Xyz),
+        _ => Err(TerrainError::UnsupportedFormat { path: path.to_path_buf(), extension }),
+    }
+}
+
+/// Reads a point cloud, choosing the format from the extension: `.pcd`, `.ply`, or `.xyz`,
+/// `.csv`, `.txt` (case-insensitive).
+///
+/// Errors: [`TerrainError::UnsupportedFormat`] for any other extension (checked before the file
+/// is opened), [`TerrainError::Io`] when the file cannot be read, [`TerrainError::Parse`] when
+/// its contents are malformed.
+pub fn read_point_cloud(path: impl AsRef<Path>) -> Result<PointCloud, TerrainError> {
+    let path = path.as_ref();
+    let format = format_of(path)?;
+    let bytes = read_bytes(path)?;
+    parse_as(format, &bytes, path)
+}
+
+/// Parses a point cloud from bytes already in memory, choosing the format from `path`'s
+/// extension like [`read_point_cloud`]; `path` is only used for that and for error messages.
+pub fn parse_point_cloud(bytes: &[u8], path: &Path) -> Result<PointCloud, TerrainError> {
+    parse_as(format_of(path)?, bytes, path)
+}
+
+fn parse_as(format: Format, bytes: &[u8], path: &Path) -> Result<PointCloud, TerrainError> {
+    match format {
+        Format::Pcd => parse_pcd(bytes, path),
+        Format::Ply => parse_ply(bytes, path),
+        Format::Xyz => parse_xyz(bytes, path),
+    }
+}
+
+/// Reads a whole file, mapping failures to [`TerrainError::Io`].
+fn read_bytes(path: &Path) -> Result<Vec<u8>, TerrainError> {
+    std::fs::read(path).map_err(|e| io_error(path, &e))
+}
+
+fn io_error(path: &Path, e: &std::io::Error) -> TerrainError {
+    TerrainError::Io { path: path.to_path_buf(), message: e.to_string() }
+}
+
+/// Writes `path` atomically: `write` fills a temporary file in the same folder, which is then
+/// flushed, synced and renamed over `path`. On any failure the temporary file is removed and
+/// an existing `path` is left untouched.
+fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
+) -> Result<(), TerrainError> {
+    let Some(name) = path.file_name() else {
+        return Err(TerrainError::Io { path: path.to_path_buf(), message: "the path names no file".into() });
+    };
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let unique = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let temp = folder.join(format!(".{}.{}-{unique}.tmp", name.to_string_lossy(), std::process::id()));
+    let result = (|| {
+        let file = std::fs::OpenOptions::new().write(true).create_new(true).open(&temp)?;
+        let mut out = BufWriter::new(file);
+        write(&mut out)?;
+        let file = out.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        drop(file);
+        std::fs::rename(&temp, path)
+    })();
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&temp);
+        io_error(path, &e)
+    })
+}
+
+/// One line of a text file or text header.
+#[derive(Debug, Clone, Copy)]
+struct Line<'a> {
+    /// 1-based line number.
+    number: usize,
+    /// The line without its `\n` or `\r\n`.
+    text: &'a [u8],
+    /// Byte offset just past the line's terminator (where the next line starts).
+    end: usize,
+}
+
+/// The lines of `bytes` from byte offset `start`, numbered from `first_number`.
+#[derive(Debug, Clone)]
+struct Lines<'a> {
+    bytes: &'a [u8],
+    pos: usize,
+    number: usize,
+}
+
+impl<'a> Lines<'a> {
+    fn new(bytes: &'a [u8], start: usize, first_number: usize) -> Self {
+        Lines { bytes, pos: start, number: first_number }
+    }
+
+    /// Number the next line would have (the line after the last one read).
+    fn next_number(&self) -> usize {
+        self.number
+    }
+}
+
+impl<'a> Iterator for Lines<'a> {
+    type Item = Line<'a>;
+
+    fn next(&mut self) -> Option<Line<'a>> {
+        let rest = self.bytes.get(self.pos..).filter(|r| !r.is_empty())?;
+        let (mut text, consumed) = match rest.iter().position(|&b| b == b'\n') {
+            Some(i) => (&rest[..i], i + 1),
+            None => (rest, rest.len()),
+        };
+        if let [head @ .., b'\r'] = text {
+            text = head;
+        }
+        let line = Line { number: self.number, text, end: self.pos + consumed };
+        self.pos += consumed;
+        self.number += 1;
+        Some(line)
+    }
+}
+
+/// Whitespace-separated tokens of a line.
+fn tokens(text: &[u8]) -> impl Iterator<Item = &[u8]> {
+    text.split(u8::is_ascii_whitespace).filter(|t| !t.is_empty())
+}
+
+/// `text` without leading and trailing ASCII whitespace.
+fn trim(text: &[u8]) -> &[u8] {
+    text.trim_ascii()
+}
+
+/// Parses a decimal number (also `nan`, `inf`), or `None`.
+fn parse_f64(token: &[u8]) -> Option<f64> {
+    std::str::from_utf8(token).ok()?.parse().ok()
+}
+
+/// A token quoted for an error message, shortened when long.
+fn quote(token: &[u8]) -> String {
+    const MAX: usize = 40;
+    let text = String::from_utf8_lossy(&token[..token.len().min(MAX)]);
+    if token.len() > MAX { format!("{:?}...", text) } else { format!("{:?}", text) }
+}
+
+/// True when the bytes hold nothing but ASCII whitespace.
+fn is_blank(bytes: &[u8]) -> bool {
+    bytes.iter().all(u8::is_ascii_whitespace)
+}
+
+fn at_line(n: usize) -> String {
+    format!("line {n}")
+}
+
+fn at_byte(offset: usize) -> String {
+    format!("byte offset {offset}")
+}
+
+/// Scalar types of binary PCD and PLY data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    I64,
+    U64,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn size(self) -> usize {
+        match self {
+            Scalar::I8 | Scalar::U8 => 1,
+            Scalar::I16 | Scalar::U16 => 2,
+            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
+            Scalar::I64 | Scalar::U64 | Scalar::F64 => 8,
+        }
+    }
+
+    fn is_integer(self) -> bool {
+        !matches!(self, Scalar::F32 | Scalar::F64)
+    }
+
+    /// The value at the start of `bytes`, or `None` when `bytes` is too short.
+    fn read(self, bytes: &[u8], big_endian: bool) -> Option<f64> {
+        macro_rules! get {
+            ($t:ty, $n:literal) => {{
+                let b = *bytes.first_chunk::<$n>()?;
+                if big_endian { <$t>::from_be_bytes(b) } else { <$t>::from_le_bytes(b) }
+            }};
+        }
+        Some(match self {
+            Scalar::I8 => get!(i8, 1) as f64,
+            Scalar::U8 => get!(u8, 1) as f64,
+            Scalar::I16 => get!(i16, 2) as f64,
+            Scalar::U16 => get!(u16, 2) as f64,
+            Scalar::I32 => get!(i32, 4) as f64,
+            Scalar::U32 => get!(u32, 4) as f64,
+            Scalar::I64 => get!(i64, 8) as f64,
+            Scalar::U64 => get!(u64, 8) as f64,
+            Scalar::F32 => get!(f32, 4) as f64,
+            Scalar::F64 => get!(f64, 8),
+        })
+    }
+}
+
+/// Appends `points` to `cloud`, reading x, y and z with `coordinate(point, axis)`.
+fn push_all(cloud: &mut PointCloud, points: usize, mut coordinate: impl FnMut(usize, usize) -> f64) {
+    for i in 0..points {
+        cloud.push([coordinate(i, 0), coordinate(i, 1), coordinate(i, 2)]);
+    }
+}
+
+/// Shortest decimal text that reads back as exactly `v` (exponent notation for very large and
+/// very small magnitudes).
+fn write_f64(out: &mut impl Write, v: f64) -> std::io::Result<()> {
+    write!(out, "{v:?}")
+}
+
+fn write_xyz_line(out: &mut impl Write, p: &[f64; 3], separator: u8) -> std::io::Result<()> {
+    write_f64(out, p[0])?;
+    out.write_all(&[separator])?;
+    write_f64(out, p[1])?;
+    out.write_all(&[separator])?;
+    write_f64(out, p[2])?;
+    out.write_all(b"\n")
+}
+
+#[cfg(test)]
+pub(crate) mod test_support {
+    //! Random clouds with extreme values and temporary folders for the IO tests.
+    use rand::{RngExt, SeedableRng};
+
+    use crate::PointCloud;
+
+    /// Values that stress a format's number handling.
+    pub const EXTREMES: [f64; 12] =
+        [0.0, -0.0, 1.0, -1.5, f64::MAX, f64::MIN, f64::MIN_POSITIVE, 5e-324, 1e300, -1e-300, 0.1, 123456789.12345679];
+
+    /// A cloud of `n` points mixing random magnitudes and the extreme values.
+    pub fn random_cloud(seed: u64, n: usize) -> PointCloud {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        PointCloud::from_points((0..n).map(|i| {
+            std::array::from_fn(|k| match (i + k) % 4 {
+                0 => EXTREMES[rng.random_range(0..EXTREMES.len())],
+                1 => rng.random_range(-1e6..1e6),
+                2 => rng.random_range(-1.0..1.0) * 10f64.powi(rng.random_range(-300..300)),
+                _ => f64::from_bits(rng.random::<u64>() & !(0x7ff << 52) | (rng.random_range(1..0x7fe_u64) << 52)),
+            })
+        }))
+    }
+
+    /// Asserts that two clouds hold bit-identical points.
+    pub fn assert_bit_equal(a: &PointCloud, b: &PointCloud) {
+        assert_eq!(a.len(), b.len());
+        for (p, q) in a.points().iter().zip(b.points()) {
+            assert_eq!(p.map(f64::to_bits), q.map(f64::to_bits), "{p:?} vs {q:?}");
+        }
+    }
+
+    /// A fresh, empty temporary folder for one test.
+    pub fn temp_folder(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("roughplan-io-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::test_support::*;
+    use super::*;
+
+    #[test]
+    fn dispatches_on_the_extension_case_insensitively() {
+        let dir = temp_folder("dispatch");
+        let cloud = random_cloud(1, 20);
+        for name in ["a.pcd", "b.PCD", "c.ply", "d.Ply", "e.xyz", "f.CSV", "g.txt"] {
+            let path = dir.join(name);
+            match format_of(&path).unwrap() {
+                Format::Pcd => write_pcd(&path, &cloud, PcdEncoding::Binary).unwrap(),
+                Format::Ply => write_ply(&path, &cloud, PlyEncoding::Ascii).unwrap(),
+                Format::Xyz => write_xyz(&path, &cloud).unwrap(),
+            }
+            let back = read_point_cloud(&path).unwrap();
+            assert_bit_equal(&back, &cloud);
+            let bytes = std::fs::read(&path).unwrap();
+            assert_bit_equal(&parse_point_cloud(&bytes, &path).unwrap(), &cloud);
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn unsupported_extension_and_missing_file() {
+        for (name, ext) in [("cloud.las", "las"), ("cloud", ""), ("cloud.pcd.gz", "gz")] {
+            assert_eq!(
+                read_point_cloud(name),
+                Err(TerrainError::UnsupportedFormat { path: name.into(), extension: ext.into() })
+            );
+        }
+        let err = read_point_cloud("/nonexistent/folder/cloud.pcd").unwrap_err();
+        assert!(matches!(&err, TerrainError::Io { path, .. } if path == Path::new("/nonexistent/folder/cloud.pcd")));
+        assert!(err.to_string().contains("cannot read /nonexistent/folder/cloud.pcd"), "{err}");
+        for read in [read_pcd, read_ply, read_xyz] {
+            assert!(matches!(read(Path::new("/nonexistent/x")), Err(TerrainError::Io { .. })));
+        }
+    }
+
+    #[test]
+    fn a_failed_write_leaves_the_old_file_and_no_temporary() {
+        let dir = temp_folder("atomic");
+        let path = dir.join("cloud.xyz");
+        std::fs::write(&path, "1 2 3\n").unwrap();
+        let err = write_atomically(&path, |w| {
+            w.write_all(b"half a fi")?;
+            Err(std::io::Error::other("disk full"))
+        })
+        .unwrap_err();
+        assert_eq!(err, TerrainError::Io { path: path.clone(), message: "disk full".into() });
+        assert_eq!(std::fs::read(&path).unwrap(), b"1 2 3\n");
+        let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(names, ["cloud.xyz"]);
+        // Overwriting works, and leaves only the target.
+        write_xyz(&path, &PointCloud::from_points([[4.0, 5.0, 6.0]])).unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "x y z\n4.0 5.0 6.0\n");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        // A folder that does not exist is an IO error, not a panic.
+        let missing = dir.join("no/such/folder/c.pcd");
+        assert!(matches!(
+            write_pcd(&missing, &PointCloud::default(), PcdEncoding::Ascii),
+            Err(TerrainError::Io { .. })
+        ));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn lines_strip_terminators_and_track_offsets() {
+        let text = b"a\r\nbb\n\nc";
+        let lines: Vec<_> = Lines::new(text, 0, 1).map(|l| (l.number, l.text, l.end)).collect();
+        assert_eq!(lines, [(1, &b"a"[..], 3), (2, b"bb", 6), (3, b"", 7), (4, b"c", 8)]);
+        assert_eq!(quote(b"abc"), "\"abc\"");
+        assert_eq!(quote(&[b'x'; 50]), format!("{:?}...", "x".repeat(40)));
+    }
+
+    #[test]
+    fn scalars_read_both_byte_orders() {
+        assert_eq!(Scalar::I16.read(&(-2i16).to_be_bytes(), true), Some(-2.0));
+        assert_eq!(Scalar::U32.read(&7u32.to_le_bytes(), false), Some(7.0));
+        assert_eq!(Scalar::F32.read(&0.5f32.to_be_bytes(), true), Some(0.5));
+        assert_eq!(Scalar::F64.read(&[0; 7], false), None);
+    }
+}

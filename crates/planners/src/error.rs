@@ -36,7 +36,15 @@ pub enum PlanError {
 
 impl PlanError {
     /// Shorthand for [`PlanError::InvalidParameter`].
-    pub fn invalid(name: &'static str, value: impl std::fmt::Display, expected: impl Into<String>) -> Self {
-        PlanError::InvalidParameter { name, value: value.to_string(), expected: expected.into() }
+    pub fn invalid(
+        name: &'static str,
+        value: impl std::fmt::Display,
+        expected: impl Into<String>,
+    ) -> Self {
+        PlanError::InvalidParameter {
+            name,
+            value: value.to_string(),
+            expected: expected.into(),
+        }
     }
 }

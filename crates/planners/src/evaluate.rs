@@ -180,7 +180,10 @@ fn resample<P: PathPoint>(
         }
     }
     if let Some(s) = step {
-        let total: f64 = path.windows(2).map(|w| pieces((w[1].xy() - w[0].xy()).norm(), s) as f64).sum();
+        let total: f64 = path
+            .windows(2)
+            .map(|w| pieces((w[1].xy() - w[0].xy()).norm(), s) as f64)
+            .sum();
         if total > MAX_SAMPLES as f64 {
             return Err(PlanError::invalid(
                 "step",

@@ -13,6 +13,10 @@ pub use error::PlanError;
 pub use evaluate::{Evaluation, PathPoint, evaluate, evaluate_with, path_cost};
 pub use grid::{CostField, astar, cost_to_come, dijkstra};
 pub use limits::{Limits, PreparedLimits};
-pub use metric::{Combined, Distance, Energy, HeightRule, HeightVariation, Metric, MetricKind, Slope, SlopeRule};
+pub use metric::{
+    Combined, Distance, Energy, HeightRule, HeightVariation, Metric, MetricKind, Slope, SlopeRule,
+};
 pub use result::PlanResult;
-pub use rrt::{BatchSummary, Quartiles, RrtStarConfig, RrtStarResult, Tree, rrt_star, rrt_star_batch};
+pub use rrt::{
+    BatchSummary, Quartiles, RrtStarConfig, RrtStarResult, Tree, rrt_star, rrt_star_batch,
+};

@@ -26,7 +26,9 @@ pub enum TerrainError {
         message: String,
     },
     /// The file's extension names no supported format.
-    #[error("{path}: unsupported point-cloud format {extension:?}; expected .pcd, .ply, .xyz, .csv or .txt")]
+    #[error(
+        "{path}: unsupported point-cloud format {extension:?}; expected .pcd, .ply, .xyz, .csv or .txt"
+    )]
     UnsupportedFormat {
         /// The file.
         path: PathBuf,
@@ -82,7 +84,9 @@ pub enum TerrainError {
         ny: usize,
     },
     /// A query point lies outside the heightfield's bounds.
-    #[error("point ({x}, {y}) is outside the terrain bounds x {min_x}..{max_x}, y {min_y}..{max_y}")]
+    #[error(
+        "point ({x}, {y}) is outside the terrain bounds x {min_x}..{max_x}, y {min_y}..{max_y}"
+    )]
     OutOfBounds {
         /// Query x.
         x: f64,
@@ -109,12 +113,28 @@ pub enum TerrainError {
 
 impl TerrainError {
     /// Shorthand for [`TerrainError::InvalidParameter`].
-    pub fn invalid(name: &'static str, value: impl std::fmt::Display, expected: impl Into<String>) -> Self {
-        TerrainError::InvalidParameter { name, value: value.to_string(), expected: expected.into() }
+    pub fn invalid(
+        name: &'static str,
+        value: impl std::fmt::Display,
+        expected: impl Into<String>,
+    ) -> Self {
+        TerrainError::InvalidParameter {
+            name,
+            value: value.to_string(),
+            expected: expected.into(),
+        }
     }
 
     /// Shorthand for [`TerrainError::Parse`].
-    pub fn parse(path: &std::path::Path, location: impl Into<String>, message: impl Into<String>) -> Self {
-        TerrainError::Parse { path: path.to_path_buf(), location: location.into(), message: message.into() }
+    pub fn parse(
+        path: &std::path::Path,
+        location: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
+        TerrainError::Parse {
+            path: path.to_path_buf(),
+            location: location.into(),
+            message: message.into(),
+        }
     }
 }

@@ -29,7 +29,11 @@ impl std::str::FromStr for Aggregation {
             "max" => Ok(Aggregation::Max),
             "mean" => Ok(Aggregation::Mean),
             "min" => Ok(Aggregation::Min),
-            _ => Err(TerrainError::invalid("aggregation", format!("{s:?}"), "one of \"max\", \"mean\", \"min\"")),
+            _ => Err(TerrainError::invalid(
+                "aggregation",
+                format!("{s:?}"),
+                "one of \"max\", \"mean\", \"min\"",
+            )),
         }
     }
 }
@@ -52,7 +56,10 @@ impl Bounds {
     /// larger side, to absorb rounding of coordinates computed from node indices).
     pub fn contains(&self, x: f64, y: f64) -> bool {
         let tol = 1e-9 * (self.width().max(self.height())).max(1.0);
-        x >= self.min_x - tol && x <= self.max_x + tol && y >= self.min_y - tol && y <= self.max_y + tol
+        x >= self.min_x - tol
+            && x <= self.max_x + tol
+            && y >= self.min_y - tol
+            && y <= self.max_y + tol
     }
 
     /// Extent along x.
@@ -83,7 +90,11 @@ pub struct ElevationGrid {
 
 pub(crate) fn check_resolution(resolution: f64) -> Result<(), TerrainError> {
     if !(resolution.is_finite() && resolution > 0.0) {
-        return Err(TerrainError::invalid("resolution", resolution, "a finite number of metres > 0"));
+        return Err(TerrainError::invalid(
+            "resolution",
+            resolution,
+            "a finite number of metres > 0",
+        ));
     }
     Ok(())
 }
@@ -91,7 +102,12 @@ pub(crate) fn check_resolution(resolution: f64) -> Result<(), TerrainError> {
 pub(crate) fn check_size(nx: u64, ny: u64, limit: u64) -> Result<(), TerrainError> {
     let cells = nx.saturating_mul(ny);
     if cells > limit {
-        return Err(TerrainError::GridTooLarge { nx, ny, bytes: cells.saturating_mul(8), limit });
+        return Err(TerrainError::GridTooLarge {
+            nx,
+            ny,
+            bytes: cells.saturating_mul(8),
+            limit,
+        });
     }
     Ok(())
 }
@@ -110,7 +126,11 @@ impl ElevationGrid {
     ) -> Result<Self, TerrainError> {
         check_resolution(resolution)?;
         if !(origin[0].is_finite() && origin[1].is_finite()) {
-            return Err(TerrainError::invalid("origin", format!("({}, {})", origin[0], origin[1]), "finite coordinates"));
+            return Err(TerrainError::invalid(
+                "origin",
+                format!("({}, {})", origin[0], origin[1]),
+                "finite coordinates",
+            ));
         }
         if heights.len() != nx * ny {
             return Err(TerrainError::InvalidShape {
@@ -136,7 +156,13 @@ impl ElevationGrid {
         if heights.iter().all(|h| h.is_nan()) {
             return Err(TerrainError::AllUnknown { nx, ny });
         }
-        Ok(ElevationGrid { nx, ny, resolution, origin, heights })
+        Ok(ElevationGrid {
+            nx,
+            ny,
+            resolution,
+            origin,
+            heights,
+        })
     }
 
     /// Bins points onto a grid of the given resolution covering their x-y bounding box.
@@ -156,7 +182,9 @@ impl ElevationGrid {
             let dropped = cloud.dropped_non_finite();
             return Err(TerrainError::NotEnoughPoints {
                 message: if dropped > 0 {
-                    format!("the cloud has no finite point ({dropped} dropped for NaN or infinite coordinates)")
+                    format!(
+                        "the cloud has no finite point ({dropped} dropped for NaN or infinite coordinates)"
+                    )
                 } else {
                     "the cloud is empty".into()
                 },
@@ -165,7 +193,12 @@ impl ElevationGrid {
         let span_x = ((hi[0] - lo[0]) / resolution).round();
         let span_y = ((hi[1] - lo[1]) / resolution).round();
         if !(span_x.is_finite() && span_y.is_finite()) || span_x > 1e15 || span_y > 1e15 {
-            return Err(TerrainError::GridTooLarge { nx: u64::MAX, ny: u64::MAX, bytes: u64::MAX, limit: max_cells });
+            return Err(TerrainError::GridTooLarge {
+                nx: u64::MAX,
+                ny: u64::MAX,
+                bytes: u64::MAX,
+                limit: max_cells,
+            });
         }
         let (nx, ny) = (span_x as u64 + 1, span_y as u64 + 1);
         check_size(nx, ny, max_cells)?;
@@ -182,7 +215,11 @@ impl ElevationGrid {
         }
         let (nx, ny) = (nx as usize, ny as usize);
         let mut acc = vec![f64::NAN; nx * ny];
-        let mut counts: Vec<u32> = if aggregation == Aggregation::Mean { vec![0; nx * ny] } else { Vec::new() };
+        let mut counts: Vec<u32> = if aggregation == Aggregation::Mean {
+            vec![0; nx * ny]
+        } else {
+            Vec::new()
+        };
         for p in cloud.points() {
             let ix = (((p[0] - lo[0]) / resolution).round() as usize).min(nx - 1);
             let iy = (((p[1] - lo[1]) / resolution).round() as usize).min(ny - 1);
@@ -204,7 +241,13 @@ impl ElevationGrid {
                 }
             }
         }
-        Ok(ElevationGrid { nx, ny, resolution, origin: [lo[0], lo[1]], heights: acc })
+        Ok(ElevationGrid {
+            nx,
+            ny,
+            resolution,
+            origin: [lo[0], lo[1]],
+            heights: acc,
+        })
     }
 
     /// Columns (nodes along x).
@@ -282,13 +325,20 @@ impl ElevationGrid {
     /// Position `[x, y]` of node `(ix, iy)`.
     #[inline]
     pub fn node_position(&self, ix: usize, iy: usize) -> [f64; 2] {
-        [self.origin[0] + ix as f64 * self.resolution, self.origin[1] + iy as f64 * self.resolution]
+        [
+            self.origin[0] + ix as f64 * self.resolution,
+            self.origin[1] + iy as f64 * self.resolution,
+        ]
     }
 
     /// The node nearest to `(x, y)`, clamped into the grid.
     pub fn nearest_node(&self, x: f64, y: f64) -> (usize, usize) {
-        let fx = ((x - self.origin[0]) / self.resolution).round().clamp(0.0, (self.nx - 1) as f64);
-        let fy = ((y - self.origin[1]) / self.resolution).round().clamp(0.0, (self.ny - 1) as f64);
+        let fx = ((x - self.origin[0]) / self.resolution)
+            .round()
+            .clamp(0.0, (self.nx - 1) as f64);
+        let fy = ((y - self.origin[1]) / self.resolution)
+            .round()
+            .clamp(0.0, (self.ny - 1) as f64);
         (fx as usize, fy as usize)
     }
 
@@ -302,7 +352,9 @@ impl ElevationGrid {
         self.heights
             .iter()
             .filter(|h| !h.is_nan())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &h| (lo.min(h), hi.max(h)))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &h| {
+                (lo.min(h), hi.max(h))
+            })
     }
 }
 
@@ -312,31 +364,45 @@ mod tests {
 
     #[test]
     fn binning_keeps_max_and_marks_empty_nodes_unknown() {
-        let cloud = PointCloud::from_points([[0.0, 0.0, 1.0], [0.0, 0.0, 3.0], [1.0, 1.0, 2.0], [0.02, 0.96, f64::NAN]]);
+        let cloud = PointCloud::from_points([
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, 3.0],
+            [1.0, 1.0, 2.0],
+            [0.02, 0.96, f64::NAN],
+        ]);
         assert_eq!(cloud.dropped_non_finite(), 1);
-        let g = ElevationGrid::from_points(&cloud, 0.5, Aggregation::Max, DEFAULT_MAX_CELLS).unwrap();
+        let g =
+            ElevationGrid::from_points(&cloud, 0.5, Aggregation::Max, DEFAULT_MAX_CELLS).unwrap();
         assert_eq!((g.nx(), g.ny()), (3, 3));
         assert_eq!(g.height_at_node(0, 0), Some(3.0));
         assert_eq!(g.height_at_node(2, 2), Some(2.0));
         assert_eq!(g.height_at_node(1, 1), None);
         assert!(g.heights()[g.index(1, 1)].is_nan());
-        let g = ElevationGrid::from_points(&cloud, 0.5, Aggregation::Mean, DEFAULT_MAX_CELLS).unwrap();
+        let g =
+            ElevationGrid::from_points(&cloud, 0.5, Aggregation::Mean, DEFAULT_MAX_CELLS).unwrap();
         assert_eq!(g.height_at_node(0, 0), Some(2.0));
-        let g = ElevationGrid::from_points(&cloud, 0.5, Aggregation::Min, DEFAULT_MAX_CELLS).unwrap();
+        let g =
+            ElevationGrid::from_points(&cloud, 0.5, Aggregation::Min, DEFAULT_MAX_CELLS).unwrap();
         assert_eq!(g.height_at_node(0, 0), Some(1.0));
     }
 
     #[test]
     fn refuses_huge_grids_before_allocating() {
         let cloud = PointCloud::from_points([[0.0, 0.0, 0.0], [1e6, 1e6, 0.0]]);
-        let err = ElevationGrid::from_points(&cloud, 0.01, Aggregation::Max, DEFAULT_MAX_CELLS).unwrap_err();
+        let err = ElevationGrid::from_points(&cloud, 0.01, Aggregation::Max, DEFAULT_MAX_CELLS)
+            .unwrap_err();
         assert!(matches!(err, TerrainError::GridTooLarge { .. }), "{err}");
     }
 
     #[test]
     fn rejects_degenerate_inputs() {
         assert!(matches!(
-            ElevationGrid::from_points(&PointCloud::default(), 0.1, Aggregation::Max, DEFAULT_MAX_CELLS),
+            ElevationGrid::from_points(
+                &PointCloud::default(),
+                0.1,
+                Aggregation::Max,
+                DEFAULT_MAX_CELLS
+            ),
             Err(TerrainError::NotEnoughPoints { .. })
         ));
         let line = PointCloud::from_points((0..10).map(|i| [i as f64, 0.0, 0.0]));
@@ -347,7 +413,10 @@ mod tests {
         for r in [0.0, -1.0, f64::NAN, f64::INFINITY] {
             assert!(matches!(
                 ElevationGrid::from_heights(vec![0.0; 4], 2, 2, r, [0.0, 0.0]),
-                Err(TerrainError::InvalidParameter { name: "resolution", .. })
+                Err(TerrainError::InvalidParameter {
+                    name: "resolution",
+                    ..
+                })
             ));
         }
         assert!(matches!(

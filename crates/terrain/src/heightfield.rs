@@ -32,7 +32,11 @@ impl std::str::FromStr for Interpolation {
         match s.to_ascii_lowercase().as_str() {
             "bilinear" | "linear" => Ok(Interpolation::Bilinear),
             "bicubic" | "cubic" => Ok(Interpolation::Bicubic),
-            _ => Err(TerrainError::invalid("interpolation", format!("{s:?}"), "\"bilinear\" or \"bicubic\"")),
+            _ => Err(TerrainError::invalid(
+                "interpolation",
+                format!("{s:?}"),
+                "\"bilinear\" or \"bicubic\"",
+            )),
         }
     }
 }
@@ -106,8 +110,18 @@ fn hermite(t: f64) -> ([f64; 4], [f64; 4]) {
     let t2 = t * t;
     let t3 = t2 * t;
     (
-        [2.0 * t3 - 3.0 * t2 + 1.0, -2.0 * t3 + 3.0 * t2, t3 - 2.0 * t2 + t, t3 - t2],
-        [6.0 * t2 - 6.0 * t, -6.0 * t2 + 6.0 * t, 3.0 * t2 - 4.0 * t + 1.0, 3.0 * t2 - 2.0 * t],
+        [
+            2.0 * t3 - 3.0 * t2 + 1.0,
+            -2.0 * t3 + 3.0 * t2,
+            t3 - 2.0 * t2 + t,
+            t3 - t2,
+        ],
+        [
+            6.0 * t2 - 6.0 * t,
+            -6.0 * t2 + 6.0 * t,
+            3.0 * t2 - 4.0 * t + 1.0,
+            3.0 * t2 - 2.0 * t,
+        ],
     )
 }
 
@@ -144,7 +158,15 @@ impl Heightfield {
                 }
             }
         }
-        Heightfield { grid, interpolation, cell_known, all_known, dx, dy, dxy }
+        Heightfield {
+            grid,
+            interpolation,
+            cell_known,
+            all_known,
+            dx,
+            dy,
+            dxy,
+        }
     }
 
     /// The underlying grid.
@@ -175,7 +197,9 @@ impl Heightfield {
     /// True when all four corners of cell `(ix, iy)` (between nodes `ix..=ix+1`, `iy..=iy+1`) are known.
     #[inline]
     pub fn cell_is_known(&self, ix: usize, iy: usize) -> bool {
-        ix + 1 < self.grid.nx() && iy + 1 < self.grid.ny() && self.cell_known[iy * (self.grid.nx() - 1) + ix]
+        ix + 1 < self.grid.nx()
+            && iy + 1 < self.grid.ny()
+            && self.cell_known[iy * (self.grid.nx() - 1) + ix]
     }
 
     /// Finds a fully known cell containing `p` and the local coordinates in it.
@@ -188,7 +212,8 @@ impl Heightfield {
         let fx = (p.x - o[0]) / r;
         let fy = (p.y - o[1]) / r;
         const TOL: f64 = 1e-9;
-        if !(fx >= -TOL && fx <= (nx - 1) as f64 + TOL && fy >= -TOL && fy <= (ny - 1) as f64 + TOL) {
+        if !(fx >= -TOL && fx <= (nx - 1) as f64 + TOL && fy >= -TOL && fy <= (ny - 1) as f64 + TOL)
+        {
             let b = g.bounds();
             return Err(TerrainError::OutOfBounds {
                 x: p.x,
@@ -274,9 +299,14 @@ impl Heightfield {
         if !b.contains(p.x, p.y) || !(delta > 0.0) {
             return None;
         }
-        let x = p.x.clamp(b.min_x + delta, (b.max_x - delta).max(b.min_x + delta));
-        let y = p.y.clamp(b.min_y + delta, (b.max_y - delta).max(b.min_y + delta));
-        let lift = |px: f64, py: f64| self.height(Point2::new(px, py)).map(|h| Vector3::new(px, py, h));
+        let x =
+            p.x.clamp(b.min_x + delta, (b.max_x - delta).max(b.min_x + delta));
+        let y =
+            p.y.clamp(b.min_y + delta, (b.max_y - delta).max(b.min_y + delta));
+        let lift = |px: f64, py: f64| {
+            self.height(Point2::new(px, py))
+                .map(|h| Vector3::new(px, py, h))
+        };
         let pa = lift(x, y + delta)?;
         let pb = lift(x + delta, y - delta)?;
         let pc = lift(x - delta, y - delta)?;
@@ -300,7 +330,10 @@ impl Heightfield {
                 let height = a + v * (b - a);
                 let du = (h10 - h00) + v * ((h11 - h01) - (h10 - h00));
                 let dv = b - a;
-                Sample { height, gradient: Vector2::new(du * inv_r, dv * inv_r) }
+                Sample {
+                    height,
+                    gradient: Vector2::new(du * inv_r, dv * inv_r),
+                }
             }
             Interpolation::Bicubic => {
                 let (bu, dbu) = hermite(u);
@@ -319,7 +352,10 @@ impl Heightfield {
                     fu += val * dau * av + ddx * dbu_ * av + ddy * dau * bv_ + ddxy * dbu_ * bv_;
                     fv += val * au * dav + ddx * bu_ * dav + ddy * au * dbv_ + ddxy * bu_ * dbv_;
                 }
-                Sample { height: f, gradient: Vector2::new(fu * inv_r, fv * inv_r) }
+                Sample {
+                    height: f,
+                    gradient: Vector2::new(fu * inv_r, fv * inv_r),
+                }
             }
         }
     }
@@ -330,7 +366,13 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
-    fn grid_of(f: impl Fn(f64, f64) -> f64, nx: usize, ny: usize, r: f64, o: [f64; 2]) -> ElevationGrid {
+    fn grid_of(
+        f: impl Fn(f64, f64) -> f64,
+        nx: usize,
+        ny: usize,
+        r: f64,
+        o: [f64; 2],
+    ) -> ElevationGrid {
         let mut h = Vec::with_capacity(nx * ny);
         for iy in 0..ny {
             for ix in 0..nx {
@@ -344,7 +386,10 @@ mod tests {
         let mut pts = Vec::new();
         for i in 0..23 {
             for j in 0..19 {
-                pts.push(Point2::new(-1.0 + 3.0 * i as f64 / 22.0, 0.5 + 2.0 * j as f64 / 18.0));
+                pts.push(Point2::new(
+                    -1.0 + 3.0 * i as f64 / 22.0,
+                    0.5 + 2.0 * j as f64 / 18.0,
+                ));
             }
         }
         pts
@@ -386,7 +431,10 @@ mod tests {
             for iy in 0..9 {
                 for ix in 0..12 {
                     let [x, y] = g.node_position(ix, iy);
-                    assert_eq!(hf.height(Point2::new(x, y)).unwrap(), g.height_at_node(ix, iy).unwrap());
+                    assert_eq!(
+                        hf.height(Point2::new(x, y)).unwrap(),
+                        g.height_at_node(ix, iy).unwrap()
+                    );
                 }
             }
         }
@@ -403,8 +451,12 @@ mod tests {
                 // Off-node points, away from cell borders (bilinear's gradient jumps there).
                 let p = Point2::new(0.23 + 0.061 * i as f64, 0.17 + 0.052 * i as f64);
                 let s = hf.sample(p).unwrap();
-                let hx = (hf.height(Point2::new(p.x + e, p.y)).unwrap() - hf.height(Point2::new(p.x - e, p.y)).unwrap()) / (2.0 * e);
-                let hy = (hf.height(Point2::new(p.x, p.y + e)).unwrap() - hf.height(Point2::new(p.x, p.y - e)).unwrap()) / (2.0 * e);
+                let hx = (hf.height(Point2::new(p.x + e, p.y)).unwrap()
+                    - hf.height(Point2::new(p.x - e, p.y)).unwrap())
+                    / (2.0 * e);
+                let hy = (hf.height(Point2::new(p.x, p.y + e)).unwrap()
+                    - hf.height(Point2::new(p.x, p.y - e)).unwrap())
+                    / (2.0 * e);
                 assert_relative_eq!(s.gradient.x, hx, epsilon = 1e-6);
                 assert_relative_eq!(s.gradient.y, hy, epsilon = 1e-6);
             }
@@ -438,9 +490,17 @@ mod tests {
             let g = grid_of(|x, y| t * (c * x + s * y), 20, 20, 0.3, [-3.0, -3.0]);
             for interp in [Interpolation::Bilinear, Interpolation::Bicubic] {
                 let hf = Heightfield::new(g.clone(), interp);
-                for p in [Point2::new(0.1, 0.2), Point2::new(-2.99, 2.6), Point2::new(2.7, -3.0)] {
+                for p in [
+                    Point2::new(0.1, 0.2),
+                    Point2::new(-2.99, 2.6),
+                    Point2::new(2.7, -3.0),
+                ] {
                     assert_relative_eq!(hf.slope(p).unwrap(), deg.to_radians(), epsilon = 1e-10);
-                    assert_relative_eq!(hf.three_point_slope(p, THREE_POINT_DELTA).unwrap(), deg.to_radians(), epsilon = 1e-7);
+                    assert_relative_eq!(
+                        hf.three_point_slope(p, THREE_POINT_DELTA).unwrap(),
+                        deg.to_radians(),
+                        epsilon = 1e-7
+                    );
                     let n = hf.normal(p).unwrap();
                     assert_relative_eq!(n.z, deg.to_radians().cos(), epsilon = 1e-10);
                 }
@@ -452,11 +512,26 @@ mod tests {
     fn outside_and_unknown_queries_have_no_height() {
         let mut h = vec![1.0; 25];
         h[12] = f64::NAN; // centre node of a 5 x 5 grid
-        let hf = Heightfield::new(ElevationGrid::from_heights(h, 5, 5, 1.0, [0.0, 0.0]).unwrap(), Interpolation::Bicubic);
-        assert!(matches!(hf.try_sample(Point2::new(-0.1, 2.0)), Err(TerrainError::OutOfBounds { .. })));
-        assert!(matches!(hf.try_sample(Point2::new(2.0, 4.5)), Err(TerrainError::OutOfBounds { .. })));
-        assert!(matches!(hf.try_sample(Point2::new(2.5, 2.5)), Err(TerrainError::UnknownCell { .. })));
-        assert!(matches!(hf.try_sample(Point2::new(1.5, 1.5)), Err(TerrainError::UnknownCell { .. })));
+        let hf = Heightfield::new(
+            ElevationGrid::from_heights(h, 5, 5, 1.0, [0.0, 0.0]).unwrap(),
+            Interpolation::Bicubic,
+        );
+        assert!(matches!(
+            hf.try_sample(Point2::new(-0.1, 2.0)),
+            Err(TerrainError::OutOfBounds { .. })
+        ));
+        assert!(matches!(
+            hf.try_sample(Point2::new(2.0, 4.5)),
+            Err(TerrainError::OutOfBounds { .. })
+        ));
+        assert!(matches!(
+            hf.try_sample(Point2::new(2.5, 2.5)),
+            Err(TerrainError::UnknownCell { .. })
+        ));
+        assert!(matches!(
+            hf.try_sample(Point2::new(1.5, 1.5)),
+            Err(TerrainError::UnknownCell { .. })
+        ));
         assert_eq!(hf.height(Point2::new(0.5, 0.5)), Some(1.0));
         // Node (1, 0) is shared by known cells; (2, 2) itself is unknown.
         assert_eq!(hf.height(Point2::new(1.0, 0.0)), Some(1.0));

@@ -31,7 +31,9 @@ impl PointCloud {
                 expected: "a multiple of 3 (x, y, z per point)".into(),
             });
         }
-        Ok(Self::from_points(xyz.chunks_exact(3).map(|c| [c[0], c[1], c[2]])))
+        Ok(Self::from_points(
+            xyz.chunks_exact(3).map(|c| [c[0], c[1], c[2]]),
+        ))
     }
 
     /// Appends one point; a point with a non-finite coordinate is counted and dropped.

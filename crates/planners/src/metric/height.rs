@@ -99,7 +99,9 @@ impl Metric for HeightVariation {
             return Err(PlanError::invalid(
                 "height step",
                 s,
-                format!("a finite number of metres >= {MIN_STEP} (or None for the grid resolution)"),
+                format!(
+                    "a finite number of metres >= {MIN_STEP} (or None for the grid resolution)"
+                ),
             ));
         }
         Ok(())

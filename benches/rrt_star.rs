@@ -145,8 +145,46 @@ fn growth_check() {
 
 criterion_group!(benches, bench_single, bench_batch);
 
+/// The growth check runs unless a criterion filter is given that does not match
+/// `growth_check` (or the benchmarks are only listed).
+fn wants_growth_check() -> bool {
+    const WITH_VALUE: &[&str] = &[
+        "--warm-up-time",
+        "--measurement-time",
+        "--sample-size",
+        "--profile-time",
+        "--save-baseline",
+        "--baseline",
+        "--baseline-lenient",
+        "--load-baseline",
+        "--output-format",
+        "--color",
+        "--noise-threshold",
+        "--confidence-level",
+        "--significance-level",
+        "--nresamples",
+        "--plotting-backend",
+        "--format",
+        "--logfile",
+    ];
+    let mut args = std::env::args().skip(1);
+    let mut filters = Vec::new();
+    while let Some(a) = args.next() {
+        if WITH_VALUE.contains(&a.as_str()) {
+            args.next();
+        } else if a == "--list" || a == "--test" {
+            return false;
+        } else if !a.starts_with('-') {
+            filters.push(a);
+        }
+    }
+    filters.is_empty() || filters.iter().any(|f| "growth_check".contains(f.as_str()))
+}
+
 fn main() {
     benches();
-    growth_check();
+    if wants_growth_check() {
+        growth_check();
+    }
     Criterion::default().configure_from_args().final_summary();
 }

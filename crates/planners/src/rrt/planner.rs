@@ -113,16 +113,22 @@ impl Problem {
     }
 }
 
-/// One tree vertex: 64 bytes, aligned to a cache line, so that reading a near vertex or
-/// walking a subtree costs one cache miss per vertex.
+/// What the near-set scan reads of a vertex: 32 bytes, aligned, so that a vertex is one
+/// cache line access and a 10k-vertex tree's worth fits in a core's L2 cache.
 #[derive(Debug, Clone, Copy)]
-#[repr(C, align(64))]
+#[repr(C, align(32))]
 struct Vertex {
     x: f64,
     y: f64,
     z: f64,
     /// Cost-to-come from the root.
     cost: f64,
+}
+
+/// The tree links of a vertex (children as an intrusive doubly linked sibling list).
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(32))]
+struct Link {
     /// Cost of the edge parent → this vertex.
     edge: f64,
     parent: u32,
@@ -171,6 +177,7 @@ struct Planner<'a, M: Metric + ?Sized> {
     problem: &'a Problem,
     goal_radius: f64,
     v: Vec<Vertex>,
+    links: Vec<Link>,
     kd: MutableKdTree<f64, 2>,
     /// Reused buffers: the near set, choose-parent candidates, the subtree walk.
     near: Vec<u32>,
@@ -202,6 +209,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             problem,
             goal_radius: config.goal_radius,
             v: Vec::with_capacity(cap),
+            links: Vec::with_capacity(cap),
             kd: MutableKdTree::default(),
             near: Vec::with_capacity(256),
             candidates: Vec::with_capacity(256),
@@ -230,6 +238,8 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             y: p.y,
             z,
             cost,
+        });
+        self.links.push(Link {
             edge,
             parent: NONE,
             first_child: NONE,
@@ -248,33 +258,33 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
     }
 
     fn link(&mut self, parent: u32, child: u32) {
-        let head = self.v[parent as usize].first_child;
-        let c = &mut self.v[child as usize];
+        let head = self.links[parent as usize].first_child;
+        let c = &mut self.links[child as usize];
         c.parent = parent;
         c.prev_sibling = NONE;
         c.next_sibling = head;
         if head != NONE {
-            self.v[head as usize].prev_sibling = child;
+            self.links[head as usize].prev_sibling = child;
         }
-        self.v[parent as usize].first_child = child;
+        self.links[parent as usize].first_child = child;
     }
 
     fn unlink(&mut self, child: u32) {
-        let Vertex {
+        let Link {
             parent,
             prev_sibling: prev,
             next_sibling: next,
             ..
-        } = self.v[child as usize];
+        } = self.links[child as usize];
         if prev != NONE {
-            self.v[prev as usize].next_sibling = next;
+            self.links[prev as usize].next_sibling = next;
         } else {
-            self.v[parent as usize].first_child = next;
+            self.links[parent as usize].first_child = next;
         }
         if next != NONE {
-            self.v[next as usize].prev_sibling = prev;
+            self.links[next as usize].prev_sibling = prev;
         }
-        let c = &mut self.v[child as usize];
+        let c = &mut self.links[child as usize];
         c.parent = NONE;
         c.prev_sibling = NONE;
         c.next_sibling = NONE;
@@ -500,30 +510,28 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
     fn rewire(&mut self, child: u32, new_parent: u32, edge: f64) {
         self.unlink(child);
         self.link(new_parent, child);
-        let base = self.v[new_parent as usize].cost;
-        let c = &mut self.v[child as usize];
-        c.edge = edge;
-        c.cost = base + edge;
+        self.links[child as usize].edge = edge;
+        self.v[child as usize].cost = self.v[new_parent as usize].cost + edge;
         let mut stack = std::mem::take(&mut self.stack);
         stack.clear();
         stack.push(child);
         while let Some(u) = stack.pop() {
-            let Vertex {
-                cost,
+            let cost = self.v[u as usize].cost;
+            let Link {
                 in_goal,
                 first_child,
                 ..
-            } = self.v[u as usize];
+            } = self.links[u as usize];
             if in_goal && cost < self.best_cost {
                 self.best_cost = cost;
                 self.best_vertex = u;
             }
             let mut ch = first_child;
             while ch != NONE {
-                let w = &mut self.v[ch as usize];
-                w.cost = cost + w.edge;
+                let l = &self.links[ch as usize];
+                self.v[ch as usize].cost = cost + l.edge;
                 stack.push(ch);
-                ch = w.next_sibling;
+                ch = l.next_sibling;
             }
         }
         self.stack = stack;
@@ -535,16 +543,17 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         let mut seen = vec![false; n];
         let mut recomputed = vec![0.0; n];
         let mut queue = std::collections::VecDeque::from([0u32]);
-        assert_eq!(self.v[0].parent, NONE, "the root has a parent");
+        assert_eq!(self.links[0].parent, NONE, "the root has a parent");
         assert_eq!(self.v[0].cost, 0.0, "the root's cost is not 0");
         seen[0] = true;
         let mut count = 1;
         while let Some(u) = queue.pop_front() {
             let pu = self.v[u as usize];
-            let mut ch = pu.first_child;
+            let mut ch = self.links[u as usize].first_child;
             let mut prev = NONE;
             while ch != NONE {
                 let w = self.v[ch as usize];
+                let wl = self.links[ch as usize];
                 assert!(
                     !seen[ch as usize],
                     "vertex {ch} reached twice: the tree has a cycle or a shared child"
@@ -552,11 +561,11 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                 seen[ch as usize] = true;
                 count += 1;
                 assert_eq!(
-                    w.parent, u,
+                    wl.parent, u,
                     "vertex {ch} is a child of {u} but its parent is {}",
-                    w.parent
+                    wl.parent
                 );
-                assert_eq!(w.prev_sibling, prev, "sibling links of {ch} are broken");
+                assert_eq!(wl.prev_sibling, prev, "sibling links of {ch} are broken");
                 let c = self
                     .metric
                     .segment_cost(self.field, pu.xy(), w.xy())
@@ -572,7 +581,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                 );
                 queue.push_back(ch);
                 prev = ch;
-                ch = w.next_sibling;
+                ch = wl.next_sibling;
             }
         }
         assert_eq!(
@@ -582,9 +591,9 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             n - count
         );
         let mut best = f64::INFINITY;
-        for (i, u) in self.v.iter().enumerate() {
-            assert_eq!(u.in_goal, self.in_goal(u.xy()), "goal flag of vertex {i}");
-            if u.in_goal {
+        for (i, (u, l)) in self.v.iter().zip(&self.links).enumerate() {
+            assert_eq!(l.in_goal, self.in_goal(u.xy()), "goal flag of vertex {i}");
+            if l.in_goal {
                 best = best.min(u.cost);
             }
         }
@@ -604,9 +613,8 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         let mut path = Vec::new();
         let mut u = self.best_vertex;
         while u != NONE {
-            let w = &self.v[u as usize];
-            path.push(w.xyz());
-            u = w.parent;
+            path.push(self.v[u as usize].xyz());
+            u = self.links[u as usize].parent;
         }
         path.reverse();
         path
@@ -616,7 +624,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         Tree {
             vertices: self.v.iter().map(Vertex::xyz).collect(),
             parents: self
-                .v
+                .links
                 .iter()
                 .map(|u| (u.parent != NONE).then_some(u.parent))
                 .collect(),

@@ -633,6 +633,22 @@ fn start_in_goal_region_gives_a_zero_cost_single_point_path() {
 }
 
 #[test]
+fn start_equal_to_an_exact_goal_is_found_at_once() {
+    let field = flat(10.0, 0.5);
+    let s = Point2::new(3.0, 4.0);
+    let config = RrtStarConfig {
+        goal_radius: 0.0,
+        informed: true,
+        check_invariants: true,
+        ..cfg(200, 1)
+    };
+    let r = rrt_star(&field, s, s, &Distance, &Limits::none(), &config).unwrap();
+    assert!(r.found && r.informed);
+    assert_eq!((r.cost, r.path.len()), (0.0, 1));
+    assert!(r.cost_history.iter().all(|&c| c == 0.0));
+}
+
+#[test]
 fn an_unreachable_goal_is_not_an_error() {
     // A full-height band of unknown nodes cuts the terrain in two.
     let (nx, ny, r) = (41, 21, 0.25);

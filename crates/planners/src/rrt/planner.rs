@@ -330,7 +330,8 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
     }
 
     /// Gathers the vertices within `r` of `centre` into `near`, with their choose-parent keys
-    /// (cost-to-come plus the metric's lower bound to `p_new`) into `candidates`, computed as
+    /// (cost-to-come plus the metric's lower bound to `p_new`; a negative or NaN bound counts
+    /// as 0, which is always valid for costs >= 0) into `candidates`, computed as
     /// the kd-tree reports them (which overlaps the vertices' cache misses with the tree walk).
     /// Returns the closest of them and its squared distance; `top` gets the two smallest keys.
     fn gather_near(
@@ -355,7 +356,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             .visit(|hit| {
                 let i = hit.item;
                 let u = &v[i as usize];
-                let key = u.cost + metric.lower_bound(u.xyz(), p_new);
+                let key = u.cost + metric.lower_bound(u.xyz(), p_new).max(0.0);
                 near.push(i);
                 top.offer(key, i, candidates.len());
                 candidates.push((key, i));
@@ -424,7 +425,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                 // The near set always holds the nearest vertex.
                 if !near.contains(&nearest) {
                     let u = &self.v[nearest as usize];
-                    let key = u.cost + self.metric.lower_bound(u.xyz(), p_new);
+                    let key = u.cost + self.metric.lower_bound(u.xyz(), p_new).max(0.0);
                     near.push(nearest);
                     top.offer(key, nearest, candidates.len());
                     candidates.push((key, nearest));
@@ -484,7 +485,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             if i == parent || u.cost <= best {
                 continue;
             }
-            let bound = self.metric.lower_bound(p_new, u.xyz());
+            let bound = self.metric.lower_bound(p_new, u.xyz()).max(0.0);
             if best + bound < u.cost {
                 candidates.push((bound, i));
             }

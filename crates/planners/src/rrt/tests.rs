@@ -966,3 +966,62 @@ fn builtin_metrics_match_the_reference_keep_the_invariants_and_say_if_informed()
         assert_eq!(r.informed, qualifies, "{}", metric.name());
     }
 }
+
+/// Distance costs with a useless (NaN or negative) or a trivial (0) lower bound.
+struct Bound(f64);
+impl Metric for Bound {
+    fn name(&self) -> &str {
+        "bound"
+    }
+    fn segment_cost(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> Option<f64> {
+        Distance.segment_cost(field, a, b)
+    }
+    fn lower_bound(&self, _: Point3<f64>, _: Point3<f64>) -> f64 {
+        self.0
+    }
+}
+
+#[test]
+fn a_nan_or_negative_lower_bound_counts_as_zero() {
+    let field = rough(true, Interpolation::Bicubic);
+    let (s, g) = (Point2::new(1.0, 1.0), Point2::new(18.5, 12.0));
+    let config = cfg(800, 3);
+    let zero = rrt_star(&field, s, g, &Bound(0.0), &sloped(), &config).unwrap();
+    assert!(zero.found);
+    for bad in [f64::NAN, -1.0, f64::NEG_INFINITY] {
+        let r = rrt_star(&field, s, g, &Bound(bad), &sloped(), &config).unwrap();
+        assert_eq!(
+            RrtStarResult { seconds: 0.0, ..r },
+            RrtStarResult {
+                seconds: 0.0,
+                ..zero.clone()
+            }
+        );
+    }
+    // And with the true bound the same tree is built (the bound only prunes work).
+    let exact = rrt_star(
+        &field,
+        s,
+        g,
+        &Distance,
+        &sloped(),
+        &RrtStarConfig {
+            keep_tree: true,
+            ..config.clone()
+        },
+    )
+    .unwrap();
+    let trivial = rrt_star(
+        &field,
+        s,
+        g,
+        &Bound(0.0),
+        &sloped(),
+        &RrtStarConfig {
+            keep_tree: true,
+            ..config
+        },
+    )
+    .unwrap();
+    assert_eq!(exact.tree, trivial.tree);
+}

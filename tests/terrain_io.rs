@@ -9,12 +9,14 @@ use rand::{RngExt, SeedableRng};
 use roughplan_terrain::io::{self, PcdEncoding, PlyEncoding};
 use roughplan_terrain::nalgebra::Point2;
 use roughplan_terrain::{
-    Aggregation, DEFAULT_MAX_CELLS, ElevationGrid, Heightfield, Interpolation, PointCloud, TerrainError,
-    read_point_cloud,
+    Aggregation, DEFAULT_MAX_CELLS, ElevationGrid, Heightfield, Interpolation, PointCloud,
+    TerrainError, read_point_cloud,
 };
 
 fn data(name: &str) -> Option<PathBuf> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data").join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data")
+        .join(name);
     if path.exists() {
         Some(path)
     } else {
@@ -24,7 +26,10 @@ fn data(name: &str) -> Option<PathBuf> {
 }
 
 fn temp_folder(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("roughplan-terrain-io-{}-{name}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!(
+        "roughplan-terrain-io-{}-{name}",
+        std::process::id()
+    ));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
@@ -37,10 +42,17 @@ fn assert_near(got: f64, expected: f64, what: &str) {
 
 #[test]
 fn reads_the_motocross_field() {
-    let Some(path) = data("campinhoremaster3.pcd") else { return };
+    let Some(path) = data("campinhoremaster3.pcd") else {
+        return;
+    };
     let start = Instant::now();
     let cloud = read_point_cloud(&path).unwrap();
-    eprintln!("read {} points from {} in {:?}", cloud.len(), path.display(), start.elapsed());
+    eprintln!(
+        "read {} points from {} in {:?}",
+        cloud.len(),
+        path.display(),
+        start.elapsed()
+    );
     assert_eq!(cloud.len(), 173_480);
     assert_eq!(cloud.dropped_non_finite(), 0);
     let (lo, hi) = cloud.bounds().unwrap();
@@ -58,7 +70,9 @@ fn reads_the_motocross_field() {
 
 #[test]
 fn reads_the_flat_test_plane() {
-    let Some(path) = data("flatTerrain.ply") else { return };
+    let Some(path) = data("flatTerrain.ply") else {
+        return;
+    };
     let cloud = read_point_cloud(&path).unwrap();
     assert_eq!(cloud.len(), 676);
     assert!(cloud.points().iter().all(|p| p[2] == 1.0));
@@ -72,9 +86,12 @@ fn reads_the_flat_test_plane() {
 /// The must-show: the motocross field binned at 0.1 m with the highest point per node.
 #[test]
 fn motocross_field_makes_the_papers_grid() {
-    let Some(path) = data("campinhoremaster3.pcd") else { return };
+    let Some(path) = data("campinhoremaster3.pcd") else {
+        return;
+    };
     let cloud = read_point_cloud(&path).unwrap();
-    let grid = ElevationGrid::from_points(&cloud, 0.1, Aggregation::Max, DEFAULT_MAX_CELLS).unwrap();
+    let grid =
+        ElevationGrid::from_points(&cloud, 0.1, Aggregation::Max, DEFAULT_MAX_CELLS).unwrap();
     assert_eq!((grid.nx(), grid.ny()), (384, 272));
     let b = grid.bounds();
     assert_near(b.min_x, -18.25, "min x");
@@ -83,7 +100,11 @@ fn motocross_field_makes_the_papers_grid() {
     assert_near(b.max_y, 11.35, "max y");
     let (low, high) = grid.height_range();
     assert!(-2.5 <= low && high <= 1.8, "heights {low}..{high}");
-    assert!(grid.known_count() > grid.nx() * grid.ny() / 2, "{} known nodes", grid.known_count());
+    assert!(
+        grid.known_count() > grid.nx() * grid.ny() / 2,
+        "{} known nodes",
+        grid.known_count()
+    );
     // The heightfield over it answers at a known node and refuses outside the bounds.
     let field = Heightfield::new(grid.clone(), Interpolation::Bicubic);
     let (ix, iy) = (0..grid.ny())
@@ -91,7 +112,11 @@ fn motocross_field_makes_the_papers_grid() {
         .find(|&(ix, iy)| field.cell_is_known(ix, iy))
         .unwrap();
     let [x, y] = grid.node_position(ix, iy);
-    assert_near(field.height(Point2::new(x, y)).unwrap(), grid.height_at_node(ix, iy).unwrap(), "node height");
+    assert_near(
+        field.height(Point2::new(x, y)).unwrap(),
+        grid.height_at_node(ix, iy).unwrap(),
+        "node height",
+    );
     assert!(field.height(Point2::new(100.0, 0.0)).is_none());
 }
 
@@ -119,8 +144,12 @@ fn writers() -> [(&'static str, Writer); 8] {
         ("a.pcd", |p, c| io::write_pcd(p, c, PcdEncoding::Ascii)),
         ("b.pcd", |p, c| io::write_pcd(p, c, PcdEncoding::Binary)),
         ("a.ply", |p, c| io::write_ply(p, c, PlyEncoding::Ascii)),
-        ("le.ply", |p, c| io::write_ply(p, c, PlyEncoding::BinaryLittleEndian)),
-        ("be.PLY", |p, c| io::write_ply(p, c, PlyEncoding::BinaryBigEndian)),
+        ("le.ply", |p, c| {
+            io::write_ply(p, c, PlyEncoding::BinaryLittleEndian)
+        }),
+        ("be.PLY", |p, c| {
+            io::write_ply(p, c, PlyEncoding::BinaryBigEndian)
+        }),
         ("c.xyz", |p, c| io::write_xyz(p, c)),
         ("d.csv", |p, c| io::write_xyz(p, c)),
         ("e.txt", |p, c| io::write_xyz(p, c)),
@@ -135,7 +164,18 @@ fn bits(cloud: &PointCloud) -> Vec<[u64; 3]> {
 fn random_clouds_round_trip_through_every_format() {
     let dir = temp_folder("random");
     let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
-    let extremes = [0.0, -0.0, f64::MAX, f64::MIN, f64::MIN_POSITIVE, 5e-324, 1e-300, 1e300, 0.1, -1.0 / 3.0];
+    let extremes = [
+        0.0,
+        -0.0,
+        f64::MAX,
+        f64::MIN,
+        f64::MIN_POSITIVE,
+        5e-324,
+        1e-300,
+        1e300,
+        0.1,
+        -1.0 / 3.0,
+    ];
     for n in [0, 1, 2, 1000] {
         let cloud = PointCloud::from_points((0..n).map(|i| {
             std::array::from_fn(|k| {
@@ -149,7 +189,11 @@ fn random_clouds_round_trip_through_every_format() {
         for (file, write) in writers() {
             let out = dir.join(file);
             write(&out, &cloud).unwrap();
-            assert_eq!(bits(&read_point_cloud(&out).unwrap()), bits(&cloud), "{n} points -> {file}");
+            assert_eq!(
+                bits(&read_point_cloud(&out).unwrap()),
+                bits(&cloud),
+                "{n} points -> {file}"
+            );
         }
     }
     // Rewriting a file replaces it and leaves nothing else in the folder.
@@ -161,7 +205,11 @@ fn random_clouds_round_trip_through_every_format() {
 fn errors_reach_the_caller_with_path_and_location() {
     let dir = temp_folder("errors");
     let path = dir.join("broken.pcd");
-    std::fs::write(&path, "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nDATA ascii\n1 2 3\n").unwrap();
+    std::fs::write(
+        &path,
+        "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nDATA ascii\n1 2 3\n",
+    )
+    .unwrap();
     let err = read_point_cloud(&path).unwrap_err();
     assert_eq!(
         err,
@@ -172,17 +220,33 @@ fn errors_reach_the_caller_with_path_and_location() {
                 .into()
         }
     );
-    assert!(err.to_string().starts_with(&format!("{}: line 7: declared 2 points", path.display())));
-    assert!(matches!(read_point_cloud(dir.join("absent.ply")), Err(TerrainError::Io { .. })));
-    assert!(matches!(read_point_cloud(dir.join("cloud.las")), Err(TerrainError::UnsupportedFormat { .. })));
+    assert!(
+        err.to_string()
+            .starts_with(&format!("{}: line 7: declared 2 points", path.display()))
+    );
+    assert!(matches!(
+        read_point_cloud(dir.join("absent.ply")),
+        Err(TerrainError::Io { .. })
+    ));
+    assert!(matches!(
+        read_point_cloud(dir.join("cloud.las")),
+        Err(TerrainError::UnsupportedFormat { .. })
+    ));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// Valid files of every format and encoding (with extra fields, faces and a header) to mutate.
 fn valid_files() -> Vec<(&'static str, Vec<u8>)> {
-    let cloud = PointCloud::from_points([[1.5, -2.25, 0.125], [-16.25, -3.25, -0.05], [1e300, 5e-324, -0.0]]);
+    let cloud = PointCloud::from_points([
+        [1.5, -2.25, 0.125],
+        [-16.25, -3.25, -0.05],
+        [1e300, 5e-324, -0.0],
+    ]);
     let mut files = Vec::new();
-    for (name, encoding) in [("a.pcd", PcdEncoding::Ascii), ("b.pcd", PcdEncoding::Binary)] {
+    for (name, encoding) in [
+        ("a.pcd", PcdEncoding::Ascii),
+        ("b.pcd", PcdEncoding::Binary),
+    ] {
         let mut bytes = Vec::new();
         io::write_pcd_to(&mut bytes, &cloud, encoding).unwrap();
         files.push((name, bytes));
@@ -252,6 +316,6 @@ proptest! {
 fn the_valid_files_to_corrupt_are_valid() {
     for (name, bytes) in valid_files() {
         let cloud = roughplan_terrain::parse_point_cloud(&bytes, Path::new(name)).unwrap();
-        assert!(cloud.len() >= 1, "{name}");
+        assert!(!cloud.is_empty(), "{name}");
     }
 }

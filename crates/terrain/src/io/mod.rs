@@ -55,12 +55,18 @@ enum Format {
 }
 
 fn format_of(path: &Path) -> Result<Format, TerrainError> {
-    let extension = path.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_default();
+    let extension = path
+        .extension()
+        .map(|e| e.to_string_lossy().into_owned())
+        .unwrap_or_default();
     match extension.to_ascii_lowercase().as_str() {
         "pcd" => Ok(Format::Pcd),
         "ply" => Ok(Format::Ply),
         "xyz" | "csv" | "txt" => Ok(Format::Xyz),
-        _ => Err(TerrainError::UnsupportedFormat { path: path.to_path_buf(), extension }),
+        _ => Err(TerrainError::UnsupportedFormat {
+            path: path.to_path_buf(),
+            extension,
+        }),
     }
 }
 
@@ -97,7 +103,10 @@ fn read_bytes(path: &Path) -> Result<Vec<u8>, TerrainError> {
 }
 
 fn io_error(path: &Path, e: &std::io::Error) -> TerrainError {
-    TerrainError::Io { path: path.to_path_buf(), message: e.to_string() }
+    TerrainError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
 }
 
 /// Writes `path` atomically: `write` fills a temporary file in the same folder, which is then
@@ -108,7 +117,10 @@ fn write_atomically(
     write: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
 ) -> Result<(), TerrainError> {
     let Some(name) = path.file_name() else {
-        return Err(TerrainError::Io { path: path.to_path_buf(), message: "the path names no file".into() });
+        return Err(TerrainError::Io {
+            path: path.to_path_buf(),
+            message: "the path names no file".into(),
+        });
     };
     let folder = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
@@ -116,9 +128,16 @@ fn write_atomically(
     };
     static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let unique = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let temp = folder.join(format!(".{}.{}-{unique}.tmp", name.to_string_lossy(), std::process::id()));
+    let temp = folder.join(format!(
+        ".{}.{}-{unique}.tmp",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
     let result = (|| {
-        let file = std::fs::OpenOptions::new().write(true).create_new(true).open(&temp)?;
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&temp)?;
         let mut out = BufWriter::new(file);
         write(&mut out)?;
         let file = out.into_inner().map_err(|e| e.into_error())?;
@@ -153,7 +172,11 @@ struct Lines<'a> {
 
 impl<'a> Lines<'a> {
     fn new(bytes: &'a [u8], start: usize, first_number: usize) -> Self {
-        Lines { bytes, pos: start, number: first_number }
+        Lines {
+            bytes,
+            pos: start,
+            number: first_number,
+        }
     }
 
     /// Number the next line would have (the line after the last one read).
@@ -174,7 +197,11 @@ impl<'a> Iterator for Lines<'a> {
         if let [head @ .., b'\r'] = text {
             text = head;
         }
-        let line = Line { number: self.number, text, end: self.pos + consumed };
+        let line = Line {
+            number: self.number,
+            text,
+            end: self.pos + consumed,
+        };
         self.pos += consumed;
         self.number += 1;
         Some(line)
@@ -183,7 +210,8 @@ impl<'a> Iterator for Lines<'a> {
 
 /// Whitespace-separated tokens of a line.
 fn tokens(text: &[u8]) -> impl Iterator<Item = &[u8]> {
-    text.split(u8::is_ascii_whitespace).filter(|t| !t.is_empty())
+    text.split(u8::is_ascii_whitespace)
+        .filter(|t| !t.is_empty())
 }
 
 /// `text` without leading and trailing ASCII whitespace.
@@ -200,7 +228,11 @@ fn parse_f64(token: &[u8]) -> Option<f64> {
 fn quote(token: &[u8]) -> String {
     const MAX: usize = 40;
     let text = String::from_utf8_lossy(&token[..token.len().min(MAX)]);
-    if token.len() > MAX { format!("{:?}...", text) } else { format!("{:?}", text) }
+    if token.len() > MAX {
+        format!("{:?}...", text)
+    } else {
+        format!("{:?}", text)
+    }
 }
 
 /// True when the bytes hold nothing but ASCII whitespace.
@@ -250,7 +282,11 @@ impl Scalar {
         macro_rules! get {
             ($t:ty, $n:literal) => {{
                 let b = *bytes.first_chunk::<$n>()?;
-                if big_endian { <$t>::from_be_bytes(b) } else { <$t>::from_le_bytes(b) }
+                if big_endian {
+                    <$t>::from_be_bytes(b)
+                } else {
+                    <$t>::from_le_bytes(b)
+                }
             }};
         }
         Some(match self {
@@ -269,7 +305,11 @@ impl Scalar {
 }
 
 /// Appends `points` to `cloud`, reading x, y and z with `coordinate(point, axis)`.
-fn push_all(cloud: &mut PointCloud, points: usize, mut coordinate: impl FnMut(usize, usize) -> f64) {
+fn push_all(
+    cloud: &mut PointCloud,
+    points: usize,
+    mut coordinate: impl FnMut(usize, usize) -> f64,
+) {
     for i in 0..points {
         cloud.push([coordinate(i, 0), coordinate(i, 1), coordinate(i, 2)]);
     }
@@ -298,8 +338,20 @@ pub(crate) mod test_support {
     use crate::PointCloud;
 
     /// Values that stress a format's number handling.
-    pub const EXTREMES: [f64; 12] =
-        [0.0, -0.0, 1.0, -1.5, f64::MAX, f64::MIN, f64::MIN_POSITIVE, 5e-324, 1e300, -1e-300, 0.1, 123456789.12345679];
+    pub const EXTREMES: [f64; 12] = [
+        0.0,
+        -0.0,
+        1.0,
+        -1.5,
+        f64::MAX,
+        f64::MIN,
+        f64::MIN_POSITIVE,
+        5e-324,
+        1e300,
+        -1e-300,
+        0.1,
+        123456789.12345679,
+    ];
 
     /// A cloud of `n` points mixing random magnitudes and the extreme values.
     pub fn random_cloud(seed: u64, n: usize) -> PointCloud {
@@ -309,7 +361,9 @@ pub(crate) mod test_support {
                 0 => EXTREMES[rng.random_range(0..EXTREMES.len())],
                 1 => rng.random_range(-1e6..1e6),
                 2 => rng.random_range(-1.0..1.0) * 10f64.powi(rng.random_range(-300..300)),
-                _ => f64::from_bits(rng.random::<u64>() & !(0x7ff << 52) | (rng.random_range(1..0x7fe_u64) << 52)),
+                _ => f64::from_bits(
+                    rng.random::<u64>() & !(0x7ff << 52) | (rng.random_range(1..0x7fe_u64) << 52),
+                ),
             })
         }))
     }
@@ -340,7 +394,9 @@ mod tests {
     fn dispatches_on_the_extension_case_insensitively() {
         let dir = temp_folder("dispatch");
         let cloud = random_cloud(1, 20);
-        for name in ["a.pcd", "b.PCD", "c.ply", "d.Ply", "e.xyz", "f.CSV", "g.txt"] {
+        for name in [
+            "a.pcd", "b.PCD", "c.ply", "d.Ply", "e.xyz", "f.CSV", "g.txt",
+        ] {
             let path = dir.join(name);
             match format_of(&path).unwrap() {
                 Format::Pcd => write_pcd(&path, &cloud, PcdEncoding::Binary).unwrap(),
@@ -360,14 +416,26 @@ mod tests {
         for (name, ext) in [("cloud.las", "las"), ("cloud", ""), ("cloud.pcd.gz", "gz")] {
             assert_eq!(
                 read_point_cloud(name),
-                Err(TerrainError::UnsupportedFormat { path: name.into(), extension: ext.into() })
+                Err(TerrainError::UnsupportedFormat {
+                    path: name.into(),
+                    extension: ext.into()
+                })
             );
         }
         let err = read_point_cloud("/nonexistent/folder/cloud.pcd").unwrap_err();
-        assert!(matches!(&err, TerrainError::Io { path, .. } if path == Path::new("/nonexistent/folder/cloud.pcd")));
-        assert!(err.to_string().contains("cannot read /nonexistent/folder/cloud.pcd"), "{err}");
+        assert!(
+            matches!(&err, TerrainError::Io { path, .. } if path == Path::new("/nonexistent/folder/cloud.pcd"))
+        );
+        assert!(
+            err.to_string()
+                .contains("cannot read /nonexistent/folder/cloud.pcd"),
+            "{err}"
+        );
         for read in [read_pcd, read_ply, read_xyz] {
-            assert!(matches!(read(Path::new("/nonexistent/x")), Err(TerrainError::Io { .. })));
+            assert!(matches!(
+                read(Path::new("/nonexistent/x")),
+                Err(TerrainError::Io { .. })
+            ));
         }
     }
 
@@ -381,13 +449,25 @@ mod tests {
             Err(std::io::Error::other("disk full"))
         })
         .unwrap_err();
-        assert_eq!(err, TerrainError::Io { path: path.clone(), message: "disk full".into() });
+        assert_eq!(
+            err,
+            TerrainError::Io {
+                path: path.clone(),
+                message: "disk full".into()
+            }
+        );
         assert_eq!(std::fs::read(&path).unwrap(), b"1 2 3\n");
-        let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        let names: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
         assert_eq!(names, ["cloud.xyz"]);
         // Overwriting works, and leaves only the target.
         write_xyz(&path, &PointCloud::from_points([[4.0, 5.0, 6.0]])).unwrap();
-        assert_eq!(std::fs::read_to_string(&path).unwrap(), "x y z\n4.0 5.0 6.0\n");
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            "x y z\n4.0 5.0 6.0\n"
+        );
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
         // A folder that does not exist is an IO error, not a panic.
         let missing = dir.join("no/such/folder/c.pcd");
@@ -401,8 +481,13 @@ mod tests {
     #[test]
     fn lines_strip_terminators_and_track_offsets() {
         let text = b"a\r\nbb\n\nc";
-        let lines: Vec<_> = Lines::new(text, 0, 1).map(|l| (l.number, l.text, l.end)).collect();
-        assert_eq!(lines, [(1, &b"a"[..], 3), (2, b"bb", 6), (3, b"", 7), (4, b"c", 8)]);
+        let lines: Vec<_> = Lines::new(text, 0, 1)
+            .map(|l| (l.number, l.text, l.end))
+            .collect();
+        assert_eq!(
+            lines,
+            [(1, &b"a"[..], 3), (2, b"bb", 6), (3, b"", 7), (4, b"c", 8)]
+        );
         assert_eq!(quote(b"abc"), "\"abc\"");
         assert_eq!(quote(&[b'x'; 50]), format!("{:?}...", "x".repeat(40)));
     }

@@ -13,7 +13,9 @@
 use std::io::Write;
 use std::path::Path;
 
-use super::{Line, Lines, Scalar, at_byte, at_line, is_blank, parse_f64, quote, tokens, write_atomically};
+use super::{
+    Line, Lines, Scalar, at_byte, at_line, is_blank, parse_f64, quote, tokens, write_atomically,
+};
 use crate::{PointCloud, TerrainError};
 
 /// How [`write_pcd`] stores the points.
@@ -69,11 +71,16 @@ impl Header {
     }
 
     fn field_list(&self) -> String {
-        self.fields.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(" ")
+        self.fields
+            .iter()
+            .map(|f| f.name.as_str())
+            .collect::<Vec<_>>()
+            .join(" ")
     }
 }
 
-const KEYWORDS: &str = "VERSION, FIELDS, SIZE, TYPE, COUNT, WIDTH, HEIGHT, VIEWPOINT, POINTS or DATA";
+const KEYWORDS: &str =
+    "VERSION, FIELDS, SIZE, TYPE, COUNT, WIDTH, HEIGHT, VIEWPOINT, POINTS or DATA";
 
 /// Largest COUNT of one field accepted; real files have at most a few hundred (histograms).
 const MAX_COUNT: usize = 1 << 20;
@@ -94,14 +101,18 @@ pub fn parse_pcd(bytes: &[u8], path: &Path) -> Result<PointCloud, TerrainError> 
             let record = header.record_size();
             check_body_size(&header, body.len(), record, path)?;
             let offsets = field_offsets(&header, 1);
-            Ok(read_records(&header, body, |i, k| i * record + offsets[header.xyz[k]]))
+            Ok(read_records(&header, body, |i, k| {
+                i * record + offsets[header.xyz[k]]
+            }))
         }
         Data::BinaryCompressed => {
             let unpacked = decompress_body(&header, body, path)?;
             // Field-major layout: field f's values for all points start at points * offset_f.
             let offsets = field_offsets(&header, header.points);
             let sizes = header.xyz.map(|f| header.fields[f].scalar.size());
-            Ok(read_records(&header, &unpacked, |i, k| offsets[header.xyz[k]] + i * sizes[k]))
+            Ok(read_records(&header, &unpacked, |i, k| {
+                offsets[header.xyz[k]] + i * sizes[k]
+            }))
         }
     }
 }
@@ -141,43 +152,73 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
             continue;
         }
         let Ok(text) = std::str::from_utf8(text) else {
-            return Err(parse_err(path, &line, "header line is not text (invalid UTF-8); expected a PCD header line"));
+            return Err(parse_err(
+                path,
+                &line,
+                "header line is not text (invalid UTF-8); expected a PCD header line",
+            ));
         };
         let mut words = text.split_ascii_whitespace();
         let keyword = words.next().unwrap_or_default().to_ascii_uppercase();
         let values: Vec<&str> = words.collect();
         if let Some((_, first)) = seen.iter().find(|(k, _)| *k == keyword) {
-            return Err(parse_err(path, &line, format!("duplicate {keyword} line (the first is on line {first})")));
+            return Err(parse_err(
+                path,
+                &line,
+                format!("duplicate {keyword} line (the first is on line {first})"),
+            ));
         }
         seen.push((keyword.clone(), line.number));
         let one_value = |what: &str| -> Result<&str, TerrainError> {
             match values.as_slice() {
                 [v] => Ok(v),
-                _ => Err(parse_err(path, &line, format!("{keyword} has {} values; expected one {what}", values.len()))),
+                _ => Err(parse_err(
+                    path,
+                    &line,
+                    format!("{keyword} has {} values; expected one {what}", values.len()),
+                )),
             }
         };
         let number = |v: &str| -> Result<u64, TerrainError> {
             v.parse::<u64>().map_err(|_| {
-                parse_err(path, &line, format!("cannot parse {v:?} as a {keyword} value; expected a whole number >= 0"))
+                parse_err(
+                    path,
+                    &line,
+                    format!(
+                        "cannot parse {v:?} as a {keyword} value; expected a whole number >= 0"
+                    ),
+                )
             })
         };
         match keyword.as_str() {
             "VERSION" => {
                 let v = one_value("version")?;
                 if !matches!(v, "0.5" | ".5" | "0.6" | ".6" | "0.7" | ".7") {
-                    return Err(parse_err(path, &line, format!("unsupported PCD version {v:?}; expected 0.6 or 0.7")));
+                    return Err(parse_err(
+                        path,
+                        &line,
+                        format!("unsupported PCD version {v:?}; expected 0.6 or 0.7"),
+                    ));
                 }
             }
             "FIELDS" | "COLUMNS" => {
                 if values.is_empty() {
-                    return Err(parse_err(path, &line, format!("{keyword} names no field; expected at least x y z")));
+                    return Err(parse_err(
+                        path,
+                        &line,
+                        format!("{keyword} names no field; expected at least x y z"),
+                    ));
                 }
                 fields = Some((line, values.iter().map(|s| s.to_string()).collect()));
             }
             "SIZE" => {
                 let v = values.iter().map(|v| match v.parse::<usize>() {
                     Ok(s @ (1 | 2 | 4 | 8)) => Ok(s),
-                    _ => Err(parse_err(path, &line, format!("invalid SIZE {v:?}; expected 1, 2, 4 or 8 bytes"))),
+                    _ => Err(parse_err(
+                        path,
+                        &line,
+                        format!("invalid SIZE {v:?}; expected 1, 2, 4 or 8 bytes"),
+                    )),
                 });
                 sizes = Some((line, v.collect::<Result<_, _>>()?));
             }
@@ -216,7 +257,9 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
                         return Err(parse_err(
                             path,
                             &line,
-                            format!("unknown DATA encoding {other:?}; expected ascii, binary or binary_compressed"),
+                            format!(
+                                "unknown DATA encoding {other:?}; expected ascii, binary or binary_compressed"
+                            ),
                         ));
                     }
                 };
@@ -226,20 +269,31 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
                 return Err(parse_err(
                     path,
                     &line,
-                    format!("unknown PCD header keyword {}; expected {KEYWORDS}", quote(keyword.as_bytes())),
+                    format!(
+                        "unknown PCD header keyword {}; expected {KEYWORDS}",
+                        quote(keyword.as_bytes())
+                    ),
                 ));
             }
         }
     };
     let missing = |what: &str| {
-        parse_err(path, &data_line, format!("the header has no {what} line before DATA; expected {KEYWORDS}"))
+        parse_err(
+            path,
+            &data_line,
+            format!("the header has no {what} line before DATA; expected {KEYWORDS}"),
+        )
     };
     let (fields_line, names) = fields.ok_or_else(|| missing("FIELDS"))?;
     let (sizes_line, sizes) = sizes.ok_or_else(|| missing("SIZE"))?;
     let (types_line, types) = types.ok_or_else(|| missing("TYPE"))?;
     let n = names.len();
     let wrong_length = |line: &Line<'_>, what: &str, got: usize| {
-        parse_err(path, line, format!("{what} has {got} values but FIELDS names {n} fields; expected one per field"))
+        parse_err(
+            path,
+            line,
+            format!("{what} has {got} values but FIELDS names {n} fields; expected one per field"),
+        )
     };
     if sizes.len() != n {
         return Err(wrong_length(&sizes_line, "SIZE", sizes.len()));
@@ -269,17 +323,29 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
                 return Err(parse_err(
                     path,
                     &types_line,
-                    format!("field {name:?} has TYPE {} with SIZE {s}; a float field must have SIZE 4 or 8", t as char),
+                    format!(
+                        "field {name:?} has TYPE {} with SIZE {s}; a float field must have SIZE 4 or 8",
+                        t as char
+                    ),
                 ));
             }
         };
-        parsed.push(Field { name, scalar, count: counts[i] });
+        parsed.push(Field {
+            name,
+            scalar,
+            count: counts[i],
+        });
     }
     // Record size and values per point must fit comfortably: n <= line length, count <= 2^20.
-    let record: Option<usize> =
-        parsed.iter().try_fold(0usize, |acc, f| acc.checked_add(f.scalar.size().checked_mul(f.count)?));
+    let record: Option<usize> = parsed.iter().try_fold(0usize, |acc, f| {
+        acc.checked_add(f.scalar.size().checked_mul(f.count)?)
+    });
     if record.is_none_or(|r| r > u32::MAX as usize) {
-        return Err(parse_err(path, &fields_line, "the fields' SIZE x COUNT add up to more than 4 GB per point"));
+        return Err(parse_err(
+            path,
+            &fields_line,
+            "the fields' SIZE x COUNT add up to more than 4 GB per point",
+        ));
     }
     let mut xyz = [0; 3];
     for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
@@ -289,7 +355,11 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
                 &fields_line,
                 format!(
                     "no field {axis:?} among the FIELDS ({}); expected fields x, y and z",
-                    parsed.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(" ")
+                    parsed
+                        .iter()
+                        .map(|f| f.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(" ")
                 ),
             ));
         };
@@ -323,9 +393,20 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
         (None, _, None) => return Err(missing("WIDTH")),
     };
     let Some(points) = declared.and_then(|p| usize::try_from(p).ok()) else {
-        return Err(parse_err(path, &data_line, "the declared number of points overflows"));
+        return Err(parse_err(
+            path,
+            &data_line,
+            "the declared number of points overflows",
+        ));
     };
-    Ok(Header { fields: parsed, points, data, body: data_line.end, body_line: data_line.number + 1, xyz })
+    Ok(Header {
+        fields: parsed,
+        points,
+        data,
+        body: data_line.end,
+        body_line: data_line.number + 1,
+        xyz,
+    })
 }
 
 /// Byte offset of each field within a record (`scale` = 1) or, for the field-major layout of
@@ -349,12 +430,19 @@ fn read_records(header: &Header, body: &[u8], at: impl Fn(usize, usize) -> usize
     let scalars = header.xyz.map(|f| header.fields[f].scalar);
     let mut cloud = PointCloud::default();
     super::push_all(&mut cloud, header.points, |i, k| {
-        body.get(at(i, k)..).and_then(|b| scalars[k].read(b, false)).unwrap_or(f64::NAN)
+        body.get(at(i, k)..)
+            .and_then(|b| scalars[k].read(b, false))
+            .unwrap_or(f64::NAN)
     });
     cloud
 }
 
-fn check_body_size(header: &Header, held: usize, record: usize, path: &Path) -> Result<(), TerrainError> {
+fn check_body_size(
+    header: &Header,
+    held: usize,
+    record: usize,
+    path: &Path,
+) -> Result<(), TerrainError> {
     let need = header.points.checked_mul(record);
     if need.is_none_or(|need| need > held) {
         return Err(TerrainError::parse(
@@ -373,7 +461,11 @@ fn check_body_size(header: &Header, held: usize, record: usize, path: &Path) -> 
         return Err(TerrainError::parse(
             path,
             at_byte(header.body + need),
-            format!("{} bytes after the {} points declared; expected the file to end here", held - need, header.points),
+            format!(
+                "{} bytes after the {} points declared; expected the file to end here",
+                held - need,
+                header.points
+            ),
         ));
     }
     Ok(())
@@ -395,7 +487,9 @@ fn parse_ascii(header: &Header, bytes: &[u8], path: &Path) -> Result<PointCloud,
         ));
     }
     // Column of x, y and z on a line.
-    let column = header.xyz.map(|f| header.fields[..f].iter().map(|g| g.count).sum::<usize>());
+    let column = header
+        .xyz
+        .map(|f| header.fields[..f].iter().map(|g| g.count).sum::<usize>());
     let mut cloud = PointCloud::default();
     let mut read = 0;
     let mut lines = Lines::new(bytes, header.body, header.body_line);
@@ -407,7 +501,10 @@ fn parse_ascii(header: &Header, bytes: &[u8], path: &Path) -> Result<PointCloud,
             return Err(parse_err(
                 path,
                 &line,
-                format!("more data lines than the {} points declared; expected the file to end", header.points),
+                format!(
+                    "more data lines than the {} points declared; expected the file to end",
+                    header.points
+                ),
             ));
         }
         let mut found = 0;
@@ -420,7 +517,11 @@ fn parse_ascii(header: &Header, bytes: &[u8], path: &Path) -> Result<PointCloud,
                         parse_err(
                             path,
                             &line,
-                            format!("cannot parse {} as a number for field {}", quote(token), ["x", "y", "z"][k]),
+                            format!(
+                                "cannot parse {} as a number for field {}",
+                                quote(token),
+                                ["x", "y", "z"][k]
+                            ),
                         )
                     })?;
                 }
@@ -443,7 +544,10 @@ fn parse_ascii(header: &Header, bytes: &[u8], path: &Path) -> Result<PointCloud,
         return Err(TerrainError::parse(
             path,
             at_line(lines.next_number()),
-            format!("the file ends after {read} of the {} points declared (truncated body)", header.points),
+            format!(
+                "the file ends after {read} of the {} points declared (truncated body)",
+                header.points
+            ),
         ));
     }
     Ok(cloud)
@@ -451,10 +555,13 @@ fn parse_ascii(header: &Header, bytes: &[u8], path: &Path) -> Result<PointCloud,
 
 /// The uncompressed, field-major body of `DATA binary_compressed`.
 fn decompress_body(header: &Header, body: &[u8], path: &Path) -> Result<Vec<u8>, TerrainError> {
-    let err = |offset: usize, message: String| TerrainError::parse(path, at_byte(header.body + offset), message);
-    let (Some(compressed), Some(unpacked)) =
-        (body.first_chunk::<4>(), body.get(4..).and_then(|b| b.first_chunk::<4>()))
-    else {
+    let err = |offset: usize, message: String| {
+        TerrainError::parse(path, at_byte(header.body + offset), message)
+    };
+    let (Some(compressed), Some(unpacked)) = (
+        body.first_chunk::<4>(),
+        body.get(4..).and_then(|b| b.first_chunk::<4>()),
+    ) else {
         return Err(err(
             0,
             format!(
@@ -463,7 +570,10 @@ fn decompress_body(header: &Header, body: &[u8], path: &Path) -> Result<Vec<u8>,
             ),
         ));
     };
-    let (compressed, unpacked) = (u32::from_le_bytes(*compressed) as usize, u32::from_le_bytes(*unpacked) as usize);
+    let (compressed, unpacked) = (
+        u32::from_le_bytes(*compressed) as usize,
+        u32::from_le_bytes(*unpacked) as usize,
+    );
     let record = header.record_size();
     if header.points.checked_mul(record) != Some(unpacked) {
         return Err(err(
@@ -479,13 +589,19 @@ fn decompress_body(header: &Header, body: &[u8], path: &Path) -> Result<Vec<u8>,
     if compressed > stream.len() {
         return Err(err(
             0,
-            format!("declared {compressed} compressed bytes but the body holds only {} after the sizes", stream.len()),
+            format!(
+                "declared {compressed} compressed bytes but the body holds only {} after the sizes",
+                stream.len()
+            ),
         ));
     }
     if compressed < stream.len() {
         return Err(err(
             8 + compressed,
-            format!("{} bytes after the compressed data; expected the file to end here", stream.len() - compressed),
+            format!(
+                "{} bytes after the compressed data; expected the file to end here",
+                stream.len() - compressed
+            ),
         ));
     }
     lzf_decompress(stream, unpacked).map_err(|(offset, message)| err(8 + offset, message))
@@ -508,8 +624,18 @@ fn lzf_decompress(input: &[u8], expected: usize) -> Result<Vec<u8>, (usize, Stri
     }
     let mut out = Vec::with_capacity(expected);
     let mut ip = 0;
-    let overflow = |ip: usize| (ip, format!("the compressed data unpacks to more than the {expected} bytes declared"));
-    let truncated = |ip: usize| (ip, "the compressed data ends inside an LZF instruction (truncated)".to_string());
+    let overflow = |ip: usize| {
+        (
+            ip,
+            format!("the compressed data unpacks to more than the {expected} bytes declared"),
+        )
+    };
+    let truncated = |ip: usize| {
+        (
+            ip,
+            "the compressed data ends inside an LZF instruction (truncated)".to_string(),
+        )
+    };
     while ip < input.len() {
         let start = ip;
         let ctrl = input[ip] as usize;
@@ -551,7 +677,13 @@ fn lzf_decompress(input: &[u8], expected: usize) -> Result<Vec<u8>, (usize, Stri
         }
     }
     if out.len() != expected {
-        return Err((ip, format!("the compressed data unpacks to {} bytes; expected {expected}", out.len())));
+        return Err((
+            ip,
+            format!(
+                "the compressed data unpacks to {} bytes; expected {expected}",
+                out.len()
+            ),
+        ));
     }
     Ok(out)
 }
@@ -561,12 +693,20 @@ fn lzf_decompress(input: &[u8], expected: usize) -> Result<Vec<u8>, (usize, Stri
 /// PCL reads it into a `pcl::PCLPointCloud2`; a `pcl::PointXYZ` (f32) needs the fields
 /// converted first (e.g. by `pcl_convert_pcd_ascii_binary` after a type change).
 /// The file is written to a temporary name and renamed at the end.
-pub fn write_pcd(path: impl AsRef<Path>, cloud: &PointCloud, encoding: PcdEncoding) -> Result<(), TerrainError> {
+pub fn write_pcd(
+    path: impl AsRef<Path>,
+    cloud: &PointCloud,
+    encoding: PcdEncoding,
+) -> Result<(), TerrainError> {
     write_atomically(path.as_ref(), |out| write_pcd_to(out, cloud, encoding))
 }
 
 /// Writes the PCD bytes of [`write_pcd`] to any writer.
-pub fn write_pcd_to(mut out: impl Write, cloud: &PointCloud, encoding: PcdEncoding) -> std::io::Result<()> {
+pub fn write_pcd_to(
+    mut out: impl Write,
+    cloud: &PointCloud,
+    encoding: PcdEncoding,
+) -> std::io::Result<()> {
     let n = cloud.len();
     let data = match encoding {
         PcdEncoding::Ascii => "ascii",
@@ -601,9 +741,17 @@ mod tests {
 
     /// Asserts a parse error at `location` whose message contains every piece of `words`.
     #[track_caller]
-    fn assert_parse_error(result: Result<PointCloud, TerrainError>, location: &str, words: &[&str]) {
+    fn assert_parse_error(
+        result: Result<PointCloud, TerrainError>,
+        location: &str,
+        words: &[&str],
+    ) {
         match result {
-            Err(TerrainError::Parse { path, location: l, message }) => {
+            Err(TerrainError::Parse {
+                path,
+                location: l,
+                message,
+            }) => {
                 assert_eq!(path, Path::new("t.pcd"));
                 assert_eq!(l, location, "{message}");
                 for w in words {
@@ -614,7 +762,14 @@ mod tests {
         }
     }
 
-    fn header(fields: &str, size: &str, ty: &str, count: &str, points: usize, data: &str) -> String {
+    fn header(
+        fields: &str,
+        size: &str,
+        ty: &str,
+        count: &str,
+        points: usize,
+        data: &str,
+    ) -> String {
         format!(
             "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS {fields}\nSIZE {size}\nTYPE {ty}\n\
              COUNT {count}\nWIDTH {points}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {points}\nDATA {data}\n"
@@ -643,11 +798,18 @@ mod tests {
 
     #[test]
     fn ascii_fields_in_any_order_among_others() {
-        let rgb =
-            header("x y z rgb", "4 4 4 4", "F F F F", "1 1 1 1", 2, "ascii") + "1 2 3 4.2108e+06\n-1.5 0.25 7 0\n";
-        assert_eq!(parse(rgb).unwrap().points(), [[1.0, 2.0, 3.0], [-1.5, 0.25, 7.0]]);
-        let shuffled = header("rgb z x y", "4 4 4 4", "U F F F", "1 1 1 1", 2, "ascii") + "255 3 1 2\n0 7 -1.5 0.25\n";
-        assert_eq!(parse(shuffled).unwrap().points(), [[1.0, 2.0, 3.0], [-1.5, 0.25, 7.0]]);
+        let rgb = header("x y z rgb", "4 4 4 4", "F F F F", "1 1 1 1", 2, "ascii")
+            + "1 2 3 4.2108e+06\n-1.5 0.25 7 0\n";
+        assert_eq!(
+            parse(rgb).unwrap().points(),
+            [[1.0, 2.0, 3.0], [-1.5, 0.25, 7.0]]
+        );
+        let shuffled = header("rgb z x y", "4 4 4 4", "U F F F", "1 1 1 1", 2, "ascii")
+            + "255 3 1 2\n0 7 -1.5 0.25\n";
+        assert_eq!(
+            parse(shuffled).unwrap().points(),
+            [[1.0, 2.0, 3.0], [-1.5, 0.25, 7.0]]
+        );
         let normals = header(
             "x y z normal_x normal_y normal_z curvature",
             "4 4 4 4 4 4 4",
@@ -658,9 +820,18 @@ mod tests {
         ) + "0.5 0.25 2 0 0 1 0.01\n";
         assert_eq!(parse(normals).unwrap().points(), [[0.5, 0.25, 2.0]]);
         // A COUNT 3 field before z shifts z's column by three.
-        let counted = header("x y color z _", "8 4 1 4 1", "F F U F U", "1 1 3 1 2", 2, "ascii")
-            + "1 2 10 20 30 3 0 0\r\n\n  4\t5 1 1 1 6 9 9  \n\n";
-        assert_eq!(parse(counted).unwrap().points(), [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]);
+        let counted = header(
+            "x y color z _",
+            "8 4 1 4 1",
+            "F F U F U",
+            "1 1 3 1 2",
+            2,
+            "ascii",
+        ) + "1 2 10 20 30 3 0 0\r\n\n  4\t5 1 1 1 6 9 9  \n\n";
+        assert_eq!(
+            parse(counted).unwrap().points(),
+            [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]
+        );
     }
 
     #[test]
@@ -691,8 +862,12 @@ mod tests {
         out.extend(u64::MAX.to_le_bytes());
     }
 
-    const MIXED: (&str, &str, &str, &str) =
-        ("intensity x label y z normal id", "1 4 2 8 4 4 8", "U F I F F F U", "1 1 1 1 1 3 1");
+    const MIXED: (&str, &str, &str, &str) = (
+        "intensity x label y z normal id",
+        "1 4 2 8 4 4 8",
+        "U F I F F F U",
+        "1 1 1 1 1 3 1",
+    );
 
     #[test]
     fn binary_with_mixed_types_and_counts() {
@@ -703,13 +878,19 @@ mod tests {
         }
         let cloud = parse(&bytes).unwrap();
         // y is f64 (exact), x and z are f32 (rounded).
-        assert_eq!(cloud.points(), points.map(|p| [p[0] as f32 as f64, p[1], p[2] as f32 as f64]));
+        assert_eq!(
+            cloud.points(),
+            points.map(|p| [p[0] as f32 as f64, p[1], p[2] as f32 as f64])
+        );
         // Integer x, y, z work too.
         let mut ints = header("z y x", "1 2 8", "I U I", "1 1 1", 1, "binary").into_bytes();
         ints.push(-3i8 as u8);
         ints.extend(65535u16.to_le_bytes());
         ints.extend((-(1i64 << 40)).to_le_bytes());
-        assert_eq!(parse(&ints).unwrap().points(), [[-(2f64.powi(40)), 65535.0, -3.0]]);
+        assert_eq!(
+            parse(&ints).unwrap().points(),
+            [[-(2f64.powi(40)), 65535.0, -3.0]]
+        );
     }
 
     /// LZF stream of literal runs only (valid, uncompressed).
@@ -744,7 +925,14 @@ mod tests {
                 raw.extend(p[k].to_le_bytes());
             }
         }
-        let h = header("x rgb y z", "4 4 8 8", "F U F F", "1 1 1 1", 3, "binary_compressed");
+        let h = header(
+            "x rgb y z",
+            "4 4 8 8",
+            "F U F F",
+            "1 1 1 1",
+            3,
+            "binary_compressed",
+        );
         let cloud = parse(compressed_file(h.clone(), &lzf_literals(&raw), raw.len())).unwrap();
         assert_eq!(cloud.points(), points);
         // A back reference: 0xAB once as a literal, then "copy 11 bytes from 1 byte back":
@@ -752,7 +940,12 @@ mod tests {
         let mut stream = lzf_literals(&raw[..13]);
         stream.extend([7 << 5, 2, 0]);
         stream.extend(lzf_literals(&raw[24..]));
-        assert_eq!(parse(compressed_file(h.clone(), &stream, raw.len())).unwrap().points(), points);
+        assert_eq!(
+            parse(compressed_file(h.clone(), &stream, raw.len()))
+                .unwrap()
+                .points(),
+            points
+        );
         // Corrupt back reference, size mismatches, truncated stream.
         let body = h.len();
         let mut bad = lzf_literals(&raw[..2]);
@@ -763,7 +956,11 @@ mod tests {
             &["back reference 10 bytes behind", "only 2 bytes"],
         );
         assert_parse_error(
-            parse(compressed_file(h.clone(), &lzf_literals(&raw), raw.len() + 1)),
+            parse(compressed_file(
+                h.clone(),
+                &lzf_literals(&raw),
+                raw.len() + 1,
+            )),
             &format!("byte offset {}", body + 4),
             &["uncompressed size 73", "expected 72"],
         );
@@ -788,9 +985,20 @@ mod tests {
             &format!("byte offset {}", body + 8 + 75),
             &["more than the 72 bytes"],
         );
-        assert_parse_error(parse(h.clone() + "\x05\0"), &format!("byte offset {body}"), &["expected at least 8"]);
+        assert_parse_error(
+            parse(h.clone() + "\x05\0"),
+            &format!("byte offset {body}"),
+            &["expected at least 8"],
+        );
         // A huge claimed size from a few bytes is refused before allocating.
-        let huge = header("x y z", "4 4 4", "F F F", "1 1 1", 357_913_941, "binary_compressed");
+        let huge = header(
+            "x y z",
+            "4 4 4",
+            "F F F",
+            "1 1 1",
+            357_913_941,
+            "binary_compressed",
+        );
         let at = format!("byte offset {}", huge.len() + 8);
         assert_parse_error(
             parse(compressed_file(huge, b"\x00\x01", 4_294_967_292)),
@@ -803,18 +1011,42 @@ mod tests {
     fn header_errors_name_the_line_and_the_problem() {
         assert_parse_error(parse(""), "line 1", &["empty file", "PCD header"]);
         assert_parse_error(parse(" \n\n"), "line 1", &["empty file"]);
-        assert_parse_error(parse("VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\n"), "line 4", &["truncated header", "DATA"]);
-        assert_parse_error(parse("VERSION 0.9\n"), "line 1", &["unsupported PCD version \"0.9\"", "0.6 or 0.7"]);
+        assert_parse_error(
+            parse("VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\n"),
+            "line 4",
+            &["truncated header", "DATA"],
+        );
+        assert_parse_error(
+            parse("VERSION 0.9\n"),
+            "line 1",
+            &["unsupported PCD version \"0.9\"", "0.6 or 0.7"],
+        );
         assert_parse_error(
             parse("VERSION 0.7\n1.0 2.0 3.0\n"),
             "line 2",
             &["unknown PCD header keyword \"1.0\"", "FIELDS"],
         );
-        assert_parse_error(parse("FIELDS x y z\nFIELDS x y z\n"), "line 2", &["duplicate FIELDS", "line 1"]);
+        assert_parse_error(
+            parse("FIELDS x y z\nFIELDS x y z\n"),
+            "line 2",
+            &["duplicate FIELDS", "line 1"],
+        );
         let base = |f: &str, s: &str, t: &str, c: &str| header(f, s, t, c, 1, "ascii") + "1 2 3\n";
-        assert_parse_error(parse(base("x y z", "4 4", "F F F", "1 1 1")), "line 4", &["SIZE has 2 values", "3 fields"]);
-        assert_parse_error(parse(base("x y z", "4 4 4", "F F F F", "1 1 1")), "line 5", &["TYPE has 4 values"]);
-        assert_parse_error(parse(base("x y z", "4 4 4", "F F F", "1 1")), "line 6", &["COUNT has 2 values"]);
+        assert_parse_error(
+            parse(base("x y z", "4 4", "F F F", "1 1 1")),
+            "line 4",
+            &["SIZE has 2 values", "3 fields"],
+        );
+        assert_parse_error(
+            parse(base("x y z", "4 4 4", "F F F F", "1 1 1")),
+            "line 5",
+            &["TYPE has 4 values"],
+        );
+        assert_parse_error(
+            parse(base("x y z", "4 4 4", "F F F", "1 1")),
+            "line 6",
+            &["COUNT has 2 values"],
+        );
         assert_parse_error(
             parse(base("x y z", "4 4 3", "F F F", "1 1 1")),
             "line 4",
@@ -830,7 +1062,11 @@ mod tests {
             "line 5",
             &["\"z\" has TYPE F with SIZE 2", "SIZE 4 or 8"],
         );
-        assert_parse_error(parse(base("x y z", "4 4 4", "F F F", "1 1 0")), "line 6", &["invalid COUNT \"0\""]);
+        assert_parse_error(
+            parse(base("x y z", "4 4 4", "F F F", "1 1 0")),
+            "line 6",
+            &["invalid COUNT \"0\""],
+        );
         assert_parse_error(
             parse(base("x y intensity", "4 4 4", "F F F", "1 1 1")),
             "line 3",
@@ -846,15 +1082,40 @@ mod tests {
             "line 11",
             &["unknown DATA encoding \"lzma\""],
         );
-        let mismatch = "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 3\nPOINTS 5\nDATA ascii\n";
-        assert_parse_error(parse(mismatch), "line 6", &["POINTS 5 does not match WIDTH x HEIGHT = 2 x 3"]);
-        assert_parse_error(parse("FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nDATA ascii\n"), "line 4", &["no WIDTH line"]);
-        assert_parse_error(parse("FIELDS x y z\nTYPE F F F\nWIDTH 1\nDATA ascii\n"), "line 4", &["no SIZE line"]);
-        assert_parse_error(parse("WIDTH -1\n"), "line 1", &["cannot parse \"-1\" as a WIDTH value"]);
-        assert_parse_error(parse("WIDTH 1 2\n"), "line 1", &["WIDTH has 2 values; expected one width"]);
+        let mismatch =
+            "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 3\nPOINTS 5\nDATA ascii\n";
+        assert_parse_error(
+            parse(mismatch),
+            "line 6",
+            &["POINTS 5 does not match WIDTH x HEIGHT = 2 x 3"],
+        );
+        assert_parse_error(
+            parse("FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nDATA ascii\n"),
+            "line 4",
+            &["no WIDTH line"],
+        );
+        assert_parse_error(
+            parse("FIELDS x y z\nTYPE F F F\nWIDTH 1\nDATA ascii\n"),
+            "line 4",
+            &["no SIZE line"],
+        );
+        assert_parse_error(
+            parse("WIDTH -1\n"),
+            "line 1",
+            &["cannot parse \"-1\" as a WIDTH value"],
+        );
+        assert_parse_error(
+            parse("WIDTH 1 2\n"),
+            "line 1",
+            &["WIDTH has 2 values; expected one width"],
+        );
         let overflow = "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 18446744073709551615\nHEIGHT 2\nDATA binary\n";
         assert_parse_error(parse(overflow), "line 6", &["overflows"]);
-        assert_parse_error(parse(b"FIELDS x y \xff\n".as_slice()), "line 1", &["invalid UTF-8"]);
+        assert_parse_error(
+            parse(b"FIELDS x y \xff\n".as_slice()),
+            "line 1",
+            &["invalid UTF-8"],
+        );
     }
 
     #[test]
@@ -886,8 +1147,19 @@ mod tests {
             &["more data lines than the 3 points"],
         );
         // A body that cannot hold the declared points fails before reading it.
-        let huge = header("x y z", "4 4 4", "F F F", "1 1 1", 1_000_000_000_000, "ascii") + "1 2 3\n";
-        assert_parse_error(parse(huge), "line 12", &["declared 1000000000000 points but the body holds only 6 bytes"]);
+        let huge = header(
+            "x y z",
+            "4 4 4",
+            "F F F",
+            "1 1 1",
+            1_000_000_000_000,
+            "ascii",
+        ) + "1 2 3\n";
+        assert_parse_error(
+            parse(huge),
+            "line 12",
+            &["declared 1000000000000 points but the body holds only 6 bytes"],
+        );
         // Binary: shorter and longer than declared.
         let h = header("x y z", "4 4 4", "F F F", "1 1 1", 2, "binary");
         let body = h.len();
@@ -896,18 +1168,39 @@ mod tests {
         assert_parse_error(
             parse(&bytes),
             &format!("byte offset {body}"),
-            &["declared 2 points but the body holds only 23 bytes", "x y z takes 12 bytes"],
+            &[
+                "declared 2 points but the body holds only 23 bytes",
+                "x y z takes 12 bytes",
+            ],
         );
         bytes.extend([0; 3]);
-        assert_parse_error(parse(&bytes), &format!("byte offset {}", body + 24), &["2 bytes after the 2 points"]);
-        let huge = header("x y z", "4 4 4", "F F F", "1 1 1", 1_000_000_000_000, "binary");
+        assert_parse_error(
+            parse(&bytes),
+            &format!("byte offset {}", body + 24),
+            &["2 bytes after the 2 points"],
+        );
+        let huge = header(
+            "x y z",
+            "4 4 4",
+            "F F F",
+            "1 1 1",
+            1_000_000_000_000,
+            "binary",
+        );
         let at = format!("byte offset {}", huge.len());
-        assert_parse_error(parse(huge + "abc"), &at, &["declared 1000000000000 points but the body holds only 3 bytes"]);
+        assert_parse_error(
+            parse(huge + "abc"),
+            &at,
+            &["declared 1000000000000 points but the body holds only 3 bytes"],
+        );
         let mut nan = header("x y z", "4 4 4", "F F F", "1 1 1", 2, "binary").into_bytes();
         for v in [f32::NAN, 0.0, 0.0, 1.0, 2.0, 3.0] {
             nan.extend(v.to_le_bytes());
         }
         let cloud = parse(&nan).unwrap();
-        assert_eq!((cloud.points(), cloud.dropped_non_finite()), (&[[1.0, 2.0, 3.0]][..], 1));
+        assert_eq!(
+            (cloud.points(), cloud.dropped_non_finite()),
+            (&[[1.0, 2.0, 3.0]][..], 1)
+        );
     }
 }

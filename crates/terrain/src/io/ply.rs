@@ -8,7 +8,9 @@
 use std::io::Write;
 use std::path::Path;
 
-use super::{Line, Lines, Scalar, at_byte, at_line, is_blank, parse_f64, quote, tokens, write_atomically};
+use super::{
+    Line, Lines, Scalar, at_byte, at_line, is_blank, parse_f64, quote, tokens, write_atomically,
+};
 use crate::{PointCloud, TerrainError};
 
 /// How [`write_ply`] stores the points.
@@ -25,8 +27,15 @@ pub enum PlyEncoding {
 
 #[derive(Debug, Clone)]
 enum Property {
-    Scalar { name: String, scalar: Scalar },
-    List { name: String, count: Scalar, item: Scalar },
+    Scalar {
+        name: String,
+        scalar: Scalar,
+    },
+    List {
+        name: String,
+        count: Scalar,
+        item: Scalar,
+    },
 }
 
 impl Property {
@@ -46,7 +55,11 @@ struct Element {
 
 impl Element {
     fn property_list(&self) -> String {
-        self.properties.iter().map(Property::name).collect::<Vec<_>>().join(" ")
+        self.properties
+            .iter()
+            .map(Property::name)
+            .collect::<Vec<_>>()
+            .join(" ")
     }
 }
 
@@ -115,7 +128,11 @@ fn parse_err(path: &Path, line: &Line<'_>, message: impl Into<String>) -> Terrai
 
 fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
     if is_blank(bytes) {
-        return Err(TerrainError::parse(path, at_line(1), "empty file; expected a PLY header starting with \"ply\""));
+        return Err(TerrainError::parse(
+            path,
+            at_line(1),
+            "empty file; expected a PLY header starting with \"ply\"",
+        ));
     }
     let mut lines = Lines::new(bytes, 0, 1);
     match lines.next() {
@@ -123,7 +140,10 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
             return Err(parse_err(
                 path,
                 &first,
-                format!("expected the PLY magic line \"ply\", found {}", quote(first.text.trim_ascii())),
+                format!(
+                    "expected the PLY magic line \"ply\", found {}",
+                    quote(first.text.trim_ascii())
+                ),
             ));
         }
         _ => {}
@@ -139,14 +159,21 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
             ));
         };
         let Ok(text) = std::str::from_utf8(line.text) else {
-            return Err(parse_err(path, &line, "header line is not text (invalid UTF-8); expected a PLY header line"));
+            return Err(parse_err(
+                path,
+                &line,
+                "header line is not text (invalid UTF-8); expected a PLY header line",
+            ));
         };
         let words: Vec<&str> = text.split_ascii_whitespace().collect();
         let wrong = |expected: &str| {
             parse_err(
                 path,
                 &line,
-                format!("malformed header line {}; expected {expected}", quote(text.trim().as_bytes())),
+                format!(
+                    "malformed header line {}; expected {expected}",
+                    quote(text.trim().as_bytes())
+                ),
             )
         };
         let scalar = |name: &str| {
@@ -154,7 +181,10 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
                 parse_err(
                     path,
                     &line,
-                    format!("unknown property type {}; expected one of {TYPE_NAMES}", quote(name.as_bytes())),
+                    format!(
+                        "unknown property type {}; expected one of {TYPE_NAMES}",
+                        quote(name.as_bytes())
+                    ),
                 )
             })
         };
@@ -180,10 +210,18 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
                     }
                 });
                 if !matches!(*version, "1.0" | "1") {
-                    return Err(parse_err(path, &line, format!("unsupported PLY version {version:?}; expected 1.0")));
+                    return Err(parse_err(
+                        path,
+                        &line,
+                        format!("unsupported PLY version {version:?}; expected 1.0"),
+                    ));
                 }
             }
-            ["format", ..] => return Err(wrong("format ascii|binary_little_endian|binary_big_endian 1.0")),
+            ["format", ..] => {
+                return Err(wrong(
+                    "format ascii|binary_little_endian|binary_big_endian 1.0",
+                ));
+            }
             ["element", name, count] => {
                 let count = count.parse::<u64>().ok().and_then(|c| usize::try_from(c).ok()).ok_or_else(|| {
                     parse_err(
@@ -192,7 +230,14 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
                         format!("cannot parse {count:?} as the count of element {name}; expected a whole number >= 0"),
                     )
                 })?;
-                elements.push((line, Element { name: name.to_string(), count, properties: Vec::new() }));
+                elements.push((
+                    line,
+                    Element {
+                        name: name.to_string(),
+                        count,
+                        properties: Vec::new(),
+                    },
+                ));
             }
             ["element", ..] => return Err(wrong("element NAME COUNT")),
             ["property", rest @ ..] => {
@@ -210,14 +255,28 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
                             return Err(parse_err(
                                 path,
                                 &line,
-                                format!("list {name} has length type {}; expected an integer type", scalar_name(count)),
+                                format!(
+                                    "list {name} has length type {}; expected an integer type",
+                                    scalar_name(count)
+                                ),
                             ));
                         }
-                        Property::List { name: name.to_string(), count, item: scalar(item)? }
+                        Property::List {
+                            name: name.to_string(),
+                            count,
+                            item: scalar(item)?,
+                        }
                     }
                     ["list", ..] => return Err(wrong("property list COUNT_TYPE ITEM_TYPE NAME")),
-                    [ty, name] => Property::Scalar { name: name.to_string(), scalar: scalar(ty)? },
-                    _ => return Err(wrong("property TYPE NAME or property list COUNT_TYPE ITEM_TYPE NAME")),
+                    [ty, name] => Property::Scalar {
+                        name: name.to_string(),
+                        scalar: scalar(ty)?,
+                    },
+                    _ => {
+                        return Err(wrong(
+                            "property TYPE NAME or property list COUNT_TYPE ITEM_TYPE NAME",
+                        ));
+                    }
                 };
                 element.properties.push(property);
             }
@@ -248,7 +307,11 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
             &end,
             format!(
                 "no element vertex (elements: {}); expected a vertex element with properties x, y and z",
-                if names.is_empty() { "none".to_string() } else { names.join(" ") }
+                if names.is_empty() {
+                    "none".to_string()
+                } else {
+                    names.join(" ")
+                }
             ),
         ));
     };
@@ -303,7 +366,9 @@ fn parse_ascii(header: &Header, bytes: &[u8], path: &Path) -> Result<PointCloud,
         ));
     }
     let mut cloud = PointCloud::default();
-    let mut lines = Lines::new(bytes, header.body, header.body_line).filter(|l| !is_blank(l.text)).peekable();
+    let mut lines = Lines::new(bytes, header.body, header.body_line)
+        .filter(|l| !is_blank(l.text))
+        .peekable();
     let mut next_number = header.body_line;
     for (e, element) in header.elements.iter().enumerate() {
         if element.properties.is_empty() {
@@ -362,7 +427,10 @@ fn parse_ascii(header: &Header, bytes: &[u8], path: &Path) -> Result<PointCloud,
                     }
                     Property::List { name, .. } => {
                         let token = next()?;
-                        let Some(n) = std::str::from_utf8(token).ok().and_then(|t| t.parse::<usize>().ok()) else {
+                        let Some(n) = std::str::from_utf8(token)
+                            .ok()
+                            .and_then(|t| t.parse::<usize>().ok())
+                        else {
                             return Err(parse_err(
                                 path,
                                 &line,
@@ -396,12 +464,21 @@ fn parse_ascii(header: &Header, bytes: &[u8], path: &Path) -> Result<PointCloud,
         }
     }
     if let Some(line) = lines.next() {
-        return Err(parse_err(path, &line, "more lines than the elements declared; expected the file to end"));
+        return Err(parse_err(
+            path,
+            &line,
+            "more lines than the elements declared; expected the file to end",
+        ));
     }
     Ok(cloud)
 }
 
-fn parse_binary(header: &Header, bytes: &[u8], big_endian: bool, path: &Path) -> Result<PointCloud, TerrainError> {
+fn parse_binary(
+    header: &Header,
+    bytes: &[u8],
+    big_endian: bool,
+    path: &Path,
+) -> Result<PointCloud, TerrainError> {
     let mut cloud = PointCloud::default();
     let mut pos = header.body;
     for (e, element) in header.elements.iter().enumerate() {
@@ -438,7 +515,9 @@ fn parse_binary(header: &Header, bytes: &[u8], big_endian: bool, path: &Path) ->
                 });
                 let body = &bytes[pos..];
                 super::push_all(&mut cloud, element.count, |i, k| {
-                    body.get(i * record + offsets[k]..).and_then(|b| scalars[k].read(b, big_endian)).unwrap_or(f64::NAN)
+                    body.get(i * record + offsets[k]..)
+                        .and_then(|b| scalars[k].read(b, big_endian))
+                        .unwrap_or(f64::NAN)
                 });
             }
             pos += element.count * record;
@@ -507,7 +586,10 @@ fn parse_binary(header: &Header, bytes: &[u8], big_endian: bool, path: &Path) ->
         return Err(TerrainError::parse(
             path,
             at_byte(pos),
-            format!("{} bytes after the last element declared; expected the file to end here", bytes.len() - pos),
+            format!(
+                "{} bytes after the last element declared; expected the file to end here",
+                bytes.len() - pos
+            ),
         ));
     }
     Ok(cloud)
@@ -515,12 +597,20 @@ fn parse_binary(header: &Header, bytes: &[u8], big_endian: bool, path: &Path) ->
 
 /// Writes a PLY file with one `vertex` element of `double` x, y, z (f64, stored exactly).
 /// The file is written to a temporary name and renamed at the end.
-pub fn write_ply(path: impl AsRef<Path>, cloud: &PointCloud, encoding: PlyEncoding) -> Result<(), TerrainError> {
+pub fn write_ply(
+    path: impl AsRef<Path>,
+    cloud: &PointCloud,
+    encoding: PlyEncoding,
+) -> Result<(), TerrainError> {
     write_atomically(path.as_ref(), |out| write_ply_to(out, cloud, encoding))
 }
 
 /// Writes the PLY bytes of [`write_ply`] to any writer.
-pub fn write_ply_to(mut out: impl Write, cloud: &PointCloud, encoding: PlyEncoding) -> std::io::Result<()> {
+pub fn write_ply_to(
+    mut out: impl Write,
+    cloud: &PointCloud,
+    encoding: PlyEncoding,
+) -> std::io::Result<()> {
     let format = match encoding {
         PlyEncoding::Ascii => "ascii",
         PlyEncoding::BinaryLittleEndian => "binary_little_endian",
@@ -535,8 +625,12 @@ pub fn write_ply_to(mut out: impl Write, cloud: &PointCloud, encoding: PlyEncodi
     for p in cloud.points() {
         match encoding {
             PlyEncoding::Ascii => super::write_xyz_line(&mut out, p, b' ')?,
-            PlyEncoding::BinaryLittleEndian => p.iter().try_for_each(|v| out.write_all(&v.to_le_bytes()))?,
-            PlyEncoding::BinaryBigEndian => p.iter().try_for_each(|v| out.write_all(&v.to_be_bytes()))?,
+            PlyEncoding::BinaryLittleEndian => {
+                p.iter().try_for_each(|v| out.write_all(&v.to_le_bytes()))?
+            }
+            PlyEncoding::BinaryBigEndian => {
+                p.iter().try_for_each(|v| out.write_all(&v.to_be_bytes()))?
+            }
         }
     }
     out.flush()
@@ -547,17 +641,28 @@ mod tests {
     use super::super::test_support::*;
     use super::*;
 
-    const ENCODINGS: [PlyEncoding; 3] =
-        [PlyEncoding::Ascii, PlyEncoding::BinaryLittleEndian, PlyEncoding::BinaryBigEndian];
+    const ENCODINGS: [PlyEncoding; 3] = [
+        PlyEncoding::Ascii,
+        PlyEncoding::BinaryLittleEndian,
+        PlyEncoding::BinaryBigEndian,
+    ];
 
     fn parse(bytes: impl AsRef<[u8]>) -> Result<PointCloud, TerrainError> {
         parse_ply(bytes.as_ref(), Path::new("t.ply"))
     }
 
     #[track_caller]
-    fn assert_parse_error(result: Result<PointCloud, TerrainError>, location: &str, words: &[&str]) {
+    fn assert_parse_error(
+        result: Result<PointCloud, TerrainError>,
+        location: &str,
+        words: &[&str],
+    ) {
         match result {
-            Err(TerrainError::Parse { path, location: l, message }) => {
+            Err(TerrainError::Parse {
+                path,
+                location: l,
+                message,
+            }) => {
                 assert_eq!(path, Path::new("t.ply"));
                 assert_eq!(l, location, "{message}");
                 for w in words {
@@ -574,7 +679,11 @@ mod tests {
         for (i, &(s, v)) in values.iter().enumerate() {
             macro_rules! put {
                 ($t:ty) => {
-                    out.extend(if big { (v as $t).to_be_bytes() } else { (v as $t).to_le_bytes() })
+                    out.extend(if big {
+                        (v as $t).to_be_bytes()
+                    } else {
+                        (v as $t).to_le_bytes()
+                    })
                 };
             }
             match (encoding, s) {
@@ -607,24 +716,63 @@ mod tests {
 
     const VERTEX: &str = "element vertex 3\nproperty float32 x\nproperty uchar red\nproperty double y\nproperty int16 z\n\
                           property list uint8 int32 extra\n";
-    const FACE: &str = "element face 2\nproperty list uchar int vertex_indices\nproperty ushort flags\n";
+    const FACE: &str =
+        "element face 2\nproperty list uchar int vertex_indices\nproperty ushort flags\n";
     const EDGE: &str = "element edge 1\nproperty int vertex1\nproperty int vertex2\n";
 
     fn vertices(out: &mut Vec<u8>, encoding: PlyEncoding) {
         use Scalar::*;
-        instance(out, &[(F32, 1.5), (U8, 255.0), (F64, 0.1), (I16, -7.0), (U8, 0.0)], encoding);
         instance(
             out,
-            &[(F32, -2.25), (U8, 0.0), (F64, 1e300), (I16, 300.0), (U8, 2.0), (I32, 9.0), (I32, 8.0)],
+            &[(F32, 1.5), (U8, 255.0), (F64, 0.1), (I16, -7.0), (U8, 0.0)],
             encoding,
         );
-        instance(out, &[(F32, 0.0), (U8, 1.0), (F64, -3.0), (I16, 0.0), (U8, 1.0), (I32, -1.0)], encoding);
+        instance(
+            out,
+            &[
+                (F32, -2.25),
+                (U8, 0.0),
+                (F64, 1e300),
+                (I16, 300.0),
+                (U8, 2.0),
+                (I32, 9.0),
+                (I32, 8.0),
+            ],
+            encoding,
+        );
+        instance(
+            out,
+            &[
+                (F32, 0.0),
+                (U8, 1.0),
+                (F64, -3.0),
+                (I16, 0.0),
+                (U8, 1.0),
+                (I32, -1.0),
+            ],
+            encoding,
+        );
     }
 
     fn faces(out: &mut Vec<u8>, encoding: PlyEncoding) {
         use Scalar::*;
-        instance(out, &[(U8, 3.0), (I32, 0.0), (I32, 1.0), (I32, 2.0), (U16, 1.0)], encoding);
-        instance(out, &[(U8, 4.0), (I32, 2.0), (I32, 1.0), (I32, 0.0), (I32, 1.0), (U16, 65535.0)], encoding);
+        instance(
+            out,
+            &[(U8, 3.0), (I32, 0.0), (I32, 1.0), (I32, 2.0), (U16, 1.0)],
+            encoding,
+        );
+        instance(
+            out,
+            &[
+                (U8, 4.0),
+                (I32, 2.0),
+                (I32, 1.0),
+                (I32, 0.0),
+                (I32, 1.0),
+                (U16, 65535.0),
+            ],
+            encoding,
+        );
     }
 
     const EXPECTED: [[f64; 3]; 3] = [[1.5, 0.1, -7.0], [-2.25, 1e300, 300.0], [0.0, -3.0, 0.0]];
@@ -653,11 +801,18 @@ mod tests {
     fn faces_and_edges_before_or_after_the_vertices_are_skipped() {
         for encoding in ENCODINGS {
             // Faces and an edge after the vertices.
-            let mut after =
-                format!("ply\n{}comment c\n{VERTEX}{FACE}{EDGE}end_header\n", format_line(encoding)).into_bytes();
+            let mut after = format!(
+                "ply\n{}comment c\n{VERTEX}{FACE}{EDGE}end_header\n",
+                format_line(encoding)
+            )
+            .into_bytes();
             vertices(&mut after, encoding);
             faces(&mut after, encoding);
-            instance(&mut after, &[(Scalar::I32, 0.0), (Scalar::I32, 1.0)], encoding);
+            instance(
+                &mut after,
+                &[(Scalar::I32, 0.0), (Scalar::I32, 1.0)],
+                encoding,
+            );
             assert_eq!(parse(&after).unwrap().points(), EXPECTED, "{encoding:?}");
             // Before, with an empty element and one with no properties in between.
             let mut before = format!(
@@ -699,10 +854,18 @@ mod tests {
                 .into_bytes();
                 instance(
                     &mut bytes,
-                    &[(scalars[2], values[2]), (scalars[0], values[0]), (scalars[1], values[1])],
+                    &[
+                        (scalars[2], values[2]),
+                        (scalars[0], values[0]),
+                        (scalars[1], values[1]),
+                    ],
                     encoding,
                 );
-                assert_eq!(parse(&bytes).unwrap().points(), [values], "{names:?} {encoding:?}");
+                assert_eq!(
+                    parse(&bytes).unwrap().points(),
+                    [values],
+                    "{names:?} {encoding:?}"
+                );
             }
         }
     }
@@ -710,16 +873,36 @@ mod tests {
     #[test]
     fn header_errors() {
         assert_parse_error(parse(""), "line 1", &["empty file"]);
-        assert_parse_error(parse("PLY\nformat ascii 1.0\n"), "line 1", &["magic line \"ply\"", "found \"PLY\""]);
+        assert_parse_error(
+            parse("PLY\nformat ascii 1.0\n"),
+            "line 1",
+            &["magic line \"ply\"", "found \"PLY\""],
+        );
         assert_parse_error(
             parse("ply\nformat ascii 1.0\nelement vertex 3\n"),
             "line 4",
             &["truncated header", "end_header"],
         );
-        assert_parse_error(parse("ply\nformat binary 1.0\n"), "line 2", &["unknown PLY format \"binary\""]);
-        assert_parse_error(parse("ply\nformat ascii 2.0\n"), "line 2", &["unsupported PLY version \"2.0\""]);
-        assert_parse_error(parse("ply\nformat ascii\n"), "line 2", &["malformed header line \"format ascii\""]);
-        assert_parse_error(parse("ply\nformat ascii 1.0\nproperty float x\n"), "line 3", &["before any element"]);
+        assert_parse_error(
+            parse("ply\nformat binary 1.0\n"),
+            "line 2",
+            &["unknown PLY format \"binary\""],
+        );
+        assert_parse_error(
+            parse("ply\nformat ascii 2.0\n"),
+            "line 2",
+            &["unsupported PLY version \"2.0\""],
+        );
+        assert_parse_error(
+            parse("ply\nformat ascii\n"),
+            "line 2",
+            &["malformed header line \"format ascii\""],
+        );
+        assert_parse_error(
+            parse("ply\nformat ascii 1.0\nproperty float x\n"),
+            "line 3",
+            &["before any element"],
+        );
         assert_parse_error(
             parse("ply\nformat ascii 1.0\nelement vertex -1\n"),
             "line 3",
@@ -740,14 +923,24 @@ mod tests {
             "line 3",
             &["unknown PLY header keyword \"elemnt\""],
         );
-        assert_parse_error(parse("ply\nelement vertex 0\nend_header\n"), "line 3", &["no format line"]);
         assert_parse_error(
-            parse("ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int vertex_indices\nend_header\n"),
+            parse("ply\nelement vertex 0\nend_header\n"),
+            "line 3",
+            &["no format line"],
+        );
+        assert_parse_error(
+            parse(
+                "ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int vertex_indices\nend_header\n",
+            ),
             "line 5",
             &["no element vertex (elements: face)", "x, y and z"],
         );
         let no_z = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float w\nend_header\n1 2 3\n";
-        assert_parse_error(parse(no_z), "line 3", &["no property z (properties: x y w)", "x, y and z"]);
+        assert_parse_error(
+            parse(no_z),
+            "line 3",
+            &["no property z (properties: x y w)", "x, y and z"],
+        );
         let list = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty list uchar float z\nend_header\n";
         assert_parse_error(parse(list), "line 3", &["vertex property z is a list"]);
     }
@@ -757,7 +950,12 @@ mod tests {
 
     #[test]
     fn ascii_body_errors() {
-        assert_eq!(parse(format!("{ASCII}1 2 3\n\n4 5 6\n3 0 1 1\n")).unwrap().len(), 2);
+        assert_eq!(
+            parse(format!("{ASCII}1 2 3\n\n4 5 6\n3 0 1 1\n"))
+                .unwrap()
+                .len(),
+            2
+        );
         assert_parse_error(
             parse(format!("{ASCII}1 2 3\n4 5\n3 0 1 1\n")),
             "line 11",
@@ -806,7 +1004,10 @@ mod tests {
         );
         // NaN vertices are dropped and counted.
         let cloud = parse(format!("{ASCII}nan 2 3\n4 5 6\n0\n")).unwrap();
-        assert_eq!((cloud.points(), cloud.dropped_non_finite()), (&[[4.0, 5.0, 6.0]][..], 1));
+        assert_eq!(
+            (cloud.points(), cloud.dropped_non_finite()),
+            (&[[4.0, 5.0, 6.0]][..], 1)
+        );
     }
 
     #[test]
@@ -818,7 +1019,10 @@ mod tests {
         assert_parse_error(
             parse(&bytes),
             &format!("byte offset {body}"),
-            &["declared 2 vertex elements but the body holds only 47 bytes", "each takes 24 bytes"],
+            &[
+                "declared 2 vertex elements but the body holds only 47 bytes",
+                "each takes 24 bytes",
+            ],
         );
         bytes.extend([0; 1]); // 2 vertices; now the face's list length is missing
         assert_parse_error(
@@ -828,9 +1032,17 @@ mod tests {
         );
         bytes.extend([2, 0, 0, 0, 0, 1, 0, 0]); // length 2, then only 7 of 8 bytes
         bytes.pop();
-        assert_parse_error(parse(&bytes), &format!("byte offset {}", body + 49), &["8 bytes needed, 6 left"]);
+        assert_parse_error(
+            parse(&bytes),
+            &format!("byte offset {}", body + 49),
+            &["8 bytes needed, 6 left"],
+        );
         bytes.extend([0, 9, 9]);
-        assert_parse_error(parse(&bytes), &format!("byte offset {}", body + 57), &["1 bytes after the last element"]);
+        assert_parse_error(
+            parse(&bytes),
+            &format!("byte offset {}", body + 57),
+            &["1 bytes after the last element"],
+        );
         let signed = head.replace("list uchar", "list char");
         let mut negative = signed.clone().into_bytes();
         negative.extend([0; 48]);
@@ -842,7 +1054,11 @@ mod tests {
         );
         let huge = head.replace("vertex 2", "vertex 1000000000000");
         let at = format!("byte offset {}", huge.len());
-        assert_parse_error(parse(huge + "abc"), &at, &["declared 1000000000000 vertex elements but the body holds only 3 bytes"]);
+        assert_parse_error(
+            parse(huge + "abc"),
+            &at,
+            &["declared 1000000000000 vertex elements but the body holds only 3 bytes"],
+        );
         // A face count far beyond the data ends at the data's end.
         let many = head.replace("face 1", "face 1000000000000");
         let mut bytes = many.clone().into_bytes();

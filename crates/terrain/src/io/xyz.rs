@@ -49,7 +49,11 @@ pub fn read_xyz(path: impl AsRef<Path>) -> Result<PointCloud, TerrainError> {
 /// Parses XYZ / CSV text; `path` is only used in error messages.
 pub fn parse_xyz(bytes: &[u8], path: &Path) -> Result<PointCloud, TerrainError> {
     if is_blank(bytes) {
-        return Err(TerrainError::parse(path, at_line(1), "empty file; expected lines of x y z values"));
+        return Err(TerrainError::parse(
+            path,
+            at_line(1),
+            "empty file; expected lines of x y z values",
+        ));
     }
     let err = |line: usize, message: String| TerrainError::parse(path, at_line(line), message);
     let mut separator = None;
@@ -72,13 +76,19 @@ pub fn parse_xyz(bytes: &[u8], path: &Path) -> Result<PointCloud, TerrainError> 
             Separator::Whitespace
         });
         // A header: no field is a number, and every name has a letter (so "1,5;2,5" is data).
-        let is_name = |f: &[u8]| parse_f64(f).is_none() && (f.is_empty() || f.iter().any(u8::is_ascii_alphabetic));
+        let is_name = |f: &[u8]| {
+            parse_f64(f).is_none() && (f.is_empty() || f.iter().any(u8::is_ascii_alphabetic))
+        };
         if std::mem::take(&mut first) && split(text, separator).all(is_name) {
             let names: Vec<String> = split(text, separator).map(column_name).collect();
             if names.len() < 3 {
                 return Err(err(
                     line.number,
-                    format!("header of {} columns ({}); expected at least 3 (x, y, z)", names.len(), names.join(", ")),
+                    format!(
+                        "header of {} columns ({}); expected at least 3 (x, y, z)",
+                        names.len(),
+                        names.join(", ")
+                    ),
                 ));
             }
             if let [Some(x), Some(y), Some(z)] = AXES.map(|a| names.iter().position(|n| n == a)) {
@@ -99,7 +109,10 @@ pub fn parse_xyz(bytes: &[u8], path: &Path) -> Result<PointCloud, TerrainError> 
         }
         match columns {
             None if found < 3 => {
-                return Err(err(line.number, format!("found {found} values; expected at least 3 (x y z)")));
+                return Err(err(
+                    line.number,
+                    format!("found {found} values; expected at least 3 (x y z)"),
+                ));
             }
             None => columns = Some((found, line.number)),
             Some((expected, set_by)) if found != expected => {
@@ -115,8 +128,19 @@ pub fn parse_xyz(bytes: &[u8], path: &Path) -> Result<PointCloud, TerrainError> 
         let mut p = [0.0; 3];
         for k in 0..3 {
             p[k] = parse_f64(fields[k]).ok_or_else(|| {
-                let what = if fields[k].is_empty() { "an empty field".to_string() } else { quote(fields[k]) };
-                err(line.number, format!("cannot parse {what} as a number (column {}, {})", xyz[k] + 1, AXES[k]))
+                let what = if fields[k].is_empty() {
+                    "an empty field".to_string()
+                } else {
+                    quote(fields[k])
+                };
+                err(
+                    line.number,
+                    format!(
+                        "cannot parse {what} as a number (column {}, {})",
+                        xyz[k] + 1,
+                        AXES[k]
+                    ),
+                )
             })?;
         }
         cloud.push(p);
@@ -136,8 +160,12 @@ pub fn parse_xyz(bytes: &[u8], path: &Path) -> Result<PointCloud, TerrainError> 
 /// The file is written to a temporary name and renamed at the end.
 pub fn write_xyz(path: impl AsRef<Path>, cloud: &PointCloud) -> Result<(), TerrainError> {
     let path = path.as_ref();
-    let csv = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-    write_atomically(path, |out| write_xyz_to(out, cloud, if csv { b',' } else { b' ' }))
+    let csv = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    write_atomically(path, |out| {
+        write_xyz_to(out, cloud, if csv { b',' } else { b' ' })
+    })
 }
 
 /// Writes the text of [`write_xyz`] with the given separator: `b' '`, `b'\t'`, `b','` or
@@ -146,7 +174,10 @@ pub fn write_xyz_to(mut out: impl Write, cloud: &PointCloud, separator: u8) -> s
     if !matches!(separator, b' ' | b'\t' | b',' | b';') {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidInput,
-            format!("separator {:?}; expected ' ', '\\t', ',' or ';'", separator as char),
+            format!(
+                "separator {:?}; expected ' ', '\\t', ',' or ';'",
+                separator as char
+            ),
         ));
     }
     let s = separator as char;
@@ -167,9 +198,17 @@ mod tests {
     }
 
     #[track_caller]
-    fn assert_parse_error(result: Result<PointCloud, TerrainError>, location: &str, words: &[&str]) {
+    fn assert_parse_error(
+        result: Result<PointCloud, TerrainError>,
+        location: &str,
+        words: &[&str],
+    ) {
         match result {
-            Err(TerrainError::Parse { path, location: l, message }) => {
+            Err(TerrainError::Parse {
+                path,
+                location: l,
+                message,
+            }) => {
                 assert_eq!(path, Path::new("t.xyz"));
                 assert_eq!(l, location, "{message}");
                 for w in words {
@@ -197,8 +236,16 @@ mod tests {
             write_xyz(&path, &cloud).unwrap();
             assert_bit_equal(&read_xyz(&path).unwrap(), &cloud);
         }
-        assert!(std::fs::read_to_string(dir.join("c.CSV")).unwrap().starts_with("x,y,z\n"));
-        assert!(std::fs::read_to_string(dir.join("c.txt")).unwrap().starts_with("x y z\n"));
+        assert!(
+            std::fs::read_to_string(dir.join("c.CSV"))
+                .unwrap()
+                .starts_with("x,y,z\n")
+        );
+        assert!(
+            std::fs::read_to_string(dir.join("c.txt"))
+                .unwrap()
+                .starts_with("x y z\n")
+        );
         assert!(write_xyz_to(Vec::new(), &cloud, b'.').is_err());
         std::fs::remove_dir_all(&dir).unwrap();
     }
@@ -230,18 +277,46 @@ mod tests {
     fn errors_name_the_line_and_the_problem() {
         assert_parse_error(parse(""), "line 1", &["empty file"]);
         assert_parse_error(parse("\n  \n"), "line 1", &["empty file"]);
-        assert_parse_error(parse("# only\n# comments\n"), "line 3", &["no data", "x y z"]);
-        assert_parse_error(parse("1 2\n"), "line 1", &["found 2 values; expected at least 3"]);
-        assert_parse_error(parse("x y\n1 2\n"), "line 1", &["header of 2 columns (x, y)", "at least 3"]);
-        assert_parse_error(parse("1 2 3\n4 5 6 7\n"), "line 2", &["found 4 values, expected 3 (as on line 1)"]);
-        assert_parse_error(parse("x,y,z\n1,2,3\n4,5\n"), "line 3", &["found 2 values, expected 3 (as on line 1)"]);
-        assert_parse_error(parse("1 2 3\n4 five 6\n"), "line 2", &["cannot parse \"five\" as a number (column 2, y)"]);
+        assert_parse_error(
+            parse("# only\n# comments\n"),
+            "line 3",
+            &["no data", "x y z"],
+        );
+        assert_parse_error(
+            parse("1 2\n"),
+            "line 1",
+            &["found 2 values; expected at least 3"],
+        );
+        assert_parse_error(
+            parse("x y\n1 2\n"),
+            "line 1",
+            &["header of 2 columns (x, y)", "at least 3"],
+        );
+        assert_parse_error(
+            parse("1 2 3\n4 5 6 7\n"),
+            "line 2",
+            &["found 4 values, expected 3 (as on line 1)"],
+        );
+        assert_parse_error(
+            parse("x,y,z\n1,2,3\n4,5\n"),
+            "line 3",
+            &["found 2 values, expected 3 (as on line 1)"],
+        );
+        assert_parse_error(
+            parse("1 2 3\n4 five 6\n"),
+            "line 2",
+            &["cannot parse \"five\" as a number (column 2, y)"],
+        );
         assert_parse_error(
             parse("z,x,y\n1,2,3\n1,,3\n"),
             "line 3",
             &["cannot parse an empty field as a number (column 2, x)"],
         );
-        assert_parse_error(parse("x y z\nx y z\n"), "line 2", &["cannot parse \"x\" as a number (column 1, x)"]);
+        assert_parse_error(
+            parse("x y z\nx y z\n"),
+            "line 2",
+            &["cannot parse \"x\" as a number (column 1, x)"],
+        );
         // European decimal commas with semicolons are caught, not misread.
         assert_parse_error(parse("1,5;2,5;3,5\n"), "line 1", &["cannot parse \"1,5\""]);
     }

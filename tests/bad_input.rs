@@ -380,3 +380,26 @@ fn bad_weights_and_planner_parameters_are_named() {
         "{e}"
     );
 }
+
+#[test]
+fn absurd_heights_are_rejected_so_interpolation_cannot_overflow() {
+    // Found by the grid_from_points fuzz target: heights near f64::MAX made the bicubic
+    // derivatives overflow to NaN.
+    let mut h = vec![0.0; 9];
+    h[5] = -3.6e307;
+    let e = ElevationGrid::from_heights(h, 3, 3, 0.5, [0.0, 0.0]).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            TerrainError::InvalidParameter {
+                name: "heights",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let cloud = PointCloud::from_points([[0.0, 0.0, 0.0], [1.0, 1.0, 0.1], [0.5, 1.0, -3.6e307]]);
+    let e =
+        ElevationGrid::from_points(&cloud, 0.5, Aggregation::Max, DEFAULT_MAX_CELLS).unwrap_err();
+    assert!(e.to_string().contains("-36000"), "{e}");
+}

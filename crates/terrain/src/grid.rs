@@ -99,6 +99,26 @@ pub(crate) fn check_resolution(resolution: f64) -> Result<(), TerrainError> {
     Ok(())
 }
 
+/// Largest height magnitude a grid accepts, metres: far beyond any terrain, and small enough
+/// that differences and products of heights in the interpolants cannot overflow.
+pub const MAX_ABS_HEIGHT: f64 = 1e9;
+
+fn check_heights(heights: &[f64], nx: usize) -> Result<(), TerrainError> {
+    if let Some(i) = heights
+        .iter()
+        .position(|h| !h.is_nan() && !(h.abs() <= MAX_ABS_HEIGHT))
+    {
+        return Err(TerrainError::invalid(
+            "heights",
+            format!("{} at row {}, column {}", heights[i], i / nx, i % nx),
+            format!(
+                "finite heights of at most {MAX_ABS_HEIGHT:e} m in magnitude (NaN marks an unknown cell)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 pub(crate) fn check_size(nx: u64, ny: u64, limit: u64) -> Result<(), TerrainError> {
     let cells = nx.saturating_mul(ny);
     if cells > limit {
@@ -146,13 +166,7 @@ impl ElevationGrid {
                 expected: "at least 2 x 2 nodes (rows x columns) to interpolate between".into(),
             });
         }
-        if let Some(i) = heights.iter().position(|h| h.is_infinite()) {
-            return Err(TerrainError::invalid(
-                "heights",
-                format!("{} at row {}, column {}", heights[i], i / nx, i % nx),
-                "finite heights (NaN marks an unknown cell)",
-            ));
-        }
+        check_heights(&heights, nx)?;
         if heights.iter().all(|h| h.is_nan()) {
             return Err(TerrainError::AllUnknown { nx, ny });
         }
@@ -241,6 +255,7 @@ impl ElevationGrid {
                 }
             }
         }
+        check_heights(&acc, nx)?;
         Ok(ElevationGrid {
             nx,
             ny,

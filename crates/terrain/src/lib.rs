@@ -22,7 +22,7 @@ pub mod process;
 mod synthetic;
 
 pub use error::TerrainError;
-pub use grid::{Aggregation, Bounds, DEFAULT_MAX_CELLS, ElevationGrid};
+pub use grid::{Aggregation, Bounds, DEFAULT_MAX_CELLS, ElevationGrid, MAX_ABS_HEIGHT};
 pub use heightfield::{Heightfield, Interpolation, Sample, THREE_POINT_DELTA};
 pub use io::{parse_point_cloud, read_point_cloud};
 pub use nalgebra;

@@ -209,9 +209,15 @@ impl Heightfield {
         let (nx, ny) = (g.nx(), g.ny());
         let o = g.origin();
         let r = g.resolution();
-        let fx = (p.x - o[0]) / r;
-        let fy = (p.y - o[1]) / r;
         const TOL: f64 = 1e-9;
+        // A point within a billionth of a cell of a grid line is put on it, so that a node's
+        // position (origin + index · resolution, rounded) gives back exactly the node's height.
+        let snap = |f: f64| {
+            let k = f.round();
+            if (f - k).abs() < TOL { k } else { f }
+        };
+        let fx = snap((p.x - o[0]) / r);
+        let fy = snap((p.y - o[1]) / r);
         if !(fx >= -TOL && fx <= (nx - 1) as f64 + TOL && fy >= -TOL && fy <= (ny - 1) as f64 + TOL)
         {
             let b = g.bounds();
@@ -325,9 +331,10 @@ impl Heightfield {
         match self.interpolation {
             Interpolation::Bilinear => {
                 let (h00, h10, h01, h11) = (h[k00], h[k10], h[k01], h[k11]);
-                let a = h00 + u * (h10 - h00);
-                let b = h01 + u * (h11 - h01);
-                let height = a + v * (b - a);
+                // Weighted form: exact at u, v in {0, 1}.
+                let a = (1.0 - u) * h00 + u * h10;
+                let b = (1.0 - u) * h01 + u * h11;
+                let height = (1.0 - v) * a + v * b;
                 let du = (h10 - h00) + v * ((h11 - h01) - (h10 - h00));
                 let dv = b - a;
                 Sample {
@@ -539,5 +546,67 @@ mod tests {
         // On the border between a known and an unknown cell.
         assert_eq!(hf.height(Point2::new(1.0, 0.5)), Some(1.0));
         assert_eq!(hf.height(Point2::new(4.0, 4.0)), Some(1.0));
+    }
+}
+
+#[cfg(test)]
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn random_grid(nx: usize, ny: usize, seed: u64, res: f64) -> ElevationGrid {
+        // A small deterministic generator, so that the grid follows from the proptest inputs.
+        let mut state = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 4.0 - 2.0
+        };
+        let h: Vec<f64> = (0..nx * ny).map(|_| next()).collect();
+        ElevationGrid::from_heights(h, nx, ny, res, [-1.0, 2.0]).unwrap()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        #[test]
+        fn nodes_are_reproduced_exactly_on_random_grids(nx in 2usize..12, ny in 2usize..12, seed: u64, res in 0.05f64..3.0) {
+            let g = random_grid(nx, ny, seed, res);
+            for interp in [Interpolation::Bilinear, Interpolation::Bicubic] {
+                let hf = Heightfield::new(g.clone(), interp);
+                for iy in 0..ny {
+                    for ix in 0..nx {
+                        let [x, y] = g.node_position(ix, iy);
+                        prop_assert_eq!(hf.height(Point2::new(x, y)), g.height_at_node(ix, iy));
+                    }
+                }
+            }
+        }
+
+        #[test]
+        fn bicubic_value_and_gradient_are_continuous_across_random_borders(
+            nx in 3usize..10, ny in 3usize..10, seed: u64, k in 1usize..8, t in 0.0f64..1.0, vertical: bool,
+        ) {
+            let res = 0.5;
+            let g = random_grid(nx, ny, seed, res);
+            let hf = Heightfield::new(g, Interpolation::Bicubic);
+            let b = hf.bounds();
+            let e = 1e-9;
+            // A point on an interior cell border (x = const if vertical, else y = const).
+            let (p, step) = if vertical {
+                let kx = 1 + k % (nx - 2);
+                (Point2::new(b.min_x + kx as f64 * res, b.min_y + t * b.height()), nalgebra::Vector2::new(e, 0.0))
+            } else {
+                let ky = 1 + k % (ny - 2);
+                (Point2::new(b.min_x + t * b.width(), b.min_y + ky as f64 * res), nalgebra::Vector2::new(0.0, e))
+            };
+            let a = hf.sample(p - step).unwrap();
+            let c = hf.sample(p + step).unwrap();
+            prop_assert!((a.height - c.height).abs() < 1e-7);
+            prop_assert!((a.gradient - c.gradient).norm() < 1e-6, "gradient jump {} at {:?}", (a.gradient - c.gradient).norm(), p);
+        }
     }
 }

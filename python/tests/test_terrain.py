@@ -142,3 +142,12 @@ def test_synthetic_rejects_unknown_kind():
 
 def test_version():
     assert roughplan.__version__
+
+
+def test_complex_arrays_are_rejected_not_truncated():
+    with pytest.raises(ValueError, match="complex"):
+        Terrain.from_heights(np.zeros((3, 3), dtype=complex), 1.0)
+    with pytest.raises(ValueError, match="complex"):
+        incline().height(np.ones((2, 2), dtype=complex))
+    with pytest.raises(ValueError, match="complex"):
+        Terrain.from_points(np.ones((4, 3), dtype=np.complex64))

@@ -15,7 +15,23 @@ pub struct Points<const D: usize> {
 /// Reads an array-like of shape `(N, D)` or `(D,)` of numbers (any dtype numpy can convert to
 /// float64, any memory order) into owned rows. The copy means later changes to the caller's
 /// array, from any thread, cannot affect a computation in progress.
+/// Refuses complex arrays: numpy would cast them to float by dropping the imaginary part.
+pub fn reject_complex(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<()> {
+    if let Ok(kind) = obj
+        .getattr("dtype")
+        .and_then(|d| d.getattr("kind"))
+        .and_then(|k| k.extract::<String>())
+        && kind == "c"
+    {
+        return Err(value_err(format!(
+            "{name} must be real numbers, got a complex array"
+        )));
+    }
+    Ok(())
+}
+
 pub fn extract_points<const D: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Points<D>> {
+    reject_complex(obj, name)?;
     let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract().map_err(|_| {
         value_err(format!(
             "{name} must be an array of numbers of shape (N, {D}) or ({D},), got {}",

@@ -198,11 +198,21 @@ impl PyTerrain {
     #[staticmethod]
     #[pyo3(signature = (heights, resolution, origin = (0.0, 0.0), *, interpolation = "bicubic"))]
     fn from_heights(
-        heights: PyArrayLike2<'_, f64, AllowTypeChange>,
+        heights: &Bound<'_, PyAny>,
         resolution: f64,
         origin: (f64, f64),
         interpolation: &str,
     ) -> PyResult<Self> {
+        crate::points::reject_complex(heights, "heights")?;
+        let heights: PyArrayLike2<'_, f64, AllowTypeChange> = heights.extract().map_err(|_| {
+            value_err(format!(
+                "heights must be a 2-D array of numbers (rows along y, columns along x), got {}",
+                heights
+                    .repr()
+                    .map(|r| r.to_string())
+                    .unwrap_or_else(|_| "an unprintable object".into())
+            ))
+        })?;
         let shape = heights.shape();
         let (ny, nx) = (shape[0], shape[1]);
         let data: Vec<f64> = heights.as_array().iter().copied().collect();

@@ -27,6 +27,7 @@
 //! ```
 
 pub(crate) mod graph;
+mod queue;
 mod search;
 
 use std::time::Instant;

@@ -1,38 +1,14 @@
 //! The search engine shared by Dijkstra, A* and the cost-to-come field.
 
-use std::collections::BinaryHeap;
-
 use nalgebra::Point3;
 use roughplan_terrain::Heightfield;
 
 use super::graph::{Graph, NEIGHBOURS};
+use super::queue::{Entry, Queue};
 use crate::{Metric, PlanError};
 
 /// "No parent".
 pub(crate) const NO_PARENT: u32 = u32::MAX;
-
-/// A queue entry: a node and its key (cost-to-come, plus the heuristic for A*), packed into
-/// one integer so that the heap compares a single `u128`.
-///
-/// The key's bits are mapped to a `u64` that orders exactly as [`f64::total_cmp`] (flip the
-/// sign bit of non-negative values, all bits of negative ones), the node fills the low 32 bits
-/// (ties go to the lower node), and the whole is inverted because `BinaryHeap` is a max-heap.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-struct Entry(u128);
-
-impl Entry {
-    #[inline(always)]
-    fn new(key: f64, node: u32) -> Self {
-        let b = key.to_bits();
-        let ordered = if b >> 63 == 0 { b | (1 << 63) } else { !b };
-        Entry(!(((ordered as u128) << 32) | node as u128))
-    }
-
-    #[inline(always)]
-    fn node(self) -> u32 {
-        !self.0 as u32
-    }
-}
 
 /// A bit per node.
 struct Bitmap(Vec<u64>);
@@ -74,6 +50,10 @@ pub(crate) struct Search {
 /// `metric.lower_bound(node, goal)`. A* reopens a settled node when a cheaper way to it
 /// turns up, so it stays optimal for admissible bounds that are not consistent (for the
 /// consistent built-in bounds this never happens, up to rounding).
+///
+/// Nodes are settled in ascending order of key, ties to the lower node index, so the costs,
+/// the parents (the first of equally cheap ways wins) and the counts do not depend on how the
+/// queue is organised.
 pub(crate) fn search<M: Metric + ?Sized>(
     graph: &Graph,
     field: &Heightfield,
@@ -99,6 +79,108 @@ fn node_point(field: &Heightfield, nx: usize, k: usize) -> Point3<f64> {
     Point3::new(x, y, g.heights()[k])
 }
 
+/// The state of a search, and the relaxation of one edge.
+struct State<'a, M: ?Sized, const TRIVIAL: bool, const ASTAR: bool> {
+    graph: &'a Graph<'a>,
+    field: &'a Heightfield,
+    metric: &'a M,
+    nx: usize,
+    costs: Vec<f64>,
+    parents: Vec<u32>,
+    /// A*'s settled nodes (empty for Dijkstra, which needs no closed set: see `live`).
+    closed: Bitmap,
+    queue: Queue,
+    /// A*'s goal.
+    goal_point: Option<Point3<f64>>,
+}
+
+impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool> State<'_, M, TRIVIAL, ASTAR> {
+    /// The queue key of node `k` reached at cost `g`.
+    #[inline(always)]
+    fn key(&self, k: usize, g: f64) -> f64 {
+        match self.goal_point {
+            Some(gp) if ASTAR => {
+                g + self
+                    .metric
+                    .lower_bound(node_point(self.field, self.nx, k), gp)
+            }
+            _ => g,
+        }
+    }
+
+    /// True unless the entry is stale (Dijkstra only; A* checks `closed`).
+    ///
+    /// A Dijkstra entry is live exactly when its key is still its node's cost: a node's cost
+    /// only drops, each drop pushes one entry, and a settled node cannot drop again (edge
+    /// costs are >= 0). The queue also uses this to drop stale entries in bulk.
+    #[inline(always)]
+    fn live(costs: &[f64], e: Entry) -> bool {
+        ASTAR || e == Entry::new(costs[e.node() as usize], e.node())
+    }
+
+    /// Relaxes the edge from node `k = (ix, iy)`, of cost-to-come `gk`, to its neighbour
+    /// `m = (jx, jy)` (in the grid); `floor` is a lower bound of the edge's cost.
+    #[inline(always)]
+    fn relax(
+        &mut self,
+        (k, ix, iy, gk): (usize, usize, usize, f64),
+        m: usize,
+        jx: usize,
+        jy: usize,
+        floor: f64,
+    ) -> Result<(), PlanError> {
+        if !TRIVIAL && !self.graph.node_allowed(m) {
+            return Ok(());
+        }
+        // No way through `k` can improve a node that is already as cheap as `k` plus the
+        // edge's least possible cost (so Dijkstra never improves a settled node); this also
+        // saves computing most edge costs that would not improve anything.
+        let cm = self.costs[m];
+        if cm <= gk + floor {
+            return Ok(());
+        }
+        if !TRIVIAL && !self.graph.edge_allowed(k, m, (ix, iy), (jx, jy)) {
+            return Ok(());
+        }
+        let Some(c) = self.metric.grid_edge_cost(self.field, (ix, iy), (jx, jy)) else {
+            return Ok(());
+        };
+        if c.is_nan() || c < 0.0 {
+            return Err(bad_cost(self.metric, c, (ix, iy), (jx, jy)));
+        }
+        let gm = gk + c;
+        if gm < cm {
+            self.costs[m] = gm;
+            self.parents[m] = k as u32;
+            if ASTAR {
+                // Reopen a settled node (only for a bound that is not consistent).
+                self.closed.clear(m);
+            }
+            let key = self.key(m, gm);
+            self.queue.push(key, m as u32);
+        }
+        Ok(())
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn bad_cost<M: Metric + ?Sized>(
+    metric: &M,
+    c: f64,
+    (ix, iy): (usize, usize),
+    (jx, jy): (usize, usize),
+) -> PlanError {
+    PlanError::invalid(
+        "metric cost",
+        format!(
+            "{c} on the grid edge ({ix}, {iy}) -> ({jx}, {jy}) of metric {:?}",
+            metric.name()
+        ),
+        "a cost >= 0 (Dijkstra and A* need non-negative edge costs)",
+    )
+}
+
 fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
     graph: &Graph,
     field: &Heightfield,
@@ -109,25 +191,24 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
 ) -> Result<Search, PlanError> {
     let (nx, ny) = (graph.nx(), graph.ny());
     let n = nx * ny;
-    let mut costs = vec![f64::INFINITY; n];
-    let mut parents = vec![NO_PARENT; n];
-    let mut closed = Bitmap::new(n);
-    let mut heap = BinaryHeap::with_capacity(1024.min(n));
-    let goal_point = goal.map(|k| node_point(field, nx, k as usize));
-    let heuristic = |k: usize| -> f64 {
-        match goal_point {
-            Some(gp) if ASTAR => metric.lower_bound(node_point(field, nx, k), gp),
-            _ => 0.0,
-        }
+    let mut s = State::<M, TRIVIAL, ASTAR> {
+        graph,
+        field,
+        metric,
+        nx,
+        costs: vec![f64::INFINITY; n],
+        parents: vec![NO_PARENT; n],
+        closed: Bitmap::new(if ASTAR { n } else { 0 }),
+        queue: Queue::new(),
+        goal_point: goal.map(|k| node_point(field, nx, k as usize)),
     };
-    costs[start as usize] = start_cost;
-    heap.push(Entry::new(start_cost + heuristic(start as usize), start));
+    s.costs[start as usize] = start_cost;
+    let key = s.key(start as usize, start_cost);
+    s.queue.push(key, start);
     let mut expanded = 0usize;
     let mut reached = false;
-    // Index offsets of the neighbours, in the order of `NEIGHBOURS`, and a lower bound of
-    // each edge's cost: `planar_rate` times its planar length (0 when the metric has none).
-    let offsets = NEIGHBOURS.map(|(dx, dy)| dy * nx as isize + dx);
-    let nx32 = nx as u32;
+    // A lower bound of each edge's cost: `planar_rate` times its planar length (0 when the
+    // metric has none), for a straight and a diagonal edge.
     let rate = metric.planar_rate();
     let rate = if rate.is_finite() && rate > 0.0 {
         rate
@@ -135,76 +216,62 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
         0.0
     };
     let r = field.resolution();
-    let edge_floor = NEIGHBOURS.map(|(dx, dy)| {
-        rate * if dx != 0 && dy != 0 {
-            r * std::f64::consts::SQRT_2
-        } else {
-            r
-        } * (1.0 - 1e-12)
-    });
-    while let Some(entry) = heap.pop() {
+    let floor_straight = rate * r * (1.0 - 1e-12);
+    let floor_diagonal = rate * (r * std::f64::consts::SQRT_2) * (1.0 - 1e-12);
+    let nx32 = nx as u32;
+    loop {
+        let costs = &s.costs;
+        let Some(entry) = s.queue.pop(|e| State::<M, TRIVIAL, ASTAR>::live(costs, e)) else {
+            break;
+        };
         let node = entry.node();
         let k = node as usize;
-        if closed.get(k) {
+        if ASTAR {
+            if s.closed.get(k) {
+                continue;
+            }
+            s.closed.set(k);
+        } else if !State::<M, TRIVIAL, ASTAR>::live(costs, entry) {
             continue;
         }
-        closed.set(k);
         expanded += 1;
         if goal == Some(node) {
             reached = true;
             break;
         }
-        let gk = costs[k];
         // 32-bit division: the grid has fewer than 2^32 nodes.
         let (ix, iy) = ((node % nx32) as usize, (node / nx32) as usize);
-        let interior = ix > 0 && iy > 0 && ix + 1 < nx && iy + 1 < ny;
-        for (d, (dx, dy)) in NEIGHBOURS.into_iter().enumerate() {
-            let jx = ix.wrapping_add_signed(dx);
-            let jy = iy.wrapping_add_signed(dy);
-            if !interior && (jx >= nx || jy >= ny) {
-                continue;
-            }
-            let m = k.wrapping_add_signed(offsets[d]);
-            if !TRIVIAL && !graph.node_allowed(m) {
-                continue;
-            }
-            // No way through `k` can improve a node that is already as cheap as `k` plus the
-            // edge's least possible cost (so Dijkstra never improves a settled node); this
-            // also saves computing most edge costs that would not improve anything.
-            if costs[m] <= gk + edge_floor[d] {
-                continue;
-            }
-            if !TRIVIAL && !graph.edge_allowed(k, m, (ix, iy), (jx, jy)) {
-                continue;
-            }
-            let Some(c) = metric.grid_edge_cost(field, (ix, iy), (jx, jy)) else {
-                continue;
-            };
-            if c.is_nan() || c < 0.0 {
-                return Err(PlanError::invalid(
-                    "metric cost",
-                    format!(
-                        "{c} on the grid edge ({ix}, {iy}) -> ({jx}, {jy}) of metric {:?}",
-                        metric.name()
-                    ),
-                    "a cost >= 0 (Dijkstra and A* need non-negative edge costs)",
-                ));
-            }
-            let gm = gk + c;
-            if gm < costs[m] {
-                costs[m] = gm;
-                parents[m] = node;
-                if ASTAR {
-                    // Reopen a settled node (only for a bound that is not consistent).
-                    closed.clear(m);
+        let from = (k, ix, iy, s.costs[k]);
+        if ix > 0 && iy > 0 && ix + 1 < nx && iy + 1 < ny {
+            // Interior node (nearly all of them): the 8 neighbours in the order of
+            // `NEIGHBOURS`, unrolled, with no range tests.
+            let (up, down) = (k + nx, k - nx);
+            s.relax(from, k + 1, ix + 1, iy, floor_straight)?;
+            s.relax(from, k - 1, ix - 1, iy, floor_straight)?;
+            s.relax(from, up, ix, iy + 1, floor_straight)?;
+            s.relax(from, down, ix, iy - 1, floor_straight)?;
+            s.relax(from, up + 1, ix + 1, iy + 1, floor_diagonal)?;
+            s.relax(from, up - 1, ix - 1, iy + 1, floor_diagonal)?;
+            s.relax(from, down + 1, ix + 1, iy - 1, floor_diagonal)?;
+            s.relax(from, down - 1, ix - 1, iy - 1, floor_diagonal)?;
+        } else {
+            for (dx, dy) in NEIGHBOURS {
+                let jx = ix.wrapping_add_signed(dx);
+                let jy = iy.wrapping_add_signed(dy);
+                if jx < nx && jy < ny {
+                    let floor = if dx != 0 && dy != 0 {
+                        floor_diagonal
+                    } else {
+                        floor_straight
+                    };
+                    s.relax(from, jy * nx + jx, jx, jy, floor)?;
                 }
-                heap.push(Entry::new(gm + heuristic(m), m as u32));
             }
         }
     }
     Ok(Search {
-        costs,
-        parents,
+        costs: s.costs,
+        parents: s.parents,
         expanded,
         reached,
     })
@@ -213,56 +280,6 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn entries_pop_smallest_key_first_and_nan_last() {
-        let mut heap = BinaryHeap::new();
-        for (key, node) in [
-            (3.0, 1),
-            (f64::NAN, 9),
-            (1.0, 2),
-            (1.0, 0),
-            (2.5, 7),
-            (0.0, 4),
-        ] {
-            heap.push(Entry::new(key, node));
-        }
-        let order: Vec<u32> = std::iter::from_fn(|| heap.pop().map(|e| e.node())).collect();
-        assert_eq!(order, vec![4, 0, 2, 7, 1, 9]);
-    }
-
-    #[test]
-    fn entries_order_as_total_cmp_then_node() {
-        let keys = [
-            -f64::INFINITY,
-            -3.5,
-            -1e-300,
-            -0.0,
-            0.0,
-            1e-310,
-            1e-300,
-            0.1,
-            0.30000000000000004,
-            0.3,
-            7.0,
-            1e300,
-            f64::INFINITY,
-            f64::NAN,
-        ];
-        for &a in &keys {
-            for &b in &keys {
-                for (na, nb) in [(0u32, 0u32), (1, 2), (u32::MAX - 1, 3)] {
-                    let want = a.total_cmp(&b).then(na.cmp(&nb)).reverse();
-                    assert_eq!(
-                        Entry::new(a, na).cmp(&Entry::new(b, nb)),
-                        want,
-                        "{a} {na} vs {b} {nb}"
-                    );
-                }
-            }
-        }
-        assert_eq!(Entry::new(2.5, 123_456).node(), 123_456);
-    }
 
     #[test]
     fn bitmap_sets_and_clears() {

@@ -501,6 +501,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         step=args.step,
         simulate=not args.no_simulate,
         preprocess=args.preprocess,
+        max_slope=args.max_slope,
     )
     reproduce.run(config)
     return 0
@@ -647,6 +648,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--paper-reference", action="store_true",
                    help="show the paper's Table 1 numbers beside ours (automatic when the terrain file "
                         "is campinhoremaster3)")
+    r.add_argument("--max-slope", type=slope_degrees, metavar="DEG", default=None,
+                   help="plan every path under this maximum slope angle (default: no limit, as the paper); "
+                        "with about 35 the simulated robot can drive the paths")
     r.add_argument("--no-simulate", action="store_true",
                    help="skip driving the paths even when the simulation is available")
     r.add_argument("--out", default="out/reproduce", help="output folder (default: out/reproduce)")

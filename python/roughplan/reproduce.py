@@ -99,6 +99,7 @@ class Config:
     simulate: bool = True
     preprocess: str = "paper"
     progress: bool = True
+    max_slope: Optional[float] = None
 
     @classmethod
     def make(
@@ -116,6 +117,7 @@ class Config:
         simulate: bool = True,
         preprocess: str = "paper",
         progress: bool = True,
+        max_slope: Optional[float] = None,
     ) -> "Config":
         """The full experiment, or with ``quick`` a small one (iterations 250..2000, resolutions
         0.2/0.3/0.5 m, 2 runs, 2000 RRT* iterations for Table 1). ``paper_reference=None``
@@ -124,7 +126,7 @@ class Config:
             paper_reference = bool(terrain) and PAPER_FIELD_NAME in os.path.basename(str(terrain))
         c = cls(out=out, terrain=terrain, start=start, goal=goal, quick=quick, threads=threads,
                 paper_reference=bool(paper_reference), step=step, simulate=simulate, preprocess=preprocess,
-                progress=progress)
+                progress=progress, max_slope=max_slope)
         if quick:
             c.iterations_sweep = [250, 500, 1000, 2000]
             c.resolutions = [0.2, 0.3, 0.5]
@@ -158,6 +160,8 @@ class Config:
             parts += ["--step", f"{self.step:g}"]
         if self.paper_reference:
             parts.append("--paper-reference")
+        if self.max_slope is not None:
+            parts += ["--max-slope", f"{self.max_slope:g}"]
         if not self.simulate:
             parts.append("--no-simulate")
         parts += ["--out", self.out]
@@ -167,10 +171,10 @@ class Config:
 # --------------------------------------------------------------------------- helpers
 
 
-def planning_metrics(planner: str, terrain: roughplan.Terrain) -> Dict[str, Any]:
+def planning_metrics(planner: str, terrain: roughplan.Terrain, limits: Optional[Any] = None) -> Dict[str, Any]:
     """The metric objects a planner plans Table 1 with (the combined scales fixed for the
-    terrain; RRT*'s height metric with the subsampled rule)."""
-    return {m: cli.make_metric(m, planner, terrain) for m in TABLE_METRICS}
+    terrain under ``limits``; RRT*'s height metric with the subsampled rule)."""
+    return {m: cli.make_metric(m, planner, terrain, limits=limits) for m in TABLE_METRICS}
 
 
 def resample_polyline(xy: np.ndarray, step: float) -> np.ndarray:
@@ -306,6 +310,9 @@ def run(config: Config) -> Dict[str, Any]:
     cli.check_point(terrain, goal, "goal")
     simulate = config.simulate and simulation_available()
     seeds = list(range(config.runs))
+    # The paper planned without limits; --max-slope plans every path under a slope limit (the
+    # simulated robot cannot climb much beyond atan(friction) = 45 degrees).
+    limits = roughplan.Limits(max_slope=config.max_slope) if config.max_slope is not None else None
 
     total = (len(config.iterations_sweep) * config.runs + len(config.resolutions) * config.runs
              + len(TABLE_METRICS) * (1 + config.runs) + (2 * len(TABLE_METRICS) if simulate else 0) + 3)
@@ -323,7 +330,7 @@ def run(config: Config) -> Dict[str, Any]:
     for n in config.iterations_sweep:
         bar.stage(f"Fig. 7/8: RRT* {n} iterations x {config.runs}")
         runs = roughplan.rrt_star_batch(terrain, start, goal, seeds=seeds, threads=config.threads,
-                                        iterations=n, metric=distance)
+                                        iterations=n, metric=distance, limits=limits)
         entries = []
         for r in runs:
             d = roughplan.evaluate(r.path, terrain, step=config.step)["distance"] if r.found else float("nan")
@@ -347,7 +354,7 @@ def run(config: Config) -> Dict[str, Any]:
         try:
             result = None
             for _ in seeds:
-                result = roughplan.dijkstra(t_r, start, goal, metric=distance)
+                result = roughplan.dijkstra(t_r, start, goal, metric=distance, limits=limits)
                 entry["seconds"].append(result.seconds)
             if result is not None and result.found:
                 entry.update(found=True, cost=result.cost, nodes_expanded=result.nodes_expanded,
@@ -361,12 +368,12 @@ def run(config: Config) -> Dict[str, Any]:
     # ---- Table 1 and Fig. 9
     t0 = time.perf_counter()
     fixed = [cli.make_metric("combined", "dijkstra", terrain)]
-    plan_metrics = {p: planning_metrics(p, terrain) for p in PLANNERS}
+    plan_metrics = {p: planning_metrics(p, terrain, limits) for p in PLANNERS}
     rows: List[Dict[str, Any]] = []
     paths: Dict[Tuple[str, str], np.ndarray] = {}
     for m in TABLE_METRICS:
         bar.stage(f"Table 1: Dijkstra {m}")
-        d = roughplan.dijkstra(terrain, start, goal, metric=plan_metrics["dijkstra"][m])
+        d = roughplan.dijkstra(terrain, start, goal, metric=plan_metrics["dijkstra"][m], limits=limits)
         row: Dict[str, Any] = {"planner": "dijkstra", "metric": m, "found": d.found, "step_m": config.step,
                                "planning_s": d.seconds, "planner_cost": d.cost if d.found else None}
         if d.found:
@@ -378,7 +385,8 @@ def run(config: Config) -> Dict[str, Any]:
 
         bar.stage(f"Table 1: RRT* {m}, {config.table_iterations} iterations x {config.runs}")
         runs = roughplan.rrt_star_batch(terrain, start, goal, seeds=seeds, threads=config.threads,
-                                        iterations=config.table_iterations, metric=plan_metrics["rrtstar"][m])
+                                        iterations=config.table_iterations, metric=plan_metrics["rrtstar"][m],
+                                        limits=limits)
         best = median_run(runs)
         found_costs = [x.cost for x in runs if x.found]
         row = {"planner": "rrtstar", "metric": m, "found": best is not None, "step_m": config.step,
@@ -714,6 +722,8 @@ def report_markdown(results: Dict[str, Any]) -> str:
             ["Fig. 7/8 Dijkstra resolutions", ", ".join(f"{r:g} m" for r in cfg["resolutions"])],
             ["Table 1 RRT* iterations", str(cfg["table_iterations"])],
             ["evaluator step", f"{cfg['step']:g} m"],
+            ["slope limit when planning", "none (as the paper)" if cfg.get("max_slope") is None
+             else f"{cfg['max_slope']:g} deg"],
             ["RRT* threads", str(cfg["threads"] or f"all ({mach['cpu_count']})")],
             ["quick", "yes" if cfg["quick"] else "no"],
             ["paper's numbers shown", "yes" if cfg["paper_reference"] else "no"],

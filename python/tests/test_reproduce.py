@@ -191,3 +191,23 @@ def test_quick_on_the_paper_field(tmp_path):
         assert min(dij, key=lambda m: num(dij[m], col)) == metric
     report = (tmp_path / "report.md").read_text()
     assert "paper: distance" in report and "Dijkstra distance at 0.3 m is about 32 m" in report
+
+
+def test_quick_with_a_slope_limit_and_the_real_simulation(tmp_path, capsys):
+    """--max-slope plans every path under the limit, and the real simulation fills the driven
+    columns with a known outcome for each path."""
+    out = tmp_path / "limited"
+    assert cli.main(["reproduce", "--quick", "--max-slope", "30", "--runs", "2", "--out", str(out)]) == 0
+    rows = read_table(out)
+    assert len(rows) == 2 * len(reproduce.TABLE_METRICS)
+    outcomes = {"goal_reached", "tipped_over", "stuck", "timeout", "left_terrain"}
+    for key, row in rows.items():
+        # Samples are checked every half resolution when planning and every 0.05 m by the
+        # evaluator, so the evaluator may see a little more than the limit between samples.
+        assert num(row, "max_angle_deg") <= 30.0 + 3.0, key
+        assert row["driven_outcome"] in outcomes, key
+    reached = [k for k, r in rows.items() if r["driven_outcome"] == "goal_reached"]
+    assert len(reached) >= len(rows) // 2, rows
+    for k in reached:
+        assert num(rows[k], "driven_distance_m") == pytest.approx(num(rows[k], "distance_m"), rel=0.25)
+    assert "30 deg" in (out / "report.md").read_text()

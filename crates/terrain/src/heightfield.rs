@@ -104,18 +104,25 @@ fn line_derivative(i: usize, n: usize, get: impl Fn(usize) -> Option<f64>) -> f6
     }
 }
 
+/// Cubic Hermite basis values at t: (A0, A1, B0, B1).
+#[inline]
+fn hermite_values(t: f64) -> [f64; 4] {
+    let t2 = t * t;
+    let t3 = t2 * t;
+    [
+        2.0 * t3 - 3.0 * t2 + 1.0,
+        -2.0 * t3 + 3.0 * t2,
+        t3 - 2.0 * t2 + t,
+        t3 - t2,
+    ]
+}
+
 /// Cubic Hermite basis values and derivatives at t: (A0, A1, B0, B1), (A0', A1', B0', B1').
 #[inline]
 fn hermite(t: f64) -> ([f64; 4], [f64; 4]) {
     let t2 = t * t;
-    let t3 = t2 * t;
     (
-        [
-            2.0 * t3 - 3.0 * t2 + 1.0,
-            -2.0 * t3 + 3.0 * t2,
-            t3 - 2.0 * t2 + t,
-            t3 - t2,
-        ],
+        hermite_values(t),
         [
             6.0 * t2 - 6.0 * t,
             -6.0 * t2 + 6.0 * t,
@@ -277,7 +284,8 @@ impl Heightfield {
     /// h(p), or `None` outside the known area.
     #[inline]
     pub fn height(&self, p: Point2<f64>) -> Option<f64> {
-        self.sample(p).map(|s| s.height)
+        let (ix, iy, u, v) = self.locate(p).ok()?;
+        Some(self.eval_height(ix, iy, u, v))
     }
 
     /// ∇h(p), or `None` outside the known area.
@@ -318,6 +326,38 @@ impl Heightfield {
         let pc = lift(x - delta, y - delta)?;
         let n = (pa - pb).cross(&(pa - pc));
         Some((n.z.abs() / n.norm()).clamp(-1.0, 1.0).acos())
+    }
+
+    /// The value of [`Heightfield::eval`] alone, without the gradient: the same expressions in
+    /// the same order, so the same bits as `eval(..).height`.
+    #[inline]
+    fn eval_height(&self, ix: usize, iy: usize, u: f64, v: f64) -> f64 {
+        let g = &self.grid;
+        let nx = g.nx();
+        let h = g.heights();
+        let k00 = iy * nx + ix;
+        let (k10, k01, k11) = (k00 + 1, k00 + nx, k00 + nx + 1);
+        match self.interpolation {
+            Interpolation::Bilinear => {
+                let (h00, h10, h01, h11) = (h[k00], h[k10], h[k01], h[k11]);
+                let a = (1.0 - u) * h00 + u * h10;
+                let b = (1.0 - u) * h01 + u * h11;
+                (1.0 - v) * a + v * b
+            }
+            Interpolation::Bicubic => {
+                let bu = hermite_values(u);
+                let bv = hermite_values(v);
+                let corners = [(k00, 0, 0), (k10, 1, 0), (k01, 0, 1), (k11, 1, 1)];
+                let mut f = 0.0;
+                for (k, a, b) in corners {
+                    let (val, ddx, ddy, ddxy) = (h[k], self.dx[k], self.dy[k], self.dxy[k]);
+                    let (au, bu_) = (bu[a], bu[2 + a]);
+                    let (av, bv_) = (bv[b], bv[2 + b]);
+                    f += val * au * av + ddx * bu_ * av + ddy * au * bv_ + ddxy * bu_ * bv_;
+                }
+                f
+            }
+        }
     }
 
     #[inline]
@@ -583,6 +623,29 @@ mod properties {
                         prop_assert_eq!(hf.height(Point2::new(x, y)), g.height_at_node(ix, iy));
                     }
                 }
+            }
+        }
+
+        #[test]
+        fn height_equals_the_sampled_height_bit_for_bit(
+            nx in 2usize..12, ny in 2usize..12, seed: u64, res in 0.05f64..3.0,
+            fx in -0.1f64..1.1, fy in -0.1f64..1.1, node: bool,
+        ) {
+            let g = random_grid(nx, ny, seed, res);
+            for interp in [Interpolation::Bilinear, Interpolation::Bicubic] {
+                let hf = Heightfield::new(g.clone(), interp);
+                let b = hf.bounds();
+                // Anywhere (also slightly outside), or exactly on a node or cell border.
+                let (mut x, mut y) = (b.min_x + fx * b.width(), b.min_y + fy * b.height());
+                if node {
+                    x = b.min_x + ((x - b.min_x) / res).round() * res;
+                    y = b.min_y + ((y - b.min_y) / res).round() * res;
+                }
+                let p = Point2::new(x, y);
+                prop_assert_eq!(
+                    hf.height(p).map(f64::to_bits),
+                    hf.sample(p).map(|s| s.height.to_bits())
+                );
             }
         }
 

@@ -22,6 +22,19 @@ impl Metric for Distance {
         Some(((b - a).norm_squared() + (hb - ha) * (hb - ha)).sqrt())
     }
 
+    /// The chord from the given heights (the same expression as `segment_cost`, so the same
+    /// bits), without evaluating the heightfield.
+    #[inline]
+    fn segment_cost_on_terrain(
+        &self,
+        _field: &Heightfield,
+        a: Point3<f64>,
+        b: Point3<f64>,
+    ) -> Option<f64> {
+        let dz = b.z - a.z;
+        Some(((b.xy() - a.xy()).norm_squared() + dz * dz).sqrt())
+    }
+
     /// The 3D straight line: a chain of chords between terrain points is at least as long as
     /// the straight line between its ends (triangle inequality), and the same inequality
     /// makes the bound consistent.

@@ -72,13 +72,22 @@ impl Metric for MetricKind {
         delegate!(self, m => m.segment_cost(field, a, b))
     }
     #[inline]
+    fn segment_cost_on_terrain(
+        &self,
+        field: &Heightfield,
+        a: Point3<f64>,
+        b: Point3<f64>,
+    ) -> Option<f64> {
+        delegate!(self, m => m.segment_cost_on_terrain(field, a, b))
+    }
+    #[inline]
     fn lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
         delegate!(self, m => m.lower_bound(a, b))
     }
     fn planar_rate(&self) -> f64 {
         delegate!(self, m => m.planar_rate())
     }
-    #[inline]
+    #[inline(always)]
     fn grid_edge_cost(
         &self,
         field: &Heightfield,

@@ -68,6 +68,22 @@ pub trait Metric: Send + Sync {
     /// `None` when the segment leaves the area where the heightfield is defined.
     fn segment_cost(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> Option<f64>;
 
+    /// Cost of the straight segment from `a` to `b` given as points *on* the terrain: their `z`
+    /// is `field.height(a.xy())` (resp. `b`), already known to the caller (planners cache the
+    /// heights of their vertices).
+    ///
+    /// Must return exactly (bit for bit) what [`Metric::segment_cost`] returns for `a.xy()` and
+    /// `b.xy()`; override it only to compute the same value faster by reusing the given heights.
+    /// The default ignores them and calls `segment_cost`.
+    fn segment_cost_on_terrain(
+        &self,
+        field: &Heightfield,
+        a: Point3<f64>,
+        b: Point3<f64>,
+    ) -> Option<f64> {
+        self.segment_cost(field, a.xy(), b.xy())
+    }
+
     /// A lower bound of the cost of *any* path over the terrain from `a` to `b` (points on the
     /// terrain, z = height). Must never exceed the true cost; 0 when nothing better is known.
     /// A* uses it as its heuristic.
@@ -119,6 +135,15 @@ impl<M: Metric + ?Sized> Metric for &M {
         (**self).segment_cost(field, a, b)
     }
     #[inline]
+    fn segment_cost_on_terrain(
+        &self,
+        field: &Heightfield,
+        a: Point3<f64>,
+        b: Point3<f64>,
+    ) -> Option<f64> {
+        (**self).segment_cost_on_terrain(field, a, b)
+    }
+    #[inline]
     fn lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
         (**self).lower_bound(a, b)
     }
@@ -146,6 +171,15 @@ impl<M: Metric + ?Sized> Metric for Box<M> {
     #[inline]
     fn segment_cost(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> Option<f64> {
         (**self).segment_cost(field, a, b)
+    }
+    #[inline]
+    fn segment_cost_on_terrain(
+        &self,
+        field: &Heightfield,
+        a: Point3<f64>,
+        b: Point3<f64>,
+    ) -> Option<f64> {
+        (**self).segment_cost_on_terrain(field, a, b)
     }
     #[inline]
     fn lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
@@ -224,6 +258,68 @@ pub(crate) mod test_support {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Limits;
+    use rand::{RngExt, SeedableRng};
+    use roughplan_terrain::{Interpolation, SyntheticKind, synthetic};
+
+    #[test]
+    fn segment_cost_on_terrain_equals_segment_cost_bit_for_bit() {
+        for interp in [Interpolation::Bicubic, Interpolation::Bilinear] {
+            let grid = synthetic(SyntheticKind::Ridges, [12.0, 9.0], 0.25, 7).unwrap();
+            let field = Heightfield::new(grid, interp);
+            let b = field.bounds();
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(42);
+            let point = |rng: &mut rand_pcg::Pcg64| {
+                let p = Point2::new(
+                    b.min_x + b.width() * rng.random::<f64>(),
+                    b.min_y + b.height() * rng.random::<f64>(),
+                );
+                Point3::new(p.x, p.y, field.height(p).unwrap())
+            };
+            for name in MetricKind::NAMES {
+                let m = MetricKind::from_name(name, &field, &Limits::none()).unwrap();
+                let boxed: Box<dyn Metric> = Box::new(m);
+                for k in 0..500 {
+                    let a = point(&mut rng);
+                    // Long and short segments, and degenerate ones.
+                    let b = match k % 4 {
+                        0 => a,
+                        1 => {
+                            let q = Point2::new(a.x + 0.03, a.y - 0.02);
+                            match field.height(q) {
+                                Some(z) => Point3::new(q.x, q.y, z),
+                                None => point(&mut rng),
+                            }
+                        }
+                        _ => point(&mut rng),
+                    };
+                    let expected = m.segment_cost(&field, a.xy(), b.xy()).map(f64::to_bits);
+                    let got = m.segment_cost_on_terrain(&field, a, b).map(f64::to_bits);
+                    assert_eq!(got, expected, "{name}: {a} -> {b}");
+                    let by_ref =
+                        <&MetricKind as Metric>::segment_cost_on_terrain(&&m, &field, a, b)
+                            .map(f64::to_bits);
+                    assert_eq!(by_ref, expected, "{name} by reference");
+                    let by_box = boxed
+                        .segment_cost_on_terrain(&field, a, b)
+                        .map(f64::to_bits);
+                    assert_eq!(by_box, expected, "{name} boxed");
+                }
+            }
+            // The metrics directly too (not only through MetricKind's delegation).
+            for _ in 0..500 {
+                let (a, b) = (point(&mut rng), point(&mut rng));
+                assert_eq!(
+                    Distance
+                        .segment_cost_on_terrain(&field, a, b)
+                        .map(f64::to_bits),
+                    Distance
+                        .segment_cost(&field, a.xy(), b.xy())
+                        .map(f64::to_bits)
+                );
+            }
+        }
+    }
 
     #[test]
     fn pieces_cover_the_step_and_absorb_rounding() {

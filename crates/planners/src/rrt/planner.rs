@@ -4,7 +4,8 @@
 use std::time::Instant;
 
 use kiddo::kd_tree::QueryScratch;
-use kiddo::{Eytzinger, MutableKdTree, SquaredEuclidean};
+use kiddo::leaf_strategies::VecOfArrays;
+use kiddo::{Eytzinger, KdTree, SquaredEuclidean};
 use nalgebra::{Point2, Point3};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
@@ -16,6 +17,12 @@ use crate::{Limits, Metric, PlanError, PreparedLimits};
 
 /// Marks "no vertex" in the parent / child / sibling links.
 const NONE: u32 = u32::MAX;
+
+/// Points per kd-tree leaf (kiddo's default for mutable trees is 32).
+const BUCKET: usize = 32;
+
+/// The incremental kd-tree of the vertices' planar positions.
+type VertexTree = KdTree<f64, u32, Eytzinger, VecOfArrays<f64, u32, 2, BUCKET>, 2, BUCKET>;
 
 /// Most cells the free-area estimate looks at (coarser strides beyond).
 const AREA_SAMPLES: usize = 1 << 18;
@@ -178,7 +185,7 @@ struct Planner<'a, M: Metric + ?Sized> {
     goal_radius: f64,
     v: Vec<Vertex>,
     links: Vec<Link>,
-    kd: MutableKdTree<f64, 2>,
+    kd: VertexTree,
     /// Reused buffers: the near set, choose-parent candidates, the subtree walk.
     near: Vec<u32>,
     candidates: Vec<(f64, u32)>,
@@ -210,7 +217,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             goal_radius: config.goal_radius,
             v: Vec::with_capacity(cap),
             links: Vec::with_capacity(cap),
-            kd: MutableKdTree::default(),
+            kd: VertexTree::default(),
             near: Vec::with_capacity(256),
             candidates: Vec::with_capacity(256),
             stack: Vec::with_capacity(256),
@@ -290,11 +297,12 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         c.next_sibling = NONE;
     }
 
-    /// The metric's cost of `a → b`: `None` when not drivable (no height, or an infinite
+    /// The metric's cost of `a → b` (points on the terrain: tree vertices or the new vertex,
+    /// whose heights are cached): `None` when not drivable (no height, or an infinite
     /// cost); an error for a NaN or negative cost, which would break the tree's invariants.
     #[inline]
-    fn segment_cost(&self, a: Point2<f64>, b: Point2<f64>) -> Result<Option<f64>, PlanError> {
-        match self.metric.segment_cost(self.field, a, b) {
+    fn segment_cost(&self, a: Point3<f64>, b: Point3<f64>) -> Result<Option<f64>, PlanError> {
+        match self.metric.segment_cost_on_terrain(self.field, a, b) {
             Some(c) if (0.0..f64::INFINITY).contains(&c) => Ok(Some(c)),
             Some(c) if c == f64::INFINITY => Ok(None),
             Some(c) => Err(PlanError::invalid(
@@ -449,7 +457,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             let next_key = top.second.map_or(f64::INFINITY, |s| s.0);
             candidates[j].0 = f64::INFINITY; // evaluated
             let u = self.v[i as usize];
-            if let Some(c) = self.segment_cost(u.xy(), x_new)? {
+            if let Some(c) = self.segment_cost(u.xyz(), p_new)? {
                 let total = u.cost + c;
                 if total < best && (i == nearest || self.segment_allowed(u.xy(), x_new)) {
                     (best, parent, edge) = (total, i, c);
@@ -496,7 +504,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             if best + bound >= u.cost {
                 continue;
             }
-            if let Some(c) = self.segment_cost(x_new, u.xy())?
+            if let Some(c) = self.segment_cost(p_new, u.xyz())?
                 && best + c < u.cost
                 && self.segment_allowed(x_new, u.xy())
             {

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use kiddo::kd_tree::QueryScratch;
 use kiddo::leaf_strategies::VecOfArrays;
-use kiddo::{Eytzinger, KdTree, SquaredEuclidean};
+use kiddo::{KdTree, SquaredEuclidean};
 use nalgebra::{Point2, Point3};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
@@ -21,8 +21,11 @@ const NONE: u32 = u32::MAX;
 /// Points per kd-tree leaf (kiddo's default for mutable trees is 32).
 const BUCKET: usize = 32;
 
+/// The kd-tree's stem (inner node) layout.
+type Stem = kiddo::EytzingerNoPf;
+
 /// The incremental kd-tree of the vertices' planar positions.
-type VertexTree = KdTree<f64, u32, Eytzinger, VecOfArrays<f64, u32, 2, BUCKET>, 2, BUCKET>;
+type VertexTree = KdTree<f64, u32, Stem, VecOfArrays<f64, u32, 2, BUCKET>, 2, BUCKET>;
 
 /// Most cells the free-area estimate looks at (coarser strides beyond).
 const AREA_SAMPLES: usize = 1 << 18;
@@ -186,11 +189,12 @@ struct Planner<'a, M: Metric + ?Sized> {
     v: Vec<Vertex>,
     links: Vec<Link>,
     kd: VertexTree,
-    /// Reused buffers: the near set, choose-parent candidates, the subtree walk.
-    near: Vec<u32>,
+    /// Reused buffers: the near set with its choose-parent keys, the rewiring candidates, the
+    /// subtree walk.
     candidates: Vec<(f64, u32)>,
+    rewire: Vec<(f64, u32)>,
     stack: Vec<u32>,
-    scratch: QueryScratch<Eytzinger, f64, 2>,
+    scratch: QueryScratch<Stem, f64, 2>,
     best_cost: f64,
     best_vertex: u32,
 }
@@ -218,8 +222,8 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             v: Vec::with_capacity(cap),
             links: Vec::with_capacity(cap),
             kd: VertexTree::default(),
-            near: Vec::with_capacity(256),
             candidates: Vec::with_capacity(256),
+            rewire: Vec::with_capacity(256),
             stack: Vec::with_capacity(256),
             scratch: QueryScratch::new(),
             best_cost: f64::INFINITY,
@@ -329,17 +333,17 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
     /// One RRT* extension towards `target`: nearest, steer, choose parent, insert, rewire.
     /// Returns the new vertex, or `None` when nothing was added.
     fn extend(&mut self, target: Point2<f64>) -> Result<Option<u32>, PlanError> {
-        let mut near = std::mem::take(&mut self.near);
+        let mut rewire = std::mem::take(&mut self.rewire);
         let mut candidates = std::mem::take(&mut self.candidates);
-        let result = self.extend_with(target, &mut near, &mut candidates);
-        self.near = near;
+        let result = self.extend_with(target, &mut candidates, &mut rewire);
+        self.rewire = rewire;
         self.candidates = candidates;
         result
     }
 
-    /// Gathers the vertices within `r` of `centre` into `near`, with their choose-parent keys
+    /// Gathers the vertices within `r` of `centre` (the near set) with their choose-parent keys
     /// (cost-to-come plus the metric's lower bound to `p_new`; a negative or NaN bound counts
-    /// as 0, which is always valid for costs >= 0) into `candidates`, computed as
+    /// as 0, which is always valid for costs >= 0) into `candidates`, the keys computed as
     /// the kd-tree reports them (which overlaps the vertices' cache misses with the tree walk).
     /// Returns the closest of them and its squared distance; `top` gets the two smallest keys.
     fn gather_near(
@@ -347,11 +351,9 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         centre: Point2<f64>,
         p_new: Point3<f64>,
         r: f64,
-        near: &mut Vec<u32>,
         candidates: &mut Vec<(f64, u32)>,
         top: &mut Top2,
     ) -> Option<(u32, f64)> {
-        near.clear();
         candidates.clear();
         *top = Top2::default();
         let (v, metric) = (&self.v, self.metric);
@@ -365,7 +367,6 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                 let i = hit.item;
                 let u = &v[i as usize];
                 let key = u.cost + metric.lower_bound(u.xyz(), p_new).max(0.0);
-                near.push(i);
                 top.offer(key, i, candidates.len());
                 candidates.push((key, i));
                 if closest.is_none_or(|(j, d)| hit.distance < d || (hit.distance == d && i < j)) {
@@ -378,8 +379,8 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
     fn extend_with(
         &mut self,
         target: Point2<f64>,
-        near: &mut Vec<u32>,
         candidates: &mut Vec<(f64, u32)>,
+        survivors: &mut Vec<(f64, u32)>,
     ) -> Result<Option<u32>, PlanError> {
         let eta = self.problem.eta;
         let n = (self.v.len() + 1) as f64;
@@ -395,7 +396,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         let mut top = Top2::default();
         if let Some(z) = self.field.height(target) {
             let p = Point3::new(target.x, target.y, z);
-            if let Some((i, d2)) = self.gather_near(target, p, r, near, candidates, &mut top)
+            if let Some((i, d2)) = self.gather_near(target, p, r, candidates, &mut top)
                 && d2 <= eta * eta
             {
                 found = Some((i, d2, target, p));
@@ -429,12 +430,11 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                     return Ok(None);
                 };
                 let p_new = Point3::new(x_new.x, x_new.y, z);
-                self.gather_near(x_new, p_new, r, near, candidates, &mut top);
+                self.gather_near(x_new, p_new, r, candidates, &mut top);
                 // The near set always holds the nearest vertex.
-                if !near.contains(&nearest) {
+                if !candidates.iter().any(|&(_, i)| i == nearest) {
                     let u = &self.v[nearest as usize];
                     let key = u.cost + self.metric.lower_bound(u.xyz(), p_new).max(0.0);
-                    near.push(nearest);
                     top.offer(key, nearest, candidates.len());
                     candidates.push((key, nearest));
                 }
@@ -487,19 +487,19 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         // (so that the result does not depend on the kd-tree's layout). Costs only decrease
         // while rewiring, so the vertices the lower bound rules out now stay ruled out: sort
         // only the survivors.
-        candidates.clear();
-        for &i in near.iter() {
+        survivors.clear();
+        for &(_, i) in candidates.iter() {
             let u = &self.v[i as usize];
             if i == parent || u.cost <= best {
                 continue;
             }
             let bound = self.metric.lower_bound(p_new, u.xyz()).max(0.0);
             if best + bound < u.cost {
-                candidates.push((bound, i));
+                survivors.push((bound, i));
             }
         }
-        candidates.sort_unstable_by_key(|&(_, i)| i);
-        for &(bound, i) in candidates.iter() {
+        survivors.sort_unstable_by_key(|&(_, i)| i);
+        for &(bound, i) in survivors.iter() {
             let u = self.v[i as usize];
             if best + bound >= u.cost {
                 continue;

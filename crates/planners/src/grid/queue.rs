@@ -230,11 +230,11 @@ impl Queue {
             let slot = &mut self.ring[(self.cur & self.mask) as usize];
             if !slot.is_empty() {
                 self.in_ring -= slot.len();
-                slot.retain(|&e| keep(e));
-                // `sorted` is empty: swap the vectors (the slot keeps its allocation).
-                std::mem::swap(slot, &mut self.sorted);
-                // A handful of entries: insertion sort, in practice.
+                self.sorted
+                    .extend(slot.iter().copied().filter(|&e| keep(e)));
+                // A handful of entries: an insertion sort, in practice.
                 self.sorted.sort_unstable();
+                slot.clear();
             }
             if !self.sorted.is_empty() || !self.near.is_empty() {
                 return true;

@@ -120,13 +120,18 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool> State<'_, M, TR
 
     /// Relaxes the edge from node `k = (ix, iy)`, of cost-to-come `gk`, to its neighbour
     /// `m = (jx, jy)` (in the grid); `floor` is a lower bound of the edge's cost.
+    ///
+    /// `field` and `metric` are `self`'s, passed as the search's own arguments: the compiler
+    /// then knows that the search's stores leave them alone, keeps the grid's dimensions and
+    /// buffers in registers, and drops the metric's range checks of interior nodes (a tenth
+    /// fewer instructions than reading them through `self`).
     #[inline(always)]
     fn relax(
         &mut self,
+        field: &Heightfield,
+        metric: &M,
         (k, ix, iy, gk): (usize, usize, usize, f64),
-        m: usize,
-        jx: usize,
-        jy: usize,
+        (m, jx, jy): (usize, usize, usize),
         floor: f64,
     ) -> Result<(), PlanError> {
         if !TRIVIAL && !self.graph.node_allowed(m) {
@@ -142,11 +147,11 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool> State<'_, M, TR
         if !TRIVIAL && !self.graph.edge_allowed(k, m, (ix, iy), (jx, jy)) {
             return Ok(());
         }
-        let Some(c) = self.metric.grid_edge_cost(self.field, (ix, iy), (jx, jy)) else {
+        let Some(c) = metric.grid_edge_cost(field, (ix, iy), (jx, jy)) else {
             return Ok(());
         };
         if c.is_nan() || c < 0.0 {
-            return Err(bad_cost(self.metric, c, (ix, iy), (jx, jy)));
+            return Err(bad_cost(metric, c, (ix, iy), (jx, jy)));
         }
         let gm = gk + c;
         if gm < cm {
@@ -189,7 +194,10 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
     start_cost: f64,
     goal: Option<u32>,
 ) -> Result<Search, PlanError> {
-    let (nx, ny) = (graph.nx(), graph.ny());
+    // The grid's dimensions as the field has them (the same as the graph's), so that the
+    // compiler can prove the metric's range checks of interior nodes true.
+    let (nx, ny) = (field.grid().nx(), field.grid().ny());
+    debug_assert_eq!((nx, ny), (graph.nx(), graph.ny()));
     let n = nx * ny;
     let mut s = State::<M, TRIVIAL, ASTAR> {
         graph,
@@ -246,14 +254,15 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
             // Interior node (nearly all of them): the 8 neighbours in the order of
             // `NEIGHBOURS`, unrolled, with no range tests.
             let (up, down) = (k + nx, k - nx);
-            s.relax(from, k + 1, ix + 1, iy, floor_straight)?;
-            s.relax(from, k - 1, ix - 1, iy, floor_straight)?;
-            s.relax(from, up, ix, iy + 1, floor_straight)?;
-            s.relax(from, down, ix, iy - 1, floor_straight)?;
-            s.relax(from, up + 1, ix + 1, iy + 1, floor_diagonal)?;
-            s.relax(from, up - 1, ix - 1, iy + 1, floor_diagonal)?;
-            s.relax(from, down + 1, ix + 1, iy - 1, floor_diagonal)?;
-            s.relax(from, down - 1, ix - 1, iy - 1, floor_diagonal)?;
+            let (f, me, straight, diagonal) = (field, metric, floor_straight, floor_diagonal);
+            s.relax(f, me, from, (k + 1, ix + 1, iy), straight)?;
+            s.relax(f, me, from, (k - 1, ix - 1, iy), straight)?;
+            s.relax(f, me, from, (up, ix, iy + 1), straight)?;
+            s.relax(f, me, from, (down, ix, iy - 1), straight)?;
+            s.relax(f, me, from, (up + 1, ix + 1, iy + 1), diagonal)?;
+            s.relax(f, me, from, (up - 1, ix - 1, iy + 1), diagonal)?;
+            s.relax(f, me, from, (down + 1, ix + 1, iy - 1), diagonal)?;
+            s.relax(f, me, from, (down - 1, ix - 1, iy - 1), diagonal)?;
         } else {
             for (dx, dy) in NEIGHBOURS {
                 let jx = ix.wrapping_add_signed(dx);
@@ -264,7 +273,7 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
                     } else {
                         floor_straight
                     };
-                    s.relax(from, jy * nx + jx, jx, jy, floor)?;
+                    s.relax(field, metric, from, (jy * nx + jx, jx, jy), floor)?;
                 }
             }
         }

@@ -3,8 +3,10 @@
 //! The graph has one node per grid node whose position is traversable under the [`Limits`],
 //! and an edge between two such 8-neighbours when the straight segment between them is
 //! traversable; the edge costs [`Metric::grid_edge_cost`]. Nothing is stored per edge: memory
-//! is O(N) (an `f64` cost-to-come, a `u32` parent, a bit and a flag byte per node, plus the
-//! queue), where the paper's reference code held dense N × N matrices.
+//! is O(N) (an `f64` cost-to-come and a `u32` parent per node, a flag byte per node under
+//! limits or unknown cells, a bit per node for A*, plus the queue), where the paper's
+//! reference code held dense N × N matrices. The queue (`queue.rs`) is a ring of buckets that
+//! pops in exactly a binary heap's order, so results do not depend on it.
 //!
 //! Start and goal may lie anywhere in the known, allowed area: each is joined by a straight
 //! segment to the nearest traversable node that the segment can reach within the limits, and

@@ -1,5 +1,34 @@
 //! Planners of roughplan: mobility metrics, hard limits, Dijkstra and A* on the grid, RRT* on
 //! the continuous heightfield, and one evaluator that measures any path in every metric.
+//!
+//! ```
+//! use nalgebra::Point2;
+//! use roughplan_planners::{
+//!     astar, dijkstra, evaluate, rrt_star, Distance, Limits, Metric, RrtStarConfig, Slope,
+//! };
+//! use roughplan_terrain::{synthetic, Heightfield, Interpolation, SyntheticKind};
+//!
+//! // The built-in motocross-like field at 0.3 m, the paper's start and goal.
+//! let grid = synthetic(SyntheticKind::Motocross, [38.0, 27.0], 0.3, 0).unwrap();
+//! let field = Heightfield::new(grid, Interpolation::Bicubic);
+//! let (start, goal) = (Point2::new(13.8, -4.1), Point2::new(-15.0, 1.25));
+//! let limits = Limits::new(Some(35.0), vec![]).unwrap();
+//!
+//! let d = dijkstra(&field, start, goal, &Distance, &limits).unwrap();
+//! let a = astar(&field, start, goal, &Distance, &limits).unwrap();
+//! assert!(d.found && (d.cost - a.cost).abs() <= 1e-9 * d.cost);
+//! assert!(a.nodes_expanded <= d.nodes_expanded);
+//!
+//! let config = RrtStarConfig { iterations: 5_000, seed: 1, ..Default::default() };
+//! let r = rrt_star(&field, start, goal, &Slope::default(), &limits, &config).unwrap();
+//! assert!(r.found);
+//!
+//! // One evaluator for every path: with the planner's own sampling it gives the planner's cost.
+//! let own = evaluate(&d.path, &field, None).unwrap();
+//! assert!((own.distance - d.cost).abs() <= 1e-9 * d.cost);
+//! let fine = evaluate(&r.path, &field, Some(0.1)).unwrap();
+//! assert!(fine.max_slope_deg < 45.0 && Slope::default().name() == "slope");
+//! ```
 
 mod error;
 mod evaluate;

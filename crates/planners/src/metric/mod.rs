@@ -126,81 +126,51 @@ pub trait Metric: Send + Sync {
     }
 }
 
-impl<M: Metric + ?Sized> Metric for &M {
-    fn name(&self) -> &str {
-        (**self).name()
-    }
-    #[inline]
-    fn segment_cost(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> Option<f64> {
-        (**self).segment_cost(field, a, b)
-    }
-    #[inline]
-    fn segment_cost_on_terrain(
-        &self,
-        field: &Heightfield,
-        a: Point3<f64>,
-        b: Point3<f64>,
-    ) -> Option<f64> {
-        (**self).segment_cost_on_terrain(field, a, b)
-    }
-    #[inline]
-    fn lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
-        (**self).lower_bound(a, b)
-    }
-    fn planar_rate(&self) -> f64 {
-        (**self).planar_rate()
-    }
-    #[inline]
-    fn grid_edge_cost(
-        &self,
-        field: &Heightfield,
-        a: (usize, usize),
-        b: (usize, usize),
-    ) -> Option<f64> {
-        (**self).grid_edge_cost(field, a, b)
-    }
-    fn validate(&self) -> Result<(), PlanError> {
-        (**self).validate()
-    }
+/// Forwards every method of [`Metric`] through a pointer type, so `&M` and `Box<M>` are
+/// metrics whenever `M` is.
+macro_rules! forward_metric {
+    ($($ptr:ty),*) => {$(
+        impl<M: Metric + ?Sized> Metric for $ptr {
+            fn name(&self) -> &str {
+                (**self).name()
+            }
+            #[inline]
+            fn segment_cost(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> Option<f64> {
+                (**self).segment_cost(field, a, b)
+            }
+            #[inline]
+            fn segment_cost_on_terrain(
+                &self,
+                field: &Heightfield,
+                a: Point3<f64>,
+                b: Point3<f64>,
+            ) -> Option<f64> {
+                (**self).segment_cost_on_terrain(field, a, b)
+            }
+            #[inline]
+            fn lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
+                (**self).lower_bound(a, b)
+            }
+            fn planar_rate(&self) -> f64 {
+                (**self).planar_rate()
+            }
+            #[inline]
+            fn grid_edge_cost(
+                &self,
+                field: &Heightfield,
+                a: (usize, usize),
+                b: (usize, usize),
+            ) -> Option<f64> {
+                (**self).grid_edge_cost(field, a, b)
+            }
+            fn validate(&self) -> Result<(), PlanError> {
+                (**self).validate()
+            }
+        }
+    )*};
 }
 
-impl<M: Metric + ?Sized> Metric for Box<M> {
-    fn name(&self) -> &str {
-        (**self).name()
-    }
-    #[inline]
-    fn segment_cost(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> Option<f64> {
-        (**self).segment_cost(field, a, b)
-    }
-    #[inline]
-    fn segment_cost_on_terrain(
-        &self,
-        field: &Heightfield,
-        a: Point3<f64>,
-        b: Point3<f64>,
-    ) -> Option<f64> {
-        (**self).segment_cost_on_terrain(field, a, b)
-    }
-    #[inline]
-    fn lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
-        (**self).lower_bound(a, b)
-    }
-    fn planar_rate(&self) -> f64 {
-        (**self).planar_rate()
-    }
-    #[inline]
-    fn grid_edge_cost(
-        &self,
-        field: &Heightfield,
-        a: (usize, usize),
-        b: (usize, usize),
-    ) -> Option<f64> {
-        (**self).grid_edge_cost(field, a, b)
-    }
-    fn validate(&self) -> Result<(), PlanError> {
-        (**self).validate()
-    }
-}
+forward_metric!(&M, Box<M>);
 
 /// Number of equal pieces a segment of length `len` is cut into so that none is longer than
 /// `step`: `ceil(len / step)`, at least 1. A relative slack of 1e-9 absorbs rounding, so that a

@@ -219,8 +219,10 @@ impl Heightfield {
         const TOL: f64 = 1e-9;
         // A point within a billionth of a cell of a grid line is put on it, so that a node's
         // position (origin + index · resolution, rounded) gives back exactly the node's height.
+        // (`f + 0.5` truncated is the nearest integer wherever snapping matters: from -0.5 on;
+        // further out the point is out of bounds either way. It avoids a libm call.)
         let snap = |f: f64| {
-            let k = f.round();
+            let k = (f + 0.5) as i64 as f64;
             if (f - k).abs() < TOL { k } else { f }
         };
         let fx = snap((p.x - o[0]) / r);
@@ -239,8 +241,9 @@ impl Heightfield {
         }
         let fx = fx.clamp(0.0, (nx - 1) as f64);
         let fy = fy.clamp(0.0, (ny - 1) as f64);
-        let ix = (fx.floor() as usize).min(nx - 2);
-        let iy = (fy.floor() as usize).min(ny - 2);
+        // Truncation is floor here (fx, fy >= 0).
+        let ix = (fx as usize).min(nx - 2);
+        let iy = (fy as usize).min(ny - 2);
         let (u, v) = (fx - ix as f64, fy - iy as f64);
         if self.all_known || self.cell_known[iy * (nx - 1) + ix] {
             return Ok((ix, iy, u, v));

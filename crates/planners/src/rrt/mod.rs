@@ -26,6 +26,7 @@
 
 mod batch;
 mod config;
+mod near;
 mod planner;
 mod result;
 mod sampler;

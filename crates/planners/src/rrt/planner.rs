@@ -3,7 +3,6 @@
 
 use std::time::Instant;
 
-use kiddo::kd_tree::QueryScratch;
 use kiddo::leaf_strategies::VecOfArrays;
 use kiddo::{KdTree, SquaredEuclidean};
 use nalgebra::{Point2, Point3};
@@ -11,6 +10,7 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use roughplan_terrain::{Bounds, Heightfield};
 
+use super::near::{Entry, NearGrid};
 use super::sampler::{Ellipse, Sampler};
 use super::{RrtStarConfig, RrtStarResult, Tree};
 use crate::{Limits, Metric, PlanError, PreparedLimits};
@@ -159,26 +159,52 @@ impl Vertex {
     }
 }
 
-/// The two smallest choose-parent keys `(key, vertex, position in the candidate list)`,
-/// ordered by key, then vertex index.
-#[derive(Debug, Clone, Copy, Default)]
+/// The two smallest choose-parent keys with their vertex and position in the candidate list,
+/// ordered by key, then vertex index; an empty slot has key +inf and vertex [`NONE`] (an
+/// infinite key never wins the choose-parent loop, whose best total starts at +inf).
+#[derive(Debug, Clone, Copy)]
 struct Top2 {
-    first: Option<(f64, u32, usize)>,
-    second: Option<(f64, u32, usize)>,
+    key: [f64; 2],
+    vertex: [u32; 2],
+    slot: [u32; 2],
+}
+
+impl Default for Top2 {
+    fn default() -> Self {
+        Top2 {
+            key: [f64::INFINITY; 2],
+            vertex: [NONE; 2],
+            slot: [0; 2],
+        }
+    }
 }
 
 impl Top2 {
     #[inline]
     fn offer(&mut self, key: f64, i: u32, j: usize) {
-        let before =
-            |o: Option<(f64, u32, usize)>| o.is_none_or(|(k, v, _)| key < k || (key == k && i < v));
-        if before(self.first) {
-            self.second = self.first;
-            self.first = Some((key, i, j));
-        } else if before(self.second) {
-            self.second = Some((key, i, j));
+        let before = |k: f64, v: u32| key < k || (key == k && i < v);
+        if before(self.key[1], self.vertex[1]) {
+            if before(self.key[0], self.vertex[0]) {
+                self.key = [key, self.key[0]];
+                self.vertex = [i, self.vertex[0]];
+                self.slot = [j as u32, self.slot[0]];
+            } else {
+                self.key[1] = key;
+                self.vertex[1] = i;
+                self.slot[1] = j as u32;
+            }
         }
     }
+}
+
+/// A near vertex as the choose-parent and rewiring steps see it: its choose-parent key, and
+/// its cost-to-come and position as they were when the near set was gathered.
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    key: f64,
+    cost: f64,
+    p: Point3<f64>,
+    id: u32,
 }
 
 struct Planner<'a, M: Metric + ?Sized> {
@@ -188,13 +214,21 @@ struct Planner<'a, M: Metric + ?Sized> {
     goal_radius: f64,
     v: Vec<Vertex>,
     links: Vec<Link>,
+    /// Filled lazily: only nearest-vertex queries need it, and they become rare once the tree
+    /// covers the free space (a vertex is then within the near radius of every sample, and
+    /// the near-set scan finds it). Vertices `[0, indexed)` have been offered to it.
     kd: VertexTree,
+    indexed: usize,
+    /// Vertices the kd-tree refused (kiddo cannot split a leaf of identical coordinates):
+    /// nearest queries scan them linearly, so they are never lost.
+    unindexed: Vec<u32>,
+    /// The near-set index, up to date with every vertex.
+    near: NearGrid,
     /// Reused buffers: the near set with its choose-parent keys, the rewiring candidates, the
     /// subtree walk.
-    candidates: Vec<(f64, u32)>,
+    candidates: Vec<Candidate>,
     rewire: Vec<(f64, u32)>,
     stack: Vec<u32>,
-    scratch: QueryScratch<Stem, f64, 2>,
     best_cost: f64,
     best_vertex: u32,
 }
@@ -222,18 +256,59 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             v: Vec::with_capacity(cap),
             links: Vec::with_capacity(cap),
             kd: VertexTree::default(),
+            indexed: 1,
+            unindexed: Vec::new(),
+            near: NearGrid::new(
+                problem.bounds.min_x,
+                problem.bounds.max_x,
+                problem.bounds.min_y,
+                problem.bounds.max_y,
+                problem.radius.unwrap_or(problem.eta),
+            ),
             candidates: Vec::with_capacity(256),
             rewire: Vec::with_capacity(256),
             stack: Vec::with_capacity(256),
-            scratch: QueryScratch::new(),
             best_cost: f64::INFINITY,
             best_vertex: NONE,
         };
         planner.kd.add(&[s.x, s.y], 0).map_err(|e| {
             PlanError::invalid("start", format!("({}, {})", s.x, s.y), e.to_string())
         })?;
+        planner.near.insert(Entry {
+            x: s.x,
+            y: s.y,
+            z,
+            cost: 0.0,
+            id: 0,
+        });
         planner.push_vertex(s, z, 0.0, 0.0, NONE);
         Ok(planner)
+    }
+
+    /// The vertex nearest to `p` and its squared distance (ties: whichever the kd-tree finds
+    /// first, deterministically for a given sequence of insertions). Brings the kd-tree up to
+    /// date first.
+    fn nearest(&mut self, p: Point2<f64>) -> (u32, f64) {
+        for i in self.indexed..self.v.len() {
+            let u = &self.v[i];
+            if self.kd.add(&[u.x, u.y], i as u32).is_err() {
+                self.unindexed.push(i as u32);
+            }
+        }
+        self.indexed = self.v.len();
+        let nn = self
+            .kd
+            .query(&[p.x, p.y])
+            .nearest_one::<SquaredEuclidean<f64>>()
+            .execute();
+        let (mut best, mut best_d2) = (nn.item, nn.distance);
+        for &i in &self.unindexed {
+            let d2 = (self.v[i as usize].xy() - p).norm_squared();
+            if d2 < best_d2 {
+                (best, best_d2) = (i, d2);
+            }
+        }
+        (best, best_d2)
     }
 
     fn in_goal(&self, p: Point2<f64>) -> bool {
@@ -344,42 +419,42 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
     /// Gathers the vertices within `r` of `centre` (the near set) with their choose-parent keys
     /// (cost-to-come plus the metric's lower bound to `p_new`; a negative or NaN bound counts
     /// as 0, which is always valid for costs >= 0) into `candidates`, the keys computed as
-    /// the kd-tree reports them (which overlaps the vertices' cache misses with the tree walk).
+    /// the near-set index reports them.
     /// Returns the closest of them and its squared distance; `top` gets the two smallest keys.
     fn gather_near(
         &mut self,
         centre: Point2<f64>,
         p_new: Point3<f64>,
         r: f64,
-        candidates: &mut Vec<(f64, u32)>,
+        candidates: &mut Vec<Candidate>,
         top: &mut Top2,
     ) -> Option<(u32, f64)> {
         candidates.clear();
-        *top = Top2::default();
-        let (v, metric) = (&self.v, self.metric);
-        let mut closest: Option<(u32, f64)> = None;
-        self.kd
-            .query(&[centre.x, centre.y])
-            .within::<SquaredEuclidean<f64>>(r * r)
-            .unsorted()
-            .with_scratch(&mut self.scratch)
-            .visit(|hit| {
-                let i = hit.item;
-                let u = &v[i as usize];
-                let key = u.cost + metric.lower_bound(u.xyz(), p_new).max(0.0);
-                top.offer(key, i, candidates.len());
-                candidates.push((key, i));
-                if closest.is_none_or(|(j, d)| hit.distance < d || (hit.distance == d && i < j)) {
-                    closest = Some((i, hit.distance));
-                }
+        let metric = self.metric;
+        let mut t = Top2::default();
+        let (mut closest, mut closest_d2) = (NONE, f64::INFINITY);
+        self.near.within(centre.x, centre.y, r, |e, d2| {
+            let (i, p) = (e.id, Point3::new(e.x, e.y, e.z));
+            let key = e.cost + metric.lower_bound(p, p_new).max(0.0);
+            t.offer(key, i, candidates.len());
+            candidates.push(Candidate {
+                key,
+                cost: e.cost,
+                p,
+                id: i,
             });
-        closest
+            if d2 < closest_d2 || (d2 == closest_d2 && i < closest) {
+                (closest, closest_d2) = (i, d2);
+            }
+        });
+        *top = t;
+        (closest != NONE).then_some((closest, closest_d2))
     }
 
     fn extend_with(
         &mut self,
         target: Point2<f64>,
-        candidates: &mut Vec<(f64, u32)>,
+        candidates: &mut Vec<Candidate>,
         survivors: &mut Vec<(f64, u32)>,
     ) -> Result<Option<u32>, PlanError> {
         let eta = self.problem.eta;
@@ -388,9 +463,10 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             .problem
             .radius
             .unwrap_or_else(|| (self.problem.gamma * (n.ln() / n).sqrt()).min(eta));
+        self.near.fit(r);
 
         // Usually a vertex lies within r <= η of the sample: then the sample itself is the new
-        // vertex, its nearest vertex is the closest of its near set, and one kd-tree query
+        // vertex, its nearest vertex is the closest of its near set, and one near-set scan
         // serves both. Otherwise: nearest vertex, steer by at most η, then the near set.
         let mut found = None;
         let mut top = Top2::default();
@@ -410,13 +486,8 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                 (i, x, p)
             }
             None => {
-                let nn = self
-                    .kd
-                    .query(&[target.x, target.y])
-                    .nearest_one::<SquaredEuclidean<f64>>()
-                    .execute();
-                let nearest = nn.item;
-                let d = nn.distance.sqrt();
+                let (nearest, d2) = self.nearest(target);
+                let d = d2.sqrt();
                 if d.is_nan() || d <= 0.0 {
                     return Ok(None);
                 }
@@ -432,11 +503,16 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                 let p_new = Point3::new(x_new.x, x_new.y, z);
                 self.gather_near(x_new, p_new, r, candidates, &mut top);
                 // The near set always holds the nearest vertex.
-                if !candidates.iter().any(|&(_, i)| i == nearest) {
+                if !candidates.iter().any(|c| c.id == nearest) {
                     let u = &self.v[nearest as usize];
                     let key = u.cost + self.metric.lower_bound(u.xyz(), p_new).max(0.0);
                     top.offer(key, nearest, candidates.len());
-                    candidates.push((key, nearest));
+                    candidates.push(Candidate {
+                        key,
+                        cost: u.cost,
+                        p: u.xyz(),
+                        id: nearest,
+                    });
                 }
                 (nearest, x_new, p_new)
             }
@@ -448,14 +524,13 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
 
         // Choose parent: candidates by increasing key (ties by index), evaluated with the
         // metric (and the limits) only while a key is below the best total so far. Usually the
-        // first one wins: the two smallest keys come from the kd-tree walk, and the list is
+        // first one wins: the two smallest keys come from the near-set scan, and the list is
         // scanned only when the second could still win.
         let (mut best, mut parent, mut edge) = (f64::INFINITY, NONE, 0.0);
-        while let Some((key, i, j)) = top.first
-            && key < best
-        {
-            let next_key = top.second.map_or(f64::INFINITY, |s| s.0);
-            candidates[j].0 = f64::INFINITY; // evaluated
+        while top.key[0] < best {
+            let (i, j) = (top.vertex[0], top.slot[0] as usize);
+            let next_key = top.key[1];
+            candidates[j].key = f64::INFINITY; // evaluated
             let u = self.v[i as usize];
             if let Some(c) = self.segment_cost(u.xyz(), p_new)? {
                 let total = u.cost + c;
@@ -465,37 +540,38 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             }
             top = Top2::default();
             if next_key < best {
-                for (j, &(k, i)) in candidates.iter().enumerate() {
-                    if k < best {
-                        top.offer(k, i, j);
+                for (j, c) in candidates.iter().enumerate() {
+                    if c.key < best {
+                        top.offer(c.key, c.id, j);
                     }
                 }
             }
         }
-        if parent == NONE
-            || self.v.len() >= NONE as usize - 1
-            || self
-                .kd
-                .add(&[x_new.x, x_new.y], self.v.len() as u32)
-                .is_err()
-        {
+        if parent == NONE || self.v.len() >= NONE as usize - 1 {
             return Ok(None);
         }
+        self.near.insert(Entry {
+            x: x_new.x,
+            y: x_new.y,
+            z: p_new.z,
+            cost: best,
+            id: self.v.len() as u32,
+        });
         let id = self.push_vertex(x_new, p_new.z, best, edge, parent);
 
         // Rewire the near vertices through the new one where that is cheaper, in index order
-        // (so that the result does not depend on the kd-tree's layout). Costs only decrease
+        // (so that the result does not depend on the near-set index's layout). Costs only decrease
         // while rewiring, so the vertices the lower bound rules out now stay ruled out: sort
         // only the survivors.
         survivors.clear();
-        for &(_, i) in candidates.iter() {
-            let u = &self.v[i as usize];
-            if i == parent || u.cost <= best {
+        // (No rewiring has happened yet: the candidates' costs are current.)
+        for c in candidates.iter() {
+            if c.id == parent || c.cost <= best {
                 continue;
             }
-            let bound = self.metric.lower_bound(p_new, u.xyz()).max(0.0);
-            if best + bound < u.cost {
-                survivors.push((bound, i));
+            let bound = self.metric.lower_bound(p_new, c.p).max(0.0);
+            if best + bound < c.cost {
+                survivors.push((bound, c.id));
             }
         }
         survivors.sort_unstable_by_key(|&(_, i)| i);
@@ -520,7 +596,9 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         self.unlink(child);
         self.link(new_parent, child);
         self.links[child as usize].edge = edge;
-        self.v[child as usize].cost = self.v[new_parent as usize].cost + edge;
+        let cost = self.v[new_parent as usize].cost + edge;
+        self.v[child as usize].cost = cost;
+        self.near.set_cost(child, cost);
         let mut stack = std::mem::take(&mut self.stack);
         stack.clear();
         stack.push(child);
@@ -537,8 +615,9 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             }
             let mut ch = first_child;
             while ch != NONE {
-                let l = &self.links[ch as usize];
+                let l = self.links[ch as usize];
                 self.v[ch as usize].cost = cost + l.edge;
+                self.near.set_cost(ch, cost + l.edge);
                 stack.push(ch);
                 ch = l.next_sibling;
             }
@@ -599,6 +678,14 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             "{} vertices are not reachable from the root",
             n - count
         );
+        assert_eq!(self.near.len(), n, "the near-set index misses vertices");
+        for (i, u) in self.v.iter().enumerate() {
+            let e = self.near.entry(i as u32);
+            assert!(
+                e.id as usize == i && e.x == u.x && e.y == u.y && e.z == u.z && e.cost == u.cost,
+                "vertex {i}: near-set entry {e:?} differs from the tree's {u:?}"
+            );
+        }
         let mut best = f64::INFINITY;
         for (i, (u, l)) in self.v.iter().zip(&self.links).enumerate() {
             assert_eq!(l.in_goal, self.in_goal(u.xy()), "goal flag of vertex {i}");

@@ -2,24 +2,26 @@
 //! within `r` of a point" by scanning only the cells the disc touches.
 //!
 //! RRT*'s near radius `r = min(γ (ln n / n)^(1/2), η)` is known before every query and only
-//! shrinks, so a grid whose cells are about `r / 2` wide scans an area of about `(2.5 r)²` for a
-//! disc of `π r²` (less: rows away from the centre scan only the disc's chord), with no tree
-//! descent. The grid is rebuilt with smaller cells each time `r` has shrunk by a quarter
+//! shrinks, so a grid whose cells are a little wider than `r` answers a query from a block of
+//! about 3 x 3 cells (rows away from the centre scan only the disc's chord), with no tree
+//! descent. The scan tests every vertex of those cells without a branch, so scanning some
+//! vertices outside the disc is cheap; reading few separate cells is what counts (measured:
+//! cells of 1.4 r beat cells of r / 2 by 10-20 %). The grid is rebuilt with smaller cells
+//! each time `r` has shrunk by a quarter
 //! (amortised O(1) per vertex: the rebuilds' sizes grow geometrically), and never has more
 //! than about two cells per vertex, so a tiny radius override on a large terrain cannot blow
 //! up its memory.
 //!
-//! Each entry carries what the choose-parent and rewiring steps read of a near vertex (its
-//! position, height and cost-to-come), so a query reads a few contiguous runs of memory and
-//! never the vertex arrays; the planner keeps the entries' costs in step with the tree's
-//! through [`NearGrid::set_cost`].
+//! Each entry carries the vertex's position and height (fixed once inserted), so a query reads
+//! a few contiguous runs of memory; the planner reads the costs-to-come, which change with
+//! rewiring, from its own dense array.
 //!
 //! Nearest-neighbour queries (when no vertex is within `r` of a sample) go to the kd-tree;
 //! this index only serves the fixed-radius queries, which are most of RRT*'s work.
 
-/// Wanted cell side, as a fraction of the near radius: smaller cells scan less area outside
-/// the disc, but visit more cells.
-const CELLS_PER_RADIUS: f64 = 2.0;
+/// Wanted cell side, in near radii: smaller cells scan less area outside the disc, but visit
+/// more cells.
+const CELL_IN_RADII: f64 = 1.4;
 
 /// Rebuild when the wanted cell side has fallen below this fraction of the current one.
 const REBUILD_BELOW: f64 = 0.75;
@@ -31,14 +33,59 @@ const CELLS_PER_VERTEX: usize = 2;
 const MIN_CELLS: usize = 1024;
 
 /// A vertex in a cell: what a near-set query reads of it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct Entry {
     pub(crate) x: f64,
     pub(crate) y: f64,
     pub(crate) z: f64,
-    /// Cost-to-come, kept equal to the tree's.
-    pub(crate) cost: f64,
     pub(crate) id: u32,
+}
+
+/// A vertex of a near set: its entry, its squared planar distance to the query point, and two
+/// fields for the caller (the planner's cost-to-come and choose-parent key).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct Near {
+    pub(crate) e: Entry,
+    pub(crate) d2: f64,
+    pub(crate) cost: f64,
+    pub(crate) key: f64,
+}
+
+/// A reusable near-set buffer: `len` valid elements at the front of `buf`, whose tail is
+/// scratch space that a query may overwrite (so that it can write every scanned vertex and
+/// advance only past the ones inside the disc, without a branch).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct NearSet {
+    buf: Vec<Near>,
+    len: usize,
+}
+
+impl NearSet {
+    pub(crate) fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    pub(crate) fn as_slice(&self) -> &[Near] {
+        &self.buf[..self.len]
+    }
+
+    pub(crate) fn as_mut_slice(&mut self) -> &mut [Near] {
+        &mut self.buf[..self.len]
+    }
+
+    pub(crate) fn push(&mut self, n: Near) {
+        self.reserve(1);
+        self.buf[self.len] = n;
+        self.len += 1;
+    }
+
+    /// Makes room for `extra` more elements after the valid ones.
+    #[inline]
+    fn reserve(&mut self, extra: usize) {
+        if self.buf.len() < self.len + extra {
+            self.buf.resize(self.len + extra, Near::default());
+        }
+    }
 }
 
 /// Uniform bucket grid over a rectangle; points outside it go to the nearest border cell, so
@@ -56,8 +103,7 @@ pub(crate) struct NearGrid {
     /// Added to the scanned range so that rounding in the cell arithmetic never drops a cell.
     pad: f64,
     cells: Vec<Vec<Entry>>,
-    /// Where each vertex's entry is: (cell, position in the cell), by vertex index.
-    loc: Vec<(u32, u32)>,
+    len: usize,
 }
 
 impl NearGrid {
@@ -77,7 +123,7 @@ impl NearGrid {
             ny: 1,
             pad: 1e-12 * scale,
             cells: Vec::new(),
-            loc: Vec::new(),
+            len: 0,
         };
         grid.lay_out(grid.wanted_cell(r, 1));
         grid.cells = vec![Vec::new(); grid.nx * grid.ny];
@@ -86,14 +132,19 @@ impl NearGrid {
 
     /// Number of stored points.
     pub(crate) fn len(&self) -> usize {
-        self.loc.len()
+        self.len
+    }
+
+    /// Every stored entry, in no particular order.
+    pub(crate) fn entries(&self) -> impl Iterator<Item = &Entry> {
+        self.cells.iter().flatten()
     }
 
     /// The cell side wanted for radius `r` with `n` points stored.
     fn wanted_cell(&self, r: f64, n: usize) -> f64 {
         let cap = (CELLS_PER_VERTEX * n).max(MIN_CELLS) as f64;
         let floor = (self.width * self.height / cap).sqrt();
-        let c = r / CELLS_PER_RADIUS;
+        let c = r * CELL_IN_RADII;
         if c.is_finite() && c > floor { c } else { floor }
     }
 
@@ -124,7 +175,6 @@ impl NearGrid {
             .collect();
         for e in old.into_iter().flatten() {
             let k = self.cell_of(e.x, e.y);
-            self.loc[e.id as usize] = (k as u32, self.cells[k].len() as u32);
             self.cells[k].push(e);
         }
     }
@@ -146,35 +196,18 @@ impl NearGrid {
         ((((y - self.min_y) * self.inv).max(0.0)) as usize).min(self.ny - 1)
     }
 
-    /// Stores a vertex; vertices must come in index order (`e.id == self.len()`).
+    /// Stores a vertex.
     pub(crate) fn insert(&mut self, e: Entry) {
-        debug_assert_eq!(
-            e.id as usize,
-            self.loc.len(),
-            "vertices are inserted in index order"
-        );
         let k = self.cell_of(e.x, e.y);
-        self.loc.push((k as u32, self.cells[k].len() as u32));
         self.cells[k].push(e);
+        self.len += 1;
     }
 
-    /// Updates the stored cost-to-come of vertex `id`.
+    /// Puts every stored vertex within `r` of `(cx, cy)` (squared distance `<= r * r`) into
+    /// `out` (cleared first), in no particular order; `cost` and `key` are left to the caller.
     #[inline]
-    pub(crate) fn set_cost(&mut self, id: u32, cost: f64) {
-        let (k, j) = self.loc[id as usize];
-        self.cells[k as usize][j as usize].cost = cost;
-    }
-
-    /// The stored entry of vertex `id`.
-    pub(crate) fn entry(&self, id: u32) -> Entry {
-        let (k, j) = self.loc[id as usize];
-        self.cells[k as usize][j as usize]
-    }
-
-    /// Calls `visit(entry, squared distance)` for every stored vertex within `r` of
-    /// `(cx, cy)` (squared distance `<= r * r`), in no particular order.
-    #[inline]
-    pub(crate) fn within(&self, cx: f64, cy: f64, r: f64, mut visit: impl FnMut(&Entry, f64)) {
+    pub(crate) fn within(&self, cx: f64, cy: f64, r: f64, out: &mut NearSet) {
+        out.clear();
         let r2 = r * r;
         let rp = r + self.pad + 1e-9 * r;
         let (row0, row1) = (self.row(cy - rp), self.row(cy + rp));
@@ -200,13 +233,16 @@ impl NearGrid {
             let base = row * self.nx;
             let (c0, c1) = (self.column(cx - half), self.column(cx + half));
             for cell in &self.cells[base + c0..=base + c1] {
+                out.reserve(cell.len());
+                let mut n = out.len;
                 for e in cell {
                     let (dx, dy) = (e.x - cx, e.y - cy);
                     let d2 = dx * dx + dy * dy;
-                    if d2 <= r2 {
-                        visit(e, d2);
-                    }
+                    let slot = &mut out.buf[n];
+                    (slot.e, slot.d2) = (*e, d2);
+                    n += usize::from(d2 <= r2);
                 }
+                out.len = n;
             }
         }
     }
@@ -237,20 +273,20 @@ mod tests {
             x,
             y,
             z: -(id as f64),
-            cost: id as f64,
             id: id as u32,
         }
     }
 
     fn query(g: &NearGrid, cx: f64, cy: f64, r: f64) -> Vec<(u32, f64)> {
-        let mut hits = Vec::new();
-        g.within(cx, cy, r, |e, d2| hits.push((e.id, d2)));
+        let mut set = NearSet::default();
+        g.within(cx, cy, r, &mut set);
+        let mut hits: Vec<(u32, f64)> = set.as_slice().iter().map(|n| (n.e.id, n.d2)).collect();
         hits.sort_by_key(|h| h.0);
         hits
     }
 
     proptest! {
-        /// Every query, through every rebuild and cost update, returns exactly the brute-force
+        /// Every query, through every rebuild, returns exactly the brute-force
         /// set, with the same squared distances, for points inside, on and outside the bounds
         /// (far-away origins included, where the cell arithmetic rounds).
         #[test]
@@ -266,7 +302,6 @@ mod tests {
             let r0 = rng.random_range(0.001..1.0) * w.max(h);
             let mut g = NearGrid::new(ox, ox + w, -ox, -ox + h, r0);
             let mut points = Vec::new();
-            let mut costs: Vec<f64> = Vec::new();
             for i in 0..n {
                 // Mostly inside, some on the border or a little outside.
                 let (x, y) = match rng.random_range(0..10) {
@@ -276,13 +311,6 @@ mod tests {
                 };
                 points.push((x, y));
                 g.insert(entry(x, y, i));
-                // Costs only decrease, as in RRT*.
-                if i > 0 && rng.random_bool(0.3) {
-                    let j = rng.random_range(0..i);
-                    g.set_cost(j as u32, g.entry(j as u32).cost - 0.5);
-                    costs[j] -= 0.5;
-                }
-                costs.push(i as f64);
                 // Shrinking radius, as RRT*'s.
                 let r = r0 * ((i + 2) as f64).ln().sqrt() / ((i + 2) as f64).sqrt();
                 g.fit(r);
@@ -297,13 +325,12 @@ mod tests {
                     prop_assert_eq!(query(&g, cx, cy, rq), brute(&points, cx, cy, rq));
                 }
             }
-            // Every entry survived the rebuilds with its position, height and latest cost.
-            for (i, &(x, y)) in points.iter().enumerate() {
-                prop_assert_eq!(
-                    g.entry(i as u32),
-                    Entry { x, y, z: -(i as f64), cost: costs[i], id: i as u32 }
-                );
-            }
+            // Every entry survived the rebuilds once, with its position and height.
+            let mut stored: Vec<Entry> = g.entries().copied().collect();
+            stored.sort_by_key(|e| e.id);
+            let expected: Vec<Entry> =
+                points.iter().enumerate().map(|(i, &(x, y))| entry(x, y, i)).collect();
+            prop_assert_eq!(stored, expected);
         }
     }
 

@@ -10,7 +10,7 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use roughplan_terrain::{Bounds, Heightfield};
 
-use super::near::{Entry, NearGrid};
+use super::near::{Entry, Near, NearGrid, NearSet};
 use super::sampler::{Ellipse, Sampler};
 use super::{RrtStarConfig, RrtStarResult, Tree};
 use crate::{Limits, Metric, PlanError, PreparedLimits};
@@ -123,16 +123,12 @@ impl Problem {
     }
 }
 
-/// What the near-set scan reads of a vertex: 32 bytes, aligned, so that a vertex is one
-/// cache line access and a 10k-vertex tree's worth fits in a core's L2 cache.
+/// A vertex's position on the terrain (fixed once inserted).
 #[derive(Debug, Clone, Copy)]
-#[repr(C, align(32))]
 struct Vertex {
     x: f64,
     y: f64,
     z: f64,
-    /// Cost-to-come from the root.
-    cost: f64,
 }
 
 /// The tree links of a vertex (children as an intrusive doubly linked sibling list).
@@ -197,22 +193,16 @@ impl Top2 {
     }
 }
 
-/// A near vertex as the choose-parent and rewiring steps see it: its choose-parent key, and
-/// its cost-to-come and position as they were when the near set was gathered.
-#[derive(Debug, Clone, Copy)]
-struct Candidate {
-    key: f64,
-    cost: f64,
-    p: Point3<f64>,
-    id: u32,
-}
-
 struct Planner<'a, M: Metric + ?Sized> {
     field: &'a Heightfield,
     metric: &'a M,
     problem: &'a Problem,
     goal_radius: f64,
     v: Vec<Vertex>,
+    /// Cost-to-come from the root, by vertex: a dense array of its own (8 bytes a vertex, so
+    /// that a 100k-vertex tree's costs stay in a core's L2 cache), read for every near vertex
+    /// and written along every rewired subtree.
+    cost: Vec<f64>,
     links: Vec<Link>,
     /// Filled lazily: only nearest-vertex queries need it, and they become rare once the tree
     /// covers the free space (a vertex is then within the near radius of every sample, and
@@ -226,7 +216,7 @@ struct Planner<'a, M: Metric + ?Sized> {
     near: NearGrid,
     /// Reused buffers: the near set with its choose-parent keys, the rewiring candidates, the
     /// subtree walk.
-    candidates: Vec<Candidate>,
+    candidates: NearSet,
     rewire: Vec<(f64, u32)>,
     stack: Vec<u32>,
     best_cost: f64,
@@ -254,6 +244,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             problem,
             goal_radius: config.goal_radius,
             v: Vec::with_capacity(cap),
+            cost: Vec::with_capacity(cap),
             links: Vec::with_capacity(cap),
             kd: VertexTree::default(),
             indexed: 1,
@@ -265,7 +256,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                 problem.bounds.max_y,
                 problem.radius.unwrap_or(problem.eta),
             ),
-            candidates: Vec::with_capacity(256),
+            candidates: NearSet::default(),
             rewire: Vec::with_capacity(256),
             stack: Vec::with_capacity(256),
             best_cost: f64::INFINITY,
@@ -278,7 +269,6 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             x: s.x,
             y: s.y,
             z,
-            cost: 0.0,
             id: 0,
         });
         planner.push_vertex(s, z, 0.0, 0.0, NONE);
@@ -319,12 +309,8 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
     fn push_vertex(&mut self, p: Point2<f64>, z: f64, cost: f64, edge: f64, parent: u32) -> u32 {
         let id = self.v.len() as u32;
         let in_goal = self.in_goal(p);
-        self.v.push(Vertex {
-            x: p.x,
-            y: p.y,
-            z,
-            cost,
-        });
+        self.v.push(Vertex { x: p.x, y: p.y, z });
+        self.cost.push(cost);
         self.links.push(Link {
             edge,
             parent: NONE,
@@ -426,27 +412,25 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         centre: Point2<f64>,
         p_new: Point3<f64>,
         r: f64,
-        candidates: &mut Vec<Candidate>,
+        candidates: &mut NearSet,
         top: &mut Top2,
     ) -> Option<(u32, f64)> {
-        candidates.clear();
-        let metric = self.metric;
+        self.near.within(centre.x, centre.y, r, candidates);
+        let (metric, cost) = (self.metric, &self.cost);
         let mut t = Top2::default();
         let (mut closest, mut closest_d2) = (NONE, f64::INFINITY);
-        self.near.within(centre.x, centre.y, r, |e, d2| {
-            let (i, p) = (e.id, Point3::new(e.x, e.y, e.z));
-            let key = e.cost + metric.lower_bound(p, p_new).max(0.0);
-            t.offer(key, i, candidates.len());
-            candidates.push(Candidate {
-                key,
-                cost: e.cost,
-                p,
-                id: i,
-            });
-            if d2 < closest_d2 || (d2 == closest_d2 && i < closest) {
-                (closest, closest_d2) = (i, d2);
+        for (j, c) in candidates.as_mut_slice().iter_mut().enumerate() {
+            let e = &c.e;
+            c.cost = cost[e.id as usize];
+            c.key = c.cost
+                + metric
+                    .lower_bound(Point3::new(e.x, e.y, e.z), p_new)
+                    .max(0.0);
+            t.offer(c.key, e.id, j);
+            if c.d2 < closest_d2 || (c.d2 == closest_d2 && e.id < closest) {
+                (closest, closest_d2) = (e.id, c.d2);
             }
-        });
+        }
         *top = t;
         (closest != NONE).then_some((closest, closest_d2))
     }
@@ -454,7 +438,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
     fn extend_with(
         &mut self,
         target: Point2<f64>,
-        candidates: &mut Vec<Candidate>,
+        candidates: &mut NearSet,
         survivors: &mut Vec<(f64, u32)>,
     ) -> Result<Option<u32>, PlanError> {
         let eta = self.problem.eta;
@@ -503,15 +487,21 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                 let p_new = Point3::new(x_new.x, x_new.y, z);
                 self.gather_near(x_new, p_new, r, candidates, &mut top);
                 // The near set always holds the nearest vertex.
-                if !candidates.iter().any(|c| c.id == nearest) {
-                    let u = &self.v[nearest as usize];
-                    let key = u.cost + self.metric.lower_bound(u.xyz(), p_new).max(0.0);
-                    top.offer(key, nearest, candidates.len());
-                    candidates.push(Candidate {
+                if !candidates.as_slice().iter().any(|c| c.e.id == nearest) {
+                    let u = self.v[nearest as usize];
+                    let cost = self.cost[nearest as usize];
+                    let key = cost + self.metric.lower_bound(u.xyz(), p_new).max(0.0);
+                    top.offer(key, nearest, candidates.as_slice().len());
+                    candidates.push(Near {
+                        e: Entry {
+                            x: u.x,
+                            y: u.y,
+                            z: u.z,
+                            id: nearest,
+                        },
+                        cost,
+                        d2: (u.xy() - x_new).norm_squared(),
                         key,
-                        cost: u.cost,
-                        p: u.xyz(),
-                        id: nearest,
                     });
                 }
                 (nearest, x_new, p_new)
@@ -530,19 +520,19 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         while top.key[0] < best {
             let (i, j) = (top.vertex[0], top.slot[0] as usize);
             let next_key = top.key[1];
-            candidates[j].key = f64::INFINITY; // evaluated
+            candidates.as_mut_slice()[j].key = f64::INFINITY; // evaluated
             let u = self.v[i as usize];
             if let Some(c) = self.segment_cost(u.xyz(), p_new)? {
-                let total = u.cost + c;
+                let total = self.cost[i as usize] + c;
                 if total < best && (i == nearest || self.segment_allowed(u.xy(), x_new)) {
                     (best, parent, edge) = (total, i, c);
                 }
             }
             top = Top2::default();
             if next_key < best {
-                for (j, c) in candidates.iter().enumerate() {
+                for (j, c) in candidates.as_slice().iter().enumerate() {
                     if c.key < best {
-                        top.offer(c.key, c.id, j);
+                        top.offer(c.key, c.e.id, j);
                     }
                 }
             }
@@ -554,7 +544,6 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             x: x_new.x,
             y: x_new.y,
             z: p_new.z,
-            cost: best,
             id: self.v.len() as u32,
         });
         let id = self.push_vertex(x_new, p_new.z, best, edge, parent);
@@ -563,25 +552,32 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         // (so that the result does not depend on the near-set index's layout). Costs only decrease
         // while rewiring, so the vertices the lower bound rules out now stay ruled out: sort
         // only the survivors.
-        survivors.clear();
-        // (No rewiring has happened yet: the candidates' costs are current.)
-        for c in candidates.iter() {
-            if c.id == parent || c.cost <= best {
-                continue;
-            }
-            let bound = self.metric.lower_bound(p_new, c.p).max(0.0);
-            if best + bound < c.cost {
-                survivors.push((bound, c.id));
-            }
+        // No rewiring has happened yet, so the candidates' costs are current. The parent and
+        // every vertex at most as expensive as the new one fail the test (bounds are >= 0).
+        // Every candidate is written, and only the survivors kept: no unpredictable branch.
+        let cands = candidates.as_slice();
+        if survivors.len() < cands.len() {
+            survivors.resize(cands.len(), (0.0, 0));
         }
+        let mut kept = 0;
+        for c in cands {
+            let e = &c.e;
+            let bound = self
+                .metric
+                .lower_bound(p_new, Point3::new(e.x, e.y, e.z))
+                .max(0.0);
+            survivors[kept] = (bound, e.id);
+            kept += usize::from(best + bound < c.cost);
+        }
+        let survivors = &mut survivors[..kept];
         survivors.sort_unstable_by_key(|&(_, i)| i);
         for &(bound, i) in survivors.iter() {
-            let u = self.v[i as usize];
-            if best + bound >= u.cost {
+            let (u, cost) = (self.v[i as usize], self.cost[i as usize]);
+            if best + bound >= cost {
                 continue;
             }
             if let Some(c) = self.segment_cost(p_new, u.xyz())?
-                && best + c < u.cost
+                && best + c < cost
                 && self.segment_allowed(x_new, u.xy())
             {
                 self.rewire(i, id, c);
@@ -596,14 +592,12 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         self.unlink(child);
         self.link(new_parent, child);
         self.links[child as usize].edge = edge;
-        let cost = self.v[new_parent as usize].cost + edge;
-        self.v[child as usize].cost = cost;
-        self.near.set_cost(child, cost);
+        self.cost[child as usize] = self.cost[new_parent as usize] + edge;
         let mut stack = std::mem::take(&mut self.stack);
         stack.clear();
         stack.push(child);
         while let Some(u) = stack.pop() {
-            let cost = self.v[u as usize].cost;
+            let cost = self.cost[u as usize];
             let Link {
                 in_goal,
                 first_child,
@@ -616,8 +610,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             let mut ch = first_child;
             while ch != NONE {
                 let l = self.links[ch as usize];
-                self.v[ch as usize].cost = cost + l.edge;
-                self.near.set_cost(ch, cost + l.edge);
+                self.cost[ch as usize] = cost + l.edge;
                 stack.push(ch);
                 ch = l.next_sibling;
             }
@@ -632,7 +625,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         let mut recomputed = vec![0.0; n];
         let mut queue = std::collections::VecDeque::from([0u32]);
         assert_eq!(self.links[0].parent, NONE, "the root has a parent");
-        assert_eq!(self.v[0].cost, 0.0, "the root's cost is not 0");
+        assert_eq!(self.cost[0], 0.0, "the root's cost is not 0");
         seen[0] = true;
         let mut count = 1;
         while let Some(u) = queue.pop_front() {
@@ -662,9 +655,9 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                 recomputed[ch as usize] = expected;
                 let tol = 1e-9 * expected.abs().max(1.0);
                 assert!(
-                    (w.cost - expected).abs() <= tol,
+                    (self.cost[ch as usize] - expected).abs() <= tol,
                     "vertex {ch}: stored cost-to-come {} but {} along its parent chain",
-                    w.cost,
+                    self.cost[ch as usize],
                     expected
                 );
                 queue.push_back(ch);
@@ -678,25 +671,35 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             "{} vertices are not reachable from the root",
             n - count
         );
-        assert_eq!(self.near.len(), n, "the near-set index misses vertices");
-        for (i, u) in self.v.iter().enumerate() {
-            let e = self.near.entry(i as u32);
+        let mut in_index = vec![false; n];
+        for e in self.near.entries() {
+            let i = e.id as usize;
             assert!(
-                e.id as usize == i && e.x == u.x && e.y == u.y && e.z == u.z && e.cost == u.cost,
+                i < n && !in_index[i],
+                "near-set entry {e:?}: unknown or repeated vertex"
+            );
+            in_index[i] = true;
+            let u = self.v[i];
+            assert!(
+                e.x == u.x && e.y == u.y && e.z == u.z,
                 "vertex {i}: near-set entry {e:?} differs from the tree's {u:?}"
             );
         }
+        assert!(
+            in_index.iter().all(|&b| b),
+            "the near-set index misses vertices"
+        );
         let mut best = f64::INFINITY;
         for (i, (u, l)) in self.v.iter().zip(&self.links).enumerate() {
             assert_eq!(l.in_goal, self.in_goal(u.xy()), "goal flag of vertex {i}");
             if l.in_goal {
-                best = best.min(u.cost);
+                best = best.min(self.cost[i]);
             }
         }
         assert_eq!(best, self.best_cost, "best goal cost is stale");
         if best.is_finite() {
             assert_eq!(
-                self.v[self.best_vertex as usize].cost, best,
+                self.cost[self.best_vertex as usize], best,
                 "best goal vertex is stale"
             );
         }
@@ -724,7 +727,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                 .iter()
                 .map(|u| (u.parent != NONE).then_some(u.parent))
                 .collect(),
-            costs: self.v.iter().map(|u| u.cost).collect(),
+            costs: self.cost.clone(),
         }
     }
 }

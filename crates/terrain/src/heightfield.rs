@@ -73,11 +73,15 @@ pub struct Heightfield {
     /// Per cell `(ix, iy)` (row-major over `(ny-1) x (nx-1)`): all four corners known.
     cell_known: Vec<bool>,
     all_known: bool,
-    /// Node derivatives in index units (per node step), bicubic only.
-    dx: Vec<f64>,
-    dy: Vec<f64>,
-    dxy: Vec<f64>,
+    /// Bicubic only: per node, the height and its derivatives in index units (per node
+    /// step), side by side so that a lookup reads its four corners from two cache lines.
+    nodes: Vec<HermiteNode>,
 }
+
+/// A node's `[h, ∂h/∂i, ∂h/∂j, ∂²h/∂i∂j]` (index units), aligned to 32 bytes.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C, align(32))]
+struct HermiteNode([f64; 4]);
 
 /// Derivative along one lattice line at position `i` of `n`, in index units, from the values
 /// `get(k)` (None = unknown). Central where possible, else second-order one-sided, else first
@@ -146,11 +150,11 @@ impl Heightfield {
             }
         }
         let all_known = grid.known_count() == nx * ny;
-        let (mut dx, mut dy, mut dxy) = (Vec::new(), Vec::new(), Vec::new());
+        let mut nodes = Vec::new();
         if interpolation == Interpolation::Bicubic {
-            dx = vec![0.0; nx * ny];
-            dy = vec![0.0; nx * ny];
-            dxy = vec![0.0; nx * ny];
+            let mut dx = vec![0.0; nx * ny];
+            let mut dy = vec![0.0; nx * ny];
+            let mut dxy = vec![0.0; nx * ny];
             for iy in 0..ny {
                 for ix in 0..nx {
                     let k = iy * nx + ix;
@@ -164,15 +168,17 @@ impl Heightfield {
                     dxy[iy * nx + ix] = line_derivative(ix, nx, known);
                 }
             }
+            let h = grid.heights();
+            nodes = (0..nx * ny)
+                .map(|k| HermiteNode([h[k], dx[k], dy[k], dxy[k]]))
+                .collect();
         }
         Heightfield {
             grid,
             interpolation,
             cell_known,
             all_known,
-            dx,
-            dy,
-            dxy,
+            nodes,
         }
     }
 
@@ -353,7 +359,7 @@ impl Heightfield {
                 let corners = [(k00, 0, 0), (k10, 1, 0), (k01, 0, 1), (k11, 1, 1)];
                 let mut f = 0.0;
                 for (k, a, b) in corners {
-                    let (val, ddx, ddy, ddxy) = (h[k], self.dx[k], self.dy[k], self.dxy[k]);
+                    let HermiteNode([val, ddx, ddy, ddxy]) = self.nodes[k];
                     let (au, bu_) = (bu[a], bu[2 + a]);
                     let (av, bv_) = (bv[b], bv[2 + b]);
                     f += val * au * av + ddx * bu_ * av + ddy * au * bv_ + ddxy * bu_ * bv_;
@@ -392,7 +398,7 @@ impl Heightfield {
                 let corners = [(k00, 0, 0), (k10, 1, 0), (k01, 0, 1), (k11, 1, 1)];
                 let (mut f, mut fu, mut fv) = (0.0, 0.0, 0.0);
                 for (k, a, b) in corners {
-                    let (val, ddx, ddy, ddxy) = (h[k], self.dx[k], self.dy[k], self.dxy[k]);
+                    let HermiteNode([val, ddx, ddy, ddxy]) = self.nodes[k];
                     // A_a, B_a along u; A_b, B_b along v.
                     let (au, bu_) = (bu[a], bu[2 + a]);
                     let (av, bv_) = (bv[b], bv[2 + b]);

@@ -3,12 +3,18 @@
 //!
 //! Each iteration samples a point of the terrain's bounds (uniformly, rejecting points the
 //! [`Limits`](crate::Limits) forbid; the goal with probability
-//! [`goal_bias`](RrtStarConfig::goal_bias)), finds the nearest tree vertex with an incremental
-//! kd-tree, steers towards the sample by at most η, and, if that segment is allowed, gathers
-//! the near set within `r = min(γ (ln n / n)^(1/2), η)`. The new vertex takes the parent with
+//! [`goal_bias`](RrtStarConfig::goal_bias)), finds the nearest tree vertex, steers towards the
+//! sample by at most η, and, if that segment is allowed, gathers the near set within
+//! `r = min(γ (ln n / n)^(1/2), η)`. The new vertex takes the parent with
 //! the least cost-to-come among the near vertices whose segment is allowed, then every near
 //! vertex that becomes cheaper through the new vertex is rewired to it, and the cost change is
 //! propagated to its whole subtree (so goal vertices deep in a rewired subtree improve too).
+//!
+//! Near sets come from a uniform bucket grid sized to the shrinking radius (one branchless
+//! scan of about 3 x 3 cells a query). When some vertex lies within `r` of the sample (almost
+//! every iteration once the tree covers the free space), the closest of the near set is the
+//! nearest vertex and one scan serves both queries; otherwise the nearest vertex comes from an
+//! incremental kd-tree (kiddo), which is brought up to date only when such a query needs it.
 //!
 //! Costs are those of any [`Metric`](crate::Metric), which need not be symmetric: the edge of
 //! parent `a` to child `b` costs `segment_cost(a, b)`. The metric's

@@ -1,5 +1,6 @@
-//! The RRT* planner of Karaman & Frazzoli (2011), the paper's Algorithm 1, with an incremental
-//! kd-tree, lazy choose-parent, subtree cost propagation and optional informed sampling.
+//! The RRT* planner of Karaman & Frazzoli (2011), the paper's Algorithm 1, with a bucket-grid
+//! near-set index, an incremental kd-tree for nearest queries, lazy choose-parent, subtree cost
+//! propagation and optional informed sampling.
 
 use std::time::Instant;
 
@@ -209,8 +210,8 @@ struct Planner<'a, M: Metric + ?Sized> {
     /// the near-set scan finds it). Vertices `[0, indexed)` have been offered to it.
     kd: VertexTree,
     indexed: usize,
-    /// Vertices the kd-tree refused (kiddo cannot split a leaf of identical coordinates):
-    /// nearest queries scan them linearly, so they are never lost.
+    /// Vertices the kd-tree refused (kiddo cannot split a full leaf whose points share the
+    /// split coordinate): nearest queries scan them linearly, so they are never lost.
     unindexed: Vec<u32>,
     /// The near-set index, up to date with every vertex.
     near: NearGrid,
@@ -852,4 +853,58 @@ pub fn rrt_star<M: Metric + ?Sized>(
 ) -> Result<RrtStarResult, PlanError> {
     let problem = Problem::new(field, start, goal, metric, limits, config)?;
     run(&problem, field, metric, config, config.seed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Distance;
+    use roughplan_terrain::{ElevationGrid, Interpolation};
+
+    /// The nearest query finds the brute-force nearest vertex, also among vertices the
+    /// kd-tree cannot hold (80 on one vertical line: kiddo cannot split a leaf of them on x).
+    #[test]
+    fn nearest_covers_vertices_the_kd_tree_refuses() {
+        let grid =
+            ElevationGrid::from_heights(vec![0.0; 11 * 11], 11, 11, 0.1, [0.0, 0.0]).unwrap();
+        let field = Heightfield::new(grid, Interpolation::Bilinear);
+        let config = RrtStarConfig::default();
+        let (start, goal) = (Point2::new(0.5, 0.0), Point2::new(0.9, 0.9));
+        let problem =
+            Problem::new(&field, start, goal, &Distance, &Limits::none(), &config).unwrap();
+        let mut planner = Planner::new(&field, &Distance, &problem, &config).unwrap();
+        let mut points = vec![start];
+        for i in 1..80 {
+            let p = Point2::new(0.5, i as f64 / 80.0);
+            planner.near.insert(Entry {
+                x: p.x,
+                y: p.y,
+                z: 0.0,
+                id: i,
+            });
+            planner.push_vertex(p, 0.0, 0.0, 0.0, 0);
+            points.push(p);
+        }
+        for q in [
+            (0.3, 0.77),
+            (0.5, 0.5),
+            (0.9, 0.02),
+            (0.1, 0.99),
+            (0.51, 0.333),
+        ] {
+            let q = Point2::new(q.0, q.1);
+            let (i, d2) = planner.nearest(q);
+            let best = points
+                .iter()
+                .map(|p| (p - q).norm_squared())
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(d2, best, "query {q:?}");
+            assert_eq!((points[i as usize] - q).norm_squared(), best);
+        }
+        assert!(
+            !planner.unindexed.is_empty(),
+            "the test should exercise vertices the kd-tree refused"
+        );
+        assert_eq!(planner.indexed, 80);
+    }
 }

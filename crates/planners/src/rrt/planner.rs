@@ -41,6 +41,9 @@ pub(crate) struct Problem {
     pub(crate) eta: f64,
     pub(crate) gamma: f64,
     radius: Option<f64>,
+    /// From this vertex count on, `γ (ln n / n)^(1/2)` is below η (it decreases for n >= 3),
+    /// so below it the near radius is η and needs no logarithm.
+    capped_below: usize,
     /// Segments need `Limits::segment_allowed` (false when the field is fully known and there
     /// are no limits: every in-bounds segment is then allowed).
     check_segments: bool,
@@ -117,10 +120,49 @@ impl Problem {
             eta,
             gamma,
             radius: config.radius,
+            capped_below: first_uncapped(gamma, eta),
             check_segments: !(no_limits && field.is_fully_known()),
             informed_rate,
             limits: prepared,
         })
+    }
+}
+
+/// The near radius for uncapped `n`: `γ (ln n / n)^(1/2)`.
+fn shrinking_radius(gamma: f64, n: usize) -> f64 {
+    let n = n as f64;
+    gamma * (n.ln() / n).sqrt()
+}
+
+/// The least `n >= 3` with `γ (ln n / n)^(1/2) < η` (the function decreases from n = 3 on),
+/// by bisection; `usize::MAX` when there is none.
+fn first_uncapped(gamma: f64, eta: f64) -> usize {
+    let capped = |n: usize| !(shrinking_radius(gamma, n) < eta);
+    if !capped(3) {
+        return 3;
+    }
+    let (mut lo, mut hi) = (3usize, usize::MAX / 2);
+    if capped(hi) {
+        return usize::MAX;
+    }
+    // capped(lo) and !capped(hi)
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        if capped(mid) { lo = mid } else { hi = mid }
+    }
+    hi
+}
+
+impl Problem {
+    /// The near radius with `n` vertices (the new one included): the override if given, else
+    /// `min(γ (ln n / n)^(1/2), η)`.
+    #[inline]
+    pub(crate) fn near_radius(&self, n: usize) -> f64 {
+        match self.radius {
+            Some(r) => r,
+            None if n >= 3 && n < self.capped_below => self.eta,
+            None => shrinking_radius(self.gamma, n).min(self.eta),
+        }
     }
 }
 
@@ -443,11 +485,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         survivors: &mut Vec<(f64, u32)>,
     ) -> Result<Option<u32>, PlanError> {
         let eta = self.problem.eta;
-        let n = (self.v.len() + 1) as f64;
-        let r = self
-            .problem
-            .radius
-            .unwrap_or_else(|| (self.problem.gamma * (n.ln() / n).sqrt()).min(eta));
+        let r = self.problem.near_radius(self.v.len() + 1);
         self.near.fit(r);
 
         // Usually a vertex lies within r <= η of the sample: then the sample itself is the new
@@ -860,6 +898,36 @@ mod tests {
     use super::*;
     use crate::Distance;
     use roughplan_terrain::{ElevationGrid, Interpolation};
+
+    /// The precomputed cap gives exactly `min(γ (ln n / n)^(1/2), η)` at every vertex count.
+    #[test]
+    fn near_radius_is_the_capped_formula() {
+        for (gamma, eta) in [
+            (1.382, 0.05),
+            (1.382, 0.5),
+            (30.0, 2.0),
+            (0.1, 1.0),
+            (5.0, 1e-3),
+        ] {
+            let grid = ElevationGrid::from_heights(vec![0.0; 4], 2, 2, 1.0, [0.0, 0.0]).unwrap();
+            let field = Heightfield::new(grid, Interpolation::Bilinear);
+            let config = RrtStarConfig {
+                gamma: Some(gamma),
+                steer_length: Some(eta),
+                ..Default::default()
+            };
+            let (a, b) = (Point2::new(0.1, 0.1), Point2::new(0.9, 0.9));
+            let problem = Problem::new(&field, a, b, &Distance, &Limits::none(), &config).unwrap();
+            for n in (2..300_000).chain([1 << 30, usize::MAX / 4]) {
+                let expected = (gamma * ((n as f64).ln() / n as f64).sqrt()).min(eta);
+                assert_eq!(
+                    problem.near_radius(n),
+                    expected,
+                    "γ {gamma}, η {eta}, n {n}"
+                );
+            }
+        }
+    }
 
     /// The nearest query finds the brute-force nearest vertex, also among vertices the
     /// kd-tree cannot hold (80 on one vertical line: kiddo cannot split a leaf of them on x).

@@ -5,12 +5,15 @@
 //! shrinks, so a grid whose cells are a little wider than `r` answers a query from a block of
 //! about 3 x 3 cells (rows away from the centre scan only the disc's chord), with no tree
 //! descent. The scan tests every vertex of those cells without a branch, so scanning some
-//! vertices outside the disc is cheap; reading few separate cells is what counts (measured:
-//! cells of 1.4 r beat cells of r / 2 by 10-20 %). The grid is rebuilt with smaller cells
-//! each time `r` has shrunk by a quarter
-//! (amortised O(1) per vertex: the rebuilds' sizes grow geometrically), and never has more
-//! than about two cells per vertex, so a tiny radius override on a large terrain cannot blow
-//! up its memory.
+//! vertices outside the disc is cheap; reading few separate cells is what counts. Measured
+//! on the flat unit square: cells of 1.4 r beat cells of r / 2 by 10-20 %, and thin rows of
+//! wide cells kept sorted by x (scanning only the chord's x range, found by binary search)
+//! were 25-40 % slower than both.
+//!
+//! The grid is rebuilt with smaller cells each time `r` has shrunk by a quarter (amortised
+//! O(1) per vertex: the rebuilds' sizes grow geometrically), and never has more than about
+//! two cells per vertex, so a tiny radius override on a large terrain cannot blow up its
+//! memory.
 //!
 //! Each entry carries the vertex's position and height (fixed once inserted), so a query reads
 //! a few contiguous runs of memory; the planner reads the costs-to-come, which change with

@@ -308,12 +308,6 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         planner.kd.add(&[s.x, s.y], 0).map_err(|e| {
             PlanError::invalid("start", format!("({}, {})", s.x, s.y), e.to_string())
         })?;
-        planner.near.insert(Entry {
-            x: s.x,
-            y: s.y,
-            z,
-            id: 0,
-        });
         planner.push_vertex(s, z, 0.0, 0.0, NONE);
         Ok(planner)
     }
@@ -348,12 +342,19 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         (p - self.problem.goal).norm_squared() <= self.goal_radius * self.goal_radius
     }
 
-    /// Appends a vertex, links it below `parent` and updates the best goal vertex.
+    /// Appends a vertex (to the tree and the near-set index), links it below `parent` and
+    /// updates the best goal vertex.
     fn push_vertex(&mut self, p: Point2<f64>, z: f64, cost: f64, edge: f64, parent: u32) -> u32 {
         let id = self.v.len() as u32;
         let in_goal = self.in_goal(p);
         self.v.push(Vertex { x: p.x, y: p.y, z });
         self.cost.push(cost);
+        self.near.insert(Entry {
+            x: p.x,
+            y: p.y,
+            z,
+            id,
+        });
         self.links.push(Link {
             edge,
             parent: NONE,
@@ -579,12 +580,6 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         if parent == NONE || self.v.len() >= NONE as usize - 1 {
             return Ok(None);
         }
-        self.near.insert(Entry {
-            x: x_new.x,
-            y: x_new.y,
-            z: p_new.z,
-            id: self.v.len() as u32,
-        });
         let id = self.push_vertex(x_new, p_new.z, best, edge, parent);
 
         // Rewire the near vertices through the new one where that is cheaper, in index order
@@ -944,12 +939,6 @@ mod tests {
         let mut points = vec![start];
         for i in 1..80 {
             let p = Point2::new(0.5, i as f64 / 80.0);
-            planner.near.insert(Entry {
-                x: p.x,
-                y: p.y,
-                z: 0.0,
-                id: i,
-            });
             planner.push_vertex(p, 0.0, 0.0, 0.0, 0);
             points.push(p);
         }

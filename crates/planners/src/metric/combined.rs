@@ -213,6 +213,10 @@ impl Metric for Combined {
         self.k[0] * Distance.lower_bound(a, b)
     }
 
+    fn lower_bound_is_symmetric(&self) -> bool {
+        true
+    }
+
     fn planar_rate(&self) -> f64 {
         self.k[0]
     }

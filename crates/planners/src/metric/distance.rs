@@ -43,6 +43,11 @@ impl Metric for Distance {
         (b - a).norm()
     }
 
+    /// `a - b` is exactly `-(b - a)` in floating point, so the norms are the same bits.
+    fn lower_bound_is_symmetric(&self) -> bool {
+        true
+    }
+
     fn planar_rate(&self) -> f64 {
         1.0
     }

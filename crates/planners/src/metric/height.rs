@@ -68,6 +68,11 @@ impl Metric for HeightVariation {
         "height"
     }
 
+    /// The bound is the default 0 (no better one is known).
+    fn lower_bound_is_symmetric(&self) -> bool {
+        true
+    }
+
     fn segment_cost(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> Option<f64> {
         let len = (b - a).norm();
         match self.rule {

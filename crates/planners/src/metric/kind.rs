@@ -84,6 +84,9 @@ impl Metric for MetricKind {
     fn lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
         delegate!(self, m => m.lower_bound(a, b))
     }
+    fn lower_bound_is_symmetric(&self) -> bool {
+        delegate!(self, m => m.lower_bound_is_symmetric())
+    }
     fn planar_rate(&self) -> f64 {
         delegate!(self, m => m.planar_rate())
     }
@@ -167,5 +170,42 @@ mod tests {
             MetricKind::from_name("speed", &field, &Limits::none()),
             Err(PlanError::InvalidParameter { name: "metric", .. })
         ));
+    }
+
+    /// The metrics that say their lower bound is symmetric really are, to the bit (RRT*
+    /// reuses the bound in both directions on that promise); energy's is not (climbing costs,
+    /// descending is free), and says so.
+    #[test]
+    fn symmetric_lower_bounds_are_symmetric_to_the_bit() {
+        use rand::{RngExt, SeedableRng};
+        let field = field_of(bumpy, 10, 0.3, [0.0, 0.0], Interpolation::Bicubic);
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        for name in MetricKind::NAMES {
+            let m = MetricKind::from_name(name, &field, &Limits::none()).unwrap();
+            let boxed: Box<dyn Metric> = Box::new(m);
+            assert_eq!(
+                boxed.lower_bound_is_symmetric(),
+                m.lower_bound_is_symmetric()
+            );
+            let mut asymmetric = 0;
+            for _ in 0..10_000 {
+                let mut p = || {
+                    let x = rng.random_range(0.0..2.7);
+                    let y = rng.random_range(0.0..2.7);
+                    Point3::new(x, y, field.height(Point2::new(x, y)).unwrap())
+                };
+                let (a, b) = (p(), p());
+                let (ab, ba) = (m.lower_bound(a, b), m.lower_bound(b, a));
+                if m.lower_bound_is_symmetric() {
+                    assert_eq!(ab.to_bits(), ba.to_bits(), "{name}: {a:?} {b:?}");
+                } else if ab != ba {
+                    asymmetric += 1;
+                }
+            }
+            assert_eq!(m.lower_bound_is_symmetric(), name != "energy", "{name}");
+            if name == "energy" {
+                assert!(asymmetric > 1000, "energy's bound looked symmetric");
+            }
+        }
     }
 }

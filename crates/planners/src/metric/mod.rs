@@ -95,6 +95,14 @@ pub trait Metric: Send + Sync {
         0.0
     }
 
+    /// Whether `lower_bound(a, b)` equals `lower_bound(b, a)` for all points, to the bit.
+    /// RRT* then reuses the bound it computed towards a new vertex (choosing its parent) for
+    /// the way back (rewiring its neighbours), instead of computing it again. `false` (the
+    /// default) is always safe.
+    fn lower_bound_is_symmetric(&self) -> bool {
+        false
+    }
+
     /// A rate `k ≥ 0` such that the cost of every path is at least `k` times its planar
     /// length. `k > 0` makes the metric usable by Informed RRT*'s ellipse sampling, and lets the
     /// grid planners skip computing edge costs that cannot improve a node (so a rate that is
@@ -150,6 +158,9 @@ macro_rules! forward_metric {
             #[inline]
             fn lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
                 (**self).lower_bound(a, b)
+            }
+            fn lower_bound_is_symmetric(&self) -> bool {
+                (**self).lower_bound_is_symmetric()
             }
             fn planar_rate(&self) -> f64 {
                 (**self).planar_rate()

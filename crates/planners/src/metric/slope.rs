@@ -74,6 +74,11 @@ impl Metric for Slope {
         "slope"
     }
 
+    /// The bound is the default 0 (no better one is known).
+    fn lower_bound_is_symmetric(&self) -> bool {
+        true
+    }
+
     #[inline]
     fn segment_cost(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> Option<f64> {
         let ta = self.angle_deg(field, a)?;

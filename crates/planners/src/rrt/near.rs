@@ -44,13 +44,15 @@ pub(crate) struct Entry {
     pub(crate) id: u32,
 }
 
-/// A vertex of a near set: its entry, its squared planar distance to the query point, and two
-/// fields for the caller (the planner's cost-to-come and choose-parent key).
+/// A vertex of a near set: its entry, its squared planar distance to the query point, and
+/// three fields for the caller (the planner's cost-to-come, lower bound to the new vertex and
+/// choose-parent key).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct Near {
     pub(crate) e: Entry,
     pub(crate) d2: f64,
     pub(crate) cost: f64,
+    pub(crate) lb: f64,
     pub(crate) key: f64,
 }
 

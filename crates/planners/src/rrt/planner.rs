@@ -466,10 +466,10 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         for (j, c) in candidates.as_mut_slice().iter_mut().enumerate() {
             let e = &c.e;
             c.cost = cost[e.id as usize];
-            c.key = c.cost
-                + metric
-                    .lower_bound(Point3::new(e.x, e.y, e.z), p_new)
-                    .max(0.0);
+            c.lb = metric
+                .lower_bound(Point3::new(e.x, e.y, e.z), p_new)
+                .max(0.0);
+            c.key = c.cost + c.lb;
             t.offer(c.key, e.id, j);
             if c.d2 < closest_d2 || (c.d2 == closest_d2 && e.id < closest) {
                 (closest, closest_d2) = (e.id, c.d2);
@@ -530,7 +530,8 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                 if !candidates.as_slice().iter().any(|c| c.e.id == nearest) {
                     let u = self.v[nearest as usize];
                     let cost = self.cost[nearest as usize];
-                    let key = cost + self.metric.lower_bound(u.xyz(), p_new).max(0.0);
+                    let lb = self.metric.lower_bound(u.xyz(), p_new).max(0.0);
+                    let key = cost + lb;
                     top.offer(key, nearest, candidates.as_slice().len());
                     candidates.push(Near {
                         e: Entry {
@@ -541,6 +542,7 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                         },
                         cost,
                         d2: (u.xy() - x_new).norm_squared(),
+                        lb,
                         key,
                     });
                 }
@@ -593,15 +595,23 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         if survivors.len() < cands.len() {
             survivors.resize(cands.len(), (0.0, 0));
         }
+        // A symmetric bound was computed by the near-set scan already.
         let mut kept = 0;
-        for c in cands {
-            let e = &c.e;
-            let bound = self
-                .metric
-                .lower_bound(p_new, Point3::new(e.x, e.y, e.z))
-                .max(0.0);
-            survivors[kept] = (bound, e.id);
-            kept += usize::from(best + bound < c.cost);
+        if self.metric.lower_bound_is_symmetric() {
+            for c in cands {
+                survivors[kept] = (c.lb, c.e.id);
+                kept += usize::from(best + c.lb < c.cost);
+            }
+        } else {
+            for c in cands {
+                let e = &c.e;
+                let bound = self
+                    .metric
+                    .lower_bound(p_new, Point3::new(e.x, e.y, e.z))
+                    .max(0.0);
+                survivors[kept] = (bound, e.id);
+                kept += usize::from(best + bound < c.cost);
+            }
         }
         let survivors = &mut survivors[..kept];
         survivors.sort_unstable_by_key(|&(_, i)| i);

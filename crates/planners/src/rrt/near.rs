@@ -5,7 +5,9 @@
 //! shrinks, so a grid whose cells are a little wider than `r` answers a query from a block of
 //! about 3 x 3 cells (rows away from the centre scan only the disc's chord), with no tree
 //! descent. The scan tests every vertex of those cells without a branch, so scanning some
-//! vertices outside the disc is cheap; reading few separate cells is what counts. Measured
+//! vertices outside the disc is cheap; reading few separate cells is what counts (each ends
+//! with a mispredicted loop exit, so a query first gathers its cells, letting their loads
+//! overlap, then scans them: 7 % faster at 100k iterations). Measured
 //! on the flat unit square: cells of 1.4 r beat cells of r / 2 by 10-20 %, and thin rows of
 //! wide cells kept sorted by x (scanning only the chord's x range, found by binary search)
 //! were 25-40 % slower than both.
@@ -216,6 +218,11 @@ impl NearGrid {
         let r2 = r * r;
         let rp = r + self.pad + 1e-9 * r;
         let (row0, row1) = (self.row(cy - rp), self.row(cy + rp));
+        // The cells are gathered first, then scanned: their addresses are independent, so
+        // their loads overlap instead of each waiting behind the previous cell's scan (whose
+        // end is a mispredicted branch).
+        let mut batch: [&[Entry]; BATCH] = [&[]; BATCH];
+        let mut k = 0;
         for row in row0..=row1 {
             // Rows away from the centre need only the chord of the disc at their nearest edge.
             // The border rows also hold the points beyond the border: they reach to infinity.
@@ -238,19 +245,36 @@ impl NearGrid {
             let base = row * self.nx;
             let (c0, c1) = (self.column(cx - half), self.column(cx + half));
             for cell in &self.cells[base + c0..=base + c1] {
-                out.reserve(cell.len());
-                let mut n = out.len;
-                for e in cell {
-                    let (dx, dy) = (e.x - cx, e.y - cy);
-                    let d2 = dx * dx + dy * dy;
-                    let slot = &mut out.buf[n];
-                    (slot.e, slot.d2) = (*e, d2);
-                    n += usize::from(d2 <= r2);
+                if k == BATCH {
+                    scan(&batch, cx, cy, r2, out);
+                    k = 0;
                 }
-                out.len = n;
+                batch[k] = cell;
+                k += 1;
             }
         }
+        scan(&batch[..k], cx, cy, r2, out);
     }
+}
+
+/// Cells gathered before a scan.
+const BATCH: usize = 16;
+
+/// Appends the entries of `cells` within squared distance `r2` of `(cx, cy)` to `out`.
+#[inline]
+fn scan(cells: &[&[Entry]], cx: f64, cy: f64, r2: f64, out: &mut NearSet) {
+    out.reserve(cells.iter().map(|c| c.len()).sum());
+    let mut n = out.len;
+    for cell in cells {
+        for e in *cell {
+            let (dx, dy) = (e.x - cx, e.y - cy);
+            let d2 = dx * dx + dy * dy;
+            let slot = &mut out.buf[n];
+            (slot.e, slot.d2) = (*e, d2);
+            n += usize::from(d2 <= r2);
+        }
+    }
+    out.len = n;
 }
 
 #[cfg(test)]

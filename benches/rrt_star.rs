@@ -1,7 +1,10 @@
 //! RRT* benchmarks: 1k, 10k and 100k iterations on the flat unit square (the problem OMPL's
 //! RRT* is usually timed on: path length, steer length 0.05) and on synthetic hills with a
 //! slope limit; a batch of 8 seeds on 1 and 2 threads. After the criterion groups, a growth
-//! check prints time(100k) / time(10k) (RRT* is O(n log n): the ratio should stay well below 12).
+//! check prints time(100k) / time(10k) against the bound of 12. RRT* is O(n log n), but on the
+//! flat square the near radius is capped at the steer length for most of a 10k run, so its near
+//! sets are half the size of a 100k run's and the ratio exceeds 12 there (see the README's
+//! benchmark section); on Hills it stays below.
 //!
 //! Short settings: `cargo bench --bench rrt_star -- --warm-up-time 1 --measurement-time 3`.
 

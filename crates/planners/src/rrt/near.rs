@@ -23,6 +23,21 @@
 //!
 //! Nearest-neighbour queries (when no vertex is within `r` of a sample) go to the kd-tree;
 //! this index only serves the fixed-radius queries, which are most of RRT*'s work.
+//!
+//! Two more designs were built and measured on the flat unit square, and not kept:
+//! - *Packed cells plus a recent part*: most vertices in fine cells (0.35 r) stored row-major
+//!   in one array, so that a row of the disc is one contiguous run, each entry carrying a
+//!   mirror of its cost-to-come; vertices added since the last rebuild in a bucket grid like
+//!   this one; a counting-sort rebuild whenever the recent part passed a quarter of the packed
+//!   one. Its queries alone were 40 % faster at 100k vertices (about equal at 10k), but the
+//!   planner was 15-20 % slower: the rebuilds took about 7 % of a run (timed), and keeping
+//!   the mirror current adds two scattered memory accesses for every vertex of every rewired
+//!   subtree (7-12 per iteration).
+//! - *Cell-level cost bounds* (skip a cell when `min cost + distance` cannot beat the new
+//!   vertex's cost, nor `max cost - distance` be rewired by it), estimated with exact per-cell
+//!   bounds before building it: with cells of 0.35 r a query would read 58 vertices instead of
+//!   218 at 100k, but from 16 cells instead of 4, and the share skipped is the same at 10k
+//!   and 100k (35-40 %), so it would not change how the run time grows.
 
 /// Wanted cell side, in near radii: smaller cells scan less area outside the disc, but visit
 /// more cells.

@@ -208,14 +208,12 @@ impl NearGrid {
 
     #[inline]
     fn column(&self, x: f64) -> usize {
-        // Truncation is floor for the non-negative values left by `max` (NaN goes to 0 too;
-        // `as` saturates large values).
-        ((((x - self.min_x) * self.inv).max(0.0)) as usize).min(self.nx - 1)
+        clamp_index((x - self.min_x) * self.inv, self.nx)
     }
 
     #[inline]
     fn row(&self, y: f64) -> usize {
-        ((((y - self.min_y) * self.inv).max(0.0)) as usize).min(self.ny - 1)
+        clamp_index((y - self.min_y) * self.inv, self.ny)
     }
 
     /// Stores a vertex.
@@ -270,6 +268,14 @@ impl NearGrid {
         }
         scan(&batch[..k], cx, cy, r2, out);
     }
+}
+
+/// `floor(f)` clamped to `[0, n - 1]` (NaN gives 0). Converting to `i64` (saturating, NaN to 0)
+/// and clamping as integers takes fewer instructions than clamping the float first and
+/// converting to `usize`; below 0, truncation rounds towards 0, which the clamp makes 0 anyway.
+#[inline]
+fn clamp_index(f: f64, n: usize) -> usize {
+    (f as i64).clamp(0, n as i64 - 1) as usize
 }
 
 /// Cells gathered before a scan.

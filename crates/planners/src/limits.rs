@@ -7,7 +7,7 @@
 use nalgebra::Point2;
 use parry2d_f64::math::Vector2;
 use parry2d_f64::utils::{point_in_poly2d, segments_intersection2d};
-use roughplan_terrain::Heightfield;
+use roughplan_terrain::{Heightfield, SlopeLimit};
 
 use crate::PlanError;
 use crate::metric::{lerp, pieces};
@@ -101,7 +101,7 @@ impl Limits {
 
     fn prepare_unchecked(&self) -> PreparedLimits {
         PreparedLimits {
-            max_slope_deg: self.max_slope_deg,
+            slope: self.max_slope_deg.map(SlopeLimit::new),
             zones: self.no_go.iter().map(|z| Zone::new(z)).collect(),
         }
     }
@@ -114,7 +114,7 @@ impl Limits {
     /// True when `p` is traversable.
     pub fn point_allowed(&self, field: &Heightfield, p: Point2<f64>) -> bool {
         if self.no_go.is_empty() {
-            point_terrain_allowed(self.max_slope_deg, field, p)
+            point_terrain_allowed(self.max_slope_deg.map(SlopeLimit::new).as_ref(), field, p)
         } else {
             self.prepare_unchecked().point_allowed(field, p)
         }
@@ -124,7 +124,7 @@ impl Limits {
     pub fn segment_allowed(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> bool {
         if self.no_go.is_empty() {
             PreparedLimits {
-                max_slope_deg: self.max_slope_deg,
+                slope: self.max_slope_deg.map(SlopeLimit::new),
                 zones: Vec::new(),
             }
             .segment_allowed(field, a, b)
@@ -189,13 +189,10 @@ impl Limits {
 
 /// Known height and slope limit at `p` (no zones).
 #[inline]
-fn point_terrain_allowed(max_slope_deg: Option<f64>, field: &Heightfield, p: Point2<f64>) -> bool {
-    let Some(s) = field.sample(p) else {
-        return false;
-    };
-    match max_slope_deg {
-        Some(max) => s.slope().to_degrees() <= max,
-        None => true,
+fn point_terrain_allowed(slope: Option<&SlopeLimit>, field: &Heightfield, p: Point2<f64>) -> bool {
+    match slope {
+        Some(limit) => field.slope_within(p, limit) == Some(true),
+        None => field.contains(p),
     }
 }
 
@@ -270,14 +267,14 @@ impl Zone {
 /// parry's types once, with their bounding boxes).
 #[derive(Debug, Clone)]
 pub struct PreparedLimits {
-    max_slope_deg: Option<f64>,
+    slope: Option<SlopeLimit>,
     zones: Vec<Zone>,
 }
 
 impl PreparedLimits {
     /// The slope limit in degrees.
     pub fn max_slope_deg(&self) -> Option<f64> {
-        self.max_slope_deg
+        self.slope.map(|s| s.max_deg())
     }
 
     /// True when there is at least one no-go zone.
@@ -287,7 +284,7 @@ impl PreparedLimits {
 
     /// True when there is neither a slope limit nor a no-go zone.
     pub fn is_unlimited(&self) -> bool {
-        self.max_slope_deg.is_none() && self.zones.is_empty()
+        self.slope.is_none() && self.zones.is_empty()
     }
 
     /// The index of a no-go zone containing `p` (border included), if any.
@@ -299,7 +296,7 @@ impl PreparedLimits {
     /// True when `p` is traversable (see [`Limits`]).
     #[inline]
     pub fn point_allowed(&self, field: &Heightfield, p: Point2<f64>) -> bool {
-        point_terrain_allowed(self.max_slope_deg, field, p) && self.no_go_at(p).is_none()
+        point_terrain_allowed(self.slope.as_ref(), field, p) && self.no_go_at(p).is_none()
     }
 
     /// True when the straight segment `a → b` is traversable (see [`Limits`]).
@@ -337,15 +334,11 @@ impl PreparedLimits {
         a: Point2<f64>,
         b: Point2<f64>,
     ) -> bool {
-        let Some(max) = self.max_slope_deg else {
+        let Some(limit) = &self.slope else {
             return true;
         };
         let n = pieces((b - a).norm(), 0.5 * field.resolution());
-        (1..n).all(|i| {
-            field
-                .sample(lerp(a, b, i, n))
-                .is_some_and(|s| s.slope().to_degrees() <= max)
-        })
+        (1..n).all(|i| field.slope_within(lerp(a, b, i, n), limit) == Some(true))
     }
 }
 

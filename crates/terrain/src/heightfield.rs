@@ -12,6 +12,9 @@
 //! known. A query outside the grid's bounds, or in a cell with an unknown corner, returns `None`
 //! (or an error from the `try_` methods): never a made-up height.
 
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicU32, Ordering};
+
 use nalgebra::{Point2, Vector2, Vector3};
 
 use crate::{Bounds, ElevationGrid, TerrainError};
@@ -76,6 +79,8 @@ pub struct Heightfield {
     /// Bicubic only: per node, the height and its derivatives in index units (per node
     /// step), side by side so that a lookup reads its four corners from two cache lines.
     nodes: Vec<HermiteNode>,
+    /// Per cell, an upper bound of the gradient norm anywhere in it, built by tiles on demand.
+    gradient_bounds: GradientBounds,
 }
 
 /// A node's `[h, ∂h/∂i, ∂h/∂j, ∂²h/∂i∂j]` (index units), aligned to 32 bytes.
@@ -106,6 +111,110 @@ fn line_derivative(i: usize, n: usize, get: impl Fn(usize) -> Option<f64>) -> f6
         },
         (None, None) => 0.0,
     }
+}
+
+/// Side, in cells, of the tiles in which the gradient bounds are built.
+const TILE: usize = 16;
+
+/// Marks a cell whose gradient bound is not built yet (a NaN: built bounds never are).
+const UNBUILT: u32 = 0x7fc0_0001;
+
+/// Per cell (row-major), an upper bound (rounded up) of the gradient norm anywhere in the cell,
+/// as evaluated; +inf for unknown cells. Built a tile of [`TILE`] x [`TILE`] cells at a time
+/// when first needed, so a query over a small part of a large terrain pays only for that part;
+/// a cell holds [`UNBUILT`] until then.
+struct GradientBounds {
+    cx: usize,
+    cy: usize,
+    cells: Box<[AtomicU32]>,
+    /// Set once a tile's cells are all stored.
+    tiles: Box<[OnceLock<()>]>,
+}
+
+impl GradientBounds {
+    fn new(cx: usize, cy: usize) -> Self {
+        GradientBounds {
+            cx,
+            cy,
+            cells: (0..cx * cy).map(|_| AtomicU32::new(UNBUILT)).collect(),
+            tiles: (0..cx.div_ceil(TILE) * cy.div_ceil(TILE))
+                .map(|_| OnceLock::new())
+                .collect(),
+        }
+    }
+}
+
+impl Clone for GradientBounds {
+    /// Copies the tiles' flags first, then the cells: a tile flagged in the copy has all its
+    /// cells stored (a tile being built meanwhile is just built again, to the same values).
+    fn clone(&self) -> Self {
+        let tiles = self.tiles.clone();
+        GradientBounds {
+            cx: self.cx,
+            cy: self.cy,
+            cells: self
+                .cells
+                .iter()
+                .map(|c| AtomicU32::new(c.load(Ordering::Relaxed)))
+                .collect(),
+            tiles,
+        }
+    }
+}
+
+impl std::fmt::Debug for GradientBounds {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let built = self.tiles.iter().filter(|t| t.get().is_some()).count();
+        write!(
+            f,
+            "GradientBounds {{ {} x {} cells, {built}/{} tiles built }}",
+            self.cx,
+            self.cy,
+            self.tiles.len()
+        )
+    }
+}
+
+/// A slope limit in degrees, prepared for [`Heightfield::slope_within`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlopeLimit {
+    max_deg: f64,
+    /// A gradient norm at most this has a slope within the limit, rounding included.
+    fast_below: f64,
+}
+
+impl SlopeLimit {
+    /// The limit `slope <= max_deg` degrees (any value: NaN or negative allow nothing, 90 and
+    /// more allow every point that has a height).
+    pub fn new(max_deg: f64) -> Self {
+        let fast_below = if max_deg >= 90.0 {
+            f64::INFINITY
+        } else if max_deg > 0.0 {
+            // A millionth below tan(max): far more than the rounding of tan, atan and the
+            // degree conversion, so atan(g) in degrees stays within the limit.
+            max_deg.to_radians().tan() * (1.0 - 1e-6)
+        } else {
+            -1.0
+        };
+        SlopeLimit {
+            max_deg,
+            fast_below,
+        }
+    }
+
+    /// The limit in degrees.
+    pub fn max_deg(&self) -> f64 {
+        self.max_deg
+    }
+}
+
+/// The least `f32` at least `x` (+inf for NaN).
+fn round_up_f32(x: f64) -> f32 {
+    if x.is_nan() {
+        return f32::INFINITY;
+    }
+    let f = x as f32;
+    if f64::from(f) < x { f.next_up() } else { f }
 }
 
 /// Cubic Hermite basis values at t: (A0, A1, B0, B1).
@@ -179,6 +288,7 @@ impl Heightfield {
             cell_known,
             all_known,
             nodes,
+            gradient_bounds: GradientBounds::new(nx - 1, ny - 1),
         }
     }
 
@@ -310,6 +420,123 @@ impl Heightfield {
     /// Slope angle at `p` (normal against the vertical), radians, from the analytic gradient.
     pub fn slope(&self, p: Point2<f64>) -> Option<f64> {
         self.sample(p).map(|s| s.slope())
+    }
+
+    /// Whether the slope at `p` is within `limit`: exactly
+    /// `self.sample(p).map(|s| s.slope().to_degrees() <= limit.max_deg())`, `None` where there
+    /// is no height, but faster. Every cell has an upper bound of the gradient anywhere in it
+    /// (see [`Heightfield::cell_slope_bound`]); where that bound is within the limit the answer
+    /// needs no evaluation of the interpolant.
+    #[inline]
+    pub fn slope_within(&self, p: Point2<f64>, limit: &SlopeLimit) -> Option<bool> {
+        let (ix, iy, u, v) = self.locate(p).ok()?;
+        if f64::from(self.gradient_bound(ix, iy)) <= limit.fast_below {
+            return Some(true);
+        }
+        Some(self.eval(ix, iy, u, v).slope().to_degrees() <= limit.max_deg)
+    }
+
+    /// An upper bound, in degrees, of the slope at every point of cell `(ix, iy)` (between
+    /// nodes `ix..=ix+1`, `iy..=iy+1`) as [`Heightfield::sample`] computes it, rounding
+    /// included; `+inf` for an unknown or out-of-range cell.
+    ///
+    /// Bilinear: each partial derivative is linear along the cell, so it is bounded by its
+    /// values on the cell's edges. Bicubic: the patch is written in Bernstein form (its 4 x 4
+    /// Bézier control net follows from the corners' values and derivatives), and each partial
+    /// derivative lies within the convex hull of its differenced control net.
+    pub fn cell_slope_bound(&self, ix: usize, iy: usize) -> f64 {
+        if !self.cell_is_known(ix, iy) {
+            return f64::INFINITY;
+        }
+        f64::from(self.gradient_bound(ix, iy)).atan().to_degrees() + 1e-9
+    }
+
+    /// The gradient bound of a cell (its tile built now if needed).
+    #[inline]
+    fn gradient_bound(&self, ix: usize, iy: usize) -> f32 {
+        let gb = &self.gradient_bounds;
+        let k = iy * gb.cx + ix;
+        let bits = gb.cells[k].load(Ordering::Relaxed);
+        if bits != UNBUILT {
+            return f32::from_bits(bits);
+        }
+        self.build_tile(ix / TILE, iy / TILE);
+        match gb.cells[k].load(Ordering::Relaxed) {
+            UNBUILT => f32::INFINITY,
+            bits => f32::from_bits(bits),
+        }
+    }
+
+    /// Computes the bounds of tile `(tx, ty)` once (other threads wait for it).
+    #[cold]
+    fn build_tile(&self, tx: usize, ty: usize) {
+        let gb = &self.gradient_bounds;
+        gb.tiles[ty * gb.cx.div_ceil(TILE) + tx].get_or_init(|| {
+            for jy in ty * TILE..((ty + 1) * TILE).min(gb.cy) {
+                for jx in tx * TILE..((tx + 1) * TILE).min(gb.cx) {
+                    let b = if self.cell_known[jy * gb.cx + jx] {
+                        round_up_f32(self.compute_gradient_bound(jx, jy))
+                    } else {
+                        f32::INFINITY
+                    };
+                    gb.cells[jy * gb.cx + jx].store(b.to_bits(), Ordering::Relaxed);
+                }
+            }
+        });
+    }
+
+    /// An upper bound of the evaluated gradient norm over a known cell.
+    fn compute_gradient_bound(&self, ix: usize, iy: usize) -> f64 {
+        let nx = self.grid.nx();
+        let k00 = iy * nx + ix;
+        let corners = [k00, k00 + 1, k00 + nx, k00 + nx + 1];
+        // Largest |∂h/∂u| and |∂h/∂v| over the cell (index units), and the magnitude of what
+        // the evaluation sums (for its rounding error).
+        let (mu, mv, scale) = match self.interpolation {
+            Interpolation::Bilinear => {
+                let h = self.grid.heights();
+                let [h00, h10, h01, h11] = corners.map(|k| h[k]);
+                let mu = (h10 - h00).abs().max((h11 - h01).abs());
+                let mv = (h01 - h00).abs().max((h11 - h10).abs());
+                (mu, mv, h00.abs() + h10.abs() + h01.abs() + h11.abs())
+            }
+            Interpolation::Bicubic => {
+                // Control point (i, j), i along u: the value of corner (i >= 2, j >= 2), plus
+                // or minus a third of its derivatives (Hermite to Bernstein).
+                let node = |a: usize, b: usize| self.nodes[corners[a + 2 * b]].0;
+                const SIGN: [f64; 4] = [0.0, 1.0, -1.0, 0.0];
+                let mut c = [[0.0; 4]; 4];
+                for (i, row) in c.iter_mut().enumerate() {
+                    for (j, cij) in row.iter_mut().enumerate() {
+                        let [val, du, dv, duv] = node(usize::from(i >= 2), usize::from(j >= 2));
+                        let (su, sv) = (SIGN[i], SIGN[j]);
+                        *cij = val + su * du / 3.0 + sv * dv / 3.0 + su * sv * duv / 9.0;
+                    }
+                }
+                let (mut mu, mut mv) = (0.0f64, 0.0f64);
+                for i in 0..4 {
+                    for j in 0..4 {
+                        if i < 3 {
+                            mu = mu.max((3.0 * (c[i + 1][j] - c[i][j])).abs());
+                        }
+                        if j < 3 {
+                            mv = mv.max((3.0 * (c[i][j + 1] - c[i][j])).abs());
+                        }
+                    }
+                }
+                let scale: f64 = corners
+                    .iter()
+                    .map(|&k| self.nodes[k].0.iter().map(|x| x.abs()).sum::<f64>())
+                    .sum();
+                (mu, mv, 1.5 * scale)
+            }
+        };
+        // The evaluation's rounding (a few dozen operations on terms of at most `scale`), and
+        // the bound's own, are far below this margin.
+        let margin = 64.0 * f64::EPSILON * scale;
+        let inv_r = 1.0 / self.grid.resolution();
+        let g = ((mu + margin).powi(2) + (mv + margin).powi(2)).sqrt() * inv_r * (1.0 + 1e-12);
+        if g.is_nan() { f64::INFINITY } else { g }
     }
 
     /// The paper's three-point slope: the normal of the triangle `Pa = (x, y+Δ)`,
@@ -680,5 +907,178 @@ mod properties {
             prop_assert!((a.height - c.height).abs() < 1e-7);
             prop_assert!((a.gradient - c.gradient).norm() < 1e-6, "gradient jump {} at {:?}", (a.gradient - c.gradient).norm(), p);
         }
+    }
+
+    /// A random grid for the slope-bound tests: rough heights around `offset`, some nodes
+    /// unknown (NaN) when `holes`.
+    fn slope_test_grid(seed: u64, offset: f64, holes: bool) -> ElevationGrid {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        let (nx, ny) = (rng.random_range(2..10), rng.random_range(2..10));
+        let r = rng.random_range(0.05..2.0);
+        let amp = rng.random_range(0.0..3.0) * r;
+        let h = (0..nx * ny)
+            .map(|_| {
+                if holes && rng.random_bool(0.1) {
+                    f64::NAN
+                } else {
+                    offset + amp * rng.random_range(-1.0..1.0)
+                }
+            })
+            .collect();
+        ElevationGrid::from_heights(h, nx, ny, r, [rng.random_range(-50.0..50.0), 3.0]).unwrap()
+    }
+
+    proptest::proptest! {
+        /// `slope_within` gives exactly the answer of evaluating the slope, for limits around
+        /// the slopes that occur (the evaluated slope itself included), both interpolants,
+        /// heights near 0 and far from it, holes, points on grid lines and out of bounds.
+        #[test]
+        fn slope_within_equals_the_evaluated_slope(
+            seed in proptest::prelude::any::<u64>(),
+            offset in proptest::prop_oneof![proptest::strategy::Just(0.0), -3000.0..3000.0f64],
+            holes in proptest::prelude::any::<bool>(),
+        ) {
+            use rand::{RngExt, SeedableRng};
+            let grid = slope_test_grid(seed, offset, holes);
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(seed ^ 0x5eed);
+            let b = grid.bounds();
+            for interpolation in [Interpolation::Bilinear, Interpolation::Bicubic] {
+                let field = Heightfield::new(grid.clone(), interpolation);
+                for k in 0..300 {
+                    let mut x = rng.random_range(b.min_x - 0.1..b.max_x + 0.1);
+                    let mut y = rng.random_range(b.min_y - 0.1..b.max_y + 0.1);
+                    if k % 5 == 0 {
+                        // On a grid line.
+                        let i = rng.random_range(0..grid.nx());
+                        x = grid.node_position(i, 0)[0];
+                    }
+                    if k % 7 == 0 {
+                        let j = rng.random_range(0..grid.ny());
+                        y = grid.node_position(0, j)[1];
+                    }
+                    let p = Point2::new(x, y);
+                    let exact = |max: f64| field.sample(p).map(|s| s.slope().to_degrees() <= max);
+                    let at = field.sample(p).map(|s| s.slope().to_degrees());
+                    let mut limits = vec![-1.0, 0.0, 1e-9, 1.0, 10.0, 45.0, 89.0, 89.999_999, 90.0, 120.0, f64::NAN];
+                    limits.push(rng.random_range(0.0..90.0));
+                    if let Some(d) = at {
+                        limits.extend([d, d.next_down(), d.next_up()]);
+                    }
+                    for max in limits {
+                        proptest::prop_assert_eq!(field.slope_within(p, &SlopeLimit::new(max)), exact(max), "{:?} at {:?}, limit {}", interpolation, p, max);
+                    }
+                }
+            }
+        }
+
+        /// The cell bound is at least the slope at every evaluated point of the cell: random
+        /// interior points, corners and edges.
+        #[test]
+        fn cell_slope_bound_bounds_every_point(
+            seed in proptest::prelude::any::<u64>(),
+            offset in proptest::prop_oneof![proptest::strategy::Just(0.0), -3000.0..3000.0f64],
+        ) {
+            use rand::{RngExt, SeedableRng};
+            let grid = slope_test_grid(seed, offset, true);
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(!seed);
+            for interpolation in [Interpolation::Bilinear, Interpolation::Bicubic] {
+                let field = Heightfield::new(grid.clone(), interpolation);
+                for iy in 0..grid.ny() - 1 {
+                    for ix in 0..grid.nx() - 1 {
+                        let bound = field.cell_slope_bound(ix, iy);
+                        if !field.cell_is_known(ix, iy) {
+                            proptest::prop_assert_eq!(bound, f64::INFINITY);
+                            continue;
+                        }
+                        let mut uv: Vec<(f64, f64)> = (0..60)
+                            .map(|_| (rng.random_range(0.0..=1.0), rng.random_range(0.0..=1.0)))
+                            .collect();
+                        uv.extend([(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (0.5, 0.0), (0.0, 0.5)]);
+                        for (u, v) in uv {
+                            let d = field.eval(ix, iy, u, v).slope().to_degrees();
+                        let g = field.eval(ix, iy, u, v).gradient.norm();
+                        proptest::prop_assert!(g <= f64::from(field.gradient_bound(ix, iy)));
+                            proptest::prop_assert!(d <= bound, "{:?} cell ({}, {}) at ({}, {}): slope {} > bound {}", interpolation, ix, iy, u, v, d, bound);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// On a plane both interpolants are the plane, and the bound is its slope (to 1e-6
+    /// degrees), so the fast answer is the usual one.
+    #[test]
+    fn cell_slope_bound_is_tight_on_a_plane() {
+        let t = 10f64.to_radians().tan();
+        let (nx, ny, r, o) = (9, 7, 0.3, [2.0, -1.0]);
+        let h = (0..nx * ny)
+            .map(|k| {
+                let (x, y) = (o[0] + (k % nx) as f64 * r, o[1] + (k / nx) as f64 * r);
+                700.0 + t * (0.6 * x + 0.8 * y)
+            })
+            .collect();
+        let grid = ElevationGrid::from_heights(h, nx, ny, r, o).unwrap();
+        for interpolation in [Interpolation::Bilinear, Interpolation::Bicubic] {
+            let field = Heightfield::new(grid.clone(), interpolation);
+            for iy in 0..6 {
+                for ix in 0..8 {
+                    let bound = field.cell_slope_bound(ix, iy);
+                    assert!(
+                        (10.0 - 1e-9..=10.0 + 1e-6).contains(&bound),
+                        "{interpolation:?}: {bound}"
+                    );
+                }
+            }
+            let p = Point2::new(3.1, 0.2);
+            assert_eq!(field.slope_within(p, &SlopeLimit::new(10.001)), Some(true));
+            assert_eq!(field.slope_within(p, &SlopeLimit::new(9.999)), Some(false));
+            assert_eq!(
+                field.slope_within(Point2::new(-5.0, 0.0), &SlopeLimit::new(45.0)),
+                None
+            );
+        }
+    }
+
+    /// Threads building the tiles concurrently, and a clone taken half-way, give the same
+    /// answers as evaluating the slope.
+    #[test]
+    fn slope_bounds_built_concurrently_and_cloned_agree() {
+        use rand::{RngExt, SeedableRng};
+        let grid = slope_test_grid(7, 250.0, true);
+        let grid = ElevationGrid::from_heights(
+            (0..97 * 83).map(|k| grid.heights()[k % grid.heights().len()]).collect(),
+            97,
+            83,
+            0.2,
+            [0.0, 0.0],
+        )
+        .unwrap();
+        let field = Heightfield::new(grid, Interpolation::Bicubic);
+        let limit = SlopeLimit::new(30.0);
+        let b = field.bounds();
+        let check = |f: &Heightfield, seed: u64| {
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+            for _ in 0..20_000 {
+                let p = Point2::new(
+                    rng.random_range(b.min_x..b.max_x),
+                    rng.random_range(b.min_y..b.max_y),
+                );
+                let exact = f.sample(p).map(|s| s.slope().to_degrees() <= 30.0);
+                assert_eq!(f.slope_within(p, &limit), exact, "at {p:?}");
+            }
+        };
+        check(&field, 1);
+        let copy = field.clone();
+        std::thread::scope(|s| {
+            for t in 0..4 {
+                let (field, copy) = (&field, &copy);
+                s.spawn(move || {
+                    check(field, 10 + t);
+                    check(copy, 20 + t);
+                });
+            }
+        });
     }
 }

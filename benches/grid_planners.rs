@@ -1,13 +1,15 @@
 //! Grid planner benchmarks: Dijkstra and A* corner to corner, and the full cost-to-come field,
 //! with the distance metric on synthetic Hills grids of 256², 1024² and 2048² nodes (0.1 m
-//! resolution, so 25.5 m to 204.7 m square). Throughput is in grid nodes per second.
+//! resolution, so 25.5 m to 204.7 m square). Throughput is in grid nodes per second. With a
+//! slope limit of 25°, Dijkstra on 256² and 1024²: each run on a freshly built heightfield, so
+//! the per-cell slope bounds it builds on the way are in the timing, as for a one-off query.
 //!
 //! Short settings: `cargo bench --bench grid_planners -- --warm-up-time 1 --measurement-time 3`.
 
 use std::hint::black_box;
 
 use criterion::{
-    BenchmarkId, Criterion, SamplingMode, Throughput, criterion_group, criterion_main,
+    BatchSize, BenchmarkId, Criterion, SamplingMode, Throughput, criterion_group, criterion_main,
 };
 use roughplan::planners::{Distance, Limits, astar, cost_to_come, dijkstra};
 use roughplan::terrain::nalgebra::Point2;
@@ -76,5 +78,39 @@ fn grid_planners(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, grid_planners);
+fn grid_planners_slope_limit(c: &mut Criterion) {
+    let limits = Limits {
+        max_slope_deg: Some(25.0),
+        ..Limits::none()
+    };
+    let mut group = c.benchmark_group("grid_distance_hills_slope_25");
+    for nodes in [256usize, 1024] {
+        let grid = hills(nodes).grid().clone();
+        let (start, goal) = corners(&hills(nodes));
+        group.throughput(Throughput::Elements((nodes * nodes) as u64));
+        if nodes > 256 {
+            group.sample_size(10).sampling_mode(SamplingMode::Flat);
+        }
+        group.bench_with_input(
+            BenchmarkId::new("dijkstra_corner_to_corner", nodes),
+            &grid,
+            |b, g| {
+                b.iter_batched(
+                    || Heightfield::new(g.clone(), Interpolation::Bicubic),
+                    |f| {
+                        black_box(
+                            dijkstra(&f, start, goal, &Distance, &limits)
+                                .expect("valid query")
+                                .cost,
+                        )
+                    },
+                    BatchSize::LargeInput,
+                )
+            },
+        );
+    }
+    group.finish();
+}
+
+criterion_group!(benches, grid_planners, grid_planners_slope_limit);
 criterion_main!(benches);

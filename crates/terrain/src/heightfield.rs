@@ -187,8 +187,9 @@ impl SlopeLimit {
     /// The limit `slope <= max_deg` degrees (any value: NaN or negative allow nothing, 90 and
     /// more allow every point that has a height).
     pub fn new(max_deg: f64) -> Self {
+        // Finite, so that an unknown cell's infinite bound never passes.
         let fast_below = if max_deg >= 90.0 {
-            f64::INFINITY
+            f64::MAX
         } else if max_deg > 0.0 {
             // A millionth below tan(max): far more than the rounding of tan, atan and the
             // degree conversion, so atan(g) in degrees stays within the limit.
@@ -429,6 +430,29 @@ impl Heightfield {
     /// needs no evaluation of the interpolant.
     #[inline]
     pub fn slope_within(&self, p: Point2<f64>, limit: &SlopeLimit) -> Option<bool> {
+        // Most points lie well inside a cell: then that cell is the one `locate` picks (no
+        // snapping to a grid line, no search among neighbours), and a cell whose bound is
+        // within the limit answers without the full lookup. The margin far exceeds `locate`'s
+        // snapping tolerance and the rounding of its division.
+        const INSIDE: f64 = 1e-8;
+        let g = &self.grid;
+        let o = g.origin();
+        let inv_r = 1.0 / g.resolution();
+        let (fx, fy) = ((p.x - o[0]) * inv_r, (p.y - o[1]) * inv_r);
+        if fx >= 0.0 && fy >= 0.0 {
+            let (ix, iy) = (fx as usize, fy as usize);
+            let (u, v) = (fx - ix as f64, fy - iy as f64);
+            if ix + 1 < g.nx()
+                && iy + 1 < g.ny()
+                && u > INSIDE
+                && u < 1.0 - INSIDE
+                && v > INSIDE
+                && v < 1.0 - INSIDE
+                && f64::from(self.gradient_bound(ix, iy)) <= limit.fast_below
+            {
+                return Some(true);
+            }
+        }
         let (ix, iy, u, v) = self.locate(p).ok()?;
         if f64::from(self.gradient_bound(ix, iy)) <= limit.fast_below {
             return Some(true);
@@ -1048,7 +1072,9 @@ mod properties {
         use rand::{RngExt, SeedableRng};
         let grid = slope_test_grid(7, 250.0, true);
         let grid = ElevationGrid::from_heights(
-            (0..97 * 83).map(|k| grid.heights()[k % grid.heights().len()]).collect(),
+            (0..97 * 83)
+                .map(|k| grid.heights()[k % grid.heights().len()])
+                .collect(),
             97,
             83,
             0.2,

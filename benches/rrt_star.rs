@@ -3,8 +3,9 @@
 //! slope limit; a batch of 8 seeds on 1 and 2 threads. After the criterion groups, a growth
 //! check prints time(100k) / time(10k) against the bound of 12. RRT* is O(n log n), but on the
 //! flat square the near radius is capped at the steer length for most of a 10k run, so its near
-//! sets are half the size of a 100k run's and the ratio exceeds 12 there (see the README's
-//! benchmark section); on Hills it stays below.
+//! sets are half the size of a 100k run's and the ratio exceeds 12 there. On Hills a 10k run is
+//! mostly slope checks, which are fast where a cell's slope bound is within the limit, so the
+//! ratio is above 12 there too. The README's benchmark section has the figures.
 //!
 //! Short settings: `cargo bench --bench rrt_star -- --warm-up-time 1 --measurement-time 3`.
 

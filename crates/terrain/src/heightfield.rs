@@ -126,6 +126,11 @@ const UNBUILT: u32 = 0x7fc0_0001;
 struct GradientBounds {
     cx: usize,
     cy: usize,
+    /// Allocated on first use, so a heightfield that never checks a slope limit pays nothing.
+    store: OnceLock<BoundStore>,
+}
+
+struct BoundStore {
     cells: Box<[AtomicU32]>,
     /// Set once a tile's cells are all stored.
     tiles: Box<[OnceLock<()>]>,
@@ -136,11 +141,20 @@ impl GradientBounds {
         GradientBounds {
             cx,
             cy,
-            cells: (0..cx * cy).map(|_| AtomicU32::new(UNBUILT)).collect(),
-            tiles: (0..cx.div_ceil(TILE) * cy.div_ceil(TILE))
+            store: OnceLock::new(),
+        }
+    }
+
+    #[inline]
+    fn store(&self) -> &BoundStore {
+        self.store.get_or_init(|| BoundStore {
+            cells: (0..self.cx * self.cy)
+                .map(|_| AtomicU32::new(UNBUILT))
+                .collect(),
+            tiles: (0..self.cx.div_ceil(TILE) * self.cy.div_ceil(TILE))
                 .map(|_| OnceLock::new())
                 .collect(),
-        }
+        })
     }
 }
 
@@ -148,29 +162,37 @@ impl Clone for GradientBounds {
     /// Copies the tiles' flags first, then the cells: a tile flagged in the copy has all its
     /// cells stored (a tile being built meanwhile is just built again, to the same values).
     fn clone(&self) -> Self {
-        let tiles = self.tiles.clone();
-        GradientBounds {
-            cx: self.cx,
-            cy: self.cy,
-            cells: self
+        let store = OnceLock::new();
+        if let Some(st) = self.store.get() {
+            let tiles = st.tiles.clone();
+            let cells = st
                 .cells
                 .iter()
                 .map(|c| AtomicU32::new(c.load(Ordering::Relaxed)))
-                .collect(),
-            tiles,
+                .collect();
+            let _ = store.set(BoundStore { cells, tiles });
+        }
+        GradientBounds {
+            cx: self.cx,
+            cy: self.cy,
+            store,
         }
     }
 }
 
 impl std::fmt::Debug for GradientBounds {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let built = self.tiles.iter().filter(|t| t.get().is_some()).count();
+        let (built, tiles) = match self.store.get() {
+            Some(st) => (
+                st.tiles.iter().filter(|t| t.get().is_some()).count(),
+                st.tiles.len(),
+            ),
+            None => (0, self.cx.div_ceil(TILE) * self.cy.div_ceil(TILE)),
+        };
         write!(
             f,
-            "GradientBounds {{ {} x {} cells, {built}/{} tiles built }}",
-            self.cx,
-            self.cy,
-            self.tiles.len()
+            "GradientBounds {{ {} x {} cells, {built}/{tiles} tiles built }}",
+            self.cx, self.cy
         )
     }
 }
@@ -479,13 +501,14 @@ impl Heightfield {
     #[inline]
     fn gradient_bound(&self, ix: usize, iy: usize) -> f32 {
         let gb = &self.gradient_bounds;
+        let st = gb.store();
         let k = iy * gb.cx + ix;
-        let bits = gb.cells[k].load(Ordering::Relaxed);
+        let bits = st.cells[k].load(Ordering::Relaxed);
         if bits != UNBUILT {
             return f32::from_bits(bits);
         }
         self.build_tile(ix / TILE, iy / TILE);
-        match gb.cells[k].load(Ordering::Relaxed) {
+        match st.cells[k].load(Ordering::Relaxed) {
             UNBUILT => f32::INFINITY,
             bits => f32::from_bits(bits),
         }
@@ -495,7 +518,8 @@ impl Heightfield {
     #[cold]
     fn build_tile(&self, tx: usize, ty: usize) {
         let gb = &self.gradient_bounds;
-        gb.tiles[ty * gb.cx.div_ceil(TILE) + tx].get_or_init(|| {
+        let st = gb.store();
+        st.tiles[ty * gb.cx.div_ceil(TILE) + tx].get_or_init(|| {
             for jy in ty * TILE..((ty + 1) * TILE).min(gb.cy) {
                 for jx in tx * TILE..((tx + 1) * TILE).min(gb.cx) {
                     let b = if self.cell_known[jy * gb.cx + jx] {
@@ -503,7 +527,7 @@ impl Heightfield {
                     } else {
                         f32::INFINITY
                     };
-                    gb.cells[jy * gb.cx + jx].store(b.to_bits(), Ordering::Relaxed);
+                    st.cells[jy * gb.cx + jx].store(b.to_bits(), Ordering::Relaxed);
                 }
             }
         });

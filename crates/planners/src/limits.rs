@@ -111,26 +111,14 @@ impl Limits {
         self.max_slope_deg.is_none() && self.no_go.is_empty()
     }
 
-    /// True when `p` is traversable.
+    /// True when `p` is traversable. (Preparing limits without no-go zones allocates nothing.)
     pub fn point_allowed(&self, field: &Heightfield, p: Point2<f64>) -> bool {
-        if self.no_go.is_empty() {
-            point_terrain_allowed(self.max_slope_deg.map(SlopeLimit::new).as_ref(), field, p)
-        } else {
-            self.prepare_unchecked().point_allowed(field, p)
-        }
+        self.prepare_unchecked().point_allowed(field, p)
     }
 
     /// True when the straight segment `a → b` is traversable.
     pub fn segment_allowed(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> bool {
-        if self.no_go.is_empty() {
-            PreparedLimits {
-                slope: self.max_slope_deg.map(SlopeLimit::new),
-                zones: Vec::new(),
-            }
-            .segment_allowed(field, a, b)
-        } else {
-            self.prepare_unchecked().segment_allowed(field, a, b)
-        }
+        self.prepare_unchecked().segment_allowed(field, a, b)
     }
 
     /// The index of a no-go zone containing `p` (border included), if any.

@@ -177,3 +177,33 @@ def test_input_arrays_are_copied_before_planning():
         th.join()
     assert all(c == ref for c in costs)
     assert not math.isnan(ref)
+
+
+def test_negative_or_too_large_integers_are_value_errors_naming_the_argument(terrain):
+    """Counts and seeds are unsigned in Rust: a negative or oversized int is a ValueError that
+    names the argument and the value, not a bare OverflowError."""
+    good, goal = (1.0, 1.0), (8.0, 8.0)
+    cloud = np.random.default_rng(0).random((50, 3)) * 5
+    flat = rp.Terrain.synthetic("flat", size=(10.0, 10.0), resolution=0.5)
+    path = [[1.0, 1.0], [3.0, 1.0]]
+    cases = [
+        (lambda: rp.rrt_star(terrain, good, goal, iterations=-1), "iterations = -1", ">= 0"),
+        (lambda: rp.rrt_star(terrain, good, goal, iterations=50, seed=-3), "seed = -3", ">= 0"),
+        (lambda: rp.rrt_star(terrain, good, goal, iterations=50, seed=2**64), f"seed = {2**64}", f"<= {2**64 - 1}"),
+        (lambda: rp.rrt_star(terrain, good, goal, iterations=50, history_every=-2), "history_every = -2", ">= 0"),
+        (lambda: rp.rrt_star_batch(terrain, good, goal, iterations=50, seeds=[0, -1]), "seeds[1] = -1", ">= 0"),
+        (lambda: rp.rrt_star_batch(terrain, good, goal, iterations=50, threads=-1), "threads = -1", ">= 0"),
+        (lambda: rp.Terrain.synthetic("hills", size=(5.0, 5.0), resolution=0.5, seed=-1), "seed = -1", ">= 0"),
+        (lambda: rp.Terrain.from_points(cloud, decimate=-1), "decimate = -1", ">= 0"),
+        (lambda: rp.Terrain.from_points(cloud, max_cells=-5), "max_cells = -5", ">= 0"),
+        (lambda: rp.simulate(flat, path, terrain_subdivision=-1), "terrain_subdivision = -1", ">= 0"),
+        (lambda: rp.simulate_batch(flat, [path], threads=-2), "threads = -2", ">= 0"),
+    ]
+    for fn, named, expected in cases:
+        e = call(fn)
+        assert isinstance(e, ValueError), (named, e)
+        assert named in str(e) and expected in str(e), str(e)
+    # The largest seed is accepted, and deterministic.
+    a = rp.rrt_star(terrain, good, goal, iterations=200, seed=2**64 - 1)
+    b = rp.rrt_star(terrain, good, goal, iterations=200, seed=2**64 - 1)
+    assert a.seed == 2**64 - 1 and a.cost == b.cost and np.array_equal(a.path, b.path)

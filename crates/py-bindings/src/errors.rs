@@ -1,7 +1,7 @@
 //! Conversion of the Rust error enums into Python exceptions.
 
-use pyo3::PyErr;
 use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyValueError};
+use pyo3::{PyErr, PyResult};
 use roughplan_planners::PlanError;
 use roughplan_terrain::TerrainError;
 
@@ -30,4 +30,29 @@ pub fn plan_err(e: PlanError) -> PyErr {
 /// A `ValueError` with the given message.
 pub fn value_err(msg: impl Into<String>) -> PyErr {
     PyValueError::new_err(msg.into())
+}
+
+/// A non-negative integer argument no larger than `max`, taken from Python as an `i128` so
+/// that a negative or huge value gets a `ValueError` naming the argument and the value
+/// (instead of a bare `OverflowError`).
+fn bounded(name: &str, value: i128, max: u128) -> PyResult<u128> {
+    match u128::try_from(value) {
+        Ok(v) if v <= max => Ok(v),
+        Ok(_) => Err(value_err(format!(
+            "invalid {name} = {value}: expected an integer <= {max}"
+        ))),
+        Err(_) => Err(value_err(format!(
+            "invalid {name} = {value}: expected an integer >= 0"
+        ))),
+    }
+}
+
+/// A count (iterations, threads, decimation factor, ...) given as a Python int.
+pub fn count(name: &str, value: i128) -> PyResult<usize> {
+    bounded(name, value, usize::MAX as u128).map(|v| v as usize)
+}
+
+/// A 64-bit unsigned value (a seed, a cell limit) given as a Python int.
+pub fn unsigned64(name: &str, value: i128) -> PyResult<u64> {
+    bounded(name, value, u64::MAX as u128).map(|v| v as u64)
 }

@@ -10,7 +10,7 @@ use roughplan_planners::{
     cost_to_come, dijkstra, evaluate_with, rrt_star, rrt_star_batch,
 };
 
-use crate::errors::{plan_err, value_err};
+use crate::errors::{count, plan_err, unsigned64, value_err};
 use crate::metrics::{PyLimits, limits_of, metric_kind};
 use crate::points::{extract_points, extract_xy};
 use crate::terrain::PyTerrain;
@@ -347,20 +347,21 @@ pub fn py_rrt_star(
     goal: &Bound<'_, PyAny>,
     metric: Option<&Bound<'_, PyAny>>,
     limits: Option<&PyLimits>,
-    iterations: usize,
+    iterations: i128,
     time_budget: Option<f64>,
     steer_length: Option<f64>,
     gamma: Option<f64>,
     radius: Option<f64>,
     goal_radius: f64,
     goal_bias: f64,
-    seed: u64,
+    seed: i128,
     informed: bool,
     keep_tree: bool,
-    history_every: usize,
+    history_every: i128,
 ) -> PyResult<PyRrtStarResult> {
+    let seed = unsigned64("seed", seed)?;
     let config = rrt_config(
-        iterations,
+        count("iterations", iterations)?,
         time_budget,
         steer_length,
         gamma,
@@ -370,7 +371,7 @@ pub fn py_rrt_star(
         seed,
         informed,
         keep_tree,
-        history_every,
+        count("history_every", history_every)?,
     )?;
     let q = query(py, terrain, start, goal, metric, limits)?;
     let field = terrain.field.clone();
@@ -395,11 +396,11 @@ pub fn py_rrt_star_batch(
     terrain: &PyTerrain,
     start: &Bound<'_, PyAny>,
     goal: &Bound<'_, PyAny>,
-    seeds: Option<Vec<u64>>,
-    threads: Option<usize>,
+    seeds: Option<Vec<i128>>,
+    threads: Option<i128>,
     metric: Option<&Bound<'_, PyAny>>,
     limits: Option<&PyLimits>,
-    iterations: usize,
+    iterations: i128,
     time_budget: Option<f64>,
     steer_length: Option<f64>,
     gamma: Option<f64>,
@@ -408,11 +409,19 @@ pub fn py_rrt_star_batch(
     goal_bias: f64,
     informed: bool,
     keep_tree: bool,
-    history_every: usize,
+    history_every: i128,
 ) -> PyResult<Vec<PyRrtStarResult>> {
-    let seeds = seeds.unwrap_or_else(|| (0..5).collect());
+    let seeds: Vec<u64> = match seeds {
+        Some(s) => s
+            .into_iter()
+            .enumerate()
+            .map(|(i, v)| unsigned64(&format!("seeds[{i}]"), v))
+            .collect::<PyResult<_>>()?,
+        None => (0..5).collect(),
+    };
+    let threads = threads.map(|t| count("threads", t)).transpose()?;
     let config = rrt_config(
-        iterations,
+        count("iterations", iterations)?,
         time_budget,
         steer_length,
         gamma,
@@ -422,7 +431,7 @@ pub fn py_rrt_star_batch(
         0,
         informed,
         keep_tree,
-        history_every,
+        count("history_every", history_every)?,
     )?;
     let q = query(py, terrain, start, goal, metric, limits)?;
     let field = terrain.field.clone();

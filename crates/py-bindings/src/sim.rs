@@ -11,7 +11,7 @@ use roughplan_sim::{
     simulate_batch_with, simulate_with,
 };
 
-use crate::errors::{terrain_err, value_err};
+use crate::errors::{count, terrain_err, value_err};
 use crate::planners::path_array;
 use crate::points::extract_points;
 use crate::terrain::PyTerrain;
@@ -290,7 +290,7 @@ pub fn simulate(
     model: &str,
     tip_limit: f64,
     stuck_time: f64,
-    terrain_subdivision: usize,
+    terrain_subdivision: i128,
 ) -> PyResult<PySimResult> {
     let robot = robot_config(robot)?;
     let controller = controller_config(controller)?;
@@ -300,7 +300,7 @@ pub fn simulate(
         model,
         tip_limit,
         stuck_time,
-        terrain_subdivision,
+        count("terrain_subdivision", terrain_subdivision)?,
     )?;
     let path = path_of(path, terrain, "path")?;
     let field = terrain.field.clone();
@@ -326,9 +326,10 @@ pub fn simulate_batch(
     model: &str,
     tip_limit: f64,
     stuck_time: f64,
-    terrain_subdivision: usize,
-    threads: Option<usize>,
+    terrain_subdivision: i128,
+    threads: Option<i128>,
 ) -> PyResult<Vec<PySimResult>> {
+    let threads = threads.map(|t| count("threads", t)).transpose()?;
     if threads == Some(0) {
         return Err(value_err(
             "threads must be at least 1, or None for all cores",
@@ -342,7 +343,7 @@ pub fn simulate_batch(
         model,
         tip_limit,
         stuck_time,
-        terrain_subdivision,
+        count("terrain_subdivision", terrain_subdivision)?,
     )?;
     let paths: Vec<Vec<Point3<f64>>> = paths
         .iter()

@@ -15,7 +15,7 @@ use roughplan_terrain::{
     synthetic,
 };
 
-use crate::errors::{terrain_err, value_err};
+use crate::errors::{count, terrain_err, unsigned64, value_err};
 use crate::points::extract_points;
 
 /// A terrain: a uniform elevation grid and the continuous heightfield h(x, y) over it.
@@ -228,7 +228,7 @@ impl PyTerrain {
     /// Points with NaN or infinite coordinates are dropped and counted in `dropped_points`.
     #[staticmethod]
     #[pyo3(signature = (points, *, resolution = 0.1, aggregation = "max", fill = None, smoothing = None, decimate = 1,
-        interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS))]
+        interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS as i128))]
     fn from_points(
         py: Python<'_>,
         points: &Bound<'_, PyAny>,
@@ -236,9 +236,9 @@ impl PyTerrain {
         aggregation: &str,
         fill: Option<&str>,
         smoothing: Option<&str>,
-        decimate: usize,
+        decimate: i128,
         interpolation: &str,
-        max_cells: u64,
+        max_cells: i128,
     ) -> PyResult<Self> {
         let pts = extract_points::<3>(points, "points")?;
         if pts.single {
@@ -251,8 +251,8 @@ impl PyTerrain {
             aggregation,
             fill,
             smoothing,
-            decimate,
-            max_cells,
+            count("decimate", decimate)?,
+            unsigned64("max_cells", max_cells)?,
         )?;
         let cloud = PointCloud::from_points(pts.rows);
         let dropped = cloud.dropped_non_finite();
@@ -269,7 +269,7 @@ impl PyTerrain {
     /// preprocessing (0.1 m, max, harmonic fill, Butterworth, decimate 3).
     #[staticmethod]
     #[pyo3(signature = (path, *, resolution = 0.1, aggregation = "max", fill = None, smoothing = None, decimate = 1,
-        interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS))]
+        interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS as i128))]
     fn from_file(
         py: Python<'_>,
         path: std::path::PathBuf,
@@ -277,17 +277,17 @@ impl PyTerrain {
         aggregation: &str,
         fill: Option<&str>,
         smoothing: Option<&str>,
-        decimate: usize,
+        decimate: i128,
         interpolation: &str,
-        max_cells: u64,
+        max_cells: i128,
     ) -> PyResult<Self> {
         let options = grid_options(
             resolution,
             aggregation,
             fill,
             smoothing,
-            decimate,
-            max_cells,
+            count("decimate", decimate)?,
+            unsigned64("max_cells", max_cells)?,
         )?;
         let (grid, dropped) = py
             .detach(|| {
@@ -310,9 +310,10 @@ impl PyTerrain {
         kind: &str,
         size: Option<(f64, f64)>,
         resolution: f64,
-        seed: u64,
+        seed: i128,
         interpolation: &str,
     ) -> PyResult<Self> {
+        let seed = unsigned64("seed", seed)?;
         let kind: SyntheticKind = kind.parse().map_err(terrain_err)?;
         let size = size
             .map(|(w, d)| [w, d])

@@ -3,9 +3,10 @@
 //! slope limit; a batch of 8 seeds on 1 and 2 threads. After the criterion groups, a growth
 //! check prints time(100k) / time(10k) against the bound of 12. RRT* is O(n log n), but on the
 //! flat square the near radius is capped at the steer length for most of a 10k run, so its near
-//! sets are half the size of a 100k run's and the ratio exceeds 12 there. On Hills a 10k run is
-//! mostly slope checks, which are fast where a cell's slope bound is within the limit, so the
-//! ratio is above 12 there too. The README's benchmark section has the figures.
+//! sets are half the size of a 100k run's and the ratio exceeds 12 there. On Hills the
+//! instructions grow about 10.5x, but a 100k tree misses the L2 cache far more often than a 10k
+//! one, so the time ratio lands near 12, on either side depending on the machine's other load.
+//! The README's benchmark section has the figures.
 //!
 //! Short settings: `cargo bench --bench rrt_star -- --warm-up-time 1 --measurement-time 3`.
 

@@ -38,6 +38,21 @@
 //!   bounds before building it: with cells of 0.35 r a query would read 58 vertices instead of
 //!   218 at 100k, but from 16 cells instead of 4, and the share skipped is the same at 10k
 //!   and 100k (35-40 %), so it would not change how the run time grows.
+//!
+//! Measured and not kept either (instruction counts and simulated 1 MiB L2 misses from
+//! valgrind's cachegrind, times from binaries run alternately):
+//! - *Blocks of four lanes* (x, y, z and id each as `[_; 4]`, unused lanes NaN), scanned with
+//!   packed arithmetic into a list of hit lanes, the hits then copied out: 9.8 % more
+//!   instructions at 10k (the second pass and the padding lanes cost more than the packed
+//!   arithmetic saved, which the compiler vectorised only in part).
+//! - *Other cell sides* (0.7 to 1.8 r): cells of r take 5 % fewer instructions at 10k and 11 %
+//!   fewer at 100k, and were 2-5 % faster there, but 3-5 % slower at 1k, where a tree is too
+//!   sparse to fill its cells; a side growing from r to 1.4 r with the expected near-set size
+//!   was no faster at 10k. 1.4 r stays: the short runs are where the margin over OMPL is
+//!   smallest.
+//! - *Prefetching the next sample's cells* during the current iteration (the sample drawn one
+//!   iteration ahead from a copy of the generator, so the results stay the same): no gain
+//!   beyond the noise at 100k.
 
 /// Wanted cell side, in near radii: smaller cells scan less area outside the disc, but visit
 /// more cells.

@@ -174,7 +174,11 @@ struct Vertex {
     z: f64,
 }
 
-/// The tree links of a vertex (children as an intrusive doubly linked sibling list).
+/// The tree links of a vertex (children as an intrusive doubly linked sibling list). Splitting
+/// them into the part the subtree walk reads (edge, first child, next sibling: 16 bytes) and
+/// the rest, with the goal flags in an array of their own, was measured at 100k iterations on
+/// the flat square: 1.5 % more instructions and 3.5 % more (simulated) L2 misses, as linking
+/// and unlinking touch both parts and the walk a third array.
 #[derive(Debug, Clone, Copy)]
 #[repr(C, align(32))]
 struct Link {

@@ -85,8 +85,9 @@ fn grid_planners_slope_limit(c: &mut Criterion) {
     };
     let mut group = c.benchmark_group("grid_distance_hills_slope_25");
     for nodes in [256usize, 1024] {
-        let grid = hills(nodes).grid().clone();
-        let (start, goal) = corners(&hills(nodes));
+        let field = hills(nodes);
+        let (start, goal) = corners(&field);
+        let grid = field.grid().clone();
         group.throughput(Throughput::Elements((nodes * nodes) as u64));
         if nodes > 256 {
             group.sample_size(10).sampling_mode(SamplingMode::Flat);

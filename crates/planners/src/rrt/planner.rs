@@ -126,6 +126,17 @@ impl Problem {
             limits: prepared,
         })
     }
+
+    /// The near radius with `n` vertices (the new one included): the override if given, else
+    /// `min(γ (ln n / n)^(1/2), η)`.
+    #[inline]
+    pub(crate) fn near_radius(&self, n: usize) -> f64 {
+        match self.radius {
+            Some(r) => r,
+            None if n >= 3 && n < self.capped_below => self.eta,
+            None => shrinking_radius(self.gamma, n).min(self.eta),
+        }
+    }
 }
 
 /// The near radius for uncapped `n`: `γ (ln n / n)^(1/2)`.
@@ -151,19 +162,6 @@ fn first_uncapped(gamma: f64, eta: f64) -> usize {
         if capped(mid) { lo = mid } else { hi = mid }
     }
     hi
-}
-
-impl Problem {
-    /// The near radius with `n` vertices (the new one included): the override if given, else
-    /// `min(γ (ln n / n)^(1/2), η)`.
-    #[inline]
-    pub(crate) fn near_radius(&self, n: usize) -> f64 {
-        match self.radius {
-            Some(r) => r,
-            None if n >= 3 && n < self.capped_below => self.eta,
-            None => shrinking_radius(self.gamma, n).min(self.eta),
-        }
-    }
 }
 
 /// A vertex's position on the terrain (fixed once inserted).

@@ -15,23 +15,8 @@
 //! keeps the heavy chassis and the light wheels together), contact recycling off (wheels roll
 //! over changing ground, their contacts must be recomputed every step).
 //!
-//! Choices made by measurement (on flat ground, 15° to 40° inclines and a rough terrain):
-//!
-//! * Impulse joints rather than rapier's reduced-coordinate multibodies: the multibody wheels
-//!   track their speed exactly but the multibody robot hardly turns on the spot (yaw rate below
-//!   0.1 of the ideal differential drive, its wheels' friction behaving like independent
-//!   longitudinal and lateral limits), while real skid-steer robots turn at roughly 0.3 to 0.7
-//!   of it; the impulse-joint robot turns at 0.55 to 0.65 of it. The joints' drift stays below
-//!   a millimetre (tested).
-//! * A wheel inertia about the axle of 0.05 kg·m² (the default `wheel_inertia`: a geared
-//!   motor's rotor inertia times the square of the gear ratio): with the bare 0.5 kg wheel's
-//!   0.006 kg·m² the 27:0.5 mass ratio left the iterative solver unable to hold the wheel speeds
-//!   (errors of 30 % or more), and the robot stalled on a 30° slope at low speed.
-//! * A stiff velocity motor (`motor_gain` 10⁶, torque capped at 30 N·m): softer gains let the
-//!   wheels lag their command under load.
-//! * 8 solver iterations by default: a robot parked on flat ground with its wheels braked
-//!   creeps by the solver's residual, 2 to 5 mm/s with 4 iterations, 0.5 mm/s with 8 and
-//!   0.2 mm/s with 16 (a single resting body does not creep; the jointed assembly does).
+//! Why impulse joints, the wheel inertia, the motor gain and the solver iterations have the
+//! values they have (each chosen by measurement) is in the repository's `docs/architecture.md`.
 
 use nalgebra::{Matrix3, Point2, Vector3};
 use rapier3d_f64::prelude::*;

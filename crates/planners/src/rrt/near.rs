@@ -7,10 +7,7 @@
 //! descent. The scan tests every vertex of those cells without a branch, so scanning some
 //! vertices outside the disc is cheap; reading few separate cells is what counts (each ends
 //! with a mispredicted loop exit, so a query first gathers its cells, letting their loads
-//! overlap, then scans them: 7 % faster at 100k iterations). Measured
-//! on the flat unit square: cells of 1.4 r beat cells of r / 2 by 10-20 %, and thin rows of
-//! wide cells kept sorted by x (scanning only the chord's x range, found by binary search)
-//! were 25-40 % slower than both.
+//! overlap, then scans them).
 //!
 //! The grid is rebuilt with smaller cells each time `r` has shrunk by a quarter (amortised
 //! O(1) per vertex: the rebuilds' sizes grow geometrically), and never has more than about
@@ -24,35 +21,8 @@
 //! Nearest-neighbour queries (when no vertex is within `r` of a sample) go to the kd-tree;
 //! this index only serves the fixed-radius queries, which are most of RRT*'s work.
 //!
-//! Two more designs were built and measured on the flat unit square, and not kept:
-//! - *Packed cells plus a recent part*: most vertices in fine cells (0.35 r) stored row-major
-//!   in one array, so that a row of the disc is one contiguous run, each entry carrying a
-//!   mirror of its cost-to-come; vertices added since the last rebuild in a bucket grid like
-//!   this one; a counting-sort rebuild whenever the recent part passed a quarter of the packed
-//!   one. Its queries alone were 40 % faster at 100k vertices (about equal at 10k), but the
-//!   planner was 15-20 % slower: the rebuilds took about 7 % of a run (timed), and keeping
-//!   the mirror current adds two scattered memory accesses for every vertex of every rewired
-//!   subtree (7-12 per iteration).
-//! - *Cell-level cost bounds* (skip a cell when `min cost + distance` cannot beat the new
-//!   vertex's cost, nor `max cost - distance` be rewired by it), estimated with exact per-cell
-//!   bounds before building it: with cells of 0.35 r a query would read 58 vertices instead of
-//!   218 at 100k, but from 16 cells instead of 4, and the share skipped is the same at 10k
-//!   and 100k (35-40 %), so it would not change how the run time grows.
-//!
-//! Measured and not kept either (instruction counts and simulated 1 MiB L2 misses from
-//! valgrind's cachegrind, times from binaries run alternately):
-//! - *Blocks of four lanes* (x, y, z and id each as `[_; 4]`, unused lanes NaN), scanned with
-//!   packed arithmetic into a list of hit lanes, the hits then copied out: 9.8 % more
-//!   instructions at 10k (the second pass and the padding lanes cost more than the packed
-//!   arithmetic saved, which the compiler vectorised only in part).
-//! - *Other cell sides* (0.7 to 1.8 r): cells of r take 5 % fewer instructions at 10k and 11 %
-//!   fewer at 100k, and were 2-5 % faster there, but 3-5 % slower at 1k, where a tree is too
-//!   sparse to fill its cells; a side growing from r to 1.4 r with the expected near-set size
-//!   was no faster at 10k. 1.4 r stays: the short runs are where the margin over OMPL is
-//!   smallest.
-//! - *Prefetching the next sample's cells* during the current iteration (the sample drawn one
-//!   iteration ahead from a copy of the generator, so the results stay the same): no gain
-//!   beyond the noise at 100k.
+//! The designs measured against this one, and why they were not kept, are in the
+//! repository's `docs/architecture.md`.
 
 /// Wanted cell side, in near radii: smaller cells scan less area outside the disc, but visit
 /// more cells.

@@ -25,8 +25,8 @@ if not result.found:
 e = roughplan.evaluate(result.path, terrain, step=0.1)
 print(f"A* (slope metric, max 30 deg): {len(result.path)} vertices, {result.nodes_expanded} nodes expanded "
       f"in {result.seconds * 1e3:.1f} ms")
-print(f"  distance {e['distance']:.2f} m, height variation {e['height_variation']:.2f} m, "
-      f"max slope {e['max_slope_deg']:.1f} deg, energy {e['energy_j']:.0f} J")
+print(f"  distance {e.distance:.2f} m, height variation {e.height_variation:.2f} m, "
+      f"max slope {e.max_slope_deg:.1f} deg, energy {e.energy_j:.0f} J")
 
 fig = terrain_figure(terrain, title="A*, slope metric, 30 deg limit", paths=[("A* path", result.path)],
                      start=start, goal=goal)

@@ -1,7 +1,12 @@
 """roughplan: path planning for ground robots over rough terrain.
 
 The heavy lifting is done in Rust (the ``roughplan._native`` extension); this package
-re-exports it and adds the command line (``roughplan``), plotting and the paper's experiment.
+re-exports it. The pure-Python modules:
+
+* :mod:`roughplan.problem`: terrain specs and loading, metric names, default start and goal;
+* :mod:`roughplan.plot`: figures (matplotlib ``Figure`` objects; no backend is chosen);
+* :mod:`roughplan.reproduce`: the paper's experiment;
+* :mod:`roughplan.cli`: the ``roughplan`` command line (the only module that parses arguments).
 
 >>> import roughplan
 >>> t = roughplan.Terrain.synthetic("incline:10", size=(10.0, 10.0), resolution=0.25)
@@ -14,15 +19,16 @@ re-exports it and adds the command line (``roughplan``), plotting and the paper'
 
 from __future__ import annotations
 
-from typing import Any, Dict
-
 from roughplan._native import (
+    BatchSummary,
     Combined,
     Distance,
     Energy,
+    Evaluation,
     HeightVariation,
     Limits,
     PlanResult,
+    Quartiles,
     RrtStarResult,
     SimResult,
     Slope,
@@ -39,31 +45,21 @@ from roughplan._native import (
     summarize,
 )
 
-#: The paper's preprocessing of a point cloud, for ``Terrain.from_file(path, **PAPER)``:
-#: a 0.1 m grid of the highest point per node, harmonic filling of interior holes, the
-#: zero-phase Butterworth low-pass (order 3, cutoff 0.8 of Nyquist) and decimation by 3 (0.3 m).
-PAPER: Dict[str, Any] = {
-    "resolution": 0.1,
-    "aggregation": "max",
-    "fill": "harmonic",
-    "smoothing": "paper",
-    "decimate": 3,
-}
-
-#: The paper's query on its motocross field (terrain frame, metres).
-PAPER_START = (13.8, -4.1)
-PAPER_GOAL = (-15.0, 1.25)
+from roughplan.problem import PAPER, PAPER_GOAL, PAPER_START
 
 __all__ = [
+    "BatchSummary",
     "Combined",
     "Distance",
     "Energy",
+    "Evaluation",
     "HeightVariation",
     "Limits",
     "PAPER",
     "PAPER_GOAL",
     "PAPER_START",
     "PlanResult",
+    "Quartiles",
     "RrtStarResult",
     "SimResult",
     "Slope",

@@ -13,22 +13,24 @@ import os
 import re
 import sys
 import textwrap
+import warnings
 from typing import Any, Dict, List, NoReturn, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 import roughplan
+from roughplan import problem
 from roughplan._native import Terrain
 
-#: The metric names of the command line.
-METRICS = ("distance", "height", "slope", "combined", "energy")
-#: The planner names of the command line.
-PLANNERS = ("dijkstra", "astar", "rrtstar")
-#: The default synthetic terrain and planning resolution.
-DEFAULT_TERRAIN = "synthetic:motocross"
-DEFAULT_RESOLUTION = 0.3
-#: The default resampling step of the evaluator, metres.
-DEFAULT_STEP = 0.1
+from roughplan.problem import (
+    DEFAULT_RESOLUTION,
+    DEFAULT_STEP,
+    DEFAULT_TERRAIN,
+    METRICS,
+    PLANNERS,
+    is_synthetic,
+    make_metric,
+)
 
 
 class UsageError(Exception):
@@ -118,47 +120,25 @@ def slope_degrees(text: str) -> float:
 
 
 def file_options(resolution: float, preprocess: str = "paper") -> Dict[str, Any]:
-    """``Terrain.from_file`` keyword arguments that give a grid of final resolution ``resolution``.
-
-    ``preprocess="paper"``: the paper's pipeline (:data:`roughplan.PAPER`: highest point per
-    cell, harmonic hole filling, zero-phase Butterworth), binning at 0.1 m and decimating by
-    ``round(R / 0.1)`` when R is a whole multiple of 0.1 m (0.3 m: the paper's bin 0.1,
-    decimate 3), else binning at R without decimation. ``"none"``: highest point per cell of
-    an R grid, no filling, no smoothing (cells without points stay unknown).
-    """
-    if preprocess == "none":
-        return {"resolution": resolution, "aggregation": "max"}
-    if preprocess != "paper":
-        raise UsageError(f"--preprocess must be 'paper' or 'none', got {preprocess!r}")
-    base = float(roughplan.PAPER["resolution"])
-    k = round(resolution / base)
-    if k >= 1 and abs(k * base - resolution) < 1e-6:
-        return {**roughplan.PAPER, "resolution": base, "decimate": int(k)}
-    return {**roughplan.PAPER, "resolution": resolution, "decimate": 1}
-
-
-def is_synthetic(spec: Optional[str]) -> bool:
-    return (spec or DEFAULT_TERRAIN).startswith("synthetic:")
+    """:func:`roughplan.problem.file_options`, with a bad ``preprocess`` as a usage error."""
+    try:
+        return problem.file_options(resolution, preprocess)
+    except ValueError as e:
+        raise UsageError(f"--{e}") from None
 
 
 def load_terrain(spec: Optional[str], resolution: Optional[float], preprocess: str = "paper") -> Terrain:
-    """Loads ``synthetic:KIND`` (default: the built-in motocross-like field) or a point-cloud
-    file (preprocessed by :func:`file_options`) at final resolution ``resolution``
-    (default 0.3 m)."""
-    spec = spec or DEFAULT_TERRAIN
-    r = resolution or DEFAULT_RESOLUTION
-    if spec.startswith("synthetic:"):
-        return Terrain.synthetic(spec[len("synthetic:"):], resolution=r, seed=0)
-    if not os.path.isfile(spec):
-        raise UsageError(
-            f"--terrain {spec!r}: no such file (give a .pcd/.ply/.xyz/.csv point cloud or synthetic:KIND)"
-        )
-    terrain = Terrain.from_file(spec, **file_options(r, preprocess))
-    if terrain.known_fraction < 0.25:
-        warn(
-            f"only {100 * terrain.known_fraction:.0f}% of the grid's cells have data: the cloud is "
-            f"sparser than the {r:g} m grid (try a coarser --resolution, or --preprocess none)"
-        )
+    """:func:`roughplan.problem.load_terrain`, a missing file as a usage error and a sparse
+    terrain's warning as one line on stderr."""
+    file_options(resolution or DEFAULT_RESOLUTION, preprocess)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", problem.SparseTerrainWarning)
+        try:
+            terrain = problem.load_terrain(spec, resolution, preprocess)
+        except FileNotFoundError as e:
+            raise UsageError(f"--{e}") from None
+    for w in caught:
+        warn(str(w.message))
     return terrain
 
 
@@ -167,73 +147,19 @@ def warn(message: str) -> None:
 
 
 def check_point(terrain: Terrain, xy: Tuple[float, float], name: str) -> None:
-    """A start or goal must lie on a known part of the terrain."""
-    min_x, max_x, min_y, max_y = terrain.bounds
-    x, y = xy
-    if not (min_x <= x <= max_x and min_y <= y <= max_y):
-        raise UsageError(
-            f"--{name} {x:g},{y:g} is outside the terrain (x {min_x:.2f}..{max_x:.2f} m, "
-            f"y {min_y:.2f}..{max_y:.2f} m)"
-        )
-    if not np.isfinite(float(terrain.height([x, y], strict=False))):
-        raise UsageError(f"--{name} {x:g},{y:g} lies on a part of the terrain without data (unknown cells)")
+    """:func:`roughplan.problem.check_point` as a usage error naming the option ``--NAME``."""
+    try:
+        problem.check_point(terrain, xy, name)
+    except ValueError as e:
+        raise UsageError(f"--{e}") from None
 
 
 def default_query(terrain: Terrain) -> Tuple[Tuple[float, float], Tuple[float, float]]:
-    """The paper's start and goal when both lie on the terrain (the paper's field and the
-    built-in synthetic one), else two known points near either end of the longer axis."""
-    s, g = roughplan.PAPER_START, roughplan.PAPER_GOAL
-    known = np.isfinite(np.asarray(terrain.height([s, g], strict=False), dtype=float))
-    if known.all():
-        return (float(s[0]), float(s[1])), (float(g[0]), float(g[1]))
-    min_x, max_x, min_y, max_y = terrain.bounds
-    cx, cy = 0.5 * (min_x + max_x), 0.5 * (min_y + max_y)
-    if max_x - min_x >= max_y - min_y:
-        wanted = [(min_x + 0.1 * (max_x - min_x), cy), (max_x - 0.1 * (max_x - min_x), cy)]
-    else:
-        wanted = [(cx, min_y + 0.1 * (max_y - min_y)), (cx, max_y - 0.1 * (max_y - min_y))]
-    from roughplan.plot import node_grid
-
-    x, y = node_grid(terrain)
-    xy = np.column_stack([x.ravel(), y.ravel()])
-    ok = np.isfinite(np.asarray(terrain.height(xy, strict=False), dtype=float))
-    if not ok.any():
-        raise UsageError("no point of the terrain has a height (too few known cells); give --start and --goal "
-                         "on known ground or a coarser --resolution")
-    kx, ky = xy[ok, 0], xy[ok, 1]
-    out = []
-    for wx, wy in wanted:
-        i = int(np.argmin((kx - wx) ** 2 + (ky - wy) ** 2))
-        out.append((float(kx[i]), float(ky[i])))
-    return out[0], out[1]
-
-
-# --------------------------------------------------------------------------- metrics and paths
-
-
-def make_metric(
-    name: str,
-    planner: str,
-    terrain: Terrain,
-    weights: Optional[Tuple[float, float, float]] = None,
-    limits: Optional[Any] = None,
-) -> Any:
-    """The metric object for a command-line metric name. RRT* plans the height metric with
-    the subsampled rule (its segments are long: the three-point rule would jump over relief);
-    grid planners use the paper's three-point rule. The combined metric's scales are fixed
-    for the terrain, so the evaluator measures with the same scales the planner used."""
-    if name == "distance":
-        return roughplan.Distance()
-    if name == "height":
-        return roughplan.HeightVariation(rule="subsampled" if planner == "rrtstar" else "three_point")
-    if name == "slope":
-        return roughplan.Slope()
-    if name == "combined":
-        c = roughplan.Combined(weights=weights) if weights else roughplan.Combined()
-        return c.for_terrain(terrain, limits)
-    if name == "energy":
-        return roughplan.Energy()
-    raise UsageError(f"unknown metric {name!r} (choose from {', '.join(METRICS)})")
+    """:func:`roughplan.problem.default_query` as a usage error when the terrain has no known point."""
+    try:
+        return problem.default_query(terrain)
+    except ValueError as e:
+        raise UsageError(f"{e} (--start, --goal, --resolution)") from None
 
 
 def headings_deg(path: np.ndarray) -> np.ndarray:
@@ -288,9 +214,7 @@ def write_path(path: np.ndarray, out_dir: str, meta: Dict[str, Any]) -> Tuple[st
 
 
 def terrain_summary(terrain: Terrain, name: str) -> dict:
-    from roughplan.plot import slope_map
-
-    slopes = slope_map(terrain)
+    slopes = terrain.slope_map()
     lo, hi = terrain.height_range
     min_x, max_x, min_y, max_y = terrain.bounds
     return {
@@ -426,6 +350,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
                     make_metric("combined", args.planner, terrain, weights, limits), roughplan.Energy()]
     e = roughplan.evaluate(r.path, terrain, step=args.step, metrics=eval_metrics, limits=limits)
     own = roughplan.evaluate(r.path, terrain, step=None, metrics=[metric], limits=limits)
+    costs = {name: cost for name, (_, cost) in zip(("distance", "height", "slope", "combined", "energy"), e.costs)}
     spec = args.terrain or DEFAULT_TERRAIN
     ev: Dict[str, Any] = {
         "terrain": {"spec": spec, "resolution_m": terrain.resolution, "shape": list(terrain.shape),
@@ -439,7 +364,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         "planner": {
             "name": name,
             "cost": r.cost,
-            "cost_on_own_vertices": float(next(iter(own["costs"].values()))),
+            "cost_on_own_vertices": own.cost(0),
             "found": r.found,
             "nodes_expanded": r.nodes_expanded,
             "seconds": r.seconds,
@@ -447,14 +372,14 @@ def cmd_plan(args: argparse.Namespace) -> int:
         },
         "evaluation": {
             "step_m": args.step,
-            "distance_m": e["distance"],
-            "planar_length_m": e["planar_length"],
-            "height_variation_m": e["height_variation"],
-            "inclination_deg": e["inclination_deg"],
-            "max_slope_deg": e["max_slope_deg"],
-            "energy_j": e["energy_j"],
-            "samples": e["samples"],
-            "costs": dict(e["costs"]),
+            "distance_m": e.distance,
+            "planar_length_m": e.planar_length,
+            "height_variation_m": e.height_variation,
+            "inclination_deg": e.inclination_deg,
+            "max_slope_deg": e.max_slope_deg,
+            "energy_j": e.energy_j,
+            "samples": e.samples,
+            "costs": costs,
         },
     }
     meta = {"planner": name, "metric": args.metric, "cost": r.cost, "start": list(start), "goal": list(goal),
@@ -465,7 +390,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     with open(os.path.join(args.out, "evaluation.md"), "w") as f:
         f.write(evaluation_markdown(ev))
     title = (f"{name}, {args.metric} metric on {spec} ({terrain.resolution:g} m): "
-             f"{e['distance']:.2f} m, max slope {e['max_slope_deg']:.1f} deg")
+             f"{e.distance:.2f} m, max slope {e.max_slope_deg:.1f} deg")
     fig = terrain_figure(terrain, title=title, paths=[(f"{name} path ({args.metric})", r.path)],
                          start=start, goal=goal)
     png = save(fig, os.path.join(args.out, "plan.png"))
@@ -473,9 +398,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
     print(f"{name} on {spec} at {terrain.resolution:g} m, {args.metric} metric: "
           f"{'found' if r.found else 'no path'} in {r.seconds:.3f} s, cost {r.cost:.4f}, "
           f"{len(r.path)} vertices")
-    print(f"  evaluated at {args.step:g} m: distance {e['distance']:.3f} m, height {e['height_variation']:.3f} m, "
-          f"inclination {e['inclination_deg']:.1f} deg, max slope {e['max_slope_deg']:.2f} deg, "
-          f"energy {e['energy_j']:.1f} J")
+    print(f"  evaluated at {args.step:g} m: distance {e.distance:.3f} m, height {e.height_variation:.3f} m, "
+          f"inclination {e.inclination_deg:.1f} deg, max slope {e.max_slope_deg:.2f} deg, "
+          f"energy {e.energy_j:.1f} J")
     print(f"wrote {csv_path}, {json_path}, {os.path.join(args.out, 'evaluation.json')}, "
           f"{os.path.join(args.out, 'evaluation.md')} and {png}")
     return 0

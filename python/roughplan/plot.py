@@ -2,7 +2,9 @@
 paper's experiment figures (time and distance against RRT* iterations and grid resolution).
 
 Every map is drawn in the terrain frame with axes in metres and colour bars with units.
-Uses matplotlib's non-interactive Agg backend, so it works on machines without a display.
+The figures are :class:`matplotlib.figure.Figure` objects made without pyplot, so importing
+this module changes no global matplotlib state (no backend is chosen, no figure is
+registered with pyplot) and saving works on machines without a display.
 """
 
 from __future__ import annotations
@@ -11,15 +13,14 @@ from typing import Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
-import matplotlib
+import matplotlib.patheffects as pe
+from matplotlib.axes import Axes
+from matplotlib.colors import LightSource
+from matplotlib.figure import Figure
+from matplotlib.image import AxesImage
+from matplotlib.lines import Line2D
 
-matplotlib.use("Agg")
-import matplotlib.patheffects as pe  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.colors import LightSource  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-
-from roughplan._native import Terrain  # noqa: E402
+from roughplan._native import Terrain
 
 #: One colour per metric, used by every figure (colour-blind-safe Okabe-Ito hues).
 METRIC_COLOURS: Dict[str, str] = {
@@ -37,21 +38,6 @@ PLANNER_STYLES: Dict[str, str] = {"dijkstra": "-", "astar": "-", "rrtstar": "--"
 PLANNER_NAMES: Dict[str, str] = {"dijkstra": "Dijkstra", "astar": "A*", "rrtstar": "RRT*"}
 
 
-def node_grid(terrain: Terrain) -> Tuple[np.ndarray, np.ndarray]:
-    """(X, Y) coordinates of every grid node, each of shape ``terrain.shape``."""
-    ny, nx = terrain.shape
-    ox, oy = terrain.origin
-    r = terrain.resolution
-    return np.meshgrid(ox + r * np.arange(nx), oy + r * np.arange(ny))
-
-
-def slope_map(terrain: Terrain) -> np.ndarray:
-    """Slope angle in degrees at every node (NaN where unknown)."""
-    x, y = node_grid(terrain)
-    xy = np.column_stack([x.ravel(), y.ravel()])
-    return np.asarray(terrain.slope(xy, strict=False)).reshape(terrain.shape)
-
-
 def _extent(terrain: Terrain) -> Tuple[float, float, float, float]:
     min_x, max_x, min_y, max_y = terrain.bounds
     h = 0.5 * terrain.resolution
@@ -59,8 +45,8 @@ def _extent(terrain: Terrain) -> Tuple[float, float, float, float]:
 
 
 def draw_terrain(
-    ax: "plt.Axes", terrain: Terrain, layer: str = "height", alpha: float = 0.65
-) -> "matplotlib.image.AxesImage":
+    ax: Axes, terrain: Terrain, layer: str = "height", alpha: float = 0.65
+) -> AxesImage:
     """Draws a hillshaded height map (``layer="height"``) or a slope map (``"slope"``) on ax.
 
     Unknown cells are left white. Returns the image, for a colour bar (its label, with units,
@@ -72,7 +58,7 @@ def draw_terrain(
     ls = LightSource(azdeg=315, altdeg=45)
     shade = ls.hillshade(filled, vert_exag=1.0, dx=terrain.resolution, dy=terrain.resolution)
     if layer == "slope":
-        values = slope_map(terrain)
+        values = terrain.slope_map()
         cmap, label = "magma_r", "slope angle (deg)"
         vmin, vmax = 0.0, float(np.nanpercentile(values, 99.5)) if np.isfinite(values).any() else 1.0
     elif layer == "height":
@@ -108,7 +94,7 @@ def draw_terrain(
 
 
 def draw_path(
-    ax: "plt.Axes",
+    ax: Axes,
     path: np.ndarray,
     label: Optional[str] = None,
     color: str = "#00E5FF",
@@ -131,7 +117,7 @@ def draw_path(
     )
 
 
-def mark_start_goal(ax: "plt.Axes", start: Sequence[float], goal: Sequence[float], legend: bool = True) -> None:
+def mark_start_goal(ax: Axes, start: Sequence[float], goal: Sequence[float], legend: bool = True) -> None:
     """Marks the start (white circle) and the goal (yellow star)."""
     ax.plot([start[0]], [start[1]], marker="o", ms=9, mfc="white", mec="black", mew=1.5, ls="none",
             label="start" if legend else None, zorder=5)
@@ -146,10 +132,11 @@ def terrain_figure(
     points: Iterable[Tuple[str, Sequence[float]]] = (),
     start: Optional[Sequence[float]] = None,
     goal: Optional[Sequence[float]] = None,
-) -> "plt.Figure":
+) -> Figure:
     """A two-panel figure: hillshaded height map and slope map, with optional paths
     (label, (N, >=2) array), marked points (label, (x, y)) and a start and goal."""
-    fig, axes = plt.subplots(1, 2, figsize=(13, 5.2), constrained_layout=True)
+    fig = Figure(figsize=(13, 5.2), layout="constrained")
+    axes = fig.subplots(1, 2)
     colours = ["#00E5FF", "#FF4FD8", "#FFFFFF", "#7CFC00"]
     points = list(points)
     for ax, layer in zip(axes, ("height", "slope")):
@@ -169,11 +156,11 @@ def terrain_figure(
     return fig
 
 
-def _note(fig: "plt.Figure", text: str) -> None:
+def _note(fig: Figure, text: str) -> None:
     fig.text(0.5, 0.005, text, ha="center", va="bottom", fontsize=8, color="0.3", wrap=True)
 
 
-def _boxes(ax: "plt.Axes", groups: Sequence[Sequence[float]], labels: Sequence[str], color: str) -> None:
+def _boxes(ax: Axes, groups: Sequence[Sequence[float]], labels: Sequence[str], color: str) -> None:
     """Box plots at positions 1..n (empty groups are skipped), with the runs as dots."""
     pos = [i + 1 for i, g in enumerate(groups) if len(g)]
     data = [list(g) for g in groups if len(g)]
@@ -204,10 +191,11 @@ def time_figure(
     dijkstra_seconds: Sequence[Sequence[float]],
     runs: int,
     note: str = "",
-) -> "plt.Figure":
+) -> Figure:
     """Fig. 7: planning time against RRT* iterations (left) and Dijkstra resolution (right),
     box plots over the runs."""
-    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.8), constrained_layout=True)
+    fig = Figure(figsize=(12, 4.8), layout="constrained")
+    a, b = fig.subplots(1, 2)
     fig.get_layout_engine().set(rect=(0, 0.05, 1, 0.95))  # type: ignore[union-attr, call-arg]
     _boxes(a, [[1e3 * s for s in g] for g in rrt_seconds], [str(n) for n in iterations], METRIC_COLOURS["distance"])
     a.set_xlabel("RRT* iterations")
@@ -234,10 +222,11 @@ def distance_figure(
     runs: int,
     reference_resolution: float = 0.3,
     note: str = "",
-) -> "plt.Figure":
+) -> Figure:
     """Fig. 8: total path distance against RRT* iterations (box plots over runs, left) and
     Dijkstra resolution (a line: Dijkstra is deterministic, right)."""
-    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.8), constrained_layout=True)
+    fig = Figure(figsize=(12, 4.8), layout="constrained")
+    a, b = fig.subplots(1, 2)
     fig.get_layout_engine().set(rect=(0, 0.05, 1, 0.95))  # type: ignore[union-attr, call-arg]
     _boxes(a, rrt_distances, [str(n) for n in iterations], METRIC_COLOURS["distance"])
     ref = [d for r, d in zip(resolutions, dijkstra_distances) if abs(r - reference_resolution) < 1e-9]
@@ -278,7 +267,7 @@ def paths_figure(
     title: str = "",
     styles: Optional[Mapping[str, str]] = None,
     note: str = "",
-) -> "plt.Figure":
+) -> Figure:
     """Fig. 9: one hillshade panel per entry of ``panels`` (title, [(label, metric, path)]),
     each path in its metric's colour of :data:`METRIC_COLOURS`, start and goal marked.
     ``styles`` gives a line style per panel title (default solid)."""
@@ -287,8 +276,8 @@ def paths_figure(
     min_x, max_x, min_y, max_y = terrain.bounds
     aspect = (max_y - min_y) / max(max_x - min_x, 1e-9)
     w = 6.6 * ncols
-    fig, axes = plt.subplots(nrows, ncols, figsize=(w, nrows * 6.6 * aspect + 1.2), constrained_layout=True,
-                             squeeze=False)
+    fig = Figure(figsize=(w, nrows * 6.6 * aspect + 1.2), layout="constrained")
+    axes = fig.subplots(nrows, ncols, squeeze=False)
     if note:
         fig.get_layout_engine().set(rect=(0, 0.04, 1, 0.96))  # type: ignore[union-attr, call-arg]
     im = None
@@ -314,10 +303,9 @@ def paths_figure(
     return fig
 
 
-def save(fig: "plt.Figure", path: str, dpi: int = 130) -> str:
-    """Saves and closes a figure; returns the path."""
+def save(fig: Figure, path: str, dpi: int = 130) -> str:
+    """Saves a figure (the format from the file name's extension); returns the path."""
     fig.savefig(path, dpi=dpi)
-    plt.close(fig)
     return path
 
 
@@ -329,10 +317,8 @@ __all__: List[str] = [
     "draw_path",
     "draw_terrain",
     "mark_start_goal",
-    "node_grid",
     "paths_figure",
     "save",
-    "slope_map",
     "terrain_figure",
     "time_figure",
 ]

@@ -23,13 +23,13 @@ import os
 import platform
 import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 import roughplan
-from roughplan import cli
+from roughplan import problem
 from roughplan.report import Progress, fmt, markdown_table, write_csv
 
 #: Table 1's metrics: the paper's four, then energy as an extra row group.
@@ -95,7 +95,7 @@ class Config:
     resolutions: List[float] = field(default_factory=lambda: [0.1, 0.2, 0.3, 0.4, 0.5])
     table_iterations: int = 10000
     resolution: float = 0.3
-    step: float = cli.DEFAULT_STEP
+    step: float = problem.DEFAULT_STEP
     simulate: bool = True
     preprocess: str = "paper"
     progress: bool = True
@@ -113,7 +113,7 @@ class Config:
         threads: Optional[int] = None,
         paper_reference: Optional[bool] = None,
         iterations: Optional[int] = None,
-        step: float = cli.DEFAULT_STEP,
+        step: float = problem.DEFAULT_STEP,
         simulate: bool = True,
         preprocess: str = "paper",
         progress: bool = True,
@@ -156,7 +156,7 @@ class Config:
             parts += ["--iterations", str(self.table_iterations)]
         if self.threads:
             parts += ["--threads", str(self.threads)]
-        if self.step != cli.DEFAULT_STEP:
+        if self.step != problem.DEFAULT_STEP:
             parts += ["--step", f"{self.step:g}"]
         if self.paper_reference:
             parts.append("--paper-reference")
@@ -168,52 +168,151 @@ class Config:
         return " ".join(parts)
 
 
-# --------------------------------------------------------------------------- helpers
+# --------------------------------------------------------------------------- building blocks
 
 
 def planning_metrics(planner: str, terrain: roughplan.Terrain, limits: Optional[Any] = None) -> Dict[str, Any]:
     """The metric objects a planner plans Table 1 with (the combined scales fixed for the
     terrain under ``limits``; RRT*'s height metric with the subsampled rule)."""
-    return {m: cli.make_metric(m, planner, terrain, limits=limits) for m in TABLE_METRICS}
+    return {m: problem.make_metric(m, planner, terrain, limits=limits) for m in TABLE_METRICS}
 
 
-def resample_polyline(xy: np.ndarray, step: float) -> np.ndarray:
-    """Points every ``step`` metres of arc length along a polyline (ends kept), for driven
-    trajectories whose samples are much denser (and uneven) than a planned path's."""
-    p = np.asarray(xy, dtype=float)[:, :2]
-    if len(p) < 2:
-        return p
-    seg = np.hypot(*np.diff(p, axis=0).T)
-    keep = np.concatenate([[True], seg > 1e-12])
-    p = p[keep]
-    if len(p) < 2:
-        return p
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
-    n = max(int(math.ceil(s[-1] / step)), 1)
-    q = np.linspace(0.0, s[-1], n + 1)
-    return np.column_stack([np.interp(q, s, p[:, 0]), np.interp(q, s, p[:, 1])])
+@dataclass(frozen=True)
+class PathMeasures:
+    """The paper's four Table 1 measures of a path."""
+
+    distance_m: float
+    height_m: float
+    inclination_deg: float
+    max_angle_deg: float
+
+    @classmethod
+    def of(cls, e: roughplan.Evaluation) -> "PathMeasures":
+        return cls(e.distance, e.height_variation, e.inclination_deg, e.max_slope_deg)
+
+    def columns(self, prefix: str = "") -> Dict[str, Any]:
+        """The measures as table columns, each name prefixed by ``prefix``."""
+        return {prefix + f.name: getattr(self, f.name) for f in fields(self)}
 
 
-def measure(path: np.ndarray, terrain: roughplan.Terrain, step: float, fixed: Sequence[Any]) -> Dict[str, Any]:
-    """The one evaluator's Table 1 columns of a path at ``step``."""
-    e = roughplan.evaluate(path, terrain, step=step, metrics=list(fixed))
-    costs = list(e["costs"].values())
-    return {
-        "distance_m": e["distance"],
-        "height_m": e["height_variation"],
-        "inclination_deg": e["inclination_deg"],
-        "max_angle_deg": e["max_slope_deg"],
-        "energy_j": e["energy_j"],
-        "combined_cost": costs[0] if costs else None,
-        "planar_length_m": e["planar_length"],
-        "samples": e["samples"],
-    }
+@dataclass(frozen=True)
+class Measures(PathMeasures):
+    """Everything the one evaluator measures of a planned path at one step."""
+
+    energy_j: float
+    combined_cost: Optional[float]
+    planar_length_m: float
+    samples: int
+
+    @classmethod
+    def of(cls, e: roughplan.Evaluation) -> "Measures":
+        """From an evaluation whose first metric (if any) is the fixed combined metric."""
+        return cls(e.distance, e.height_variation, e.inclination_deg, e.max_slope_deg, e.energy_j,
+                   e.cost(0) if e.costs else None, e.planar_length, e.samples)
+
+
+@dataclass(frozen=True)
+class RrtRuns:
+    """A batch of RRT* runs behind one Table 1 row: its size and cost and time statistics."""
+
+    iterations: int
+    runs: int
+    found: int
+    cost_min: Optional[float]
+    cost_median: Optional[float]
+    cost_max: Optional[float]
+    seconds_median: Optional[float]
+
+    @classmethod
+    def of(cls, iterations: int, summary: roughplan.BatchSummary) -> "RrtRuns":
+        c, t = summary.cost, summary.seconds
+        return cls(iterations, summary.runs, summary.found, c.min if c else None, c.median if c else None,
+                   c.max if c else None, t.median if t else None)
+
+    def columns(self) -> Dict[str, Any]:
+        return {"iterations": self.iterations, "rrt_runs": self.runs, "rrt_found": self.found,
+                "rrt_cost_min": self.cost_min, "rrt_cost_median": self.cost_median,
+                "rrt_cost_max": self.cost_max, "rrt_seconds_median": self.seconds_median}
+
+
+@dataclass(frozen=True)
+class Driven:
+    """How the simulated robot drove a path, and the driven path's measures (None when the
+    evaluator could not measure it: ``error`` says why)."""
+
+    outcome: str
+    max_cross_track_m: Optional[float]
+    max_tilt: Optional[float]
+    measures: Optional[PathMeasures] = None
+    error: Optional[str] = None
+
+    def columns(self) -> Dict[str, Any]:
+        out: Dict[str, Any] = {"driven_outcome": self.outcome, "driven_max_cross_track_m": self.max_cross_track_m,
+                               "driven_max_tilt": self.max_tilt}
+        if self.measures is not None:
+            out.update(self.measures.columns("driven_"))
+        if self.error is not None:
+            out["driven_error"] = self.error
+        return out
+
+
+@dataclass
+class Table1Row:
+    """One planner x metric row of Table 1."""
+
+    planner: str
+    metric: str
+    found: bool
+    step_m: float
+    planning_s: Optional[float] = None
+    planner_cost: Optional[float] = None
+    measures: Optional[Measures] = None
+    #: The path's cost in each of its planner's metrics on its own vertices, by metric name.
+    own_costs: Dict[str, float] = field(default_factory=dict)
+    rrt: Optional[RrtRuns] = None
+    rrt_seed: Optional[int] = None
+    paper: Optional[PathMeasures] = None
+    paper_driven: Optional[PathMeasures] = None
+    driven: Optional[Driven] = None
+    driven_error: Optional[str] = None
+
+    def columns(self) -> Dict[str, Any]:
+        """The row as the columns of table1.csv (:data:`TABLE_COLUMNS`; absent ones left out)."""
+        out: Dict[str, Any] = {"planner": self.planner, "metric": self.metric, "found": self.found,
+                               "step_m": self.step_m}
+        if self.planning_s is not None:
+            out["planning_s"] = self.planning_s
+        if self.planner_cost is not None or self.planner == "dijkstra":
+            out["planner_cost"] = self.planner_cost
+        if self.measures is not None:
+            out.update(self.measures.columns())
+        out.update({f"own_cost_{name}": c for name, c in self.own_costs.items()})
+        if self.rrt is not None:
+            out.update(self.rrt.columns())
+        if self.rrt_seed is not None:
+            out["rrt_seed"] = self.rrt_seed
+        if self.paper is not None:
+            out.update(self.paper.columns("paper_"))
+        if self.paper_driven is not None:
+            out.update(self.paper_driven.columns("paper_driven_"))
+        if self.driven is not None:
+            out.update(self.driven.columns())
+        if self.driven_error is not None:
+            out["driven_error"] = self.driven_error
+        return {c: out[c] for c in TABLE_COLUMNS if c in out}
+
+
+def measure(path: np.ndarray, terrain: roughplan.Terrain, step: float, fixed: Sequence[Any]) -> Measures:
+    """The one evaluator's Table 1 measures of a path at ``step`` (``fixed``: the fixed
+    combined metric, or nothing)."""
+    return Measures.of(roughplan.evaluate(path, terrain, step=step, metrics=list(fixed)))
 
 
 def own_costs(path: np.ndarray, terrain: roughplan.Terrain, metrics: Dict[str, Any]) -> Dict[str, float]:
-    """The path's cost in each of its planner's metrics on its own vertices (what planners minimise)."""
+    """The path's cost in each of its planner's metrics on its own vertices (what planners
+    minimise), by metric name."""
     e = roughplan.evaluate(path, terrain, step=None, metrics=list(metrics.values()))
-    return {f"own_cost_{name}": float(c) for name, c in zip(metrics, e["costs"].values())}
+    return {name: float(c) for name, (_, c) in zip(metrics, e.costs)}
 
 
 def median_run(runs: Sequence[Any]) -> Optional[Any]:
@@ -254,28 +353,19 @@ def simulation_available() -> bool:
     return hasattr(roughplan, "simulate")
 
 
-def drive(terrain: roughplan.Terrain, path: np.ndarray, step: float) -> Dict[str, Any]:
-    """Drives a path with ``roughplan.simulate`` and measures the driven trajectory with the
-    same evaluator (resampled every ``step`` metres of arc length first)."""
-    sim = roughplan.simulate(terrain, path)  # type: ignore[attr-defined]
+def drive(terrain: roughplan.Terrain, path: np.ndarray, step: float) -> Tuple[Driven, np.ndarray]:
+    """Drives a path with ``roughplan.simulate`` and measures the driven path with the same
+    evaluator, resampled every ``step`` metres of arc length first
+    (``SimResult.driven_path_resampled``). Returns the result and the driven x, y."""
+    sim = roughplan.simulate(terrain, path)
     traj = np.asarray(sim.trajectory, dtype=float)
-    out: Dict[str, Any] = {
-        "driven_outcome": str(getattr(sim, "outcome", "")),
-        "driven_max_cross_track_m": _float(getattr(sim, "max_cross_track_error", None)),
-        "driven_max_tilt": _float(getattr(sim, "max_tilt", None)),
-        "driven_xy": traj[:, 1:3],
-    }
+    outcome, cross, tilt = str(sim.outcome), _float(sim.max_cross_track_error), _float(sim.max_tilt)
     try:
-        e = roughplan.evaluate(resample_polyline(traj[:, 1:3], step), terrain, step=step)
-        out.update({
-            "driven_distance_m": e["distance"],
-            "driven_height_m": e["height_variation"],
-            "driven_inclination_deg": e["inclination_deg"],
-            "driven_max_angle_deg": e["max_slope_deg"],
-        })
+        e = roughplan.evaluate(sim.driven_path_resampled(step), terrain, step=step)
+        driven = Driven(outcome, cross, tilt, measures=PathMeasures.of(e))
     except ValueError as ex:
-        out["driven_error"] = " ".join(str(ex).split())
-    return out
+        driven = Driven(outcome, cross, tilt, error=" ".join(str(ex).split()))
+    return driven, traj[:, 1:3]
 
 
 def _float(v: Any) -> Optional[float]:
@@ -293,21 +383,21 @@ def run(config: Config) -> Dict[str, Any]:
     Returns the results (also written to ``results.json``)."""
     t_begin = time.perf_counter()
     os.makedirs(config.out, exist_ok=True)
-    spec = config.terrain or cli.DEFAULT_TERRAIN
+    spec = config.terrain or problem.DEFAULT_TERRAIN
     mach = machine()
     timings: Dict[str, float] = {}
 
     t0 = time.perf_counter()
-    terrain = cli.load_terrain(spec, config.resolution, config.preprocess)
+    terrain = problem.load_terrain(spec, config.resolution, config.preprocess)
     timings["terrain"] = time.perf_counter() - t0
     if config.start is None or config.goal is None:
-        ds, dg = cli.default_query(terrain)
+        ds, dg = problem.default_query(terrain)
         start = config.start or ds
         goal = config.goal or dg
     else:
         start, goal = config.start, config.goal
-    cli.check_point(terrain, start, "start")
-    cli.check_point(terrain, goal, "goal")
+    problem.check_point(terrain, start, "start")
+    problem.check_point(terrain, goal, "goal")
     simulate = config.simulate and simulation_available()
     seeds = list(range(config.runs))
     # The paper planned without limits; --max-slope plans every path under a slope limit (the
@@ -333,7 +423,7 @@ def run(config: Config) -> Dict[str, Any]:
                                         iterations=n, metric=distance, limits=limits)
         entries = []
         for r in runs:
-            d = roughplan.evaluate(r.path, terrain, step=config.step)["distance"] if r.found else float("nan")
+            d = roughplan.evaluate(r.path, terrain, step=config.step).distance if r.found else float("nan")
             entries.append({"seed": r.seed, "found": r.found, "seconds": r.seconds,
                             "cost": r.cost if r.found else float("nan"), "distance_m": d})
         rrt_sweep.append({"iterations": n, "runs": entries})
@@ -346,7 +436,7 @@ def run(config: Config) -> Dict[str, Any]:
     for res in config.resolutions:
         bar.stage(f"Fig. 7/8: Dijkstra {res:g} m x {config.runs}")
         tl = time.perf_counter()
-        t_r = terrain if abs(res - config.resolution) < 1e-12 else cli.load_terrain(spec, res, config.preprocess)
+        t_r = terrain if abs(res - config.resolution) < 1e-12 else problem.load_terrain(spec, res, config.preprocess)
         load_s = time.perf_counter() - tl if t_r is not terrain else timings["terrain"]
         entry: Dict[str, Any] = {"resolution_m": res, "shape": list(t_r.shape), "terrain_seconds": load_s,
                                  "seconds": [], "found": False, "distance_m": float("nan"),
@@ -358,7 +448,7 @@ def run(config: Config) -> Dict[str, Any]:
                 entry["seconds"].append(result.seconds)
             if result is not None and result.found:
                 entry.update(found=True, cost=result.cost, nodes_expanded=result.nodes_expanded,
-                             distance_m=roughplan.evaluate(result.path, t_r, step=config.step)["distance"])
+                             distance_m=roughplan.evaluate(result.path, t_r, step=config.step).distance)
         except ValueError as ex:  # the start or goal on an unknown cell of this grid
             entry["error"] = " ".join(str(ex).split())
         dijkstra_sweep.append(entry)
@@ -367,20 +457,20 @@ def run(config: Config) -> Dict[str, Any]:
 
     # ---- Table 1 and Fig. 9
     t0 = time.perf_counter()
-    fixed = [cli.make_metric("combined", "dijkstra", terrain)]
+    fixed = [problem.make_metric("combined", "dijkstra", terrain)]
     plan_metrics = {p: planning_metrics(p, terrain, limits) for p in PLANNERS}
-    rows: List[Dict[str, Any]] = []
+    table: List[Table1Row] = []
     paths: Dict[Tuple[str, str], np.ndarray] = {}
     for m in TABLE_METRICS:
         bar.stage(f"Table 1: Dijkstra {m}")
         d = roughplan.dijkstra(terrain, start, goal, metric=plan_metrics["dijkstra"][m], limits=limits)
-        row: Dict[str, Any] = {"planner": "dijkstra", "metric": m, "found": d.found, "step_m": config.step,
-                               "planning_s": d.seconds, "planner_cost": d.cost if d.found else None}
+        row = Table1Row("dijkstra", m, d.found, config.step, planning_s=d.seconds,
+                        planner_cost=d.cost if d.found else None)
         if d.found:
             paths[("dijkstra", m)] = d.path
-            row.update(measure(d.path, terrain, config.step, fixed))
-            row.update(own_costs(d.path, terrain, plan_metrics["dijkstra"]))
-        rows.append(row)
+            row.measures = measure(d.path, terrain, config.step, fixed)
+            row.own_costs = own_costs(d.path, terrain, plan_metrics["dijkstra"])
+        table.append(row)
         bar.advance(1)
 
         bar.stage(f"Table 1: RRT* {m}, {config.table_iterations} iterations x {config.runs}")
@@ -388,47 +478,40 @@ def run(config: Config) -> Dict[str, Any]:
                                         iterations=config.table_iterations, metric=plan_metrics["rrtstar"][m],
                                         limits=limits)
         best = median_run(runs)
-        found_costs = [x.cost for x in runs if x.found]
-        row = {"planner": "rrtstar", "metric": m, "found": best is not None, "step_m": config.step,
-               "iterations": config.table_iterations, "rrt_runs": len(runs), "rrt_found": len(found_costs),
-               "rrt_cost_min": min(found_costs) if found_costs else None,
-               "rrt_cost_median": _median(found_costs) if found_costs else None,
-               "rrt_cost_max": max(found_costs) if found_costs else None,
-               "rrt_seconds_median": _median([x.seconds for x in runs])}
+        row = Table1Row("rrtstar", m, best is not None, config.step,
+                        rrt=RrtRuns.of(config.table_iterations, roughplan.summarize(runs)))
         if best is not None:
             paths[("rrtstar", m)] = best.path
-            row.update(planning_s=best.seconds, planner_cost=best.cost, rrt_seed=best.seed)
-            row.update(measure(best.path, terrain, config.step, fixed))
-            row.update(own_costs(best.path, terrain, plan_metrics["rrtstar"]))
-        rows.append(row)
+            row.planning_s, row.planner_cost, row.rrt_seed = best.seconds, best.cost, best.seed
+            row.measures = measure(best.path, terrain, config.step, fixed)
+            row.own_costs = own_costs(best.path, terrain, plan_metrics["rrtstar"])
+        table.append(row)
         bar.advance(config.runs)
-    rows.sort(key=lambda r: (PLANNERS.index(r["planner"]), TABLE_METRICS.index(r["metric"])))
+    table.sort(key=lambda r: (PLANNERS.index(r.planner), TABLE_METRICS.index(r.metric)))
     timings["table1"] = time.perf_counter() - t0
 
     if config.paper_reference:
-        for row in rows:
-            ref = PAPER_TABLE1.get((row["planner"], row["metric"]))
+        for row in table:
+            ref = PAPER_TABLE1.get((row.planner, row.metric))
             if ref:
-                for kind, prefix in (("planned", "paper_"), ("driven", "paper_driven_")):
-                    for (col, _, _), v in zip(MEASURES, ref[kind]):
-                        row[prefix + col] = v
+                row.paper = PathMeasures(*ref["planned"])
+                row.paper_driven = PathMeasures(*ref["driven"])
 
     # ---- driving the paths
     driven: Dict[Tuple[str, str], np.ndarray] = {}
     if simulate:
         t0 = time.perf_counter()
-        for row in rows:
-            key = (row["planner"], row["metric"])
+        for row in table:
+            key = (row.planner, row.metric)
             bar.stage(f"simulation: {PLANNER_NAMES[key[0]]} {key[1]}")
             if key in paths:
                 try:
-                    d = drive(terrain, paths[key], config.step)
-                    driven[key] = d.pop("driven_xy")
-                    row.update(d)
+                    row.driven, driven[key] = drive(terrain, paths[key], config.step)
                 except (ValueError, RuntimeError) as ex:
-                    row["driven_error"] = " ".join(str(ex).split())
+                    row.driven_error = " ".join(str(ex).split())
             bar.advance(1)
         timings["simulation"] = time.perf_counter() - t0
+    rows = [row.columns() for row in table]
 
     # ---- outputs
     t0 = time.perf_counter()
@@ -437,7 +520,7 @@ def run(config: Config) -> Dict[str, Any]:
         "terrain": {"spec": spec, "resolution_m": terrain.resolution, "shape": list(terrain.shape),
                     "bounds_m": list(terrain.bounds), "known_fraction": terrain.known_fraction,
                     "height_range_m": list(terrain.height_range),
-                    "preprocess": None if cli.is_synthetic(spec) else config.preprocess},
+                    "preprocess": None if problem.is_synthetic(spec) else config.preprocess},
         "start": list(start),
         "goal": list(goal),
         "machine": mach,

@@ -119,10 +119,11 @@ def test_planner_costs_equal_the_evaluator_with_the_planners_sampling(metric):
         r = plan(t, start, goal, metric=m)
         e = rp.evaluate(r.path, t, metrics=[m])
         assert r.found
-        assert e["costs"][r.metric] == pytest.approx(r.cost, rel=1e-9)
+        assert e.costs == [(repr(m), e.cost(0))]
+        assert e.cost(0) == pytest.approx(r.cost, rel=1e-9)
     q = rp.rrt_star(t, start, goal, metric=m, iterations=1500, seed=2)
     assert q.found
-    assert rp.evaluate(q.path, t, metrics=[m])["costs"][q.metric] == pytest.approx(q.cost, rel=1e-9)
+    assert rp.evaluate(q.path, t, metrics=[m]).cost(0) == pytest.approx(q.cost, rel=1e-9)
 
 
 def test_rrt_star_cost_is_non_increasing_and_batch_is_thread_independent():
@@ -139,4 +140,4 @@ def test_rrt_star_cost_is_non_increasing_and_batch_is_thread_independent():
         assert a.cost == b.cost
         np.testing.assert_array_equal(a.path, b.path)
     s = rp.summarize(one)
-    assert s["runs"] == 4 and s["cost"]["min"] <= s["cost"]["median"] <= s["cost"]["max"]
+    assert s.runs == 4 and s.cost is not None and s.cost.min <= s.cost.median <= s.cost.max

@@ -1,5 +1,5 @@
 """``roughplan reproduce --quick`` end to end: the figures, Table 1's numbers, the report; the
-driven columns with a stand-in simulation; and the paper's field when its data is present."""
+driven columns with the kinematic simulation; and the paper's field when its data is present."""
 
 import csv
 import io
@@ -119,29 +119,31 @@ def test_quick_report_ties_it_together(quick):
     assert "done in" in stdout and "Table 1" in stdout and "report.md" in stdout
 
 
-def fake_simulate(terrain, path, **_):
-    """A stand-in for ``roughplan.simulate``: drives exactly along the path, densely sampled."""
-    p = np.asarray(path, dtype=float)[:, :2]
-    xy = reproduce.resample_polyline(p, 0.02)
-    z = terrain.height(xy)
-    t = np.arange(len(xy)) * 0.05
-    return SimpleNamespace(outcome="goal_reached", trajectory=np.column_stack([t, xy, z]),
-                           max_cross_track_error=0.0, max_tilt=12.5)
+REAL_SIMULATE = roughplan.simulate
+
+
+def kinematic_simulate(terrain, path, **kwargs):
+    """``roughplan.simulate`` with the kinematic model: the real path follower, no physics (fast)."""
+    return REAL_SIMULATE(terrain, path, model="kinematic", **kwargs)
 
 
 def test_driven_columns_with_a_simulation(tmp_path, monkeypatch):
-    monkeypatch.setattr(roughplan, "simulate", fake_simulate, raising=False)
+    monkeypatch.setattr(roughplan, "simulate", kinematic_simulate)
     cfg = reproduce.Config.make(out=str(tmp_path), quick=True, progress=False)
     cfg.iterations_sweep, cfg.resolutions, cfg.table_iterations = [500], [0.3], 1000
     results = reproduce.run(cfg)
     assert results["simulation"] is True
     t = read_table(tmp_path)
     for key, r in t.items():
-        assert r["driven_outcome"] == "goal_reached"
-        assert num(r, "driven_max_tilt") == 12.5
-        # driving exactly along the path: the same distance, up to the resampling's corner cutting
-        assert num(r, "driven_distance_m") == pytest.approx(num(r, "distance_m"), rel=0.02), key
+        assert r["driven_outcome"] == "goal_reached", key
+        assert 0 <= num(r, "driven_max_tilt") < 90
+        assert 0 <= num(r, "driven_max_cross_track_m") < 0.5
+        # following the path closely: nearly the same distance (the follower rounds corners)
+        assert num(r, "driven_distance_m") == pytest.approx(num(r, "distance_m"), rel=0.08), key
         assert num(r, "driven_height_m") > 0 and num(r, "driven_inclination_deg") > 0
+    # The driven columns are the evaluator's measures of the driven path resampled at the step.
+    row = results["table1"][0]
+    assert row["driven_distance_m"] > 0 and row["step_m"] == cfg.step
     md = (tmp_path / "table1.md").read_text()
     assert "driven: distance" in md
     # Fig. 9 gains a column of driven panels: two rows of two instead of one row
@@ -170,9 +172,19 @@ def test_median_run_and_resampling():
                                                           (True, 5.0)]]
     assert reproduce.median_run(runs).cost == 2.0
     assert reproduce.median_run([SimpleNamespace(found=False, cost=1.0)]) is None
-    q = reproduce.resample_polyline(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]), 0.25)
-    assert len(q) == 9
-    np.testing.assert_allclose(q[[0, 4, 8]], [[0, 0], [1, 0], [1, 1]], atol=1e-12)
+
+
+def test_table1_row_columns_follow_the_csv_order():
+    m = reproduce.Measures(30.0, 5.0, 1000.0, 30.0, 9000.0, None, 29.0, 300)
+    row = reproduce.Table1Row("rrtstar", "distance", True, 0.1, planning_s=0.01, planner_cost=29.5, measures=m,
+                              own_costs={"distance": 29.5}, rrt_seed=3,
+                              paper=reproduce.PathMeasures(31.0, 6.0, 2000.0, 40.0))
+    cols = row.columns()
+    assert list(cols) == [c for c in reproduce.TABLE_COLUMNS if c in cols]
+    assert cols["distance_m"] == 30.0 and cols["max_angle_deg"] == 30.0 and cols["samples"] == 300
+    assert cols["own_cost_distance"] == 29.5 and cols["rrt_seed"] == 3
+    assert cols["paper_distance_m"] == 31.0 and cols["paper_max_angle_deg"] == 40.0
+    assert "driven_outcome" not in cols and "iterations" not in cols
 
 
 @pytest.mark.skipif(not PAPER_FIELD.is_file(), reason=f"the paper's field is not at {PAPER_FIELD} (../shared/data)")

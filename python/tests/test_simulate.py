@@ -23,7 +23,7 @@ def test_straight_path_on_flat_ground_reaches_the_goal_closely(flat):
     assert s.progress == pytest.approx(s.path_length, abs=0.5)
     driven = s.driven_path_resampled(0.1)
     e = rp.evaluate(driven, flat, step=0.1)
-    assert e["distance"] == pytest.approx(10.0, abs=1.0)
+    assert e.distance == pytest.approx(10.0, abs=1.0)
 
 
 def test_kinematic_model_and_determinism(flat):

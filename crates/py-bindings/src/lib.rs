@@ -9,6 +9,7 @@ mod errors;
 mod metrics;
 mod planners;
 mod points;
+mod results;
 mod sim;
 mod terrain;
 
@@ -30,6 +31,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(planners::py_cost_to_come, m)?)?;
     m.add_function(wrap_pyfunction!(planners::py_rrt_star, m)?)?;
     m.add_function(wrap_pyfunction!(planners::py_rrt_star_batch, m)?)?;
+    m.add_class::<results::PyEvaluation>()?;
+    m.add_class::<results::PyQuartiles>()?;
+    m.add_class::<results::PyBatchSummary>()?;
     m.add_function(wrap_pyfunction!(planners::summarize, m)?)?;
     m.add_function(wrap_pyfunction!(planners::evaluate, m)?)?;
     m.add_class::<sim::PySimResult>()?;

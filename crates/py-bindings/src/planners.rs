@@ -4,7 +4,6 @@ use nalgebra::{Point2, Point3};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use roughplan_planners::{
     BatchSummary, Metric, MetricKind, PlanResult, RrtStarConfig, RrtStarResult, astar,
     cost_to_come, dijkstra, evaluate_with, rrt_star, rrt_star_batch,
@@ -13,6 +12,7 @@ use roughplan_planners::{
 use crate::errors::{count, plan_err, unsigned64, value_err};
 use crate::metrics::{PyLimits, limits_of, metric_kind};
 use crate::points::{extract_points, extract_xy};
+use crate::results::{PyBatchSummary, PyEvaluation};
 use crate::terrain::PyTerrain;
 
 pub(crate) fn path_array<'py>(py: Python<'py>, path: &[Point3<f64>]) -> Bound<'py, PyArray2<f64>> {
@@ -454,33 +454,12 @@ pub fn py_rrt_star_batch(
         .collect())
 }
 
-/// Summary statistics of a batch, as a dict: runs, found, and for "cost" (found runs) and
-/// "seconds" a dict of min, q1, median, q3, max (None when empty).
+/// Summary statistics of a batch: a `BatchSummary` with the run counts, and the minimum,
+/// quartiles and maximum of the cost (found runs) and of the planning time.
 #[pyfunction]
-pub fn summarize<'py>(
-    py: Python<'py>,
-    results: Vec<PyRef<'py, PyRrtStarResult>>,
-) -> PyResult<Bound<'py, PyDict>> {
+pub fn summarize(results: Vec<PyRef<'_, PyRrtStarResult>>) -> PyBatchSummary {
     let inner: Vec<RrtStarResult> = results.iter().map(|r| r.inner.clone()).collect();
-    let s = BatchSummary::from_results(&inner);
-    let d = PyDict::new(py);
-    d.set_item("runs", s.runs)?;
-    d.set_item("found", s.found)?;
-    for (key, q) in [("cost", s.cost), ("seconds", s.seconds)] {
-        match q {
-            None => d.set_item(key, py.None())?,
-            Some(q) => {
-                let e = PyDict::new(py);
-                e.set_item("min", q.min)?;
-                e.set_item("q1", q.q1)?;
-                e.set_item("median", q.median)?;
-                e.set_item("q3", q.q3)?;
-                e.set_item("max", q.max)?;
-                d.set_item(key, e)?;
-            }
-        }
-    }
-    Ok(d)
+    BatchSummary::from_results(&inner).into()
 }
 
 /// Measures any path (an (N, 2) or (N, 3) array; heights are re-read from the terrain) in the
@@ -488,7 +467,7 @@ pub fn summarize<'py>(
 ///
 /// `step=None` uses the path's own vertices (a planner's sampling: its reported cost equals
 /// the evaluator's); `step=s` cuts every segment into pieces of at most s metres first, so
-/// that paths from different planners are measured alike. Returns a dict.
+/// that paths from different planners are measured alike. Returns an `Evaluation`.
 #[pyfunction]
 #[pyo3(signature = (path, terrain, *, step = None, metrics = Vec::new(), limits = None))]
 pub fn evaluate<'py>(
@@ -498,7 +477,7 @@ pub fn evaluate<'py>(
     step: Option<f64>,
     metrics: Vec<Bound<'py, PyAny>>,
     limits: Option<&PyLimits>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<PyEvaluation> {
     let pts: Vec<Point2<f64>> = match extract_points::<3>(path, "path") {
         Ok(p) => p.rows.iter().map(|r| Point2::new(r[0], r[1])).collect(),
         Err(_) => extract_points::<2>(path, "path")
@@ -513,6 +492,13 @@ pub fn evaluate<'py>(
         .iter()
         .map(|m| metric_kind(py, Some(m), &terrain.field, &limits))
         .collect::<PyResult<_>>()?;
+    let descriptions: Vec<String> = metrics
+        .iter()
+        .map(|m| match m.extract::<String>() {
+            Ok(name) => Ok(name),
+            Err(_) => m.repr().map(|r| r.to_string()),
+        })
+        .collect::<PyResult<_>>()?;
     let field = terrain.field.clone();
     let e = py
         .detach(|| {
@@ -520,18 +506,5 @@ pub fn evaluate<'py>(
             evaluate_with(&pts, &field, step, &refs)
         })
         .map_err(plan_err)?;
-    let d = PyDict::new(py);
-    d.set_item("distance", e.distance)?;
-    d.set_item("planar_length", e.planar_length)?;
-    d.set_item("height_variation", e.height_variation)?;
-    d.set_item("inclination_deg", e.inclination_deg)?;
-    d.set_item("max_slope_deg", e.max_slope_deg)?;
-    d.set_item("energy_j", e.energy_j)?;
-    d.set_item("samples", e.samples)?;
-    let costs = PyDict::new(py);
-    for (name, c) in &e.metrics {
-        costs.set_item(name, c)?;
-    }
-    d.set_item("costs", costs)?;
-    Ok(d)
+    Ok(PyEvaluation::new(e, step, descriptions))
 }

@@ -44,54 +44,16 @@ fn parse_aggregation(s: &str) -> PyResult<Aggregation> {
     s.parse().map_err(terrain_err)
 }
 
-/// `fill`: None, "harmonic" (interior holes), "harmonic_all" (every unknown node) or
-/// "idw:RADIUS" (inverse-distance weighting within RADIUS metres, power 2).
+/// `fill`: None or the [`HoleFill`] string form ("harmonic", "harmonic_all", "idw:RADIUS").
 fn parse_fill(s: Option<&str>) -> PyResult<Option<HoleFill>> {
-    let Some(s) = s else { return Ok(None) };
-    let bad = || {
-        value_err(format!(
-            "fill must be None, \"harmonic\", \"harmonic_all\" or \"idw:RADIUS\", got {s:?}"
-        ))
-    };
-    Ok(Some(match s {
-        "harmonic" => HoleFill::Harmonic {
-            max_hole_cells: None,
-        },
-        "harmonic_all" => HoleFill::HarmonicAll,
-        _ => match s.strip_prefix("idw:") {
-            Some(r) => HoleFill::InverseDistance {
-                radius_m: r.parse().map_err(|_| bad())?,
-                power: 2.0,
-            },
-            None => return Err(bad()),
-        },
-    }))
+    s.map(str::parse).transpose().map_err(terrain_err)
 }
 
-/// `smoothing`: None, "paper" (= "butterworth": order 3, cutoff 0.8 of Nyquist, zero phase),
-/// "butterworth:ORDER:CUTOFF" or "gaussian:SIGMA" (metres).
+/// `smoothing`: None or the [`Smoothing`] string form ("none", "paper", "butterworth",
+/// "butterworth:ORDER:CUTOFF", "gaussian:SIGMA").
 fn parse_smoothing(s: Option<&str>) -> PyResult<Smoothing> {
-    let Some(s) = s else {
-        return Ok(Smoothing::None);
-    };
-    let bad = || {
-        value_err(format!(
-            "smoothing must be None, \"paper\", \"butterworth\", \"butterworth:ORDER:CUTOFF\" or \"gaussian:SIGMA\", got {s:?}"
-        ))
-    };
-    let parts: Vec<&str> = s.split(':').collect();
-    Ok(match parts.as_slice() {
-        ["none"] => Smoothing::None,
-        ["paper"] | ["butterworth"] => Smoothing::paper(),
-        ["butterworth", o, c] => Smoothing::Butterworth {
-            order: o.parse().map_err(|_| bad())?,
-            cutoff: c.parse().map_err(|_| bad())?,
-        },
-        ["gaussian", sigma] => Smoothing::Gaussian {
-            sigma_m: sigma.parse().map_err(|_| bad())?,
-        },
-        _ => return Err(bad()),
-    })
+    s.map_or(Ok(Smoothing::None), str::parse)
+        .map_err(terrain_err)
 }
 
 fn grid_options(
@@ -386,6 +348,40 @@ impl PyTerrain {
     #[getter]
     fn height_range(&self) -> (f64, f64) {
         self.field.grid().height_range()
+    }
+
+    /// (X, Y): the x and y coordinates of every grid node, two arrays of shape `shape`
+    /// (`X[iy, ix]`, `Y[iy, ix]`, as `numpy.meshgrid` lays them out).
+    #[allow(clippy::type_complexity)]
+    fn node_grid<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>) {
+        let g = self.field.grid();
+        let (ny, nx) = g.shape();
+        let x = Array2::from_shape_fn((ny, nx), |(iy, ix)| g.node_position(ix, iy)[0]);
+        let y = Array2::from_shape_fn((ny, nx), |(iy, ix)| g.node_position(ix, iy)[1]);
+        (x.into_pyarray(py), y.into_pyarray(py))
+    }
+
+    /// The slope angle at every grid node, an array of shape `shape` (degrees by default),
+    /// NaN where the heightfield has no height (a node of unknown cells only).
+    #[pyo3(signature = (*, degrees = true))]
+    fn slope_map<'py>(&self, py: Python<'py>, degrees: bool) -> Bound<'py, PyArray2<f64>> {
+        let field = Arc::clone(&self.field);
+        let (ny, nx) = field.grid().shape();
+        let values = py.detach(move || {
+            let g = field.grid();
+            Array2::from_shape_fn((ny, nx), |(iy, ix)| {
+                let [x, y] = g.node_position(ix, iy);
+                match field.slope(Point2::new(x, y)) {
+                    Some(s) if degrees => s.to_degrees(),
+                    Some(s) => s,
+                    None => f64::NAN,
+                }
+            })
+        });
+        values.into_pyarray(py)
     }
 
     /// h at each point of an (N, 2) array (or one (2,) point, giving a float). Raises

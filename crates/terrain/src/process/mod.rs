@@ -24,6 +24,7 @@
 mod butterworth;
 mod fill;
 mod smooth;
+mod spec;
 
 pub use butterworth::{IirFilter, MAX_BUTTERWORTH_ORDER};
 pub use fill::HoleFill;

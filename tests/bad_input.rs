@@ -95,6 +95,21 @@ fn absurd_extents_are_refused_before_allocating_with_the_size() {
         }
         other => panic!("{other:?}"),
     }
+    // Beyond every integer type: the size is said, not saturated.
+    let cloud = PointCloud::from_points([[0.0, 0.0, 0.0], [1e300, 1e300, 0.0]]);
+    let msg = grid(&cloud).unwrap_err().to_string();
+    assert!(
+        msg.contains("1e+301 x 1e+301 cells (more than 2^64 bytes)"),
+        "{msg}"
+    );
+    assert!(!msg.contains("18446744073709551615"), "{msg}");
+    // Exact while it fits in 64 bits.
+    let cloud = PointCloud::from_points([[0.0, 0.0, 0.0], [1e5, 1e5, 0.0]]);
+    let msg = grid(&cloud).unwrap_err().to_string();
+    assert!(
+        msg.contains("1000001 x 1000001 cells (8000016000008 bytes)"),
+        "{msg}"
+    );
 }
 
 // ---- grids
@@ -402,4 +417,48 @@ fn absurd_heights_are_rejected_so_interpolation_cannot_overflow() {
     let e =
         ElevationGrid::from_points(&cloud, 0.5, Aggregation::Max, DEFAULT_MAX_CELLS).unwrap_err();
     assert!(e.to_string().contains("-36000"), "{e}");
+}
+
+#[test]
+fn thread_counts_beyond_the_cap_are_refused_before_any_thread_starts() {
+    let field = flat(10);
+    let (s, g) = (Point2::new(1.0, 1.0), Point2::new(8.0, 8.0));
+    let config = RrtStarConfig {
+        iterations: 50,
+        ..Default::default()
+    };
+    for n in [0, roughplan::terrain::MAX_THREADS + 1, 100_000] {
+        let e = rrt_star_batch(
+            &field,
+            s,
+            g,
+            &Distance,
+            &Limits::none(),
+            &config,
+            &[0],
+            Some(n),
+        )
+        .unwrap_err();
+        assert!(
+            matches!(
+                e,
+                PlanError::InvalidParameter {
+                    name: "threads",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+    }
+    let ok = rrt_star_batch(
+        &field,
+        s,
+        g,
+        &Distance,
+        &Limits::none(),
+        &config,
+        &[0],
+        Some(roughplan::terrain::MAX_THREADS),
+    );
+    assert!(ok.is_ok());
 }

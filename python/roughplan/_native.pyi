@@ -23,6 +23,7 @@ class Terrain:
         origin: Tuple[float, float] = ...,
         *,
         interpolation: str = "bicubic",
+        nodata: Optional[float] = None,
     ) -> Terrain: ...
     @staticmethod
     def from_points(
@@ -47,6 +48,7 @@ class Terrain:
         decimate: int = 1,
         interpolation: str = "bicubic",
         max_cells: int = ...,
+        max_read_bytes: int = ...,
     ) -> Terrain: ...
     @staticmethod
     def synthetic(
@@ -101,8 +103,8 @@ class Slope:
 class Combined:
     def __new__(
         cls,
-        weights: Tuple[float, float, float] = ...,
-        scales: Optional[Tuple[float, float, float]] = None,
+        weights: Optional[_ArrayLike] = None,
+        scales: Optional[_ArrayLike] = None,
     ) -> Combined: ...
     def for_terrain(self, terrain: Terrain, limits: Optional[Limits] = None) -> Combined: ...
     @property
@@ -142,6 +144,8 @@ class PlanResult:
     def planner(self) -> str: ...
     @property
     def metric(self) -> str: ...
+    @property
+    def scales(self) -> Optional[Tuple[float, float, float]]: ...
     def __bool__(self) -> bool: ...
 
 @final
@@ -172,6 +176,8 @@ class RrtStarResult:
     def seed(self) -> int: ...
     @property
     def metric(self) -> str: ...
+    @property
+    def scales(self) -> Optional[Tuple[float, float, float]]: ...
     @property
     def planner(self) -> str: ...
     @property

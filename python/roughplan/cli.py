@@ -1,7 +1,8 @@
 """The ``roughplan`` command line: ``terrain``, ``plan`` and ``reproduce``.
 
 Bad arguments are reported as one line on stderr (``roughplan: error: ...``) with a non-zero
-exit code, never a traceback.
+exit code, never a traceback. Exit codes: 0 done, 1 bad input or a file that cannot be read or
+written, 2 a bad argument, 3 no path (``EXIT_NO_PATH``), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import numpy as np
 
 import roughplan
 from roughplan._native import Terrain
+from roughplan.files import atomic_write
 
 #: The metric names of the command line.
 METRICS = ("distance", "height", "slope", "combined", "energy")
@@ -43,6 +45,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 # --------------------------------------------------------------------------- argument parsing
+
+
+#: Exit status when the query has no path (plan), or some planner and metric found none (reproduce).
+EXIT_NO_PATH = 3
 
 
 def parse_xy(text: str, name: str) -> Tuple[float, float]:
@@ -262,12 +268,12 @@ def write_path(path: np.ndarray, out_dir: str, meta: Dict[str, Any]) -> Tuple[st
     p = np.asarray(path, dtype=float)
     h = headings_deg(p)
     csv_path = os.path.join(out_dir, "path.csv")
-    with open(csv_path, "w") as f:
+    with atomic_write(csv_path) as f:
         f.write("x,y,z,heading_deg\n")
         for (x, y, z), hd in zip(p[:, :3], h):
             f.write(f"{float(x)!r},{float(y)!r},{float(z)!r},{float(hd)!r}\n")
     json_path = os.path.join(out_dir, "path.json")
-    with open(json_path, "w") as f:
+    with atomic_write(json_path) as f:
         json.dump(
             {
                 **meta,
@@ -317,7 +323,7 @@ def cmd_terrain(args: argparse.Namespace) -> int:
     summary = terrain_summary(terrain, name)
     fig = terrain_figure(terrain, title=f"{name}: {terrain.shape[1]} x {terrain.shape[0]} nodes at {terrain.resolution:g} m")
     png = save(fig, os.path.join(args.out, "terrain.png"))
-    with open(os.path.join(args.out, "terrain.json"), "w") as f:
+    with atomic_write(os.path.join(args.out, "terrain.json")) as f:
         json.dump(summary, f, indent=2)
     b = summary["bounds_m"]
     print(f"terrain {name}: {terrain.shape[1]} x {terrain.shape[0]} nodes at {terrain.resolution:g} m")
@@ -417,9 +423,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if not r.found:
         hint = " (try more --iterations)" if args.planner == "rrtstar" else ""
         lim = f" under a max slope of {args.max_slope:g} deg" if args.max_slope is not None else ""
-        raise UsageError(
-            f"{name} found no path from {start[0]:g},{start[1]:g} to {goal[0]:g},{goal[1]:g}{lim}{hint}"
-        )
+        print(f"roughplan: {name} found no path from {start[0]:g},{start[1]:g} to {goal[0]:g},{goal[1]:g}"
+              f"{lim}{hint}; nothing written", file=sys.stderr)
+        return EXIT_NO_PATH
 
     os.makedirs(args.out, exist_ok=True)
     eval_metrics = [roughplan.Distance(), roughplan.HeightVariation(), roughplan.Slope(),
@@ -460,9 +466,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
     meta = {"planner": name, "metric": args.metric, "cost": r.cost, "start": list(start), "goal": list(goal),
             "terrain": spec}
     csv_path, json_path = write_path(r.path, args.out, meta)
-    with open(os.path.join(args.out, "evaluation.json"), "w") as f:
+    with atomic_write(os.path.join(args.out, "evaluation.json")) as f:
         json.dump(ev, f, indent=2)
-    with open(os.path.join(args.out, "evaluation.md"), "w") as f:
+    with atomic_write(os.path.join(args.out, "evaluation.md")) as f:
         f.write(evaluation_markdown(ev))
     title = (f"{name}, {args.metric} metric on {spec} ({terrain.resolution:g} m): "
              f"{e['distance']:.2f} m, max slope {e['max_slope_deg']:.1f} deg")
@@ -503,8 +509,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         preprocess=args.preprocess,
         max_slope=args.max_slope,
     )
-    reproduce.run(config)
-    return 0
+    results = reproduce.run(config)
+    return EXIT_NO_PATH if results["no_path"] else 0
 
 
 # --------------------------------------------------------------------------- the parser
@@ -570,7 +576,11 @@ def build_parser() -> argparse.ArgumentParser:
               plan       plan one path and evaluate it
               reproduce  the paper's experiment (Figs. 7-9, Table 1, report)
 
-            run 'roughplan SUBCOMMAND --help' for each one's options and examples."""),
+            run 'roughplan SUBCOMMAND --help' for each one's options and examples.
+
+            exit status: 0 done; 1 bad input, a file that cannot be read or written; 2 a bad
+            argument; 3 no path between start and goal (plan), or for some planner and
+            metric (reproduce: everything else is still written); 130 interrupted (Ctrl-C)."""),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--version", action="version", version=f"roughplan {roughplan.__version__}")

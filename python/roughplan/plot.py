@@ -20,6 +20,7 @@ from matplotlib.colors import LightSource  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
 from roughplan._native import Terrain  # noqa: E402
+from roughplan.files import save_figure  # noqa: E402
 
 #: One colour per metric, used by every figure (colour-blind-safe Okabe-Ito hues).
 METRIC_COLOURS: Dict[str, str] = {
@@ -173,10 +174,20 @@ def _note(fig: "plt.Figure", text: str) -> None:
     fig.text(0.5, 0.005, text, ha="center", va="bottom", fontsize=8, color="0.3", wrap=True)
 
 
-def _boxes(ax: "plt.Axes", groups: Sequence[Sequence[float]], labels: Sequence[str], color: str) -> None:
-    """Box plots at positions 1..n (empty groups are skipped), with the runs as dots."""
+def empty_note(ax: "plt.Axes", text: str) -> None:
+    """Says in the middle of a panel why it has no data (instead of leaving it blank)."""
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=10, wrap=True,
+            bbox=dict(boxstyle="round", facecolor="white", edgecolor="0.6", alpha=0.9), zorder=10)
+
+
+def _boxes(ax: "plt.Axes", groups: Sequence[Sequence[float]], labels: Sequence[str], color: str,
+           empty: str = "no data") -> None:
+    """Box plots at positions 1..n (empty groups are skipped), with the runs as dots; without
+    any data, the panel says ``empty``."""
     pos = [i + 1 for i, g in enumerate(groups) if len(g)]
     data = [list(g) for g in groups if len(g)]
+    if not data:
+        empty_note(ax, empty)
     if data:
         ax.boxplot(
             data,
@@ -239,7 +250,8 @@ def distance_figure(
     Dijkstra resolution (a line: Dijkstra is deterministic, right)."""
     fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.8), constrained_layout=True)
     fig.get_layout_engine().set(rect=(0, 0.05, 1, 0.95))  # type: ignore[union-attr, call-arg]
-    _boxes(a, rrt_distances, [str(n) for n in iterations], METRIC_COLOURS["distance"])
+    _boxes(a, rrt_distances, [str(n) for n in iterations], METRIC_COLOURS["distance"],
+           empty="no RRT* run found a path from start to goal")
     ref = [d for r, d in zip(resolutions, dijkstra_distances) if abs(r - reference_resolution) < 1e-9]
     handles = [Line2D([], [], marker="s", ls="none", color=METRIC_COLOURS["distance"], alpha=0.6,
                       label=f"RRT*, {runs} runs")]
@@ -252,6 +264,8 @@ def distance_figure(
     a.set_ylabel("total path distance (m)")
     a.set_title("RRT* (distance metric)")
     b.plot(list(resolutions), list(dijkstra_distances), "o-", color="#D55E00", lw=2, label="Dijkstra")
+    if not any(np.isfinite(d) for d in dijkstra_distances):
+        empty_note(b, "Dijkstra found no path from start to goal at any resolution")
     for r, d in zip(resolutions, dijkstra_distances):
         if np.isfinite(d):
             b.annotate(f"{d:.2f}", (r, d), textcoords="offset points", xytext=(0, 7), ha="center", fontsize=8)
@@ -278,10 +292,12 @@ def paths_figure(
     title: str = "",
     styles: Optional[Mapping[str, str]] = None,
     note: str = "",
+    missing: Optional[Mapping[str, str]] = None,
 ) -> "plt.Figure":
     """Fig. 9: one hillshade panel per entry of ``panels`` (title, [(label, metric, path)]),
     each path in its metric's colour of :data:`METRIC_COLOURS`, start and goal marked.
-    ``styles`` gives a line style per panel title (default solid)."""
+    ``styles`` gives a line style per panel title (default solid); ``missing`` a text per panel
+    title saying which paths are absent and why, written on the panel."""
     n = len(panels)
     nrows = int(np.ceil(n / ncols))
     min_x, max_x, min_y, max_y = terrain.bounds
@@ -301,6 +317,8 @@ def paths_figure(
             draw_path(ax, path, label=label, color=METRIC_COLOURS.get(metric, "white"),
                       ls=(styles or {}).get(name, "-"), lw=max(3.6 - 0.7 * i, 1.2))
         mark_start_goal(ax, start, goal)
+        if missing and missing.get(name):
+            empty_note(ax, missing[name])
         ax.set_title(name)
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, fontsize=8.5, frameon=False)
     for ax in axes.ravel()[n:]:
@@ -315,9 +333,12 @@ def paths_figure(
 
 
 def save(fig: "plt.Figure", path: str, dpi: int = 130) -> str:
-    """Saves and closes a figure; returns the path."""
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    """Saves and closes a figure (through a temporary file renamed when complete); returns the
+    path."""
+    try:
+        save_figure(fig, path, dpi=dpi)
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -328,6 +349,7 @@ __all__: List[str] = [
     "distance_figure",
     "draw_path",
     "draw_terrain",
+    "empty_note",
     "mark_start_goal",
     "node_grid",
     "paths_figure",

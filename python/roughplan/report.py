@@ -8,6 +8,8 @@ import sys
 import time
 from typing import IO, Any, Dict, List, Optional, Sequence
 
+from roughplan.files import atomic_write
+
 
 class Progress:
     """A one-line progress bar on stderr for batch work.
@@ -94,7 +96,7 @@ def markdown_table(header: Sequence[str], rows: Sequence[Sequence[Any]], align: 
 
 def write_csv(path: str, rows: List[Dict[str, Any]], columns: Sequence[str]) -> None:
     """Writes rows (dicts) with the given columns; missing values are empty, floats in full precision."""
-    with open(path, "w", newline="") as f:
+    with atomic_write(path, newline="") as f:
         w = csv.writer(f)
         w.writerow(columns)
         for row in rows:

@@ -30,6 +30,7 @@ import numpy as np
 
 import roughplan
 from roughplan import cli
+from roughplan.files import atomic_write
 from roughplan.report import Progress, fmt, markdown_table, write_csv
 
 #: Table 1's metrics: the paper's four, then energy as an extra row group.
@@ -446,24 +447,54 @@ def run(config: Config) -> Dict[str, Any]:
         "dijkstra_sweep": dijkstra_sweep,
         "table1": rows,
         "combined_scales": list(fixed[0].scales or ()),
+        "no_path": [[r["planner"], r["metric"]] for r in rows if not r.get("found")],
     }
     figures = write_figures(config, terrain, start, goal, results, paths, driven, bar)
     bar.close("figures written")
     results["figures"] = figures
     results["checks"] = checks(results)
     write_csv(os.path.join(config.out, "table1.csv"), rows, TABLE_COLUMNS)
-    with open(os.path.join(config.out, "table1.md"), "w") as f:
+    with atomic_write(os.path.join(config.out, "table1.md")) as f:
         f.write(table1_markdown(results))
     timings["outputs"] = time.perf_counter() - t0
     timings["total"] = time.perf_counter() - t_begin
     results["timings_s"] = timings
-    with open(os.path.join(config.out, "report.md"), "w") as f:
+    with atomic_write(os.path.join(config.out, "report.md")) as f:
         f.write(report_markdown(results))
-    with open(os.path.join(config.out, "results.json"), "w") as f:
+    with atomic_write(os.path.join(config.out, "results.json")) as f:
         json.dump(_jsonable(results), f, indent=1)
     if config.progress:
         print(summary_text(results), file=sys.stdout)
+    if results["no_path"]:
+        print(f"roughplan: {no_path_text(results)}", file=sys.stderr)
     return results
+
+
+def fmt_xy(p: Sequence[float]) -> str:
+    return f"({p[0]:g}, {p[1]:g})"
+
+
+def no_path_text(results: Dict[str, Any]) -> str:
+    """One line naming the planner and metric pairs that found no path, or ""."""
+    missing = results.get("no_path") or []
+    if not missing:
+        return ""
+    by: Dict[str, List[str]] = {}
+    for planner, metric in missing:
+        by.setdefault(PLANNER_NAMES[planner], []).append(metric)
+    which = "; ".join(f"{p} ({', '.join(ms)})" for p, ms in by.items())
+    lim = results["config"].get("max_slope")
+    under = f" under a max slope of {lim:g} deg" if lim is not None else ""
+    return f"no path from {fmt_xy(results['start'])} to {fmt_xy(results['goal'])}{under}: {which}"
+
+
+def no_path_section(results: Dict[str, Any]) -> List[str]:
+    text = no_path_text(results)
+    if not text:
+        return []
+    return ["## No path", "",
+            f"**{text[0].upper() + text[1:]}.** Their rows of Table 1 are empty (–) and their panels of "
+            "Fig. 9 say so; the command exits with status 3.", ""]
 
 
 def _jsonable(x: Any) -> Any:
@@ -530,18 +561,27 @@ def write_figures(
                 out.append((label, m, source[(planner, m)]))
         return out
 
+    def absent(planner: str, source: Dict[Tuple[str, str], np.ndarray], why: str) -> str:
+        gone = [m for m in PAPER_METRICS if (planner, m) not in source]
+        return f"{why} ({', '.join(gone)})" if gone else ""
+
     panels = []
+    missing: Dict[str, str] = {}
     for p in PLANNERS:
         name = PLANNER_NAMES[p]
         iters = f", median of {config.runs} runs at {config.table_iterations} iterations" if p == "rrtstar" else \
             f" on the {config.resolution:g} m grid"
         title = f"{name} planned{iters}"
         panels.append((title, labelled(p, paths, "distance_m")))
+        missing[title] = absent(p, paths, f"no path from {fmt_xy(start)} to {fmt_xy(goal)}")
         if driven:
-            panels.append((f"{name} driven in simulation", labelled(p, driven, "driven_distance_m")))
+            dtitle = f"{name} driven in simulation"
+            panels.append((dtitle, labelled(p, driven, "driven_distance_m")))
+            missing[dtitle] = absent(p, driven, "not driven: no planned path or the simulation failed")
     fig = plot.paths_figure(terrain, panels, start, goal, ncols=2,
                             title=f"Fig. 9: paths of the four metrics on {os.path.basename(results['terrain']['spec'])}",
-                            note="" if driven else "Driven paths: the simulation is not available in this build.")
+                            note="" if driven else "Driven paths: the simulation is not available in this build.",
+                            missing=missing)
     f9 = plot.save(fig, os.path.join(config.out, "fig9_paths.png"))
     bar.advance(1)
     return {"fig7": os.path.basename(f7), "fig8": os.path.basename(f8), "fig9": os.path.basename(f9)}
@@ -731,6 +771,7 @@ def report_markdown(results: Dict[str, Any]) -> str:
              else "skipped (--no-simulate)"],
         ], "ll"),
         "",
+        *no_path_section(results),
         "## Machine and versions",
         "",
         markdown_table(["", ""], [

@@ -192,12 +192,12 @@ def test_negative_or_too_large_integers_are_value_errors_naming_the_argument(ter
         (lambda: rp.rrt_star(terrain, good, goal, iterations=50, seed=2**64), f"seed = {2**64}", f"<= {2**64 - 1}"),
         (lambda: rp.rrt_star(terrain, good, goal, iterations=50, history_every=-2), "history_every = -2", ">= 0"),
         (lambda: rp.rrt_star_batch(terrain, good, goal, iterations=50, seeds=[0, -1]), "seeds[1] = -1", ">= 0"),
-        (lambda: rp.rrt_star_batch(terrain, good, goal, iterations=50, threads=-1), "threads = -1", ">= 0"),
+        (lambda: rp.rrt_star_batch(terrain, good, goal, iterations=50, threads=-1), "threads = -1", "from 1 to 256"),
         (lambda: rp.Terrain.synthetic("hills", size=(5.0, 5.0), resolution=0.5, seed=-1), "seed = -1", ">= 0"),
         (lambda: rp.Terrain.from_points(cloud, decimate=-1), "decimate = -1", ">= 0"),
         (lambda: rp.Terrain.from_points(cloud, max_cells=-5), "max_cells = -5", ">= 0"),
         (lambda: rp.simulate(flat, path, terrain_subdivision=-1), "terrain_subdivision = -1", ">= 0"),
-        (lambda: rp.simulate_batch(flat, [path], threads=-2), "threads = -2", ">= 0"),
+        (lambda: rp.simulate_batch(flat, [path], threads=-2), "threads = -2", "from 1 to 256"),
     ]
     for fn, named, expected in cases:
         e = call(fn)

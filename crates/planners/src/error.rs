@@ -1,6 +1,6 @@
 //! The planners crate's error type.
 
-use roughplan_terrain::TerrainError;
+use roughplan_terrain::{TerrainError, compact};
 
 /// What can go wrong when setting up or running a planner. Variants carry the offending value.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -18,7 +18,7 @@ pub enum PlanError {
     },
     /// The start or goal cannot be used: outside the terrain, on an unknown cell, on an
     /// obstacle or beyond the slope limit.
-    #[error("{which} ({x}, {y}) {reason}")]
+    #[error("{which} ({}, {}) {reason}", compact(*x), compact(*y))]
     InvalidEndpoint {
         /// `"start"` or `"goal"`.
         which: &'static str,
@@ -43,7 +43,7 @@ impl PlanError {
     ) -> Self {
         PlanError::InvalidParameter {
             name,
-            value: value.to_string(),
+            value: roughplan_terrain::compact_value(value),
             expected: expected.into(),
         }
     }

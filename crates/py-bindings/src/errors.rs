@@ -56,3 +56,16 @@ pub fn count(name: &str, value: i128) -> PyResult<usize> {
 pub fn unsigned64(name: &str, value: i128) -> PyResult<u64> {
     bounded(name, value, u64::MAX as u128).map(|v| v as u64)
 }
+
+/// A thread count given as a Python int or None (all cores): from 1 to
+/// [`MAX_THREADS`](roughplan_terrain::MAX_THREADS), checked before any thread starts.
+pub fn threads(value: Option<i128>) -> PyResult<Option<usize>> {
+    let Some(value) = value else { return Ok(None) };
+    let max = roughplan_terrain::MAX_THREADS;
+    match usize::try_from(value) {
+        Ok(n) if (1..=max).contains(&n) => Ok(Some(n)),
+        _ => Err(value_err(format!(
+            "invalid threads = {value}: expected an integer from 1 to {max}, or None for all cores"
+        ))),
+    }
+}

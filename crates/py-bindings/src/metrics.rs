@@ -123,10 +123,18 @@ pub struct PyCombined {
 #[pymethods]
 impl PyCombined {
     #[new]
-    #[pyo3(signature = (weights = (1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0), scales = None))]
-    fn new(weights: (f64, f64, f64), scales: Option<(f64, f64, f64)>) -> PyResult<Self> {
-        let weights = [weights.0, weights.1, weights.2];
-        let scales = scales.map(|s| [s.0, s.1, s.2]);
+    #[pyo3(signature = (weights = None, scales = None))]
+    fn new(
+        weights: Option<&Bound<'_, PyAny>>,
+        scales: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let weights = match weights {
+            Some(w) => crate::points::extract_triple(w, "weights")?,
+            None => [1.0 / 3.0; 3],
+        };
+        let scales = scales
+            .map(|s| crate::points::extract_triple(s, "scales"))
+            .transpose()?;
         // Validate now, so that a bad weight fails at construction.
         Combined::with_scales(weights, scales.unwrap_or([1.0; 3])).map_err(plan_err)?;
         Ok(PyCombined { weights, scales })

@@ -31,6 +31,16 @@ pub struct PyPlanResult {
     inner: PlanResult,
     planner: &'static str,
     metric: String,
+    scales: Option<[f64; 3]>,
+}
+
+/// The scales a Combined metric planned with (computed for the terrain under the limits when
+/// none were given), or None for the other metrics.
+fn scales_of(metric: &MetricKind) -> Option<[f64; 3]> {
+    match metric {
+        MetricKind::Combined(c) => Some(c.scales()),
+        _ => None,
+    }
 }
 
 #[pymethods]
@@ -70,6 +80,14 @@ impl PyPlanResult {
     fn metric(&self) -> &str {
         &self.metric
     }
+    /// For the Combined metric, the scales (s1, s2, s3) this run used: the ones given, or the
+    /// terrain's mean costs per planar metre computed under this run's limits (so a limit
+    /// changes them; pass `scales=` or use `Combined.for_terrain` to compare costs across
+    /// limits). None for the other metrics.
+    #[getter]
+    fn scales(&self) -> Option<(f64, f64, f64)> {
+        self.scales.map(|s| (s[0], s[1], s[2]))
+    }
     fn __bool__(&self) -> bool {
         self.inner.found
     }
@@ -95,6 +113,7 @@ pub struct PyRrtStarResult {
     pub(crate) inner: RrtStarResult,
     metric: String,
     seed: u64,
+    scales: Option<[f64; 3]>,
 }
 
 #[pymethods]
@@ -155,6 +174,14 @@ impl PyRrtStarResult {
     #[getter]
     fn metric(&self) -> &str {
         &self.metric
+    }
+    /// For the Combined metric, the scales (s1, s2, s3) this run used: the ones given, or the
+    /// terrain's mean costs per planar metre computed under this run's limits (so a limit
+    /// changes them; pass `scales=` or use `Combined.for_terrain` to compare costs across
+    /// limits). None for the other metrics.
+    #[getter]
+    fn scales(&self) -> Option<(f64, f64, f64)> {
+        self.scales.map(|s| (s[0], s[1], s[2]))
     }
     #[getter]
     fn planner(&self) -> &'static str {
@@ -245,6 +272,7 @@ fn grid_plan(
         inner: result,
         planner,
         metric: q.metric.name().to_string(),
+        scales: scales_of(&q.metric),
     })
 }
 
@@ -382,6 +410,7 @@ pub fn py_rrt_star(
         inner: r,
         metric: q.metric.name().to_string(),
         seed,
+        scales: scales_of(&q.metric),
     })
 }
 
@@ -419,7 +448,7 @@ pub fn py_rrt_star_batch(
             .collect::<PyResult<_>>()?,
         None => (0..5).collect(),
     };
-    let threads = threads.map(|t| count("threads", t)).transpose()?;
+    let threads = crate::errors::threads(threads)?;
     let config = rrt_config(
         count("iterations", iterations)?,
         time_budget,
@@ -450,6 +479,7 @@ pub fn py_rrt_star_batch(
             inner: r,
             metric: name.clone(),
             seed,
+            scales: scales_of(&q.metric),
         })
         .collect())
 }
@@ -499,6 +529,7 @@ pub fn evaluate<'py>(
     metrics: Vec<Bound<'py, PyAny>>,
     limits: Option<&PyLimits>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let path = &crate::points::checked_array(path, "path", crate::points::Masked::Refused)?;
     let pts: Vec<Point2<f64>> = match extract_points::<3>(path, "path") {
         Ok(p) => p.rows.iter().map(|r| Point2::new(r[0], r[1])).collect(),
         Err(_) => extract_points::<2>(path, "path")

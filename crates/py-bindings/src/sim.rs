@@ -123,6 +123,7 @@ fn sim_config(
 }
 
 fn path_of(obj: &Bound<'_, PyAny>, terrain: &PyTerrain, name: &str) -> PyResult<Vec<Point3<f64>>> {
+    let obj = &crate::points::checked_array(obj, name, crate::points::Masked::Refused)?;
     let rows: Vec<[f64; 2]> = match extract_points::<3>(obj, name) {
         Ok(p) => p.rows.iter().map(|r| [r[0], r[1]]).collect(),
         Err(_) => {
@@ -329,12 +330,7 @@ pub fn simulate_batch(
     terrain_subdivision: i128,
     threads: Option<i128>,
 ) -> PyResult<Vec<PySimResult>> {
-    let threads = threads.map(|t| count("threads", t)).transpose()?;
-    if threads == Some(0) {
-        return Err(value_err(
-            "threads must be at least 1, or None for all cores",
-        ));
-    }
+    let threads = crate::errors::threads(threads)?;
     let robot = robot_config(robot)?;
     let controller = controller_config(controller)?;
     let config = sim_config(

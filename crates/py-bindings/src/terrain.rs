@@ -10,13 +10,13 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use roughplan_terrain::{
-    Aggregation, DEFAULT_MAX_CELLS, ElevationGrid, GridOptions, Heightfield, HoleFill,
-    Interpolation, PointCloud, Sample, Smoothing, SyntheticKind, TerrainError, read_point_cloud,
-    synthetic,
+    Aggregation, DEFAULT_MAX_CELLS, DEFAULT_MAX_READ_BYTES, ElevationGrid, GridOptions,
+    Heightfield, HoleFill, Interpolation, PointCloud, Sample, Smoothing, SyntheticKind,
+    TerrainError, read_point_cloud_with_limit, synthetic,
 };
 
 use crate::errors::{count, terrain_err, unsigned64, value_err};
-use crate::points::extract_points;
+use crate::points::{Masked, extract_points};
 
 /// A terrain: a uniform elevation grid and the continuous heightfield h(x, y) over it.
 ///
@@ -194,16 +194,19 @@ impl PyTerrain {
 impl PyTerrain {
     /// Builds a terrain from a ready 2-D height array of shape (rows, columns) = (ny, nx):
     /// `heights[iy, ix]` is the height at `(origin[0] + ix * resolution, origin[1] + iy * resolution)`.
-    /// NaN marks an unknown cell. The array is copied.
+    /// NaN marks an unknown cell, and so do the masked values of a numpy masked array and,
+    /// with `nodata`, every height equal to it (a DEM's -9999). The array is copied.
     #[staticmethod]
-    #[pyo3(signature = (heights, resolution, origin = (0.0, 0.0), *, interpolation = "bicubic"))]
+    #[pyo3(signature = (heights, resolution, origin = (0.0, 0.0), *, interpolation = "bicubic", nodata = None))]
     fn from_heights(
         heights: &Bound<'_, PyAny>,
         resolution: f64,
         origin: (f64, f64),
         interpolation: &str,
+        nodata: Option<f64>,
     ) -> PyResult<Self> {
-        crate::points::reject_complex(heights, "heights")?;
+        let checked = crate::points::checked_array(heights, "heights", Masked::Unknown)?;
+        let heights = &checked;
         let heights: PyArrayLike2<'_, f64, AllowTypeChange> = heights.extract().map_err(|_| {
             value_err(format!(
                 "heights must be a 2-D array of numbers (rows along y, columns along x), got {}",
@@ -215,7 +218,20 @@ impl PyTerrain {
         })?;
         let shape = heights.shape();
         let (ny, nx) = (shape[0], shape[1]);
-        let data: Vec<f64> = heights.as_array().iter().copied().collect();
+        let mut data: Vec<f64> = heights.as_array().iter().copied().collect();
+        match nodata {
+            Some(v) if v.is_nan() => {}
+            Some(v) if v.is_infinite() => {
+                return Err(value_err(format!(
+                    "invalid nodata = {v}: expected a finite height (or NaN, which is always unknown)"
+                )));
+            }
+            Some(v) => data
+                .iter_mut()
+                .filter(|h| **h == v)
+                .for_each(|h| *h = f64::NAN),
+            None => {}
+        }
         let grid = ElevationGrid::from_heights(data, nx, ny, resolution, [origin.0, origin.1])
             .map_err(terrain_err)?;
         PyTerrain::new(grid, interpolation)
@@ -269,7 +285,7 @@ impl PyTerrain {
     /// preprocessing (0.1 m, max, harmonic fill, Butterworth, decimate 3).
     #[staticmethod]
     #[pyo3(signature = (path, *, resolution = 0.1, aggregation = "max", fill = None, smoothing = None, decimate = 1,
-        interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS as i128))]
+        interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS as i128, max_read_bytes = DEFAULT_MAX_READ_BYTES as i128))]
     fn from_file(
         py: Python<'_>,
         path: std::path::PathBuf,
@@ -280,7 +296,9 @@ impl PyTerrain {
         decimate: i128,
         interpolation: &str,
         max_cells: i128,
+        max_read_bytes: i128,
     ) -> PyResult<Self> {
+        let max_read_bytes = unsigned64("max_read_bytes", max_read_bytes)?;
         let options = grid_options(
             resolution,
             aggregation,
@@ -291,7 +309,7 @@ impl PyTerrain {
         )?;
         let (grid, dropped) = py
             .detach(|| {
-                let cloud = read_point_cloud(&path)?;
+                let cloud = read_point_cloud_with_limit(&path, max_read_bytes)?;
                 let dropped = cloud.dropped_non_finite();
                 ElevationGrid::from_points_with(&cloud, &options).map(|g| (g, dropped))
             })

@@ -27,7 +27,10 @@ pub enum SimError {
         message: String,
     },
     /// A point of the path has no terrain under it (outside the bounds or on an unknown cell).
-    #[error("path point {index} at ({x}, {y}) has no terrain under it: {reason}")]
+    #[error(
+        "path point {index} at ({}, {}) has no terrain under it: {reason}",
+        roughplan_terrain::compact(*x), roughplan_terrain::compact(*y)
+    )]
     PathOutsideTerrain {
         /// Index of the point in the path.
         index: usize,
@@ -68,7 +71,7 @@ impl SimError {
     ) -> Self {
         SimError::InvalidParameter {
             name,
-            value: value.to_string(),
+            value: roughplan_terrain::compact_value(value),
             expected: expected.into(),
         }
     }

@@ -146,8 +146,9 @@ pub fn simulate_batch(
     )
 }
 
-/// [`simulate_with`] over many paths in parallel on `threads` threads (0 = one per core),
-/// results in input order.
+/// [`simulate_with`] over many paths in parallel on `threads` threads (0 = one per core, more
+/// than [`MAX_THREADS`](roughplan_terrain::MAX_THREADS) an error for every path, before any
+/// thread starts), results in input order.
 pub fn simulate_batch_with(
     field: &Heightfield,
     paths: &[Vec<Point3<f64>>],
@@ -156,6 +157,17 @@ pub fn simulate_batch_with(
     sim: &SimConfig,
     threads: usize,
 ) -> Vec<Result<SimResult, SimError>> {
+    if threads > roughplan_terrain::MAX_THREADS {
+        let err = SimError::invalid(
+            "threads",
+            threads,
+            format!(
+                "at most {} threads, or 0 for one per core",
+                roughplan_terrain::MAX_THREADS
+            ),
+        );
+        return paths.iter().map(|_| Err(err.clone())).collect();
+    }
     let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
         Ok(pool) => pool,
         Err(e) => {

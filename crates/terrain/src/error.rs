@@ -63,16 +63,29 @@ pub enum TerrainError {
     },
     /// The grid would be larger than the memory guard allows.
     #[error(
-        "grid of {nx} x {ny} cells ({bytes} bytes) exceeds the limit of {limit} cells; use a coarser resolution"
+        "grid of {} x {} cells ({}) exceeds the limit of {limit} cells; use a coarser resolution",
+        compact(*nx), compact(*ny), grid_bytes(*nx, *ny)
     )]
     GridTooLarge {
-        /// Columns the grid would have.
-        nx: u64,
+        /// Columns the grid would have (a whole number, possibly beyond any integer type).
+        nx: f64,
         /// Rows the grid would have.
-        ny: u64,
-        /// Memory the heights alone would take.
-        bytes: u64,
+        ny: f64,
         /// The cell-count limit.
+        limit: u64,
+    },
+    /// Reading a file would take more memory than the read guard allows.
+    #[error(
+        "{path}: reading it takes {} (the file, any unpacked data and 24 bytes per point), more than the limit of {}; \
+         pass a larger max_read_bytes to read it",
+        byte_size(*bytes), byte_size(*limit as u128)
+    )]
+    ReadTooLarge {
+        /// The file.
+        path: PathBuf,
+        /// The memory the read would take.
+        bytes: u128,
+        /// The guard, in bytes.
         limit: u64,
     },
     /// Every cell of the grid is unknown.
@@ -85,7 +98,8 @@ pub enum TerrainError {
     },
     /// A query point lies outside the heightfield's bounds.
     #[error(
-        "point ({x}, {y}) is outside the terrain bounds x {min_x}..{max_x}, y {min_y}..{max_y}"
+        "point ({}, {}) is outside the terrain bounds x {}..{}, y {}..{}",
+        compact(*x), compact(*y), compact(*min_x), compact(*max_x), compact(*min_y), compact(*max_y)
     )]
     OutOfBounds {
         /// Query x.
@@ -102,13 +116,59 @@ pub enum TerrainError {
         max_y: f64,
     },
     /// A query point lies in a cell whose height is unknown.
-    #[error("point ({x}, {y}) lies in a cell of unknown height")]
+    #[error("point ({}, {}) lies in a cell of unknown height", compact(*x), compact(*y))]
     UnknownCell {
         /// Query x.
         x: f64,
         /// Query y.
         y: f64,
     },
+}
+
+/// `v` as text that stays short: the shortest round-trip decimal, in exponent notation
+/// (`1e+308`, `2.5e-7`) when the magnitude is at least 1e16 or below 1e-5, where plain
+/// decimals would print hundreds of digits.
+pub fn compact(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-5..1e16).contains(&a) {
+        let text = format!("{v:e}");
+        match text.split_once('e') {
+            Some((mantissa, exp)) if !exp.starts_with('-') => format!("{mantissa}e+{exp}"),
+            _ => text,
+        }
+    } else {
+        v.to_string()
+    }
+}
+
+/// A formatted value for a message: a number printed with more than 17 characters (1e300
+/// printed by `Display`) is shortened by [`compact`]; anything else is kept as it is.
+pub fn compact_value(value: impl std::fmt::Display) -> String {
+    let text = value.to_string();
+    match text.parse::<f64>() {
+        Ok(v) if text.len() > 17 => compact(v),
+        _ => text,
+    }
+}
+
+/// A size in bytes for a message: exact, or "more than 2^64 bytes" beyond that (never a
+/// saturated count).
+pub fn byte_size(bytes: u128) -> String {
+    if bytes > u64::MAX as u128 {
+        "more than 2^64 bytes".into()
+    } else {
+        format!("{bytes} bytes")
+    }
+}
+
+/// The bytes of an `nx` x `ny` grid of f64 heights, for a message.
+fn grid_bytes(nx: f64, ny: f64) -> String {
+    // Both below 2^64: the product of two u64 times 8 fits in a u128.
+    if nx >= 0.0 && ny >= 0.0 && nx < 18446744073709551616.0 && ny < 18446744073709551616.0 {
+        byte_size((nx as u128) * (ny as u128) * 8)
+    } else {
+        "more than 2^64 bytes".into()
+    }
 }
 
 impl TerrainError {
@@ -120,7 +180,7 @@ impl TerrainError {
     ) -> Self {
         TerrainError::InvalidParameter {
             name,
-            value: value.to_string(),
+            value: compact_value(value),
             expected: expected.into(),
         }
     }

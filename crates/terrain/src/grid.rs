@@ -120,12 +120,11 @@ fn check_heights(heights: &[f64], nx: usize) -> Result<(), TerrainError> {
 }
 
 pub(crate) fn check_size(nx: u64, ny: u64, limit: u64) -> Result<(), TerrainError> {
-    let cells = nx.saturating_mul(ny);
-    if cells > limit {
+    let cells = nx as u128 * ny as u128;
+    if cells > limit as u128 {
         return Err(TerrainError::GridTooLarge {
-            nx,
-            ny,
-            bytes: cells.saturating_mul(8),
+            nx: nx as f64,
+            ny: ny as f64,
             limit,
         });
     }
@@ -208,9 +207,8 @@ impl ElevationGrid {
         let span_y = ((hi[1] - lo[1]) / resolution).round();
         if !(span_x.is_finite() && span_y.is_finite()) || span_x > 1e15 || span_y > 1e15 {
             return Err(TerrainError::GridTooLarge {
-                nx: u64::MAX,
-                ny: u64::MAX,
-                bytes: u64::MAX,
+                nx: span_x + 1.0,
+                ny: span_y + 1.0,
                 limit: max_cells,
             });
         }

@@ -21,11 +21,18 @@ mod points;
 pub mod process;
 mod synthetic;
 
-pub use error::TerrainError;
+pub use error::{TerrainError, byte_size, compact, compact_value};
 pub use grid::{Aggregation, Bounds, DEFAULT_MAX_CELLS, ElevationGrid, MAX_ABS_HEIGHT};
 pub use heightfield::{Heightfield, Interpolation, Sample, SlopeLimit, THREE_POINT_DELTA};
-pub use io::{parse_point_cloud, read_point_cloud};
+pub use io::{
+    DEFAULT_MAX_READ_BYTES, parse_point_cloud, read_point_cloud, read_point_cloud_with_limit,
+};
 pub use nalgebra;
 pub use points::PointCloud;
 pub use process::{GridOptions, HoleFill, IirFilter, Smoothing};
 pub use synthetic::{SyntheticKind, synthetic};
+
+/// The most threads a batch (RRT* seeds, simulations) may ask for. Larger counts are refused
+/// before any thread is started: a pool of thousands of threads takes tens of seconds to
+/// spawn and gains nothing over one per core.
+pub const MAX_THREADS: usize = 256;

@@ -152,9 +152,8 @@ pub fn synthetic(
     let span_y = (size[1] / resolution).round();
     if !(span_x < 1e15 && span_y < 1e15) {
         return Err(TerrainError::GridTooLarge {
-            nx: u64::MAX,
-            ny: u64::MAX,
-            bytes: u64::MAX,
+            nx: span_x + 1.0,
+            ny: span_y + 1.0,
             limit: DEFAULT_MAX_CELLS,
         });
     }

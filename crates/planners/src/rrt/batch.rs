@@ -12,7 +12,8 @@ use crate::{Limits, Metric, PlanError};
 /// `seeds`. `config.seed` is ignored: run `i` uses `seeds[i]`.
 ///
 /// `threads`: `None` uses rayon's global pool (all cores); `Some(n)` a local pool of `n`
-/// threads (`n == 0` is an error). Every run is independent and seeded, so the results are the
+/// threads (`n == 0` and `n >` [`MAX_THREADS`](roughplan_terrain::MAX_THREADS) are errors, before
+/// any thread starts). Every run is independent and seeded, so the results are the
 /// same whatever the number of threads (apart from `seconds`, and unless a time budget is set).
 ///
 /// ```
@@ -51,6 +52,14 @@ pub fn rrt_star_batch<M: Metric + ?Sized>(
             "threads",
             0,
             "at least 1 thread, or None for all cores",
+        )),
+        Some(n) if n > roughplan_terrain::MAX_THREADS => Err(PlanError::invalid(
+            "threads",
+            n,
+            format!(
+                "at most {} threads, or None for all cores",
+                roughplan_terrain::MAX_THREADS
+            ),
         )),
         Some(n) => {
             let pool = rayon::ThreadPoolBuilder::new()

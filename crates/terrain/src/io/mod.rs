@@ -77,29 +77,138 @@ fn format_of(path: &Path) -> Result<Format, TerrainError> {
 /// is opened), [`TerrainError::Io`] when the file cannot be read, [`TerrainError::Parse`] when
 /// its contents are malformed.
 pub fn read_point_cloud(path: impl AsRef<Path>) -> Result<PointCloud, TerrainError> {
+    read_point_cloud_with_limit(path, DEFAULT_MAX_READ_BYTES)
+}
+
+/// [`read_point_cloud`] with a memory guard of `max_bytes` instead of
+/// [`DEFAULT_MAX_READ_BYTES`]: the file's bytes, any unpacked (compressed) body and the points
+/// it declares or can hold (24 bytes each) must fit in `max_bytes`, else
+/// [`TerrainError::ReadTooLarge`] before anything that large is allocated.
+pub fn read_point_cloud_with_limit(
+    path: impl AsRef<Path>,
+    max_bytes: u64,
+) -> Result<PointCloud, TerrainError> {
     let path = path.as_ref();
     let format = format_of(path)?;
-    let bytes = read_bytes(path)?;
-    parse_as(format, &bytes, path)
+    let bytes = read_bytes(path, max_bytes)?;
+    parse_as(format, &bytes, path, max_bytes)
 }
 
 /// Parses a point cloud from bytes already in memory, choosing the format from `path`'s
 /// extension like [`read_point_cloud`]; `path` is only used for that and for error messages.
 pub fn parse_point_cloud(bytes: &[u8], path: &Path) -> Result<PointCloud, TerrainError> {
-    parse_as(format_of(path)?, bytes, path)
+    parse_as(format_of(path)?, bytes, path, DEFAULT_MAX_READ_BYTES)
 }
 
-fn parse_as(format: Format, bytes: &[u8], path: &Path) -> Result<PointCloud, TerrainError> {
+fn parse_as(
+    format: Format,
+    bytes: &[u8],
+    path: &Path,
+    max_bytes: u64,
+) -> Result<PointCloud, TerrainError> {
     match format {
-        Format::Pcd => parse_pcd(bytes, path),
-        Format::Ply => parse_ply(bytes, path),
-        Format::Xyz => parse_xyz(bytes, path),
+        Format::Pcd => pcd::parse_within(bytes, path, max_bytes),
+        Format::Ply => ply::parse_within(bytes, path, max_bytes),
+        Format::Xyz => xyz::parse_within(bytes, path, max_bytes),
     }
 }
 
-/// Reads a whole file, mapping failures to [`TerrainError::Io`].
-fn read_bytes(path: &Path) -> Result<Vec<u8>, TerrainError> {
-    std::fs::read(path).map_err(|e| io_error(path, &e))
+/// The memory guard of one read by default: 4 GiB for the file, any unpacked body and the
+/// points together.
+pub const DEFAULT_MAX_READ_BYTES: u64 = 4 << 30;
+
+/// Bytes a decoded point takes in a [`PointCloud`].
+const POINT_BYTES: u128 = 24;
+
+/// Checks one read's memory against the guard: `file` bytes held, `unpacked` bytes of a
+/// decompressed body, and `points` points to be decoded.
+fn check_read_memory(
+    path: &Path,
+    file: usize,
+    unpacked: usize,
+    points: usize,
+    max_bytes: u64,
+) -> Result<(), TerrainError> {
+    let bytes = file as u128 + unpacked as u128 + points as u128 * POINT_BYTES;
+    if bytes > max_bytes as u128 {
+        return Err(TerrainError::ReadTooLarge {
+            path: path.to_path_buf(),
+            bytes,
+            limit: max_bytes,
+        });
+    }
+    Ok(())
+}
+
+/// Number of lines in `bytes` (the most points a text body can hold).
+fn line_count(bytes: &[u8]) -> usize {
+    bytes.iter().filter(|&&b| b == b'\n').count() + 1
+}
+
+/// What kind of file system object `meta` describes, for an error message.
+fn kind_of(meta: &std::fs::Metadata) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    let t = meta.file_type();
+    if t.is_dir() {
+        "a directory"
+    } else if t.is_char_device() {
+        "a character device"
+    } else if t.is_block_device() {
+        "a block device"
+    } else if t.is_fifo() {
+        "a FIFO (named pipe)"
+    } else if t.is_socket() {
+        "a socket"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// Reads a whole regular file (devices, FIFOs, sockets and directories are refused, also
+/// behind symbolic links), never more bytes than its size says, and only when that size fits
+/// the memory guard. Failures are [`TerrainError::Io`] naming the file.
+fn read_bytes(path: &Path, max_bytes: u64) -> Result<Vec<u8>, TerrainError> {
+    use std::io::Read;
+    let not_regular = |meta: &std::fs::Metadata| TerrainError::Io {
+        path: path.to_path_buf(),
+        message: format!("{}, expected a regular file", kind_of(meta)),
+    };
+    // Checked before opening: opening a FIFO would block until someone writes to it.
+    let meta = std::fs::metadata(path).map_err(|e| io_error(path, &e))?;
+    if !meta.is_file() {
+        return Err(not_regular(&meta));
+    }
+    let file = File::open(path).map_err(|e| io_error(path, &e))?;
+    // Checked again on the opened file, in case the path was replaced in between.
+    let meta = file.metadata().map_err(|e| io_error(path, &e))?;
+    if !meta.is_file() {
+        return Err(not_regular(&meta));
+    }
+    let size = meta.len();
+    if size > max_bytes {
+        return Err(TerrainError::ReadTooLarge {
+            path: path.to_path_buf(),
+            bytes: size as u128,
+            limit: max_bytes,
+        });
+    }
+    let size = usize::try_from(size).map_err(|_| TerrainError::ReadTooLarge {
+        path: path.to_path_buf(),
+        bytes: size as u128,
+        limit: max_bytes,
+    })?;
+    let mut bytes = Vec::new();
+    bytes
+        .try_reserve_exact(size)
+        .map_err(|_| TerrainError::Io {
+            path: path.to_path_buf(),
+            message: format!("cannot allocate {size} bytes to read it"),
+        })?;
+    // A file that grows while it is read is read up to the size it had.
+    file.take(size as u64)
+        .read_to_end(&mut bytes)
+        .map_err(|e| io_error(path, &e))?;
+    Ok(bytes)
 }
 
 fn io_error(path: &Path, e: &std::io::Error) -> TerrainError {
@@ -476,6 +585,136 @@ mod tests {
             Err(TerrainError::Io { .. })
         ));
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// The message of reading `path`, which must fail with [`TerrainError::Io`] naming it.
+    fn io_message(path: &Path) -> String {
+        match read_point_cloud(path) {
+            Err(e @ TerrainError::Io { .. }) => {
+                let text = e.to_string();
+                assert!(text.contains(&path.display().to_string()), "{text}");
+                text
+            }
+            other => panic!("{}: {other:?}", path.display()),
+        }
+    }
+
+    #[test]
+    fn devices_fifos_sockets_and_folders_are_refused_also_behind_links() {
+        let dir = temp_folder("special");
+        for (name, target, kind) in [
+            ("zero.ply", "/dev/zero", "a character device"),
+            ("random.pcd", "/dev/urandom", "a character device"),
+            ("null.xyz", "/dev/null", "a character device"),
+        ] {
+            let link = dir.join(name);
+            std::os::unix::fs::symlink(target, &link).unwrap();
+            let text = io_message(&link);
+            assert!(
+                text.contains(kind) && text.contains("regular file"),
+                "{text}"
+            );
+            // The device itself, under its own name, too (it has no extension: read as XYZ).
+            assert!(matches!(
+                read_xyz(Path::new(target)),
+                Err(TerrainError::Io { .. })
+            ));
+        }
+        // A FIFO: opening it would block until a writer comes; it is refused before opening.
+        let fifo = dir.join("pipe.xyz");
+        let made = std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .map(|s| s.success())
+            .unwrap_or(false);
+        if made {
+            assert!(io_message(&fifo).contains("a FIFO"));
+            let link = dir.join("pipe-link.ply");
+            std::os::unix::fs::symlink(&fifo, &link).unwrap();
+            assert!(io_message(&link).contains("a FIFO"));
+        } else {
+            eprintln!("mkfifo is not available: the FIFO case is not run");
+        }
+        let socket = dir.join("sock.pcd");
+        let _listener = std::os::unix::net::UnixListener::bind(&socket).unwrap();
+        assert!(io_message(&socket).contains("a socket"));
+        let folder = dir.join("folder.pcd");
+        std::fs::create_dir(&folder).unwrap();
+        assert!(io_message(&folder).contains("a directory"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_read_guard_counts_the_file_the_unpacked_body_and_the_points() {
+        let dir = temp_folder("guard");
+        let cloud = random_cloud(2, 100);
+        let path = dir.join("c.pcd");
+        write_pcd(&path, &cloud, PcdEncoding::Binary).unwrap();
+        let size = std::fs::metadata(&path).unwrap().len();
+        // File bytes plus 24 bytes per point: exactly at the guard it reads, one byte less not.
+        let need = size + 24 * 100;
+        assert_bit_equal(&read_point_cloud_with_limit(&path, need).unwrap(), &cloud);
+        let err = read_point_cloud_with_limit(&path, need - 1).unwrap_err();
+        assert_eq!(
+            err,
+            TerrainError::ReadTooLarge {
+                path: path.clone(),
+                bytes: need as u128,
+                limit: need - 1
+            }
+        );
+        assert!(err.to_string().contains("max_read_bytes"), "{err}");
+        // A file larger than the guard is refused before it is read.
+        let err = read_point_cloud_with_limit(&path, 10).unwrap_err();
+        assert!(
+            matches!(err, TerrainError::ReadTooLarge { bytes, limit: 10, .. } if bytes == size as u128),
+            "{err:?}"
+        );
+        // Text: at most one point per line.
+        for (name, encoding) in [("c.ply", Some(PlyEncoding::Ascii)), ("c.xyz", None)] {
+            let path = dir.join(name);
+            match encoding {
+                Some(e) => write_ply(&path, &cloud, e).unwrap(),
+                None => write_xyz(&path, &cloud).unwrap(),
+            }
+            let bytes = std::fs::read(&path).unwrap();
+            let lines = bytes.iter().filter(|&&b| b == b'\n').count() as u64 + 1;
+            let points = if name.ends_with("ply") { 100 } else { lines };
+            let need = bytes.len() as u64 + 24 * points;
+            assert_bit_equal(&read_point_cloud_with_limit(&path, need).unwrap(), &cloud);
+            assert!(matches!(
+                read_point_cloud_with_limit(&path, need - 1),
+                Err(TerrainError::ReadTooLarge { .. })
+            ));
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn sizes_and_numbers_in_messages_stay_short() {
+        assert_eq!(crate::compact(1e308), "1e+308");
+        assert_eq!(crate::compact(-2.5e300), "-2.5e+300");
+        assert_eq!(crate::compact(3e-7), "3e-7");
+        assert_eq!(crate::compact(0.1), "0.1");
+        assert_eq!(crate::compact(12345.0), "12345");
+        assert_eq!(crate::compact(f64::NAN), "NaN");
+        assert_eq!(crate::compact(-f64::INFINITY), "-inf");
+        for v in [1e308, -3.7e17, 1e-300, 0.3, 123456789.125] {
+            assert_eq!(crate::compact(v).parse::<f64>().unwrap(), v);
+        }
+        assert_eq!(
+            crate::byte_size(u64::MAX as u128),
+            "18446744073709551615 bytes"
+        );
+        assert_eq!(
+            crate::byte_size(u64::MAX as u128 + 1),
+            "more than 2^64 bytes"
+        );
+        let err = TerrainError::invalid("resolution", 1e300, "a step > 0");
+        assert_eq!(
+            err.to_string(),
+            "invalid resolution = 1e+300: expected a step > 0"
+        );
     }
 
     #[test]

@@ -88,24 +88,48 @@ const MAX_COUNT: usize = 1 << 20;
 /// Reads a PCD file.
 pub fn read_pcd(path: impl AsRef<Path>) -> Result<PointCloud, TerrainError> {
     let path = path.as_ref();
-    parse_pcd(&super::read_bytes(path)?, path)
+    let max_bytes = super::DEFAULT_MAX_READ_BYTES;
+    parse_within(&super::read_bytes(path, max_bytes)?, path, max_bytes)
 }
 
 /// Parses PCD bytes; `path` is only used in error messages.
 pub fn parse_pcd(bytes: &[u8], path: &Path) -> Result<PointCloud, TerrainError> {
+    parse_within(bytes, path, super::DEFAULT_MAX_READ_BYTES)
+}
+
+/// [`parse_pcd`] under a memory guard of `max_bytes` (see [`super::read_point_cloud_with_limit`]).
+pub(super) fn parse_within(
+    bytes: &[u8],
+    path: &Path,
+    max_bytes: u64,
+) -> Result<PointCloud, TerrainError> {
     let header = parse_header(bytes, path)?;
     let body = &bytes[header.body.min(bytes.len())..];
     match header.data {
-        Data::Ascii => parse_ascii(&header, bytes, path),
+        Data::Ascii => {
+            let lines = super::line_count(body);
+            super::check_read_memory(path, bytes.len(), 0, header.points.min(lines), max_bytes)?;
+            parse_ascii(&header, bytes, path)
+        }
         Data::Binary => {
             let record = header.record_size();
             check_body_size(&header, body.len(), record, path)?;
+            super::check_read_memory(path, bytes.len(), 0, header.points, max_bytes)?;
             let offsets = field_offsets(&header, 1);
             Ok(read_records(&header, body, |i, k| {
                 i * record + offsets[header.xyz[k]]
             }))
         }
         Data::BinaryCompressed => {
+            // What the body can unpack to at most (a header claiming more is refused by
+            // decompress_body, naming the mismatch).
+            let record = header.record_size().max(1);
+            let unpacked = header
+                .points
+                .saturating_mul(record)
+                .min(body.len().saturating_mul(LZF_MAX_RATIO));
+            let points = unpacked / record;
+            super::check_read_memory(path, bytes.len(), unpacked, points, max_bytes)?;
             let unpacked = decompress_body(&header, body, path)?;
             // Field-major layout: field f's values for all points start at points * offset_f.
             let offsets = field_offsets(&header, header.points);
@@ -909,6 +933,45 @@ mod tests {
         bytes.extend((unpacked as u32).to_le_bytes());
         bytes.extend_from_slice(stream);
         bytes
+    }
+
+    #[test]
+    fn the_read_guard_counts_the_unpacked_body() {
+        // 100 points of x y z as F 8: 2400 unpacked bytes, and 2400 bytes of points.
+        let raw: Vec<u8> = (0..300).flat_map(|i| (i as f64).to_le_bytes()).collect();
+        let h = header("x y z", "8 8 8", "F F F", "1 1 1", 100, "binary_compressed");
+        let file = compressed_file(h, &lzf_literals(&raw), raw.len());
+        let need = (file.len() + 2400 + 2400) as u64;
+        let path = Path::new("c.pcd");
+        assert_eq!(parse_within(&file, path, need).unwrap().len(), 100);
+        assert_eq!(
+            parse_within(&file, path, need - 1),
+            Err(TerrainError::ReadTooLarge {
+                path: path.into(),
+                bytes: need as u128,
+                limit: need - 1
+            })
+        );
+        // A header declaring huge counts is held to what the body could unpack to (88 times
+        // its size): within the default guard that is a parse error naming the mismatch, under
+        // a small guard it is refused before anything is decompressed.
+        let h = header(
+            "x y z",
+            "8 8 8",
+            "F F F",
+            "1 1 1",
+            1 << 40,
+            "binary_compressed",
+        );
+        let file = compressed_file(h, &lzf_literals(&raw), raw.len());
+        assert!(matches!(
+            parse_within(&file, path, super::super::DEFAULT_MAX_READ_BYTES),
+            Err(TerrainError::Parse { .. })
+        ));
+        assert!(matches!(
+            parse_within(&file, path, 100_000),
+            Err(TerrainError::ReadTooLarge { .. })
+        ));
     }
 
     #[test]

@@ -109,12 +109,40 @@ fn scalar_name(scalar: Scalar) -> &'static str {
 /// Reads a PLY file.
 pub fn read_ply(path: impl AsRef<Path>) -> Result<PointCloud, TerrainError> {
     let path = path.as_ref();
-    parse_ply(&super::read_bytes(path)?, path)
+    let max_bytes = super::DEFAULT_MAX_READ_BYTES;
+    parse_within(&super::read_bytes(path, max_bytes)?, path, max_bytes)
 }
 
 /// Parses PLY bytes; `path` is only used in error messages.
 pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<PointCloud, TerrainError> {
+    parse_within(bytes, path, super::DEFAULT_MAX_READ_BYTES)
+}
+
+/// [`parse_ply`] under a memory guard of `max_bytes` (see [`super::read_point_cloud_with_limit`]).
+pub(super) fn parse_within(
+    bytes: &[u8],
+    path: &Path,
+    max_bytes: u64,
+) -> Result<PointCloud, TerrainError> {
     let header = parse_header(bytes, path)?;
+    // The points the body can hold at most: one a line in text, one per vertex record in
+    // binary (a header claiming more is refused by the parser, naming the shortfall).
+    let body = &bytes[header.body.min(bytes.len())..];
+    let vertices = &header.elements[header.vertex];
+    let points = if header.encoding == PlyEncoding::Ascii {
+        vertices.count.min(super::line_count(body))
+    } else {
+        let record: usize = vertices
+            .properties
+            .iter()
+            .map(|p| match p {
+                Property::Scalar { scalar, .. } => scalar.size(),
+                Property::List { count, .. } => count.size(),
+            })
+            .sum();
+        vertices.count.min(body.len() / record.max(1))
+    };
+    super::check_read_memory(path, bytes.len(), 0, points, max_bytes)?;
     match header.encoding {
         PlyEncoding::Ascii => parse_ascii(&header, bytes, path),
         PlyEncoding::BinaryLittleEndian => parse_binary(&header, bytes, false, path),

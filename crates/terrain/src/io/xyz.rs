@@ -43,11 +43,24 @@ fn column_name(field: &[u8]) -> String {
 /// Reads an XYZ / CSV text file.
 pub fn read_xyz(path: impl AsRef<Path>) -> Result<PointCloud, TerrainError> {
     let path = path.as_ref();
-    parse_xyz(&super::read_bytes(path)?, path)
+    let max_bytes = super::DEFAULT_MAX_READ_BYTES;
+    parse_within(&super::read_bytes(path, max_bytes)?, path, max_bytes)
 }
 
 /// Parses XYZ / CSV text; `path` is only used in error messages.
 pub fn parse_xyz(bytes: &[u8], path: &Path) -> Result<PointCloud, TerrainError> {
+    parse_within(bytes, path, super::DEFAULT_MAX_READ_BYTES)
+}
+
+/// [`parse_xyz`] under a memory guard of `max_bytes` (see [`super::read_point_cloud_with_limit`]).
+pub(super) fn parse_within(
+    bytes: &[u8],
+    path: &Path,
+    max_bytes: u64,
+) -> Result<PointCloud, TerrainError> {
+    // A UTF-8 byte order mark (as some Windows tools write) is not part of the first line.
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    super::check_read_memory(path, bytes.len(), 0, super::line_count(bytes), max_bytes)?;
     if is_blank(bytes) {
         return Err(TerrainError::parse(
             path,
@@ -217,6 +230,25 @@ mod tests {
             }
             other => panic!("expected a parse error at {location}, got {other:?}"),
         }
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_skipped() {
+        let path = Path::new("bom.xyz");
+        let plain = parse_xyz(b"0.0 1 2\n3 4 5\n", path).unwrap();
+        assert_eq!(plain.len(), 2);
+        assert_eq!(
+            parse_xyz(b"\xEF\xBB\xBF0.0 1 2\n3 4 5\n", path).unwrap(),
+            plain
+        );
+        // With a header line of names too.
+        assert_eq!(
+            parse_xyz(b"\xEF\xBB\xBFx,y,z\n0.0,1,2\n3,4,5\n", path).unwrap(),
+            plain
+        );
+        // Only at the very start: elsewhere it is not a number.
+        let err = parse_xyz(b"0 1 2\n\xEF\xBB\xBF3 4 5\n", path).unwrap_err();
+        assert!(err.to_string().contains("line 2"), "{err}");
     }
 
     #[test]

@@ -167,9 +167,8 @@ impl ElevationGrid {
         let span_y = (b.height() / resolution + 1e-9).floor();
         if !(span_x < 1e15 && span_y < 1e15) {
             return Err(TerrainError::GridTooLarge {
-                nx: u64::MAX,
-                ny: u64::MAX,
-                bytes: u64::MAX,
+                nx: span_x + 1.0,
+                ny: span_y + 1.0,
                 limit: max_cells,
             });
         }

@@ -29,6 +29,10 @@ pub enum PlanError {
         /// Why it cannot be used.
         reason: String,
     },
+    /// The computation was stopped through its [`Cancel`](roughplan_terrain::Cancel) handle
+    /// before it finished.
+    #[error("cancelled before it finished")]
+    Cancelled,
     /// An error from the terrain model.
     #[error(transparent)]
     Terrain(#[from] TerrainError),

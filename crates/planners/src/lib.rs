@@ -40,7 +40,10 @@ mod rrt;
 
 pub use error::PlanError;
 pub use evaluate::{Evaluation, PathPoint, evaluate, evaluate_with, path_cost};
-pub use grid::{CostField, astar, cost_to_come, dijkstra};
+pub use grid::{
+    CostField, SearchConfig, astar, astar_with, cost_to_come, cost_to_come_with, dijkstra,
+    dijkstra_with,
+};
 pub use limits::{Limits, PreparedLimits};
 pub use metric::{
     Combined, Distance, Energy, HeightRule, HeightVariation, Metric, MetricKind, Slope, SlopeRule,

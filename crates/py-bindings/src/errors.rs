@@ -1,6 +1,6 @@
 //! Conversion of the Rust error enums into Python exceptions.
 
-use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyValueError};
+use pyo3::exceptions::{PyFileNotFoundError, PyKeyboardInterrupt, PyOSError, PyValueError};
 use pyo3::{PyErr, PyResult};
 use roughplan_planners::PlanError;
 use roughplan_terrain::TerrainError;
@@ -19,10 +19,12 @@ pub fn terrain_err(e: TerrainError) -> PyErr {
     }
 }
 
-/// Planner errors are all about the user's input: `ValueError`.
+/// Planner errors are all about the user's input: `ValueError` (a cancelled run, which only
+/// Ctrl-C causes: `KeyboardInterrupt`).
 pub fn plan_err(e: PlanError) -> PyErr {
     match e {
         PlanError::Terrain(t) => terrain_err(t),
+        PlanError::Cancelled => PyKeyboardInterrupt::new_err("cancelled"),
         other => PyValueError::new_err(other.to_string()),
     }
 }

@@ -6,6 +6,7 @@
 use pyo3::prelude::*;
 
 mod errors;
+mod interrupt;
 mod metrics;
 mod planners;
 mod points;

@@ -6,11 +6,12 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use roughplan_planners::{
-    BatchSummary, Metric, MetricKind, PlanResult, RrtStarConfig, RrtStarResult, astar,
-    cost_to_come, dijkstra, evaluate_with, rrt_star, rrt_star_batch,
+    BatchSummary, Metric, MetricKind, PlanResult, RrtStarConfig, RrtStarResult, SearchConfig,
+    astar_with, cost_to_come_with, dijkstra_with, evaluate_with, rrt_star, rrt_star_batch,
 };
 
 use crate::errors::{count, plan_err, unsigned64, value_err};
+use crate::interrupt::interruptible;
 use crate::metrics::{PyLimits, limits_of, metric_kind};
 use crate::points::{extract_points, extract_xy};
 use crate::terrain::PyTerrain;
@@ -259,15 +260,17 @@ fn grid_plan(
 ) -> PyResult<PyPlanResult> {
     let q = query(py, terrain, start, goal, metric, limits)?;
     let field = terrain.field.clone();
-    let result = py
-        .detach(|| {
-            if planner == "astar" {
-                astar(&field, q.start, q.goal, &q.metric, &q.limits)
-            } else {
-                dijkstra(&field, q.start, q.goal, &q.metric, &q.limits)
-            }
-        })
-        .map_err(plan_err)?;
+    let result = interruptible(py, |cancel| {
+        let config = SearchConfig {
+            cancel: Some(cancel),
+        };
+        if planner == "astar" {
+            astar_with(&field, q.start, q.goal, &q.metric, &q.limits, &config)
+        } else {
+            dijkstra_with(&field, q.start, q.goal, &q.metric, &q.limits, &config)
+        }
+    })?
+    .map_err(plan_err)?;
     Ok(PyPlanResult {
         inner: result,
         planner,
@@ -322,9 +325,13 @@ pub fn py_cost_to_come<'py>(
     let limits = limits_of(limits);
     let metric = metric_kind(py, metric, &terrain.field, &limits)?;
     let field = terrain.field.clone();
-    let cf = py
-        .detach(|| cost_to_come(&field, Point2::new(s[0], s[1]), &metric, &limits))
-        .map_err(plan_err)?;
+    let cf = interruptible(py, |cancel| {
+        let config = SearchConfig {
+            cancel: Some(cancel),
+        };
+        cost_to_come_with(&field, Point2::new(s[0], s[1]), &metric, &limits, &config)
+    })?
+    .map_err(plan_err)?;
     let (ny, nx) = cf.shape();
     Ok(Array2::from_shape_vec((ny, nx), cf.costs().to_vec())
         .expect("ny * nx costs")
@@ -357,6 +364,7 @@ fn rrt_config(
         keep_tree,
         check_invariants: false,
         history_every,
+        cancel: None,
     };
     c.validate().map_err(plan_err)?;
     Ok(c)
@@ -403,9 +411,14 @@ pub fn py_rrt_star(
     )?;
     let q = query(py, terrain, start, goal, metric, limits)?;
     let field = terrain.field.clone();
-    let r = py
-        .detach(|| rrt_star(&field, q.start, q.goal, &q.metric, &q.limits, &config))
-        .map_err(plan_err)?;
+    let r = interruptible(py, |cancel| {
+        let config = RrtStarConfig {
+            cancel: Some(cancel),
+            ..config
+        };
+        rrt_star(&field, q.start, q.goal, &q.metric, &q.limits, &config)
+    })?
+    .map_err(plan_err)?;
     Ok(PyRrtStarResult {
         inner: r,
         metric: q.metric.name().to_string(),
@@ -464,13 +477,16 @@ pub fn py_rrt_star_batch(
     )?;
     let q = query(py, terrain, start, goal, metric, limits)?;
     let field = terrain.field.clone();
-    let runs = py
-        .detach(|| {
-            rrt_star_batch(
-                &field, q.start, q.goal, &q.metric, &q.limits, &config, &seeds, threads,
-            )
-        })
-        .map_err(plan_err)?;
+    let runs = interruptible(py, |cancel| {
+        let config = RrtStarConfig {
+            cancel: Some(cancel),
+            ..config
+        };
+        rrt_star_batch(
+            &field, q.start, q.goal, &q.metric, &q.limits, &config, &seeds, threads,
+        )
+    })?
+    .map_err(plan_err)?;
     let name = q.metric.name().to_string();
     Ok(runs
         .into_iter()

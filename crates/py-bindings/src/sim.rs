@@ -20,6 +20,7 @@ fn sim_err(e: SimError) -> PyErr {
     match e {
         SimError::Terrain(t) => terrain_err(t),
         SimError::Diverged { .. } => PyRuntimeError::new_err(e.to_string()),
+        SimError::Cancelled => pyo3::exceptions::PyKeyboardInterrupt::new_err("cancelled"),
         other => value_err(other.to_string()),
     }
 }
@@ -305,9 +306,14 @@ pub fn simulate(
     )?;
     let path = path_of(path, terrain, "path")?;
     let field = terrain.field.clone();
-    let r = py
-        .detach(|| simulate_with(&field, &path, &robot, &controller, &config))
-        .map_err(sim_err)?;
+    let r = crate::interrupt::interruptible(py, |cancel| {
+        let config = SimConfig {
+            cancel: Some(cancel),
+            ..config
+        };
+        simulate_with(&field, &path, &robot, &controller, &config)
+    })?
+    .map_err(sim_err)?;
     Ok(PySimResult { inner: r })
 }
 
@@ -347,7 +353,11 @@ pub fn simulate_batch(
         .map(|(i, p)| path_of(p, terrain, &format!("paths[{i}]")))
         .collect::<PyResult<_>>()?;
     let field = terrain.field.clone();
-    let runs = py.detach(|| {
+    let runs = crate::interrupt::interruptible(py, |cancel| {
+        let config = SimConfig {
+            cancel: Some(cancel),
+            ..config
+        };
         simulate_batch_with(
             &field,
             &paths,
@@ -356,12 +366,14 @@ pub fn simulate_batch(
             &config,
             threads.unwrap_or(0),
         )
-    });
+    })?;
     runs.into_iter()
         .enumerate()
         .map(|(i, r)| {
-            r.map(|inner| PySimResult { inner })
-                .map_err(|e| value_err(format!("paths[{i}]: {e}")))
+            r.map(|inner| PySimResult { inner }).map_err(|e| match e {
+                SimError::Cancelled => sim_err(e),
+                e => value_err(format!("paths[{i}]: {e}")),
+            })
         })
         .collect()
 }

@@ -311,6 +311,10 @@ pub struct SimConfig {
     /// Each grid cell is split into `n × n` collider cells whose node heights are sampled from
     /// the heightfield's interpolant (1 = the grid's own nodes).
     pub terrain_subdivision: usize,
+    /// A handle to stop the run (every run of a batch) from another thread: polled every 16
+    /// steps; a cancelled run returns [`SimError::Cancelled`](crate::SimError::Cancelled).
+    /// `None` by default.
+    pub cancel: Option<roughplan_terrain::Cancel>,
 }
 
 impl Default for SimConfig {
@@ -327,6 +331,7 @@ impl Default for SimConfig {
             tip_limit_deg: 60.0,
             record_period: 0.05,
             terrain_subdivision: 1,
+            cancel: None,
         }
     }
 }

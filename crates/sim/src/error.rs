@@ -57,6 +57,10 @@ pub enum SimError {
         /// The pool builder's message.
         message: String,
     },
+    /// The run was stopped through its [`Cancel`](roughplan_terrain::Cancel) handle before it
+    /// ended.
+    #[error("cancelled before it finished")]
+    Cancelled,
     /// An error from the terrain model.
     #[error(transparent)]
     Terrain(#[from] TerrainError),

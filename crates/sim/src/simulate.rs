@@ -361,6 +361,9 @@ fn run<P: Plant>(
         if let Some(o) = ended {
             break o;
         }
+        if step % 16 == 0 && roughplan_terrain::Cancel::is_set(sim.cancel.as_ref()) {
+            return Err(SimError::Cancelled);
+        }
         plant.apply(&cmd);
         plant.step(sim.dt);
         step += 1;

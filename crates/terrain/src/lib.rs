@@ -13,6 +13,7 @@
 //! assert!(field.height(Point2::new(100.0, 0.0)).is_none());
 //! ```
 
+mod cancel;
 mod error;
 mod grid;
 mod heightfield;
@@ -21,6 +22,7 @@ mod points;
 pub mod process;
 mod synthetic;
 
+pub use cancel::Cancel;
 pub use error::{TerrainError, byte_size, compact, compact_value};
 pub use grid::{Aggregation, Bounds, DEFAULT_MAX_CELLS, ElevationGrid, MAX_ABS_HEIGHT};
 pub use heightfield::{Heightfield, Interpolation, Sample, SlopeLimit, THREE_POINT_DELTA};

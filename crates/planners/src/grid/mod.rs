@@ -185,6 +185,7 @@ fn plan<M: Metric + ?Sized>(
     metric: &M,
     limits: &Limits,
     astar: bool,
+    config: &SearchConfig,
 ) -> Result<PlanResult, PlanError> {
     let clock = Instant::now();
     metric.validate()?;
@@ -212,7 +213,17 @@ fn plan<M: Metric + ?Sized>(
     } else {
         join_cost(field, metric, "goal", goal, t.at, goal)?
     };
-    let out = search(&graph, field, metric, s.node, 0.0, Some(t.node), astar)?;
+    let cancel = config.cancel.as_ref();
+    let out = search(
+        &graph,
+        field,
+        metric,
+        s.node,
+        0.0,
+        Some(t.node),
+        astar,
+        cancel,
+    )?;
     if !out.reached {
         return Ok(PlanResult {
             path: Vec::new(),
@@ -278,7 +289,64 @@ pub fn dijkstra<M: Metric + ?Sized>(
     metric: &M,
     limits: &Limits,
 ) -> Result<PlanResult, PlanError> {
-    plan(field, start, goal, metric, limits, false)
+    plan(
+        field,
+        start,
+        goal,
+        metric,
+        limits,
+        false,
+        &SearchConfig::default(),
+    )
+}
+
+/// Settings of the grid searches ([`dijkstra_with`], [`astar_with`], [`cost_to_come_with`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SearchConfig {
+    /// A handle to stop the search from another thread: polled every 4096 expanded nodes; a
+    /// cancelled search returns [`PlanError::Cancelled`]. `None` by default.
+    pub cancel: Option<roughplan_terrain::Cancel>,
+}
+
+/// [`dijkstra`] with settings (a cancellation handle).
+///
+/// ```
+/// use nalgebra::Point2;
+/// use roughplan_planners::{Distance, Limits, PlanError, SearchConfig, dijkstra_with};
+/// use roughplan_terrain::{Cancel, Heightfield, Interpolation, SyntheticKind, synthetic};
+///
+/// let grid = synthetic(SyntheticKind::Flat, [100.0, 100.0], 0.5, 0).unwrap();
+/// let field = Heightfield::new(grid, Interpolation::Bilinear);
+/// let config = SearchConfig { cancel: Some(Cancel::new()) };
+/// let (a, b) = (Point2::new(-49.0, -49.0), Point2::new(49.0, 49.0));
+/// assert!(dijkstra_with(&field, a, b, &Distance, &Limits::none(), &config).unwrap().found);
+/// config.cancel.as_ref().unwrap().cancel(); // e.g. from another thread
+/// assert_eq!(
+///     dijkstra_with(&field, a, b, &Distance, &Limits::none(), &config),
+///     Err(PlanError::Cancelled)
+/// );
+/// ```
+pub fn dijkstra_with<M: Metric + ?Sized>(
+    field: &Heightfield,
+    start: Point2<f64>,
+    goal: Point2<f64>,
+    metric: &M,
+    limits: &Limits,
+    config: &SearchConfig,
+) -> Result<PlanResult, PlanError> {
+    plan(field, start, goal, metric, limits, false, config)
+}
+
+/// [`astar`] with settings (a cancellation handle).
+pub fn astar_with<M: Metric + ?Sized>(
+    field: &Heightfield,
+    start: Point2<f64>,
+    goal: Point2<f64>,
+    metric: &M,
+    limits: &Limits,
+    config: &SearchConfig,
+) -> Result<PlanResult, PlanError> {
+    plan(field, start, goal, metric, limits, true, config)
 }
 
 /// A* from `start` to `goal` on the grid graph, with [`Metric::lower_bound`] (to the goal's
@@ -296,7 +364,15 @@ pub fn astar<M: Metric + ?Sized>(
     metric: &M,
     limits: &Limits,
 ) -> Result<PlanResult, PlanError> {
-    plan(field, start, goal, metric, limits, true)
+    plan(
+        field,
+        start,
+        goal,
+        metric,
+        limits,
+        true,
+        &SearchConfig::default(),
+    )
 }
 
 /// The cost-to-come of every grid node from `start`: Dijkstra's algorithm run to the end.
@@ -308,6 +384,17 @@ pub fn cost_to_come<M: Metric + ?Sized>(
     metric: &M,
     limits: &Limits,
 ) -> Result<CostField, PlanError> {
+    cost_to_come_with(field, start, metric, limits, &SearchConfig::default())
+}
+
+/// [`cost_to_come`] with settings (a cancellation handle).
+pub fn cost_to_come_with<M: Metric + ?Sized>(
+    field: &Heightfield,
+    start: Point2<f64>,
+    metric: &M,
+    limits: &Limits,
+    config: &SearchConfig,
+) -> Result<CostField, PlanError> {
     let clock = Instant::now();
     metric.validate()?;
     limits.check_endpoint(field, "start", start)?;
@@ -318,7 +405,10 @@ pub fn cost_to_come<M: Metric + ?Sized>(
     } else {
         join_cost(field, metric, "start", start, start, s.at)?
     };
-    let out = search(&graph, field, metric, s.node, start_join, None, false)?;
+    let cancel = config.cancel.as_ref();
+    let out = search(
+        &graph, field, metric, s.node, start_join, None, false, cancel,
+    )?;
     let g = field.grid();
     Ok(CostField {
         nx: g.nx(),

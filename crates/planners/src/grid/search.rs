@@ -1,7 +1,7 @@
 //! The search engine shared by Dijkstra, A* and the cost-to-come field.
 
 use nalgebra::Point3;
-use roughplan_terrain::Heightfield;
+use roughplan_terrain::{Cancel, Heightfield};
 
 use super::graph::{Graph, NEIGHBOURS};
 use super::queue::{Entry, Queue};
@@ -62,14 +62,19 @@ pub(crate) fn search<M: Metric + ?Sized>(
     start_cost: f64,
     goal: Option<u32>,
     astar: bool,
+    cancel: Option<&Cancel>,
 ) -> Result<Search, PlanError> {
+    let args = (graph, field, metric, start, start_cost, goal, cancel);
     match (graph.is_trivial(), astar && goal.is_some()) {
-        (true, true) => run::<M, true, true>(graph, field, metric, start, start_cost, goal),
-        (true, false) => run::<M, true, false>(graph, field, metric, start, start_cost, goal),
-        (false, true) => run::<M, false, true>(graph, field, metric, start, start_cost, goal),
-        (false, false) => run::<M, false, false>(graph, field, metric, start, start_cost, goal),
+        (true, true) => run::<M, true, true>(args),
+        (true, false) => run::<M, true, false>(args),
+        (false, true) => run::<M, false, true>(args),
+        (false, false) => run::<M, false, false>(args),
     }
 }
+
+/// Nodes expanded between two looks at the cancellation flag.
+const CANCEL_POLL: usize = 4096;
 
 #[inline(always)]
 fn node_point(field: &Heightfield, nx: usize, k: usize) -> Point3<f64> {
@@ -186,13 +191,19 @@ fn bad_cost<M: Metric + ?Sized>(
     )
 }
 
+/// The arguments of [`run`]: graph, field, metric, start node, its cost, goal node, cancel.
+type RunArgs<'a, M> = (
+    &'a Graph<'a>,
+    &'a Heightfield,
+    &'a M,
+    u32,
+    f64,
+    Option<u32>,
+    Option<&'a Cancel>,
+);
+
 fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
-    graph: &Graph,
-    field: &Heightfield,
-    metric: &M,
-    start: u32,
-    start_cost: f64,
-    goal: Option<u32>,
+    (graph, field, metric, start, start_cost, goal, cancel): RunArgs<'_, M>,
 ) -> Result<Search, PlanError> {
     // The grid's dimensions as the field has them (the same as the graph's), so that the
     // compiler can prove the metric's range checks of interior nodes true.
@@ -243,6 +254,9 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
             continue;
         }
         expanded += 1;
+        if expanded % CANCEL_POLL == 0 && Cancel::is_set(cancel) {
+            return Err(PlanError::Cancelled);
+        }
         if goal == Some(node) {
             reached = true;
             break;

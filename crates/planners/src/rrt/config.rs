@@ -56,6 +56,9 @@ pub struct RrtStarConfig {
     /// Record the best cost in [`RrtStarResult::cost_history`](crate::RrtStarResult::cost_history)
     /// after every `history_every`-th iteration (1 = after every iteration; 0 = no history).
     pub history_every: usize,
+    /// A handle to stop the run (every run of a batch) from another thread: polled every 64
+    /// iterations; a cancelled run returns [`PlanError::Cancelled`]. `None` by default.
+    pub cancel: Option<roughplan_terrain::Cancel>,
 }
 
 impl Default for RrtStarConfig {
@@ -73,6 +76,7 @@ impl Default for RrtStarConfig {
             keep_tree: false,
             check_invariants: false,
             history_every: 1,
+            cancel: None,
         }
     }
 }

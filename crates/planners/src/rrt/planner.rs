@@ -819,6 +819,9 @@ pub(crate) fn run<M: Metric + ?Sized>(
         if planner.v.len() >= NONE as usize - 2 {
             break;
         }
+        if iterations % 64 == 0 && roughplan_terrain::Cancel::is_set(config.cancel.as_ref()) {
+            return Err(PlanError::Cancelled);
+        }
         iterations += 1;
         if let Some(k) = problem.informed_rate
             && planner.best_cost < ellipse_cost

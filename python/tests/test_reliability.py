@@ -124,7 +124,7 @@ def test_masked_coordinates_are_refused_unless_nothing_is_masked():
     with pytest.raises(ValueError, match="masked array with 1 masked value"):
         rp.evaluate(path, t)
     plain = rp.evaluate(path.data, t)
-    assert rp.evaluate(np.ma.array(path.data), t)["distance"] == plain["distance"]
+    assert rp.evaluate(np.ma.array(path.data), t).distance == plain.distance
 
 
 def test_weights_and_scales_accept_any_sequence_of_three():
@@ -326,7 +326,7 @@ def test_results_carry_the_combined_scales_they_used():
     again = rp.dijkstra(t, a, b, metric=fixed, limits=lim)
     assert again.scales == free.scales and again.cost >= free.cost - 1e-9
     ev = rp.evaluate(again.path, t, step=None, metrics=[fixed], limits=lim)
-    assert next(iter(ev["costs"].values())) == pytest.approx(again.cost, rel=1e-12)
+    assert ev.cost(0) == pytest.approx(again.cost, rel=1e-12)
     r = rp.rrt_star(t, a, b, metric=rp.Combined(), limits=lim, iterations=300, seed=0)
     assert r.scales == limited.scales
     assert rp.dijkstra(t, a, b).scales is None

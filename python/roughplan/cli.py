@@ -1,4 +1,4 @@
-"""The ``roughplan`` command line: ``terrain``, ``plan`` and ``reproduce``.
+"""The ``roughplan`` command line: ``terrain``, ``plan``, ``reproduce`` and ``bench``.
 
 Bad arguments are reported as one line on stderr (``roughplan: error: ...``) with a non-zero
 exit code, never a traceback.
@@ -560,6 +560,34 @@ examples:
 """
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    from roughplan import bench
+
+    spec = bench.load_spec(args.spec)
+    try:
+        records = bench.run(spec, args.out, threads=args.threads, dask=args.dask,
+                            progress=False if args.quiet else None, plots=not args.no_plots)
+    except KeyboardInterrupt:
+        print(f"roughplan: interrupted; the finished jobs are stored in {os.path.join(args.out, 'results.db')} "
+              "(run the same command again to resume)", file=sys.stderr)
+        return 130
+    solved = sum(1 for r in records if r["solved"])
+    print(f"{len(records)} jobs ({solved} solved) in {os.path.join(args.out, 'results.db')}; OMPL logs in "
+          f"{os.path.join(args.out, 'logs')}" + ("" if args.no_plots else f", plots in {os.path.join(args.out, 'plots')}"))
+    return 0
+
+
+_BENCH_EPILOG = """\
+examples:
+  roughplan bench benches/specs/quick.toml --out out/quick
+  roughplan bench benches/specs/quick.toml --out out/quick --dask local:2
+  roughplan bench spec.toml --out out/big --dask tcp://scheduler-host:8786
+
+Rerunning the same command skips the jobs already stored in DIR/results.db (OMPL's benchmark
+database: open it in Planner Arena). See docs/bench.md for the spec format.
+"""
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="roughplan",
@@ -569,12 +597,13 @@ def build_parser() -> argparse.ArgumentParser:
               terrain    a terrain's hillshade/slope map and summary
               plan       plan one path and evaluate it
               reproduce  the paper's experiment (Figs. 7-9, Table 1, report)
+              bench      a planner sweep from a TOML spec, stored in OMPL's benchmark database
 
             run 'roughplan SUBCOMMAND --help' for each one's options and examples."""),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--version", action="version", version=f"roughplan {roughplan.__version__}")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{terrain,plan,reproduce}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{terrain,plan,reproduce,bench}")
 
     t = sub.add_parser(
         "terrain", help="load a terrain and write a hillshade/slope map and a summary",
@@ -655,6 +684,24 @@ def build_parser() -> argparse.ArgumentParser:
                    help="skip driving the paths even when the simulation is available")
     r.add_argument("--out", default="out/reproduce", help="output folder (default: out/reproduce)")
     r.set_defaults(func=cmd_reproduce)
+
+    b = sub.add_parser(
+        "bench", help="run a planner sweep from a TOML spec (resumable; in-process or on Dask)",
+        description="Runs the cross product of a spec's terrains, queries, planners, metrics and seeds.\n"
+                    "Each finished job is stored at once in DIR/results.db (OMPL's benchmark schema);\n"
+                    "OMPL-format logs go to DIR/logs and plots to DIR/plots.",
+        epilog=_BENCH_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    b.add_argument("spec", metavar="SPEC.toml", help="the experiment spec (see docs/bench.md)")
+    b.add_argument("--out", required=True, metavar="DIR", help="output folder (results.db, logs/, plots/)")
+    b.add_argument("--dask", metavar="local:N|tcp://HOST:8786",
+                   help="run on Dask: a LocalCluster of N worker processes, or a running cluster's scheduler "
+                        "(needs pip install 'roughplan[dask]'); default: threads in this process")
+    b.add_argument("--threads", type=positive_int, default=None,
+                   help="threads of the in-process engine (default: all cores)")
+    b.add_argument("--no-plots", action="store_true", help="do not draw plots")
+    b.add_argument("--quiet", action="store_true", help="no progress output")
+    b.set_defaults(func=cmd_bench)
     return p
 
 

@@ -1,0 +1,617 @@
+"""Planner sweeps (roughplan.bench): spec parsing, job keys, results against direct planner
+calls, OMPL's database schema and log format, resuming after SIGKILL and Ctrl-C, engine
+equality (threads and a real 2-worker Dask LocalCluster), plots."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any, Dict, List
+
+import numpy as np
+import pytest
+
+import roughplan as rp
+from roughplan import bench
+from roughplan.cli import main
+
+REPO = Path(__file__).resolve().parents[2]
+
+SMALL = """
+name = "small"
+seeds = [0, 1]
+metrics = ["distance", "energy"]
+
+[limits]
+max_slope = 30.0
+
+[[terrains]]
+name = "hills"
+synthetic = "hills"
+size = [12.0, 12.0]
+resolution = 0.25
+seed = 3
+
+[queries]
+pairs = [[[-4.5, -4.5], [4.5, 4.0]]]
+random = 1
+min_distance = 5.0
+seed = 2
+
+[[planners]]
+type = "dijkstra"
+
+[[planners]]
+type = "astar"
+
+[[planners]]
+type = "rrt_star"
+iterations = [300, 600]
+informed = [false, true]
+"""
+
+
+def small_spec() -> bench.Spec:
+    return bench.parse_spec(SMALL)
+
+
+def comparable(records: List[Dict[str, Any]]) -> List[tuple]:
+    """Everything of a record that the engine must not change (times are measured, not results)."""
+    out = []
+    for r in records:
+        v = tuple((k, r[k]) for k in bench.RUN_COLUMNS if k not in ("time", "wall_time"))
+        prog = tuple((it, c) for _, it, c in r["progress"])
+        out.append((r["experiment"], r["planner"], v, r["path"].tobytes(), prog))
+    return out
+
+
+# --------------------------------------------------------------------------- spec and jobs
+
+
+def test_the_jobs_are_the_cross_product_with_stable_distinct_keys():
+    spec = small_spec()
+    jobs = bench.expand(spec)
+    # 1 terrain x 2 queries x (dijkstra + astar + 4 rrt_star grid points) x 2 metrics x 2 seeds
+    assert len(jobs) == 1 * 2 * 6 * 2 * 2
+    assert len({j.key for j in jobs}) == len(jobs)
+    assert [j.key for j in bench.expand(small_spec())] == [j.key for j in jobs]
+    configs = {j.config_name for j in jobs}
+    assert "rrt_star_informed[energy] iterations=600" in configs
+    assert "dijkstra[distance]" in configs
+    # Changing one thing that decides a result changes the keys.
+    for old, new in [("seed = 3", "seed = 4"), ("max_slope = 30.0", "max_slope = 31.0"),
+                     ("[4.5, 4.0]", "[4.5, 4.25]"), ("seeds = [0, 1]", "seeds = [0, 5]")]:
+        other = {j.key for j in bench.expand(bench.parse_spec(SMALL.replace(old, new)))}
+        assert other != {j.key for j in jobs}, old
+
+
+def test_resolution_lists_make_terrain_variants():
+    spec = bench.parse_spec(SMALL.replace("resolution = 0.25", "resolution = [0.25, 0.5]"))
+    assert [t.name for t in spec.terrains] == ["hills@0.25", "hills@0.5"]
+    assert len(bench.expand(spec)) == 2 * 2 * 6 * 2 * 2
+
+
+@pytest.mark.parametrize("old,new,message", [
+    ('type = "astar"', 'type = "prm"', "unknown planner type 'prm'"),
+    ('iterations = [300, 600]', 'iterations = [300, -1]', "iterations must be an integer >= 1"),
+    ('max_slope = 30.0', 'max_slope = 95.0', "max_slope must be an angle in degrees in (0, 90), got 95.0"),
+    ('metrics = ["distance", "energy"]', 'metrics = ["distance", "speed"]', "unknown metric 'speed'"),
+    ('seeds = [0, 1]', 'seeds = [0, 0]', "seeds must not repeat"),
+    ('min_distance = 5.0', 'min_distance = -1.0', "min_distance must be a number of metres >= 0"),
+    ('resolution = 0.25', 'resolution = 0.0', "resolution must be a number > 0"),
+    ('synthetic = "hills"', 'synthetic = "hills"\nfile = "x.pcd"', "exactly one of synthetic"),
+    ('informed = [false, true]', 'informed = [false, true]\nspeed = 3', "unknown key(s) 'speed'"),
+    ('[[planners]]\ntype = "dijkstra"', '[[planners]]\ntype = "dijkstra"\niterations = 5', "unknown key(s) 'iterations'"),
+    ('name = "small"', 'name = "small"\nname2 = 1', "unknown key(s) 'name2'"),
+    ('pairs = [[[-4.5, -4.5], [4.5, 4.0]]]', 'pairs = [[[-4.5, -4.5], [4.5]]]', "expected a point [x, y]"),
+])
+def test_bad_specs_name_the_value_and_what_was_expected(old, new, message):
+    assert old in SMALL
+    with pytest.raises(bench.SpecError) as e:
+        bench.parse_spec(SMALL.replace(old, new, 1))
+    assert message in str(e.value)
+
+
+def test_bad_toml_and_missing_file():
+    with pytest.raises(bench.SpecError, match="not valid TOML"):
+        bench.parse_spec("name = ")
+    with pytest.raises(OSError, match="cannot read the spec"):
+        bench.load_spec("/nonexistent/spec.toml")
+    with pytest.raises(OSError, match="no such file"):
+        bench.run(bench.parse_spec(SMALL.replace('synthetic = "hills"', 'file = "missing.pcd"')
+                                   .replace("seed = 3\n", "").replace("size = [12.0, 12.0]\n", "")), progress=False)
+
+
+def test_random_queries_are_seeded_far_apart_and_connected():
+    t = rp.Terrain.synthetic("hills", size=(12.0, 12.0), resolution=0.25, seed=3)
+    lim = rp.Limits(max_slope=30.0)
+    a = bench.random_queries(t, 4, 5.0, seed=9, limits=lim)
+    assert a == bench.random_queries(t, 4, 5.0, seed=9, limits=lim)
+    assert a != bench.random_queries(t, 4, 5.0, seed=10, limits=lim)
+    for s, g in a:
+        assert math.hypot(g[0] - s[0], g[1] - s[1]) >= 5.0
+        assert np.isfinite(t.height([s, g])).all()
+        assert rp.dijkstra(t, s, g, limits=lim).found  # an independent check of "connected"
+
+
+# --------------------------------------------------------------------------- results
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("small")
+    records = bench.run(small_spec(), out, threads=2, progress=False, plots=True)
+    return out, records
+
+
+def test_results_equal_direct_planner_calls(small_run):
+    """Each stored cost and path is what the planner gives when called directly on the terrain
+    built directly from the same parameters (not through the bench's terrain data)."""
+    _, records = small_run
+    jobs = bench.expand(small_spec())
+    assert len(records) == len(jobs)
+    t = rp.Terrain.synthetic("hills", size=(12.0, 12.0), resolution=0.25, seed=3)
+    lim = rp.Limits(max_slope=30.0)
+    metrics = {"distance": rp.Distance(), "energy": rp.Energy()}
+    checked = set()
+    for job, rec in zip(jobs, records):
+        assert rec["job_key"] == job.key and rec["experiment"] == job.experiment
+        m = metrics[job.metric.name]
+        p = dict(job.planner.params)
+        if job.planner.type == "rrt_star":
+            r = rp.rrt_star(t, job.start, job.goal, metric=m, limits=lim, iterations=p["iterations"],
+                            seed=job.seed, informed=p["informed"])
+            assert rec["iterations"] == p["iterations"]
+            hist = r.cost_history
+            every = max(1, p["iterations"] // bench.PROGRESS_SAMPLES)
+            assert [c for _, _, c in rec["progress"]] == [
+                float(c) if np.isfinite(c) else None for c in hist[every - 1::every]]
+        else:
+            r = (rp.dijkstra if job.planner.type == "dijkstra" else rp.astar)(t, job.start, job.goal, metric=m,
+                                                                             limits=lim)
+        assert rec["solved"] == r.found
+        np.testing.assert_array_equal(rec["path"], r.path)
+        if r.found:
+            assert rec["cost"] == r.cost
+            ev = rp.evaluate(r.path, t, step=0.1, metrics=[m])
+            assert rec["solution_length"] == ev["distance"]
+            assert rec["energy_j"] == ev["energy_j"]
+            assert rec["evaluated_cost"] == list(ev["costs"].values())[0]
+            assert rec["solution_segments"] == len(r.path) - 1
+            checked.add(job.planner.type)
+    assert checked == {"dijkstra", "astar", "rrt_star"}
+    # Dijkstra and A* agree on the optimal grid cost (an independent oracle of each other).
+    by = {(rec["experiment"], rec["metric"], rec["seed"], rec["planner"].split("[")[0]): rec for rec in records}
+    for (e, m, s, p), rec in by.items():
+        if p == "dijkstra" and rec["solved"]:
+            assert by[(e, m, s, "astar")]["cost"] == pytest.approx(rec["cost"], rel=1e-9)
+
+
+# --------------------------------------------------------------------------- OMPL's schema and logs
+
+# The tables and columns as OMPL's ompl_benchmark_statistics.py creates them, with the
+# declared types, and the run/progress columns it adds for OMPL's standard properties.
+OMPL_TABLES = {
+    "experiments": [("id", "INTEGER"), ("name", "VARCHAR(512)"), ("totaltime", "REAL"), ("timelimit", "REAL"),
+                    ("memorylimit", "REAL"), ("runcount", "INTEGER"), ("version", "VARCHAR(128)"),
+                    ("hostname", "VARCHAR(1024)"), ("cpuinfo", "TEXT"), ("date", "DATETIME"),
+                    ("seed", "VARCHAR(24)"), ("setup", "TEXT")],
+    "plannerConfigs": [("id", "INTEGER"), ("name", "VARCHAR(512)"), ("settings", "TEXT")],
+    "enums": [("name", "VARCHAR(512)"), ("value", "INTEGER"), ("description", "TEXT")],
+    "runs": [("id", "INTEGER"), ("experimentid", "INTEGER"), ("plannerid", "INTEGER")],
+    "progress": [("runid", "INTEGER"), ("time", "REAL")],
+}
+OMPL_RUN_COLUMNS = [("time", "REAL"), ("status", "ENUM"), ("solved", "BOOLEAN"),
+                    ("approximate_solution", "BOOLEAN"), ("solution_length", "REAL"),
+                    ("solution_segments", "INTEGER"), ("graph_states", "INTEGER"), ("graph_motions", "INTEGER")]
+OMPL_PROGRESS_COLUMNS = [("iterations", "INTEGER"), ("best_cost", "REAL")]
+
+
+def test_the_database_has_ompls_schema(small_run):
+    out, records = small_run
+    conn = sqlite3.connect(out / "results.db")
+    tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+    assert set(OMPL_TABLES) <= tables
+    for table, cols in OMPL_TABLES.items():
+        info = [(r[1], r[2]) for r in conn.execute(f"PRAGMA table_info({table})")]
+        assert info[: len(cols)] == cols, table
+    runs = {(r[1], r[2]) for r in conn.execute("PRAGMA table_info(runs)")}
+    assert set(OMPL_RUN_COLUMNS) <= runs
+    progress = [(r[1], r[2], r[5]) for r in conn.execute("PRAGMA table_info(progress)")]
+    assert {(n, t) for n, t, _ in progress} >= set(OMPL_PROGRESS_COLUMNS)
+    assert [n for n, _, pk in sorted(progress, key=lambda x: x[2]) if pk] == ["runid", "time"]
+    enums = conn.execute("SELECT value, description FROM enums WHERE name = 'status' ORDER BY value").fetchall()
+    assert enums[6] == (6, "Exact solution") and enums[4] == (4, "Timeout") and len(enums) == 10
+    # Planner Arena's queries: runs joined to their configurations and experiments.
+    n = conn.execute("SELECT COUNT(*) FROM runs JOIN plannerConfigs ON plannerConfigs.id = runs.plannerid "
+                     "JOIN experiments ON experiments.id = runs.experimentid").fetchone()[0]
+    assert n == len(records)
+    assert conn.execute("SELECT COUNT(*) FROM experiments").fetchone()[0] == 2
+    assert conn.execute("SELECT DISTINCT runcount FROM experiments").fetchall() == [(2,)]
+    solved = conn.execute("SELECT COUNT(*) FROM runs WHERE solved = 1 AND status = 6").fetchone()[0]
+    assert solved == sum(r["solved"] for r in records) > 0
+    rrt_runs = sum(1 for r in records if r["planner"].startswith("rrt_star"))
+    assert conn.execute("SELECT COUNT(DISTINCT runid) FROM progress").fetchone()[0] == rrt_runs
+    conn.close()
+
+
+def read_ompl_log(path: Path) -> Dict[str, Any]:
+    """A reader written from OMPL's documented log grammar (doc/markdown/benchmark.md), strict:
+    every line must be what the grammar says comes next."""
+    lines = path.read_text().split("\n")
+    assert lines[-1] == ""
+    it = iter(lines[:-1])
+
+    def take(suffix: str = "", prefix: str = "") -> str:
+        line = next(it)
+        assert line.endswith(suffix) and line.startswith(prefix), (line, prefix, suffix)
+        return line[len(prefix): len(line) - len(suffix)] if suffix else line[len(prefix):]
+
+    def multiline() -> str:
+        assert next(it) == "<<<|"
+        body = []
+        for line in it:
+            if line == "|>>>":
+                return "\n".join(body)
+            body.append(line)
+        raise AssertionError("unterminated <<<|")
+
+    log: Dict[str, Any] = {}
+    first = next(it)
+    lib, word, version = first.split(" ")
+    assert word == "version"
+    log["version"] = f"{lib} {version}"
+    log["experiment"] = take(prefix="Experiment ")
+    nprops = int(take(" experiment properties"))
+    log["properties"] = {}
+    for _ in range(nprops):
+        left, value = take().split(" = ")
+        name, ptype = left.rsplit(" ", 1)
+        log["properties"][name] = (ptype, value)
+    log["host"] = take(prefix="Running on ")
+    log["date"] = take(prefix="Starting at ")
+    log["setup"] = multiline()
+    log["cpuinfo"] = multiline()
+    log["seed"] = int(take(" is the random seed"))
+    log["timelimit"] = float(take(" seconds per run"))
+    log["memorylimit"] = float(take(" MB per run"))
+    log["runcount"] = int(take(" runs per planner"))
+    log["totaltime"] = float(take(" seconds spent to collect the data"))
+    nenums = int(take(" enum type"))
+    log["enums"] = [take().split("|") for _ in range(nenums)]
+    nplanners = int(take(" planners"))
+    log["planners"] = []
+    for _ in range(nplanners):
+        p: Dict[str, Any] = {"name": take()}
+        ncommon = int(take(" common properties"))
+        p["common"] = [tuple(take().split(" = ")) for _ in range(ncommon)]
+        nprops = int(take(" properties for each run"))
+        p["properties"] = [tuple(take().rsplit(" ", 1)) for _ in range(nprops)]
+        assert all(t in ("BOOLEAN", "INTEGER", "REAL", "ENUM", "TEXT") for _, t in p["properties"])
+        nruns = int(take(" runs"))
+        p["runs"] = []
+        for _ in range(nruns):
+            line = take()
+            assert line.endswith("; ")
+            values = line.split("; ")[:-1]
+            assert len(values) == nprops
+            p["runs"].append(values)
+        line = take()
+        p["progress"] = None
+        if line != ".":
+            assert line.endswith(" progress properties for each run")
+            nprog = int(line.split()[0])
+            names = [tuple(take().rsplit(" ", 1)) for _ in range(nprog)]
+            assert int(take(" runs")) == nruns
+            series = []
+            for _ in range(nruns):
+                samples = take().split(";")
+                assert samples[-1] == ""
+                rows = []
+                for s in samples[:-1]:
+                    parts = s.split(",")
+                    assert parts[-1] == "" and len(parts) == nprog + 1
+                    rows.append(parts[:-1])
+                series.append(rows)
+            p["progress"] = (names, series)
+            assert take() == "."
+        log["planners"].append(p)
+    assert next(it, None) is None
+    return log
+
+
+def _num(text: str) -> Any:
+    if text in ("", "nan", "inf"):
+        return None
+    return float(text)
+
+
+def test_ompl_logs_follow_the_documented_format_and_hold_the_database(small_run):
+    out, records = small_run
+    logs = sorted((out / "logs").glob("*.log"))
+    assert len(logs) == 2
+    conn = sqlite3.connect(out / "results.db")
+    seen = 0
+    for path in logs:
+        log = read_ompl_log(path)
+        assert log["version"].startswith("roughplan ")
+        exp = conn.execute("SELECT id, runcount, seed FROM experiments WHERE name = ?",
+                           (log["experiment"],)).fetchone()
+        assert exp is not None and log["runcount"] == exp[1]
+        assert log["enums"][0][0] == "status" and log["enums"][0][7] == "Exact solution"
+        assert log["properties"]["start_x"][0] == "REAL"
+        for p in log["planners"]:
+            cols = [bench.column(n) for n, _ in p["properties"]]
+            assert cols == list(bench.RUN_COLUMNS)
+            rows = conn.execute(
+                f"SELECT {', '.join(cols)} FROM runs JOIN plannerConfigs ON plannerConfigs.id = runs.plannerid "
+                "WHERE runs.experimentid = ? AND plannerConfigs.name = ? ORDER BY runs.id",
+                (exp[0], p["name"])).fetchall()
+            assert len(rows) == len(p["runs"]) > 0
+            for row, values in zip(rows, p["runs"]):
+                for (name, ptype), db_value, text in zip(p["properties"], row, values):
+                    if ptype in ("TEXT",):
+                        assert text == (db_value or "")
+                    elif db_value is None:
+                        assert _num(text) is None
+                    else:
+                        assert _num(text) == float(db_value), name
+                seen += 1
+            if p["name"].startswith("rrt_star"):
+                names, series = p["progress"]
+                assert [n for n, _ in names] == ["time", "iterations", "best cost"]
+                for row, s in zip(rows, series):
+                    key = row[cols.index("job_key")]
+                    rec = next(r for r in records if r["job_key"] == key)
+                    assert [(_num(a), int(b), _num(c)) for a, b, c in s] == [
+                        (t, i, c) for t, i, c in rec["progress"]]
+            else:
+                assert p["progress"] is None
+    assert seen == len(records)
+    conn.close()
+
+
+# --------------------------------------------------------------------------- plots
+
+
+def test_plot_data_matches_the_records_and_plots_are_pngs(small_run):
+    out, records = small_run
+    data = bench.plot_data(out / "results.db")
+    assert set(data) == {r["experiment"] for r in records}
+    for exp, e in data.items():
+        mine = [r for r in records if r["experiment"] == exp]
+        for p in {r["planner"] for r in mine}:
+            runs = [r for r in mine if r["planner"] == p]
+            assert sorted(e["time"][p]) == sorted(r["time"] for r in runs)
+            assert sorted(e["cost"][p]) == sorted(r["cost"] for r in runs if r["solved"])
+            assert e["success"][p] == sum(r["solved"] for r in runs) / len(runs)
+            if p.startswith("rrt_star"):
+                its, med = e["convergence"][p]
+                last = [r["progress"][-1][2] for r in runs if r["progress"][-1][2] is not None]
+                assert its[-1] == runs[0]["iterations"]
+                assert med[-1] == pytest.approx(float(np.median(last)))
+                assert np.all(np.diff(med[np.isfinite(med)]) <= 1e-12) or len(runs) > 1
+    pngs = sorted((out / "plots").glob("*.png"))
+    assert len(pngs) == len(data)
+    for p in pngs:
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
+
+
+def test_importing_bench_does_not_choose_a_matplotlib_backend():
+    code = "import sys, roughplan.bench; print('matplotlib.pyplot' in sys.modules)"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == "False"
+
+
+# --------------------------------------------------------------------------- resuming
+
+
+def test_a_rerun_skips_stored_jobs_and_runs_only_missing_ones(tmp_path):
+    spec = small_spec()
+    first = bench.run(spec, tmp_path, progress=False)
+    conn = sqlite3.connect(tmp_path / "results.db")
+    ids = conn.execute("SELECT id, job_key FROM runs ORDER BY id").fetchall()
+    again = bench.run(spec, tmp_path, progress=False)
+    assert conn.execute("SELECT id, job_key FROM runs ORDER BY id").fetchall() == ids
+    assert comparable(again) == comparable(first)
+    # Times come from the database, not from new runs.
+    assert [r["time"] for r in again] == [r["time"] for r in first]
+    # Delete three runs: only those three are run again.
+    gone = [k for _, k in ids[5:8]]
+    conn.execute("PRAGMA foreign_keys = ON")  # their paths and progress go with them
+    conn.executemany("DELETE FROM runs WHERE job_key = ?", [(k,) for k in gone])
+    conn.commit()
+    third = bench.run(spec, tmp_path, progress=False)
+    after = conn.execute("SELECT id, job_key FROM runs ORDER BY id").fetchall()
+    assert len(after) == len(ids)
+    assert sorted(k for _, k in after[-3:]) == sorted(gone)  # new rows for exactly the deleted jobs
+    assert after[:-3] == [row for row in ids if row[1] not in gone]
+    assert comparable(third) == comparable(first)
+    conn.close()
+
+
+KILL_SPEC = """
+name = "kill"
+runs = 24
+metrics = ["distance"]
+[[terrains]]
+name = "hills"
+synthetic = "hills"
+size = [16.0, 16.0]
+resolution = 0.25
+seed = 5
+[queries]
+pairs = [[[-6.0, -6.0], [6.0, 6.0]]]
+[[planners]]
+type = "rrt_star"
+iterations = 2500
+[[planners]]
+type = "dijkstra"
+"""
+
+
+def _bench_cmd(spec: Path, out: Path, *extra: str) -> List[str]:
+    return [sys.executable, "-m", "roughplan.cli", "bench", str(spec), "--out", str(out), "--no-plots", *extra]
+
+
+def _stored(db: Path) -> int:
+    if not db.exists():
+        return 0
+    try:
+        conn = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5)
+        try:
+            return int(conn.execute("SELECT COUNT(*) FROM runs").fetchone()[0])
+        finally:
+            conn.close()
+    except sqlite3.OperationalError:
+        return 0
+
+
+def _wait_for_runs(proc: subprocess.Popen, db: Path, n: int, timeout: float = 120.0) -> int:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        got = _stored(db)
+        if got >= n:
+            return got
+        assert proc.poll() is None, "the run ended before it could be interrupted"
+        time.sleep(0.02)
+    raise AssertionError(f"fewer than {n} runs stored after {timeout} s")
+
+
+def test_sigkill_at_any_moment_then_rerun_loses_and_duplicates_nothing(tmp_path):
+    spec = tmp_path / "kill.toml"
+    spec.write_text(KILL_SPEC)
+    jobs = bench.expand(bench.load_spec(spec))
+    out = tmp_path / "out"
+    db = out / "results.db"
+    killed_at = []
+    for target in (3, 20):  # kill twice, at different points, while jobs are finishing
+        proc = subprocess.Popen(_bench_cmd(spec, out, "--quiet", "--threads", "2"), cwd=tmp_path)
+        _wait_for_runs(proc, db, target)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        killed_at.append(_stored(db))
+    assert killed_at[0] < len(jobs) and killed_at[-1] < len(jobs)
+    conn = sqlite3.connect(db)
+    assert conn.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    before = conn.execute("SELECT job_key, time FROM runs").fetchall()
+    conn.close()
+    r = subprocess.run(_bench_cmd(spec, out, "--quiet"), cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    conn = sqlite3.connect(db)
+    keys = [k for (k,) in conn.execute("SELECT job_key FROM runs")]
+    assert sorted(keys) == sorted(j.key for j in jobs)  # every job once: none lost, none twice
+    # What was stored before the kills is kept as it was (not run again).
+    assert set(before) <= set(conn.execute("SELECT job_key, time FROM runs").fetchall())
+    # Every run has its path and (RRT*) its progress: no half-written job.
+    assert conn.execute("SELECT COUNT(*) FROM runs LEFT JOIN paths ON paths.runid = runs.id "
+                        "WHERE paths.runid IS NULL").fetchone()[0] == 0
+    conn.close()
+    # And the results equal an uninterrupted run's.
+    clean = bench.run(bench.load_spec(spec), tmp_path / "clean", progress=False)
+    assert comparable(bench.load_records(db, [j.key for j in jobs])) == comparable(clean)
+
+
+def test_ctrl_c_stops_after_storing_finished_jobs(tmp_path):
+    spec = tmp_path / "kill.toml"
+    spec.write_text(KILL_SPEC)
+    jobs = bench.expand(bench.load_spec(spec))
+    out = tmp_path / "out"
+    db = out / "results.db"
+    proc = subprocess.Popen(_bench_cmd(spec, out, "--threads", "2"), cwd=tmp_path, stderr=subprocess.PIPE,
+                            text=True)
+    _wait_for_runs(proc, db, 4)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "resume" in err
+    n = _stored(db)
+    assert 4 <= n < len(jobs)
+    # The logs were written for what finished.
+    assert list((out / "logs").glob("*.log"))
+    r = subprocess.run(_bench_cmd(spec, out, "--quiet"), cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    conn = sqlite3.connect(db)
+    assert sorted(k for (k,) in conn.execute("SELECT job_key FROM runs")) == sorted(j.key for j in jobs)
+    conn.close()
+
+
+# --------------------------------------------------------------------------- engines
+
+
+def test_results_are_identical_across_thread_counts():
+    spec = small_spec()
+    one = bench.run(spec, threads=1, progress=False)
+    two = bench.run(spec, threads=2, progress=False)
+    assert comparable(one) == comparable(two)
+
+
+def test_results_are_identical_on_a_two_worker_dask_cluster(tmp_path):
+    pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
+    from distributed import Client, LocalCluster
+
+    spec = small_spec()
+    local = bench.run(spec, threads=2, progress=False)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        on_dask = bench.run(spec, tmp_path / "dask", dask=client, progress=False)
+        # Both workers did jobs, and each built each terrain once from the scattered heights.
+        built = client.run(lambda: sorted(bench._TERRAIN_CACHE))
+        assert len(built) == 2
+        assert all(v == sorted({t.key for t in spec.terrains}) for v in built.values())
+    assert comparable(on_dask) == comparable(local)
+    # "local:N" starts (and closes) its own cluster; an address reaches a running one.
+    via_local = bench.run(spec, tmp_path / "local2", dask="local:2", progress=False)
+    assert comparable(via_local) == comparable(local)
+    with pytest.raises(bench.SpecError, match="needs N >= 1"):
+        bench.run(spec, dask="local:0", progress=False)
+    with pytest.raises(bench.SpecError, match="scheduler address"):
+        bench.run(spec, dask="somewhere", progress=False)
+
+
+# --------------------------------------------------------------------------- command line
+
+
+def test_cli_bench_runs_a_spec_and_reports(tmp_path, capsys):
+    spec = tmp_path / "s.toml"
+    spec.write_text(SMALL.replace("iterations = [300, 600]", "iterations = 300"))
+    assert main(["bench", str(spec), "--out", str(tmp_path / "o"), "--no-plots"]) == 0
+    cap = capsys.readouterr()
+    n = len(bench.expand(bench.load_spec(spec)))
+    assert f"{n} jobs" in cap.out
+    # Not a terminal: plain progress lines on stderr, ending at all jobs.
+    assert f"bench: {n} jobs, 0 already stored, {n} to run" in cap.err
+    assert f"bench: {n}/{n} jobs (100%)" in cap.err
+    assert main(["bench", str(spec), "--out", str(tmp_path / "o"), "--no-plots"]) == 0
+    assert f"bench: {n} jobs, {n} already stored, 0 to run" in capsys.readouterr().err
+
+
+def test_cli_bench_bad_spec_is_one_line_error(tmp_path, capsys):
+    spec = tmp_path / "s.toml"
+    spec.write_text(SMALL.replace('type = "astar"', 'type = "prm"'))
+    assert main(["bench", str(spec), "--out", str(tmp_path / "o")]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("roughplan: error:") and "unknown planner type 'prm'" in err
+    assert main(["bench", str(tmp_path / "none.toml"), "--out", str(tmp_path / "o")]) == 1
+    assert "cannot read the spec" in capsys.readouterr().err
+    good = tmp_path / "good.toml"
+    good.write_text(SMALL)
+    (tmp_path / "file").write_text("x")
+    assert main(["bench", str(good), "--out", str(tmp_path / "file")]) == 1
+    assert "exists and is not a folder" in capsys.readouterr().err
+    assert (tmp_path / "file").read_text() == "x"  # nothing the user gave is overwritten
+
+
+def test_the_quick_spec_exercises_every_planner():
+    spec = bench.load_spec(REPO / "benches" / "specs" / "quick.toml")
+    jobs = bench.expand(spec)
+    kinds = {(j.planner.type, dict(j.planner.params).get("informed", False)) for j in jobs}
+    assert kinds == {("dijkstra", False), ("astar", False), ("rrt_star", False), ("rrt_star", True)}
+    for name in ("paper.toml", "field.toml"):
+        bench.load_spec(REPO / "benches" / "specs" / name)  # parses

@@ -272,8 +272,9 @@ def parse_spec(text: str, source: str = "spec") -> Spec:
     known = {"name", "seeds", "runs", "metrics", "step", "limits", "terrains", "queries", "planners"}
     _no_unknown(d, known, source)
     name = d.get("name", "bench")
-    if not isinstance(name, str) or not name or any(c in name for c in "\n;"):
-        raise SpecError(f"{source}: name must be a non-empty one-line string, got {name!r}")
+    # No whitespace: OMPL's log reader takes an experiment name's last word.
+    if not isinstance(name, str) or not name or any(c.isspace() or c in ";/" for c in name):
+        raise SpecError(f"{source}: name must be a non-empty string without spaces, ';' or '/', got {name!r}")
 
     if "seeds" in d and "runs" in d:
         raise SpecError(f"{source}: give seeds = [...] or runs = N, not both")
@@ -450,8 +451,8 @@ def _terrains(t: Any, where: str) -> List[TerrainSpec]:
                 raise SpecError(f"{where}: preprocess must be \"paper\" or \"none\", got {preprocess!r}")
             params.update(file=path, preprocess=preprocess)
             name = t.get("name", os.path.splitext(os.path.basename(path))[0])
-        if not isinstance(name, str) or not name or any(c in name for c in "\n;/"):
-            raise SpecError(f"{where}: name must be a one-line string without '/', got {name!r}")
+        if not isinstance(name, str) or not name or any(c.isspace() or c in ";/" for c in name):
+            raise SpecError(f"{where}: name must be a non-empty string without spaces, ';' or '/', got {name!r}")
         if len(resolutions) > 1:
             name = f"{name}@{_fmt(float(r))}"
         out.append(TerrainSpec(name, tuple(sorted(params.items()))))
@@ -785,7 +786,8 @@ class Store:
                     c.execute(stmt)
         except sqlite3.DatabaseError as e:
             raise OSError(f"{self.path!r} is not a results database: {e}") from None
-        for table, props in (("experiments", EXPERIMENT_PROPERTIES), ("runs", RUN_PROPERTIES),
+        # Experiment properties in sorted order, as OMPL's log reader adds them.
+        for table, props in (("experiments", tuple(sorted(EXPERIMENT_PROPERTIES))), ("runs", RUN_PROPERTIES),
                              ("progress", PROGRESS_PROPERTIES)):
             have = {row[1] for row in c.execute(f"PRAGMA table_info({table})")}
             for name, kind in props:
@@ -810,7 +812,7 @@ class Store:
                 setup = json.dumps({"terrain": dict(job.terrain.params), "terrain_name": job.terrain.name,
                                     "start": job.start, "goal": job.goal, "max_slope": job.max_slope,
                                     "no_go": job.no_go, "time_limit": job.time_limit, "step": job.step},
-                                   sort_keys=True, indent=1)
+                                   sort_keys=True, indent=1) + "\n"  # as OMPL stores multi-line values
                 cur = self.conn.execute(
                     "INSERT INTO experiments (name, totaltime, timelimit, memorylimit, runcount, version, hostname,"
                     " cpuinfo, date, seed, setup, experiment_key, terrain, start_x, start_y, goal_x, goal_y)"
@@ -884,7 +886,7 @@ def _sql_value(v: Any) -> Any:
 
 
 def _cpuinfo() -> str:
-    return f"{platform.machine()} {platform.processor() or platform.system()}, {os.cpu_count()} cores"
+    return f"{platform.machine()} {platform.processor() or platform.system()}, {os.cpu_count()} cores\n"
 
 
 def load_records(db: Union[str, "os.PathLike[str]", sqlite3.Connection],
@@ -939,7 +941,13 @@ class _Progress:
         if self.enabled and sys.stderr.isatty():
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, initial=done, unit="job", file=sys.stderr, dynamic_ncols=True)
+            try:
+                width = os.get_terminal_size(sys.stderr.fileno()).columns
+            except (OSError, ValueError):
+                width = 0
+            # A terminal that reports no width (some ptys) gets 80 columns, not an empty bar.
+            self.bar = tqdm(total=total, initial=done, unit="job", file=sys.stderr, dynamic_ncols=width > 0,
+                            ncols=None if width > 0 else 80)
         elif self.enabled:
             print(f"bench: {total} jobs, {done} already stored, {total - done} to run", file=sys.stderr, flush=True)
 

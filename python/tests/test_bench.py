@@ -109,6 +109,8 @@ def test_resolution_lists_make_terrain_variants():
     ('informed = [false, true]', 'informed = [false, true]\nspeed = 3', "unknown key(s) 'speed'"),
     ('[[planners]]\ntype = "dijkstra"', '[[planners]]\ntype = "dijkstra"\niterations = 5', "unknown key(s) 'iterations'"),
     ('name = "small"', 'name = "small"\nname2 = 1', "unknown key(s) 'name2'"),
+    ('name = "small"', 'name = "my sweep"', "name must be a non-empty string without spaces"),
+    ('name = "hills"', 'name = "a/b"', "name must be a non-empty string without spaces"),
     ('pairs = [[[-4.5, -4.5], [4.5, 4.0]]]', 'pairs = [[[-4.5, -4.5], [4.5]]]', "expected a point [x, y]"),
 ])
 def test_bad_specs_name_the_value_and_what_was_expected(old, new, message):
@@ -191,6 +193,35 @@ def test_results_equal_direct_planner_calls(small_run):
     for (e, m, s, p), rec in by.items():
         if p == "dijkstra" and rec["solved"]:
             assert by[(e, m, s, "astar")]["cost"] == pytest.approx(rec["cost"], rel=1e-9)
+
+
+def test_an_unreachable_goal_is_stored_as_unsolved(tmp_path):
+    """A goal walled in by no-go zones: the grid planner proves it infeasible (status 9), RRT*
+    runs out of iterations (status 4); no cost, no path, and OMPL's NULLs in the logs."""
+    spec = bench.parse_spec("""
+name = "walled"
+[limits]
+no_go = [[[6.5, 6.5], [9.5, 6.5], [9.5, 7.0], [6.5, 7.0]], [[6.5, 9.0], [9.5, 9.0], [9.5, 9.5], [6.5, 9.5]],
+         [[6.5, 6.5], [7.0, 6.5], [7.0, 9.5], [6.5, 9.5]], [[9.0, 6.5], [9.5, 6.5], [9.5, 9.5], [9.0, 9.5]]]
+[[terrains]]
+synthetic = "flat"
+size = [10.0, 10.0]
+resolution = 0.5
+[queries]
+pairs = [[[1.0, 1.0], [8.0, 8.0]]]
+[[planners]]
+type = "dijkstra"
+[[planners]]
+type = "rrt_star"
+iterations = 200
+""")
+    recs = bench.run(spec, tmp_path, progress=False)
+    assert [(r["planner"], r["solved"], r["status"], r["cost"], len(r["path"])) for r in recs] == [
+        ("dijkstra[distance]", False, 9, None, 0), ("rrt_star[distance] iterations=200", False, 4, None, 0)]
+    assert all(c is None for _, _, c in recs[1]["progress"])
+    log = read_ompl_log(next((tmp_path / "logs").glob("*.log")))
+    cols = [bench.column(n) for n, _ in log["planners"][0]["properties"]]
+    assert log["planners"][0]["runs"][0][cols.index("cost")] == ""
 
 
 # --------------------------------------------------------------------------- OMPL's schema and logs
@@ -565,7 +596,10 @@ def test_results_are_identical_on_a_two_worker_dask_cluster(tmp_path):
         built = client.run(lambda: sorted(bench._TERRAIN_CACHE))
         assert len(built) == 2
         assert all(v == sorted({t.key for t in spec.terrains}) for v in built.values())
+        # A running cluster reached by its scheduler's address.
+        via_address = bench.run(spec, dask=cluster.scheduler_address, progress=False)
     assert comparable(on_dask) == comparable(local)
+    assert comparable(via_address) == comparable(local)
     # "local:N" starts (and closes) its own cluster; an address reaches a running one.
     via_local = bench.run(spec, tmp_path / "local2", dask="local:2", progress=False)
     assert comparable(via_local) == comparable(local)
@@ -590,6 +624,36 @@ def test_cli_bench_runs_a_spec_and_reports(tmp_path, capsys):
     assert f"bench: {n}/{n} jobs (100%)" in cap.err
     assert main(["bench", str(spec), "--out", str(tmp_path / "o"), "--no-plots"]) == 0
     assert f"bench: {n} jobs, {n} already stored, 0 to run" in capsys.readouterr().err
+
+
+def test_on_a_terminal_progress_is_a_bar_with_eta(tmp_path):
+    import pty
+
+    spec = tmp_path / "s.toml"
+    spec.write_text(SMALL.replace("iterations = [300, 600]", "iterations = 300"))
+    n = len(bench.expand(bench.load_spec(spec)))
+    import fcntl
+    import struct
+    import termios
+
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 30, 120, 0, 0))  # a 120-column terminal
+    proc = subprocess.Popen(_bench_cmd(spec, tmp_path / "o"), stderr=slave, stdout=subprocess.DEVNULL)
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            b = os.read(master, 4096)
+        except OSError:  # the other end closed
+            break
+        if not b:
+            break
+        chunks.append(b)
+    os.close(master)
+    assert proc.wait(timeout=120) == 0
+    text = b"".join(chunks).decode("utf-8", "replace")
+    assert f"{n}/{n}" in text and "job/s" in text and "<" in text  # tqdm: count, rate, elapsed<remaining
+    assert "bench: " not in text  # not the plain lines
 
 
 def test_cli_bench_bad_spec_is_one_line_error(tmp_path, capsys):

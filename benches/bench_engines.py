@@ -81,9 +81,10 @@ def main() -> int:
 
     from distributed import Client, LocalCluster
 
+    load_before = os.getloadavg()[0]
     hills = bench.parse_spec(HILLS.format(jobs=args.jobs, iterations=args.iterations))
     tiny = bench.parse_spec(TINY.format(jobs=args.jobs))
-    clusters = {n: LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+    clusters = {n: LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
                 for n in (1, 2)}
     clients = {n: Client(c) for n, c in clusters.items()}
     engines = {
@@ -122,7 +123,7 @@ def main() -> int:
     thr = {k: args.jobs / v for k, v in med.items()}
     print(f"\n{args.jobs} jobs of {args.iterations}-iteration RRT* on Hills; median of {args.rounds} interleaved "
           f"rounds; {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; "
-          f"load average before: {os.getloadavg()[0]:.1f}\n")
+          f"load average (1 min) before: {load_before:.1f}, after: {os.getloadavg()[0]:.1f}\n")
     print("| engine | wall (s) | jobs/s | per-job overhead (ms) |")
     print("|---|---:|---:|---:|")
     for k in engines:

@@ -768,6 +768,9 @@ class Store:
             self.conn.execute("PRAGMA journal_mode = WAL")
         except sqlite3.DatabaseError as e:
             raise OSError(f"cannot open the results database {self.path!r}: {e}") from None
+        # In WAL mode, NORMAL commits without a sync: a committed job survives the process being
+        # killed (SIGKILL), and only a power cut or an OS crash may lose the last commits.
+        self.conn.execute("PRAGMA synchronous = NORMAL")
         self.conn.execute("PRAGMA foreign_keys = ON")
         self.conn.execute("PRAGMA busy_timeout = 10000")
         with self._tx():
@@ -1019,7 +1022,7 @@ def _dask_client(dask: Any) -> Tuple[Any, Any, bool]:
         n = dask[len("local:"):]
         if not n.isdigit() or int(n) < 1:
             raise SpecError(f"dask 'local:N' needs N >= 1 worker processes, got {dask!r}")
-        cluster = LocalCluster(n_workers=int(n), threads_per_worker=1, processes=True, dashboard_address=None)
+        cluster = LocalCluster(n_workers=int(n), threads_per_worker=1, processes=True, dashboard_address=":0")
         return Client(cluster), cluster, True
     if "://" not in dask:
         raise SpecError(f"dask must be 'local:N' or a scheduler address such as 'tcp://HOST:8786', got {dask!r}")
@@ -1029,7 +1032,12 @@ def _dask_client(dask: Any) -> Tuple[Any, Any, bool]:
         raise OSError(f"cannot reach the Dask scheduler at {dask!r}: {e}") from None
 
 
-def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any,
+def run_jobs(jobs: Sequence[Job], data: TerrainData) -> List[Dict[str, Any]]:
+    """Runs jobs of one terrain one after the other (a Dask task)."""
+    return [run_job(j, data) for j in jobs]
+
+
+def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any, chunk: Optional[int],
               on_done: Callable[[Job, Dict[str, Any]], None]) -> None:
     from distributed import as_completed
 
@@ -1037,20 +1045,32 @@ def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any,
     try:
         # Each terrain goes to every worker once; jobs refer to it by its future.
         scattered = {k: client.scatter(d, broadcast=True, hash=False) for k, d in data.items()}
-        futures = {}
-        for job in jobs:
-            f = client.submit(run_job, job, scattered[job.terrain.key], key=f"roughplan-job-{job.key}", pure=False)
-            futures[f.key] = (f, job)
-        ac = as_completed([f for f, _ in futures.values()])
+        # A Dask task costs milliseconds of scheduling (tens on a busy machine), so jobs go in
+        # chunks of one terrain: about 8 chunks per worker, at most 16 jobs in a chunk. A
+        # chunk's jobs are stored, each in its own transaction, when the chunk comes back.
+        workers = max(1, len(client.scheduler_info().get("workers", {})))
+        size = chunk or max(1, min(16, len(jobs) // (8 * workers)))
+        by_terrain: Dict[str, List[Job]] = {}
+        for j in jobs:
+            by_terrain.setdefault(j.terrain.key, []).append(j)
+        chunks = [group[i: i + size] for group in by_terrain.values() for i in range(0, len(group), size)]
+        futures = client.map(run_jobs, chunks, [scattered[c[0].terrain.key] for c in chunks],
+                             key=[f"roughplan-jobs-{c[0].key}-{len(c)}" for c in chunks], pure=False)
+        chunk_of = {f.key: c for f, c in zip(futures, chunks)}
+        # Results come back in batches as they finish (one round trip per batch, not per chunk).
+        ac = as_completed(futures, with_results=True)
         try:
-            for f in ac:
-                on_done(futures[f.key][1], f.result())
+            for batch in ac.batches():
+                for f, results in batch:
+                    for job, result in zip(chunk_of[f.key], results):
+                        on_done(job, result)
         except KeyboardInterrupt:
-            client.cancel([f for f, _ in futures.values() if not f.done()])
-            for f, job in futures.values():
+            client.cancel([f for f in futures if not f.done()])
+            for f in futures:
                 if f.status == "finished":
                     try:
-                        on_done(job, f.result())
+                        for job, result in zip(chunk_of[f.key], f.result(timeout=30)):
+                            on_done(job, result)
                     except Exception:
                         pass
             raise
@@ -1062,8 +1082,8 @@ def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any,
 
 
 def run(spec: Union[Spec, str, "os.PathLike[str]"], out: Optional[Union[str, "os.PathLike[str]"]] = None, *,
-        threads: Optional[int] = None, dask: Any = None, progress: Optional[bool] = None,
-        logs: bool = True, plots: bool = False) -> List[Dict[str, Any]]:
+        threads: Optional[int] = None, dask: Any = None, chunk: Optional[int] = None,
+        progress: Optional[bool] = None, logs: bool = True, plots: bool = False) -> List[Dict[str, Any]]:
     """Runs a spec (a :class:`Spec` or the path of a TOML file) and returns one record per job
     (see :func:`load_records`), in the spec's job order.
 
@@ -1071,7 +1091,8 @@ def run(spec: Union[Spec, str, "os.PathLike[str]"], out: Optional[Union[str, "os
     format, one per experiment) and, with ``plots=True``, ``plots/*.png``. Jobs already in its
     database are not run again. Without ``out`` the results are kept in memory only.
     ``threads``: the in-process engine's pool size (default: all cores); ``dask``: ``"local:N"``,
-    a scheduler address or a ``distributed.Client``. ``progress``: a bar on a terminal, plain
+    a scheduler address or a ``distributed.Client``; ``chunk``: jobs per Dask task (default:
+    about 8 tasks per worker, at most 16 jobs each). ``progress``: a bar on a terminal, plain
     lines otherwise (default on); False for none.
     A Ctrl-C stops the run after storing the jobs that finished, then raises KeyboardInterrupt.
     """
@@ -1079,6 +1100,8 @@ def run(spec: Union[Spec, str, "os.PathLike[str]"], out: Optional[Union[str, "os
         spec = load_spec(spec)
     if threads is not None and (not _is_count(threads) or threads < 1):
         raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
+    if chunk is not None and (not _is_count(chunk) or chunk < 1):
+        raise ValueError(f"chunk must be an integer >= 1 (jobs per Dask task), got {chunk!r}")
     if out is not None:
         out = os.fspath(out)
         if os.path.exists(out) and not os.path.isdir(out):
@@ -1107,7 +1130,7 @@ def run(spec: Union[Spec, str, "os.PathLike[str]"], out: Optional[Union[str, "os
                 if dask is None:
                     _run_threads(todo, {k: data[k] for k in needed}, threads, on_done)
                 else:
-                    _run_dask(todo, {k: data[k] for k in needed}, dask, on_done)
+                    _run_dask(todo, {k: data[k] for k in needed}, dask, chunk, on_done)
         finally:
             bar.close()
             if out is not None and logs:
@@ -1300,5 +1323,5 @@ def plot(db: Union[str, "os.PathLike[str]", sqlite3.Connection], folder: Union[s
 __all__ = [
     "Job", "MetricSpec", "PlannerSpec", "Spec", "SpecError", "Store", "TerrainData", "TerrainSpec",
     "expand", "load_records", "load_spec", "parse_spec", "plot", "plot_data", "random_queries", "run",
-    "run_job", "terrain_data", "write_logs",
+    "run_job", "run_jobs", "terrain_data", "write_logs",
 ]

@@ -589,17 +589,20 @@ def test_results_are_identical_on_a_two_worker_dask_cluster(tmp_path):
 
     spec = small_spec()
     local = bench.run(spec, threads=2, progress=False)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
             Client(cluster) as client:
         on_dask = bench.run(spec, tmp_path / "dask", dask=client, progress=False)
         # Both workers did jobs, and each built each terrain once from the scattered heights.
         built = client.run(lambda: sorted(bench._TERRAIN_CACHE))
         assert len(built) == 2
         assert all(v == sorted({t.key for t in spec.terrains}) for v in built.values())
+        # One job per task gives the same results as the default chunks.
+        one_per_task = bench.run(spec, dask=client, chunk=1, progress=False)
         # A running cluster reached by its scheduler's address.
         via_address = bench.run(spec, dask=cluster.scheduler_address, progress=False)
     assert comparable(on_dask) == comparable(local)
     assert comparable(via_address) == comparable(local)
+    assert comparable(one_per_task) == comparable(local)
     # "local:N" starts (and closes) its own cluster; an address reaches a running one.
     via_local = bench.run(spec, tmp_path / "local2", dask="local:2", progress=False)
     assert comparable(via_local) == comparable(local)

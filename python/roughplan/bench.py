@@ -17,6 +17,8 @@ Planner Arena-style plots.
 ... [[planners]]
 ... type = "dijkstra"
 ... ''')
+>>> len(bench.expand(spec))
+1
 >>> [r["solved"] for r in bench.run(spec, progress=False)]
 [True]
 
@@ -55,6 +57,7 @@ import numpy as np
 
 import roughplan
 from roughplan._native import Terrain
+from roughplan.problem import file_options, make_metric
 
 if sys.version_info >= (3, 11):
     import tomllib as _toml
@@ -552,20 +555,10 @@ def terrain_data(spec: TerrainSpec) -> TerrainData:
         else:
             if not os.path.isfile(p["file"]):
                 raise OSError(f"terrain {spec.name!r}: no such file {p['file']!r}")
-            t = Terrain.from_file(p["file"], interpolation=interp, **_file_options(r, p["preprocess"]))
+            t = Terrain.from_file(p["file"], interpolation=interp, **file_options(r, p["preprocess"]))
     except ValueError as e:
         raise SpecError(f"terrain {spec.name!r}: {e}") from None
     return TerrainData(spec.key, t.heights, t.resolution, t.origin, t.interpolation)
-
-
-def _file_options(resolution: float, preprocess: str) -> Dict[str, Any]:
-    if preprocess == "none":
-        return {"resolution": resolution, "aggregation": "max"}
-    base = float(roughplan.PAPER["resolution"])
-    k = round(resolution / base)
-    if k >= 1 and abs(k * base - resolution) < 1e-6:
-        return {**roughplan.PAPER, "resolution": base, "decimate": int(k)}
-    return {**roughplan.PAPER, "resolution": resolution, "decimate": 1}
 
 
 _TERRAIN_CACHE: Dict[str, Terrain] = {}
@@ -668,18 +661,13 @@ def _check_on_terrain(t: Terrain, xy: Tuple[float, float], where: str) -> None:
 
 
 def _metric_object(ms: MetricSpec, planner: str, terrain: Terrain, limits: Any) -> Any:
+    """The metric of a job, as ``roughplan plan`` makes it (RRT* plans height with the
+    subsampled rule; the combined metric's scales are fixed for the terrain)."""
     p = dict(ms.params)
-    if ms.name == "distance":
-        return roughplan.Distance()
-    if ms.name == "height":
-        # RRT*'s long segments need the subsampled rule; the grid planners use the paper's.
-        return roughplan.HeightVariation(rule="subsampled" if planner == "rrt_star" else "three_point")
-    if ms.name == "slope":
-        return roughplan.Slope()
-    if ms.name == "combined":
-        c = roughplan.Combined(weights=p["weights"]) if "weights" in p else roughplan.Combined()
-        return c.for_terrain(terrain, limits)
-    return roughplan.Energy(**p)
+    if ms.name == "energy" and p:
+        return roughplan.Energy(**p)
+    return make_metric(ms.name, "rrtstar" if planner == "rrt_star" else planner, terrain,
+                       weights=p.get("weights"), limits=limits)
 
 
 def run_job(job: Job, data: TerrainData) -> Dict[str, Any]:
@@ -720,13 +708,11 @@ def run_job(job: Job, data: TerrainData) -> Dict[str, Any]:
                   metric=job.metric.label, job_key=job.key)
     if r.found:
         ev = roughplan.evaluate(path, terrain, step=job.step, metrics=[metric])
-        costs = list(ev["costs"].values())
-        values.update(cost=float(r.cost), solution_length=float(ev["distance"]),
-                      solution_segments=int(len(path) - 1), evaluated_cost=float(costs[0]) if costs else None,
-                      distance=float(ev["distance"]), planar_length=float(ev["planar_length"]),
-                      height_variation=float(ev["height_variation"]), inclination_deg=float(ev["inclination_deg"]),
-                      max_slope_deg=float(ev["max_slope_deg"]), energy_j=float(ev["energy_j"]),
-                      samples=int(ev["samples"]))
+        values.update(cost=float(r.cost), solution_length=float(ev.distance),
+                      solution_segments=int(len(path) - 1), evaluated_cost=float(ev.cost(0)),
+                      distance=float(ev.distance), planar_length=float(ev.planar_length),
+                      height_variation=float(ev.height_variation), inclination_deg=float(ev.inclination_deg),
+                      max_slope_deg=float(ev.max_slope_deg), energy_j=float(ev.energy_j), samples=int(ev.samples))
     values["wall_time"] = time.perf_counter() - t0
     return {"key": job.key, "values": values, "path": path, "progress": progress}
 
@@ -1262,9 +1248,7 @@ def plot(db: Union[str, "os.PathLike[str]", sqlite3.Connection], folder: Union[s
     planner configuration (cost per metric), the success rate, and the median RRT* best cost
     against iterations from the progress table. Returns the files written."""
     import matplotlib
-
-    matplotlib.use("Agg")  # only here: importing roughplan.bench must not choose a backend
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: no backend is chosen, the user's is left alone
 
     # Horizontal box plots: ``orientation`` since matplotlib 3.10 (``vert`` is deprecated there).
     major, minor = (int(x) for x in matplotlib.__version__.split(".")[:2])
@@ -1279,7 +1263,8 @@ def plot(db: Union[str, "os.PathLike[str]", sqlite3.Connection], folder: Union[s
         n_panels = 2 + len(metrics) + len(conv_metrics)
         ncols = 2
         nrows = (n_panels + 1) // 2
-        fig, axes = plt.subplots(nrows, ncols, figsize=(12, 3.6 * nrows), squeeze=False)
+        fig = Figure(figsize=(12, 3.6 * nrows))
+        axes = fig.subplots(nrows, ncols, squeeze=False)
         flat = list(axes.ravel())
         ax = flat.pop(0)
         ax.boxplot([e["time"][p] for p in planners], **horizontal)
@@ -1315,7 +1300,6 @@ def plot(db: Union[str, "os.PathLike[str]", sqlite3.Connection], folder: Union[s
         fig.tight_layout()
         path = os.path.join(folder, f"{_slug(name.split(' [')[0], e['key'])}.png")
         fig.savefig(path, dpi=100)
-        plt.close(fig)
         written.append(path)
     return written
 

@@ -182,9 +182,9 @@ def test_results_equal_direct_planner_calls(small_run):
         if r.found:
             assert rec["cost"] == r.cost
             ev = rp.evaluate(r.path, t, step=0.1, metrics=[m])
-            assert rec["solution_length"] == ev["distance"]
-            assert rec["energy_j"] == ev["energy_j"]
-            assert rec["evaluated_cost"] == list(ev["costs"].values())[0]
+            assert rec["solution_length"] == ev.distance
+            assert rec["energy_j"] == ev.energy_j
+            assert rec["evaluated_cost"] == ev.costs[0][1]
             assert rec["solution_segments"] == len(r.path) - 1
             checked.add(job.planner.type)
     assert checked == {"dijkstra", "astar", "rrt_star"}
@@ -434,10 +434,13 @@ def test_plot_data_matches_the_records_and_plots_are_pngs(small_run):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
 
 
-def test_importing_bench_does_not_choose_a_matplotlib_backend():
-    code = "import sys, roughplan.bench; print('matplotlib.pyplot' in sys.modules)"
+def test_plotting_leaves_the_users_matplotlib_backend_alone(small_run, tmp_path):
+    out, _ = small_run
+    code = ("import sys, matplotlib; matplotlib.use('svg'); from roughplan import bench; "
+            f"files = bench.plot({str(out / 'results.db')!r}, {str(tmp_path)!r}); "
+            "print(len(files), matplotlib.get_backend(), 'matplotlib.pyplot' in sys.modules)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert r.stdout.strip() == "False"
+    assert r.stdout.split() == ["2", "svg", "False"]
 
 
 # --------------------------------------------------------------------------- resuming

@@ -21,7 +21,7 @@ def test_readme_python_example() -> None:
     assert result.failed == 0, f"{result.failed} of the README's examples failed (output above)"
 
 
-@pytest.mark.parametrize("module", ["roughplan", "roughplan.problem"])
+@pytest.mark.parametrize("module", ["roughplan", "roughplan.problem", "roughplan.bench"])
 def test_module_docstring_examples(module: str) -> None:
     m = importlib.import_module(module)
     result = doctest.testmod(m, optionflags=FLAGS, raise_on_error=False)

@@ -1,7 +1,8 @@
-"""The ``roughplan`` command line: ``terrain``, ``plan`` and ``reproduce``.
+"""The ``roughplan`` command line: ``terrain``, ``plan``, ``reproduce`` and ``bench``.
 
 Bad arguments are reported as one line on stderr (``roughplan: error: ...``) with a non-zero
-exit code, never a traceback.
+exit code, never a traceback. Exit codes: 0 done, 1 bad input or a file that cannot be read or
+written, 2 a bad argument, 3 no path (``EXIT_NO_PATH``), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import numpy as np
 import roughplan
 from roughplan import problem
 from roughplan._native import Terrain
+from roughplan.files import atomic_write
 
 from roughplan.problem import (
     DEFAULT_RESOLUTION,
@@ -45,6 +47,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 # --------------------------------------------------------------------------- argument parsing
+
+
+#: Exit status when the query has no path (plan), or some planner and metric found none (reproduce).
+EXIT_NO_PATH = 3
 
 
 def parse_xy(text: str, name: str) -> Tuple[float, float]:
@@ -188,12 +194,12 @@ def write_path(path: np.ndarray, out_dir: str, meta: Dict[str, Any]) -> Tuple[st
     p = np.asarray(path, dtype=float)
     h = headings_deg(p)
     csv_path = os.path.join(out_dir, "path.csv")
-    with open(csv_path, "w") as f:
+    with atomic_write(csv_path) as f:
         f.write("x,y,z,heading_deg\n")
         for (x, y, z), hd in zip(p[:, :3], h):
             f.write(f"{float(x)!r},{float(y)!r},{float(z)!r},{float(hd)!r}\n")
     json_path = os.path.join(out_dir, "path.json")
-    with open(json_path, "w") as f:
+    with atomic_write(json_path) as f:
         json.dump(
             {
                 **meta,
@@ -241,7 +247,7 @@ def cmd_terrain(args: argparse.Namespace) -> int:
     summary = terrain_summary(terrain, name)
     fig = terrain_figure(terrain, title=f"{name}: {terrain.shape[1]} x {terrain.shape[0]} nodes at {terrain.resolution:g} m")
     png = save(fig, os.path.join(args.out, "terrain.png"))
-    with open(os.path.join(args.out, "terrain.json"), "w") as f:
+    with atomic_write(os.path.join(args.out, "terrain.json")) as f:
         json.dump(summary, f, indent=2)
     b = summary["bounds_m"]
     print(f"terrain {name}: {terrain.shape[1]} x {terrain.shape[0]} nodes at {terrain.resolution:g} m")
@@ -341,9 +347,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if not r.found:
         hint = " (try more --iterations)" if args.planner == "rrtstar" else ""
         lim = f" under a max slope of {args.max_slope:g} deg" if args.max_slope is not None else ""
-        raise UsageError(
-            f"{name} found no path from {start[0]:g},{start[1]:g} to {goal[0]:g},{goal[1]:g}{lim}{hint}"
-        )
+        print(f"roughplan: {name} found no path from {start[0]:g},{start[1]:g} to {goal[0]:g},{goal[1]:g}"
+              f"{lim}{hint}; nothing written", file=sys.stderr)
+        return EXIT_NO_PATH
 
     os.makedirs(args.out, exist_ok=True)
     eval_metrics = [roughplan.Distance(), roughplan.HeightVariation(), roughplan.Slope(),
@@ -385,9 +391,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
     meta = {"planner": name, "metric": args.metric, "cost": r.cost, "start": list(start), "goal": list(goal),
             "terrain": spec}
     csv_path, json_path = write_path(r.path, args.out, meta)
-    with open(os.path.join(args.out, "evaluation.json"), "w") as f:
+    with atomic_write(os.path.join(args.out, "evaluation.json")) as f:
         json.dump(ev, f, indent=2)
-    with open(os.path.join(args.out, "evaluation.md"), "w") as f:
+    with atomic_write(os.path.join(args.out, "evaluation.md")) as f:
         f.write(evaluation_markdown(ev))
     title = (f"{name}, {args.metric} metric on {spec} ({terrain.resolution:g} m): "
              f"{e.distance:.2f} m, max slope {e.max_slope_deg:.1f} deg")
@@ -428,8 +434,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         preprocess=args.preprocess,
         max_slope=args.max_slope,
     )
-    reproduce.run(config)
-    return 0
+    results = reproduce.run(config)
+    return EXIT_NO_PATH if results["no_path"] else 0
 
 
 # --------------------------------------------------------------------------- the parser
@@ -485,6 +491,34 @@ examples:
 """
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    from roughplan import bench
+
+    spec = bench.load_spec(args.spec)
+    try:
+        records = bench.run(spec, args.out, threads=args.threads, dask=args.dask,
+                            progress=False if args.quiet else None, plots=not args.no_plots)
+    except KeyboardInterrupt:
+        print(f"roughplan: interrupted; the finished jobs are stored in {os.path.join(args.out, 'results.db')} "
+              "(run the same command again to resume)", file=sys.stderr)
+        return 130
+    solved = sum(1 for r in records if r["solved"])
+    print(f"{len(records)} jobs ({solved} solved) in {os.path.join(args.out, 'results.db')}; OMPL logs in "
+          f"{os.path.join(args.out, 'logs')}" + ("" if args.no_plots else f", plots in {os.path.join(args.out, 'plots')}"))
+    return 0
+
+
+_BENCH_EPILOG = """\
+examples:
+  roughplan bench benches/specs/quick.toml --out out/quick
+  roughplan bench benches/specs/quick.toml --out out/quick --dask local:2
+  roughplan bench spec.toml --out out/big --dask tcp://scheduler-host:8786
+
+Rerunning the same command skips the jobs already stored in DIR/results.db (OMPL's benchmark
+database: open it in Planner Arena). See docs/bench.md for the spec format.
+"""
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="roughplan",
@@ -494,12 +528,17 @@ def build_parser() -> argparse.ArgumentParser:
               terrain    a terrain's hillshade/slope map and summary
               plan       plan one path and evaluate it
               reproduce  the paper's experiment (Figs. 7-9, Table 1, report)
+              bench      a planner sweep from a TOML spec, stored in OMPL's benchmark database
 
-            run 'roughplan SUBCOMMAND --help' for each one's options and examples."""),
+            run 'roughplan SUBCOMMAND --help' for each one's options and examples.
+
+            exit status: 0 done; 1 bad input, a file that cannot be read or written; 2 a bad
+            argument; 3 no path between start and goal (plan), or for some planner and
+            metric (reproduce: everything else is still written); 130 interrupted (Ctrl-C)."""),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--version", action="version", version=f"roughplan {roughplan.__version__}")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{terrain,plan,reproduce}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{terrain,plan,reproduce,bench}")
 
     t = sub.add_parser(
         "terrain", help="load a terrain and write a hillshade/slope map and a summary",
@@ -580,6 +619,24 @@ def build_parser() -> argparse.ArgumentParser:
                    help="skip driving the paths even when the simulation is available")
     r.add_argument("--out", default="out/reproduce", help="output folder (default: out/reproduce)")
     r.set_defaults(func=cmd_reproduce)
+
+    b = sub.add_parser(
+        "bench", help="run a planner sweep from a TOML spec (resumable; in-process or on Dask)",
+        description="Runs the cross product of a spec's terrains, queries, planners, metrics and seeds.\n"
+                    "Each finished job is stored at once in DIR/results.db (OMPL's benchmark schema);\n"
+                    "OMPL-format logs go to DIR/logs and plots to DIR/plots.",
+        epilog=_BENCH_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    b.add_argument("spec", metavar="SPEC.toml", help="the experiment spec (see docs/bench.md)")
+    b.add_argument("--out", required=True, metavar="DIR", help="output folder (results.db, logs/, plots/)")
+    b.add_argument("--dask", metavar="local:N|tcp://HOST:8786",
+                   help="run on Dask: a LocalCluster of N worker processes, or a running cluster's scheduler "
+                        "(needs pip install 'roughplan[dask]'); default: threads in this process")
+    b.add_argument("--threads", type=positive_int, default=None,
+                   help="threads of the in-process engine (default: all cores)")
+    b.add_argument("--no-plots", action="store_true", help="do not draw plots")
+    b.add_argument("--quiet", action="store_true", help="no progress output")
+    b.set_defaults(func=cmd_bench)
     return p
 
 

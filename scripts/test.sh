@@ -13,5 +13,15 @@ cargo test --workspace --exclude roughplan-py
 echo "== stub check of the native module"
 python3 -m mypy.stubtest roughplan._native --ignore-missing-stub --ignore-disjoint-bases
 
+echo "== a headless browser for the 3D view's test (Debian's chromium)"
+if command -v chromium >/dev/null 2>&1; then
+    echo "chromium is installed"
+elif command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
+    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null) \
+        || echo "could not install chromium with apt-get: the browser test will skip"
+else
+    echo "chromium is missing and apt-get cannot install it here (needs root): the browser test will skip"
+fi
+
 echo "== pytest"
 python3 -m pytest -q python/tests

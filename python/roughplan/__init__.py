@@ -33,11 +33,10 @@ from roughplan._native import (
     dijkstra,
     evaluate,
     rrt_star,
-    rrt_star_batch,
     simulate,
-    simulate_batch,
     summarize,
 )
+from roughplan.progress import rrt_star_batch, simulate_batch
 
 #: The paper's preprocessing of a point cloud, for ``Terrain.from_file(path, **PAPER)``:
 #: a 0.1 m grid of the highest point per node, harmonic filling of interior holes, the

@@ -1,4 +1,4 @@
-"""The ``roughplan`` command line: ``terrain``, ``plan`` and ``reproduce``.
+"""The ``roughplan`` command line: ``terrain``, ``plan``, ``reproduce`` and ``view``.
 
 Bad arguments are reported as one line on stderr (``roughplan: error: ...``) with a non-zero
 exit code, never a traceback.
@@ -390,6 +390,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     weights = parse_weights(args.weights) if args.weights is not None else None
     start = parse_xy(args.start, "start") if args.start else None
     goal = parse_xy(args.goal, "goal") if args.goal else None
+    if args.html:
+        check_html_target(args.html)
     terrain = load_terrain(args.terrain, args.resolution, args.preprocess)
     if start is None or goal is None:
         ds, dg = default_query(terrain)
@@ -478,6 +480,13 @@ def cmd_plan(args: argparse.Namespace) -> int:
           f"energy {e['energy_j']:.1f} J")
     print(f"wrote {csv_path}, {json_path}, {os.path.join(args.out, 'evaluation.json')}, "
           f"{os.path.join(args.out, 'evaluation.md')} and {png}")
+    if args.html:
+        from roughplan import view
+
+        colour = view.PATH_COLOURS[0]
+        html = view.write_html(terrain, [view.ViewPath(f"{name} path ({args.metric})", r.path, color=colour)],
+                               out=args.html, start=start, goal=goal, color_by=args.color_by, title=title)
+        print(f"wrote {html} (3D view, opens offline in a browser)")
     return 0
 
 
@@ -503,7 +512,88 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         preprocess=args.preprocess,
         max_slope=args.max_slope,
     )
+    if args.html:
+        check_html_target(args.html)
+        config.html = args.html
     reproduce.run(config)
+    return 0
+
+
+def check_html_target(out: str) -> None:
+    """Fails early (before any planning) when the 3D view cannot be written to ``out``."""
+    try:
+        import plotly  # noqa: F401
+    except ImportError:
+        raise UsageError("--html needs plotly: pip install 'roughplan[view]' (or pip install plotly)") from None
+    if os.path.isdir(out):
+        raise UsageError(f"--html {out!r} is a folder: give the HTML file to write, e.g. {os.path.join(out, 'view.html')}")
+    if not out.lower().endswith((".html", ".htm")):
+        raise UsageError(f"--html {out!r}: the file name must end in .html")
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from roughplan import view
+    from roughplan.plot import METRIC_COLOURS, PLANNER_NAMES
+
+    check_html_target(args.out)
+    if os.path.abspath(args.out) in {os.path.abspath(p) for p in args.path}:
+        raise UsageError(f"--out {args.out!r} is one of the --path files: it would be overwritten")
+    plan = bool(args.planner or args.metric)
+    if not plan:
+        for opt, val in (("--weights", args.weights), ("--max-slope", args.max_slope),
+                         ("--iterations", args.iterations), ("--seed", args.seed)):
+            if val is not None:
+                raise UsageError(f"{opt} only applies when planning (give --planner or --metric)")
+        if args.simulate:
+            raise UsageError("--simulate only applies when planning (give --planner or --metric)")
+    planner = args.planner or "dijkstra"
+    metrics = args.metric or ["distance"]
+    if args.weights is not None and "combined" not in metrics:
+        raise UsageError("--weights only applies to --metric combined")
+    if planner != "rrtstar" and (args.iterations is not None or args.seed is not None):
+        raise UsageError("--iterations and --seed only apply to --planner rrtstar")
+    weights = parse_weights(args.weights) if args.weights is not None else None
+    start = parse_xy(args.start, "start") if args.start else None
+    goal = parse_xy(args.goal, "goal") if args.goal else None
+    files = [(p, view.read_path(p)) for p in args.path]
+    terrain = load_terrain(args.terrain, args.resolution, args.preprocess)
+    if plan and (start is None or goal is None):
+        ds, dg = default_query(terrain)
+        start, goal = start or ds, goal or dg
+    for xy, name in ((start, "start"), (goal, "goal")):
+        if xy is not None:
+            check_point(terrain, xy, name)
+    items: List[Any] = [view.ViewPath(os.path.basename(p), xy) for p, xy in files]
+    if plan:
+        assert start is not None and goal is not None
+        limits = roughplan.Limits(max_slope=args.max_slope) if args.max_slope is not None else None
+        planned = []
+        for m in dict.fromkeys(metrics):
+            metric = make_metric(m, planner, terrain, weights, limits)
+            if planner == "rrtstar":
+                r: Any = roughplan.rrt_star(terrain, start, goal, metric=metric, limits=limits,
+                                            iterations=args.iterations or 10000, seed=args.seed or 0)
+            else:
+                fn = roughplan.dijkstra if planner == "dijkstra" else roughplan.astar
+                r = fn(terrain, start, goal, metric=metric, limits=limits)
+            if not r.found:
+                warn(f"{PLANNER_NAMES[planner]} found no path for the {m} metric")
+                continue
+            print(f"{PLANNER_NAMES[planner]}, {m} metric: cost {r.cost:.4f}, {len(r.path)} vertices")
+            planned.append((m, r.path))
+            items.append(view.ViewPath(f"{PLANNER_NAMES[planner]} {m}", r.path, color=METRIC_COLOURS[m],
+                                       dash="dash" if planner == "rrtstar" else "solid"))
+        if args.simulate and planned:
+            runs = roughplan.simulate_batch(terrain, [p for _, p in planned], progress=True)
+            for (m, _), sim in zip(planned, runs):
+                print(f"  driven {m}: {sim.outcome}, {sim.distance_driven:.2f} m")
+                items.append(view.ViewPath(f"driven {m} ({sim.outcome})", sim.driven_path,
+                                           color=METRIC_COLOURS[m], dash="dot", width=5.0))
+    spec = args.terrain or DEFAULT_TERRAIN
+    title = f"{spec}: {terrain.shape[1]} x {terrain.shape[0]} nodes at {terrain.resolution:g} m"
+    out = view.write_html(terrain, items, out=args.out, start=start, goal=goal, color_by=args.color_by,
+                          title=title, vertical_exaggeration=args.vertical_exaggeration)
+    print(f"wrote {out} (3D view, opens offline in a browser)")
     return 0
 
 
@@ -560,6 +650,18 @@ examples:
 """
 
 
+_VIEW_EPILOG = """\
+the view: drag to turn, scroll to zoom, hover for x, y, z (m) and slope (deg), click a legend
+entry to hide a path. Path heights are re-read from the terrain, so the lines lie on the surface.
+
+examples:
+  roughplan view --out out/view.html
+  roughplan view --metric distance --metric slope --color-by slope --simulate --out out/metrics.html
+  roughplan view --planner rrtstar --metric height --iterations 20000 --out out/rrt.html
+  roughplan view --terrain ../shared/data/campinhoremaster3.pcd --path out/field/path.csv --out out/field.html
+"""
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="roughplan",
@@ -569,12 +671,13 @@ def build_parser() -> argparse.ArgumentParser:
               terrain    a terrain's hillshade/slope map and summary
               plan       plan one path and evaluate it
               reproduce  the paper's experiment (Figs. 7-9, Table 1, report)
+              view       a 3D view of a terrain and paths (one offline HTML file)
 
             run 'roughplan SUBCOMMAND --help' for each one's options and examples."""),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--version", action="version", version=f"roughplan {roughplan.__version__}")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{terrain,plan,reproduce}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{terrain,plan,reproduce,view}")
 
     t = sub.add_parser(
         "terrain", help="load a terrain and write a hillshade/slope map and a summary",
@@ -621,6 +724,10 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--step", type=positive_float, default=DEFAULT_STEP, metavar="M",
                     help="the evaluator's resampling step in metres (default 0.1)")
     pl.add_argument("--out", default="out", help="output folder (default: out)")
+    pl.add_argument("--html", metavar="FILE.html",
+                    help="also write the 3D view of the terrain and the path (one offline HTML file; needs plotly)")
+    pl.add_argument("--color-by", choices=("height", "slope"), default="height",
+                    help="the 3D view's surface colour (default height)")
     pl.set_defaults(func=cmd_plan)
 
     r = sub.add_parser(
@@ -654,7 +761,42 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-simulate", action="store_true",
                    help="skip driving the paths even when the simulation is available")
     r.add_argument("--out", default="out/reproduce", help="output folder (default: out/reproduce)")
+    r.add_argument("--html", metavar="FILE.html",
+                   help="also write the 3D view of Fig. 9's planned and driven paths (one offline HTML file; "
+                        "needs plotly)")
     r.set_defaults(func=cmd_reproduce)
+
+    v = sub.add_parser(
+        "view", help="write a 3D view of a terrain and paths as one offline HTML file",
+        description="Writes an interactive 3D view (plotly, JavaScript embedded: it opens offline) of a terrain,\n"
+                    "with path files drawn over it and, with --planner or --metric, paths planned on it.",
+        epilog=_VIEW_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    v.add_argument("--terrain", help=_TERRAIN_HELP)
+    v.add_argument("--resolution", type=positive_float, default=DEFAULT_RESOLUTION,
+                   help="final grid resolution in metres (default 0.3)")
+    v.add_argument("--preprocess", choices=("paper", "none"), default="paper", help=_PREPROCESS_HELP)
+    v.add_argument("--path", action="append", default=[], metavar="FILE",
+                   help="a path to draw: path.csv or path.json from 'roughplan plan', or a table of x,y[,z] "
+                        "(repeat for more)")
+    v.add_argument("--planner", choices=PLANNERS, help="plan the query with this planner (default dijkstra "
+                                                        "when --metric is given)")
+    v.add_argument("--metric", choices=METRICS, action="append",
+                   help="plan the query under this metric (repeat for more; default distance when --planner "
+                        "is given)")
+    v.add_argument("--start", metavar="X,Y", help="start, metres (default when planning: as 'roughplan plan')")
+    v.add_argument("--goal", metavar="X,Y", help="goal, metres")
+    v.add_argument("--weights", metavar="B1,B2,B3", help="combined metric weights (see 'roughplan plan --help')")
+    v.add_argument("--max-slope", type=slope_degrees, metavar="DEG", help="plan under this slope limit")
+    v.add_argument("--iterations", type=positive_int, metavar="N", help="RRT* iterations (default 10000)")
+    v.add_argument("--seed", type=nonnegative_int, metavar="S", help="RRT* random seed (default 0)")
+    v.add_argument("--simulate", action="store_true", help="also drive the planned paths and draw the driven ones")
+    v.add_argument("--color-by", choices=("height", "slope"), default="height",
+                   help="surface colour: height (default) or slope angle")
+    v.add_argument("--vertical-exaggeration", type=positive_float, default=1.0, metavar="K",
+                   help="stretch the drawn height axis K times (hover still shows true heights; default 1)")
+    v.add_argument("--out", default="out/view.html", help="the HTML file to write (default: out/view.html)")
+    v.set_defaults(func=cmd_view)
     return p
 
 

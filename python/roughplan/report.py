@@ -1,70 +1,10 @@
-"""Terminal progress and table output (Markdown and CSV) for the command line."""
+"""Table output (Markdown and CSV) for the command line and the reports."""
 
 from __future__ import annotations
 
 import csv
 import math
-import sys
-import time
-from typing import IO, Any, Dict, List, Optional, Sequence
-
-
-class Progress:
-    """A one-line progress bar on stderr for batch work.
-
-    On a terminal the bar is redrawn in place; otherwise (a log file, a pipe, a test) one line
-    is printed per :meth:`stage` so the log stays short. ``enabled=False`` prints nothing.
-    """
-
-    def __init__(self, total: int, stream: Optional[IO[str]] = None, enabled: bool = True, width: int = 28):
-        self.total = max(int(total), 1)
-        self.done = 0
-        self.stream = stream if stream is not None else sys.stderr
-        self.enabled = enabled
-        self.width = width
-        self.start = time.perf_counter()
-        self.label = ""
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-
-    def _line(self) -> str:
-        frac = min(self.done / self.total, 1.0)
-        filled = int(round(frac * self.width))
-        elapsed = time.perf_counter() - self.start
-        return (f"[{'#' * filled}{'.' * (self.width - filled)}] {self.done:>4}/{self.total} "
-                f"{100 * frac:5.1f}%  {elapsed:6.1f} s  {self.label}")
-
-    def stage(self, label: str) -> None:
-        """Names the work that follows (printed as a line when not on a terminal)."""
-        self.label = label
-        if not self.enabled:
-            return
-        if self.tty:
-            self._draw()
-        else:
-            print(self._line(), file=self.stream, flush=True)
-
-    def advance(self, n: int = 1) -> None:
-        """Counts ``n`` units of work done."""
-        self.done += n
-        if self.enabled and self.tty:
-            self._draw()
-
-    def _draw(self) -> None:
-        cols = 100
-        self.stream.write("\r" + self._line()[:cols].ljust(cols))
-        self.stream.flush()
-
-    def close(self, label: str = "done") -> None:
-        self.done = self.total
-        self.label = label
-        if not self.enabled:
-            return
-        if self.tty:
-            self._draw()
-            self.stream.write("\n")
-            self.stream.flush()
-        else:
-            print(self._line(), file=self.stream, flush=True)
+from typing import Any, Dict, List, Optional, Sequence
 
 
 def fmt(value: Any, digits: int = 3) -> str:

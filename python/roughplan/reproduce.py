@@ -30,7 +30,8 @@ import numpy as np
 
 import roughplan
 from roughplan import cli
-from roughplan.report import Progress, fmt, markdown_table, write_csv
+from roughplan.progress import StageProgress
+from roughplan.report import fmt, markdown_table, write_csv
 
 #: Table 1's metrics: the paper's four, then energy as an extra row group.
 PAPER_METRICS = ("distance", "height", "slope", "combined")
@@ -100,6 +101,8 @@ class Config:
     preprocess: str = "paper"
     progress: bool = True
     max_slope: Optional[float] = None
+    #: also write the 3D view of Fig. 9's paths to this HTML file (needs plotly)
+    html: Optional[str] = None
 
     @classmethod
     def make(
@@ -165,6 +168,8 @@ class Config:
         if not self.simulate:
             parts.append("--no-simulate")
         parts += ["--out", self.out]
+        if self.html:
+            parts += ["--html", self.html]
         return " ".join(parts)
 
 
@@ -316,7 +321,7 @@ def run(config: Config) -> Dict[str, Any]:
 
     total = (len(config.iterations_sweep) * config.runs + len(config.resolutions) * config.runs
              + len(TABLE_METRICS) * (1 + config.runs) + (2 * len(TABLE_METRICS) if simulate else 0) + 3)
-    bar = Progress(total, enabled=config.progress)
+    bar = StageProgress(total, enabled=config.progress, desc="reproduce")
     log = sys.stderr if config.progress else None
     if log:
         print(f"roughplan reproduce: {spec} at {terrain.resolution:g} m ({terrain.shape[1]} x {terrain.shape[0]} "
@@ -330,14 +335,15 @@ def run(config: Config) -> Dict[str, Any]:
     for n in config.iterations_sweep:
         bar.stage(f"Fig. 7/8: RRT* {n} iterations x {config.runs}")
         runs = roughplan.rrt_star_batch(terrain, start, goal, seeds=seeds, threads=config.threads,
-                                        iterations=n, metric=distance, limits=limits)
+                                        iterations=n, metric=distance, limits=limits, progress=bar.callback())
         entries = []
         for r in runs:
             d = roughplan.evaluate(r.path, terrain, step=config.step)["distance"] if r.found else float("nan")
             entries.append({"seed": r.seed, "found": r.found, "seconds": r.seconds,
                             "cost": r.cost if r.found else float("nan"), "distance_m": d})
         rrt_sweep.append({"iterations": n, "runs": entries})
-        bar.advance(config.runs)
+        if not bar.interactive:  # a live bar has counted the runs as they finished
+            bar.advance(config.runs)
     timings["rrt_sweep"] = time.perf_counter() - t0
 
     # ---- Figs. 7 and 8: Dijkstra against resolution
@@ -386,7 +392,7 @@ def run(config: Config) -> Dict[str, Any]:
         bar.stage(f"Table 1: RRT* {m}, {config.table_iterations} iterations x {config.runs}")
         runs = roughplan.rrt_star_batch(terrain, start, goal, seeds=seeds, threads=config.threads,
                                         iterations=config.table_iterations, metric=plan_metrics["rrtstar"][m],
-                                        limits=limits)
+                                        limits=limits, progress=bar.callback())
         best = median_run(runs)
         found_costs = [x.cost for x in runs if x.found]
         row = {"planner": "rrtstar", "metric": m, "found": best is not None, "step_m": config.step,
@@ -401,7 +407,8 @@ def run(config: Config) -> Dict[str, Any]:
             row.update(measure(best.path, terrain, config.step, fixed))
             row.update(own_costs(best.path, terrain, plan_metrics["rrtstar"]))
         rows.append(row)
-        bar.advance(config.runs)
+        if not bar.interactive:
+            bar.advance(config.runs)
     rows.sort(key=lambda r: (PLANNERS.index(r["planner"]), TABLE_METRICS.index(r["metric"])))
     timings["table1"] = time.perf_counter() - t0
 
@@ -448,6 +455,9 @@ def run(config: Config) -> Dict[str, Any]:
         "combined_scales": list(fixed[0].scales or ()),
     }
     figures = write_figures(config, terrain, start, goal, results, paths, driven, bar)
+    if config.html:
+        bar.stage("3D view")
+        write_view(config.html, terrain, start, goal, paths, driven, spec)
     bar.close("figures written")
     results["figures"] = figures
     results["checks"] = checks(results)
@@ -491,11 +501,11 @@ def write_figures(
     results: Dict[str, Any],
     paths: Dict[Tuple[str, str], np.ndarray],
     driven: Dict[Tuple[str, str], np.ndarray],
-    bar: Optional[Progress] = None,
+    bar: Optional[StageProgress] = None,
 ) -> Dict[str, str]:
     from roughplan import plot
 
-    bar = bar or Progress(3, enabled=False)
+    bar = bar or StageProgress(3, enabled=False)
     bar.stage("Fig. 7")
     mach = results["machine"]
     threads = config.threads or mach["cpu_count"]
@@ -545,6 +555,30 @@ def write_figures(
     f9 = plot.save(fig, os.path.join(config.out, "fig9_paths.png"))
     bar.advance(1)
     return {"fig7": os.path.basename(f7), "fig8": os.path.basename(f8), "fig9": os.path.basename(f9)}
+
+
+def write_view(
+    out: str,
+    terrain: roughplan.Terrain,
+    start: Tuple[float, float],
+    goal: Tuple[float, float],
+    paths: Dict[Tuple[str, str], np.ndarray],
+    driven: Dict[Tuple[str, str], np.ndarray],
+    spec: str,
+) -> str:
+    """The 3D view of Fig. 9 (every planned path, and the driven ones) as one offline HTML file."""
+    from roughplan import view
+    from roughplan.plot import METRIC_COLOURS
+
+    items = []
+    for (planner, m), p in sorted(paths.items(), key=lambda kv: (PLANNERS.index(kv[0][0]), TABLE_METRICS.index(kv[0][1]))):
+        items.append(view.ViewPath(f"{PLANNER_NAMES[planner]} {m}", p, color=METRIC_COLOURS[m],
+                                   dash="dash" if planner == "rrtstar" else "solid"))
+        if (planner, m) in driven:
+            items.append(view.ViewPath(f"{PLANNER_NAMES[planner]} {m}, driven", driven[(planner, m)],
+                                       color=METRIC_COLOURS[m], dash="dot", width=4.0))
+    title = f"Fig. 9 in 3D: {os.path.basename(spec)} at {terrain.resolution:g} m"
+    return view.write_html(terrain, items, out=out, start=start, goal=goal, title=title)
 
 
 # --------------------------------------------------------------------------- checks ("reading")

@@ -14,7 +14,7 @@ import pytest
 
 import roughplan
 from roughplan import cli, reproduce
-from roughplan.report import Progress
+from roughplan.progress import StageProgress
 
 PAPER_FIELD = Path(__file__).resolve().parents[3] / "shared" / "data" / "campinhoremaster3.pcd"
 NUMBERS = ("distance_m", "height_m", "inclination_deg", "max_angle_deg", "energy_j", "planning_s", "planner_cost")
@@ -114,8 +114,11 @@ def test_quick_report_ties_it_together(quick):
     e03 = next(e for e in results["dijkstra_sweep"] if e["resolution_m"] == 0.3)
     assert e03["distance_m"] == pytest.approx(num(t[("dijkstra", "distance")], "distance_m"), rel=1e-12)
     assert results["machine"]["cpu_count"] == os.cpu_count()
-    # progress on stderr, the summary on stdout
-    assert "[" in stderr and "#" in stderr and "Table 1: RRT*" in stderr
+    # progress on stderr (not a terminal here: one plain line per stage, no bar redrawn in
+    # place), the summary on stdout
+    assert "Table 1: RRT*" in stderr and "100%" in stderr and "\r" not in stderr
+    stages = [ln for ln in stderr.splitlines() if ln.startswith("[")]
+    assert 10 < len(stages) < 60 and stages[-1].split("]")[0].endswith("s")
     assert "done in" in stdout and "Table 1" in stdout and "report.md" in stdout
 
 
@@ -153,16 +156,18 @@ def test_driven_columns_with_a_simulation(tmp_path, monkeypatch):
 
 def test_progress_bar_lines_when_not_a_terminal():
     s = io.StringIO()
-    bar = Progress(4, stream=s)
+    bar = StageProgress(4, stream=s)
+    assert not bar.interactive and bar.callback() is None
     bar.stage("first")
     bar.advance(2)
     bar.stage("second")
     bar.close()
     lines = s.getvalue().splitlines()
     assert len(lines) == 3
-    assert lines[0].startswith("[....") and "first" in lines[0]
+    assert lines[0].startswith("[   0/4   0%") and "first" in lines[0]
     assert "2/4" in lines[1] and "second" in lines[1]
-    assert "4/4" in lines[2] and "100.0%" in lines[2]
+    assert "4/4 100%" in lines[2] and "done" in lines[2]
+    assert "\r" not in s.getvalue()
 
 
 def test_median_run_and_resampling():

@@ -39,7 +39,7 @@ COLOUR_LAYERS = {
 }
 
 #: The largest number of grid nodes drawn by default (a coarser stride beyond it keeps the
-#: file small and the page fast; the paper's field at 0.1 m has about 100 000 nodes).
+#: file small and the page fast; the built-in terrain at 0.1 m has 381 x 271 nodes).
 DEFAULT_MAX_NODES = 90_000
 
 

@@ -39,7 +39,7 @@ def quick(tmp_path_factory):
 
     err, std = io.StringIO(), io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(std):
-        code = cli.main(["reproduce", "--quick", "--no-simulate", "--out", str(out)])
+        code = cli.main(["reproduce", "--quick", "--no-simulate", "--out", str(out), "--html", str(out / "fig9.html")])
     assert code == 0, err.getvalue()
     return out, std.getvalue(), err.getvalue()
 
@@ -55,6 +55,18 @@ def test_quick_writes_every_output(quick):
         assert w >= 1000 and h >= 400, name
     for name in ("table1.md", "table1.csv", "report.md", "results.json"):
         assert (out / name).stat().st_size > 500, name
+
+
+def test_quick_writes_the_3d_view(quick):
+    out, stdout, _ = quick
+    html = (out / "fig9.html").read_text()
+    assert "Plotly.newPlot" in html and len(html) > 1_000_000
+    # every planned path of Table 1 (both planners, five metrics), with the start and the goal
+    for planner in ("Dijkstra", "RRT*"):
+        for metric in reproduce.TABLE_METRICS:
+            assert f'"name":"{planner} {metric}"' in html, (planner, metric)
+    assert '"name":"start"' in html and '"name":"goal"' in html
+    assert "--html" in json.loads((out / "results.json").read_text())["config"]["command"]
 
 
 def test_quick_table1_numbers(quick):

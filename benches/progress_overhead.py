@@ -8,7 +8,7 @@ The counter stands in for a bar (a tqdm bar is hidden when stderr is not a termi
 drawing it is not what is measured here).
 
 Usage: python benches/progress_overhead.py [--rounds 5] [--seeds 16] [--iterations 500 5000]
-       [--paths 8] [--threads N]
+       [--paths 8] [--threads N] [--no-simulation]
 """
 
 from __future__ import annotations
@@ -37,6 +37,7 @@ def main() -> None:
     ap.add_argument("--iterations", type=int, nargs="+", default=[500, 5000])
     ap.add_argument("--paths", type=int, default=8)
     ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--no-simulation", action="store_true", help="only the RRT* batches")
     args = ap.parse_args()
 
     t = rp.Terrain.synthetic("motocross", resolution=0.3, seed=0)
@@ -63,6 +64,8 @@ def main() -> None:
         print(f"rrt_star_batch {args.seeds} x {n:>6} iterations: progress=False {p:8.3f} s, "
               f"progress on {q:8.3f} s, ratio {q / p:5.3f}")
 
+    if args.no_simulation:
+        return
     base = rp.dijkstra(t, start, goal).path
     slope = rp.dijkstra(t, start, goal, metric=rp.Slope(), limits=rp.Limits(max_slope=35.0)).path
     paths = [base if i % 2 == 0 else slope for i in range(args.paths)]

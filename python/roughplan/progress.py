@@ -214,12 +214,16 @@ def rrt_star_batch(
     # every other argument is checked by the native batch itself, on no seeds
     _native.rrt_star_batch(terrain, start, goal, seeds=[], threads=threads, **options)
     advance, close = _reporter(progress, len(seed_list), "RRT*")
+    workers = threads or default_threads()
+    # each call is one run; at most as many at a time as rayon's global pool has threads, the
+    # calls share that pool (no pool to start per run), else each gets a one-thread pool
+    per_call = None if workers <= default_threads() else 1
 
     def one(s: int) -> Callable[[], Any]:
-        return lambda: _native.rrt_star_batch(terrain, start, goal, seeds=[s], threads=1, **options)[0]
+        return lambda: _native.rrt_star_batch(terrain, start, goal, seeds=[s], threads=per_call, **options)[0]
 
     try:
-        return _run_each([one(s) for s in seed_list], threads or default_threads(), advance,
+        return _run_each([one(s) for s in seed_list], workers, advance,
                          lambda i, msg: re.sub(r"\bseeds\[0\]", f"seeds[{i}]", msg))
     finally:
         close()

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """What a progress bar costs: the batch functions with ``progress=False`` (one native call,
-rayon inside) against ``progress=<counter>`` (one native call per run on a pool of Python
-threads, the bar advanced as each run finishes), side by side and interleaved, on the built-in
+rayon inside) against ``progress=<counter>`` (one native call per chunk of ``threads`` runs,
+the bar advanced after each chunk), side by side and interleaved, on the built-in
 motocross-like terrain at 0.3 m. It also checks that both give the same results.
 
 The counter stands in for a bar (a tqdm bar is hidden when stderr is not a terminal, and

@@ -7,22 +7,21 @@ plain line per stage.
 
 The batch functions here are the ones exported as :func:`roughplan.rrt_star_batch` and
 :func:`roughplan.simulate_batch`. Without ``progress`` they call the native batch directly
-(one call, parallel on rayon). With ``progress`` each run is one native call on a pool of
-``threads`` Python threads (each call releases the GIL, so the runs are as parallel as in the
-native batch) and the bar advances as runs finish. The results are the same either way: a run
-depends only on its seed (RRT*) or its path (simulation), never on the scheduling.
+(one call, parallel on rayon). With ``progress`` they call it on consecutive chunks of
+``threads`` runs (all cores when None), from the calling thread, and the bar advances after
+each chunk; Ctrl-C stops a chunk as it stops the whole batch. The results are the same either
+way: a run depends only on its seed (RRT*) or its path (simulation), never on the scheduling.
 
 >>> import roughplan
 >>> t = roughplan.Terrain.synthetic("hills", size=(10.0, 10.0), resolution=0.25)
->>> a = roughplan.rrt_star_batch(t, (1, 1), (9, 9), seeds=[0, 1, 2], iterations=300)
->>> b = roughplan.rrt_star_batch(t, (1, 1), (9, 9), seeds=[0, 1, 2], iterations=300, progress=True)
+>>> a = roughplan.rrt_star_batch(t, (-4, -4), (4, 4), seeds=[0, 1, 2], iterations=300)
+>>> b = roughplan.rrt_star_batch(t, (-4, -4), (4, 4), seeds=[0, 1, 2], iterations=300, progress=True)
 >>> [x.cost for x in a] == [y.cost for y in b]
 True
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import os
 import re
 import sys
@@ -141,48 +140,26 @@ def _reporter(progress: ProgressArg, total: int, desc: str) -> "tuple[Callable[[
     return bar.update, bar.close
 
 
-def _run_each(
-    calls: Sequence[Callable[[], Any]],
-    threads: int,
+def _in_chunks(
+    items: Sequence[Any],
+    size: int,
+    call: Callable[[List[Any]], List[Any]],
     advance: Callable[[int], Any],
-    rename: Callable[[int, str], str],
+    name: str,
 ) -> List[Any]:
-    """Runs every call on ``threads`` threads, in order of submission, calling ``advance(1)``
-    as each one finishes (in this thread). The first failing call in input order raises its
-    exception (its message passed through ``rename``); calls not yet started are then dropped."""
-    results: List[Any] = [None] * len(calls)
-    pool = cf.ThreadPoolExecutor(max_workers=max(1, min(threads, len(calls))))
-    failed = False
-    try:
-        futures = {pool.submit(c): i for i, c in enumerate(calls)}
-        pending = set(futures)
-        while pending:
-            # a timeout keeps Ctrl-C responsive while the runs are in native code
-            done, pending = cf.wait(pending, timeout=0.2, return_when=cf.FIRST_COMPLETED)
-            for f in done:
-                if f.exception() is not None:
-                    failed = True
-                else:
-                    advance(1)
-            if failed:
-                for f in pending:
-                    f.cancel()
-                cf.wait(pending)
-                break
-        if failed:
-            for f, i in sorted(futures.items(), key=lambda kv: kv[1]):
-                if f.done() and not f.cancelled() and f.exception() is not None:
-                    e = f.exception()
-                    if isinstance(e, ValueError):
-                        raise ValueError(rename(i, str(e))) from None
-                    raise e  # type: ignore[misc]
-        for f, i in futures.items():
-            results[i] = f.result()
-    except BaseException:
-        pool.shutdown(wait=True, cancel_futures=True)
-        raise
-    pool.shutdown(wait=True)
-    return results
+    """``call`` on consecutive chunks of ``size`` items, from this thread (so that Ctrl-C
+    stops the native call within milliseconds), advancing by each chunk's length. A ValueError
+    naming ``name[j]`` of a chunk is renamed to the item's index in the whole batch."""
+    out: List[Any] = []
+    for offset in range(0, len(items), size):
+        chunk = list(items[offset:offset + size])
+        try:
+            out.extend(call(chunk))
+        except ValueError as e:
+            msg = re.sub(rf"\b{name}\[(\d+)\]", lambda m: f"{name}[{offset + int(m.group(1))}]", str(e))
+            raise ValueError(msg) from None
+        advance(len(chunk))
+    return out
 
 
 def rrt_star_batch(
@@ -214,17 +191,10 @@ def rrt_star_batch(
     # every other argument is checked by the native batch itself, on no seeds
     _native.rrt_star_batch(terrain, start, goal, seeds=[], threads=threads, **options)
     advance, close = _reporter(progress, len(seed_list), "RRT*")
-    workers = threads or default_threads()
-    # each call is one run; at most as many at a time as rayon's global pool has threads, the
-    # calls share that pool (no pool to start per run), else each gets a one-thread pool
-    per_call = None if workers <= default_threads() else 1
-
-    def one(s: int) -> Callable[[], Any]:
-        return lambda: _native.rrt_star_batch(terrain, start, goal, seeds=[s], threads=per_call, **options)[0]
-
+    size = threads or default_threads()
     try:
-        return _run_each([one(s) for s in seed_list], workers, advance,
-                         lambda i, msg: re.sub(r"\bseeds\[0\]", f"seeds[{i}]", msg))
+        return _in_chunks(seed_list, size, lambda chunk: _native.rrt_star_batch(
+            terrain, start, goal, seeds=chunk, threads=threads, **options), advance, "seeds")
     finally:
         close()
 
@@ -248,12 +218,9 @@ def simulate_batch(
     # the options and the thread count are checked by the native batch itself, on no paths
     _native.simulate_batch(terrain, [], threads=threads, **options)
     advance, close = _reporter(progress, len(path_list), "simulate")
-
-    def one(p: Any) -> Callable[[], Any]:
-        return lambda: _native.simulate_batch(terrain, [p], threads=1, **options)[0]
-
+    size = threads or default_threads()
     try:
-        return _run_each([one(p) for p in path_list], threads or default_threads(), advance,
-                         lambda i, msg: re.sub(r"\bpaths\[0\]", f"paths[{i}]", msg))
+        return _in_chunks(path_list, size, lambda chunk: _native.simulate_batch(
+            terrain, chunk, threads=threads, **options), advance, "paths")
     finally:
         close()

@@ -6,6 +6,8 @@ import csv
 import math
 from typing import Any, Dict, List, Optional, Sequence
 
+from roughplan.files import atomic_write
+
 
 def fmt(value: Any, digits: int = 3) -> str:
     """A number for a Markdown table ('–' for missing or not finite)."""
@@ -34,7 +36,7 @@ def markdown_table(header: Sequence[str], rows: Sequence[Sequence[Any]], align: 
 
 def write_csv(path: str, rows: List[Dict[str, Any]], columns: Sequence[str]) -> None:
     """Writes rows (dicts) with the given columns; missing values are empty, floats in full precision."""
-    with open(path, "w", newline="") as f:
+    with atomic_write(path, newline="") as f:
         w = csv.writer(f)
         w.writerow(columns)
         for row in rows:

@@ -10,8 +10,8 @@ Needs plotly: ``pip install 'roughplan[view]'``.
 >>> import roughplan
 >>> from roughplan import view
 >>> t = roughplan.Terrain.synthetic("hills", size=(20.0, 20.0), resolution=0.25)
->>> r = roughplan.dijkstra(t, (2, 2), (18, 17), metric=roughplan.Slope())
->>> view.write_html(t, [view.ViewPath("slope path", r.path)], start=(2, 2), goal=(18, 17),
+>>> r = roughplan.dijkstra(t, (-8, -8), (8, 7), metric=roughplan.Slope())
+>>> view.write_html(t, [view.ViewPath("slope path", r.path)], start=(-8, -8), goal=(8, 7),
 ...                 out="out/hills.html")  # doctest: +SKIP
 'out/hills.html'
 """
@@ -27,6 +27,7 @@ from typing import Any, Iterable, List, Mapping, Optional, Sequence, Tuple, Unio
 import numpy as np
 
 from roughplan._native import Terrain
+from roughplan.files import atomic_write
 
 #: Colours of the paths that do not name one, in order (bright hues that no terrain colour
 #: scale here contains, so a path stays visible over any part of the surface).
@@ -252,7 +253,7 @@ def write_html(
 ) -> str:
     """Writes the 3D view (see :func:`figure` for the arguments) to ``out`` as one HTML file
     with plotly's JavaScript embedded (it works offline); returns ``out``. Its folder is
-    created when missing."""
+    created when missing; the file appears whole or not at all."""
     fig = figure(terrain, paths, start=start, goal=goal, color_by=color_by, title=title, max_nodes=max_nodes,
                  vertical_exaggeration=vertical_exaggeration)
     out = os.fspath(out)
@@ -261,8 +262,9 @@ def write_html(
     folder = os.path.dirname(out)
     if folder:
         os.makedirs(folder, exist_ok=True)
-    fig.write_html(out, include_plotlyjs=True, full_html=True, include_mathjax=False, default_height="96vh",
-                   config={"displaylogo": False, "responsive": True})
+    with atomic_write(out, encoding="utf-8") as f:  # the file appears whole or not at all
+        fig.write_html(f, include_plotlyjs=True, full_html=True, include_mathjax=False, default_height="96vh",
+                       config={"displaylogo": False, "responsive": True})
     return out
 
 

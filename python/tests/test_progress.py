@@ -42,7 +42,10 @@ def test_rrt_batch_with_progress_equals_without(hills, threads):
     shown = roughplan.rrt_star_batch(hills, (-7.0, -7.0), (7.0, 6.0), progress=counted.append, **opts)
     same_rrt(plain, shown)
     assert [r.seed for r in shown] == seeds
-    assert sum(counted) == len(seeds) and all(n == 1 for n in counted)
+    # counted chunk by chunk: at most `threads` runs (all cores when None) at a time
+    size = threads or default_threads()
+    assert sum(counted) == len(seeds) and all(1 <= n <= size for n in counted)
+    assert len(counted) == -(-len(seeds) // size)
     # the default seeds (0..4) too, and the native batch itself is what runs without progress
     same_rrt(roughplan.rrt_star_batch(hills, (-7.0, -7.0), (7.0, 6.0), iterations=300),
              roughplan.rrt_star_batch(hills, (-7.0, -7.0), (7.0, 6.0), iterations=300, progress=True))
@@ -57,7 +60,7 @@ def test_simulate_batch_with_progress_equals_without(hills):
     plain = roughplan.simulate_batch(hills, paths, max_time=30.0)
     counted = []
     shown = roughplan.simulate_batch(hills, paths, max_time=30.0, progress=counted.append, threads=2)
-    assert sum(counted) == len(paths)
+    assert counted == [2, 2]
     for x, y in zip(plain, shown):
         assert x.outcome == y.outcome
         np.testing.assert_array_equal(x.trajectory, y.trajectory)

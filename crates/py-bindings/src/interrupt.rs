@@ -9,16 +9,33 @@ use roughplan_terrain::Cancel;
 /// How often the calling thread runs Python's signal handlers while the work runs.
 const POLL: Duration = Duration::from_millis(50);
 
+/// Grid searches on at least this many nodes run interruptibly (fewer take milliseconds).
+pub const LONG_GRID_NODES: usize = 100_000;
+
+/// RRT* runs (summed over a batch) of at least this many iterations, or with a time budget,
+/// run interruptibly.
+pub const LONG_ITERATIONS: usize = 20_000;
+
 /// Runs `work` on a worker thread while the calling thread, with the GIL released, waits for
 /// it and every 50 ms runs Python's signal handlers (`check_signals`). When a handler raises
 /// (Ctrl-C's `KeyboardInterrupt`), the work's [`Cancel`] handle is set, the worker is joined
 /// (the planners and the simulation poll the handle every few iterations, so this takes
 /// milliseconds) and the exception is raised. Signal handlers only run on Python's main
 /// thread: called from another thread, this just runs the work.
+///
+/// `long` says whether the work may take long enough to need this: handing it to a worker
+/// thread costs a thread start and a wake-up (tens of microseconds on a quiet machine, up to
+/// a millisecond on a busy one), so short work (a small grid, a few thousand RRT* iterations:
+/// well under the half second Ctrl-C may take) runs on the calling thread with the GIL
+/// released, as before.
 pub fn interruptible<T: Send>(
     py: Python<'_>,
+    long: bool,
     work: impl FnOnce(Cancel) -> T + Send,
 ) -> PyResult<T> {
+    if !long {
+        return Ok(py.detach(|| work(Cancel::new())));
+    }
     let cancel = Cancel::new();
     let for_worker = cancel.clone();
     let slot: (Mutex<Option<T>>, Condvar) = (Mutex::new(None), Condvar::new());

@@ -10,7 +10,7 @@ use roughplan_planners::{
 };
 
 use crate::errors::{count, plan_err, unsigned64, value_err};
-use crate::interrupt::interruptible;
+use crate::interrupt::{LONG_GRID_NODES, LONG_ITERATIONS, interruptible};
 use crate::metrics::{PyLimits, limits_of, metric_kind};
 use crate::points::{extract_points, extract_xy};
 use crate::results::{PyBatchSummary, PyEvaluation};
@@ -260,7 +260,8 @@ fn grid_plan(
 ) -> PyResult<PyPlanResult> {
     let q = query(py, terrain, start, goal, metric, limits)?;
     let field = terrain.field.clone();
-    let result = interruptible(py, |cancel| {
+    let long = field.grid().nx() * field.grid().ny() >= LONG_GRID_NODES;
+    let result = interruptible(py, long, |cancel| {
         let config = SearchConfig {
             cancel: Some(cancel),
         };
@@ -325,7 +326,8 @@ pub fn py_cost_to_come<'py>(
     let limits = limits_of(limits);
     let metric = metric_kind(py, metric, &terrain.field, &limits)?;
     let field = terrain.field.clone();
-    let cf = interruptible(py, |cancel| {
+    let long = field.grid().nx() * field.grid().ny() >= LONG_GRID_NODES;
+    let cf = interruptible(py, long, |cancel| {
         let config = SearchConfig {
             cancel: Some(cancel),
         };
@@ -411,7 +413,10 @@ pub fn py_rrt_star(
     )?;
     let q = query(py, terrain, start, goal, metric, limits)?;
     let field = terrain.field.clone();
-    let r = interruptible(py, |cancel| {
+    let long = config.time_budget.is_some()
+        || config.iterations == 0
+        || config.iterations >= LONG_ITERATIONS;
+    let r = interruptible(py, long, |cancel| {
         let config = RrtStarConfig {
             cancel: Some(cancel),
             ..config
@@ -477,7 +482,10 @@ pub fn py_rrt_star_batch(
     )?;
     let q = query(py, terrain, start, goal, metric, limits)?;
     let field = terrain.field.clone();
-    let runs = interruptible(py, |cancel| {
+    let long = config.time_budget.is_some()
+        || config.iterations == 0
+        || config.iterations.saturating_mul(seeds.len()) >= LONG_ITERATIONS;
+    let runs = interruptible(py, long, |cancel| {
         let config = RrtStarConfig {
             cancel: Some(cancel),
             ..config

@@ -306,7 +306,7 @@ pub fn simulate(
     )?;
     let path = path_of(path, terrain, "path")?;
     let field = terrain.field.clone();
-    let r = crate::interrupt::interruptible(py, |cancel| {
+    let r = crate::interrupt::interruptible(py, true, |cancel| {
         let config = SimConfig {
             cancel: Some(cancel),
             ..config
@@ -353,7 +353,7 @@ pub fn simulate_batch(
         .map(|(i, p)| path_of(p, terrain, &format!("paths[{i}]")))
         .collect::<PyResult<_>>()?;
     let field = terrain.field.clone();
-    let runs = crate::interrupt::interruptible(py, |cancel| {
+    let runs = crate::interrupt::interruptible(py, true, |cancel| {
         let config = SimConfig {
             cancel: Some(cancel),
             ..config

@@ -16,7 +16,8 @@ import pytest
 import roughplan
 from roughplan import problem
 
-LIBRARY_MODULES = ["roughplan", "roughplan.problem", "roughplan.plot", "roughplan.report", "roughplan.reproduce"]
+LIBRARY_MODULES = ["roughplan", "roughplan.problem", "roughplan.plot", "roughplan.report", "roughplan.reproduce",
+                   "roughplan.bench"]
 ALL_MODULES = LIBRARY_MODULES + ["roughplan.cli"]
 
 

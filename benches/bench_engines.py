@@ -6,7 +6,7 @@ in a fresh SQLite database per run, on:
 
 - the in-process engine with 1 and 2 threads;
 - a Dask LocalCluster of 1 and 2 worker processes (one thread each), started before the
-  clock (a cluster's start-up is paid once per session, not per job).
+  clock (a cluster's start-up is paid once per sweep, not per job).
 
 The engines run interleaved, round after round, so a busy machine slows them alike; the
 table gives the median of the rounds. Per-job overhead: 256 trivial jobs (Dijkstra on a

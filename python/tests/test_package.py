@@ -17,7 +17,7 @@ import roughplan
 from roughplan import problem
 
 LIBRARY_MODULES = ["roughplan", "roughplan.problem", "roughplan.plot", "roughplan.report", "roughplan.reproduce",
-                   "roughplan.progress", "roughplan.view"]
+                   "roughplan.bench", "roughplan.progress", "roughplan.view"]
 ALL_MODULES = LIBRARY_MODULES + ["roughplan.cli"]
 
 

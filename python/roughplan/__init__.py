@@ -39,11 +39,10 @@ from roughplan._native import (
     dijkstra,
     evaluate,
     rrt_star,
-    rrt_star_batch,
     simulate,
-    simulate_batch,
     summarize,
 )
+from roughplan.progress import rrt_star_batch, simulate_batch
 
 from roughplan.problem import PAPER, PAPER_GOAL, PAPER_START
 

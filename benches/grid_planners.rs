@@ -1,4 +1,4 @@
-//! Grid planner benchmarks: Dijkstra and A* corner to corner, and the full cost-to-come field,
+//! Grid planner benchmarks: Dijkstra, A* and Lazy Theta* corner to corner, and the full cost-to-come field,
 //! with the distance metric on synthetic Hills grids of 256², 1024² and 2048² nodes (0.1 m
 //! resolution, so 25.5 m to 204.7 m square). Throughput is in grid nodes per second. With a
 //! slope limit of 25°, Dijkstra on 256² and 1024²: each run on a freshly built heightfield, so
@@ -11,7 +11,7 @@ use std::hint::black_box;
 use criterion::{
     BatchSize, BenchmarkId, Criterion, SamplingMode, Throughput, criterion_group, criterion_main,
 };
-use roughplan::planners::{Distance, Limits, astar, cost_to_come, dijkstra};
+use roughplan::planners::{Distance, Limits, astar, cost_to_come, dijkstra, theta_star};
 use roughplan::terrain::nalgebra::Point2;
 use roughplan::terrain::{Heightfield, Interpolation, SyntheticKind, synthetic};
 
@@ -59,6 +59,19 @@ fn grid_planners(c: &mut Criterion) {
                 b.iter(|| {
                     black_box(
                         astar(f, start, goal, &Distance, &limits)
+                            .expect("valid query")
+                            .cost,
+                    )
+                })
+            },
+        );
+        group.bench_with_input(
+            BenchmarkId::new("theta_star_corner_to_corner", nodes),
+            &field,
+            |b, f| {
+                b.iter(|| {
+                    black_box(
+                        theta_star(f, start, goal, &Distance, &limits)
                             .expect("valid query")
                             .cost,
                     )

@@ -6,7 +6,7 @@ use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 use roughplan::planners::{
     Combined, Distance, Energy, HeightVariation, Limits, Metric, MetricKind, PlanError, PlanResult,
-    Slope, astar, cost_to_come, dijkstra, evaluate, path_cost,
+    Slope, astar, cost_to_come, dijkstra, evaluate, path_cost, shortcut, theta_star,
 };
 use roughplan::terrain::nalgebra::{Point2, Point3};
 use roughplan::terrain::process::GridOptions;
@@ -381,6 +381,194 @@ proptest! {
             }
         }
     }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    /// A*'s grid heuristic, by brute force on every edge of random terrains: consistent
+    /// (`h(u) <= c(u, v) + h(v)` for every traversable edge and goal node), zero at the goal,
+    /// never above the oracle's cost between any two nodes, and at least the any-angle bound.
+    #[test]
+    fn grid_lower_bounds_are_consistent_and_admissible(seed in any::<u64>()) {
+        let Case { field, limits } = random_case(seed);
+        let g = field.grid();
+        let lift = |k: usize| {
+            let p = node_point(&field, k);
+            Point3::new(p.x, p.y, g.heights()[k])
+        };
+        let tol = |c: f64| 1e-12 * c.abs().max(1.0);
+        for metric in all_metrics(&field, &limits) {
+            let metric = metric.as_ref();
+            let (allowed, adj) = adjacency(&field, &limits, metric);
+            let nodes: Vec<usize> = (0..allowed.len()).filter(|&k| allowed[k]).collect();
+            let mut edges = 0;
+            for &t in &nodes {
+                let pt = lift(t);
+                prop_assert_eq!(metric.grid_lower_bound(pt, pt), 0.0);
+                for &u in &nodes {
+                    let hu = metric.grid_lower_bound(lift(u), pt);
+                    prop_assert!(hu >= metric.lower_bound(lift(u), pt) - tol(hu), "{}: grid bound below the any-angle bound", metric.name());
+                    for &(v, c) in &adj[u] {
+                        let hv = metric.grid_lower_bound(lift(v), pt);
+                        prop_assert!(hu <= c + hv + tol(c + hv), "{}: h({u}) = {hu} > c({u}, {v}) = {c} + h({v}) = {hv}, goal {t}", metric.name());
+                        edges += 1;
+                    }
+                }
+            }
+            for &u in &nodes {
+                let cost = oracle_dijkstra(&adj, u);
+                for &t in &nodes {
+                    let h = metric.grid_lower_bound(lift(u), lift(t));
+                    prop_assert!(h <= cost[t] + tol(cost[t]), "{}: h = {h} > cost {} from {u} to {t}", metric.name(), cost[t]);
+                }
+            }
+            prop_assert!(nodes.len() < 2 || edges > 0 || adj.iter().all(|a| a.is_empty()));
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+
+    /// Lazy Theta* on random terrains with unknown cells, no-go zones and slope limits, for
+    /// every metric: it finds a path exactly when the grid planners do, every segment passes
+    /// the limits, the cost is the evaluator's; for distance it is never longer than A*'s.
+    #[test]
+    fn theta_star_respects_limits_and_beats_the_grid_on_distance(seed in any::<u64>()) {
+        let Case { field, limits } = random_case(seed);
+        let mut rng = Pcg64::seed_from_u64(seed ^ 0x7e7a);
+        let b = field.bounds();
+        for metric in all_metrics(&field, &limits) {
+            let metric = metric.as_ref();
+            for _ in 0..3 {
+                let mut pick = || Point2::new(rng.random_range(b.min_x..=b.max_x), rng.random_range(b.min_y..=b.max_y));
+                let (s, g) = (pick(), pick());
+                let (Ok(a), t) = (astar(&field, s, g, metric, &limits), theta_star(&field, s, g, metric, &limits)) else {
+                    let invalid = matches!(theta_star(&field, s, g, metric, &limits), Err(PlanError::InvalidEndpoint { .. }));
+                    prop_assert!(invalid, "{}: A* rejects the query, Theta* must too", metric.name());
+                    continue;
+                };
+                let t = t.unwrap();
+                prop_assert_eq!(t.found, a.found, "{}", metric.name());
+                if !t.found {
+                    continue;
+                }
+                check_path(&field, &limits, metric, s, g, &t);
+                if metric.name() == "distance" {
+                    prop_assert!(t.cost <= a.cost * (1.0 + 1e-12), "theta* {} > A* {}", t.cost, a.cost);
+                }
+            }
+        }
+    }
+
+    /// Shortcutting any planner's path never raises its cost, keeps its ends and the limits,
+    /// reports the evaluator's cost, and gives the same answer twice.
+    #[test]
+    fn shortcut_never_raises_the_cost_and_keeps_the_limits(seed in any::<u64>()) {
+        let Case { field, limits } = random_case(seed);
+        let mut rng = Pcg64::seed_from_u64(seed ^ 0x5c07);
+        let b = field.bounds();
+        for metric in all_metrics(&field, &limits) {
+            let metric = metric.as_ref();
+            for _ in 0..3 {
+                let mut pick = || Point2::new(rng.random_range(b.min_x..=b.max_x), rng.random_range(b.min_y..=b.max_y));
+                let (s, g) = (pick(), pick());
+                let Ok(d) = dijkstra(&field, s, g, metric, &limits) else { continue };
+                if !d.found {
+                    continue;
+                }
+                let short = shortcut(&d.path, &field, metric, &limits).unwrap();
+                prop_assert!(short.cost <= d.cost * (1.0 + 1e-12) + 1e-12, "{}: {} > {}", metric.name(), short.cost, d.cost);
+                check_path(&field, &limits, metric, s, g, &short);
+                prop_assert!(short.path.len() <= d.path.len());
+                let again = shortcut(&d.path, &field, metric, &limits).unwrap();
+                prop_assert_eq!(&again.path, &short.path);
+                prop_assert_eq!(again.cost.to_bits(), short.cost.to_bits());
+            }
+        }
+    }
+}
+
+#[test]
+fn theta_star_on_flat_ground_is_within_half_a_percent_of_the_straight_line() {
+    let h = vec![0.7; 81 * 61];
+    let field = Heightfield::new(
+        ElevationGrid::from_heights(h, 81, 61, 0.25, [-3.0, 2.0]).unwrap(),
+        Interpolation::Bicubic,
+    );
+    let mut rng = Pcg64::seed_from_u64(3);
+    let b = field.bounds();
+    let mut worst: f64 = 0.0;
+    for _ in 0..40 {
+        let mut pick = || {
+            Point2::new(
+                rng.random_range(b.min_x..=b.max_x),
+                rng.random_range(b.min_y..=b.max_y),
+            )
+        };
+        let (s, g) = (pick(), pick());
+        let line = (g - s).norm();
+        if line < 2.0 {
+            continue;
+        }
+        let t = theta_star(&field, s, g, &Distance, &Limits::none()).unwrap();
+        let a = astar(&field, s, g, &Distance, &Limits::none()).unwrap();
+        assert!(t.cost >= line * (1.0 - 1e-12));
+        assert!(
+            t.cost <= 1.005 * line,
+            "{s} -> {g}: {} vs the line {line} (A* {})",
+            t.cost,
+            a.cost
+        );
+        worst = worst.max(t.cost / line - 1.0);
+    }
+    // Far tighter than the grid's up to 8 % detour.
+    assert!(worst < 0.005, "{worst}");
+}
+
+#[test]
+fn shortcut_straightens_a_staircase_and_rejects_bad_paths() {
+    let h = vec![0.0; 11 * 11];
+    let field = Heightfield::new(
+        ElevationGrid::from_heights(h, 11, 11, 1.0, [0.0, 0.0]).unwrap(),
+        Interpolation::Bicubic,
+    );
+    let stairs: Vec<Point2<f64>> = (0..20)
+        .map(|i| Point2::new(((i + 1) / 2) as f64 * 0.5, (i / 2) as f64 * 0.5))
+        .collect();
+    let s = shortcut(&stairs, &field, &Distance, &Limits::none()).unwrap();
+    assert_eq!(s.path.len(), 2);
+    assert!((s.cost - (stairs[19] - stairs[0]).norm()).abs() < 1e-12);
+    // A wall in the way: the result goes around it, every segment allowed.
+    let wall = vec![
+        Point2::new(2.0, 1.0),
+        Point2::new(2.2, 1.0),
+        Point2::new(2.2, 4.0),
+        Point2::new(2.0, 4.0),
+    ];
+    let limits = Limits::new(None, vec![wall]).unwrap();
+    let d = dijkstra(
+        &field,
+        Point2::new(1.0, 2.0),
+        Point2::new(6.0, 3.0),
+        &Distance,
+        &limits,
+    )
+    .unwrap();
+    let s = shortcut(&d.path, &field, &Distance, &limits).unwrap();
+    assert!(s.cost < d.cost && s.path.len() > 2);
+    for w in s.path.windows(2) {
+        assert!(limits.segment_allowed(&field, xy(&w[0]), xy(&w[1])));
+    }
+    // Bad input names what is wrong.
+    let through = [Point2::new(1.0, 2.0), Point2::new(6.0, 3.0)];
+    let err = shortcut(&through, &field, &Distance, &limits).unwrap_err();
+    assert!(err.to_string().contains("segment 0"), "{err}");
+    let outside = [Point2::new(1.0, 2.0), Point2::new(60.0, 3.0)];
+    let err = shortcut(&outside, &field, &Distance, &limits).unwrap_err();
+    assert!(err.to_string().contains("point 1"), "{err}");
+    assert!(shortcut::<Point2<f64>, _>(&[], &field, &Distance, &limits).is_err());
 }
 
 // ---------------------------------------------------------------------------------------------

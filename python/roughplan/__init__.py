@@ -34,9 +34,11 @@ from roughplan._native import (
     evaluate,
     rrt_star,
     rrt_star_batch,
+    shortcut,
     simulate,
     simulate_batch,
     summarize,
+    theta_star,
 )
 
 #: The paper's preprocessing of a point cloud, for ``Terrain.from_file(path, **PAPER)``:
@@ -75,7 +77,9 @@ __all__ = [
     "evaluate",
     "rrt_star",
     "rrt_star_batch",
+    "shortcut",
     "simulate",
     "simulate_batch",
     "summarize",
+    "theta_star",
 ]

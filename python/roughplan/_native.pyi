@@ -196,6 +196,20 @@ def astar(
     metric: Optional[_Metric] = None,
     limits: Optional[Limits] = None,
 ) -> PlanResult: ...
+def theta_star(
+    terrain: Terrain,
+    start: _ArrayLike,
+    goal: _ArrayLike,
+    *,
+    metric: Optional[_Metric] = None,
+    limits: Optional[Limits] = None,
+) -> PlanResult: ...
+def shortcut(
+    path: Union[_ArrayLike, PlanResult, RrtStarResult],
+    terrain: Terrain,
+    metric: Optional[_Metric] = None,
+    limits: Optional[Limits] = None,
+) -> PlanResult: ...
 def cost_to_come(
     terrain: Terrain,
     start: _ArrayLike,

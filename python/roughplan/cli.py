@@ -23,7 +23,7 @@ from roughplan._native import Terrain
 #: The metric names of the command line.
 METRICS = ("distance", "height", "slope", "combined", "energy")
 #: The planner names of the command line.
-PLANNERS = ("dijkstra", "astar", "rrtstar")
+PLANNERS = ("dijkstra", "astar", "thetastar", "rrtstar")
 #: The default synthetic terrain and planning resolution.
 DEFAULT_TERRAIN = "synthetic:motocross"
 DEFAULT_RESOLUTION = 0.3
@@ -218,14 +218,15 @@ def make_metric(
     weights: Optional[Tuple[float, float, float]] = None,
     limits: Optional[Any] = None,
 ) -> Any:
-    """The metric object for a command-line metric name. RRT* plans the height metric with
-    the subsampled rule (its segments are long: the three-point rule would jump over relief);
+    """The metric object for a command-line metric name. RRT* and Lazy Theta* plan the height
+    metric with the subsampled rule (their segments are long: the three-point rule would jump
+    over relief);
     grid planners use the paper's three-point rule. The combined metric's scales are fixed
     for the terrain, so the evaluator measures with the same scales the planner used."""
     if name == "distance":
         return roughplan.Distance()
     if name == "height":
-        return roughplan.HeightVariation(rule="subsampled" if planner == "rrtstar" else "three_point")
+        return roughplan.HeightVariation(rule="subsampled" if planner in ("rrtstar", "thetastar") else "three_point")
     if name == "slope":
         return roughplan.Slope()
     if name == "combined":
@@ -410,7 +411,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         extra: Dict[str, Any] = {"iterations": r.iterations, "seed": r.seed, "informed": r.informed,
                                  "steer_length_m": r.steer_length, "tree_nodes": r.nodes}
     else:
-        fn = roughplan.dijkstra if args.planner == "dijkstra" else roughplan.astar
+        fn = {"dijkstra": roughplan.dijkstra, "astar": roughplan.astar,
+              "thetastar": roughplan.theta_star}[args.planner]
         r = fn(terrain, start, goal, metric=metric, limits=limits)
         extra = {}
     name = PLANNER_NAMES[args.planner]

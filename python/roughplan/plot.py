@@ -31,10 +31,11 @@ METRIC_COLOURS: Dict[str, str] = {
 }
 
 #: Line style per planner.
-PLANNER_STYLES: Dict[str, str] = {"dijkstra": "-", "astar": "-", "rrtstar": "--"}
+PLANNER_STYLES: Dict[str, str] = {"dijkstra": "-", "astar": "-", "thetastar": "-.", "rrtstar": "--"}
 
 #: Display names.
-PLANNER_NAMES: Dict[str, str] = {"dijkstra": "Dijkstra", "astar": "A*", "rrtstar": "RRT*"}
+PLANNER_NAMES: Dict[str, str] = {"dijkstra": "Dijkstra", "astar": "A*", "thetastar": "Lazy Theta*",
+                                  "rrtstar": "RRT*"}
 
 
 def node_grid(terrain: Terrain) -> Tuple[np.ndarray, np.ndarray]:

@@ -35,8 +35,8 @@ from roughplan.report import Progress, fmt, markdown_table, write_csv
 #: Table 1's metrics: the paper's four, then energy as an extra row group.
 PAPER_METRICS = ("distance", "height", "slope", "combined")
 TABLE_METRICS = PAPER_METRICS + ("energy",)
-PLANNERS = ("dijkstra", "rrtstar")
-PLANNER_NAMES = {"dijkstra": "Dijkstra", "rrtstar": "RRT*"}
+PLANNERS = ("dijkstra", "thetastar", "rrtstar")
+PLANNER_NAMES = {"dijkstra": "Dijkstra", "thetastar": "Lazy Theta*", "rrtstar": "RRT*"}
 
 #: The paper's Table 1 (paper.md section 5): (distance m, height m, inclination deg, max angle
 #: deg), planned (Matlab estimate) and driven (simulation).
@@ -315,7 +315,7 @@ def run(config: Config) -> Dict[str, Any]:
     limits = roughplan.Limits(max_slope=config.max_slope) if config.max_slope is not None else None
 
     total = (len(config.iterations_sweep) * config.runs + len(config.resolutions) * config.runs
-             + len(TABLE_METRICS) * (1 + config.runs) + (2 * len(TABLE_METRICS) if simulate else 0) + 3)
+             + len(TABLE_METRICS) * (2 + config.runs) + (3 * len(TABLE_METRICS) if simulate else 0) + 3)
     bar = Progress(total, enabled=config.progress)
     log = sys.stderr if config.progress else None
     if log:
@@ -380,6 +380,17 @@ def run(config: Config) -> Dict[str, Any]:
             paths[("dijkstra", m)] = d.path
             row.update(measure(d.path, terrain, config.step, fixed))
             row.update(own_costs(d.path, terrain, plan_metrics["dijkstra"]))
+        rows.append(row)
+        bar.advance(1)
+
+        bar.stage(f"Table 1: Lazy Theta* {m}")
+        t = roughplan.theta_star(terrain, start, goal, metric=plan_metrics["thetastar"][m], limits=limits)
+        row = {"planner": "thetastar", "metric": m, "found": t.found, "step_m": config.step,
+               "planning_s": t.seconds, "planner_cost": t.cost if t.found else None}
+        if t.found:
+            paths[("thetastar", m)] = t.path
+            row.update(measure(t.path, terrain, config.step, fixed))
+            row.update(own_costs(t.path, terrain, plan_metrics["thetastar"]))
         rows.append(row)
         bar.advance(1)
 
@@ -594,10 +605,21 @@ def checks(results: Dict[str, Any]) -> List[Dict[str, Any]]:
                 add(f"{PLANNER_NAMES[p]}: the {metric} path has the least {metric} cost on its own vertices ({why})",
                     holds, detail)
     rd, dd = _row(rows, "rrtstar", "distance"), _row(rows, "dijkstra", "distance")
+    td = _row(rows, "thetastar", "distance")
     if rd and dd:
         add("RRT* distance (distance metric) <= Dijkstra distance, by the evaluator", rd["distance_m"] <= dd["distance_m"],
             f"RRT* {rd['distance_m']:.3f} m vs Dijkstra {dd['distance_m']:.3f} m (planners' own costs: "
             f"RRT* {rd['planner_cost']:.3f}, Dijkstra {dd['planner_cost']:.3f})")
+    if td and dd:
+        add("Lazy Theta* distance (distance metric) <= Dijkstra distance, by the evaluator",
+            td["distance_m"] <= dd["distance_m"],
+            f"Lazy Theta* {td['distance_m']:.3f} m vs Dijkstra {dd['distance_m']:.3f} m (planners' own costs: "
+            f"Lazy Theta* {td['planner_cost']:.3f}, Dijkstra {dd['planner_cost']:.3f})")
+    if td and rd:
+        add("Lazy Theta* distance (distance metric) <= RRT*'s median-run distance, by the evaluator",
+            td["distance_m"] <= rd["distance_m"],
+            f"Lazy Theta* {td['distance_m']:.3f} m in {td['planning_s']:.3f} s vs RRT* {rd['distance_m']:.3f} m "
+            f"in {rd['planning_s']:.3f} s")
     sweep = sorted((e for e in results["dijkstra_sweep"] if e.get("found")), key=lambda e: e["resolution_m"])
     if len(sweep) >= 2:
         ds = [e["distance_m"] for e in sweep]
@@ -668,7 +690,9 @@ def table1_markdown(results: Dict[str, Any]) -> str:
         f"(θ1 + θm + θ2 + max) summed over the pieces; max angle = the steepest slope at any piece end or midpoint; "
         f"energy = the energy metric (30 kg).",
         "",
-        f"Dijkstra: the {cfg['resolution']:g} m 8-connected grid. RRT*: {cfg['table_iterations']} iterations, "
+        f"Dijkstra: the {cfg['resolution']:g} m 8-connected grid. Lazy Theta*: any-angle paths through the same "
+        f"grid's nodes, each straight segment costed by the metric and checked against the limits (height planned "
+        f"with the subsampled rule, as for RRT*). RRT*: {cfg['table_iterations']} iterations, "
         f"the median-cost run of {cfg['runs']} seeds (0..{cfg['runs'] - 1}); the height metric planned with the "
         f"subsampled rule (RRT*'s segments are long). Combined: weights 1/3 each, each cost divided by the "
         f"terrain's mean cost per metre of it (scales {', '.join(f'{s:.4g}' for s in results['combined_scales'])}). "

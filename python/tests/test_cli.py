@@ -150,6 +150,18 @@ def test_plan_astar_equals_dijkstra_cost(tmp_path, capsys):
     assert costs["astar"] == pytest.approx(costs["dijkstra"], rel=1e-9)
 
 
+def test_plan_thetastar_is_shorter_than_astar(tmp_path, capsys):
+    evals = {}
+    for planner in ("astar", "thetastar"):
+        out = tmp_path / planner
+        code, stdout, err = run_main(["plan", "--planner", planner, "--metric", "distance", "--out", str(out)], capsys)
+        assert code == 0, err
+        evals[planner] = json.loads((out / "evaluation.json").read_text())
+    assert evals["thetastar"]["planner"]["name"] == "Lazy Theta*"
+    assert evals["thetastar"]["planner"]["cost"] < evals["astar"]["planner"]["cost"]
+    assert evals["thetastar"]["evaluation"]["distance_m"] < evals["astar"]["evaluation"]["distance_m"]
+
+
 def test_console_script_plan_end_to_end(tmp_path):
     exe = os.path.join(os.path.dirname(sys.executable), "roughplan")
     cmd = [exe] if os.path.exists(exe) else ["roughplan"]

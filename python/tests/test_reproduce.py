@@ -60,7 +60,7 @@ def test_quick_writes_every_output(quick):
 def test_quick_table1_numbers(quick):
     out, _, _ = quick
     t = read_table(out)
-    assert set(t) == {(p, m) for p in ("dijkstra", "rrtstar") for m in reproduce.TABLE_METRICS}
+    assert set(t) == {(p, m) for p in ("dijkstra", "thetastar", "rrtstar") for m in reproduce.TABLE_METRICS}
     for key, r in t.items():
         assert r["found"] == "True", key
         assert num(r, "step_m") == cli.DEFAULT_STEP
@@ -78,6 +78,15 @@ def test_quick_table1_numbers(quick):
         r = t[("rrtstar", m)]
         assert int(r["rrt_runs"]) == 2 and int(r["rrt_found"]) == 2 and int(r["iterations"]) == 2000
         assert num(r, "rrt_cost_min") <= num(r, "planner_cost") <= num(r, "rrt_cost_max")
+
+
+def test_quick_theta_star_row_is_shorter_than_dijkstras(quick):
+    out, _, _ = quick
+    t = read_table(out)
+    # any-angle: shorter than the 8-connected grid path by the evaluator, in the distance metric
+    assert num(t[("thetastar", "distance")], "distance_m") < num(t[("dijkstra", "distance")], "distance_m")
+    report = (out / "report.md").read_text()
+    assert "Lazy Theta*" in report
 
 
 def test_quick_each_metrics_own_dijkstra_path_is_best_in_its_metric(quick):

@@ -40,10 +40,14 @@ mod rrt;
 
 pub use error::PlanError;
 pub use evaluate::{Evaluation, PathPoint, evaluate, evaluate_with, path_cost};
-pub use grid::{CostField, astar, cost_to_come, dijkstra};
+pub use grid::{
+    CostField, SHORTCUT_PASSES, SHORTCUT_WINDOW, astar, cost_to_come, dijkstra, shortcut,
+    theta_star,
+};
 pub use limits::{Limits, PreparedLimits};
 pub use metric::{
     Combined, Distance, Energy, HeightRule, HeightVariation, Metric, MetricKind, Slope, SlopeRule,
+    octile,
 };
 pub use result::PlanResult;
 pub use rrt::{

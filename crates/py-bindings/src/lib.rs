@@ -27,6 +27,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<planners::PyRrtStarResult>()?;
     m.add_function(wrap_pyfunction!(planners::py_dijkstra, m)?)?;
     m.add_function(wrap_pyfunction!(planners::py_astar, m)?)?;
+    m.add_function(wrap_pyfunction!(planners::py_theta_star, m)?)?;
+    m.add_function(wrap_pyfunction!(planners::py_shortcut, m)?)?;
     m.add_function(wrap_pyfunction!(planners::py_cost_to_come, m)?)?;
     m.add_function(wrap_pyfunction!(planners::py_rrt_star, m)?)?;
     m.add_function(wrap_pyfunction!(planners::py_rrt_star_batch, m)?)?;

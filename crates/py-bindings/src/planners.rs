@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use roughplan_planners::{
     BatchSummary, Metric, MetricKind, PlanResult, RrtStarConfig, RrtStarResult, astar,
-    cost_to_come, dijkstra, evaluate_with, rrt_star, rrt_star_batch,
+    cost_to_come, dijkstra, evaluate_with, rrt_star, rrt_star_batch, shortcut, theta_star,
 };
 
 use crate::errors::{count, plan_err, unsigned64, value_err};
@@ -22,7 +22,7 @@ pub(crate) fn path_array<'py>(py: Python<'py>, path: &[Point3<f64>]) -> Bound<'p
         .into_pyarray(py)
 }
 
-/// The result of a grid planner (Dijkstra or A*).
+/// The result of a grid planner (Dijkstra, A* or Lazy Theta*) or of `shortcut`.
 ///
 /// An unreachable goal is not an exception: `found` is False, `path` is empty (shape (0, 3))
 /// and `cost` is infinite.
@@ -60,7 +60,7 @@ impl PyPlanResult {
     fn seconds(&self) -> f64 {
         self.inner.seconds
     }
-    /// "dijkstra" or "astar".
+    /// "dijkstra", "astar", "thetastar" or "shortcut".
     #[getter]
     fn planner(&self) -> &'static str {
         self.planner
@@ -233,12 +233,10 @@ fn grid_plan(
     let q = query(py, terrain, start, goal, metric, limits)?;
     let field = terrain.field.clone();
     let result = py
-        .detach(|| {
-            if planner == "astar" {
-                astar(&field, q.start, q.goal, &q.metric, &q.limits)
-            } else {
-                dijkstra(&field, q.start, q.goal, &q.metric, &q.limits)
-            }
+        .detach(|| match planner {
+            "astar" => astar(&field, q.start, q.goal, &q.metric, &q.limits),
+            "thetastar" => theta_star(&field, q.start, q.goal, &q.metric, &q.limits),
+            _ => dijkstra(&field, q.start, q.goal, &q.metric, &q.limits),
         })
         .map_err(plan_err)?;
     Ok(PyPlanResult {
@@ -277,6 +275,64 @@ pub fn py_astar(
     limits: Option<&PyLimits>,
 ) -> PyResult<PyPlanResult> {
     grid_plan(py, "astar", terrain, start, goal, metric, limits)
+}
+
+/// Lazy Theta*: any-angle paths whose vertices are grid nodes, joined by straight segments
+/// over the continuous terrain, each costed by the metric and checked against every limit (as
+/// RRT*'s are). Not optimal, but free of the grid's 8-direction detour; heuristic: the metric's
+/// any-angle lower bound.
+#[pyfunction(name = "theta_star")]
+#[pyo3(signature = (terrain, start, goal, *, metric = None, limits = None))]
+pub fn py_theta_star(
+    py: Python<'_>,
+    terrain: &PyTerrain,
+    start: &Bound<'_, PyAny>,
+    goal: &Bound<'_, PyAny>,
+    metric: Option<&Bound<'_, PyAny>>,
+    limits: Option<&PyLimits>,
+) -> PyResult<PyPlanResult> {
+    grid_plan(py, "thetastar", terrain, start, goal, metric, limits)
+}
+
+fn path_points(path: &Bound<'_, PyAny>) -> PyResult<Vec<Point2<f64>>> {
+    Ok(match extract_points::<3>(path, "path") {
+        Ok(p) => p.rows.iter().map(|r| Point2::new(r[0], r[1])).collect(),
+        Err(_) => extract_points::<2>(path, "path")
+            .map_err(|_| value_err("path must be an array of shape (N, 2) or (N, 3)"))?
+            .rows
+            .iter()
+            .map(|r| Point2::new(r[0], r[1]))
+            .collect(),
+    })
+}
+
+/// Shortens any planner's path (an (N, 2) or (N, 3) array, or a result with a `path`) in
+/// `metric` by straight segments between its vertices where they cost less and pass the
+/// limits; deterministic. Returns a PlanResult (planner "shortcut"); `nodes_expanded` counts
+/// the segments tried.
+#[pyfunction(name = "shortcut")]
+#[pyo3(signature = (path, terrain, metric = None, limits = None))]
+pub fn py_shortcut(
+    py: Python<'_>,
+    path: &Bound<'_, PyAny>,
+    terrain: &PyTerrain,
+    metric: Option<&Bound<'_, PyAny>>,
+    limits: Option<&PyLimits>,
+) -> PyResult<PyPlanResult> {
+    // A planner's result stands for its path.
+    let path = path.getattr("path").unwrap_or_else(|_| path.clone());
+    let pts = path_points(&path)?;
+    let limits = limits_of(limits);
+    let metric = metric_kind(py, metric, &terrain.field, &limits)?;
+    let field = terrain.field.clone();
+    let result = py
+        .detach(|| shortcut(&pts, &field, &metric, &limits))
+        .map_err(plan_err)?;
+    Ok(PyPlanResult {
+        inner: result,
+        planner: "shortcut",
+        metric: metric.name().to_string(),
+    })
 }
 
 /// The whole cost-to-come field from `start`: a (ny, nx) array of each node's least cost
@@ -499,15 +555,7 @@ pub fn evaluate<'py>(
     metrics: Vec<Bound<'py, PyAny>>,
     limits: Option<&PyLimits>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let pts: Vec<Point2<f64>> = match extract_points::<3>(path, "path") {
-        Ok(p) => p.rows.iter().map(|r| Point2::new(r[0], r[1])).collect(),
-        Err(_) => extract_points::<2>(path, "path")
-            .map_err(|_| value_err("path must be an array of shape (N, 2) or (N, 3)"))?
-            .rows
-            .iter()
-            .map(|r| Point2::new(r[0], r[1]))
-            .collect(),
-    };
+    let pts = path_points(path)?;
     let limits = limits_of(limits);
     let kinds: Vec<MetricKind> = metrics
         .iter()

@@ -31,6 +31,11 @@
 pub(crate) mod graph;
 mod queue;
 mod search;
+mod shortcut;
+mod theta;
+
+pub use shortcut::{SHORTCUT_PASSES, SHORTCUT_WINDOW, shortcut};
+pub use theta::theta_star;
 
 use std::time::Instant;
 
@@ -281,13 +286,15 @@ pub fn dijkstra<M: Metric + ?Sized>(
     plan(field, start, goal, metric, limits, false)
 }
 
-/// A* from `start` to `goal` on the grid graph, with [`Metric::lower_bound`] (to the goal's
-/// node) as its heuristic. It returns a path of the same cost as [`dijkstra`] (an optimal
-/// one) and usually expands fewer nodes; with a bound of 0 it is Dijkstra.
+/// A* from `start` to `goal` on the grid graph, with [`Metric::grid_lower_bound`] (to the
+/// goal's node) as its heuristic. It returns a path of the same cost as [`dijkstra`] (an
+/// optimal one) and usually expands fewer nodes; with a bound of 0 it is Dijkstra.
 ///
-/// The built-in bounds are consistent (the triangle inequality for distance and the
-/// distance part of combined; a telescoping climb plus planar distance for energy; 0 for
-/// height and slope). Settled nodes are reopened when a cheaper way to them turns up, so
+/// The built-in bounds are consistent for grid edges: the octile distance with the height
+/// difference for distance and the distance part of combined (a norm of the displacement that
+/// equals each edge's cost); the net climb plus the octile planar distance for energy; 0 for
+/// height and slope (proofs in the grid planners' documentation). Settled nodes are reopened
+/// when a cheaper way to them turns up, so
 /// a custom metric needs only an admissible bound. Errors as [`dijkstra`].
 pub fn astar<M: Metric + ?Sized>(
     field: &Heightfield,

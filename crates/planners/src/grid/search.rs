@@ -47,7 +47,7 @@ pub(crate) struct Search {
 ///
 /// Without a goal it settles every reachable node (Dijkstra). With a goal it stops when the
 /// goal is settled; `astar` then orders the queue by cost-to-come plus
-/// `metric.lower_bound(node, goal)`. A* reopens a settled node when a cheaper way to it
+/// `metric.grid_lower_bound(node, goal)`. A* reopens a settled node when a cheaper way to it
 /// turns up, so it stays optimal for admissible bounds that are not consistent (for the
 /// consistent built-in bounds this never happens, up to rounding).
 ///
@@ -84,7 +84,6 @@ struct State<'a, M: ?Sized, const TRIVIAL: bool, const ASTAR: bool> {
     graph: &'a Graph<'a>,
     field: &'a Heightfield,
     metric: &'a M,
-    nx: usize,
     costs: Vec<f64>,
     parents: Vec<u32>,
     /// A*'s settled nodes (empty for Dijkstra, which needs no closed set: see `live`).
@@ -95,14 +94,16 @@ struct State<'a, M: ?Sized, const TRIVIAL: bool, const ASTAR: bool> {
 }
 
 impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool> State<'_, M, TRIVIAL, ASTAR> {
-    /// The queue key of node `k` reached at cost `g`.
+    /// The queue key of node `k = (ix, iy)` reached at cost `g`. The caller passes the
+    /// node's grid coordinates, which it knows, so that no division is needed to find them.
     #[inline(always)]
-    fn key(&self, k: usize, g: f64) -> f64 {
+    fn key(&self, (k, ix, iy): (usize, usize, usize), g: f64) -> f64 {
         match self.goal_point {
             Some(gp) if ASTAR => {
-                g + self
-                    .metric
-                    .lower_bound(node_point(self.field, self.nx, k), gp)
+                let grid = self.field.grid();
+                let [x, y] = grid.node_position(ix, iy);
+                let p = Point3::new(x, y, grid.heights()[k]);
+                g + self.metric.grid_lower_bound(p, gp)
             }
             _ => g,
         }
@@ -161,7 +162,7 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool> State<'_, M, TR
                 // Reopen a settled node (only for a bound that is not consistent).
                 self.closed.clear(m);
             }
-            let key = self.key(m, gm);
+            let key = self.key((m, jx, jy), gm);
             self.queue.push(key, m as u32);
         }
         Ok(())
@@ -203,7 +204,6 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
         graph,
         field,
         metric,
-        nx,
         costs: vec![f64::INFINITY; n],
         parents: vec![NO_PARENT; n],
         closed: Bitmap::new(if ASTAR { n } else { 0 }),
@@ -211,7 +211,8 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
         goal_point: goal.map(|k| node_point(field, nx, k as usize)),
     };
     s.costs[start as usize] = start_cost;
-    let key = s.key(start as usize, start_cost);
+    let su = start as usize;
+    let key = s.key((su, su % nx, su / nx), start_cost);
     s.queue.push(key, start);
     let mut expanded = 0usize;
     let mut reached = false;

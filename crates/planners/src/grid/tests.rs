@@ -267,3 +267,84 @@ fn cost_to_come_matches_dijkstra_and_extracts_paths() {
         u32::MAX
     );
 }
+
+/// Distance with only the any-angle bound (the 3D straight line) as A*'s heuristic.
+struct StraightLineBound;
+
+impl Metric for StraightLineBound {
+    fn name(&self) -> &str {
+        "distance, straight-line bound"
+    }
+    fn segment_cost(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> Option<f64> {
+        Distance.segment_cost(field, a, b)
+    }
+    fn lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
+        Distance.lower_bound(a, b)
+    }
+    fn planar_rate(&self) -> f64 {
+        1.0
+    }
+    fn grid_edge_cost(
+        &self,
+        field: &Heightfield,
+        a: (usize, usize),
+        b: (usize, usize),
+    ) -> Option<f64> {
+        Distance.grid_edge_cost(field, a, b)
+    }
+}
+
+#[test]
+fn the_octile_bound_expands_fewer_nodes_for_the_same_cost() {
+    let field = field_of(bumpy, 60, 0.25, [0.0, 0.0], Interpolation::Bicubic);
+    let (s, g) = (Point2::new(0.3, 0.2), Point2::new(14.2, 9.1));
+    let d = dijkstra(&field, s, g, &Distance, &Limits::none()).unwrap();
+    let octile = astar(&field, s, g, &Distance, &Limits::none()).unwrap();
+    let straight = astar(&field, s, g, &StraightLineBound, &Limits::none()).unwrap();
+    assert_relative_eq!(octile.cost, d.cost, max_relative = 1e-12);
+    assert_relative_eq!(straight.cost, d.cost, max_relative = 1e-12);
+    assert!(
+        3 * octile.nodes_expanded < 2 * straight.nodes_expanded,
+        "octile {} vs straight line {} (Dijkstra {})",
+        octile.nodes_expanded,
+        straight.nodes_expanded,
+        d.nodes_expanded
+    );
+    // The octile bound is exact on flat ground: A* expands little more than one optimal path's
+    // worth of nodes, ties broken by node index.
+    let flat = flat(40, 0.5);
+    let (s, g) = (Point2::new(0.0, 0.0), Point2::new(19.5, 6.0));
+    let a = astar(&flat, s, g, &Distance, &Limits::none()).unwrap();
+    assert_relative_eq!(
+        a.cost,
+        12.0 * 0.5 * 2f64.sqrt() + 27.0 * 0.5,
+        max_relative = 1e-12
+    );
+    let straight = astar(&flat, s, g, &StraightLineBound, &Limits::none()).unwrap();
+    assert!(
+        3 * a.nodes_expanded < straight.nodes_expanded,
+        "flat: octile {} vs straight line {}",
+        a.nodes_expanded,
+        straight.nodes_expanded
+    );
+}
+
+#[test]
+fn octile_distance_is_the_grid_path_length_on_flat_ground() {
+    use crate::octile;
+    assert_eq!(octile(3.0, 0.0), 3.0);
+    assert_eq!(octile(-2.0, 5.0), 5.0 + 2.0 * (2f64.sqrt() - 1.0));
+    assert_relative_eq!(octile(1.0, 1.0), 2f64.sqrt(), max_relative = 1e-15);
+    let field = flat(9, 1.0);
+    for (x, y) in [(8.0, 3.0), (2.0, 7.0), (5.0, 5.0), (0.0, 6.0)] {
+        let d = dijkstra(
+            &field,
+            Point2::new(0.0, 0.0),
+            Point2::new(x, y),
+            &Distance,
+            &Limits::none(),
+        )
+        .unwrap();
+        assert_relative_eq!(d.cost, octile(x, y), max_relative = 1e-12);
+    }
+}

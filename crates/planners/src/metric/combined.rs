@@ -213,6 +213,12 @@ impl Metric for Combined {
         self.k[0] * Distance.lower_bound(a, b)
     }
 
+    /// `β1/s1` times the distance part's grid bound (the other two parts are bounded by 0).
+    #[inline]
+    fn grid_lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
+        self.k[0] * Distance.grid_lower_bound(a, b)
+    }
+
     fn lower_bound_is_symmetric(&self) -> bool {
         true
     }

@@ -43,6 +43,20 @@ impl Metric for Distance {
         (b - a).norm()
     }
 
+    /// `√(octile(Δx, Δy)² + Δz²)`. It is a norm of the displacement (the Euclidean norm of
+    /// the pair of norms (octile, |Δz|)), so it obeys the triangle inequality, and on a grid
+    /// edge it equals the edge's cost (the octile length of an edge is its planar length).
+    /// Summed over the edges of a grid path, the triangle inequality makes it a lower bound
+    /// of the path's cost, and the same inequality for one edge makes it consistent. Not a
+    /// bound for any-angle paths (a straight segment at 22.5° is shorter than its octile
+    /// length).
+    #[inline]
+    fn grid_lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
+        let o = super::octile(b.x - a.x, b.y - a.y);
+        let dz = b.z - a.z;
+        (o * o + dz * dz).sqrt()
+    }
+
     /// `a - b` is exactly `-(b - a)` in floating point, so the norms are the same bits.
     fn lower_bound_is_symmetric(&self) -> bool {
         true

@@ -88,6 +88,17 @@ impl Metric for Energy {
         self.weight() * ((b.z - a.z).max(0.0) + self.rolling_resistance * planar)
     }
 
+    /// `m·g·(max(Δz, 0) + C_rr · octile(Δx, Δy))`: the argument of
+    /// [`Energy::lower_bound`] with the planar distance replaced by the octile distance, which
+    /// a grid path's planar length cannot beat (each edge's planar length is its octile
+    /// length, and the octile distance is a norm). Consistent by the same two inequalities,
+    /// per edge. Not a bound for any-angle paths.
+    #[inline]
+    fn grid_lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
+        let planar = super::octile(b.x - a.x, b.y - a.y);
+        self.weight() * ((b.z - a.z).max(0.0) + self.rolling_resistance * planar)
+    }
+
     fn planar_rate(&self) -> f64 {
         self.weight() * self.rolling_resistance
     }

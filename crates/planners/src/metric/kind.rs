@@ -84,6 +84,10 @@ impl Metric for MetricKind {
     fn lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
         delegate!(self, m => m.lower_bound(a, b))
     }
+    #[inline]
+    fn grid_lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
+        delegate!(self, m => m.grid_lower_bound(a, b))
+    }
     fn lower_bound_is_symmetric(&self) -> bool {
         delegate!(self, m => m.lower_bound_is_symmetric())
     }

@@ -95,6 +95,20 @@ pub trait Metric: Send + Sync {
         0.0
     }
 
+    /// A lower bound of the cost of any *8-connected grid path* from node `a` to node `b`
+    /// (points on the terrain at grid nodes): the path's segments are grid edges (axis steps
+    /// of one resolution, diagonals of √2 resolutions) costed by [`Metric::grid_edge_cost`].
+    /// Dijkstra's and A*'s graph has only such paths, so the bound can be much tighter than
+    /// [`Metric::lower_bound`], which must hold for paths of any direction (RRT*, Theta*).
+    ///
+    /// A* uses it as its heuristic. The default is [`Metric::lower_bound`] (a bound for all
+    /// paths holds for grid paths); the built-in metrics use the octile distance (see
+    /// [`octile`]), consistent for grid edges.
+    #[inline]
+    fn grid_lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
+        self.lower_bound(a, b)
+    }
+
     /// Whether `lower_bound(a, b)` equals `lower_bound(b, a)` for all points, to the bit.
     /// RRT* then reuses the bound it computed towards a new vertex (choosing its parent) for
     /// the way back (rewiring its neighbours), instead of computing it again. `false` (the
@@ -159,6 +173,10 @@ macro_rules! forward_metric {
             fn lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
                 (**self).lower_bound(a, b)
             }
+            #[inline]
+            fn grid_lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
+                (**self).grid_lower_bound(a, b)
+            }
             fn lower_bound_is_symmetric(&self) -> bool {
                 (**self).lower_bound_is_symmetric()
             }
@@ -182,6 +200,17 @@ macro_rules! forward_metric {
 }
 
 forward_metric!(&M, Box<M>);
+
+/// The octile distance `max(|dx|, |dy|) + (√2 − 1)·min(|dx|, |dy|)`: the planar length of
+/// the shortest 8-connected grid path over the displacement `(dx, dy)` when it is a whole
+/// number of resolutions. It is a norm of the plane (its unit ball is the regular octagon
+/// whose vertices are the eight grid directions' unit vectors: convex and symmetric), and it
+/// equals the Euclidean length of each grid edge (an axis step or a diagonal).
+#[inline]
+pub fn octile(dx: f64, dy: f64) -> f64 {
+    let (ax, ay) = (dx.abs(), dy.abs());
+    ax.max(ay) + (std::f64::consts::SQRT_2 - 1.0) * ax.min(ay)
+}
 
 /// Number of equal pieces a segment of length `len` is cut into so that none is longer than
 /// `step`: `ceil(len / step)`, at least 1. A relative slack of 1e-9 absorbs rounding, so that a

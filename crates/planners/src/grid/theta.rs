@@ -1,0 +1,421 @@
+//! Lazy Theta*: any-angle paths over the heightfield whose vertices are grid nodes.
+//!
+//! Lazy Theta* (Nash, Koenig and Tovey, AAAI 2010) is A* on the grid graph in which a node may
+//! take its parent's parent as its own parent, joined by one straight segment, so paths are
+//! not bound to the grid's eight directions. It is lazy about line of sight: when a node `v`
+//! is reached from an expanded node `u`, it is given `u`'s parent `p` and the cost of the
+//! straight segment `p → v` on trust; the segment is checked only when `v` is taken from the
+//! queue, and if it fails, `v` falls back to its cheapest expanded 8-neighbour (an ordinary
+//! grid edge). That is one line-of-sight check per expansion instead of one per relaxation.
+//!
+//! Here a segment is costed by the metric's own [`Metric::segment_cost`] on the continuous
+//! heightfield and must pass [`PreparedLimits::segment_allowed`], the same check that RRT*'s
+//! segments pass, so the any-angle path obeys every hard limit. Because terrain metrics are
+//! not all shortest along straight lines (energy's segment pays for every bump under it), a
+//! relaxation keeps the cheaper of the segment from `u`'s parent and the grid edge from `u`.
+//! The heuristic is [`Metric::lower_bound`], the bound for paths of any direction
+//! (the octile grid bound of A* is not one: a straight segment beats its octile length).
+
+use std::time::Instant;
+
+use nalgebra::{Point2, Point3};
+use roughplan_terrain::Heightfield;
+
+use super::graph::{Graph, NEIGHBOURS};
+use super::queue::Queue;
+use super::{join_cost, on_terrain, snap};
+use crate::{Limits, Metric, PlanError, PlanResult};
+
+const NONE: u32 = u32::MAX;
+
+/// The vertices of the search: the grid nodes `0..n`, then the start and the goal when they
+/// are not on a node (each joined to its snapped node only).
+struct Vertices<'a> {
+    field: &'a Heightfield,
+    nx: usize,
+    ny: usize,
+    /// The start's vertex and, when it is off the grid, the node it joins.
+    start: u32,
+    start_join: Option<u32>,
+    /// The goal's vertex and, when it is off the grid, the node it joins.
+    goal: u32,
+    goal_join: Option<u32>,
+    start_point: Point3<f64>,
+    goal_point: Point3<f64>,
+}
+
+impl Vertices<'_> {
+    fn n(&self) -> usize {
+        self.nx * self.ny
+    }
+
+    fn point(&self, v: u32) -> Point3<f64> {
+        let n = self.n() as u32;
+        if v < n {
+            let g = self.field.grid();
+            let k = v as usize;
+            let [x, y] = g.node_position(k % self.nx, k / self.nx);
+            Point3::new(x, y, g.heights()[k])
+        } else if v == self.start {
+            self.start_point
+        } else {
+            self.goal_point
+        }
+    }
+
+    /// Calls `f(w)` for every neighbour `w` of `v` joined to it by a traversable grid edge
+    /// or join (in either direction: the graph's edges are undirected).
+    fn for_each_neighbour(&self, graph: &Graph, v: u32, mut f: impl FnMut(u32)) {
+        let n = self.n() as u32;
+        if v < n {
+            let k = v as usize;
+            let (ix, iy) = (k % self.nx, k / self.nx);
+            for (dx, dy) in NEIGHBOURS {
+                let (jx, jy) = (ix.wrapping_add_signed(dx), iy.wrapping_add_signed(dy));
+                if jx < self.nx && jy < self.ny {
+                    let m = jy * self.nx + jx;
+                    if graph.node_allowed(m) && graph.edge_allowed(k, m, (ix, iy), (jx, jy)) {
+                        f(m as u32);
+                    }
+                }
+            }
+            if self.start_join == Some(v) {
+                f(self.start);
+            }
+            if self.goal_join == Some(v) {
+                f(self.goal);
+            }
+        } else if v == self.start {
+            f(self.start_join.expect("an off-grid start has a join"));
+        } else {
+            f(self.goal_join.expect("an off-grid goal has a join"));
+        }
+    }
+}
+
+/// Lazy Theta* from `start` to `goal`: an any-angle path whose vertices are grid nodes (and
+/// the start and goal), joined by straight segments over the continuous heightfield.
+///
+/// Each segment is costed by [`Metric::segment_cost`] and checked with
+/// [`Limits::segment_allowed`] (the check RRT* uses), so the path respects every hard limit;
+/// `cost` is the sum of its segments' costs. Start and goal are joined to the grid as for
+/// [`super::dijkstra`], but the path may leave them in any direction. The heuristic is
+/// [`Metric::lower_bound`], valid for paths of any direction. Lazy Theta* is not optimal
+/// (no grid-based any-angle planner is), but on terrain metrics that are shortest along
+/// straight lines its paths are close to the true shortest path: on flat ground the straight
+/// line, up to the last grid step. `nodes_expanded` counts vertices taken from the queue.
+///
+/// ```
+/// use nalgebra::Point2;
+/// use roughplan_planners::{Distance, Limits, astar, theta_star};
+/// use roughplan_terrain::{Heightfield, Interpolation, SyntheticKind, synthetic};
+///
+/// let grid = synthetic(SyntheticKind::Incline { angle_deg: 10.0 }, [10.0, 10.0], 0.5, 0).unwrap();
+/// let field = Heightfield::new(grid, Interpolation::Bicubic);
+/// let (start, goal) = (Point2::new(0.2, 0.3), Point2::new(9.0, 6.4));
+/// let a = astar(&field, start, goal, &Distance, &Limits::none()).unwrap();
+/// let t = theta_star(&field, start, goal, &Distance, &Limits::none()).unwrap();
+/// assert!(t.found && t.cost < a.cost);
+/// assert!(t.path.len() < a.path.len());
+/// ```
+///
+/// Errors as [`super::dijkstra`]. An unreachable goal is not an error (`found == false`).
+pub fn theta_star<M: Metric + ?Sized>(
+    field: &Heightfield,
+    start: Point2<f64>,
+    goal: Point2<f64>,
+    metric: &M,
+    limits: &Limits,
+) -> Result<PlanResult, PlanError> {
+    let clock = Instant::now();
+    metric.validate()?;
+    limits.check_endpoint(field, "start", start)?;
+    limits.check_endpoint(field, "goal", goal)?;
+    if start == goal {
+        return Ok(PlanResult {
+            path: vec![on_terrain(field, start)],
+            cost: 0.0,
+            found: true,
+            nodes_expanded: 0,
+            seconds: clock.elapsed().as_secs_f64(),
+        });
+    }
+    let graph = Graph::new(field, limits)?;
+    let s = snap(&graph, field, "start", start)?;
+    let t = snap(&graph, field, "goal", goal)?;
+    let g = field.grid();
+    let n = g.nx() * g.ny();
+    let mut verts = Vertices {
+        field,
+        nx: g.nx(),
+        ny: g.ny(),
+        start: s.node,
+        start_join: None,
+        goal: t.node,
+        goal_join: None,
+        start_point: on_terrain(field, start),
+        goal_point: on_terrain(field, goal),
+    };
+    let mut extra = n as u32;
+    let (mut start_join_cost, mut goal_join_cost) = (0.0, 0.0);
+    if !s.exact {
+        start_join_cost = join_cost(field, metric, "start", start, start, s.at)?;
+        verts.start = extra;
+        verts.start_join = Some(s.node);
+        extra += 1;
+    }
+    if !t.exact {
+        goal_join_cost = join_cost(field, metric, "goal", goal, t.at, goal)?;
+        verts.goal = extra;
+        verts.goal_join = Some(t.node);
+        extra += 1;
+    }
+    if verts.start == verts.goal {
+        // Both ends on the same node.
+        return Ok(PlanResult {
+            path: vec![verts.start_point],
+            cost: 0.0,
+            found: true,
+            nodes_expanded: 0,
+            seconds: clock.elapsed().as_secs_f64(),
+        });
+    }
+    let mut search = Search {
+        graph: &graph,
+        verts: &verts,
+        metric,
+        start_join_cost,
+        goal_join_cost,
+        cost: vec![f64::INFINITY; extra as usize],
+        parent: vec![NONE; extra as usize],
+        // Whether the segment from a vertex's parent is known to be traversable (a grid edge
+        // or join, or a checked segment).
+        verified: vec![false; extra as usize],
+        closed: vec![false; extra as usize],
+    };
+    let out = search.run()?;
+    let cost = search.cost[verts.goal as usize];
+    if !out.reached || !cost.is_finite() {
+        return Ok(PlanResult {
+            path: Vec::new(),
+            cost: f64::INFINITY,
+            found: false,
+            nodes_expanded: out.expanded,
+            seconds: clock.elapsed().as_secs_f64(),
+        });
+    }
+    let mut path = Vec::new();
+    let mut v = verts.goal;
+    while v != NONE {
+        path.push(verts.point(v));
+        v = search.parent[v as usize];
+    }
+    path.reverse();
+    Ok(PlanResult {
+        path,
+        cost,
+        found: true,
+        nodes_expanded: out.expanded,
+        seconds: clock.elapsed().as_secs_f64(),
+    })
+}
+
+struct Outcome {
+    reached: bool,
+    expanded: usize,
+}
+
+struct Search<'a, M: ?Sized> {
+    graph: &'a Graph<'a>,
+    verts: &'a Vertices<'a>,
+    metric: &'a M,
+    start_join_cost: f64,
+    goal_join_cost: f64,
+    cost: Vec<f64>,
+    parent: Vec<u32>,
+    verified: Vec<bool>,
+    closed: Vec<bool>,
+}
+
+impl<M: Metric + ?Sized> Search<'_, M> {
+    fn bad(&self, c: f64, a: Point3<f64>, b: Point3<f64>) -> PlanError {
+        PlanError::invalid(
+            "metric cost",
+            format!(
+                "{c} on the segment ({}, {}) -> ({}, {}) of metric {:?}",
+                a.x,
+                a.y,
+                b.x,
+                b.y,
+                self.metric.name()
+            ),
+            "a cost >= 0 (Theta* needs non-negative segment costs)",
+        )
+    }
+
+    /// The cost of the grid edge or join `w → v` (neighbours), `None` when the metric has
+    /// none.
+    fn edge_cost(&self, w: u32, v: u32) -> Result<Option<f64>, PlanError> {
+        let verts = self.verts;
+        if w == verts.start && verts.start_join.is_some() {
+            return Ok(Some(self.start_join_cost));
+        }
+        if v == verts.goal && verts.goal_join.is_some() {
+            return Ok(Some(self.goal_join_cost));
+        }
+        let n = verts.n() as u32;
+        let c = if w < n && v < n {
+            let nx = verts.nx;
+            let (a, b) = (w as usize, v as usize);
+            self.metric
+                .grid_edge_cost(verts.field, (a % nx, a / nx), (b % nx, b / nx))
+        } else {
+            // An edge back towards the start or out of the goal: never on an optimal path,
+            // but costed honestly.
+            self.metric
+                .segment_cost_on_terrain(verts.field, verts.point(w), verts.point(v))
+        };
+        match c {
+            Some(c) if c.is_nan() || c < 0.0 => Err(self.bad(c, verts.point(w), verts.point(v))),
+            c => Ok(c),
+        }
+    }
+
+    /// The cost of the straight segment `p → v` when it is traversable, `None` when not.
+    fn segment(&self, p: u32, v: u32) -> Result<Option<f64>, PlanError> {
+        let (a, b) = (self.verts.point(p), self.verts.point(v));
+        match self.metric.segment_cost_on_terrain(self.verts.field, a, b) {
+            Some(c) if c.is_nan() || c < 0.0 => Err(self.bad(c, a, b)),
+            c => Ok(c),
+        }
+    }
+
+    fn line_of_sight(&self, p: u32, v: u32) -> bool {
+        let (a, b) = (self.verts.point(p), self.verts.point(v));
+        self.graph
+            .limits()
+            .segment_allowed(self.verts.field, a.xy(), b.xy())
+    }
+
+    fn key(&self, v: u32) -> f64 {
+        self.cost[v as usize]
+            + self
+                .metric
+                .lower_bound(self.verts.point(v), self.verts.goal_point)
+    }
+
+    /// Lazy Theta*'s `SetVertex`: when the segment from `v`'s parent fails the check, `v`
+    /// takes its cheapest expanded neighbour instead (ties to the lower vertex).
+    fn set_vertex(&mut self, v: u32) -> Result<(), PlanError> {
+        let vi = v as usize;
+        if self.verified[vi] || self.line_of_sight(self.parent[vi], v) {
+            self.verified[vi] = true;
+            return Ok(());
+        }
+        let mut best: Option<(f64, u32)> = None;
+        let mut err = None;
+        self.verts.for_each_neighbour(self.graph, v, |w| {
+            if !self.closed[w as usize] || err.is_some() {
+                return;
+            }
+            match self.edge_cost(w, v) {
+                Ok(Some(c)) => {
+                    let total = self.cost[w as usize] + c;
+                    if best.is_none_or(|(b, _)| total < b) {
+                        best = Some((total, w));
+                    }
+                }
+                Ok(None) => {}
+                Err(e) => err = Some(e),
+            }
+        });
+        if let Some(e) = err {
+            return Err(e);
+        }
+        match best {
+            Some((c, w)) => {
+                self.cost[vi] = c;
+                self.parent[vi] = w;
+            }
+            None => {
+                // Cannot happen (the vertex was reached from an expanded neighbour over a
+                // traversable edge), but never keep an unchecked segment.
+                self.cost[vi] = f64::INFINITY;
+                self.parent[vi] = NONE;
+            }
+        }
+        self.verified[vi] = true;
+        Ok(())
+    }
+
+    fn run(&mut self) -> Result<Outcome, PlanError> {
+        let (start, goal) = (self.verts.start, self.verts.goal);
+        let mut queue = Queue::new();
+        self.cost[start as usize] = 0.0;
+        self.verified[start as usize] = true;
+        queue.push(self.key(start), start);
+        let mut expanded = 0;
+        let mut neighbours = Vec::with_capacity(10);
+        while let Some(entry) = queue.pop(|_| true) {
+            let u = entry.node();
+            let ui = u as usize;
+            if self.closed[ui] {
+                continue;
+            }
+            self.set_vertex(u)?;
+            if !self.cost[ui].is_finite() {
+                continue;
+            }
+            // A vertex whose cost rose in `set_vertex` goes back into the queue, so that
+            // vertices are expanded in order of their true key.
+            let key = self.key(u);
+            if key > entry.key() {
+                queue.push(key, u);
+                // Checked now: it stays verified.
+                continue;
+            }
+            self.closed[ui] = true;
+            expanded += 1;
+            if u == goal {
+                return Ok(Outcome {
+                    reached: true,
+                    expanded,
+                });
+            }
+            let gu = self.cost[ui];
+            let p = self.parent[ui];
+            neighbours.clear();
+            self.verts
+                .for_each_neighbour(self.graph, u, |w| neighbours.push(w));
+            for &v in &neighbours {
+                let vi = v as usize;
+                if self.closed[vi] {
+                    continue;
+                }
+                // Through `u` by its grid edge (known traversable)...
+                let mut best = self.edge_cost(u, v)?.map(|c| (gu + c, u, true));
+                // ...or straight from `u`'s parent, on trust.
+                if p != NONE
+                    && let Some(c) = self.segment(p, v)?
+                {
+                    let via = self.cost[p as usize] + c;
+                    if best.is_none_or(|(b, _, _)| via < b) {
+                        best = Some((via, p, false));
+                    }
+                }
+                if let Some((c, from, verified)) = best
+                    && c < self.cost[vi]
+                {
+                    self.cost[vi] = c;
+                    self.parent[vi] = from;
+                    self.verified[vi] = verified;
+                    queue.push(self.key(v), v);
+                }
+            }
+        }
+        Ok(Outcome {
+            reached: false,
+            expanded,
+        })
+    }
+}

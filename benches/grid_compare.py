@@ -83,7 +83,7 @@ def main() -> None:
         assert t.shape == (n, n), t.shape
         graph = grid_graph(h, res)
         b = t.bounds
-        start, goal = (b[0], b[1]), (b[2], b[3])
+        start, goal = (b[0], b[2]), (b[1], b[3])  # bounds: (min_x, max_x, min_y, max_y)
         runs: Dict[str, Callable[[], object]] = {
             "scipy csgraph.dijkstra (full)": lambda: sp_dijkstra(graph, directed=True, indices=0),
             "roughplan cost_to_come (full)": lambda: roughplan.cost_to_come(t, start, metric=dist),

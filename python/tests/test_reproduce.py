@@ -208,7 +208,7 @@ def test_quick_with_a_slope_limit_and_the_real_simulation(tmp_path, capsys):
     out = tmp_path / "limited"
     assert cli.main(["reproduce", "--quick", "--max-slope", "30", "--runs", "2", "--out", str(out)]) == 0
     rows = read_table(out)
-    assert len(rows) == 2 * len(reproduce.TABLE_METRICS)
+    assert len(rows) == len(reproduce.PLANNERS) * len(reproduce.TABLE_METRICS)
     outcomes = {"goal_reached", "tipped_over", "stuck", "timeout", "left_terrain"}
     for key, row in rows.items():
         # Samples are checked every half resolution when planning and every 0.05 m by the

@@ -1,7 +1,8 @@
-"""The ``roughplan`` command line: ``terrain``, ``plan`` and ``reproduce``.
+"""The ``roughplan`` command line: ``terrain``, ``plan``, ``reproduce`` and ``bench``.
 
 Bad arguments are reported as one line on stderr (``roughplan: error: ...``) with a non-zero
-exit code, never a traceback.
+exit code, never a traceback. Exit codes: 0 done, 1 bad input or a file that cannot be read or
+written, 2 a bad argument, 3 no path (``EXIT_NO_PATH``), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -13,22 +14,25 @@ import os
 import re
 import sys
 import textwrap
+import warnings
 from typing import Any, Dict, List, NoReturn, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 import roughplan
+from roughplan import problem
 from roughplan._native import Terrain
+from roughplan.files import atomic_write
 
-#: The metric names of the command line.
-METRICS = ("distance", "height", "slope", "combined", "energy")
-#: The planner names of the command line.
-PLANNERS = ("dijkstra", "astar", "thetastar", "rrtstar")
-#: The default synthetic terrain and planning resolution.
-DEFAULT_TERRAIN = "synthetic:motocross"
-DEFAULT_RESOLUTION = 0.3
-#: The default resampling step of the evaluator, metres.
-DEFAULT_STEP = 0.1
+from roughplan.problem import (
+    DEFAULT_RESOLUTION,
+    DEFAULT_STEP,
+    DEFAULT_TERRAIN,
+    METRICS,
+    PLANNERS,
+    is_synthetic,
+    make_metric,
+)
 
 
 class UsageError(Exception):
@@ -43,6 +47,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 # --------------------------------------------------------------------------- argument parsing
+
+
+#: Exit status when the query has no path (plan), or some planner and metric found none (reproduce).
+EXIT_NO_PATH = 3
 
 
 def parse_xy(text: str, name: str) -> Tuple[float, float]:
@@ -118,47 +126,25 @@ def slope_degrees(text: str) -> float:
 
 
 def file_options(resolution: float, preprocess: str = "paper") -> Dict[str, Any]:
-    """``Terrain.from_file`` keyword arguments that give a grid of final resolution ``resolution``.
-
-    ``preprocess="paper"``: the paper's pipeline (:data:`roughplan.PAPER`: highest point per
-    cell, harmonic hole filling, zero-phase Butterworth), binning at 0.1 m and decimating by
-    ``round(R / 0.1)`` when R is a whole multiple of 0.1 m (0.3 m: the paper's bin 0.1,
-    decimate 3), else binning at R without decimation. ``"none"``: highest point per cell of
-    an R grid, no filling, no smoothing (cells without points stay unknown).
-    """
-    if preprocess == "none":
-        return {"resolution": resolution, "aggregation": "max"}
-    if preprocess != "paper":
-        raise UsageError(f"--preprocess must be 'paper' or 'none', got {preprocess!r}")
-    base = float(roughplan.PAPER["resolution"])
-    k = round(resolution / base)
-    if k >= 1 and abs(k * base - resolution) < 1e-6:
-        return {**roughplan.PAPER, "resolution": base, "decimate": int(k)}
-    return {**roughplan.PAPER, "resolution": resolution, "decimate": 1}
-
-
-def is_synthetic(spec: Optional[str]) -> bool:
-    return (spec or DEFAULT_TERRAIN).startswith("synthetic:")
+    """:func:`roughplan.problem.file_options`, with a bad ``preprocess`` as a usage error."""
+    try:
+        return problem.file_options(resolution, preprocess)
+    except ValueError as e:
+        raise UsageError(f"--{e}") from None
 
 
 def load_terrain(spec: Optional[str], resolution: Optional[float], preprocess: str = "paper") -> Terrain:
-    """Loads ``synthetic:KIND`` (default: the built-in motocross-like field) or a point-cloud
-    file (preprocessed by :func:`file_options`) at final resolution ``resolution``
-    (default 0.3 m)."""
-    spec = spec or DEFAULT_TERRAIN
-    r = resolution or DEFAULT_RESOLUTION
-    if spec.startswith("synthetic:"):
-        return Terrain.synthetic(spec[len("synthetic:"):], resolution=r, seed=0)
-    if not os.path.isfile(spec):
-        raise UsageError(
-            f"--terrain {spec!r}: no such file (give a .pcd/.ply/.xyz/.csv point cloud or synthetic:KIND)"
-        )
-    terrain = Terrain.from_file(spec, **file_options(r, preprocess))
-    if terrain.known_fraction < 0.25:
-        warn(
-            f"only {100 * terrain.known_fraction:.0f}% of the grid's cells have data: the cloud is "
-            f"sparser than the {r:g} m grid (try a coarser --resolution, or --preprocess none)"
-        )
+    """:func:`roughplan.problem.load_terrain`, a missing file as a usage error and a sparse
+    terrain's warning as one line on stderr."""
+    file_options(resolution or DEFAULT_RESOLUTION, preprocess)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", problem.SparseTerrainWarning)
+        try:
+            terrain = problem.load_terrain(spec, resolution, preprocess)
+        except FileNotFoundError as e:
+            raise UsageError(f"--{e}") from None
+    for w in caught:
+        warn(str(w.message))
     return terrain
 
 
@@ -167,74 +153,19 @@ def warn(message: str) -> None:
 
 
 def check_point(terrain: Terrain, xy: Tuple[float, float], name: str) -> None:
-    """A start or goal must lie on a known part of the terrain."""
-    min_x, max_x, min_y, max_y = terrain.bounds
-    x, y = xy
-    if not (min_x <= x <= max_x and min_y <= y <= max_y):
-        raise UsageError(
-            f"--{name} {x:g},{y:g} is outside the terrain (x {min_x:.2f}..{max_x:.2f} m, "
-            f"y {min_y:.2f}..{max_y:.2f} m)"
-        )
-    if not np.isfinite(float(terrain.height([x, y], strict=False))):
-        raise UsageError(f"--{name} {x:g},{y:g} lies on a part of the terrain without data (unknown cells)")
+    """:func:`roughplan.problem.check_point` as a usage error naming the option ``--NAME``."""
+    try:
+        problem.check_point(terrain, xy, name)
+    except ValueError as e:
+        raise UsageError(f"--{e}") from None
 
 
 def default_query(terrain: Terrain) -> Tuple[Tuple[float, float], Tuple[float, float]]:
-    """The paper's start and goal when both lie on the terrain (the paper's field and the
-    built-in synthetic one), else two known points near either end of the longer axis."""
-    s, g = roughplan.PAPER_START, roughplan.PAPER_GOAL
-    known = np.isfinite(np.asarray(terrain.height([s, g], strict=False), dtype=float))
-    if known.all():
-        return (float(s[0]), float(s[1])), (float(g[0]), float(g[1]))
-    min_x, max_x, min_y, max_y = terrain.bounds
-    cx, cy = 0.5 * (min_x + max_x), 0.5 * (min_y + max_y)
-    if max_x - min_x >= max_y - min_y:
-        wanted = [(min_x + 0.1 * (max_x - min_x), cy), (max_x - 0.1 * (max_x - min_x), cy)]
-    else:
-        wanted = [(cx, min_y + 0.1 * (max_y - min_y)), (cx, max_y - 0.1 * (max_y - min_y))]
-    from roughplan.plot import node_grid
-
-    x, y = node_grid(terrain)
-    xy = np.column_stack([x.ravel(), y.ravel()])
-    ok = np.isfinite(np.asarray(terrain.height(xy, strict=False), dtype=float))
-    if not ok.any():
-        raise UsageError("no point of the terrain has a height (too few known cells); give --start and --goal "
-                         "on known ground or a coarser --resolution")
-    kx, ky = xy[ok, 0], xy[ok, 1]
-    out = []
-    for wx, wy in wanted:
-        i = int(np.argmin((kx - wx) ** 2 + (ky - wy) ** 2))
-        out.append((float(kx[i]), float(ky[i])))
-    return out[0], out[1]
-
-
-# --------------------------------------------------------------------------- metrics and paths
-
-
-def make_metric(
-    name: str,
-    planner: str,
-    terrain: Terrain,
-    weights: Optional[Tuple[float, float, float]] = None,
-    limits: Optional[Any] = None,
-) -> Any:
-    """The metric object for a command-line metric name. RRT* and Lazy Theta* plan the height
-    metric with the subsampled rule (their segments are long: the three-point rule would jump
-    over relief);
-    grid planners use the paper's three-point rule. The combined metric's scales are fixed
-    for the terrain, so the evaluator measures with the same scales the planner used."""
-    if name == "distance":
-        return roughplan.Distance()
-    if name == "height":
-        return roughplan.HeightVariation(rule="subsampled" if planner in ("rrtstar", "thetastar") else "three_point")
-    if name == "slope":
-        return roughplan.Slope()
-    if name == "combined":
-        c = roughplan.Combined(weights=weights) if weights else roughplan.Combined()
-        return c.for_terrain(terrain, limits)
-    if name == "energy":
-        return roughplan.Energy()
-    raise UsageError(f"unknown metric {name!r} (choose from {', '.join(METRICS)})")
+    """:func:`roughplan.problem.default_query` as a usage error when the terrain has no known point."""
+    try:
+        return problem.default_query(terrain)
+    except ValueError as e:
+        raise UsageError(f"{e} (--start, --goal, --resolution)") from None
 
 
 def headings_deg(path: np.ndarray) -> np.ndarray:
@@ -263,12 +194,12 @@ def write_path(path: np.ndarray, out_dir: str, meta: Dict[str, Any]) -> Tuple[st
     p = np.asarray(path, dtype=float)
     h = headings_deg(p)
     csv_path = os.path.join(out_dir, "path.csv")
-    with open(csv_path, "w") as f:
+    with atomic_write(csv_path) as f:
         f.write("x,y,z,heading_deg\n")
         for (x, y, z), hd in zip(p[:, :3], h):
             f.write(f"{float(x)!r},{float(y)!r},{float(z)!r},{float(hd)!r}\n")
     json_path = os.path.join(out_dir, "path.json")
-    with open(json_path, "w") as f:
+    with atomic_write(json_path) as f:
         json.dump(
             {
                 **meta,
@@ -289,9 +220,7 @@ def write_path(path: np.ndarray, out_dir: str, meta: Dict[str, Any]) -> Tuple[st
 
 
 def terrain_summary(terrain: Terrain, name: str) -> dict:
-    from roughplan.plot import slope_map
-
-    slopes = slope_map(terrain)
+    slopes = terrain.slope_map()
     lo, hi = terrain.height_range
     min_x, max_x, min_y, max_y = terrain.bounds
     return {
@@ -318,7 +247,7 @@ def cmd_terrain(args: argparse.Namespace) -> int:
     summary = terrain_summary(terrain, name)
     fig = terrain_figure(terrain, title=f"{name}: {terrain.shape[1]} x {terrain.shape[0]} nodes at {terrain.resolution:g} m")
     png = save(fig, os.path.join(args.out, "terrain.png"))
-    with open(os.path.join(args.out, "terrain.json"), "w") as f:
+    with atomic_write(os.path.join(args.out, "terrain.json")) as f:
         json.dump(summary, f, indent=2)
     b = summary["bounds_m"]
     print(f"terrain {name}: {terrain.shape[1]} x {terrain.shape[0]} nodes at {terrain.resolution:g} m")
@@ -419,15 +348,16 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if not r.found:
         hint = " (try more --iterations)" if args.planner == "rrtstar" else ""
         lim = f" under a max slope of {args.max_slope:g} deg" if args.max_slope is not None else ""
-        raise UsageError(
-            f"{name} found no path from {start[0]:g},{start[1]:g} to {goal[0]:g},{goal[1]:g}{lim}{hint}"
-        )
+        print(f"roughplan: {name} found no path from {start[0]:g},{start[1]:g} to {goal[0]:g},{goal[1]:g}"
+              f"{lim}{hint}; nothing written", file=sys.stderr)
+        return EXIT_NO_PATH
 
     os.makedirs(args.out, exist_ok=True)
     eval_metrics = [roughplan.Distance(), roughplan.HeightVariation(), roughplan.Slope(),
                     make_metric("combined", args.planner, terrain, weights, limits), roughplan.Energy()]
     e = roughplan.evaluate(r.path, terrain, step=args.step, metrics=eval_metrics, limits=limits)
     own = roughplan.evaluate(r.path, terrain, step=None, metrics=[metric], limits=limits)
+    costs = {name: cost for name, (_, cost) in zip(("distance", "height", "slope", "combined", "energy"), e.costs)}
     spec = args.terrain or DEFAULT_TERRAIN
     ev: Dict[str, Any] = {
         "terrain": {"spec": spec, "resolution_m": terrain.resolution, "shape": list(terrain.shape),
@@ -441,7 +371,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         "planner": {
             "name": name,
             "cost": r.cost,
-            "cost_on_own_vertices": float(next(iter(own["costs"].values()))),
+            "cost_on_own_vertices": own.cost(0),
             "found": r.found,
             "nodes_expanded": r.nodes_expanded,
             "seconds": r.seconds,
@@ -449,25 +379,25 @@ def cmd_plan(args: argparse.Namespace) -> int:
         },
         "evaluation": {
             "step_m": args.step,
-            "distance_m": e["distance"],
-            "planar_length_m": e["planar_length"],
-            "height_variation_m": e["height_variation"],
-            "inclination_deg": e["inclination_deg"],
-            "max_slope_deg": e["max_slope_deg"],
-            "energy_j": e["energy_j"],
-            "samples": e["samples"],
-            "costs": dict(e["costs"]),
+            "distance_m": e.distance,
+            "planar_length_m": e.planar_length,
+            "height_variation_m": e.height_variation,
+            "inclination_deg": e.inclination_deg,
+            "max_slope_deg": e.max_slope_deg,
+            "energy_j": e.energy_j,
+            "samples": e.samples,
+            "costs": costs,
         },
     }
     meta = {"planner": name, "metric": args.metric, "cost": r.cost, "start": list(start), "goal": list(goal),
             "terrain": spec}
     csv_path, json_path = write_path(r.path, args.out, meta)
-    with open(os.path.join(args.out, "evaluation.json"), "w") as f:
+    with atomic_write(os.path.join(args.out, "evaluation.json")) as f:
         json.dump(ev, f, indent=2)
-    with open(os.path.join(args.out, "evaluation.md"), "w") as f:
+    with atomic_write(os.path.join(args.out, "evaluation.md")) as f:
         f.write(evaluation_markdown(ev))
     title = (f"{name}, {args.metric} metric on {spec} ({terrain.resolution:g} m): "
-             f"{e['distance']:.2f} m, max slope {e['max_slope_deg']:.1f} deg")
+             f"{e.distance:.2f} m, max slope {e.max_slope_deg:.1f} deg")
     fig = terrain_figure(terrain, title=title, paths=[(f"{name} path ({args.metric})", r.path)],
                          start=start, goal=goal)
     png = save(fig, os.path.join(args.out, "plan.png"))
@@ -475,9 +405,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
     print(f"{name} on {spec} at {terrain.resolution:g} m, {args.metric} metric: "
           f"{'found' if r.found else 'no path'} in {r.seconds:.3f} s, cost {r.cost:.4f}, "
           f"{len(r.path)} vertices")
-    print(f"  evaluated at {args.step:g} m: distance {e['distance']:.3f} m, height {e['height_variation']:.3f} m, "
-          f"inclination {e['inclination_deg']:.1f} deg, max slope {e['max_slope_deg']:.2f} deg, "
-          f"energy {e['energy_j']:.1f} J")
+    print(f"  evaluated at {args.step:g} m: distance {e.distance:.3f} m, height {e.height_variation:.3f} m, "
+          f"inclination {e.inclination_deg:.1f} deg, max slope {e.max_slope_deg:.2f} deg, "
+          f"energy {e.energy_j:.1f} J")
     print(f"wrote {csv_path}, {json_path}, {os.path.join(args.out, 'evaluation.json')}, "
           f"{os.path.join(args.out, 'evaluation.md')} and {png}")
     return 0
@@ -505,8 +435,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         preprocess=args.preprocess,
         max_slope=args.max_slope,
     )
-    reproduce.run(config)
-    return 0
+    results = reproduce.run(config)
+    return EXIT_NO_PATH if results["no_path"] else 0
 
 
 # --------------------------------------------------------------------------- the parser
@@ -562,6 +492,34 @@ examples:
 """
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    from roughplan import bench
+
+    spec = bench.load_spec(args.spec)
+    try:
+        records = bench.run(spec, args.out, threads=args.threads, dask=args.dask,
+                            progress=False if args.quiet else None, plots=not args.no_plots)
+    except KeyboardInterrupt:
+        print(f"roughplan: interrupted; the finished jobs are stored in {os.path.join(args.out, 'results.db')} "
+              "(run the same command again to resume)", file=sys.stderr)
+        return 130
+    solved = sum(1 for r in records if r["solved"])
+    print(f"{len(records)} jobs ({solved} solved) in {os.path.join(args.out, 'results.db')}; OMPL logs in "
+          f"{os.path.join(args.out, 'logs')}" + ("" if args.no_plots else f", plots in {os.path.join(args.out, 'plots')}"))
+    return 0
+
+
+_BENCH_EPILOG = """\
+examples:
+  roughplan bench benches/specs/quick.toml --out out/quick
+  roughplan bench benches/specs/quick.toml --out out/quick --dask local:2
+  roughplan bench spec.toml --out out/big --dask tcp://scheduler-host:8786
+
+Rerunning the same command skips the jobs already stored in DIR/results.db (OMPL's benchmark
+database: open it in Planner Arena). See docs/bench.md for the spec format.
+"""
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="roughplan",
@@ -571,12 +529,17 @@ def build_parser() -> argparse.ArgumentParser:
               terrain    a terrain's hillshade/slope map and summary
               plan       plan one path and evaluate it
               reproduce  the paper's experiment (Figs. 7-9, Table 1, report)
+              bench      a planner sweep from a TOML spec, stored in OMPL's benchmark database
 
-            run 'roughplan SUBCOMMAND --help' for each one's options and examples."""),
+            run 'roughplan SUBCOMMAND --help' for each one's options and examples.
+
+            exit status: 0 done; 1 bad input, a file that cannot be read or written; 2 a bad
+            argument; 3 no path between start and goal (plan), or for some planner and
+            metric (reproduce: everything else is still written); 130 interrupted (Ctrl-C)."""),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--version", action="version", version=f"roughplan {roughplan.__version__}")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{terrain,plan,reproduce}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{terrain,plan,reproduce,bench}")
 
     t = sub.add_parser(
         "terrain", help="load a terrain and write a hillshade/slope map and a summary",
@@ -657,6 +620,24 @@ def build_parser() -> argparse.ArgumentParser:
                    help="skip driving the paths even when the simulation is available")
     r.add_argument("--out", default="out/reproduce", help="output folder (default: out/reproduce)")
     r.set_defaults(func=cmd_reproduce)
+
+    b = sub.add_parser(
+        "bench", help="run a planner sweep from a TOML spec (resumable; in-process or on Dask)",
+        description="Runs the cross product of a spec's terrains, queries, planners, metrics and seeds.\n"
+                    "Each finished job is stored at once in DIR/results.db (OMPL's benchmark schema);\n"
+                    "OMPL-format logs go to DIR/logs and plots to DIR/plots.",
+        epilog=_BENCH_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    b.add_argument("spec", metavar="SPEC.toml", help="the experiment spec (see docs/bench.md)")
+    b.add_argument("--out", required=True, metavar="DIR", help="output folder (results.db, logs/, plots/)")
+    b.add_argument("--dask", metavar="local:N|tcp://HOST:8786",
+                   help="run on Dask: a LocalCluster of N worker processes, or a running cluster's scheduler "
+                        "(needs pip install 'roughplan[dask]'); default: threads in this process")
+    b.add_argument("--threads", type=positive_int, default=None,
+                   help="threads of the in-process engine (default: all cores)")
+    b.add_argument("--no-plots", action="store_true", help="do not draw plots")
+    b.add_argument("--quiet", action="store_true", help="no progress output")
+    b.set_defaults(func=cmd_bench)
     return p
 
 

@@ -41,8 +41,8 @@ mod rrt;
 pub use error::PlanError;
 pub use evaluate::{Evaluation, PathPoint, evaluate, evaluate_with, path_cost};
 pub use grid::{
-    CostField, SHORTCUT_PASSES, SHORTCUT_WINDOW, astar, cost_to_come, dijkstra, shortcut,
-    theta_star,
+    CostField, SHORTCUT_PASSES, SHORTCUT_WINDOW, SearchConfig, astar, astar_with, cost_to_come,
+    cost_to_come_with, dijkstra, dijkstra_with, shortcut, theta_star,
 };
 pub use limits::{Limits, PreparedLimits};
 pub use metric::{

@@ -62,11 +62,11 @@ def main() -> None:
         a_time = best["A*"].seconds
         for name in ("A*", "Lazy Theta*"):
             r = best[name]
-            rows.append((name, roughplan.evaluate(r.path, terrain, step=0.1)["distance"], r.cost, r.seconds))
+            rows.append((name, roughplan.evaluate(r.path, terrain, step=0.1).distance, r.cost, r.seconds))
         if found:
             med = found[(len(found) - 1) // 2]
             rows.append((f"RRT* {args.iterations // 1000}k (median of {len(found)})",
-                         roughplan.evaluate(med.path, terrain, step=0.1)["distance"], med.cost,
+                         roughplan.evaluate(med.path, terrain, step=0.1).distance, med.cost,
                          statistics.median(r.seconds for r in runs)))
         for name, length, cost, secs in rows:
             print(f"| {m} | {name} | {length:.2f} | {cost:.4g} | {secs:.4f} | {secs / a_time:.2f} |")

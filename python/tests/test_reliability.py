@@ -284,7 +284,8 @@ def test_reproduce_reports_no_path_everywhere_and_exits_3(split_terrain, tmp_pat
     assert r.returncode == 3, r.stderr
     line = [x for x in r.stderr.splitlines() if "no path" in x]
     assert line == ["roughplan: no path from (2, 4) to (10, 4): Dijkstra (distance, height, slope, combined, "
-                    "energy); RRT* (distance, height, slope, combined, energy)"], r.stderr
+                    "energy); Lazy Theta* (distance, height, slope, combined, energy); RRT* (distance, height, "
+                    "slope, combined, energy)"], r.stderr
     report = (out / "report.md").read_text()
     assert "## No path" in report and "No path from (2, 4) to (10, 4)" in report and "status 3" in report
     for name in ["table1.md", "table1.csv", "results.json", "fig7_time.png", "fig8_distance.png", "fig9_paths.png"]:

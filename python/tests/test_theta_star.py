@@ -47,11 +47,11 @@ def test_every_metric_cost_is_the_evaluators_and_limits_hold(metric):
     start, goal = (-8.0, -5.5), (8.0, 4.5)
     r = rp.theta_star(t, start, goal, metric=metric, limits=limits)
     assert r.found
-    own = rp.evaluate(r.path, t, metrics=[metric])["costs"]
-    assert r.cost == pytest.approx(next(iter(own.values())), rel=1e-9)
+    own = rp.evaluate(r.path, t, metrics=[metric])
+    assert r.cost == pytest.approx(own.cost(0), rel=1e-9)
     # every segment within the limits: no sample along it steeper than the limit, none in the zone
     fine = rp.evaluate(r.path, t, step=0.05)
-    assert fine["max_slope_deg"] <= 25.0 + 0.5
+    assert fine.max_slope_deg <= 25.0 + 0.5
     for a, b in segments(r.path):
         for s in np.linspace(0.0, 1.0, 200):
             x, y = a + s * (b - a)
@@ -92,7 +92,7 @@ def test_shortcut_any_planners_path():
     assert s.cost < d.cost and len(s.path) < len(d.path)
     np.testing.assert_array_equal(s.path[0], d.path[0])
     np.testing.assert_array_equal(s.path[-1], d.path[-1])
-    assert s.cost == pytest.approx(rp.evaluate(s.path, t)["distance"], rel=1e-12)
+    assert s.cost == pytest.approx(rp.evaluate(s.path, t).distance, rel=1e-12)
     # an array works as well as a result, (N, 2) as well as (N, 3), and the answer is the same
     again = rp.shortcut(d.path[:, :2], t, rp.Distance(), limits)
     np.testing.assert_array_equal(again.path, s.path)

@@ -368,6 +368,7 @@ pub fn py_shortcut(
         inner: result,
         planner: "shortcut",
         metric: metric.name().to_string(),
+        scales: scales_of(&metric),
     })
 }
 

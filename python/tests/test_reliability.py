@@ -291,7 +291,7 @@ def test_reproduce_reports_no_path_everywhere_and_exits_3(split_terrain, tmp_pat
     for name in ["table1.md", "table1.csv", "results.json", "fig7_time.png", "fig8_distance.png", "fig9_paths.png"]:
         assert _complete(out / name), name
     results = json.loads((out / "results.json").read_text())
-    assert len(results["no_path"]) == 10
+    assert len(results["no_path"]) == 3 * 5  # three planners (Dijkstra, Lazy Theta*, RRT*) x five metrics
 
 
 def test_empty_figure_panels_say_why():

@@ -39,8 +39,10 @@ from roughplan._native import (
     dijkstra,
     evaluate,
     rrt_star,
+    shortcut,
     simulate,
     summarize,
+    theta_star,
 )
 from roughplan.progress import rrt_star_batch, simulate_batch
 
@@ -70,7 +72,9 @@ __all__ = [
     "evaluate",
     "rrt_star",
     "rrt_star_batch",
+    "shortcut",
     "simulate",
     "simulate_batch",
     "summarize",
+    "theta_star",
 ]

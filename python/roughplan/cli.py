@@ -342,7 +342,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         extra: Dict[str, Any] = {"iterations": r.iterations, "seed": r.seed, "informed": r.informed,
                                  "steer_length_m": r.steer_length, "tree_nodes": r.nodes}
     else:
-        fn = roughplan.dijkstra if args.planner == "dijkstra" else roughplan.astar
+        fn = {"dijkstra": roughplan.dijkstra, "astar": roughplan.astar,
+              "thetastar": roughplan.theta_star}[args.planner]
         r = fn(terrain, start, goal, metric=metric, limits=limits)
         extra = {}
     name = PLANNER_NAMES[args.planner]

@@ -37,7 +37,7 @@ from roughplan._native import (
 #: The metric names (of the command line and of :func:`make_metric`).
 METRICS = ("distance", "height", "slope", "combined", "energy")
 #: The planner names.
-PLANNERS = ("dijkstra", "astar", "rrtstar")
+PLANNERS = ("dijkstra", "astar", "thetastar", "rrtstar")
 #: The default terrain: the built-in synthetic motocross-like field.
 DEFAULT_TERRAIN = "synthetic:motocross"
 #: The default final grid resolution, metres (the paper's).
@@ -166,8 +166,8 @@ def make_metric(
     limits: Optional[Limits] = None,
 ) -> Metric:
     """The metric object for a metric name (one of :data:`METRICS`) and a planner (one of
-    :data:`PLANNERS`). RRT* plans the height metric with the subsampled rule (its segments
-    are long: the three-point rule would jump over relief); grid planners use the paper's
+    :data:`PLANNERS`). RRT* and Lazy Theta* plan the height metric with the subsampled rule
+    (their segments are long: the three-point rule would jump over relief); grid planners use the paper's
     three-point rule. The combined metric's scales are fixed for the terrain (under
     ``limits``), so an evaluator measures with the same scales the planner used."""
     if planner not in PLANNERS:
@@ -175,7 +175,7 @@ def make_metric(
     if name == "distance":
         return Distance()
     if name == "height":
-        return HeightVariation(rule="subsampled" if planner == "rrtstar" else "three_point")
+        return HeightVariation(rule="subsampled" if planner in ("rrtstar", "thetastar") else "three_point")
     if name == "slope":
         return Slope()
     if name == "combined":

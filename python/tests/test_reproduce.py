@@ -72,7 +72,7 @@ def test_quick_writes_the_3d_view(quick):
 def test_quick_table1_numbers(quick):
     out, _, _ = quick
     t = read_table(out)
-    assert set(t) == {(p, m) for p in ("dijkstra", "rrtstar") for m in reproduce.TABLE_METRICS}
+    assert set(t) == {(p, m) for p in ("dijkstra", "thetastar", "rrtstar") for m in reproduce.TABLE_METRICS}
     for key, r in t.items():
         assert r["found"] == "True", key
         assert num(r, "step_m") == cli.DEFAULT_STEP
@@ -90,6 +90,15 @@ def test_quick_table1_numbers(quick):
         r = t[("rrtstar", m)]
         assert int(r["rrt_runs"]) == 2 and int(r["rrt_found"]) == 2 and int(r["iterations"]) == 2000
         assert num(r, "rrt_cost_min") <= num(r, "planner_cost") <= num(r, "rrt_cost_max")
+
+
+def test_quick_theta_star_row_is_shorter_than_dijkstras(quick):
+    out, _, _ = quick
+    t = read_table(out)
+    # any-angle: shorter than the 8-connected grid path by the evaluator, in the distance metric
+    assert num(t[("thetastar", "distance")], "distance_m") < num(t[("dijkstra", "distance")], "distance_m")
+    report = (out / "report.md").read_text()
+    assert "Lazy Theta*" in report
 
 
 def test_quick_each_metrics_own_dijkstra_path_is_best_in_its_metric(quick):
@@ -228,7 +237,7 @@ def test_quick_with_a_slope_limit_and_the_real_simulation(tmp_path, capsys):
     out = tmp_path / "limited"
     assert cli.main(["reproduce", "--quick", "--max-slope", "30", "--runs", "2", "--out", str(out)]) == 0
     rows = read_table(out)
-    assert len(rows) == 2 * len(reproduce.TABLE_METRICS)
+    assert len(rows) == len(reproduce.PLANNERS) * len(reproduce.TABLE_METRICS)
     outcomes = {"goal_reached", "tipped_over", "stuck", "timeout", "left_terrain"}
     for key, row in rows.items():
         # Samples are checked every half resolution when planning and every 0.05 m by the

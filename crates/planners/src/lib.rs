@@ -41,12 +41,13 @@ mod rrt;
 pub use error::PlanError;
 pub use evaluate::{Evaluation, PathPoint, evaluate, evaluate_with, path_cost};
 pub use grid::{
-    CostField, SearchConfig, astar, astar_with, cost_to_come, cost_to_come_with, dijkstra,
-    dijkstra_with,
+    CostField, SHORTCUT_PASSES, SHORTCUT_WINDOW, SearchConfig, astar, astar_with, cost_to_come,
+    cost_to_come_with, dijkstra, dijkstra_with, shortcut, theta_star,
 };
 pub use limits::{Limits, PreparedLimits};
 pub use metric::{
     Combined, Distance, Energy, HeightRule, HeightVariation, Metric, MetricKind, Slope, SlopeRule,
+    octile,
 };
 pub use result::PlanResult;
 pub use rrt::{

@@ -202,9 +202,9 @@ def test_quick_with_a_slope_limit_and_the_real_simulation(tmp_path, capsys):
     assert len(rows) == 2 * len(reproduce.TABLE_METRICS)
     outcomes = {"goal_reached", "tipped_over", "stuck", "timeout", "left_terrain"}
     for key, row in rows.items():
-        # Samples are checked every half resolution when planning and every 0.05 m by the
-        # evaluator, so the evaluator may see a little more than the limit between samples.
-        assert num(row, "max_angle_deg") <= 30.0 + 3.0, key
+        # The limit is certified along every segment and the evaluator's maximum is exact (the
+        # table rounds it to 2 decimals).
+        assert num(row, "max_angle_deg") <= 30.0 + 0.005, key
         assert row["driven_outcome"] in outcomes, key
     reached = [k for k, r in rows.items() if r["driven_outcome"] == "goal_reached"]
     assert len(reached) >= len(rows) // 2, rows

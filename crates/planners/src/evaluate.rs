@@ -45,7 +45,8 @@ pub struct Evaluation {
     pub height_variation: f64,
     /// Total inclination: the [`Slope`] metric summed over the segments, degrees.
     pub inclination_deg: f64,
-    /// The largest slope angle at any sample (segment ends and midpoints), degrees.
+    /// The largest slope angle along the path, degrees: the exact maximum over every point of
+    /// every segment ([`Heightfield::max_slope_along`], to 1e-9 degrees), not over samples.
     pub max_slope_deg: f64,
     /// Energy ([`Energy::default`]), joules.
     pub energy_j: f64,
@@ -91,7 +92,7 @@ pub fn evaluate_with<P: PathPoint>(
     ];
     let mut totals = vec![0.0; builtin.len() + metrics.len()];
     let mut planar_length = 0.0;
-    let mut max_slope_deg = slope.angle_deg(field, points[0].0).unwrap_or(f64::NAN);
+    let mut max_slope_deg = field.slope(points[0].0).map_or(f64::NAN, f64::to_degrees);
     for w in points.windows(2) {
         let ((a, _), (b, seg)) = (w[0], w[1]);
         let leaves = || {
@@ -105,8 +106,19 @@ pub fn evaluate_with<P: PathPoint>(
             *total += m.segment_cost(field, a, b).ok_or_else(leaves)?;
         }
         planar_length += (b - a).norm();
-        for p in [nalgebra::center(&a, &b), b] {
-            max_slope_deg = max_slope_deg.max(slope.angle_deg(field, p).ok_or_else(leaves)?);
+    }
+    // The exact maximum along each input segment (the resampled pieces cover the same points).
+    for w in path.windows(2) {
+        let (a, b) = (w[0].xy(), w[1].xy());
+        if a != b {
+            let at = field.max_slope_along(a, b).map_err(|_| {
+                PlanError::invalid(
+                    "path",
+                    "a segment that leaves the known area",
+                    "a path inside the known area of the terrain",
+                )
+            })?;
+            max_slope_deg = max_slope_deg.max(at.slope_deg);
         }
     }
     Ok(Evaluation {
@@ -280,6 +292,48 @@ mod tests {
         );
         let one = evaluate(&[[1.0, 1.0]], &field, None).unwrap();
         assert_eq!((one.distance, one.samples), (0.0, 1));
+    }
+
+    /// The maximum slope is the exact one along the path: at least the slope sampled every
+    /// 1e-4 of each segment, and attained (within 1e-4 degrees of the best sample, which lies
+    /// within 1e-4 of a segment of the maximum on this smooth terrain), whatever the step.
+    #[test]
+    fn max_slope_is_the_maximum_along_the_path_not_over_samples() {
+        let field = field_of(
+            |x, y| 0.6 * (1.7 * x).sin() * (1.3 * y).cos() + 0.2 * (3.1 * y + x).sin(),
+            21,
+            0.5,
+            [0.0, 0.0],
+            Interpolation::Bicubic,
+        );
+        let path = [[0.3, 0.4], [6.2, 2.9], [7.7, 9.1], [1.1, 8.8]];
+        let mut sampled = 0.0f64;
+        for w in path.windows(2) {
+            let (a, b) = (w[0].xy(), w[1].xy());
+            for i in 0..=10_000 {
+                let p = a + (b - a) * (i as f64 / 10_000.0);
+                sampled = sampled.max(field.slope(p).unwrap().to_degrees());
+            }
+        }
+        for step in [None, Some(0.5), Some(0.05)] {
+            let e = evaluate(&path, &field, step).unwrap();
+            assert!(
+                e.max_slope_deg >= sampled - 1e-9,
+                "{step:?}: {} vs {sampled}",
+                e.max_slope_deg
+            );
+            assert!(
+                e.max_slope_deg <= sampled + 1e-4,
+                "{step:?}: {} vs {sampled}",
+                e.max_slope_deg
+            );
+        }
+        // The vertices alone (the former midpoint-and-ends sampling) see less.
+        let coarse = path
+            .iter()
+            .map(|p| field.slope(p.xy()).unwrap().to_degrees())
+            .fold(0.0, f64::max);
+        assert!(coarse < sampled - 1.0, "{coarse} {sampled}");
     }
 
     #[test]

@@ -41,7 +41,7 @@ mod rrt;
 pub use error::PlanError;
 pub use evaluate::{Evaluation, PathPoint, evaluate, evaluate_with, path_cost};
 pub use grid::{CostField, astar, cost_to_come, dijkstra};
-pub use limits::{Limits, PreparedLimits};
+pub use limits::{Limits, PreparedLimits, Violation};
 pub use metric::{
     Combined, Distance, Energy, HeightRule, HeightVariation, Metric, MetricKind, Slope, SlopeRule,
 };

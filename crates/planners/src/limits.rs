@@ -7,10 +7,9 @@
 use nalgebra::Point2;
 use parry2d_f64::math::Vector2;
 use parry2d_f64::utils::{point_in_poly2d, segments_intersection2d};
-use roughplan_terrain::{Heightfield, SlopeLimit};
+use roughplan_terrain::{Heightfield, SlopeLimit, TerrainError};
 
 use crate::PlanError;
-use crate::metric::{lerp, pieces};
 
 /// Hard traversability limits.
 ///
@@ -21,8 +20,9 @@ use crate::metric::{lerp, pieces};
 /// A segment is traversable when
 /// * it lies entirely in the known area: checked exactly, cell by cell, so a segment that
 ///   clips the corner of an unknown cell is rejected;
-/// * the slope at samples at most half a grid resolution apart (both ends included) is
-///   within the limit;
+/// * the slope is within the limit at every point of it: certified, not sampled (the
+///   heightfield's [`Heightfield::slope_violation`]: per-cell gradient bounds, and Bernstein
+///   subdivision of the squared gradient along the segment where a bound exceeds the limit);
 /// * it touches no no-go zone: its ends are outside every zone and it crosses no zone's
 ///   border, so a segment that cuts a zone's corner is rejected even when no sample falls
 ///   inside.
@@ -121,6 +121,43 @@ impl Limits {
         self.prepare_unchecked().segment_allowed(field, a, b)
     }
 
+    /// Why the straight segment `a → b` is not traversable, or `None` when it is: the same
+    /// decision as [`Limits::segment_allowed`], with a witness. Checked in this order: a point
+    /// without height (an end, or where the segment leaves the known area), a point where the
+    /// slope exceeds the limit (as [`Heightfield::sample`] evaluates it), a no-go zone it
+    /// touches. Errors for invalid limits or non-finite ends.
+    ///
+    /// ```
+    /// use nalgebra::Point2;
+    /// use roughplan_planners::{Limits, Violation};
+    /// use roughplan_terrain::{synthetic, Heightfield, Interpolation, SyntheticKind};
+    ///
+    /// let grid = synthetic(SyntheticKind::Incline { angle_deg: 20.0 }, [10.0, 10.0], 0.5, 0).unwrap();
+    /// let field = Heightfield::new(grid, Interpolation::Bicubic);
+    /// let (a, b) = (Point2::new(1.0, 1.0), Point2::new(8.0, 3.0));
+    /// assert_eq!(Limits::new(Some(25.0), vec![]).unwrap().check_segment(&field, a, b), Ok(None));
+    /// let v = Limits::new(Some(15.0), vec![]).unwrap().check_segment(&field, a, b).unwrap();
+    /// assert!(matches!(v, Some(Violation::Slope { slope_deg, .. }) if slope_deg > 15.0));
+    /// ```
+    pub fn check_segment(
+        &self,
+        field: &Heightfield,
+        a: Point2<f64>,
+        b: Point2<f64>,
+    ) -> Result<Option<Violation>, PlanError> {
+        let prepared = self.prepare()?;
+        for (which, p) in [("a", a), ("b", b)] {
+            if !(p.x.is_finite() && p.y.is_finite()) {
+                return Err(PlanError::invalid(
+                    which,
+                    format!("({}, {})", p.x, p.y),
+                    "a finite point",
+                ));
+            }
+        }
+        Ok(prepared.check_segment(field, a, b))
+    }
+
     /// The index of a no-go zone containing `p` (border included), if any.
     pub fn no_go_at(&self, p: Point2<f64>) -> Option<usize> {
         if self.no_go.is_empty() {
@@ -151,9 +188,7 @@ impl Limits {
         let sample = field.try_sample(p).map_err(|e| {
             let b = field.bounds();
             match e {
-                roughplan_terrain::TerrainError::UnknownCell { .. } => {
-                    fail("lies in a cell of unknown height".into())
-                }
+                TerrainError::UnknownCell { .. } => fail("lies in a cell of unknown height".into()),
                 _ => fail(format!(
                     "is outside the terrain bounds x {}..{}, y {}..{}",
                     b.min_x, b.max_x, b.min_y, b.max_y
@@ -172,6 +207,53 @@ impl Limits {
             return Err(fail(format!("lies inside no-go zone {i}")));
         }
         Ok(())
+    }
+}
+
+/// Why a segment is not traversable (see [`Limits::check_segment`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum Violation {
+    /// No height at `(x, y)`: outside the terrain, or on a cell of unknown height.
+    NoHeight {
+        /// The point's x.
+        x: f64,
+        /// The point's y.
+        y: f64,
+    },
+    /// The slope at `(x, y)` is `slope_deg`, beyond the limit `max_deg`.
+    Slope {
+        /// The point's x.
+        x: f64,
+        /// The point's y.
+        y: f64,
+        /// The slope there, degrees.
+        slope_deg: f64,
+        /// The limit, degrees.
+        max_deg: f64,
+    },
+    /// The segment touches no-go zone `zone` (an end inside it, or crossing its border).
+    NoGo {
+        /// The zone's index in [`Limits::no_go`].
+        zone: usize,
+    },
+}
+
+impl std::fmt::Display for Violation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Violation::NoHeight { x, y } => write!(f, "no height at ({x}, {y})"),
+            Violation::Slope {
+                x,
+                y,
+                slope_deg,
+                max_deg,
+            } => write!(
+                f,
+                "slope of {slope_deg} degrees at ({x}, {y}), beyond the limit of {max_deg} degrees"
+            ),
+            Violation::NoGo { zone } => write!(f, "enters no-go zone {zone}"),
+        }
     }
 }
 
@@ -265,6 +347,11 @@ impl PreparedLimits {
         self.slope.map(|s| s.max_deg())
     }
 
+    /// The prepared slope limit, if any.
+    pub fn slope_limit(&self) -> Option<&SlopeLimit> {
+        self.slope.as_ref()
+    }
+
     /// True when there is at least one no-go zone.
     pub fn has_no_go(&self) -> bool {
         !self.zones.is_empty()
@@ -296,6 +383,40 @@ impl PreparedLimits {
             && !self.crosses_no_go(a, b)
     }
 
+    /// Why the segment `a → b` is not traversable, or `None` (see [`Limits::check_segment`]).
+    pub fn check_segment(
+        &self,
+        field: &Heightfield,
+        a: Point2<f64>,
+        b: Point2<f64>,
+    ) -> Option<Violation> {
+        let no_height = |e: TerrainError| match e {
+            TerrainError::OutOfBounds { x, y, .. } | TerrainError::UnknownCell { x, y } => {
+                Violation::NoHeight { x, y }
+            }
+            _ => Violation::NoHeight { x: a.x, y: a.y },
+        };
+        // Coverage and slope together: a limit of 90 degrees holds wherever there is a height.
+        let limit = self.slope.unwrap_or(SlopeLimit::new(90.0));
+        match field.slope_violation(a, b, &limit) {
+            Err(e) => return Some(no_height(e)),
+            Ok(Some(w)) => {
+                return Some(Violation::Slope {
+                    x: w.point.x,
+                    y: w.point.y,
+                    slope_deg: w.slope_deg,
+                    max_deg: limit.max_deg(),
+                });
+            }
+            Ok(None) => {}
+        }
+        let (va, vb) = (v2(a), v2(b));
+        self.zones
+            .iter()
+            .position(|z| z.contains(va) || z.contains(vb) || z.crosses_border(va, vb))
+            .map(|zone| Violation::NoGo { zone })
+    }
+
     /// True when the segment `a → b` meets the border of a no-go zone.
     #[inline]
     pub(crate) fn crosses_no_go(&self, a: Point2<f64>, b: Point2<f64>) -> bool {
@@ -313,8 +434,8 @@ impl PreparedLimits {
         })
     }
 
-    /// The slope limit at the interior samples of `a → b` (at most half a resolution apart;
-    /// the ends are not checked here).
+    /// The slope limit at every point of `a → b`, certified (the ends themselves are checked
+    /// by the caller; false where part of the segment has no height).
     #[inline]
     pub(crate) fn slope_between_allowed(
         &self,
@@ -325,8 +446,7 @@ impl PreparedLimits {
         let Some(limit) = &self.slope else {
             return true;
         };
-        let n = pieces((b - a).norm(), 0.5 * field.resolution());
-        (1..n).all(|i| field.slope_within(lerp(a, b, i, n), limit) == Some(true))
+        matches!(field.slope_violation_between(a, b, limit), Ok(None))
     }
 }
 
@@ -392,6 +512,7 @@ pub(crate) fn covered(field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> bo
 mod tests {
     use super::*;
     use crate::metric::test_support::field_of;
+    use crate::metric::{lerp, pieces};
     use roughplan_terrain::{ElevationGrid, Interpolation};
 
     fn flat_with_unknown(nx: usize, ny: usize, unknown: &[(usize, usize)]) -> Heightfield {
@@ -507,6 +628,97 @@ mod tests {
         assert!(
             matches!(err, PlanError::InvalidEndpoint { which: "goal", .. }),
             "{err}"
+        );
+    }
+
+    /// `check_segment` is `segment_allowed` with a witness: the same decision on random
+    /// segments (holes, zones, a slope limit), and each witness is what it says.
+    #[test]
+    fn check_segment_agrees_with_segment_allowed_and_its_witness_holds() {
+        let (nx, ny, r) = (15usize, 12usize, 0.4);
+        let mut state = 99u64;
+        let mut rnd = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let h: Vec<f64> = (0..nx * ny)
+            .map(|k| if k % 37 == 5 { f64::NAN } else { 0.5 * rnd() })
+            .collect();
+        let zone = vec![
+            Point2::new(2.0, 2.0),
+            Point2::new(3.0, 2.2),
+            Point2::new(2.4, 3.1),
+        ];
+        for interpolation in [Interpolation::Bicubic, Interpolation::Bilinear] {
+            let field = Heightfield::new(
+                ElevationGrid::from_heights(h.clone(), nx, ny, r, [0.0, 0.0]).unwrap(),
+                interpolation,
+            );
+            let b = field.bounds();
+            let mut kinds = [0usize; 4];
+            for (k, limits) in [
+                Limits::none(),
+                Limits::new(Some(30.0), vec![]).unwrap(),
+                Limits::new(Some(40.0), vec![zone.clone()]).unwrap(),
+            ]
+            .iter()
+            .enumerate()
+            {
+                for _ in 0..400 {
+                    let p = Point2::new(b.min_x + rnd() * b.width(), b.min_y + rnd() * b.height());
+                    let q = p + nalgebra::Vector2::new(rnd() - 0.5, rnd() - 0.5) * 3.0;
+                    let v = limits.check_segment(&field, p, q).unwrap();
+                    assert_eq!(
+                        v.is_none(),
+                        limits.segment_allowed(&field, p, q),
+                        "{interpolation:?} limits {k}: {p} -> {q}: {v:?}"
+                    );
+                    match v {
+                        None => kinds[0] += 1,
+                        Some(Violation::NoHeight { x, y }) => {
+                            assert!(field.height(Point2::new(x, y)).is_none());
+                            kinds[1] += 1;
+                        }
+                        Some(Violation::Slope {
+                            x,
+                            y,
+                            slope_deg,
+                            max_deg,
+                        }) => {
+                            let at = field.slope(Point2::new(x, y)).unwrap().to_degrees();
+                            assert!(at == slope_deg && slope_deg > max_deg);
+                            kinds[2] += 1;
+                        }
+                        Some(Violation::NoGo { zone }) => {
+                            assert_eq!(zone, 0);
+                            kinds[3] += 1;
+                        }
+                    }
+                }
+            }
+            assert!(kinds.iter().all(|&n| n > 3), "{interpolation:?}: {kinds:?}");
+        }
+        let field = flat_with_unknown(5, 5, &[]);
+        let bad = Limits {
+            max_slope_deg: Some(120.0),
+            no_go: vec![],
+        };
+        let (a, b) = (Point2::new(1.0, 1.0), Point2::new(2.0, 2.0));
+        assert!(matches!(
+            bad.check_segment(&field, a, b),
+            Err(PlanError::InvalidParameter { .. })
+        ));
+        assert!(matches!(
+            Limits::none().check_segment(&field, Point2::new(f64::NAN, 1.0), b),
+            Err(PlanError::InvalidParameter { name: "a", .. })
+        ));
+        assert_eq!(
+            Limits::none()
+                .check_segment(&field, a, Point2::new(9.0, 2.0))
+                .unwrap(),
+            Some(Violation::NoHeight { x: 9.0, y: 2.0 })
         );
     }
 

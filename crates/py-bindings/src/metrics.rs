@@ -3,14 +3,16 @@
 
 use nalgebra::Point2;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use roughplan_planners::{
     Combined, Distance, Energy, HeightRule, HeightVariation, Limits, Metric, MetricKind, Slope,
-    SlopeRule,
+    SlopeRule, Violation,
 };
 use roughplan_terrain::{Heightfield, THREE_POINT_DELTA};
 
 use crate::errors::{plan_err, value_err};
-use crate::points::extract_points;
+use crate::points::{extract_points, extract_xy};
+use crate::terrain::PyTerrain;
 
 /// The paper's distance metric: 3D length of each segment's chord over the terrain (metres).
 #[pyclass(name = "Distance", module = "roughplan._native", frozen)]
@@ -228,6 +230,58 @@ impl PyLimits {
     #[getter]
     fn no_go_count(&self) -> usize {
         self.inner.no_go.len()
+    }
+    /// Why the straight segment `a → b` is not traversable on `terrain`, or `None` when it is
+    /// (the planners' own, certified check): a dict with `reason` ("no_height", "slope" or
+    /// "no_go"), `point` ((x, y) of the witness, None for "no_go"), `slope_deg` and `zone`.
+    fn check<'py>(
+        &self,
+        py: Python<'py>,
+        terrain: &PyTerrain,
+        a: &Bound<'py, PyAny>,
+        b: &Bound<'py, PyAny>,
+    ) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let [ax, ay] = extract_xy(a, "a")?;
+        let [bx, by] = extract_xy(b, "b")?;
+        let field = terrain.field.clone();
+        let limits = &self.inner;
+        let found = py
+            .detach(|| limits.check_segment(&field, Point2::new(ax, ay), Point2::new(bx, by)))
+            .map_err(plan_err)?;
+        let Some(v) = found else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        let none = py.None();
+        match v {
+            Violation::NoHeight { x, y } => {
+                d.set_item("reason", "no_height")?;
+                d.set_item("point", (x, y))?;
+                d.set_item("slope_deg", &none)?;
+                d.set_item("zone", &none)?;
+            }
+            Violation::Slope {
+                x, y, slope_deg, ..
+            } => {
+                d.set_item("reason", "slope")?;
+                d.set_item("point", (x, y))?;
+                d.set_item("slope_deg", slope_deg)?;
+                d.set_item("zone", &none)?;
+            }
+            Violation::NoGo { zone } => {
+                d.set_item("reason", "no_go")?;
+                d.set_item("point", &none)?;
+                d.set_item("slope_deg", &none)?;
+                d.set_item("zone", zone)?;
+            }
+            other => {
+                d.set_item("reason", other.to_string())?;
+                d.set_item("point", &none)?;
+                d.set_item("slope_deg", &none)?;
+                d.set_item("zone", &none)?;
+            }
+        }
+        Ok(Some(d))
     }
     fn __repr__(&self) -> String {
         format!(

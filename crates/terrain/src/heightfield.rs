@@ -19,6 +19,10 @@ use nalgebra::{Point2, Vector2, Vector3};
 
 use crate::{Bounds, ElevationGrid, TerrainError};
 
+mod segment;
+
+pub use segment::SlopePoint;
+
 /// Which interpolant the heightfield uses between nodes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Interpolation {

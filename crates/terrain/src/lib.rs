@@ -23,7 +23,9 @@ mod synthetic;
 
 pub use error::TerrainError;
 pub use grid::{Aggregation, Bounds, DEFAULT_MAX_CELLS, ElevationGrid, MAX_ABS_HEIGHT};
-pub use heightfield::{Heightfield, Interpolation, Sample, SlopeLimit, THREE_POINT_DELTA};
+pub use heightfield::{
+    Heightfield, Interpolation, Sample, SlopeLimit, SlopePoint, THREE_POINT_DELTA,
+};
 pub use io::{parse_point_cloud, read_point_cloud};
 pub use nalgebra;
 pub use points::PointCloud;

@@ -150,11 +150,49 @@ impl<'a> Graph<'a> {
         if self.limits.max_slope_deg().is_none() && !near {
             return true;
         }
+        if !near
+            && let Some(limit) = self.limits.slope_limit()
+            && self.edge_cell_within(a, b, limit)
+        {
+            return true;
+        }
         let g = f.grid();
         let [ax, ay] = g.node_position(a.0, a.1);
         let [bx, by] = g.node_position(b.0, b.1);
         let (pa, pb) = (Point2::new(ax, ay), Point2::new(bx, by));
         self.limits.slope_between_allowed(f, pa, pb) && !(near && self.limits.crosses_no_go(pa, pb))
+    }
+
+    /// True when the cell in which the heightfield evaluates the edge `a → b` (its own cell for
+    /// a diagonal; for an edge along a grid line the cell above or right of it, else the one
+    /// below or left, as `Heightfield::sample` picks) is proven within `limit` by its
+    /// gradient bound. False means "not proven here", not "exceeds".
+    #[inline]
+    fn edge_cell_within(
+        &self,
+        a: (usize, usize),
+        b: (usize, usize),
+        limit: &roughplan_terrain::SlopeLimit,
+    ) -> bool {
+        let f = self.field;
+        let (cx, cy) = (a.0.min(b.0), a.1.min(b.1));
+        if a.0 != b.0 && a.1 != b.1 {
+            return f.cell_within(cx, cy, limit);
+        }
+        // Along a grid line: the cell `locate` picks (clamped at the last row or column), or
+        // its neighbour across the line when that one is unknown.
+        let (px, py, ox, oy) = if a.1 == b.1 {
+            let py = cy.min(self.ny - 2);
+            (cx, py, cx, cy.wrapping_sub(1))
+        } else {
+            let px = cx.min(self.nx - 2);
+            (px, cy, cx.wrapping_sub(1), cy)
+        };
+        if f.cell_is_known(px, py) {
+            f.cell_within(px, py, limit)
+        } else {
+            (ox, oy) != (px, py) && f.cell_within(ox, oy, limit)
+        }
     }
 
     /// Calls `f(a, b)` once for every traversable edge, in one of its two directions.

@@ -1,0 +1,1043 @@
+//! Certified slope along a straight segment: the exact decision of a slope limit and the exact
+//! maximum slope, for both interpolants.
+//!
+//! # The argument
+//!
+//! A segment `a → b` is cut where it crosses grid lines; each piece lies in one closed cell,
+//! the cell [`Heightfield::sample`] uses for the piece's points. Inside a cell the gradient is a
+//! polynomial in the local coordinates `(u, v)`, and along the piece `u` and `v` are linear in
+//! the piece's parameter `s ∈ [0, 1]`, so each component of the gradient is a polynomial in `s`:
+//!
+//! * bicubic: `∂h/∂u` has degree 2 in `u` and 3 in `v`, `∂h/∂v` degree 3 in `u` and 2 in `v`,
+//!   so both have degree at most 5 in `s`;
+//! * bilinear: `∂h/∂u` is linear in `v` and `∂h/∂v` linear in `u`: degree at most 1 in `s`.
+//!
+//! Hence `G(s) = |∇h|² · r²` (`r` the resolution, derivatives in index units) is a polynomial of
+//! degree at most 10, and the slope limit `θ` holds on the piece exactly when
+//! `G(s) − (r tan θ)² ≤ 0` on `[0, 1]`. Written in the Bernstein basis of degree 10 on an
+//! interval, the polynomial lies within the range of its coefficients, and its end values are
+//! the first and last coefficient. So:
+//!
+//! * all coefficients `≤ 0`: the limit holds on the whole interval (certified);
+//! * an end value `> 0`: the limit is exceeded there (a witness);
+//! * otherwise the interval is halved (de Casteljau) and both halves are decided the same way.
+//!
+//! The coefficients of a half converge to the polynomial quadratically in the interval's width,
+//! so the subdivision ends unless the polynomial touches the limit (a tangency); it stops at
+//! [`MAX_DEPTH`] halvings, where the interval is narrower than 2⁻⁴⁰ of the piece and the
+//! coefficients equal the polynomial to rounding: such a point is within the limit up to the
+//! comparison's tolerance (a relative `4e-12` of `tan² θ`, far below `1e-9` degrees).
+//!
+//! No sampling decides anything: every accepted piece is certified by coefficients, every
+//! rejection names a point whose slope, as [`Heightfield::sample`] evaluates it, exceeds the
+//! limit. The per-cell gradient bounds decide most cells without building the polynomial.
+//!
+//! The maximum slope is found by the same bounds as a branch and bound: an interval whose
+//! largest coefficient does not exceed the best value found so far (by a relative `4e-12`) is
+//! dropped, the others are halved; the result is the largest value of `G` at an examined
+//! point, and no point of the segment exceeds it by more than that tolerance.
+//!
+//! Bilinear gradients jump across cell borders; a point on a border takes the gradient of the
+//! cell [`Heightfield::sample`] picks for it. Every piece is checked as a closed interval, so the
+//! points where the segment crosses a grid line are checked with both neighbouring cells'
+//! gradients; where it passes exactly through a node, the node's own sample is checked too
+//! (the cell `sample` picks there may be neither piece's).
+
+use nalgebra::Point2;
+
+use super::{Heightfield, HermiteNode, Interpolation, SlopeLimit};
+use crate::TerrainError;
+
+/// Most halvings of a piece's parameter interval.
+pub(crate) const MAX_DEPTH: u32 = 40;
+
+/// Relative tolerance of the comparisons of `G` (squared gradient, index units).
+const REL_TOL: f64 = 4e-12;
+
+/// A point of a segment and the slope there, in degrees (as [`Heightfield::sample`]
+/// evaluates it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlopePoint {
+    /// The point.
+    pub point: Point2<f64>,
+    /// The slope angle there, degrees.
+    pub slope_deg: f64,
+}
+
+/// Degree of the gradient components along a line (bicubic), and of their squares' sum.
+const D: usize = 5;
+const N: usize = 2 * D;
+
+/// `C(n, k)` for n <= 10.
+const fn binomial(n: usize, k: usize) -> f64 {
+    let mut r = 1.0;
+    let mut i = 0;
+    while i < k {
+        r = r * (n - i) as f64 / (i + 1) as f64;
+        i += 1;
+    }
+    r
+}
+
+/// `PRODUCT[i][j] = C(5, i) C(5, j) / C(10, i + j)`: the weights of the Bernstein product.
+const PRODUCT: [[f64; D + 1]; D + 1] = {
+    let mut w = [[0.0; D + 1]; D + 1];
+    let mut i = 0;
+    while i <= D {
+        let mut j = 0;
+        while j <= D {
+            w[i][j] = binomial(D, i) * binomial(D, j) / binomial(N, i + j);
+            j += 1;
+        }
+        i += 1;
+    }
+    w
+};
+
+/// `TO_BERNSTEIN[k][j] = C(k, j) / C(5, j)` (j <= k): power basis to Bernstein, degree 5.
+const TO_BERNSTEIN: [[f64; D + 1]; D + 1] = {
+    let mut w = [[0.0; D + 1]; D + 1];
+    let mut k = 0;
+    while k <= D {
+        let mut j = 0;
+        while j <= k {
+            w[k][j] = binomial(k, j) / binomial(D, j);
+            j += 1;
+        }
+        k += 1;
+    }
+    w
+};
+
+/// Power-basis polynomial of degree <= 5 to its Bernstein coefficients on [0, 1].
+#[inline]
+fn to_bernstein(p: &[f64; D + 1]) -> [f64; D + 1] {
+    let mut b = [0.0; D + 1];
+    for (k, bk) in b.iter_mut().enumerate() {
+        for j in 0..=k {
+            *bk += TO_BERNSTEIN[k][j] * p[j];
+        }
+    }
+    b
+}
+
+/// Bernstein coefficients (degree 10, on [0, 1]) of `f² + g²` for `f`, `g` of degree 5.
+#[inline]
+fn sum_of_squares(f: &[f64; D + 1], g: &[f64; D + 1]) -> [f64; N + 1] {
+    let mut c = [0.0; N + 1];
+    for i in 0..=D {
+        for j in 0..=D {
+            c[i + j] += PRODUCT[i][j] * (f[i] * f[j] + g[i] * g[j]);
+        }
+    }
+    c
+}
+
+/// De Casteljau at 1/2: the coefficients of the left and right halves.
+#[inline]
+fn split(c: &[f64; N + 1]) -> ([f64; N + 1], [f64; N + 1]) {
+    let mut work = *c;
+    let mut left = [0.0; N + 1];
+    let mut right = [0.0; N + 1];
+    for k in 0..=N {
+        left[k] = work[0];
+        right[N - k] = work[N - k];
+        for i in 0..N - k {
+            work[i] = 0.5 * (work[i] + work[i + 1]);
+        }
+    }
+    (left, right)
+}
+
+#[inline]
+fn max_coefficient(c: &[f64; N + 1]) -> f64 {
+    c.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// `(x0 + dx s)^k` for k = 0..3, as power-basis coefficients in `s`.
+#[inline]
+fn linear_powers(x0: f64, dx: f64) -> [[f64; 4]; 4] {
+    let mut p = [[0.0; 4]; 4];
+    p[0][0] = 1.0;
+    for k in 1..4 {
+        for j in 0..=k {
+            let from_x0 = if j < k { p[k - 1][j] * x0 } else { 0.0 };
+            let from_dx = if j > 0 { p[k - 1][j - 1] * dx } else { 0.0 };
+            p[k][j] = from_x0 + from_dx;
+        }
+    }
+    p
+}
+
+/// Power coefficients of the cubic Hermite basis (A0, A1, B0, B1).
+const HERMITE_POWER: [[f64; 4]; 4] = [
+    [1.0, 0.0, -3.0, 2.0],
+    [0.0, 0.0, 3.0, -2.0],
+    [0.0, 1.0, -2.0, 1.0],
+    [0.0, 0.0, -1.0, 1.0],
+];
+
+/// One piece of a segment inside one cell.
+#[derive(Debug, Clone, Copy)]
+struct Piece {
+    ix: usize,
+    iy: usize,
+    /// Segment parameters of the piece's ends.
+    t0: f64,
+    t1: f64,
+    /// Local coordinates at `t0` and their change to `t1`.
+    u0: f64,
+    v0: f64,
+    du: f64,
+    dv: f64,
+}
+
+/// Parameters `t` in (0, 1), increasing, where `f0 + t (f1 - f0)` crosses an integer.
+fn crossings(f0: f64, f1: f64) -> impl Iterator<Item = f64> {
+    let d = f1 - f0;
+    let flat = d.abs() < 1e-12 || !d.is_finite();
+    let (first, last, step): (i64, i64, i64) = if flat {
+        (1, 0, 1)
+    } else if d > 0.0 {
+        (f0.floor() as i64 + 1, f1.ceil() as i64 - 1, 1)
+    } else {
+        (f0.ceil() as i64 - 1, f1.floor() as i64 + 1, -1)
+    };
+    let count = if flat {
+        0
+    } else {
+        ((last - first) * step + 1).max(0)
+    };
+    (0..count).map(move |i| ((first + i * step) as f64 - f0) / d)
+}
+
+/// Outcome of walking the pieces: stop with a value, or go on.
+enum Walk<T> {
+    Continue,
+    Stop(T),
+}
+
+impl Heightfield {
+    /// Calls `f` for each piece of `a → b` in order from `a`, and `node(t)` (bilinear only) where
+    /// the segment passes through a grid node between its ends. Errors where a piece has no
+    /// height (out of bounds, or an unknown cell), naming a point of it.
+    fn walk_pieces<T>(
+        &self,
+        a: Point2<f64>,
+        b: Point2<f64>,
+        mut f: impl FnMut(&Piece) -> Walk<T>,
+        mut node: impl FnMut(f64) -> Walk<T>,
+    ) -> Result<Option<T>, TerrainError> {
+        // Both ends in the (convex) bounds, so every piece is, and there are at most nx + ny.
+        self.locate(a)?;
+        self.locate(b)?;
+        let g = &self.grid;
+        let o = g.origin();
+        let r = g.resolution();
+        let (fx0, fx1) = ((a.x - o[0]) / r, (b.x - o[0]) / r);
+        let (fy0, fy1) = ((a.y - o[1]) / r, (b.y - o[1]) / r);
+        let (dx, dy) = (fx1 - fx0, fy1 - fy0);
+        let bilinear = self.interpolation == Interpolation::Bilinear;
+        let mut xs = crossings(fx0, fx1).peekable();
+        let mut ys = crossings(fy0, fy1).peekable();
+        let mut t0 = 0.0;
+        loop {
+            let (tx, ty) = (xs.peek().copied(), ys.peek().copied());
+            let t1 = match (tx, ty) {
+                (Some(x), Some(y)) => {
+                    if bilinear
+                        && (x - y).abs() * (dx.abs() + dy.abs()) < 1e-9
+                        && let Walk::Stop(v) = node(x)
+                    {
+                        return Ok(Some(v));
+                    }
+                    if x <= y {
+                        xs.next();
+                        x
+                    } else {
+                        ys.next();
+                        y
+                    }
+                }
+                (Some(x), None) => {
+                    xs.next();
+                    x
+                }
+                (None, Some(y)) => {
+                    ys.next();
+                    y
+                }
+                (None, None) => 1.0,
+            }
+            .min(1.0);
+            if t1 > t0 || t1 >= 1.0 {
+                let tm = 0.5 * (t0 + t1);
+                let (ix, iy) = self.cell_of(a + (b - a) * tm, fx0 + tm * dx, fy0 + tm * dy)?;
+                let piece = Piece {
+                    ix,
+                    iy,
+                    t0,
+                    t1,
+                    u0: fx0 + t0 * dx - ix as f64,
+                    v0: fy0 + t0 * dy - iy as f64,
+                    du: (t1 - t0) * dx,
+                    dv: (t1 - t0) * dy,
+                };
+                if let Walk::Stop(v) = f(&piece) {
+                    return Ok(Some(v));
+                }
+                t0 = t1;
+            }
+            if t1 >= 1.0 {
+                return Ok(None);
+            }
+        }
+    }
+
+    /// The cell [`Heightfield::locate`] picks for `q`, whose grid coordinates are `(fx, fy)`:
+    /// directly when `q` lies well inside a known cell, else by `locate`.
+    #[inline]
+    fn cell_of(&self, q: Point2<f64>, fx: f64, fy: f64) -> Result<(usize, usize), TerrainError> {
+        const INSIDE: f64 = 1e-8;
+        if fx >= 0.0 && fy >= 0.0 {
+            let (ix, iy) = (fx as usize, fy as usize);
+            let (u, v) = (fx - ix as f64, fy - iy as f64);
+            let (nx, ny) = (self.grid.nx(), self.grid.ny());
+            if ix + 1 < nx
+                && iy + 1 < ny
+                && u > INSIDE
+                && u < 1.0 - INSIDE
+                && v > INSIDE
+                && v < 1.0 - INSIDE
+                && (self.all_known || self.cell_known[iy * (nx - 1) + ix])
+            {
+                return Ok((ix, iy));
+            }
+        }
+        let (ix, iy, _, _) = self.locate(q)?;
+        Ok((ix, iy))
+    }
+
+    /// True when the gradient bound of cell `(ix, iy)` proves `limit` at every point of the
+    /// cell (false for an unknown cell, or when the bound is not enough to tell).
+    #[inline]
+    pub fn cell_within(&self, ix: usize, iy: usize, limit: &SlopeLimit) -> bool {
+        self.cell_is_known(ix, iy) && f64::from(self.gradient_bound(ix, iy)) <= limit.fast_below
+    }
+
+    /// Bernstein coefficients (degree 10, on the piece's [0, 1]) of `|∇h|² r²` along a piece.
+    fn squared_gradient_along(&self, p: &Piece) -> [f64; N + 1] {
+        let nx = self.grid.nx();
+        let k00 = p.iy * nx + p.ix;
+        let corners = [k00, k00 + 1, k00 + nx, k00 + nx + 1];
+        let mut fu = [0.0; D + 1];
+        let mut fv = [0.0; D + 1];
+        match self.interpolation {
+            Interpolation::Bilinear => {
+                let h = self.grid.heights();
+                let [h00, h10, h01, h11] = corners.map(|k| h[k]);
+                let (ex0, ex1) = (h10 - h00, h11 - h01);
+                let (ey0, ey1) = (h01 - h00, h11 - h10);
+                // ∂h/∂u = ex0 + v (ex1 - ex0), ∂h/∂v = ey0 + u (ey1 - ey0).
+                fu[0] = ex0 + p.v0 * (ex1 - ex0);
+                fu[1] = p.dv * (ex1 - ex0);
+                fv[0] = ey0 + p.u0 * (ey1 - ey0);
+                fv[1] = p.du * (ey1 - ey0);
+            }
+            Interpolation::Bicubic => {
+                // Power coefficients a[i][j] of h = Σ a_ij u^i v^j, the corner value h00
+                // subtracted (it does not change the gradient, and it keeps the sums small).
+                let base = self.nodes[k00].0[0];
+                let mut a = [[0.0; 4]; 4];
+                for (c, &k) in corners.iter().enumerate() {
+                    let (ca, cb) = (c & 1, c >> 1);
+                    let HermiteNode([val, ddx, ddy, ddxy]) = self.nodes[k];
+                    let terms = [
+                        (val - base, ca, cb),
+                        (ddx, 2 + ca, cb),
+                        (ddy, ca, 2 + cb),
+                        (ddxy, 2 + ca, 2 + cb),
+                    ];
+                    for (w, bu, bv) in terms {
+                        if w == 0.0 {
+                            continue;
+                        }
+                        let (pu, pv) = (&HERMITE_POWER[bu], &HERMITE_POWER[bv]);
+                        for i in 0..4 {
+                            for j in 0..4 {
+                                a[i][j] += w * pu[i] * pv[j];
+                            }
+                        }
+                    }
+                }
+                let up = linear_powers(p.u0, p.du);
+                let vp = linear_powers(p.v0, p.dv);
+                for i in 0..4 {
+                    for j in 0..4 {
+                        // ∂/∂u of a_ij u^i v^j = i a_ij u^(i-1) v^j, and likewise in v.
+                        let cu = if i > 0 { i as f64 * a[i][j] } else { 0.0 };
+                        let cv = if j > 0 { j as f64 * a[i][j] } else { 0.0 };
+                        if cu != 0.0 {
+                            let (x, y) = (&up[i - 1], &vp[j]);
+                            for m in 0..i {
+                                for n in 0..=j {
+                                    fu[m + n] += cu * x[m] * y[n];
+                                }
+                            }
+                        }
+                        if cv != 0.0 {
+                            let (x, y) = (&up[i], &vp[j - 1]);
+                            for m in 0..=i {
+                                for n in 0..j {
+                                    fv[m + n] += cv * x[m] * y[n];
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        sum_of_squares(&to_bernstein(&fu), &to_bernstein(&fv))
+    }
+
+    /// The point at parameter `s` of a piece.
+    #[inline]
+    fn piece_point(a: Point2<f64>, b: Point2<f64>, p: &Piece, s: f64) -> Point2<f64> {
+        let t = p.t0 + s * (p.t1 - p.t0);
+        if t >= 1.0 { b } else { a + (b - a) * t }
+    }
+
+    /// The slope at `q` in degrees if it exceeds `max_deg`.
+    #[inline]
+    fn exceeding(&self, q: Point2<f64>, max_deg: f64) -> Option<SlopePoint> {
+        let slope_deg = self.sample(q)?.slope().to_degrees();
+        (slope_deg > max_deg).then_some(SlopePoint {
+            point: q,
+            slope_deg,
+        })
+    }
+
+    /// A point of the closed segment `a → b` where the slope exceeds `limit`, or `None` when the
+    /// slope is within the limit everywhere on it; an error (naming a point) when part of the
+    /// segment has no height (whatever the slopes).
+    ///
+    /// Exact, not sampled: the segment is cut at grid lines, a cell whose gradient bound is
+    /// within the limit certifies its piece at once, and elsewhere the squared gradient along
+    /// the piece (a polynomial of degree at most 10) is decided by Bernstein subdivision; see
+    /// the module documentation of `heightfield/segment.rs` in the repository's docs
+    /// (`docs/slope-limits.md`). The returned point's slope is as [`Heightfield::sample`]
+    /// evaluates it and exceeds the limit. A limit of 90 degrees or more holds everywhere; a
+    /// negative or NaN limit nowhere (the witness is then `a`).
+    pub fn slope_violation(
+        &self,
+        a: Point2<f64>,
+        b: Point2<f64>,
+        limit: &SlopeLimit,
+    ) -> Result<Option<SlopePoint>, TerrainError> {
+        let max_deg = limit.max_deg();
+        let sa = self.try_sample(a)?;
+        self.try_sample(b)?;
+        if !self.all_known {
+            // Part of the segment without height is an error whatever the slopes.
+            self.walk_pieces(a, b, |_| Walk::<()>::Continue, |_| Walk::Continue)?;
+        }
+        if !(max_deg >= 0.0) {
+            return Ok(Some(SlopePoint {
+                point: a,
+                slope_deg: sa.slope().to_degrees(),
+            }));
+        }
+        for q in [a, b] {
+            if let Some(w) = self.exceeding(q, max_deg) {
+                return Ok(Some(w));
+            }
+        }
+        self.slope_violation_between(a, b, limit)
+    }
+
+    /// As [`Heightfield::slope_violation`] without checking the ends themselves (the caller has);
+    /// the pieces are closed, so points arbitrarily close to the ends are checked. A point
+    /// without height is an error only when no violation is found before it.
+    pub fn slope_violation_between(
+        &self,
+        a: Point2<f64>,
+        b: Point2<f64>,
+        limit: &SlopeLimit,
+    ) -> Result<Option<SlopePoint>, TerrainError> {
+        let max_deg = limit.max_deg();
+        if max_deg >= 90.0 {
+            return self.walk_pieces(a, b, |_| Walk::<SlopePoint>::Continue, |_| Walk::Continue);
+        }
+        if !(max_deg >= 0.0) {
+            return self.slope_violation(a, b, limit);
+        }
+        let k2 = (self.grid.resolution() * max_deg.to_radians().tan()).powi(2);
+        let tol = k2 * (1.0 + REL_TOL);
+        self.walk_pieces(
+            a,
+            b,
+            |p| {
+                if f64::from(self.gradient_bound(p.ix, p.iy)) <= limit.fast_below {
+                    return Walk::Continue;
+                }
+                match self.decide_piece(a, b, p, tol, max_deg) {
+                    Some(w) => Walk::Stop(w),
+                    None => Walk::Continue,
+                }
+            },
+            |t| match self.exceeding(a + (b - a) * t, max_deg) {
+                Some(w) => Walk::Stop(w),
+                None => Walk::Continue,
+            },
+        )
+    }
+
+    /// Bernstein subdivision of one piece against `G <= tol`: a witness, or `None` when certified.
+    fn decide_piece(
+        &self,
+        a: Point2<f64>,
+        b: Point2<f64>,
+        p: &Piece,
+        tol: f64,
+        max_deg: f64,
+    ) -> Option<SlopePoint> {
+        let c = self.squared_gradient_along(p);
+        if max_coefficient(&c) <= tol {
+            return None;
+        }
+        // Ends of the piece first (they are points of the segment like any other).
+        for (s, value) in [(0.0, c[0]), (1.0, c[N])] {
+            if value > tol
+                && let Some(w) = self.exceeding(Self::piece_point(a, b, p, s), max_deg)
+            {
+                return Some(w);
+            }
+        }
+        let mut stack: Vec<([f64; N + 1], f64, f64, u32)> = vec![(c, 0.0, 1.0, 0)];
+        while let Some((c, s0, s1, depth)) = stack.pop() {
+            if max_coefficient(&c) <= tol || depth >= MAX_DEPTH {
+                continue;
+            }
+            let (left, right) = split(&c);
+            let sm = 0.5 * (s0 + s1);
+            if left[N] > tol
+                && let Some(w) = self.exceeding(Self::piece_point(a, b, p, sm), max_deg)
+            {
+                return Some(w);
+            }
+            stack.push((right, sm, s1, depth + 1));
+            stack.push((left, s0, sm, depth + 1));
+        }
+        None
+    }
+
+    /// The largest slope on the closed segment `a → b` and a point where it occurs, or an error
+    /// (naming a point) when part of the segment has no height.
+    ///
+    /// Exact to a stated tolerance, not sampled: per piece (cell) the squared gradient is a
+    /// polynomial of degree at most 10, maximised by Bernstein branch and bound; cells whose
+    /// gradient bound cannot beat the best value found are skipped. No point of the segment has
+    /// a slope more than 1e-9 degrees above the returned one (the value's own rounding aside);
+    /// the returned slope is attained at the returned point.
+    pub fn max_slope_along(
+        &self,
+        a: Point2<f64>,
+        b: Point2<f64>,
+    ) -> Result<SlopePoint, TerrainError> {
+        let sa = self.try_sample(a)?;
+        let sb = self.try_sample(b)?;
+        let r = self.grid.resolution();
+        // Best squared gradient in index units, and where.
+        let (mut best, mut at) = if sb.gradient.norm() > sa.gradient.norm() {
+            ((sb.gradient.norm() * r).powi(2), b)
+        } else {
+            ((sa.gradient.norm() * r).powi(2), a)
+        };
+        let consider = |g2: f64, q: Point2<f64>, best: &mut f64, at: &mut Point2<f64>| {
+            if g2 > *best {
+                *best = g2;
+                *at = q;
+            }
+        };
+        let mut nodes = Vec::new();
+        self.walk_pieces(
+            a,
+            b,
+            |p| {
+                let bound = f64::from(self.gradient_bound(p.ix, p.iy)) * r;
+                if bound * bound <= best * (1.0 + REL_TOL) {
+                    return Walk::<()>::Continue;
+                }
+                let c = self.squared_gradient_along(p);
+                consider(c[0], Self::piece_point(a, b, p, 0.0), &mut best, &mut at);
+                consider(c[N], Self::piece_point(a, b, p, 1.0), &mut best, &mut at);
+                let mut stack: Vec<([f64; N + 1], f64, f64, u32)> = vec![(c, 0.0, 1.0, 0)];
+                while let Some((c, s0, s1, depth)) = stack.pop() {
+                    if max_coefficient(&c) <= best * (1.0 + REL_TOL) || depth >= MAX_DEPTH {
+                        continue;
+                    }
+                    let (left, right) = split(&c);
+                    let sm = 0.5 * (s0 + s1);
+                    consider(left[N], Self::piece_point(a, b, p, sm), &mut best, &mut at);
+                    // The half with the larger coefficients first: it raises `best` sooner.
+                    if max_coefficient(&left) > max_coefficient(&right) {
+                        stack.push((right, sm, s1, depth + 1));
+                        stack.push((left, s0, sm, depth + 1));
+                    } else {
+                        stack.push((left, s0, sm, depth + 1));
+                        stack.push((right, sm, s1, depth + 1));
+                    }
+                }
+                Walk::Continue
+            },
+            |t| {
+                nodes.push(a + (b - a) * t);
+                Walk::Continue
+            },
+        )?;
+        let mut slope_deg = (best.max(0.0).sqrt() / r).atan().to_degrees();
+        for q in nodes {
+            if let Some(s) = self.sample(q) {
+                let d = s.slope().to_degrees();
+                if d > slope_deg {
+                    slope_deg = d;
+                    at = q;
+                }
+            }
+        }
+        Ok(SlopePoint {
+            point: at,
+            slope_deg,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ElevationGrid;
+    use proptest::prelude::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// Brute force: the slope (as `sample` evaluates it) every `1e-4` of the segment's length,
+    /// both ends included; `None` where a sample has no height.
+    fn dense(field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> Option<(f64, Point2<f64>)> {
+        let n = 10_000;
+        let mut best = (f64::NEG_INFINITY, a);
+        for i in 0..=n {
+            let q = if i == n {
+                b
+            } else {
+                a + (b - a) * (i as f64 / n as f64)
+            };
+            let d = field.sample(q)?.slope().to_degrees();
+            if d > best.0 {
+                best = (d, q);
+            }
+        }
+        Some(best)
+    }
+
+    /// Brute force at the grid-line crossings, where bilinear gradients jump: the slope at each
+    /// crossing and a millionth of a cell to either side of it (the largest, or `-inf`).
+    fn at_crossings(field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> f64 {
+        let g = field.grid();
+        let (o, r) = (g.origin(), g.resolution());
+        let (d, span) = (b - a, ((b - a).x.abs() + (b - a).y.abs()) / r);
+        let mut ts = Vec::new();
+        for i in 0..g.nx() {
+            let x = o[0] + i as f64 * r;
+            if d.x != 0.0 {
+                ts.push((x - a.x) / d.x);
+            }
+        }
+        for j in 0..g.ny() {
+            let y = o[1] + j as f64 * r;
+            if d.y != 0.0 {
+                ts.push((y - a.y) / d.y);
+            }
+        }
+        let dt = if span > 0.0 { 1e-6 / span } else { 0.0 };
+        let mut best = f64::NEG_INFINITY;
+        for t in ts {
+            for t in [t - dt, t, t + dt] {
+                if (0.0..=1.0).contains(&t)
+                    && let Some(s) = field.sample(a + d * t)
+                {
+                    best = best.max(s.slope().to_degrees());
+                }
+            }
+        }
+        best
+    }
+
+    /// Distance from `q` to the segment `a → b`.
+    fn off_segment(q: Point2<f64>, a: Point2<f64>, b: Point2<f64>) -> f64 {
+        let ab = b - a;
+        let t = if ab.norm_squared() > 0.0 {
+            ((q - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (a + ab * t - q).norm()
+    }
+
+    /// A random terrain: rough (independent node heights) or smooth (a few long waves), around
+    /// `offset`, with unknown nodes when `holes`.
+    pub(super) fn terrain(seed: u64, smooth: bool, offset: f64, holes: bool) -> ElevationGrid {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        let (nx, ny) = (rng.random_range(2..12), rng.random_range(2..12));
+        let r = rng.random_range(0.05..2.0);
+        let amp = rng.random_range(0.0..2.5) * r;
+        let waves: Vec<[f64; 4]> = (0..3)
+            .map(|_| {
+                [
+                    rng.random_range(0.0..amp * 4.0),
+                    rng.random_range(-0.8..0.8) / r,
+                    rng.random_range(-0.8..0.8) / r,
+                    rng.random_range(0.0..6.3),
+                ]
+            })
+            .collect();
+        let mut h = Vec::with_capacity(nx * ny);
+        for iy in 0..ny {
+            for ix in 0..nx {
+                let (x, y) = (ix as f64 * r, iy as f64 * r);
+                let z = if holes && rng.random_bool(0.08) {
+                    f64::NAN
+                } else if smooth {
+                    waves
+                        .iter()
+                        .map(|w| w[0] * (w[1] * x + w[2] * y + w[3]).sin())
+                        .sum::<f64>()
+                } else {
+                    amp * rng.random_range(-1.0..1.0)
+                };
+                h.push(offset + z);
+            }
+        }
+        let origin = [rng.random_range(-20.0..20.0), rng.random_range(-20.0..20.0)];
+        ElevationGrid::from_heights(h, nx, ny, r, origin).unwrap()
+    }
+
+    /// Random segments: anywhere in the bounds, node to node (grid edges, along grid lines and
+    /// diagonals), through nodes, and degenerate.
+    fn segments(
+        grid: &ElevationGrid,
+        rng: &mut rand_pcg::Pcg64,
+    ) -> Vec<(Point2<f64>, Point2<f64>)> {
+        let b = grid.bounds();
+        let node = |i: usize, j: usize| {
+            let [x, y] = grid.node_position(i, j);
+            Point2::new(x, y)
+        };
+        let mut out = Vec::new();
+        for k in 0..12 {
+            let anywhere = |rng: &mut rand_pcg::Pcg64| {
+                Point2::new(
+                    rng.random_range(b.min_x..=b.max_x),
+                    rng.random_range(b.min_y..=b.max_y),
+                )
+            };
+            let (i, j) = (
+                rng.random_range(0..grid.nx()),
+                rng.random_range(0..grid.ny()),
+            );
+            let seg = match k % 4 {
+                0 | 1 => (anywhere(rng), anywhere(rng)),
+                2 => {
+                    let (di, dj) =
+                        [(1, 0), (0, 1), (1, 1), (1, -1), (2, 1)][rng.random_range(0..5)];
+                    let i2 = (i as i64 + di).clamp(0, grid.nx() as i64 - 1) as usize;
+                    let j2 = (j as i64 + dj).clamp(0, grid.ny() as i64 - 1) as usize;
+                    (node(i, j), node(i2, j2))
+                }
+                _ => {
+                    // Through node (i, j) from a random point, extended to the other side.
+                    let p = anywhere(rng);
+                    let q = node(i, j) + (node(i, j) - p) * rng.random_range(0.0..1.0);
+                    let q = Point2::new(q.x.clamp(b.min_x, b.max_x), q.y.clamp(b.min_y, b.max_y));
+                    (p, q)
+                }
+            };
+            out.push(seg);
+        }
+        out.push((node(0, 0), node(0, 0)));
+        out
+    }
+
+    fn check_terrain(grid: ElevationGrid, seed: u64) -> Result<(), TestCaseError> {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        for interpolation in [Interpolation::Bilinear, Interpolation::Bicubic] {
+            let field = Heightfield::new(grid.clone(), interpolation);
+            for (a, b) in segments(&grid, &mut rng) {
+                let truth = dense(&field, a, b);
+                let max = field.max_slope_along(a, b);
+                let Some((dense_max, _)) = truth else {
+                    // Dense sampling found a point without height: so does the exact walk.
+                    prop_assert!(max.is_err(), "{interpolation:?} {a} -> {b}: {max:?}");
+                    prop_assert!(field.slope_violation(a, b, &SlopeLimit::new(45.0)).is_err());
+                    continue;
+                };
+                let max = match max {
+                    Ok(max) => max,
+                    Err(TerrainError::UnknownCell { x, y }) => {
+                        // A sliver of unknown cell that the dense samples missed: then a point
+                        // without height lies on the segment.
+                        prop_assert!(field.sample(Point2::new(x, y)).is_none());
+                        continue;
+                    }
+                    Err(other) => return Err(TestCaseError::fail(format!("{other:?}"))),
+                };
+                // The maximum is at least every sample, and attained (to rounding) on the segment.
+                prop_assert!(
+                    max.slope_deg >= dense_max - 1e-9,
+                    "{interpolation:?} {a} -> {b}: {} < {dense_max}",
+                    max.slope_deg
+                );
+                // Bilinear slopes jump at grid lines (and a node's sample may belong to neither
+                // neighbouring piece), so the brute force also samples the crossings.
+                let brute = dense_max.max(at_crossings(&field, a, b));
+                prop_assert!(
+                    max.slope_deg <= brute + 1e-3,
+                    "{interpolation:?} {a} -> {b}: {} >> {brute}",
+                    max.slope_deg
+                );
+                prop_assert!(off_segment(max.point, a, b) <= 1e-9 * (1.0 + (b - a).norm()));
+                if interpolation == Interpolation::Bicubic {
+                    let at = field.sample(max.point).unwrap().slope().to_degrees();
+                    prop_assert!(
+                        (at - max.slope_deg).abs() <= 1e-7,
+                        "{at} vs {}",
+                        max.slope_deg
+                    );
+                }
+                let mut limits = vec![
+                    dense_max,
+                    dense_max + 1e-7,
+                    dense_max - 1e-7,
+                    max.slope_deg,
+                    max.slope_deg + 1e-8,
+                    max.slope_deg - 1e-8,
+                    rng.random_range(0.0..dense_max.max(1e-3) * 1.2),
+                    0.0,
+                    90.0,
+                ];
+                limits.retain(|l| *l >= 0.0);
+                for max_deg in limits {
+                    let limit = SlopeLimit::new(max_deg);
+                    match field.slope_violation(a, b, &limit) {
+                        Ok(None) => prop_assert!(
+                            dense_max <= max_deg + 1e-9,
+                            "{interpolation:?} {a} -> {b}: accepted at {max_deg}, sampled {dense_max}"
+                        ),
+                        Ok(Some(w)) => {
+                            prop_assert!(w.slope_deg > max_deg);
+                            let at = field.sample(w.point).unwrap().slope().to_degrees();
+                            prop_assert_eq!(at, w.slope_deg);
+                            prop_assert!(
+                                off_segment(w.point, a, b) <= 1e-9 * (1.0 + (b - a).norm())
+                            );
+                        }
+                        Err(e) => return Err(TestCaseError::fail(format!("{a} -> {b}: {e}"))),
+                    }
+                }
+                // Consistent with the maximum: clearly above it passes, clearly below it fails.
+                prop_assert_eq!(
+                    field.slope_violation(a, b, &SlopeLimit::new(max.slope_deg + 1e-6)),
+                    Ok(None)
+                );
+                // Bicubic: the maximum is attained, so just below it fails. Bilinear: `sample`
+                // snaps points within 1e-9 of a cell of a grid line onto it, where the gradient
+                // jumps, so the largest slope it returns can stay below the closed pieces'
+                // maximum; just below the best brute-force sample fails.
+                let floor = if interpolation == Interpolation::Bicubic {
+                    max.slope_deg
+                } else {
+                    brute
+                };
+                if floor > 1e-6 {
+                    let below = field.slope_violation(a, b, &SlopeLimit::new(floor - 1e-6));
+                    prop_assert!(
+                        matches!(below, Ok(Some(_))),
+                        "{interpolation:?} {a:?} -> {b:?}: {max:?} {below:?}"
+                    );
+                }
+            }
+        }
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+
+        /// Accepted ⇒ the slope sampled every 1e-4 of the segment's length never exceeds the
+        /// limit (1e-9 degrees); rejected ⇒ the witness is on the segment and exceeds it; the
+        /// maximum bounds every sample. Rough and smooth terrains, both interpolants, heights
+        /// near 0 and far from it.
+        #[test]
+        fn certified_check_and_maximum_agree_with_dense_sampling(
+            seed: u64,
+            smooth: bool,
+            offset in prop_oneof![Just(0.0), -300.0..300.0f64],
+        ) {
+            check_terrain(terrain(seed, smooth, offset, false), seed ^ 0xabcd)?;
+        }
+
+        /// The same with unknown nodes: a segment through an unknown cell is an error naming a
+        /// point without height.
+        #[test]
+        fn certified_check_with_holes(seed: u64, smooth: bool) {
+            check_terrain(terrain(seed, smooth, 0.0, true), seed ^ 0x1234)?;
+        }
+    }
+
+    /// The Bernstein machinery against the monomial form: products and halves evaluate to the
+    /// same polynomial.
+    #[test]
+    fn bernstein_sum_of_squares_and_split_evaluate_like_the_polynomial() {
+        let f = [0.3, -1.2, 0.7, 2.0, -0.4, 0.1];
+        let g = [-0.5, 0.2, 0.9, -1.1, 0.6, 0.05];
+        let horner = |p: &[f64], s: f64| p.iter().rev().fold(0.0, |acc, c| acc * s + c);
+        let bern = |c: &[f64; N + 1], s: f64| {
+            (0..=N)
+                .map(|k| c[k] * binomial(N, k) * s.powi(k as i32) * (1.0 - s).powi((N - k) as i32))
+                .sum::<f64>()
+        };
+        let c = sum_of_squares(&to_bernstein(&f), &to_bernstein(&g));
+        let (l, r) = split(&c);
+        for i in 0..=20 {
+            let s = i as f64 / 20.0;
+            let want = horner(&f, s).powi(2) + horner(&g, s).powi(2);
+            assert!((bern(&c, s) - want).abs() < 1e-12, "{s}");
+            assert!((bern(&l, s) - bern(&c, 0.5 * s)).abs() < 1e-12);
+            assert!((bern(&r, s) - bern(&c, 0.5 + 0.5 * s)).abs() < 1e-12);
+        }
+    }
+
+    /// The polynomial of a piece evaluates to the squared gradient that `eval` computes, at
+    /// random points of random pieces of random cells.
+    #[test]
+    fn piece_polynomial_equals_the_evaluated_gradient() {
+        let bern = |c: &[f64; N + 1], s: f64| {
+            (0..=N)
+                .map(|k| c[k] * binomial(N, k) * s.powi(k as i32) * (1.0 - s).powi((N - k) as i32))
+                .sum::<f64>()
+        };
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        for seed in 0..20 {
+            let grid = terrain(seed, seed % 2 == 0, 0.0, false);
+            for interpolation in [Interpolation::Bilinear, Interpolation::Bicubic] {
+                let field = Heightfield::new(grid.clone(), interpolation);
+                let r = grid.resolution();
+                for _ in 0..20 {
+                    let (ix, iy) = (
+                        rng.random_range(0..grid.nx() - 1),
+                        rng.random_range(0..grid.ny() - 1),
+                    );
+                    let (u0, v0, u1, v1) = (
+                        rng.random_range(0.0..1.0),
+                        rng.random_range(0.0..1.0),
+                        rng.random_range(0.0..1.0),
+                        rng.random_range(0.0..1.0),
+                    );
+                    let piece = Piece {
+                        ix,
+                        iy,
+                        t0: 0.0,
+                        t1: 1.0,
+                        u0,
+                        v0,
+                        du: u1 - u0,
+                        dv: v1 - v0,
+                    };
+                    let c = field.squared_gradient_along(&piece);
+                    for k in 0..=10 {
+                        let s = k as f64 / 10.0;
+                        let g = field
+                            .eval(ix, iy, u0 + s * (u1 - u0), v0 + s * (v1 - v0))
+                            .gradient
+                            * r;
+                        let want = g.norm_squared();
+                        assert!(
+                            (bern(&c, s) - want).abs() <= 1e-9 * (1.0 + want),
+                            "{interpolation:?} seed {seed} cell ({ix}, {iy}) s {s}: {} vs {want}",
+                            bern(&c, s)
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// On a plane the slope is its angle everywhere: the check flips exactly at the angle (to
+    /// the tolerance), and the maximum is the angle.
+    #[test]
+    fn a_plane_flips_at_its_angle() {
+        let t = 20f64.to_radians().tan();
+        let (nx, ny, r) = (8, 6, 0.4);
+        let h = (0..nx * ny)
+            .map(|k| 100.0 + t * (0.6 * (k % nx) as f64 + 0.8 * (k / nx) as f64) * r)
+            .collect();
+        let grid = ElevationGrid::from_heights(h, nx, ny, r, [0.0, 0.0]).unwrap();
+        for interpolation in [Interpolation::Bilinear, Interpolation::Bicubic] {
+            let field = Heightfield::new(grid.clone(), interpolation);
+            let (a, b) = (Point2::new(0.1, 0.3), Point2::new(2.7, 1.9));
+            let m = field.max_slope_along(a, b).unwrap();
+            assert!((m.slope_deg - 20.0).abs() < 1e-9, "{}", m.slope_deg);
+            assert_eq!(
+                field.slope_violation(a, b, &SlopeLimit::new(20.0 + 1e-8)),
+                Ok(None)
+            );
+            let w = field
+                .slope_violation(a, b, &SlopeLimit::new(20.0 - 1e-8))
+                .unwrap()
+                .unwrap();
+            assert_eq!(w.point, a);
+            assert!(
+                field
+                    .slope_violation(a, Point2::new(9.0, 1.0), &SlopeLimit::new(45.0))
+                    .is_err()
+            );
+            assert!(matches!(
+                field.slope_violation(a, b, &SlopeLimit::new(-1.0)),
+                Ok(Some(SlopePoint { point, .. })) if point == a
+            ));
+        }
+    }
+
+    /// A bump between two sample points: sampling at half a resolution misses it, the
+    /// certified check does not.
+    #[test]
+    fn a_steep_spot_between_samples_is_found() {
+        // One raised node in a flat bicubic grid: the slope peaks inside the cells around it.
+        let (nx, ny, r) = (9, 9, 1.0);
+        let mut h = vec![0.0; nx * ny];
+        h[4 * nx + 4] = 0.6;
+        let field = Heightfield::new(
+            ElevationGrid::from_heights(h, nx, ny, r, [0.0, 0.0]).unwrap(),
+            Interpolation::Bicubic,
+        );
+        let (a, b) = (Point2::new(1.21, 3.7), Point2::new(7.21, 3.7));
+        let m = field.max_slope_along(a, b).unwrap();
+        let (dense_max, _) = dense(&field, a, b).unwrap();
+        assert!(
+            (m.slope_deg - dense_max).abs() < 1e-6,
+            "{} vs {dense_max}",
+            m.slope_deg
+        );
+        // Samples every half resolution (the former check) stay below the maximum.
+        let coarse = (0..=12)
+            .map(|i| {
+                field
+                    .slope(a + (b - a) * (i as f64 / 12.0))
+                    .unwrap()
+                    .to_degrees()
+            })
+            .fold(0.0, f64::max);
+        assert!(coarse < m.slope_deg - 0.2, "{coarse} vs {}", m.slope_deg);
+        let limit = SlopeLimit::new(0.5 * (coarse + m.slope_deg));
+        let w = field.slope_violation(a, b, &limit).unwrap().unwrap();
+        assert!(w.slope_deg > limit.max_deg());
+    }
+}

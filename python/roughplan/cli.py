@@ -1,7 +1,8 @@
-"""The ``roughplan`` command line: ``terrain``, ``plan`` and ``reproduce``.
+"""The ``roughplan`` command line: ``terrain``, ``plan``, ``reproduce``, ``bench`` and ``view``.
 
 Bad arguments are reported as one line on stderr (``roughplan: error: ...``) with a non-zero
-exit code, never a traceback.
+exit code, never a traceback. Exit codes: 0 done, 1 bad input or a file that cannot be read or
+written, 2 a bad argument, 3 no path (``EXIT_NO_PATH``), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -13,22 +14,25 @@ import os
 import re
 import sys
 import textwrap
+import warnings
 from typing import Any, Dict, List, NoReturn, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 import roughplan
+from roughplan import problem
 from roughplan._native import Terrain
+from roughplan.files import atomic_write
 
-#: The metric names of the command line.
-METRICS = ("distance", "height", "slope", "combined", "energy")
-#: The planner names of the command line.
-PLANNERS = ("dijkstra", "astar", "rrtstar")
-#: The default synthetic terrain and planning resolution.
-DEFAULT_TERRAIN = "synthetic:motocross"
-DEFAULT_RESOLUTION = 0.3
-#: The default resampling step of the evaluator, metres.
-DEFAULT_STEP = 0.1
+from roughplan.problem import (
+    DEFAULT_RESOLUTION,
+    DEFAULT_STEP,
+    DEFAULT_TERRAIN,
+    METRICS,
+    PLANNERS,
+    is_synthetic,
+    make_metric,
+)
 
 
 class UsageError(Exception):
@@ -43,6 +47,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 # --------------------------------------------------------------------------- argument parsing
+
+
+#: Exit status when the query has no path (plan), or some planner and metric found none (reproduce).
+EXIT_NO_PATH = 3
 
 
 def parse_xy(text: str, name: str) -> Tuple[float, float]:
@@ -118,47 +126,25 @@ def slope_degrees(text: str) -> float:
 
 
 def file_options(resolution: float, preprocess: str = "paper") -> Dict[str, Any]:
-    """``Terrain.from_file`` keyword arguments that give a grid of final resolution ``resolution``.
-
-    ``preprocess="paper"``: the paper's pipeline (:data:`roughplan.PAPER`: highest point per
-    cell, harmonic hole filling, zero-phase Butterworth), binning at 0.1 m and decimating by
-    ``round(R / 0.1)`` when R is a whole multiple of 0.1 m (0.3 m: the paper's bin 0.1,
-    decimate 3), else binning at R without decimation. ``"none"``: highest point per cell of
-    an R grid, no filling, no smoothing (cells without points stay unknown).
-    """
-    if preprocess == "none":
-        return {"resolution": resolution, "aggregation": "max"}
-    if preprocess != "paper":
-        raise UsageError(f"--preprocess must be 'paper' or 'none', got {preprocess!r}")
-    base = float(roughplan.PAPER["resolution"])
-    k = round(resolution / base)
-    if k >= 1 and abs(k * base - resolution) < 1e-6:
-        return {**roughplan.PAPER, "resolution": base, "decimate": int(k)}
-    return {**roughplan.PAPER, "resolution": resolution, "decimate": 1}
-
-
-def is_synthetic(spec: Optional[str]) -> bool:
-    return (spec or DEFAULT_TERRAIN).startswith("synthetic:")
+    """:func:`roughplan.problem.file_options`, with a bad ``preprocess`` as a usage error."""
+    try:
+        return problem.file_options(resolution, preprocess)
+    except ValueError as e:
+        raise UsageError(f"--{e}") from None
 
 
 def load_terrain(spec: Optional[str], resolution: Optional[float], preprocess: str = "paper") -> Terrain:
-    """Loads ``synthetic:KIND`` (default: the built-in motocross-like field) or a point-cloud
-    file (preprocessed by :func:`file_options`) at final resolution ``resolution``
-    (default 0.3 m)."""
-    spec = spec or DEFAULT_TERRAIN
-    r = resolution or DEFAULT_RESOLUTION
-    if spec.startswith("synthetic:"):
-        return Terrain.synthetic(spec[len("synthetic:"):], resolution=r, seed=0)
-    if not os.path.isfile(spec):
-        raise UsageError(
-            f"--terrain {spec!r}: no such file (give a .pcd/.ply/.xyz/.csv point cloud or synthetic:KIND)"
-        )
-    terrain = Terrain.from_file(spec, **file_options(r, preprocess))
-    if terrain.known_fraction < 0.25:
-        warn(
-            f"only {100 * terrain.known_fraction:.0f}% of the grid's cells have data: the cloud is "
-            f"sparser than the {r:g} m grid (try a coarser --resolution, or --preprocess none)"
-        )
+    """:func:`roughplan.problem.load_terrain`, a missing file as a usage error and a sparse
+    terrain's warning as one line on stderr."""
+    file_options(resolution or DEFAULT_RESOLUTION, preprocess)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", problem.SparseTerrainWarning)
+        try:
+            terrain = problem.load_terrain(spec, resolution, preprocess)
+        except FileNotFoundError as e:
+            raise UsageError(f"--{e}") from None
+    for w in caught:
+        warn(str(w.message))
     return terrain
 
 
@@ -167,73 +153,19 @@ def warn(message: str) -> None:
 
 
 def check_point(terrain: Terrain, xy: Tuple[float, float], name: str) -> None:
-    """A start or goal must lie on a known part of the terrain."""
-    min_x, max_x, min_y, max_y = terrain.bounds
-    x, y = xy
-    if not (min_x <= x <= max_x and min_y <= y <= max_y):
-        raise UsageError(
-            f"--{name} {x:g},{y:g} is outside the terrain (x {min_x:.2f}..{max_x:.2f} m, "
-            f"y {min_y:.2f}..{max_y:.2f} m)"
-        )
-    if not np.isfinite(float(terrain.height([x, y], strict=False))):
-        raise UsageError(f"--{name} {x:g},{y:g} lies on a part of the terrain without data (unknown cells)")
+    """:func:`roughplan.problem.check_point` as a usage error naming the option ``--NAME``."""
+    try:
+        problem.check_point(terrain, xy, name)
+    except ValueError as e:
+        raise UsageError(f"--{e}") from None
 
 
 def default_query(terrain: Terrain) -> Tuple[Tuple[float, float], Tuple[float, float]]:
-    """The paper's start and goal when both lie on the terrain (the paper's field and the
-    built-in synthetic one), else two known points near either end of the longer axis."""
-    s, g = roughplan.PAPER_START, roughplan.PAPER_GOAL
-    known = np.isfinite(np.asarray(terrain.height([s, g], strict=False), dtype=float))
-    if known.all():
-        return (float(s[0]), float(s[1])), (float(g[0]), float(g[1]))
-    min_x, max_x, min_y, max_y = terrain.bounds
-    cx, cy = 0.5 * (min_x + max_x), 0.5 * (min_y + max_y)
-    if max_x - min_x >= max_y - min_y:
-        wanted = [(min_x + 0.1 * (max_x - min_x), cy), (max_x - 0.1 * (max_x - min_x), cy)]
-    else:
-        wanted = [(cx, min_y + 0.1 * (max_y - min_y)), (cx, max_y - 0.1 * (max_y - min_y))]
-    from roughplan.plot import node_grid
-
-    x, y = node_grid(terrain)
-    xy = np.column_stack([x.ravel(), y.ravel()])
-    ok = np.isfinite(np.asarray(terrain.height(xy, strict=False), dtype=float))
-    if not ok.any():
-        raise UsageError("no point of the terrain has a height (too few known cells); give --start and --goal "
-                         "on known ground or a coarser --resolution")
-    kx, ky = xy[ok, 0], xy[ok, 1]
-    out = []
-    for wx, wy in wanted:
-        i = int(np.argmin((kx - wx) ** 2 + (ky - wy) ** 2))
-        out.append((float(kx[i]), float(ky[i])))
-    return out[0], out[1]
-
-
-# --------------------------------------------------------------------------- metrics and paths
-
-
-def make_metric(
-    name: str,
-    planner: str,
-    terrain: Terrain,
-    weights: Optional[Tuple[float, float, float]] = None,
-    limits: Optional[Any] = None,
-) -> Any:
-    """The metric object for a command-line metric name. RRT* plans the height metric with
-    the subsampled rule (its segments are long: the three-point rule would jump over relief);
-    grid planners use the paper's three-point rule. The combined metric's scales are fixed
-    for the terrain, so the evaluator measures with the same scales the planner used."""
-    if name == "distance":
-        return roughplan.Distance()
-    if name == "height":
-        return roughplan.HeightVariation(rule="subsampled" if planner == "rrtstar" else "three_point")
-    if name == "slope":
-        return roughplan.Slope()
-    if name == "combined":
-        c = roughplan.Combined(weights=weights) if weights else roughplan.Combined()
-        return c.for_terrain(terrain, limits)
-    if name == "energy":
-        return roughplan.Energy()
-    raise UsageError(f"unknown metric {name!r} (choose from {', '.join(METRICS)})")
+    """:func:`roughplan.problem.default_query` as a usage error when the terrain has no known point."""
+    try:
+        return problem.default_query(terrain)
+    except ValueError as e:
+        raise UsageError(f"{e} (--start, --goal, --resolution)") from None
 
 
 def headings_deg(path: np.ndarray) -> np.ndarray:
@@ -262,12 +194,12 @@ def write_path(path: np.ndarray, out_dir: str, meta: Dict[str, Any]) -> Tuple[st
     p = np.asarray(path, dtype=float)
     h = headings_deg(p)
     csv_path = os.path.join(out_dir, "path.csv")
-    with open(csv_path, "w") as f:
+    with atomic_write(csv_path) as f:
         f.write("x,y,z,heading_deg\n")
         for (x, y, z), hd in zip(p[:, :3], h):
             f.write(f"{float(x)!r},{float(y)!r},{float(z)!r},{float(hd)!r}\n")
     json_path = os.path.join(out_dir, "path.json")
-    with open(json_path, "w") as f:
+    with atomic_write(json_path) as f:
         json.dump(
             {
                 **meta,
@@ -288,9 +220,7 @@ def write_path(path: np.ndarray, out_dir: str, meta: Dict[str, Any]) -> Tuple[st
 
 
 def terrain_summary(terrain: Terrain, name: str) -> dict:
-    from roughplan.plot import slope_map
-
-    slopes = slope_map(terrain)
+    slopes = terrain.slope_map()
     lo, hi = terrain.height_range
     min_x, max_x, min_y, max_y = terrain.bounds
     return {
@@ -317,7 +247,7 @@ def cmd_terrain(args: argparse.Namespace) -> int:
     summary = terrain_summary(terrain, name)
     fig = terrain_figure(terrain, title=f"{name}: {terrain.shape[1]} x {terrain.shape[0]} nodes at {terrain.resolution:g} m")
     png = save(fig, os.path.join(args.out, "terrain.png"))
-    with open(os.path.join(args.out, "terrain.json"), "w") as f:
+    with atomic_write(os.path.join(args.out, "terrain.json")) as f:
         json.dump(summary, f, indent=2)
     b = summary["bounds_m"]
     print(f"terrain {name}: {terrain.shape[1]} x {terrain.shape[0]} nodes at {terrain.resolution:g} m")
@@ -390,6 +320,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     weights = parse_weights(args.weights) if args.weights is not None else None
     start = parse_xy(args.start, "start") if args.start else None
     goal = parse_xy(args.goal, "goal") if args.goal else None
+    if args.html:
+        check_html_target(args.html)
     terrain = load_terrain(args.terrain, args.resolution, args.preprocess)
     if start is None or goal is None:
         ds, dg = default_query(terrain)
@@ -417,15 +349,16 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if not r.found:
         hint = " (try more --iterations)" if args.planner == "rrtstar" else ""
         lim = f" under a max slope of {args.max_slope:g} deg" if args.max_slope is not None else ""
-        raise UsageError(
-            f"{name} found no path from {start[0]:g},{start[1]:g} to {goal[0]:g},{goal[1]:g}{lim}{hint}"
-        )
+        print(f"roughplan: {name} found no path from {start[0]:g},{start[1]:g} to {goal[0]:g},{goal[1]:g}"
+              f"{lim}{hint}; nothing written", file=sys.stderr)
+        return EXIT_NO_PATH
 
     os.makedirs(args.out, exist_ok=True)
     eval_metrics = [roughplan.Distance(), roughplan.HeightVariation(), roughplan.Slope(),
                     make_metric("combined", args.planner, terrain, weights, limits), roughplan.Energy()]
     e = roughplan.evaluate(r.path, terrain, step=args.step, metrics=eval_metrics, limits=limits)
     own = roughplan.evaluate(r.path, terrain, step=None, metrics=[metric], limits=limits)
+    costs = {name: cost for name, (_, cost) in zip(("distance", "height", "slope", "combined", "energy"), e.costs)}
     spec = args.terrain or DEFAULT_TERRAIN
     ev: Dict[str, Any] = {
         "terrain": {"spec": spec, "resolution_m": terrain.resolution, "shape": list(terrain.shape),
@@ -439,7 +372,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         "planner": {
             "name": name,
             "cost": r.cost,
-            "cost_on_own_vertices": float(next(iter(own["costs"].values()))),
+            "cost_on_own_vertices": own.cost(0),
             "found": r.found,
             "nodes_expanded": r.nodes_expanded,
             "seconds": r.seconds,
@@ -447,25 +380,25 @@ def cmd_plan(args: argparse.Namespace) -> int:
         },
         "evaluation": {
             "step_m": args.step,
-            "distance_m": e["distance"],
-            "planar_length_m": e["planar_length"],
-            "height_variation_m": e["height_variation"],
-            "inclination_deg": e["inclination_deg"],
-            "max_slope_deg": e["max_slope_deg"],
-            "energy_j": e["energy_j"],
-            "samples": e["samples"],
-            "costs": dict(e["costs"]),
+            "distance_m": e.distance,
+            "planar_length_m": e.planar_length,
+            "height_variation_m": e.height_variation,
+            "inclination_deg": e.inclination_deg,
+            "max_slope_deg": e.max_slope_deg,
+            "energy_j": e.energy_j,
+            "samples": e.samples,
+            "costs": costs,
         },
     }
     meta = {"planner": name, "metric": args.metric, "cost": r.cost, "start": list(start), "goal": list(goal),
             "terrain": spec}
     csv_path, json_path = write_path(r.path, args.out, meta)
-    with open(os.path.join(args.out, "evaluation.json"), "w") as f:
+    with atomic_write(os.path.join(args.out, "evaluation.json")) as f:
         json.dump(ev, f, indent=2)
-    with open(os.path.join(args.out, "evaluation.md"), "w") as f:
+    with atomic_write(os.path.join(args.out, "evaluation.md")) as f:
         f.write(evaluation_markdown(ev))
     title = (f"{name}, {args.metric} metric on {spec} ({terrain.resolution:g} m): "
-             f"{e['distance']:.2f} m, max slope {e['max_slope_deg']:.1f} deg")
+             f"{e.distance:.2f} m, max slope {e.max_slope_deg:.1f} deg")
     fig = terrain_figure(terrain, title=title, paths=[(f"{name} path ({args.metric})", r.path)],
                          start=start, goal=goal)
     png = save(fig, os.path.join(args.out, "plan.png"))
@@ -473,11 +406,18 @@ def cmd_plan(args: argparse.Namespace) -> int:
     print(f"{name} on {spec} at {terrain.resolution:g} m, {args.metric} metric: "
           f"{'found' if r.found else 'no path'} in {r.seconds:.3f} s, cost {r.cost:.4f}, "
           f"{len(r.path)} vertices")
-    print(f"  evaluated at {args.step:g} m: distance {e['distance']:.3f} m, height {e['height_variation']:.3f} m, "
-          f"inclination {e['inclination_deg']:.1f} deg, max slope {e['max_slope_deg']:.2f} deg, "
-          f"energy {e['energy_j']:.1f} J")
+    print(f"  evaluated at {args.step:g} m: distance {e.distance:.3f} m, height {e.height_variation:.3f} m, "
+          f"inclination {e.inclination_deg:.1f} deg, max slope {e.max_slope_deg:.2f} deg, "
+          f"energy {e.energy_j:.1f} J")
     print(f"wrote {csv_path}, {json_path}, {os.path.join(args.out, 'evaluation.json')}, "
           f"{os.path.join(args.out, 'evaluation.md')} and {png}")
+    if args.html:
+        from roughplan import view
+
+        colour = view.PATH_COLOURS[0]
+        html = view.write_html(terrain, [view.ViewPath(f"{name} path ({args.metric})", r.path, color=colour)],
+                               out=args.html, start=start, goal=goal, color_by=args.color_by, title=title)
+        print(f"wrote {html} (3D view, opens offline in a browser)")
     return 0
 
 
@@ -503,7 +443,88 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         preprocess=args.preprocess,
         max_slope=args.max_slope,
     )
-    reproduce.run(config)
+    if args.html:
+        check_html_target(args.html)
+        config.html = args.html
+    results = reproduce.run(config)
+    return EXIT_NO_PATH if results["no_path"] else 0
+
+
+def check_html_target(out: str) -> None:
+    """Fails early (before any planning) when the 3D view cannot be written to ``out``."""
+    try:
+        import plotly  # noqa: F401
+    except ImportError:
+        raise UsageError("--html needs plotly: pip install 'roughplan[view]' (or pip install plotly)") from None
+    if os.path.isdir(out):
+        raise UsageError(f"--html {out!r} is a folder: give the HTML file to write, e.g. {os.path.join(out, 'view.html')}")
+    if not out.lower().endswith((".html", ".htm")):
+        raise UsageError(f"--html {out!r}: the file name must end in .html")
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from roughplan import view
+    from roughplan.plot import METRIC_COLOURS, PLANNER_NAMES
+
+    check_html_target(args.out)
+    if os.path.abspath(args.out) in {os.path.abspath(p) for p in args.path}:
+        raise UsageError(f"--out {args.out!r} is one of the --path files: it would be overwritten")
+    plan = bool(args.planner or args.metric)
+    if not plan:
+        for opt, val in (("--weights", args.weights), ("--max-slope", args.max_slope),
+                         ("--iterations", args.iterations), ("--seed", args.seed)):
+            if val is not None:
+                raise UsageError(f"{opt} only applies when planning (give --planner or --metric)")
+        if args.simulate:
+            raise UsageError("--simulate only applies when planning (give --planner or --metric)")
+    planner = args.planner or "dijkstra"
+    metrics = args.metric or ["distance"]
+    if args.weights is not None and "combined" not in metrics:
+        raise UsageError("--weights only applies to --metric combined")
+    if planner != "rrtstar" and (args.iterations is not None or args.seed is not None):
+        raise UsageError("--iterations and --seed only apply to --planner rrtstar")
+    weights = parse_weights(args.weights) if args.weights is not None else None
+    start = parse_xy(args.start, "start") if args.start else None
+    goal = parse_xy(args.goal, "goal") if args.goal else None
+    files = [(p, view.read_path(p)) for p in args.path]
+    terrain = load_terrain(args.terrain, args.resolution, args.preprocess)
+    if plan and (start is None or goal is None):
+        ds, dg = default_query(terrain)
+        start, goal = start or ds, goal or dg
+    for xy, name in ((start, "start"), (goal, "goal")):
+        if xy is not None:
+            check_point(terrain, xy, name)
+    items: List[Any] = [view.ViewPath(os.path.basename(p), xy) for p, xy in files]
+    if plan:
+        assert start is not None and goal is not None
+        limits = roughplan.Limits(max_slope=args.max_slope) if args.max_slope is not None else None
+        planned = []
+        for m in dict.fromkeys(metrics):
+            metric = make_metric(m, planner, terrain, weights, limits)
+            if planner == "rrtstar":
+                r: Any = roughplan.rrt_star(terrain, start, goal, metric=metric, limits=limits,
+                                            iterations=args.iterations or 10000, seed=args.seed or 0)
+            else:
+                fn = roughplan.dijkstra if planner == "dijkstra" else roughplan.astar
+                r = fn(terrain, start, goal, metric=metric, limits=limits)
+            if not r.found:
+                warn(f"{PLANNER_NAMES[planner]} found no path for the {m} metric")
+                continue
+            print(f"{PLANNER_NAMES[planner]}, {m} metric: cost {r.cost:.4f}, {len(r.path)} vertices")
+            planned.append((m, r.path))
+            items.append(view.ViewPath(f"{PLANNER_NAMES[planner]} {m}", r.path, color=METRIC_COLOURS[m],
+                                       dash="dash" if planner == "rrtstar" else "solid"))
+        if args.simulate and planned:
+            runs = roughplan.simulate_batch(terrain, [p for _, p in planned], progress=True)
+            for (m, _), sim in zip(planned, runs):
+                print(f"  driven {m}: {sim.outcome}, {sim.distance_driven:.2f} m")
+                items.append(view.ViewPath(f"driven {m} ({sim.outcome})", sim.driven_path,
+                                           color=METRIC_COLOURS[m], dash="dot", width=5.0))
+    spec = args.terrain or DEFAULT_TERRAIN
+    title = f"{spec}: {terrain.shape[1]} x {terrain.shape[0]} nodes at {terrain.resolution:g} m"
+    out = view.write_html(terrain, items, out=args.out, start=start, goal=goal, color_by=args.color_by,
+                          title=title, vertical_exaggeration=args.vertical_exaggeration)
+    print(f"wrote {out} (3D view, opens offline in a browser)")
     return 0
 
 
@@ -560,6 +581,46 @@ examples:
 """
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    from roughplan import bench
+
+    spec = bench.load_spec(args.spec)
+    try:
+        records = bench.run(spec, args.out, threads=args.threads, dask=args.dask,
+                            progress=False if args.quiet else None, plots=not args.no_plots)
+    except KeyboardInterrupt:
+        print(f"roughplan: interrupted; the finished jobs are stored in {os.path.join(args.out, 'results.db')} "
+              "(run the same command again to resume)", file=sys.stderr)
+        return 130
+    solved = sum(1 for r in records if r["solved"])
+    print(f"{len(records)} jobs ({solved} solved) in {os.path.join(args.out, 'results.db')}; OMPL logs in "
+          f"{os.path.join(args.out, 'logs')}" + ("" if args.no_plots else f", plots in {os.path.join(args.out, 'plots')}"))
+    return 0
+
+
+_BENCH_EPILOG = """\
+examples:
+  roughplan bench benches/specs/quick.toml --out out/quick
+  roughplan bench benches/specs/quick.toml --out out/quick --dask local:2
+  roughplan bench spec.toml --out out/big --dask tcp://scheduler-host:8786
+
+Rerunning the same command skips the jobs already stored in DIR/results.db (OMPL's benchmark
+database: open it in Planner Arena). See docs/bench.md for the spec format.
+"""
+
+
+_VIEW_EPILOG = """\
+the view: drag to turn, scroll to zoom, hover for x, y, z (m) and slope (deg), click a legend
+entry to hide a path. Path heights are re-read from the terrain, so the lines lie on the surface.
+
+examples:
+  roughplan view --out out/view.html
+  roughplan view --metric distance --metric slope --color-by slope --simulate --out out/metrics.html
+  roughplan view --planner rrtstar --metric height --iterations 20000 --out out/rrt.html
+  roughplan view --terrain ../shared/data/campinhoremaster3.pcd --path out/field/path.csv --out out/field.html
+"""
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="roughplan",
@@ -569,12 +630,18 @@ def build_parser() -> argparse.ArgumentParser:
               terrain    a terrain's hillshade/slope map and summary
               plan       plan one path and evaluate it
               reproduce  the paper's experiment (Figs. 7-9, Table 1, report)
+              bench      a planner sweep from a TOML spec, stored in OMPL's benchmark database
+              view       a 3D view of a terrain and paths (one offline HTML file)
 
-            run 'roughplan SUBCOMMAND --help' for each one's options and examples."""),
+            run 'roughplan SUBCOMMAND --help' for each one's options and examples.
+
+            exit status: 0 done; 1 bad input, a file that cannot be read or written; 2 a bad
+            argument; 3 no path between start and goal (plan), or for some planner and
+            metric (reproduce: everything else is still written); 130 interrupted (Ctrl-C)."""),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--version", action="version", version=f"roughplan {roughplan.__version__}")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{terrain,plan,reproduce}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{terrain,plan,reproduce,bench,view}")
 
     t = sub.add_parser(
         "terrain", help="load a terrain and write a hillshade/slope map and a summary",
@@ -621,6 +688,10 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--step", type=positive_float, default=DEFAULT_STEP, metavar="M",
                     help="the evaluator's resampling step in metres (default 0.1)")
     pl.add_argument("--out", default="out", help="output folder (default: out)")
+    pl.add_argument("--html", metavar="FILE.html",
+                    help="also write the 3D view of the terrain and the path (one offline HTML file; needs plotly)")
+    pl.add_argument("--color-by", choices=("height", "slope"), default="height",
+                    help="the 3D view's surface colour (default height)")
     pl.set_defaults(func=cmd_plan)
 
     r = sub.add_parser(
@@ -654,7 +725,60 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-simulate", action="store_true",
                    help="skip driving the paths even when the simulation is available")
     r.add_argument("--out", default="out/reproduce", help="output folder (default: out/reproduce)")
+    r.add_argument("--html", metavar="FILE.html",
+                   help="also write the 3D view of Fig. 9's planned and driven paths (one offline HTML file; "
+                        "needs plotly)")
     r.set_defaults(func=cmd_reproduce)
+
+    b = sub.add_parser(
+        "bench", help="run a planner sweep from a TOML spec (resumable; in-process or on Dask)",
+        description="Runs the cross product of a spec's terrains, queries, planners, metrics and seeds.\n"
+                    "Each finished job is stored at once in DIR/results.db (OMPL's benchmark schema);\n"
+                    "OMPL-format logs go to DIR/logs and plots to DIR/plots.",
+        epilog=_BENCH_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    b.add_argument("spec", metavar="SPEC.toml", help="the experiment spec (see docs/bench.md)")
+    b.add_argument("--out", required=True, metavar="DIR", help="output folder (results.db, logs/, plots/)")
+    b.add_argument("--dask", metavar="local:N|tcp://HOST:8786",
+                   help="run on Dask: a LocalCluster of N worker processes, or a running cluster's scheduler "
+                        "(needs pip install 'roughplan[dask]'); default: threads in this process")
+    b.add_argument("--threads", type=positive_int, default=None,
+                   help="threads of the in-process engine (default: all cores)")
+    b.add_argument("--no-plots", action="store_true", help="do not draw plots")
+    b.add_argument("--quiet", action="store_true", help="no progress output")
+    b.set_defaults(func=cmd_bench)
+
+    v = sub.add_parser(
+        "view", help="write a 3D view of a terrain and paths as one offline HTML file",
+        description="Writes an interactive 3D view (plotly, JavaScript embedded: it opens offline) of a terrain,\n"
+                    "with path files drawn over it and, with --planner or --metric, paths planned on it.",
+        epilog=_VIEW_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    v.add_argument("--terrain", help=_TERRAIN_HELP)
+    v.add_argument("--resolution", type=positive_float, default=DEFAULT_RESOLUTION,
+                   help="final grid resolution in metres (default 0.3)")
+    v.add_argument("--preprocess", choices=("paper", "none"), default="paper", help=_PREPROCESS_HELP)
+    v.add_argument("--path", action="append", default=[], metavar="FILE",
+                   help="a path to draw: path.csv or path.json from 'roughplan plan', or a table of x,y[,z] "
+                        "(repeat for more)")
+    v.add_argument("--planner", choices=PLANNERS, help="plan the query with this planner (default dijkstra "
+                                                        "when --metric is given)")
+    v.add_argument("--metric", choices=METRICS, action="append",
+                   help="plan the query under this metric (repeat for more; default distance when --planner "
+                        "is given)")
+    v.add_argument("--start", metavar="X,Y", help="start, metres (default when planning: as 'roughplan plan')")
+    v.add_argument("--goal", metavar="X,Y", help="goal, metres")
+    v.add_argument("--weights", metavar="B1,B2,B3", help="combined metric weights (see 'roughplan plan --help')")
+    v.add_argument("--max-slope", type=slope_degrees, metavar="DEG", help="plan under this slope limit")
+    v.add_argument("--iterations", type=positive_int, metavar="N", help="RRT* iterations (default 10000)")
+    v.add_argument("--seed", type=nonnegative_int, metavar="S", help="RRT* random seed (default 0)")
+    v.add_argument("--simulate", action="store_true", help="also drive the planned paths and draw the driven ones")
+    v.add_argument("--color-by", choices=("height", "slope"), default="height",
+                   help="surface colour: height (default) or slope angle")
+    v.add_argument("--vertical-exaggeration", type=positive_float, default=1.0, metavar="K",
+                   help="stretch the drawn height axis K times (hover still shows true heights; default 1)")
+    v.add_argument("--out", default="out/view.html", help="the HTML file to write (default: out/view.html)")
+    v.set_defaults(func=cmd_view)
     return p
 
 

@@ -10,13 +10,13 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use roughplan_terrain::{
-    Aggregation, DEFAULT_MAX_CELLS, ElevationGrid, GridOptions, Heightfield, HoleFill,
-    Interpolation, PointCloud, Sample, Smoothing, SyntheticKind, TerrainError, read_point_cloud,
-    synthetic,
+    Aggregation, DEFAULT_MAX_CELLS, DEFAULT_MAX_READ_BYTES, ElevationGrid, GridOptions,
+    Heightfield, HoleFill, Interpolation, PointCloud, Sample, Smoothing, SyntheticKind,
+    TerrainError, read_point_cloud_with_limit, synthetic,
 };
 
 use crate::errors::{count, terrain_err, unsigned64, value_err};
-use crate::points::extract_points;
+use crate::points::{Masked, extract_points};
 
 /// A terrain: a uniform elevation grid and the continuous heightfield h(x, y) over it.
 ///
@@ -44,54 +44,16 @@ fn parse_aggregation(s: &str) -> PyResult<Aggregation> {
     s.parse().map_err(terrain_err)
 }
 
-/// `fill`: None, "harmonic" (interior holes), "harmonic_all" (every unknown node) or
-/// "idw:RADIUS" (inverse-distance weighting within RADIUS metres, power 2).
+/// `fill`: None or the [`HoleFill`] string form ("harmonic", "harmonic_all", "idw:RADIUS").
 fn parse_fill(s: Option<&str>) -> PyResult<Option<HoleFill>> {
-    let Some(s) = s else { return Ok(None) };
-    let bad = || {
-        value_err(format!(
-            "fill must be None, \"harmonic\", \"harmonic_all\" or \"idw:RADIUS\", got {s:?}"
-        ))
-    };
-    Ok(Some(match s {
-        "harmonic" => HoleFill::Harmonic {
-            max_hole_cells: None,
-        },
-        "harmonic_all" => HoleFill::HarmonicAll,
-        _ => match s.strip_prefix("idw:") {
-            Some(r) => HoleFill::InverseDistance {
-                radius_m: r.parse().map_err(|_| bad())?,
-                power: 2.0,
-            },
-            None => return Err(bad()),
-        },
-    }))
+    s.map(str::parse).transpose().map_err(terrain_err)
 }
 
-/// `smoothing`: None, "paper" (= "butterworth": order 3, cutoff 0.8 of Nyquist, zero phase),
-/// "butterworth:ORDER:CUTOFF" or "gaussian:SIGMA" (metres).
+/// `smoothing`: None or the [`Smoothing`] string form ("none", "paper", "butterworth",
+/// "butterworth:ORDER:CUTOFF", "gaussian:SIGMA").
 fn parse_smoothing(s: Option<&str>) -> PyResult<Smoothing> {
-    let Some(s) = s else {
-        return Ok(Smoothing::None);
-    };
-    let bad = || {
-        value_err(format!(
-            "smoothing must be None, \"paper\", \"butterworth\", \"butterworth:ORDER:CUTOFF\" or \"gaussian:SIGMA\", got {s:?}"
-        ))
-    };
-    let parts: Vec<&str> = s.split(':').collect();
-    Ok(match parts.as_slice() {
-        ["none"] => Smoothing::None,
-        ["paper"] | ["butterworth"] => Smoothing::paper(),
-        ["butterworth", o, c] => Smoothing::Butterworth {
-            order: o.parse().map_err(|_| bad())?,
-            cutoff: c.parse().map_err(|_| bad())?,
-        },
-        ["gaussian", sigma] => Smoothing::Gaussian {
-            sigma_m: sigma.parse().map_err(|_| bad())?,
-        },
-        _ => return Err(bad()),
-    })
+    s.map_or(Ok(Smoothing::None), str::parse)
+        .map_err(terrain_err)
 }
 
 fn grid_options(
@@ -194,16 +156,19 @@ impl PyTerrain {
 impl PyTerrain {
     /// Builds a terrain from a ready 2-D height array of shape (rows, columns) = (ny, nx):
     /// `heights[iy, ix]` is the height at `(origin[0] + ix * resolution, origin[1] + iy * resolution)`.
-    /// NaN marks an unknown cell. The array is copied.
+    /// NaN marks an unknown cell, and so do the masked values of a numpy masked array and,
+    /// with `nodata`, every height equal to it (a DEM's -9999). The array is copied.
     #[staticmethod]
-    #[pyo3(signature = (heights, resolution, origin = (0.0, 0.0), *, interpolation = "bicubic"))]
+    #[pyo3(signature = (heights, resolution, origin = (0.0, 0.0), *, interpolation = "bicubic", nodata = None))]
     fn from_heights(
         heights: &Bound<'_, PyAny>,
         resolution: f64,
         origin: (f64, f64),
         interpolation: &str,
+        nodata: Option<f64>,
     ) -> PyResult<Self> {
-        crate::points::reject_complex(heights, "heights")?;
+        let checked = crate::points::checked_array(heights, "heights", Masked::Unknown)?;
+        let heights = &checked;
         let heights: PyArrayLike2<'_, f64, AllowTypeChange> = heights.extract().map_err(|_| {
             value_err(format!(
                 "heights must be a 2-D array of numbers (rows along y, columns along x), got {}",
@@ -215,7 +180,20 @@ impl PyTerrain {
         })?;
         let shape = heights.shape();
         let (ny, nx) = (shape[0], shape[1]);
-        let data: Vec<f64> = heights.as_array().iter().copied().collect();
+        let mut data: Vec<f64> = heights.as_array().iter().copied().collect();
+        match nodata {
+            Some(v) if v.is_nan() => {}
+            Some(v) if v.is_infinite() => {
+                return Err(value_err(format!(
+                    "invalid nodata = {v}: expected a finite height (or NaN, which is always unknown)"
+                )));
+            }
+            Some(v) => data
+                .iter_mut()
+                .filter(|h| **h == v)
+                .for_each(|h| *h = f64::NAN),
+            None => {}
+        }
         let grid = ElevationGrid::from_heights(data, nx, ny, resolution, [origin.0, origin.1])
             .map_err(terrain_err)?;
         PyTerrain::new(grid, interpolation)
@@ -269,7 +247,7 @@ impl PyTerrain {
     /// preprocessing (0.1 m, max, harmonic fill, Butterworth, decimate 3).
     #[staticmethod]
     #[pyo3(signature = (path, *, resolution = 0.1, aggregation = "max", fill = None, smoothing = None, decimate = 1,
-        interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS as i128))]
+        interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS as i128, max_read_bytes = DEFAULT_MAX_READ_BYTES as i128))]
     fn from_file(
         py: Python<'_>,
         path: std::path::PathBuf,
@@ -280,7 +258,9 @@ impl PyTerrain {
         decimate: i128,
         interpolation: &str,
         max_cells: i128,
+        max_read_bytes: i128,
     ) -> PyResult<Self> {
+        let max_read_bytes = unsigned64("max_read_bytes", max_read_bytes)?;
         let options = grid_options(
             resolution,
             aggregation,
@@ -291,7 +271,7 @@ impl PyTerrain {
         )?;
         let (grid, dropped) = py
             .detach(|| {
-                let cloud = read_point_cloud(&path)?;
+                let cloud = read_point_cloud_with_limit(&path, max_read_bytes)?;
                 let dropped = cloud.dropped_non_finite();
                 ElevationGrid::from_points_with(&cloud, &options).map(|g| (g, dropped))
             })
@@ -386,6 +366,40 @@ impl PyTerrain {
     #[getter]
     fn height_range(&self) -> (f64, f64) {
         self.field.grid().height_range()
+    }
+
+    /// (X, Y): the x and y coordinates of every grid node, two arrays of shape `shape`
+    /// (`X[iy, ix]`, `Y[iy, ix]`, as `numpy.meshgrid` lays them out).
+    #[allow(clippy::type_complexity)]
+    fn node_grid<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>) {
+        let g = self.field.grid();
+        let (ny, nx) = g.shape();
+        let x = Array2::from_shape_fn((ny, nx), |(iy, ix)| g.node_position(ix, iy)[0]);
+        let y = Array2::from_shape_fn((ny, nx), |(iy, ix)| g.node_position(ix, iy)[1]);
+        (x.into_pyarray(py), y.into_pyarray(py))
+    }
+
+    /// The slope angle at every grid node, an array of shape `shape` (degrees by default),
+    /// NaN where the heightfield has no height (a node of unknown cells only).
+    #[pyo3(signature = (*, degrees = true))]
+    fn slope_map<'py>(&self, py: Python<'py>, degrees: bool) -> Bound<'py, PyArray2<f64>> {
+        let field = Arc::clone(&self.field);
+        let (ny, nx) = field.grid().shape();
+        let values = py.detach(move || {
+            let g = field.grid();
+            Array2::from_shape_fn((ny, nx), |(iy, ix)| {
+                let [x, y] = g.node_position(ix, iy);
+                match field.slope(Point2::new(x, y)) {
+                    Some(s) if degrees => s.to_degrees(),
+                    Some(s) => s,
+                    None => f64::NAN,
+                }
+            })
+        });
+        values.into_pyarray(py)
     }
 
     /// h at each point of an (N, 2) array (or one (2,) point, giving a float). Raises

@@ -44,7 +44,7 @@ pub use grid::{
     CostField, SHORTCUT_PASSES, SHORTCUT_WINDOW, SearchConfig, astar, astar_with, cost_to_come,
     cost_to_come_with, dijkstra, dijkstra_with, shortcut, theta_star,
 };
-pub use limits::{Limits, PreparedLimits};
+pub use limits::{Limits, PreparedLimits, Violation};
 pub use metric::{
     Combined, Distance, Energy, HeightRule, HeightVariation, Metric, MetricKind, Slope, SlopeRule,
     octile,

@@ -25,7 +25,9 @@ mod synthetic;
 pub use cancel::Cancel;
 pub use error::{TerrainError, byte_size, compact, compact_value};
 pub use grid::{Aggregation, Bounds, DEFAULT_MAX_CELLS, ElevationGrid, MAX_ABS_HEIGHT};
-pub use heightfield::{Heightfield, Interpolation, Sample, SlopeLimit, THREE_POINT_DELTA};
+pub use heightfield::{
+    Heightfield, Interpolation, Sample, SlopeLimit, SlopePoint, THREE_POINT_DELTA,
+};
 pub use io::{
     DEFAULT_MAX_READ_BYTES, parse_point_cloud, read_point_cloud, read_point_cloud_with_limit,
 };

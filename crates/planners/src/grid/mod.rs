@@ -318,7 +318,7 @@ pub struct SearchConfig {
 /// let grid = synthetic(SyntheticKind::Flat, [100.0, 100.0], 0.5, 0).unwrap();
 /// let field = Heightfield::new(grid, Interpolation::Bilinear);
 /// let config = SearchConfig { cancel: Some(Cancel::new()) };
-/// let (a, b) = (Point2::new(-49.0, -49.0), Point2::new(49.0, 49.0));
+/// let (a, b) = (Point2::new(1.0, 1.0), Point2::new(99.0, 99.0));
 /// assert!(dijkstra_with(&field, a, b, &Distance, &Limits::none(), &config).unwrap().found);
 /// config.cancel.as_ref().unwrap().cancel(); // e.g. from another thread
 /// assert_eq!(

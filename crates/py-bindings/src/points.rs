@@ -79,11 +79,6 @@ pub fn checked_array<'py>(
     }
 }
 
-/// Refuses complex, boolean and datetime arrays (see [`checked_array`]).
-pub fn reject_complex(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<()> {
-    checked_array(obj, name, Masked::Refused).map(|_| ())
-}
-
 /// Reads an array-like of shape `(N, D)` or `(D,)` of numbers (any dtype numpy can convert to
 /// float64, any memory order) into owned rows. The copy means later changes to the caller's
 /// array, from any thread, cannot affect a computation in progress.

@@ -179,6 +179,11 @@ fn missing_and_malformed_files_name_the_file_and_the_place() {
     let weird = temp("cloud.las", b"LASF");
     assert!(matches!(
         read_point_cloud(&weird),
+        Err(TerrainError::Parse { .. })
+    ));
+    let weird = temp("cloud.e57", b"ASTM-E57");
+    assert!(matches!(
+        read_point_cloud(&weird),
         Err(TerrainError::UnsupportedFormat { .. })
     ));
 }

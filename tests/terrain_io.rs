@@ -228,8 +228,9 @@ fn errors_reach_the_caller_with_path_and_location() {
         read_point_cloud(dir.join("absent.ply")),
         Err(TerrainError::Io { .. })
     ));
+    std::fs::write(dir.join("cloud.e57"), b"x").unwrap();
     assert!(matches!(
-        read_point_cloud(dir.join("cloud.las")),
+        read_point_cloud(dir.join("cloud.e57")),
         Err(TerrainError::UnsupportedFormat { .. })
     ));
     std::fs::remove_dir_all(&dir).unwrap();

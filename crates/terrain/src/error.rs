@@ -25,9 +25,9 @@ pub enum TerrainError {
         /// What was wrong and what was expected.
         message: String,
     },
-    /// The file's extension names no supported format.
+    /// Neither the file's extension nor its content names a supported format.
     #[error(
-        "{path}: unsupported point-cloud format {extension:?}; expected .pcd, .ply, .xyz, .csv or .txt"
+        "{path}: unsupported point-cloud format {extension:?}; expected .pcd, .ply, .las, .laz, .tif, .xyz, .csv or .txt (or content with one of their signatures)"
     )]
     UnsupportedFormat {
         /// The file.

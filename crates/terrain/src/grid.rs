@@ -132,6 +132,127 @@ pub(crate) fn check_size(nx: u64, ny: u64, limit: u64) -> Result<(), TerrainErro
     Ok(())
 }
 
+/// Bins points one at a time onto a grid fixed in advance by the box `lo`..`hi`, so that a
+/// reader can stream a file through it chunk by chunk: memory is the grid's, not the file's.
+///
+/// Node `(0, 0)` sits at `lo`; each point goes to its nearest node (clamped into the grid), and
+/// the points of one node are combined by the aggregation. [`ElevationGrid::from_points`] is
+/// this with the box of the cloud.
+#[derive(Debug, Clone)]
+pub struct Binner {
+    nx: usize,
+    ny: usize,
+    lo: [f64; 2],
+    resolution: f64,
+    aggregation: Aggregation,
+    acc: Vec<f64>,
+    counts: Vec<u32>,
+}
+
+impl Binner {
+    /// A binner for the box `lo`..`hi` at `resolution`. Refuses, before allocating, a grid of
+    /// more than `max_cells` nodes, and a box narrower than one resolution step in x or y.
+    pub fn new(
+        lo: [f64; 2],
+        hi: [f64; 2],
+        resolution: f64,
+        aggregation: Aggregation,
+        max_cells: u64,
+    ) -> Result<Self, TerrainError> {
+        check_resolution(resolution)?;
+        let span_x = ((hi[0] - lo[0]) / resolution).round();
+        let span_y = ((hi[1] - lo[1]) / resolution).round();
+        if !(span_x.is_finite() && span_y.is_finite()) || span_x > 1e15 || span_y > 1e15 {
+            return Err(TerrainError::GridTooLarge {
+                nx: u64::MAX,
+                ny: u64::MAX,
+                bytes: u64::MAX,
+                limit: max_cells,
+            });
+        }
+        let (nx, ny) = (span_x.max(0.0) as u64 + 1, span_y.max(0.0) as u64 + 1);
+        check_size(nx, ny, max_cells)?;
+        if nx < 2 || ny < 2 {
+            return Err(TerrainError::NotEnoughPoints {
+                message: format!(
+                    "span {:.6} m in x and {:.6} m in y, which is {nx} x {ny} node(s) at resolution {resolution} m; \
+                     a terrain needs an extent of at least one resolution step in both x and y",
+                    hi[0] - lo[0],
+                    hi[1] - lo[1]
+                ),
+            });
+        }
+        let (nx, ny) = (nx as usize, ny as usize);
+        Ok(Binner {
+            nx,
+            ny,
+            lo,
+            resolution,
+            aggregation,
+            acc: vec![f64::NAN; nx * ny],
+            counts: if aggregation == Aggregation::Mean {
+                vec![0; nx * ny]
+            } else {
+                Vec::new()
+            },
+        })
+    }
+
+    /// Adds one point (a finite one: callers drop non-finite points first).
+    #[inline]
+    pub fn add(&mut self, p: [f64; 3]) {
+        let ix = (((p[0] - self.lo[0]) / self.resolution).round() as usize).min(self.nx - 1);
+        let iy = (((p[1] - self.lo[1]) / self.resolution).round() as usize).min(self.ny - 1);
+        let k = iy * self.nx + ix;
+        let a = &mut self.acc[k];
+        match self.aggregation {
+            Aggregation::Max => *a = if a.is_nan() { p[2] } else { a.max(p[2]) },
+            Aggregation::Min => *a = if a.is_nan() { p[2] } else { a.min(p[2]) },
+            Aggregation::Mean => {
+                *a = if a.is_nan() { p[2] } else { *a + p[2] };
+                self.counts[k] += 1;
+            }
+        }
+    }
+
+    /// `(nx, ny)` of the grid being filled.
+    pub fn shape(&self) -> (usize, usize) {
+        (self.nx, self.ny)
+    }
+
+    /// The grid: nodes that received no point are unknown. Errors when every node is unknown
+    /// or a height exceeds [`MAX_ABS_HEIGHT`].
+    pub fn finish(self) -> Result<ElevationGrid, TerrainError> {
+        let Binner {
+            nx,
+            ny,
+            lo,
+            resolution,
+            mut acc,
+            counts,
+            aggregation,
+        } = self;
+        if aggregation == Aggregation::Mean {
+            for (a, &c) in acc.iter_mut().zip(&counts) {
+                if c > 0 {
+                    *a /= c as f64;
+                }
+            }
+        }
+        check_heights(&acc, nx)?;
+        if acc.iter().all(|h| h.is_nan()) {
+            return Err(TerrainError::AllUnknown { nx, ny });
+        }
+        Ok(ElevationGrid {
+            nx,
+            ny,
+            resolution,
+            origin: lo,
+            heights: acc,
+        })
+    }
+}
+
 impl ElevationGrid {
     /// Builds a grid from a ready row-major `(ny, nx)` height array (DEM-style).
     ///
@@ -204,65 +325,23 @@ impl ElevationGrid {
                 },
             });
         };
-        let span_x = ((hi[0] - lo[0]) / resolution).round();
-        let span_y = ((hi[1] - lo[1]) / resolution).round();
-        if !(span_x.is_finite() && span_y.is_finite()) || span_x > 1e15 || span_y > 1e15 {
-            return Err(TerrainError::GridTooLarge {
-                nx: u64::MAX,
-                ny: u64::MAX,
-                bytes: u64::MAX,
-                limit: max_cells,
-            });
-        }
-        let (nx, ny) = (span_x as u64 + 1, span_y as u64 + 1);
-        check_size(nx, ny, max_cells)?;
-        if nx < 2 || ny < 2 {
-            return Err(TerrainError::NotEnoughPoints {
-                message: format!(
-                    "{} point(s) span {:.6} m in x and {:.6} m in y, which is {nx} x {ny} node(s) at resolution {resolution} m; \
-                     a terrain needs an extent of at least one resolution step in both x and y",
-                    cloud.len(),
-                    hi[0] - lo[0],
-                    hi[1] - lo[1]
-                ),
-            });
-        }
-        let (nx, ny) = (nx as usize, ny as usize);
-        let mut acc = vec![f64::NAN; nx * ny];
-        let mut counts: Vec<u32> = if aggregation == Aggregation::Mean {
-            vec![0; nx * ny]
-        } else {
-            Vec::new()
-        };
-        for p in cloud.points() {
-            let ix = (((p[0] - lo[0]) / resolution).round() as usize).min(nx - 1);
-            let iy = (((p[1] - lo[1]) / resolution).round() as usize).min(ny - 1);
-            let k = iy * nx + ix;
-            let a = &mut acc[k];
-            match aggregation {
-                Aggregation::Max => *a = if a.is_nan() { p[2] } else { a.max(p[2]) },
-                Aggregation::Min => *a = if a.is_nan() { p[2] } else { a.min(p[2]) },
-                Aggregation::Mean => {
-                    *a = if a.is_nan() { p[2] } else { *a + p[2] };
-                    counts[k] += 1;
-                }
-            }
-        }
-        if aggregation == Aggregation::Mean {
-            for (a, &c) in acc.iter_mut().zip(&counts) {
-                if c > 0 {
-                    *a /= c as f64;
-                }
-            }
-        }
-        check_heights(&acc, nx)?;
-        Ok(ElevationGrid {
-            nx,
-            ny,
+        let mut binner = Binner::new(
+            [lo[0], lo[1]],
+            [hi[0], hi[1]],
             resolution,
-            origin: [lo[0], lo[1]],
-            heights: acc,
-        })
+            aggregation,
+            max_cells,
+        )
+        .map_err(|e| match e {
+            TerrainError::NotEnoughPoints { message } => TerrainError::NotEnoughPoints {
+                message: format!("{} point(s) {message}", cloud.len()),
+            },
+            other => other,
+        })?;
+        for p in cloud.points() {
+            binner.add(*p);
+        }
+        binner.finish()
     }
 
     /// Columns (nodes along x).

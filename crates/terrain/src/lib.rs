@@ -13,6 +13,7 @@
 //! assert!(field.height(Point2::new(100.0, 0.0)).is_none());
 //! ```
 
+mod crs;
 mod error;
 mod grid;
 mod heightfield;
@@ -21,8 +22,9 @@ mod points;
 pub mod process;
 mod synthetic;
 
+pub use crs::Crs;
 pub use error::TerrainError;
-pub use grid::{Aggregation, Bounds, DEFAULT_MAX_CELLS, ElevationGrid, MAX_ABS_HEIGHT};
+pub use grid::{Aggregation, Binner, Bounds, DEFAULT_MAX_CELLS, ElevationGrid, MAX_ABS_HEIGHT};
 pub use heightfield::{Heightfield, Interpolation, Sample, SlopeLimit, THREE_POINT_DELTA};
 pub use io::{parse_point_cloud, read_point_cloud};
 pub use nalgebra;

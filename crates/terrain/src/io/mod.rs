@@ -32,6 +32,7 @@
 //! assert_eq!(err.to_string(), "cloud.xyz: line 2: cannot parse \"five\" as a number (column 2, y)");
 //! ```
 
+mod las;
 mod pcd;
 mod ply;
 mod xyz;
@@ -42,58 +43,202 @@ use std::path::Path;
 
 use crate::{PointCloud, TerrainError};
 
+pub use las::{LasFilter, LasInfo, LasWriteOptions, Returns, read_las, read_las_grid, write_las};
 pub use pcd::{PcdEncoding, parse_pcd, read_pcd, write_pcd, write_pcd_to};
 pub use ply::{PlyEncoding, parse_ply, read_ply, write_ply, write_ply_to};
 pub use xyz::{parse_xyz, read_xyz, write_xyz, write_xyz_to};
 
-/// The point-cloud formats, as chosen from a file's extension.
+/// The file formats roughplan knows, as named by an extension or recognised by content.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Format {
+pub enum FileFormat {
+    /// PCL's PCD (`.pcd`).
     Pcd,
+    /// Stanford PLY (`.ply`).
     Ply,
+    /// Columns of numbers (`.xyz`, `.csv`, `.txt`); has no signature.
     Xyz,
+    /// ASPRS LAS or LAZ (`.las`, `.laz`; starts with `LASF`).
+    Las,
+    /// TIFF / GeoTIFF DEM (`.tif`, `.tiff`; starts with `II*\0`, `MM\0*` or BigTIFF's `II+\0`).
+    Tiff,
+    /// ROS 1 bag (`.bag`; starts with `#ROSBAG V2.0`).
+    RosBag,
+    /// MCAP (ROS 2 bag storage, `.mcap`).
+    Mcap,
+    /// SQLite (ROS 2 bag storage, `.db3`).
+    Sqlite,
 }
 
-fn format_of(path: &Path) -> Result<Format, TerrainError> {
-    let extension = path
-        .extension()
+impl FileFormat {
+    /// The format's usual name.
+    pub fn name(self) -> &'static str {
+        match self {
+            FileFormat::Pcd => "PCD",
+            FileFormat::Ply => "PLY",
+            FileFormat::Xyz => "XYZ/CSV text",
+            FileFormat::Las => "LAS/LAZ",
+            FileFormat::Tiff => "TIFF",
+            FileFormat::RosBag => "ROS 1 bag",
+            FileFormat::Mcap => "MCAP",
+            FileFormat::Sqlite => "SQLite (ROS 2 bag)",
+        }
+    }
+
+    /// The format an extension names (case-insensitive), if any.
+    pub fn from_extension(extension: &str) -> Option<FileFormat> {
+        Some(match extension.to_ascii_lowercase().as_str() {
+            "pcd" => FileFormat::Pcd,
+            "ply" => FileFormat::Ply,
+            "xyz" | "csv" | "txt" => FileFormat::Xyz,
+            "las" | "laz" => FileFormat::Las,
+            "tif" | "tiff" => FileFormat::Tiff,
+            "bag" => FileFormat::RosBag,
+            "mcap" => FileFormat::Mcap,
+            "db3" => FileFormat::Sqlite,
+            _ => return None,
+        })
+    }
+
+    /// The format the first bytes of a file announce, if they carry a signature (text
+    /// formats without one give `None`).
+    pub fn from_content(head: &[u8]) -> Option<FileFormat> {
+        let starts = |m: &[u8]| head.starts_with(m);
+        if starts(b"LASF") {
+            Some(FileFormat::Las)
+        } else if starts(b"II*\0") || starts(b"MM\0*") || starts(b"II+\0") || starts(b"MM\0+") {
+            Some(FileFormat::Tiff)
+        } else if starts(b"#ROSBAG V") {
+            Some(FileFormat::RosBag)
+        } else if starts(b"\x89MCAP") {
+            Some(FileFormat::Mcap)
+        } else if starts(b"SQLite format 3\0") {
+            Some(FileFormat::Sqlite)
+        } else if starts(b"ply\n") || starts(b"ply\r\n") {
+            Some(FileFormat::Ply)
+        } else if starts(b"# .PCD") || starts(b"VERSION") || starts(b"FIELDS") {
+            Some(FileFormat::Pcd)
+        } else {
+            None
+        }
+    }
+}
+
+/// Bytes read from the start of a file to recognise its format.
+const SNIFF_BYTES: usize = 16;
+
+/// The format of a file: by its content where the content has a signature, else by its
+/// extension. A signature that contradicts the extension is an error naming both.
+pub fn detect_format(path: impl AsRef<Path>) -> Result<FileFormat, TerrainError> {
+    let path = path.as_ref();
+    let mut head = [0u8; SNIFF_BYTES];
+    let n = {
+        let mut file = File::open(path).map_err(|e| io_error(path, &e))?;
+        let mut n = 0;
+        while n < head.len() {
+            match std::io::Read::read(&mut file, &mut head[n..]) {
+                Ok(0) => break,
+                Ok(k) => n += k,
+                Err(e) => return Err(io_error(path, &e)),
+            }
+        }
+        n
+    };
+    format_from(path, &head[..n])
+}
+
+fn extension_of(path: &Path) -> String {
+    path.extension()
         .map(|e| e.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    match extension.to_ascii_lowercase().as_str() {
-        "pcd" => Ok(Format::Pcd),
-        "ply" => Ok(Format::Ply),
-        "xyz" | "csv" | "txt" => Ok(Format::Xyz),
-        _ => Err(TerrainError::UnsupportedFormat {
+        .unwrap_or_default()
+}
+
+fn format_from(path: &Path, head: &[u8]) -> Result<FileFormat, TerrainError> {
+    let extension = extension_of(path);
+    let by_name = FileFormat::from_extension(&extension);
+    match (FileFormat::from_content(head), by_name) {
+        (Some(content), Some(name)) if content != name => Err(TerrainError::parse(
+            path,
+            "byte offset 0",
+            format!(
+                "the extension .{extension} says {} but the content is {} (it starts with {}); rename the file or check it",
+                name.name(),
+                content.name(),
+                quote(&head[..head.len().min(8)])
+            ),
+        )),
+        (Some(content), _) => Ok(content),
+        (None, Some(name)) => Ok(name),
+        (None, None) => Err(TerrainError::UnsupportedFormat {
             path: path.to_path_buf(),
             extension,
         }),
     }
 }
 
-/// Reads a point cloud, choosing the format from the extension: `.pcd`, `.ply`, or `.xyz`,
-/// `.csv`, `.txt` (case-insensitive).
+/// The point-cloud format for a file's extension alone (for bytes already in memory).
+fn format_of(path: &Path) -> Result<FileFormat, TerrainError> {
+    let extension = extension_of(path);
+    FileFormat::from_extension(&extension).ok_or(TerrainError::UnsupportedFormat {
+        path: path.to_path_buf(),
+        extension,
+    })
+}
+
+/// Reads a point cloud. The format comes from the content where it has a signature (LAS
+/// `LASF`, PLY `ply`, PCD's header), else from the extension: `.pcd`, `.ply`, `.las`/`.laz`,
+/// or `.xyz`, `.csv`, `.txt` (case-insensitive). LAS/LAZ keeps every point (use [`read_las`]
+/// or [`read_las_grid`] to filter by class or return).
 ///
-/// Errors: [`TerrainError::UnsupportedFormat`] for any other extension (checked before the file
-/// is opened), [`TerrainError::Io`] when the file cannot be read, [`TerrainError::Parse`] when
-/// its contents are malformed.
+/// Errors: [`TerrainError::UnsupportedFormat`] when neither the content nor the extension names
+/// a point-cloud format, [`TerrainError::Parse`] when they disagree, when the file holds a grid
+/// or a bag rather than a cloud, or when its contents are malformed, [`TerrainError::Io`] when
+/// the file cannot be read.
 pub fn read_point_cloud(path: impl AsRef<Path>) -> Result<PointCloud, TerrainError> {
     let path = path.as_ref();
-    let format = format_of(path)?;
+    let format = detect_format(path)?;
+    match format {
+        FileFormat::Las => return read_las(path, &LasFilter::all()).map(|(c, _)| c),
+        FileFormat::Pcd | FileFormat::Ply | FileFormat::Xyz => {}
+        other => {
+            return Err(TerrainError::parse(
+                path,
+                "byte offset 0",
+                format!(
+                    "a {} file is not a point cloud this reader handles{}",
+                    other.name(),
+                    match other {
+                        FileFormat::Tiff =>
+                            " (a GeoTIFF DEM is a grid: read it with io::read_geotiff)",
+                        _ => " (read bags from Python with roughplan.ros)",
+                    }
+                ),
+            ));
+        }
+    }
     let bytes = read_bytes(path)?;
     parse_as(format, &bytes, path)
 }
 
 /// Parses a point cloud from bytes already in memory, choosing the format from `path`'s
 /// extension like [`read_point_cloud`]; `path` is only used for that and for error messages.
+/// (LAS/LAZ and grids are read from files only.)
 pub fn parse_point_cloud(bytes: &[u8], path: &Path) -> Result<PointCloud, TerrainError> {
     parse_as(format_of(path)?, bytes, path)
 }
 
-fn parse_as(format: Format, bytes: &[u8], path: &Path) -> Result<PointCloud, TerrainError> {
+fn parse_as(format: FileFormat, bytes: &[u8], path: &Path) -> Result<PointCloud, TerrainError> {
     match format {
-        Format::Pcd => parse_pcd(bytes, path),
-        Format::Ply => parse_ply(bytes, path),
-        Format::Xyz => parse_xyz(bytes, path),
+        FileFormat::Pcd => parse_pcd(bytes, path),
+        FileFormat::Ply => parse_ply(bytes, path),
+        FileFormat::Xyz => parse_xyz(bytes, path),
+        other => Err(TerrainError::parse(
+            path,
+            "byte offset 0",
+            format!(
+                "{} data cannot be parsed from memory; read the file instead",
+                other.name()
+            ),
+        )),
     }
 }
 
@@ -149,6 +294,25 @@ fn write_atomically(
         let _ = std::fs::remove_file(&temp);
         io_error(path, &e)
     })
+}
+
+/// Like [`write_atomically`] for writers that must own the file (the `las` crate's): `write`
+/// gets the temporary file and hands it back when done.
+fn write_atomically_owned(
+    path: &Path,
+    write: impl FnOnce(File) -> std::io::Result<File>,
+) -> Result<(), TerrainError> {
+    let mut slot = None;
+    write_atomically(path, |out| {
+        // The buffered writer is empty here: hand its file over, then take it back.
+        out.flush()?;
+        let file = out.get_ref().try_clone()?;
+        let file = write(file)?;
+        slot = Some(file);
+        Ok(())
+    })?;
+    drop(slot);
+    Ok(())
 }
 
 /// One line of a text file or text header.
@@ -399,9 +563,10 @@ mod tests {
         ] {
             let path = dir.join(name);
             match format_of(&path).unwrap() {
-                Format::Pcd => write_pcd(&path, &cloud, PcdEncoding::Binary).unwrap(),
-                Format::Ply => write_ply(&path, &cloud, PlyEncoding::Ascii).unwrap(),
-                Format::Xyz => write_xyz(&path, &cloud).unwrap(),
+                FileFormat::Pcd => write_pcd(&path, &cloud, PcdEncoding::Binary).unwrap(),
+                FileFormat::Ply => write_ply(&path, &cloud, PlyEncoding::Ascii).unwrap(),
+                FileFormat::Xyz => write_xyz(&path, &cloud).unwrap(),
+                other => panic!("{other:?}"),
             }
             let back = read_point_cloud(&path).unwrap();
             assert_bit_equal(&back, &cloud);
@@ -413,15 +578,19 @@ mod tests {
 
     #[test]
     fn unsupported_extension_and_missing_file() {
-        for (name, ext) in [("cloud.las", "las"), ("cloud", ""), ("cloud.pcd.gz", "gz")] {
+        let dir = temp_folder("unsupported");
+        for (name, ext) in [("cloud", ""), ("cloud.pcd.gz", "gz"), ("cloud.e57", "e57")] {
+            let path = dir.join(name);
+            std::fs::write(&path, b"1 2 3\n").unwrap();
             assert_eq!(
-                read_point_cloud(name),
+                read_point_cloud(&path),
                 Err(TerrainError::UnsupportedFormat {
-                    path: name.into(),
+                    path: path.clone(),
                     extension: ext.into()
                 })
             );
         }
+        std::fs::remove_dir_all(&dir).unwrap();
         let err = read_point_cloud("/nonexistent/folder/cloud.pcd").unwrap_err();
         assert!(
             matches!(&err, TerrainError::Io { path, .. } if path == Path::new("/nonexistent/folder/cloud.pcd"))
@@ -437,6 +606,49 @@ mod tests {
                 Err(TerrainError::Io { .. })
             ));
         }
+    }
+
+    #[test]
+    fn formats_are_recognised_by_content_and_a_contradiction_is_an_error() {
+        let dir = temp_folder("sniff");
+        let cloud = random_cloud(2, 10);
+        let ply = dir.join("cloud.ply");
+        write_ply(&ply, &cloud, PlyEncoding::BinaryLittleEndian).unwrap();
+        let pcd = dir.join("cloud.pcd");
+        write_pcd(&pcd, &cloud, PcdEncoding::Ascii).unwrap();
+        // Right content under no extension or an unknown one: read by content.
+        for (from, to) in [(&ply, "noext"), (&pcd, "cloud.dat")] {
+            let target = dir.join(to);
+            std::fs::copy(from, &target).unwrap();
+            assert_bit_equal(&read_point_cloud(&target).unwrap(), &cloud);
+        }
+        // Content that contradicts the extension: an error naming both.
+        let cases: [(&str, &[u8], &str, &str); 6] = [
+            ("a.pcd", b"ply\nformat ascii 1.0\n", "PCD", "PLY"),
+            ("b.ply", b"LASF\0\0\0\0", "PLY", "LAS/LAZ"),
+            ("c.las", b"II*\0\x08\0\0\0", "LAS/LAZ", "TIFF"),
+            ("d.tif", b"#ROSBAG V2.0\n", "TIFF", "ROS 1 bag"),
+            ("e.xyz", b"MM\0*\0\0\0\x08", "XYZ/CSV text", "TIFF"),
+            ("f.bag", b"# .PCD v0.7\n", "ROS 1 bag", "PCD"),
+        ];
+        for (name, bytes, says, is) in cases {
+            let path = dir.join(name);
+            std::fs::write(&path, bytes).unwrap();
+            let err = read_point_cloud(&path).unwrap_err();
+            let text = err.to_string();
+            assert!(matches!(err, TerrainError::Parse { .. }), "{text}");
+            assert!(
+                text.starts_with(&format!("{}: byte offset 0: the extension", path.display()))
+                    && text.contains(&format!("says {says} but the content is {is}")),
+                "{text}"
+            );
+        }
+        // A grid or a bag is not a point cloud: said so, not parsed as one.
+        let tif = dir.join("dem.tif");
+        std::fs::write(&tif, b"II*\0\x08\0\0\0").unwrap();
+        let err = read_point_cloud(&tif).unwrap_err().to_string();
+        assert!(err.contains("TIFF file is not a point cloud"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -1,0 +1,942 @@
+//! LAS and LAZ (ASPRS LAS 1.0–1.4, point formats 0–10; LAZ through the `las` crate's pure-Rust
+//! `laz` decompressor).
+//!
+//! Coordinates are the stored integers times the header's scale plus its offset, in f64, so
+//! map coordinates (UTM x ≈ 5·10⁵, y ≈ 7·10⁶) keep the file's full precision. Points can be
+//! filtered by classification (e.g. class 2, ground) and by return number. [`read_las_grid`]
+//! bins the points straight into an elevation grid while it reads, chunk by chunk, so memory
+//! holds the grid and one chunk of points, never the whole file.
+
+use std::fs::File;
+use std::io::{BufReader, BufWriter, Read, Seek, Write};
+use std::path::Path;
+
+use las::{Builder, PointData, PointDataBuilder, Reader, Transform, Vector, Vlr, Writer};
+
+use crate::{Aggregation, Binner, Crs, ElevationGrid, PointCloud, TerrainError};
+
+/// Points decoded per chunk while streaming a file.
+const CHUNK_POINTS: u64 = 1 << 16;
+
+/// Which returns of each laser pulse to keep.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum Returns {
+    /// Every return.
+    #[default]
+    All,
+    /// First returns (return number 1).
+    First,
+    /// Last returns (return number = number of returns).
+    Last,
+    /// The returns with these return numbers (1-based).
+    Numbers(Vec<u8>),
+}
+
+impl std::str::FromStr for Returns {
+    type Err = TerrainError;
+
+    /// `all`, `first`, `last`, or comma-separated return numbers such as `1,2`.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "all" => Ok(Returns::All),
+            "first" => Ok(Returns::First),
+            "last" => Ok(Returns::Last),
+            other => other
+                .split(',')
+                .map(|n| {
+                    n.trim()
+                        .parse::<u8>()
+                        .ok()
+                        .filter(|&n| (1..=15).contains(&n))
+                })
+                .collect::<Option<Vec<u8>>>()
+                .map(Returns::Numbers)
+                .ok_or_else(|| {
+                    TerrainError::invalid(
+                        "returns",
+                        format!("{s:?}"),
+                        "\"all\", \"first\", \"last\" or return numbers 1..15 separated by commas",
+                    )
+                }),
+        }
+    }
+}
+
+/// Which points of a LAS/LAZ file to keep.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct LasFilter {
+    /// Keep only these classifications (ASPRS codes: 2 = ground, 9 = water, ...); `None`
+    /// keeps every class.
+    pub classes: Option<Vec<u8>>,
+    /// Which returns to keep.
+    pub returns: Returns,
+}
+
+impl LasFilter {
+    /// Keep every point.
+    pub fn all() -> Self {
+        LasFilter::default()
+    }
+
+    /// Keep only points of these classes.
+    pub fn classes(classes: impl Into<Vec<u8>>) -> Self {
+        LasFilter {
+            classes: Some(classes.into()),
+            returns: Returns::All,
+        }
+    }
+
+    /// A table for the classification byte: `keep[c]` for class `c`.
+    fn class_table(&self) -> [bool; 256] {
+        let mut keep = [self.classes.is_none(); 256];
+        for &c in self.classes.iter().flatten() {
+            keep[c as usize] = true;
+        }
+        keep
+    }
+
+    fn keeps_return(&self, number: u8, of: u8) -> bool {
+        match &self.returns {
+            Returns::All => true,
+            Returns::First => number == 1,
+            Returns::Last => number == of,
+            Returns::Numbers(n) => n.contains(&number),
+        }
+    }
+}
+
+/// What a LAS/LAZ file's header said and what the reader kept.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LasInfo {
+    /// LAS version `(major, minor)`.
+    pub version: (u8, u8),
+    /// Point data format number (0–10).
+    pub point_format: u8,
+    /// True for LAZ (compressed) point data.
+    pub compressed: bool,
+    /// Points the header declares.
+    pub points_in_file: u64,
+    /// Points kept by the filter.
+    pub points_kept: u64,
+    /// The CRS from the file's WKT or GeoTIFF-key records, if any.
+    pub crs: Option<Crs>,
+    /// The header's bounds `([min_x, min_y, min_z], [max_x, max_y, max_z])`.
+    pub header_bounds: ([f64; 3], [f64; 3]),
+}
+
+/// Per-point attributes and encoding choices for [`write_las`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct LasWriteOptions {
+    /// Point data format 0–10 (default 6, LAS 1.4's basic format).
+    pub point_format: u8,
+    /// LAS minor version (major is 1); default 4. Formats 6–10 need 1.4.
+    pub minor_version: u8,
+    /// Scale of the stored integers per axis (default 1 mm).
+    pub scale: [f64; 3],
+    /// Offset per axis; `None` uses the cloud's minimum, so that large map coordinates keep
+    /// the scale's precision.
+    pub offset: Option<[f64; 3]>,
+    /// Compress (LAZ); `None` decides by the extension (`.laz`).
+    pub compress: Option<bool>,
+    /// One classification per point; empty gives every point class 1 (unclassified).
+    pub classification: Vec<u8>,
+    /// One return number per point (1-based); empty gives 1.
+    pub return_number: Vec<u8>,
+    /// One number of returns per point; empty gives 1.
+    pub number_of_returns: Vec<u8>,
+    /// The CRS to record: WKT as a LAS 1.4 WKT record, an EPSG code as a GeoTIFF key record.
+    pub crs: Option<Crs>,
+}
+
+impl Default for LasWriteOptions {
+    fn default() -> Self {
+        LasWriteOptions {
+            point_format: 6,
+            minor_version: 4,
+            scale: [0.001; 3],
+            offset: None,
+            compress: None,
+            classification: Vec::new(),
+            return_number: Vec::new(),
+            number_of_returns: Vec::new(),
+            crs: None,
+        }
+    }
+}
+
+fn las_error(path: &Path, location: &str, e: las::Error) -> TerrainError {
+    match e {
+        las::Error::Io(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+            TerrainError::parse(path, location, format!("the file ends early ({io})"))
+        }
+        las::Error::Io(io) if location == "open" => super::io_error(path, &io),
+        other => TerrainError::parse(path, location, other.to_string()),
+    }
+}
+
+/// The first bytes of a LAS/LAZ file.
+pub(crate) const LAS_SIGNATURE: &[u8; 4] = b"LASF";
+
+/// An opened file: the reader, and what its header said.
+struct Opened {
+    reader: Reader,
+    info: LasInfo,
+}
+
+fn open(path: &Path) -> Result<Opened, TerrainError> {
+    let mut file = File::open(path).map_err(|e| super::io_error(path, &e))?;
+    let file_len = file
+        .metadata()
+        .map_err(|e| super::io_error(path, &e))?
+        .len();
+    // The raw header first, to check the declared point data against the file's size before
+    // anything is allocated for it.
+    let mut magic = [0u8; 4];
+    let got = read_up_to(&mut file, &mut magic).map_err(|e| super::io_error(path, &e))?;
+    if got < 4 || &magic != LAS_SIGNATURE {
+        return Err(TerrainError::parse(
+            path,
+            "byte offset 0",
+            format!(
+                "not a LAS/LAZ file: expected the signature \"LASF\", found {}",
+                super::quote(&magic[..got])
+            ),
+        ));
+    }
+    file.rewind().map_err(|e| super::io_error(path, &e))?;
+    let raw = las::raw::Header::read_from(BufReader::new(&mut file))
+        .map_err(|e| las_error(path, "header", e))?;
+    let points = raw
+        .large_file
+        .map(|l| l.number_of_point_records)
+        .filter(|&n| n > 0)
+        .unwrap_or(u64::from(raw.number_of_point_records));
+    let compressed =
+        raw.point_data_record_format & 0x80 != 0 || raw.point_data_record_format & 0x40 != 0;
+    if !compressed {
+        let needed = u64::from(raw.offset_to_point_data)
+            .saturating_add(points.saturating_mul(u64::from(raw.point_data_record_length)));
+        if needed > file_len {
+            return Err(TerrainError::parse(
+                path,
+                format!("byte offset {file_len}"),
+                format!(
+                    "truncated: the header declares {points} points of {} bytes from byte offset {}, \
+                     {needed} bytes in all, but the file has {file_len} bytes",
+                    raw.point_data_record_length, raw.offset_to_point_data
+                ),
+            ));
+        }
+    }
+    file.rewind().map_err(|e| super::io_error(path, &e))?;
+    let reader = guard(path, "header", || {
+        Reader::new(BufReader::with_capacity(1 << 20, file))
+            .map_err(|e| las_error(path, "header", e))
+    })?;
+    let header = reader.header();
+    let b = header.bounds();
+    let info = LasInfo {
+        version: (header.version().major, header.version().minor),
+        point_format: header.point_format().to_u8().unwrap_or(u8::MAX),
+        compressed: header.point_format().is_compressed,
+        points_in_file: header.number_of_points(),
+        points_kept: 0,
+        crs: crs_of(header),
+        header_bounds: ([b.min.x, b.min.y, b.min.z], [b.max.x, b.max.y, b.max.z]),
+    };
+    Ok(Opened { reader, info })
+}
+
+/// Reads into `buf` until it is full or the input ends; returns how many bytes were read.
+fn read_up_to(read: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match read.read(&mut buf[n..])? {
+            0 => break,
+            k => n += k,
+        }
+    }
+    Ok(n)
+}
+
+/// Runs a step of the `las`/`laz` crates, turning a panic inside them (on a malformed file)
+/// into a parse error naming the file.
+fn guard<T>(
+    path: &Path,
+    location: &str,
+    step: impl FnOnce() -> Result<T, TerrainError>,
+) -> Result<T, TerrainError> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(step)).unwrap_or_else(|_| {
+        Err(TerrainError::parse(
+            path,
+            location,
+            "malformed point data (the decoder gave up)",
+        ))
+    })
+}
+
+fn crs_of(header: &las::Header) -> Option<Crs> {
+    if let Some(wkt) = header.get_wkt_crs_bytes() {
+        let text = String::from_utf8_lossy(wkt);
+        let text = text.trim_end_matches('\0').trim();
+        if !text.is_empty() {
+            return Some(Crs::Wkt(text.to_string()));
+        }
+    }
+    let keys = header.get_geotiff_crs().ok().flatten()?;
+    keys.get_projected_crs_geo_key_value()
+        .or_else(|| keys.get_geodetic_crs_geo_key_value())
+        .filter(|&code| code > 0 && code < 32767)
+        .map(|code| Crs::Epsg(u32::from(code)))
+}
+
+/// Streams the kept points of a file through `visit`, chunk by chunk. Checks every point
+/// against the header's bounds (with a tolerance of one scale step), so a header that does not
+/// describe its points is an error, not a grid that silently clips them.
+fn stream(
+    path: &Path,
+    filter: &LasFilter,
+    mut visit: impl FnMut([f64; 3]),
+) -> Result<LasInfo, TerrainError> {
+    let Opened {
+        mut reader,
+        mut info,
+    } = open(path)?;
+    let t = *reader.header().transforms();
+    let tol = [t.x.scale.abs(), t.y.scale.abs(), t.z.scale.abs()];
+    let (lo, hi) = info.header_bounds;
+    let keep_class = filter.class_table();
+    let all_returns = filter.returns == Returns::All;
+    let mut data: PointData = PointDataBuilder::new().for_header(reader.header()).build();
+    let mut index = 0u64;
+    let mut kept = 0u64;
+    loop {
+        let location = format!("point {index}");
+        let n = guard(path, &location, || {
+            reader
+                .fill_points(CHUNK_POINTS, &mut data)
+                .map_err(|e| las_error(path, &location, e))
+        })?;
+        if n == 0 {
+            break;
+        }
+        let classes = data.classification();
+        let returns = data.return_number().zip(data.number_of_returns());
+        for (k, (((x, y), z), (class, ret))) in data
+            .x()
+            .zip(data.y())
+            .zip(data.z())
+            .zip(classes.zip(returns))
+            .enumerate()
+        {
+            if !keep_class[class as usize] || !(all_returns || filter.keeps_return(ret.0, ret.1)) {
+                continue;
+            }
+            let p = [x, y, z];
+            for a in 0..3 {
+                if !(p[a] >= lo[a] - tol[a] && p[a] <= hi[a] + tol[a]) {
+                    return Err(TerrainError::parse(
+                        path,
+                        format!("point {}", index + k as u64),
+                        format!(
+                            "{} = {} lies outside the header's bounds {}..{}; the header does not describe its points",
+                            ["x", "y", "z"][a],
+                            p[a],
+                            lo[a],
+                            hi[a]
+                        ),
+                    ));
+                }
+            }
+            visit(p);
+            kept += 1;
+        }
+        index += n;
+    }
+    info.points_kept = kept;
+    Ok(info)
+}
+
+/// Reads the points of a LAS/LAZ file that pass `filter`, with what the header said.
+///
+/// Errors: [`TerrainError::Io`] when the file cannot be opened, [`TerrainError::Parse`]
+/// (naming the file and the header or point) when it is not LAS, is truncated, its compressed
+/// data are corrupt, or a point lies outside the header's bounds.
+pub fn read_las(
+    path: impl AsRef<Path>,
+    filter: &LasFilter,
+) -> Result<(PointCloud, LasInfo), TerrainError> {
+    let path = path.as_ref();
+    let mut cloud = PointCloud::default();
+    let info = stream(path, filter, |p| cloud.push(p))?;
+    Ok((cloud, info))
+}
+
+/// Reads a LAS/LAZ file straight into an elevation grid at `resolution`, keeping the points
+/// that pass `filter`, chunk by chunk: memory is the grid's plus one chunk of points.
+///
+/// The grid's lattice is anchored at the header's minimum x and y (for an unfiltered file whose
+/// header is exact, the cloud's minimum: the same grid as
+/// [`ElevationGrid::from_points`] of [`read_las`]'s cloud). Border rows and columns that no kept
+/// point reached are cropped, so a class filter gives a grid around the kept points only. The
+/// grid is refused before allocating when it would exceed `max_cells` nodes.
+pub fn read_las_grid(
+    path: impl AsRef<Path>,
+    filter: &LasFilter,
+    resolution: f64,
+    aggregation: Aggregation,
+    max_cells: u64,
+) -> Result<(ElevationGrid, LasInfo), TerrainError> {
+    let path = path.as_ref();
+    // Open once for the header's bounds (cheap: no point is decoded).
+    let info = open(path)?.info;
+    if info.points_in_file == 0 {
+        return Err(TerrainError::NotEnoughPoints {
+            message: format!("{}: the file holds no point", path.display()),
+        });
+    }
+    let (lo, hi) = info.header_bounds;
+    if !lo.iter().chain(&hi).all(|v| v.is_finite()) || lo[0] > hi[0] || lo[1] > hi[1] {
+        return Err(TerrainError::parse(
+            path,
+            "header",
+            format!(
+                "invalid bounds x {}..{}, y {}..{}",
+                lo[0], hi[0], lo[1], hi[1]
+            ),
+        ));
+    }
+    let mut binner = Binner::new(
+        [lo[0], lo[1]],
+        [hi[0], hi[1]],
+        resolution,
+        aggregation,
+        max_cells,
+    )
+    .map_err(|e| match e {
+        TerrainError::NotEnoughPoints { message } => TerrainError::NotEnoughPoints {
+            message: format!("{}: the header's bounds {message}", path.display()),
+        },
+        other => other,
+    })?;
+    let info = stream(path, filter, |p| binner.add(p))?;
+    if info.points_kept == 0 {
+        return Err(TerrainError::NotEnoughPoints {
+            message: format!(
+                "{}: none of the {} points passes the filter",
+                path.display(),
+                info.points_in_file
+            ),
+        });
+    }
+    let grid = binner.finish()?;
+    Ok((crop_unknown_border(grid)?, info))
+}
+
+/// The grid without the border rows and columns that hold no known node.
+fn crop_unknown_border(grid: ElevationGrid) -> Result<ElevationGrid, TerrainError> {
+    let (nx, ny) = (grid.nx(), grid.ny());
+    let (mut x0, mut x1, mut y0, mut y1) = (nx, 0, ny, 0);
+    for iy in 0..ny {
+        for ix in 0..nx {
+            if grid.is_known(ix, iy) {
+                x0 = x0.min(ix);
+                x1 = x1.max(ix);
+                y0 = y0.min(iy);
+                y1 = y1.max(iy);
+            }
+        }
+    }
+    if (x0, x1, y0, y1) == (0, nx - 1, 0, ny - 1) {
+        return Ok(grid);
+    }
+    let heights = grid.heights();
+    let mut cropped = Vec::with_capacity((x1 - x0 + 1) * (y1 - y0 + 1));
+    for iy in y0..=y1 {
+        cropped.extend_from_slice(&heights[iy * nx + x0..=iy * nx + x1]);
+    }
+    let origin = grid.node_position(x0, y0);
+    ElevationGrid::from_heights(cropped, x1 - x0 + 1, y1 - y0 + 1, grid.resolution(), origin)
+        .map_err(|e| match e {
+            TerrainError::InvalidShape { got, .. } => TerrainError::NotEnoughPoints {
+                message: format!(
+                    "the kept points cover {got} node(s); a terrain needs at least 2 x 2"
+                ),
+            },
+            other => other,
+        })
+}
+
+/// Writes a cloud as LAS, or LAZ when `options.compress` says so or the extension is `.laz`.
+///
+/// Coordinates are stored as integers of `options.scale` from `options.offset`; a point that
+/// does not fit in 32 bits at that scale is an error naming it. Written through a temporary
+/// file renamed over `path` at the end, so a failed write leaves no half file.
+pub fn write_las(
+    path: impl AsRef<Path>,
+    cloud: &PointCloud,
+    options: &LasWriteOptions,
+) -> Result<(), TerrainError> {
+    let path = path.as_ref();
+    let n = cloud.len();
+    for (name, values) in [
+        ("classification", &options.classification),
+        ("return_number", &options.return_number),
+        ("number_of_returns", &options.number_of_returns),
+    ] {
+        if !values.is_empty() && values.len() != n {
+            return Err(TerrainError::InvalidShape {
+                name,
+                got: format!("{} values", values.len()),
+                expected: format!("one per point ({n}) or none"),
+            });
+        }
+    }
+    if options.point_format > 10 {
+        return Err(TerrainError::invalid(
+            "point_format",
+            options.point_format,
+            "a LAS point data format 0..10",
+        ));
+    }
+    if options.point_format >= 6 && options.minor_version < 4 {
+        return Err(TerrainError::invalid(
+            "minor_version",
+            options.minor_version,
+            format!("4 for point format {}", options.point_format),
+        ));
+    }
+    if !options.scale.iter().all(|s| s.is_finite() && *s > 0.0) {
+        return Err(TerrainError::invalid(
+            "scale",
+            format!("{:?}", options.scale),
+            "finite scales > 0",
+        ));
+    }
+    let offset = match options.offset {
+        Some(o) if o.iter().all(|v| v.is_finite()) => o,
+        Some(o) => {
+            return Err(TerrainError::invalid(
+                "offset",
+                format!("{o:?}"),
+                "finite offsets",
+            ));
+        }
+        None => cloud.bounds().map(|(lo, _)| lo).unwrap_or([0.0; 3]),
+    };
+    let compress = options.compress.unwrap_or_else(|| {
+        path.extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("laz"))
+    });
+    let mut format = las::point::Format::new(options.point_format)
+        .map_err(|e| TerrainError::invalid("point_format", options.point_format, e.to_string()))?;
+    format.is_compressed = compress;
+    let mut builder = Builder::from((1, options.minor_version));
+    builder.point_format = format;
+    builder.generating_software = "roughplan".into();
+    builder.transforms = Vector {
+        x: Transform {
+            scale: options.scale[0],
+            offset: offset[0],
+        },
+        y: Transform {
+            scale: options.scale[1],
+            offset: offset[1],
+        },
+        z: Transform {
+            scale: options.scale[2],
+            offset: offset[2],
+        },
+    };
+    match &options.crs {
+        Some(Crs::Wkt(wkt)) => {
+            builder.has_wkt_crs = true;
+            builder.vlrs.push(Vlr {
+                user_id: "LASF_Projection".into(),
+                record_id: 2112,
+                description: "OGC WKT".into(),
+                data: wkt.clone().into_bytes(),
+            });
+        }
+        Some(Crs::Epsg(code)) => {
+            let code = u16::try_from(*code).map_err(|_| {
+                TerrainError::invalid("crs", code, "an EPSG code below 65536 for a GeoTIFF key")
+            })?;
+            let mut keys = Vec::new();
+            // GeoKeyDirectory header, then ProjectedCSTypeGeoKey (3072) = code.
+            for v in [1u16, 1, 0, 1, 3072, 0, 1, code] {
+                keys.extend_from_slice(&v.to_le_bytes());
+            }
+            builder.vlrs.push(Vlr {
+                user_id: "LASF_Projection".into(),
+                record_id: 34735,
+                description: "GeoKeyDirectoryTag".into(),
+                data: keys,
+            });
+        }
+        None => {}
+    }
+    let header = builder
+        .into_header()
+        .map_err(|e| TerrainError::invalid("point_format", options.point_format, e.to_string()))?;
+    let transforms = *header.transforms();
+    let mut points = Vec::with_capacity(n);
+    for (i, p) in cloud.points().iter().enumerate() {
+        for (a, t) in [transforms.x, transforms.y, transforms.z]
+            .iter()
+            .enumerate()
+        {
+            if t.inverse(p[a]).is_err() {
+                return Err(TerrainError::invalid(
+                    "points",
+                    format!("point {i} {} = {}", ["x", "y", "z"][a], p[a]),
+                    format!(
+                        "a value within ±2^31 steps of {} from the offset {} (choose a larger scale or another offset)",
+                        t.scale, t.offset
+                    ),
+                ));
+            }
+        }
+        let get = |v: &Vec<u8>, d: u8| v.get(i).copied().unwrap_or(d);
+        let class = get(&options.classification, 1);
+        points.push(las::Point {
+            x: p[0],
+            y: p[1],
+            z: p[2],
+            return_number: get(&options.return_number, 1),
+            number_of_returns: get(&options.number_of_returns, 1),
+            classification: las::point::Classification::new(class)
+                .map_err(|e| TerrainError::invalid("classification", class, e.to_string()))?,
+            gps_time: format.has_gps_time.then_some(0.0),
+            color: format.has_color.then(las::Color::default),
+            nir: format.has_nir.then_some(0),
+            waveform: format.has_waveform.then(Default::default),
+            ..Default::default()
+        });
+    }
+    super::write_atomically_owned(path, |file| {
+        let mut writer = Writer::new(BufWriter::new(file), header)
+            .map_err(|e| std::io::Error::other(e.to_string()))?;
+        for (i, p) in points.into_iter().enumerate() {
+            writer
+                .write_point(p)
+                .map_err(|e| std::io::Error::other(format!("point {i}: {e}")))?;
+        }
+        let mut out = writer
+            .into_inner()
+            .map_err(|e| std::io::Error::other(e.to_string()))?;
+        out.flush()?;
+        out.into_inner().map_err(|e| e.into_error())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::temp_folder;
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// A random terrain-like cloud with classes and returns, in UTM-sized coordinates.
+    fn survey(seed: u64, n: usize, shift: [f64; 2]) -> (PointCloud, LasWriteOptions) {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        let mut cloud = PointCloud::default();
+        let mut options = LasWriteOptions::default();
+        for _ in 0..n {
+            let (x, y): (f64, f64) = (rng.random_range(0.0..20.0), rng.random_range(0.0..12.0));
+            let class = [1u8, 2, 2, 5][rng.random_range(0..4)];
+            let z = (0.3 * x).sin() + 0.1 * y + if class == 5 { 3.0 } else { 0.0 };
+            // Quantized to the millimetre like the file, so the comparison is exact.
+            let q = |v: f64| (v * 1000.0).round() / 1000.0;
+            cloud.push([q(x) + shift[0], q(y) + shift[1], q(z)]);
+            let returns = rng.random_range(1..=3u8);
+            options.classification.push(class);
+            options.number_of_returns.push(returns);
+            options.return_number.push(rng.random_range(1..=returns));
+        }
+        options.offset = Some([shift[0], shift[1], 0.0]);
+        (cloud, options)
+    }
+
+    fn brute_force_filter(cloud: &PointCloud, o: &LasWriteOptions, f: &LasFilter) -> PointCloud {
+        PointCloud::from_points(cloud.points().iter().enumerate().filter_map(|(i, p)| {
+            let class_ok = f
+                .classes
+                .as_ref()
+                .is_none_or(|c| c.contains(&o.classification[i]));
+            let ret_ok = f.keeps_return(o.return_number[i], o.number_of_returns[i]);
+            (class_ok && ret_ok).then_some(*p)
+        }))
+    }
+
+    fn assert_close(a: &PointCloud, b: &PointCloud, tol: f64) {
+        assert_eq!(a.len(), b.len());
+        for (p, q) in a.points().iter().zip(b.points()) {
+            for k in 0..3 {
+                assert!((p[k] - q[k]).abs() <= tol, "{p:?} vs {q:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn las_and_laz_round_trip_with_filters_in_every_point_format() {
+        let dir = temp_folder("las-formats");
+        let (cloud, base) = survey(7, 3000, [512_345.0, 7_123_456.0]);
+        for format in 0..=10u8 {
+            for ext in ["las", "laz"] {
+                let path = dir.join(format!("f{format}.{ext}"));
+                let options = LasWriteOptions {
+                    point_format: format,
+                    minor_version: 4,
+                    crs: Some(Crs::Epsg(32723)),
+                    ..base.clone()
+                };
+                write_las(&path, &cloud, &options).unwrap();
+                let (back, info) = read_las(&path, &LasFilter::all()).unwrap();
+                assert_eq!(info.point_format, format);
+                assert_eq!(info.compressed, ext == "laz");
+                assert_eq!(info.crs, Some(Crs::Epsg(32723)));
+                assert_eq!(info.points_in_file, 3000);
+                assert_close(&back, &cloud, 1e-6);
+                for filter in [
+                    LasFilter::classes([2]),
+                    LasFilter::classes([1, 5]),
+                    LasFilter {
+                        classes: None,
+                        returns: Returns::First,
+                    },
+                    LasFilter {
+                        classes: Some(vec![2]),
+                        returns: Returns::Last,
+                    },
+                    LasFilter {
+                        classes: None,
+                        returns: Returns::Numbers(vec![2, 3]),
+                    },
+                ] {
+                    let (got, info) = read_las(&path, &filter).unwrap();
+                    let want = brute_force_filter(&cloud, &options, &filter);
+                    assert!(!want.is_empty());
+                    assert_eq!(info.points_kept as usize, want.len());
+                    assert_close(&got, &want, 1e-6);
+                }
+            }
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn scale_and_offset_are_applied_in_f64() {
+        let dir = temp_folder("las-precision");
+        let path = dir.join("utm.las");
+        // Centimetre steps at UTM magnitudes: every point must come back to the bit, as the
+        // integer times the scale plus the offset computed in f64.
+        let cloud = PointCloud::from_points((0..100).map(|i| {
+            [
+                500_000.0 + i as f64 * 0.01,
+                7_000_000.0 + i as f64 * 0.02,
+                1.0,
+            ]
+        }));
+        let options = LasWriteOptions {
+            scale: [0.01; 3],
+            offset: Some([500_000.0, 7_000_000.0, 0.0]),
+            ..Default::default()
+        };
+        write_las(&path, &cloud, &options).unwrap();
+        let (back, _) = read_las(&path, &LasFilter::all()).unwrap();
+        for (i, p) in back.points().iter().enumerate() {
+            assert_eq!(p[0], 0.01 * i as f64 + 500_000.0);
+            assert_eq!(p[1], 0.01 * (2 * i) as f64 + 7_000_000.0);
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_streamed_grid_equals_binning_the_read_cloud() {
+        let dir = temp_folder("las-grid");
+        let (cloud, options) = survey(3, 20_000, [500_000.0, 7_000_000.0]);
+        for ext in ["las", "laz"] {
+            let path = dir.join(format!("g.{ext}"));
+            write_las(&path, &cloud, &options).unwrap();
+            for aggregation in [Aggregation::Max, Aggregation::Mean, Aggregation::Min] {
+                // Unfiltered: exactly from_points of the cloud read back.
+                let (grid, info) =
+                    read_las_grid(&path, &LasFilter::all(), 0.25, aggregation, 1 << 20).unwrap();
+                assert_eq!(info.points_kept, 20_000);
+                let (back, _) = read_las(&path, &LasFilter::all()).unwrap();
+                let want = ElevationGrid::from_points(&back, 0.25, aggregation, 1 << 20).unwrap();
+                assert_eq!(grid.shape(), want.shape());
+                assert_eq!(grid.origin(), want.origin());
+                let same = grid
+                    .heights()
+                    .iter()
+                    .zip(want.heights())
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(same, "{ext} {aggregation:?}");
+                // Filtered to ground: every kept point lies at a node of the grid's lattice
+                // whose height is their aggregate (brute force per node).
+                let filter = LasFilter::classes([2]);
+                let (grid, _) = read_las_grid(&path, &filter, 0.25, aggregation, 1 << 20).unwrap();
+                let (ground, _) = read_las(&path, &filter).unwrap();
+                let lattice = info.header_bounds.0;
+                let mut nodes = std::collections::HashMap::<(i64, i64), Vec<f64>>::new();
+                for p in ground.points() {
+                    let ix = ((p[0] - lattice[0]) / 0.25).round() as i64;
+                    let iy = ((p[1] - lattice[1]) / 0.25).round() as i64;
+                    nodes.entry((ix, iy)).or_default().push(p[2]);
+                }
+                let o = grid.origin();
+                let (ox, oy) = (
+                    ((o[0] - lattice[0]) / 0.25).round() as i64,
+                    ((o[1] - lattice[1]) / 0.25).round() as i64,
+                );
+                assert_eq!(grid.known_count(), nodes.len());
+                for ((ix, iy), zs) in nodes {
+                    let h = grid
+                        .height_at_node((ix - ox) as usize, (iy - oy) as usize)
+                        .unwrap();
+                    let want = match aggregation {
+                        Aggregation::Max => zs.iter().cloned().fold(f64::MIN, f64::max),
+                        Aggregation::Min => zs.iter().cloned().fold(f64::MAX, f64::min),
+                        Aggregation::Mean => zs.iter().sum::<f64>() / zs.len() as f64,
+                    };
+                    assert!((h - want).abs() <= 1e-12, "{h} vs {want}");
+                }
+            }
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn wkt_crs_travels_through_the_file() {
+        let dir = temp_folder("las-wkt");
+        let path = dir.join("wkt.laz");
+        let wkt = "PROJCS[\"WGS 84 / UTM zone 23S\",AUTHORITY[\"EPSG\",\"32723\"]]";
+        let cloud = PointCloud::from_points([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]);
+        let options = LasWriteOptions {
+            crs: Some(Crs::Wkt(wkt.into())),
+            ..Default::default()
+        };
+        write_las(&path, &cloud, &options).unwrap();
+        assert_eq!(
+            read_las(&path, &LasFilter::all()).unwrap().1.crs,
+            Some(Crs::Wkt(wkt.into()))
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn malformed_files_name_the_file_and_the_problem() {
+        let dir = temp_folder("las-bad");
+        let (cloud, options) = survey(1, 5000, [0.0, 0.0]);
+        let las_path = dir.join("good.las");
+        let laz_path = dir.join("good.laz");
+        write_las(&las_path, &cloud, &options).unwrap();
+        write_las(&laz_path, &cloud, &options).unwrap();
+        let las_bytes = std::fs::read(&las_path).unwrap();
+        let laz_bytes = std::fs::read(&laz_path).unwrap();
+
+        // Truncated in the point data: refused before reading, with the sizes.
+        let cut = dir.join("cut.las");
+        std::fs::write(&cut, &las_bytes[..las_bytes.len() - 100]).unwrap();
+        let err = read_las(&cut, &LasFilter::all()).unwrap_err().to_string();
+        assert!(err.starts_with(&format!("{}: ", cut.display())), "{err}");
+        assert!(
+            err.contains("truncated") && err.contains(&format!("{} bytes", las_bytes.len() - 100)),
+            "{err}"
+        );
+        // Truncated in the header.
+        std::fs::write(&cut, &las_bytes[..150]).unwrap();
+        let err = read_las(&cut, &LasFilter::all()).unwrap_err();
+        assert!(matches!(err, TerrainError::Parse { .. }), "{err}");
+        // Not LAS at all.
+        std::fs::write(&cut, b"ply\nformat ascii 1.0\n").unwrap();
+        let err = read_las(&cut, &LasFilter::all()).unwrap_err().to_string();
+        assert!(err.contains("expected the signature \"LASF\""), "{err}");
+        // Truncated LAZ.
+        let cut = dir.join("cut.laz");
+        std::fs::write(&cut, &laz_bytes[..laz_bytes.len() / 2]).unwrap();
+        let err = read_las(&cut, &LasFilter::all()).unwrap_err();
+        assert!(
+            matches!(&err, TerrainError::Parse { path, .. } if path == &cut),
+            "{err}"
+        );
+        // LAZ whose chunk table offset (the 8 bytes at the start of the point data) points
+        // past the end of the file, or at garbage.
+        let raw = las::raw::Header::read_from(&laz_bytes[..]).unwrap();
+        let at = raw.offset_to_point_data as usize;
+        for table in [u64::MAX / 2, 10, laz_bytes.len() as u64 - 4] {
+            let mut bad = laz_bytes.clone();
+            bad[at..at + 8].copy_from_slice(&table.to_le_bytes());
+            std::fs::write(&cut, &bad).unwrap();
+            let err = read_las(&cut, &LasFilter::all());
+            match err {
+                Err(TerrainError::Parse { path, .. }) => assert_eq!(path, cut),
+                // A chunk table is optional for sequential reading: when the decoder reads
+                // past it, the points must still be the right ones.
+                Ok((back, _)) => assert_close(&back, &cloud, 1e-6),
+                Err(other) => panic!("{other}"),
+            }
+        }
+        // Garbage in the compressed points themselves.
+        let mut bad = laz_bytes.clone();
+        for b in &mut bad[at + 8..at + 2000] {
+            *b = !*b;
+        }
+        std::fs::write(&cut, &bad).unwrap();
+        match read_las(&cut, &LasFilter::all()) {
+            Err(TerrainError::Parse { path, .. }) => assert_eq!(path, cut),
+            Ok((back, _)) => {
+                assert_ne!(back, cloud, "corrupt data cannot decode to the same points")
+            }
+            Err(other) => panic!("{other}"),
+        }
+        // Missing file.
+        assert!(matches!(
+            read_las(dir.join("none.las"), &LasFilter::all()),
+            Err(TerrainError::Io { .. })
+        ));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn filters_and_writer_options_reject_bad_values() {
+        assert_eq!("first".parse(), Ok(Returns::First));
+        assert_eq!("1, 3".parse(), Ok(Returns::Numbers(vec![1, 3])));
+        for bad in ["0", "16", "x", ""] {
+            assert!(matches!(
+                bad.parse::<Returns>(),
+                Err(TerrainError::InvalidParameter {
+                    name: "returns",
+                    ..
+                })
+            ));
+        }
+        let dir = temp_folder("las-write-bad");
+        let cloud = PointCloud::from_points([[0.0, 0.0, 0.0], [1e9, 1.0, 1.0]]);
+        let err = write_las(dir.join("a.las"), &cloud, &LasWriteOptions::default()).unwrap_err();
+        assert!(err.to_string().contains("point 1 x = 1000000000"), "{err}");
+        let err = write_las(
+            dir.join("a.las"),
+            &cloud,
+            &LasWriteOptions {
+                classification: vec![2],
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
+        assert!(matches!(
+            err,
+            TerrainError::InvalidShape {
+                name: "classification",
+                ..
+            }
+        ));
+        assert_eq!(
+            std::fs::read_dir(&dir).unwrap().count(),
+            0,
+            "nothing written"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

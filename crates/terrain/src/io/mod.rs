@@ -32,9 +32,11 @@
 //! assert_eq!(err.to_string(), "cloud.xyz: line 2: cannot parse \"five\" as a number (column 2, y)");
 //! ```
 
+mod geotiff;
 mod las;
 mod pcd;
 mod ply;
+mod source;
 mod xyz;
 
 use std::fs::File;
@@ -43,9 +45,14 @@ use std::path::Path;
 
 use crate::{PointCloud, TerrainError};
 
+pub use geotiff::{
+    GeoTiffCompression, GeoTiffInfo, GeoTiffSample, GeoTiffWriteOptions, read_geotiff,
+    write_geotiff,
+};
 pub use las::{LasFilter, LasInfo, LasWriteOptions, Returns, read_las, read_las_grid, write_las};
 pub use pcd::{PcdEncoding, parse_pcd, read_pcd, write_pcd, write_pcd_to};
 pub use ply::{PlyEncoding, parse_ply, read_ply, write_ply, write_ply_to};
+pub use source::{SourceInfo, SourceOptions, read_grid};
 pub use xyz::{parse_xyz, read_xyz, write_xyz, write_xyz_to};
 
 /// The file formats roughplan knows, as named by an extension or recognised by content.

@@ -69,6 +69,26 @@ impl Default for GridOptions {
 }
 
 impl GridOptions {
+    /// The steps after binning, in order: hole filling, smoothing, decimation (for a grid that
+    /// was binned elsewhere, e.g. streamed from a LAS file, or read as a DEM).
+    pub fn process(&self, mut grid: ElevationGrid) -> Result<ElevationGrid, TerrainError> {
+        if self.decimate == 0 {
+            return Err(TerrainError::invalid(
+                "decimate",
+                0,
+                "an integer factor >= 1",
+            ));
+        }
+        if let Some(fill) = self.fill {
+            grid = grid.fill_holes(fill)?;
+        }
+        grid = grid.smooth(self.smoothing)?;
+        if self.decimate > 1 {
+            grid = grid.decimate(self.decimate)?;
+        }
+        Ok(grid)
+    }
+
     /// The paper's preprocessing: 0.1 m grid of maximum heights, harmonic filling of the
     /// interior holes, Butterworth smoothing (order 3, cutoff 0.8), decimation by 3 (0.3 m).
     ///
@@ -99,20 +119,13 @@ impl ElevationGrid {
                 "an integer factor >= 1",
             ));
         }
-        let mut grid = ElevationGrid::from_points(
+        let grid = ElevationGrid::from_points(
             cloud,
             options.resolution,
             options.aggregation,
             options.max_cells,
         )?;
-        if let Some(fill) = options.fill {
-            grid = grid.fill_holes(fill)?;
-        }
-        grid = grid.smooth(options.smoothing)?;
-        if options.decimate > 1 {
-            grid = grid.decimate(options.decimate)?;
-        }
-        Ok(grid)
+        options.process(grid)
     }
 
     /// Keeps every `factor`-th node along both axes, starting at node 0 (Matlab's

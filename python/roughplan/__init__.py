@@ -32,11 +32,13 @@ from roughplan._native import (
     cost_to_come,
     dijkstra,
     evaluate,
+    read_las,
     rrt_star,
     rrt_star_batch,
     simulate,
     simulate_batch,
     summarize,
+    write_las,
 )
 
 #: The paper's preprocessing of a point cloud, for ``Terrain.from_file(path, **PAPER)``:
@@ -73,9 +75,11 @@ __all__ = [
     "cost_to_come",
     "dijkstra",
     "evaluate",
+    "read_las",
     "rrt_star",
     "rrt_star_batch",
     "simulate",
     "simulate_batch",
     "summarize",
+    "write_las",
 ]

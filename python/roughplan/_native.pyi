@@ -40,13 +40,16 @@ class Terrain:
     def from_file(
         path: Union[str, "os.PathLike[str]"],
         *,
-        resolution: float = 0.1,
+        resolution: Optional[float] = None,
         aggregation: str = "max",
         fill: Optional[str] = None,
         smoothing: Optional[str] = None,
         decimate: int = 1,
         interpolation: str = "bicubic",
         max_cells: int = ...,
+        classes: Optional[Sequence[int]] = None,
+        returns: Union[None, str, Sequence[int]] = None,
+        crs: Optional[str] = None,
     ) -> Terrain: ...
     @staticmethod
     def synthetic(
@@ -75,6 +78,17 @@ class Terrain:
     def dropped_points(self) -> int: ...
     @property
     def height_range(self) -> Tuple[float, float]: ...
+    @property
+    def crs(self) -> Optional[str]: ...
+    def write_geotiff(
+        self,
+        path: Union[str, "os.PathLike[str]"],
+        layer: Optional[_ArrayLike] = None,
+        *,
+        sample: str = "float64",
+        compression: str = "deflate",
+        pixel_is_point: bool = False,
+    ) -> None: ...
     def height(self, xy: _ArrayLike, *, strict: bool = True) -> Union[float, npt.NDArray[np.float64]]: ...
     def gradient(self, xy: _ArrayLike, *, strict: bool = True) -> npt.NDArray[np.float64]: ...
     def normal(self, xy: _ArrayLike, *, strict: bool = True) -> npt.NDArray[np.float64]: ...
@@ -242,6 +256,25 @@ def rrt_star_batch(
     keep_tree: bool = False,
     history_every: int = 1,
 ) -> List[RrtStarResult]: ...
+def read_las(
+    path: Union[str, "os.PathLike[str]"],
+    *,
+    classes: Optional[Sequence[int]] = None,
+    returns: Union[None, str, Sequence[int]] = None,
+) -> Tuple[npt.NDArray[np.float64], Dict[str, Any]]: ...
+def write_las(
+    path: Union[str, "os.PathLike[str]"],
+    points: _ArrayLike,
+    *,
+    classification: Optional[Sequence[int]] = None,
+    return_number: Optional[Sequence[int]] = None,
+    number_of_returns: Optional[Sequence[int]] = None,
+    scale: Tuple[float, float, float] = ...,
+    offset: Optional[Tuple[float, float, float]] = None,
+    crs: Optional[str] = None,
+    point_format: int = 6,
+    compress: Optional[bool] = None,
+) -> None: ...
 def summarize(results: Sequence[RrtStarResult]) -> Dict[str, Any]: ...
 def evaluate(
     path: _ArrayLike,

@@ -19,6 +19,7 @@ import numpy as np
 
 import roughplan
 from roughplan._native import Terrain
+from roughplan.geo import write_path_geojson
 
 #: The metric names of the command line.
 METRICS = ("distance", "height", "slope", "combined", "energy")
@@ -141,7 +142,27 @@ def is_synthetic(spec: Optional[str]) -> bool:
     return (spec or DEFAULT_TERRAIN).startswith("synthetic:")
 
 
-def load_terrain(spec: Optional[str], resolution: Optional[float], preprocess: str = "paper") -> Terrain:
+def source_options(args: argparse.Namespace) -> Dict[str, Any]:
+    """``Terrain.from_file`` keyword arguments from ``--classes``, ``--returns`` and ``--crs``."""
+    out: Dict[str, Any] = {}
+    classes = getattr(args, "classes", None)
+    if classes:
+        try:
+            out["classes"] = [int(c) for c in classes.split(",")]
+        except ValueError:
+            raise UsageError(f"--classes {classes!r}: expected LAS class codes separated by commas, e.g. 2 or 2,9")
+    returns = getattr(args, "returns", None)
+    if returns:
+        out["returns"] = returns if returns in ("all", "first", "last") else [
+            int(r) for r in returns.split(",") if r.strip().isdigit()] or returns
+    crs = getattr(args, "crs", None)
+    if crs:
+        out["crs"] = crs
+    return out
+
+
+def load_terrain(spec: Optional[str], resolution: Optional[float], preprocess: str = "paper",
+                 source: Optional[Dict[str, Any]] = None) -> Terrain:
     """Loads ``synthetic:KIND`` (default: the built-in motocross-like field) or a point-cloud
     file (preprocessed by :func:`file_options`) at final resolution ``resolution``
     (default 0.3 m)."""
@@ -153,7 +174,10 @@ def load_terrain(spec: Optional[str], resolution: Optional[float], preprocess: s
         raise UsageError(
             f"--terrain {spec!r}: no such file (give a .pcd/.ply/.xyz/.csv point cloud or synthetic:KIND)"
         )
-    terrain = Terrain.from_file(spec, **file_options(r, preprocess))
+    try:
+        terrain = Terrain.from_file(spec, **file_options(r, preprocess), **(source or {}))
+    except ValueError as e:
+        raise UsageError(f"--terrain {spec!r}: {e}") from None
     if terrain.known_fraction < 0.25:
         warn(
             f"only {100 * terrain.known_fraction:.0f}% of the grid's cells have data: the cloud is "
@@ -311,7 +335,7 @@ def terrain_summary(terrain: Terrain, name: str) -> dict:
 def cmd_terrain(args: argparse.Namespace) -> int:
     from roughplan.plot import save, terrain_figure
 
-    terrain = load_terrain(args.terrain, args.resolution, args.preprocess)
+    terrain = load_terrain(args.terrain, args.resolution, args.preprocess, source_options(args))
     os.makedirs(args.out, exist_ok=True)
     name = args.terrain or DEFAULT_TERRAIN
     summary = terrain_summary(terrain, name)
@@ -390,7 +414,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     weights = parse_weights(args.weights) if args.weights is not None else None
     start = parse_xy(args.start, "start") if args.start else None
     goal = parse_xy(args.goal, "goal") if args.goal else None
-    terrain = load_terrain(args.terrain, args.resolution, args.preprocess)
+    terrain = load_terrain(args.terrain, args.resolution, args.preprocess, source_options(args))
     if start is None or goal is None:
         ds, dg = default_query(terrain)
         start, goal = start or ds, goal or dg
@@ -460,6 +484,17 @@ def cmd_plan(args: argparse.Namespace) -> int:
     meta = {"planner": name, "metric": args.metric, "cost": r.cost, "start": list(start), "goal": list(goal),
             "terrain": spec}
     csv_path, json_path = write_path(r.path, args.out, meta)
+    write_path_geojson(r.path, os.path.join(args.out, "path.geojson"), terrain.crs, meta)
+    for layer in args.geotiff or []:
+        if layer == "heights":
+            terrain.write_geotiff(os.path.join(args.out, "heights.tif"))
+        elif layer == "slope":
+            from roughplan.plot import slope_map
+
+            terrain.write_geotiff(os.path.join(args.out, "slope.tif"), slope_map(terrain))
+        elif layer == "cost":
+            terrain.write_geotiff(os.path.join(args.out, "cost_to_come.tif"),
+                                  roughplan.cost_to_come(terrain, start, metric=metric, limits=limits))
     with open(os.path.join(args.out, "evaluation.json"), "w") as f:
         json.dump(ev, f, indent=2)
     with open(os.path.join(args.out, "evaluation.md"), "w") as f:
@@ -620,6 +655,13 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--informed", action="store_true", help="informed RRT* (ellipse sampling once a path exists)")
     pl.add_argument("--step", type=positive_float, default=DEFAULT_STEP, metavar="M",
                     help="the evaluator's resampling step in metres (default 0.1)")
+    pl.add_argument("--classes", metavar="C1,C2",
+                    help="LAS/LAZ input: keep only these classes (e.g. 2 for ground)")
+    pl.add_argument("--returns", metavar="first|last|N,M", help="LAS/LAZ input: keep only these returns")
+    pl.add_argument("--crs", metavar="EPSG:CODE",
+                    help="CRS of the input when the file carries none (recorded in path.geojson and GeoTIFFs)")
+    pl.add_argument("--geotiff", action="append", choices=("heights", "slope", "cost"),
+                    help="also write this layer as a GeoTIFF with the terrain's georeferencing (repeatable)")
     pl.add_argument("--out", default="out", help="output folder (default: out)")
     pl.set_defaults(func=cmd_plan)
 

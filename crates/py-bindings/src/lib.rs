@@ -6,6 +6,7 @@
 use pyo3::prelude::*;
 
 mod errors;
+mod formats;
 mod metrics;
 mod planners;
 mod points;
@@ -32,6 +33,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(planners::py_rrt_star_batch, m)?)?;
     m.add_function(wrap_pyfunction!(planners::summarize, m)?)?;
     m.add_function(wrap_pyfunction!(planners::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(formats::py_read_las, m)?)?;
+    m.add_function(wrap_pyfunction!(formats::py_write_las, m)?)?;
     m.add_class::<sim::PySimResult>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::simulate_batch, m)?)?;

@@ -10,9 +10,14 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use roughplan_terrain::{
-    Aggregation, DEFAULT_MAX_CELLS, ElevationGrid, GridOptions, Heightfield, HoleFill,
+    Aggregation, Crs, DEFAULT_MAX_CELLS, ElevationGrid, GridOptions, Heightfield, HoleFill,
     Interpolation, PointCloud, Sample, Smoothing, SyntheticKind, TerrainError, read_point_cloud,
     synthetic,
+};
+
+use roughplan_terrain::io::{
+    GeoTiffCompression, GeoTiffSample, GeoTiffWriteOptions, LasFilter, Returns, SourceOptions,
+    read_grid, write_geotiff,
 };
 
 use crate::errors::{count, terrain_err, unsigned64, value_err};
@@ -28,6 +33,7 @@ use crate::points::extract_points;
 pub struct PyTerrain {
     pub(crate) field: Arc<Heightfield>,
     pub(crate) dropped_points: usize,
+    pub(crate) crs: Option<Crs>,
 }
 
 impl PyTerrain {
@@ -36,6 +42,7 @@ impl PyTerrain {
         Ok(PyTerrain {
             field: Arc::new(Heightfield::new(grid, interpolation)),
             dropped_points: 0,
+            crs: None,
         })
     }
 }
@@ -110,6 +117,33 @@ fn grid_options(
         decimate,
         max_cells,
     })
+}
+
+/// `returns`: None (all), "all", "first", "last", or a list of return numbers.
+pub(crate) fn parse_returns(returns: Option<&Bound<'_, PyAny>>) -> PyResult<Returns> {
+    let Some(r) = returns else {
+        return Ok(Returns::All);
+    };
+    if let Ok(s) = r.extract::<String>() {
+        return s.parse().map_err(terrain_err);
+    }
+    let numbers: Vec<i128> = r.extract().map_err(|_| {
+        value_err("returns must be None, \"all\", \"first\", \"last\" or a list of return numbers")
+    })?;
+    numbers
+        .into_iter()
+        .map(|n| {
+            u8::try_from(n)
+                .ok()
+                .filter(|n| (1..=15).contains(n))
+                .ok_or_else(|| {
+                    value_err(format!(
+                        "invalid returns entry {n}: expected a return number 1..15"
+                    ))
+                })
+        })
+        .collect::<PyResult<Vec<u8>>>()
+        .map(Returns::Numbers)
 }
 
 /// What one query returns per point.
@@ -264,41 +298,129 @@ impl PyTerrain {
         Ok(t)
     }
 
-    /// Reads a point cloud (.pcd ascii/binary, .ply ascii/binary, .xyz/.csv/.txt) and builds a
-    /// terrain from it as `from_points` does. `roughplan.PAPER` holds the paper's
-    /// preprocessing (0.1 m, max, harmonic fill, Butterworth, decimate 3).
+    /// Reads a file and builds a terrain from it. Point clouds (.pcd, .ply, .xyz/.csv/.txt,
+    /// .las/.laz) are binned as `from_points` does (LAS/LAZ streamed into the grid chunk by
+    /// chunk, keeping only `classes`, e.g. `[2]` for ground, and `returns`: "first", "last" or
+    /// a list of return numbers); a GeoTIFF DEM (.tif) keeps its own pixel grid unless
+    /// `resolution` is given. The format is recognised by content where it has a signature.
+    /// `crs` ("EPSG:32723" or WKT) is recorded when the file has none. `roughplan.PAPER` holds
+    /// the paper's preprocessing (0.1 m, max, harmonic fill, Butterworth, decimate 3).
     #[staticmethod]
-    #[pyo3(signature = (path, *, resolution = 0.1, aggregation = "max", fill = None, smoothing = None, decimate = 1,
-        interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS as i128))]
+    #[pyo3(signature = (path, *, resolution = None, aggregation = "max", fill = None, smoothing = None, decimate = 1,
+        interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS as i128, classes = None, returns = None, crs = None))]
     fn from_file(
         py: Python<'_>,
         path: std::path::PathBuf,
-        resolution: f64,
+        resolution: Option<f64>,
         aggregation: &str,
         fill: Option<&str>,
         smoothing: Option<&str>,
         decimate: i128,
         interpolation: &str,
         max_cells: i128,
+        classes: Option<Vec<i128>>,
+        returns: Option<&Bound<'_, PyAny>>,
+        crs: Option<&str>,
     ) -> PyResult<Self> {
         let options = grid_options(
-            resolution,
+            resolution.unwrap_or(0.1),
             aggregation,
             fill,
             smoothing,
             count("decimate", decimate)?,
             unsigned64("max_cells", max_cells)?,
         )?;
-        let (grid, dropped) = py
-            .detach(|| {
-                let cloud = read_point_cloud(&path)?;
-                let dropped = cloud.dropped_non_finite();
-                ElevationGrid::from_points_with(&cloud, &options).map(|g| (g, dropped))
+        let classes = classes
+            .map(|c| {
+                c.into_iter()
+                    .map(|v| {
+                        u8::try_from(v).map_err(|_| {
+                            value_err(format!(
+                                "invalid classes entry {v}: expected a LAS class code 0..255"
+                            ))
+                        })
+                    })
+                    .collect::<PyResult<Vec<u8>>>()
             })
+            .transpose()?;
+        let source = SourceOptions {
+            las: LasFilter {
+                classes,
+                returns: parse_returns(returns)?,
+            },
+            crs: crs.map(str::parse).transpose().map_err(terrain_err)?,
+            dem_resolution: resolution,
+        };
+        let (grid, info) = py
+            .detach(|| read_grid(&path, &options, &source))
             .map_err(terrain_err)?;
         let mut t = PyTerrain::new(grid, interpolation)?;
-        t.dropped_points = dropped;
+        t.dropped_points = info.dropped_non_finite;
+        t.crs = info.crs;
         Ok(t)
+    }
+
+    /// The coordinate reference system ("EPSG:CODE" or WKT) read from the file or given to
+    /// `from_file`, or None. roughplan plans in the file's own coordinates and never reprojects.
+    #[getter]
+    fn crs(&self) -> Option<String> {
+        self.crs.as_ref().map(Crs::to_string)
+    }
+
+    /// Writes a layer over this terrain's grid nodes as a single-band GeoTIFF with the
+    /// terrain's georeferencing and CRS: `layer` is a (ny, nx) array like `heights` (the
+    /// default), e.g. a slope map or `cost_to_come(...)`; NaN is nodata. `sample` is "float64"
+    /// or "float32", `compression` "deflate", "lzw" or "none".
+    #[pyo3(signature = (path, layer = None, *, sample = "float64", compression = "deflate", pixel_is_point = false))]
+    fn write_geotiff(
+        &self,
+        py: Python<'_>,
+        path: std::path::PathBuf,
+        layer: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
+        sample: &str,
+        compression: &str,
+        pixel_is_point: bool,
+    ) -> PyResult<()> {
+        let grid = self.field.grid();
+        let values = match layer {
+            None => grid.heights().to_vec(),
+            Some(a) => {
+                let shape = a.shape();
+                if shape != [grid.ny(), grid.nx()] {
+                    return Err(value_err(format!(
+                        "layer must have the terrain's shape ({}, {}), got {shape:?}",
+                        grid.ny(),
+                        grid.nx()
+                    )));
+                }
+                a.as_array().iter().copied().collect()
+            }
+        };
+        let options = GeoTiffWriteOptions {
+            sample: match sample {
+                "float64" | "f64" => GeoTiffSample::F64,
+                "float32" | "f32" => GeoTiffSample::F32,
+                _ => {
+                    return Err(value_err(format!(
+                        "sample must be \"float64\" or \"float32\", got {sample:?}"
+                    )));
+                }
+            },
+            compression: match compression {
+                "deflate" => GeoTiffCompression::Deflate,
+                "lzw" => GeoTiffCompression::Lzw,
+                "none" => GeoTiffCompression::None,
+                _ => {
+                    return Err(value_err(format!(
+                        "compression must be \"deflate\", \"lzw\" or \"none\", got {compression:?}"
+                    )));
+                }
+            },
+            pixel_is_point,
+            crs: self.crs.clone(),
+        };
+        py.detach(|| write_geotiff(&path, grid, &values, &options))
+            .map_err(terrain_err)
     }
 
     /// A seeded synthetic terrain: kind is "flat", "incline:DEG" (rising along +x),

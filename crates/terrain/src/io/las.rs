@@ -375,11 +375,11 @@ pub fn read_las(
 /// Reads a LAS/LAZ file straight into an elevation grid at `resolution`, keeping the points
 /// that pass `filter`, chunk by chunk: memory is the grid's plus one chunk of points.
 ///
-/// The grid's lattice is anchored at the header's minimum x and y (for an unfiltered file whose
-/// header is exact, the cloud's minimum: the same grid as
-/// [`ElevationGrid::from_points`] of [`read_las`]'s cloud). Border rows and columns that no kept
-/// point reached are cropped, so a class filter gives a grid around the kept points only. The
-/// grid is refused before allocating when it would exceed `max_cells` nodes.
+/// Two passes over the file: the first finds the kept points' x-y bounds, the second bins them.
+/// The grid is therefore exactly [`ElevationGrid::from_points`] of [`read_las`]'s cloud (node
+/// `(0, 0)` at the kept points' minimum; headers' bounds are often rounded, so they are only
+/// checked, not used), and it is refused before allocating when it would exceed `max_cells`
+/// nodes.
 pub fn read_las_grid(
     path: impl AsRef<Path>,
     filter: &LasFilter,
@@ -388,83 +388,42 @@ pub fn read_las_grid(
     max_cells: u64,
 ) -> Result<(ElevationGrid, LasInfo), TerrainError> {
     let path = path.as_ref();
-    // Open once for the header's bounds (cheap: no point is decoded).
-    let info = open(path)?.info;
-    if info.points_in_file == 0 {
-        return Err(TerrainError::NotEnoughPoints {
-            message: format!("{}: the file holds no point", path.display()),
-        });
-    }
-    let (lo, hi) = info.header_bounds;
-    if !lo.iter().chain(&hi).all(|v| v.is_finite()) || lo[0] > hi[0] || lo[1] > hi[1] {
-        return Err(TerrainError::parse(
-            path,
-            "header",
-            format!(
-                "invalid bounds x {}..{}, y {}..{}",
-                lo[0], hi[0], lo[1], hi[1]
-            ),
-        ));
-    }
-    let mut binner = Binner::new(
-        [lo[0], lo[1]],
-        [hi[0], hi[1]],
-        resolution,
-        aggregation,
-        max_cells,
-    )
-    .map_err(|e| match e {
-        TerrainError::NotEnoughPoints { message } => TerrainError::NotEnoughPoints {
-            message: format!("{}: the header's bounds {message}", path.display()),
-        },
-        other => other,
+    // Pass 1: the kept points' own bounds (x and y only; nothing is stored), so the grid is
+    // the one `from_points` builds from the same points, whatever the header's bounds say.
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    let info = stream(path, filter, |p| {
+        for a in 0..2 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
     })?;
-    let info = stream(path, filter, |p| binner.add(p))?;
     if info.points_kept == 0 {
         return Err(TerrainError::NotEnoughPoints {
-            message: format!(
-                "{}: none of the {} points passes the filter",
-                path.display(),
-                info.points_in_file
-            ),
+            message: if info.points_in_file == 0 {
+                format!("{}: the file holds no point", path.display())
+            } else {
+                format!(
+                    "{}: none of the {} points passes the filter",
+                    path.display(),
+                    info.points_in_file
+                )
+            },
         });
     }
-    let grid = binner.finish()?;
-    Ok((crop_unknown_border(grid)?, info))
-}
-
-/// The grid without the border rows and columns that hold no known node.
-fn crop_unknown_border(grid: ElevationGrid) -> Result<ElevationGrid, TerrainError> {
-    let (nx, ny) = (grid.nx(), grid.ny());
-    let (mut x0, mut x1, mut y0, mut y1) = (nx, 0, ny, 0);
-    for iy in 0..ny {
-        for ix in 0..nx {
-            if grid.is_known(ix, iy) {
-                x0 = x0.min(ix);
-                x1 = x1.max(ix);
-                y0 = y0.min(iy);
-                y1 = y1.max(iy);
-            }
-        }
-    }
-    if (x0, x1, y0, y1) == (0, nx - 1, 0, ny - 1) {
-        return Ok(grid);
-    }
-    let heights = grid.heights();
-    let mut cropped = Vec::with_capacity((x1 - x0 + 1) * (y1 - y0 + 1));
-    for iy in y0..=y1 {
-        cropped.extend_from_slice(&heights[iy * nx + x0..=iy * nx + x1]);
-    }
-    let origin = grid.node_position(x0, y0);
-    ElevationGrid::from_heights(cropped, x1 - x0 + 1, y1 - y0 + 1, grid.resolution(), origin)
-        .map_err(|e| match e {
-            TerrainError::InvalidShape { got, .. } => TerrainError::NotEnoughPoints {
+    let mut binner =
+        Binner::new(lo, hi, resolution, aggregation, max_cells).map_err(|e| match e {
+            TerrainError::NotEnoughPoints { message } => TerrainError::NotEnoughPoints {
                 message: format!(
-                    "the kept points cover {got} node(s); a terrain needs at least 2 x 2"
+                    "{}: {} point(s) {message}",
+                    path.display(),
+                    info.points_kept
                 ),
             },
             other => other,
-        })
+        })?;
+    // Pass 2: bin.
+    let info = stream(path, filter, |p| binner.add(p))?;
+    Ok((binner.finish()?, info))
 }
 
 /// Writes a cloud as LAS, or LAZ when `options.compress` says so or the extension is `.laz`.
@@ -580,7 +539,8 @@ pub fn write_las(
         .into_header()
         .map_err(|e| TerrainError::invalid("point_format", options.point_format, e.to_string()))?;
     let transforms = *header.transforms();
-    let mut points = Vec::with_capacity(n);
+    // Checked before the file is created, so a bad point leaves nothing behind; the points
+    // themselves are made one at a time while writing (memory stays flat for large clouds).
     for (i, p) in cloud.points().iter().enumerate() {
         for (a, t) in [transforms.x, transforms.y, transforms.z]
             .iter()
@@ -597,23 +557,40 @@ pub fn write_las(
                 ));
             }
         }
-        let get = |v: &Vec<u8>, d: u8| v.get(i).copied().unwrap_or(d);
-        let class = get(&options.classification, 1);
-        points.push(las::Point {
-            x: p[0],
-            y: p[1],
-            z: p[2],
-            return_number: get(&options.return_number, 1),
-            number_of_returns: get(&options.number_of_returns, 1),
-            classification: las::point::Classification::new(class)
-                .map_err(|e| TerrainError::invalid("classification", class, e.to_string()))?,
-            gps_time: format.has_gps_time.then_some(0.0),
-            color: format.has_color.then(las::Color::default),
-            nir: format.has_nir.then_some(0),
-            waveform: format.has_waveform.then(Default::default),
-            ..Default::default()
-        });
     }
+    let classes = (0..=255u8)
+        .map(las::point::Classification::new)
+        .collect::<Vec<_>>();
+    if let Some((i, &c)) = options
+        .classification
+        .iter()
+        .enumerate()
+        .find(|&(_, &c)| classes[c as usize].is_err())
+    {
+        return Err(TerrainError::invalid(
+            "classification",
+            format!("{c} (point {i})"),
+            "a class code valid for the point format (12, overlap, is a flag in LAS 1.4)",
+        ));
+    }
+    let get = |v: &Vec<u8>, i: usize, d: u8| v.get(i).copied().unwrap_or(d);
+    let make = |i: usize, p: &[f64; 3]| las::Point {
+        x: p[0],
+        y: p[1],
+        z: p[2],
+        return_number: get(&options.return_number, i, 1),
+        number_of_returns: get(&options.number_of_returns, i, 1),
+        classification: classes[get(&options.classification, i, 1) as usize]
+            .as_ref()
+            .copied()
+            .unwrap_or_default(),
+        gps_time: format.has_gps_time.then_some(0.0),
+        color: format.has_color.then(las::Color::default),
+        nir: format.has_nir.then_some(0),
+        waveform: format.has_waveform.then(Default::default),
+        ..Default::default()
+    };
+    let points = cloud.points().iter().enumerate().map(|(i, p)| make(i, p));
     super::write_atomically_owned(path, |file| {
         let mut writer = Writer::new(BufWriter::new(file), header)
             .map_err(|e| std::io::Error::other(e.to_string()))?;
@@ -773,28 +750,23 @@ mod tests {
                     .zip(want.heights())
                     .all(|(a, b)| a.to_bits() == b.to_bits());
                 assert!(same, "{ext} {aggregation:?}");
-                // Filtered to ground: every kept point lies at a node of the grid's lattice
-                // whose height is their aggregate (brute force per node).
+                // Filtered to ground: the grid of the ground points alone, and brute force per
+                // node: every kept point's node holds their aggregate.
                 let filter = LasFilter::classes([2]);
                 let (grid, _) = read_las_grid(&path, &filter, 0.25, aggregation, 1 << 20).unwrap();
                 let (ground, _) = read_las(&path, &filter).unwrap();
-                let lattice = info.header_bounds.0;
-                let mut nodes = std::collections::HashMap::<(i64, i64), Vec<f64>>::new();
+                let want = ElevationGrid::from_points(&ground, 0.25, aggregation, 1 << 20).unwrap();
+                assert_eq!((grid.shape(), grid.origin()), (want.shape(), want.origin()));
+                let mut nodes = std::collections::HashMap::<(usize, usize), Vec<f64>>::new();
                 for p in ground.points() {
-                    let ix = ((p[0] - lattice[0]) / 0.25).round() as i64;
-                    let iy = ((p[1] - lattice[1]) / 0.25).round() as i64;
-                    nodes.entry((ix, iy)).or_default().push(p[2]);
+                    nodes
+                        .entry(grid.nearest_node(p[0], p[1]))
+                        .or_default()
+                        .push(p[2]);
                 }
-                let o = grid.origin();
-                let (ox, oy) = (
-                    ((o[0] - lattice[0]) / 0.25).round() as i64,
-                    ((o[1] - lattice[1]) / 0.25).round() as i64,
-                );
                 assert_eq!(grid.known_count(), nodes.len());
                 for ((ix, iy), zs) in nodes {
-                    let h = grid
-                        .height_at_node((ix - ox) as usize, (iy - oy) as usize)
-                        .unwrap();
+                    let h = grid.height_at_node(ix, iy).unwrap();
                     let want = match aggregation {
                         Aggregation::Max => zs.iter().cloned().fold(f64::MIN, f64::max),
                         Aggregation::Min => zs.iter().cloned().fold(f64::MAX, f64::min),

@@ -1,6 +1,6 @@
 //! Conversion of the Rust error enums into Python exceptions.
 
-use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyValueError};
+use pyo3::exceptions::{PyFileNotFoundError, PyKeyboardInterrupt, PyOSError, PyValueError};
 use pyo3::{PyErr, PyResult};
 use roughplan_planners::PlanError;
 use roughplan_terrain::TerrainError;
@@ -19,10 +19,12 @@ pub fn terrain_err(e: TerrainError) -> PyErr {
     }
 }
 
-/// Planner errors are all about the user's input: `ValueError`.
+/// Planner errors are all about the user's input: `ValueError` (a cancelled run, which only
+/// Ctrl-C causes: `KeyboardInterrupt`).
 pub fn plan_err(e: PlanError) -> PyErr {
     match e {
         PlanError::Terrain(t) => terrain_err(t),
+        PlanError::Cancelled => PyKeyboardInterrupt::new_err("cancelled"),
         other => PyValueError::new_err(other.to_string()),
     }
 }
@@ -55,4 +57,17 @@ pub fn count(name: &str, value: i128) -> PyResult<usize> {
 /// A 64-bit unsigned value (a seed, a cell limit) given as a Python int.
 pub fn unsigned64(name: &str, value: i128) -> PyResult<u64> {
     bounded(name, value, u64::MAX as u128).map(|v| v as u64)
+}
+
+/// A thread count given as a Python int or None (all cores): from 1 to
+/// [`MAX_THREADS`](roughplan_terrain::MAX_THREADS), checked before any thread starts.
+pub fn threads(value: Option<i128>) -> PyResult<Option<usize>> {
+    let Some(value) = value else { return Ok(None) };
+    let max = roughplan_terrain::MAX_THREADS;
+    match usize::try_from(value) {
+        Ok(n) if (1..=max).contains(&n) => Ok(Some(n)),
+        _ => Err(value_err(format!(
+            "invalid threads = {value}: expected an integer from 1 to {max}, or None for all cores"
+        ))),
+    }
 }

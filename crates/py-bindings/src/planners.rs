@@ -4,15 +4,16 @@ use nalgebra::{Point2, Point3};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use roughplan_planners::{
-    BatchSummary, Metric, MetricKind, PlanResult, RrtStarConfig, RrtStarResult, astar,
-    cost_to_come, dijkstra, evaluate_with, rrt_star, rrt_star_batch,
+    BatchSummary, Metric, MetricKind, PlanResult, RrtStarConfig, RrtStarResult, SearchConfig,
+    astar_with, cost_to_come_with, dijkstra_with, evaluate_with, rrt_star, rrt_star_batch,
 };
 
 use crate::errors::{count, plan_err, unsigned64, value_err};
+use crate::interrupt::interruptible;
 use crate::metrics::{PyLimits, limits_of, metric_kind};
 use crate::points::{extract_points, extract_xy};
+use crate::results::{PyBatchSummary, PyEvaluation};
 use crate::terrain::PyTerrain;
 
 pub(crate) fn path_array<'py>(py: Python<'py>, path: &[Point3<f64>]) -> Bound<'py, PyArray2<f64>> {
@@ -31,6 +32,16 @@ pub struct PyPlanResult {
     inner: PlanResult,
     planner: &'static str,
     metric: String,
+    scales: Option<[f64; 3]>,
+}
+
+/// The scales a Combined metric planned with (computed for the terrain under the limits when
+/// none were given), or None for the other metrics.
+fn scales_of(metric: &MetricKind) -> Option<[f64; 3]> {
+    match metric {
+        MetricKind::Combined(c) => Some(c.scales()),
+        _ => None,
+    }
 }
 
 #[pymethods]
@@ -70,6 +81,14 @@ impl PyPlanResult {
     fn metric(&self) -> &str {
         &self.metric
     }
+    /// For the Combined metric, the scales (s1, s2, s3) this run used: the ones given, or the
+    /// terrain's mean costs per planar metre computed under this run's limits (so a limit
+    /// changes them; pass `scales=` or use `Combined.for_terrain` to compare costs across
+    /// limits). None for the other metrics.
+    #[getter]
+    fn scales(&self) -> Option<(f64, f64, f64)> {
+        self.scales.map(|s| (s[0], s[1], s[2]))
+    }
     fn __bool__(&self) -> bool {
         self.inner.found
     }
@@ -95,6 +114,7 @@ pub struct PyRrtStarResult {
     pub(crate) inner: RrtStarResult,
     metric: String,
     seed: u64,
+    scales: Option<[f64; 3]>,
 }
 
 #[pymethods]
@@ -155,6 +175,14 @@ impl PyRrtStarResult {
     #[getter]
     fn metric(&self) -> &str {
         &self.metric
+    }
+    /// For the Combined metric, the scales (s1, s2, s3) this run used: the ones given, or the
+    /// terrain's mean costs per planar metre computed under this run's limits (so a limit
+    /// changes them; pass `scales=` or use `Combined.for_terrain` to compare costs across
+    /// limits). None for the other metrics.
+    #[getter]
+    fn scales(&self) -> Option<(f64, f64, f64)> {
+        self.scales.map(|s| (s[0], s[1], s[2]))
     }
     #[getter]
     fn planner(&self) -> &'static str {
@@ -232,19 +260,22 @@ fn grid_plan(
 ) -> PyResult<PyPlanResult> {
     let q = query(py, terrain, start, goal, metric, limits)?;
     let field = terrain.field.clone();
-    let result = py
-        .detach(|| {
-            if planner == "astar" {
-                astar(&field, q.start, q.goal, &q.metric, &q.limits)
-            } else {
-                dijkstra(&field, q.start, q.goal, &q.metric, &q.limits)
-            }
-        })
-        .map_err(plan_err)?;
+    let result = interruptible(py, |cancel| {
+        let config = SearchConfig {
+            cancel: Some(cancel),
+        };
+        if planner == "astar" {
+            astar_with(&field, q.start, q.goal, &q.metric, &q.limits, &config)
+        } else {
+            dijkstra_with(&field, q.start, q.goal, &q.metric, &q.limits, &config)
+        }
+    })?
+    .map_err(plan_err)?;
     Ok(PyPlanResult {
         inner: result,
         planner,
         metric: q.metric.name().to_string(),
+        scales: scales_of(&q.metric),
     })
 }
 
@@ -294,9 +325,13 @@ pub fn py_cost_to_come<'py>(
     let limits = limits_of(limits);
     let metric = metric_kind(py, metric, &terrain.field, &limits)?;
     let field = terrain.field.clone();
-    let cf = py
-        .detach(|| cost_to_come(&field, Point2::new(s[0], s[1]), &metric, &limits))
-        .map_err(plan_err)?;
+    let cf = interruptible(py, |cancel| {
+        let config = SearchConfig {
+            cancel: Some(cancel),
+        };
+        cost_to_come_with(&field, Point2::new(s[0], s[1]), &metric, &limits, &config)
+    })?
+    .map_err(plan_err)?;
     let (ny, nx) = cf.shape();
     Ok(Array2::from_shape_vec((ny, nx), cf.costs().to_vec())
         .expect("ny * nx costs")
@@ -329,6 +364,7 @@ fn rrt_config(
         keep_tree,
         check_invariants: false,
         history_every,
+        cancel: None,
     };
     c.validate().map_err(plan_err)?;
     Ok(c)
@@ -375,13 +411,19 @@ pub fn py_rrt_star(
     )?;
     let q = query(py, terrain, start, goal, metric, limits)?;
     let field = terrain.field.clone();
-    let r = py
-        .detach(|| rrt_star(&field, q.start, q.goal, &q.metric, &q.limits, &config))
-        .map_err(plan_err)?;
+    let r = interruptible(py, |cancel| {
+        let config = RrtStarConfig {
+            cancel: Some(cancel),
+            ..config
+        };
+        rrt_star(&field, q.start, q.goal, &q.metric, &q.limits, &config)
+    })?
+    .map_err(plan_err)?;
     Ok(PyRrtStarResult {
         inner: r,
         metric: q.metric.name().to_string(),
         seed,
+        scales: scales_of(&q.metric),
     })
 }
 
@@ -419,7 +461,7 @@ pub fn py_rrt_star_batch(
             .collect::<PyResult<_>>()?,
         None => (0..5).collect(),
     };
-    let threads = threads.map(|t| count("threads", t)).transpose()?;
+    let threads = crate::errors::threads(threads)?;
     let config = rrt_config(
         count("iterations", iterations)?,
         time_budget,
@@ -435,13 +477,16 @@ pub fn py_rrt_star_batch(
     )?;
     let q = query(py, terrain, start, goal, metric, limits)?;
     let field = terrain.field.clone();
-    let runs = py
-        .detach(|| {
-            rrt_star_batch(
-                &field, q.start, q.goal, &q.metric, &q.limits, &config, &seeds, threads,
-            )
-        })
-        .map_err(plan_err)?;
+    let runs = interruptible(py, |cancel| {
+        let config = RrtStarConfig {
+            cancel: Some(cancel),
+            ..config
+        };
+        rrt_star_batch(
+            &field, q.start, q.goal, &q.metric, &q.limits, &config, &seeds, threads,
+        )
+    })?
+    .map_err(plan_err)?;
     let name = q.metric.name().to_string();
     Ok(runs
         .into_iter()
@@ -450,37 +495,17 @@ pub fn py_rrt_star_batch(
             inner: r,
             metric: name.clone(),
             seed,
+            scales: scales_of(&q.metric),
         })
         .collect())
 }
 
-/// Summary statistics of a batch, as a dict: runs, found, and for "cost" (found runs) and
-/// "seconds" a dict of min, q1, median, q3, max (None when empty).
+/// Summary statistics of a batch: a `BatchSummary` with the run counts, and the minimum,
+/// quartiles and maximum of the cost (found runs) and of the planning time.
 #[pyfunction]
-pub fn summarize<'py>(
-    py: Python<'py>,
-    results: Vec<PyRef<'py, PyRrtStarResult>>,
-) -> PyResult<Bound<'py, PyDict>> {
+pub fn summarize(results: Vec<PyRef<'_, PyRrtStarResult>>) -> PyBatchSummary {
     let inner: Vec<RrtStarResult> = results.iter().map(|r| r.inner.clone()).collect();
-    let s = BatchSummary::from_results(&inner);
-    let d = PyDict::new(py);
-    d.set_item("runs", s.runs)?;
-    d.set_item("found", s.found)?;
-    for (key, q) in [("cost", s.cost), ("seconds", s.seconds)] {
-        match q {
-            None => d.set_item(key, py.None())?,
-            Some(q) => {
-                let e = PyDict::new(py);
-                e.set_item("min", q.min)?;
-                e.set_item("q1", q.q1)?;
-                e.set_item("median", q.median)?;
-                e.set_item("q3", q.q3)?;
-                e.set_item("max", q.max)?;
-                d.set_item(key, e)?;
-            }
-        }
-    }
-    Ok(d)
+    BatchSummary::from_results(&inner).into()
 }
 
 /// Measures any path (an (N, 2) or (N, 3) array; heights are re-read from the terrain) in the
@@ -488,7 +513,7 @@ pub fn summarize<'py>(
 ///
 /// `step=None` uses the path's own vertices (a planner's sampling: its reported cost equals
 /// the evaluator's); `step=s` cuts every segment into pieces of at most s metres first, so
-/// that paths from different planners are measured alike. Returns a dict.
+/// that paths from different planners are measured alike. Returns an `Evaluation`.
 #[pyfunction]
 #[pyo3(signature = (path, terrain, *, step = None, metrics = Vec::new(), limits = None))]
 pub fn evaluate<'py>(
@@ -498,7 +523,8 @@ pub fn evaluate<'py>(
     step: Option<f64>,
     metrics: Vec<Bound<'py, PyAny>>,
     limits: Option<&PyLimits>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<PyEvaluation> {
+    let path = &crate::points::checked_array(path, "path", crate::points::Masked::Refused)?;
     let pts: Vec<Point2<f64>> = match extract_points::<3>(path, "path") {
         Ok(p) => p.rows.iter().map(|r| Point2::new(r[0], r[1])).collect(),
         Err(_) => extract_points::<2>(path, "path")
@@ -513,6 +539,13 @@ pub fn evaluate<'py>(
         .iter()
         .map(|m| metric_kind(py, Some(m), &terrain.field, &limits))
         .collect::<PyResult<_>>()?;
+    let descriptions: Vec<String> = metrics
+        .iter()
+        .map(|m| match m.extract::<String>() {
+            Ok(name) => Ok(name),
+            Err(_) => m.repr().map(|r| r.to_string()),
+        })
+        .collect::<PyResult<_>>()?;
     let field = terrain.field.clone();
     let e = py
         .detach(|| {
@@ -520,18 +553,5 @@ pub fn evaluate<'py>(
             evaluate_with(&pts, &field, step, &refs)
         })
         .map_err(plan_err)?;
-    let d = PyDict::new(py);
-    d.set_item("distance", e.distance)?;
-    d.set_item("planar_length", e.planar_length)?;
-    d.set_item("height_variation", e.height_variation)?;
-    d.set_item("inclination_deg", e.inclination_deg)?;
-    d.set_item("max_slope_deg", e.max_slope_deg)?;
-    d.set_item("energy_j", e.energy_j)?;
-    d.set_item("samples", e.samples)?;
-    let costs = PyDict::new(py);
-    for (name, c) in &e.metrics {
-        costs.set_item(name, c)?;
-    }
-    d.set_item("costs", costs)?;
-    Ok(d)
+    Ok(PyEvaluation::new(e, step, descriptions))
 }

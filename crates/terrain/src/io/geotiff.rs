@@ -9,7 +9,6 @@
 //! and NaN samples become unknown nodes. Samples: 8- to 64-bit integers and 32/64-bit floats,
 //! one band, striped or tiled, uncompressed, LZW or deflate.
 
-use std::fs::File;
 use std::io::{BufReader, BufWriter, Seek};
 use std::path::Path;
 
@@ -103,7 +102,7 @@ pub fn read_geotiff(
     max_cells: u64,
 ) -> Result<(ElevationGrid, GeoTiffInfo), TerrainError> {
     let path = path.as_ref();
-    let file = File::open(path).map_err(|e| super::io_error(path, &e))?;
+    let file = super::open_regular(path)?;
     let mut decoder = Decoder::new(BufReader::new(file)).map_err(|e| tiff_error(path, e))?;
     let (width, height) = decoder.dimensions().map_err(|e| tiff_error(path, e))?;
     crate::grid::check_size(u64::from(width), u64::from(height), max_cells)?;

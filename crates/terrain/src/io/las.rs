@@ -7,7 +7,6 @@
 //! bins the points straight into an elevation grid while it reads, chunk by chunk, so memory
 //! holds the grid and one chunk of points, never the whole file.
 
-use std::fs::File;
 use std::io::{BufReader, BufWriter, Read, Seek, Write};
 use std::path::Path;
 
@@ -184,7 +183,7 @@ struct Opened {
 }
 
 fn open(path: &Path) -> Result<Opened, TerrainError> {
-    let mut file = File::open(path).map_err(|e| super::io_error(path, &e))?;
+    let mut file = super::open_regular(path)?;
     let file_len = file
         .metadata()
         .map_err(|e| super::io_error(path, &e))?
@@ -366,7 +365,25 @@ pub fn read_las(
     path: impl AsRef<Path>,
     filter: &LasFilter,
 ) -> Result<(PointCloud, LasInfo), TerrainError> {
-    let path = path.as_ref();
+    read_las_within(path.as_ref(), filter, super::DEFAULT_MAX_READ_BYTES)
+}
+
+/// [`read_las`] under a memory guard: the points the header declares (24 bytes each in the
+/// cloud) must fit in `max_bytes`, else [`TerrainError::ReadTooLarge`] before any is decoded.
+pub(crate) fn read_las_within(
+    path: &Path,
+    filter: &LasFilter,
+    max_bytes: u64,
+) -> Result<(PointCloud, LasInfo), TerrainError> {
+    let declared = open(path)?.info.points_in_file;
+    let bytes = u128::from(declared) * 24;
+    if bytes > u128::from(max_bytes) {
+        return Err(TerrainError::ReadTooLarge {
+            path: path.to_path_buf(),
+            bytes,
+            limit: max_bytes,
+        });
+    }
     let mut cloud = PointCloud::default();
     let info = stream(path, filter, |p| cloud.push(p))?;
     Ok((cloud, info))

@@ -2,11 +2,14 @@
 
 use std::path::Path;
 
-use super::{FileFormat, LasFilter, detect_format, read_geotiff, read_las_grid, read_point_cloud};
+use super::{
+    DEFAULT_MAX_READ_BYTES, FileFormat, LasFilter, detect_format, read_geotiff, read_las_grid,
+    read_point_cloud_with_limit,
+};
 use crate::{Crs, ElevationGrid, GridOptions, Interpolation, TerrainError};
 
 /// How to read a file into a grid, beyond the [`GridOptions`].
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SourceOptions {
     /// Which LAS/LAZ points to keep (ignored for other formats).
     pub las: LasFilter,
@@ -16,6 +19,20 @@ pub struct SourceOptions {
     /// For a DEM: resample to this resolution (bilinear) instead of keeping the file's own.
     /// For point clouds the binning resolution is [`GridOptions::resolution`].
     pub dem_resolution: Option<f64>,
+    /// Memory guard of reading a point-cloud file into memory (see
+    /// [`read_point_cloud_with_limit`]); LAS/LAZ and DEMs stream into the grid instead.
+    pub max_read_bytes: u64,
+}
+
+impl Default for SourceOptions {
+    fn default() -> Self {
+        SourceOptions {
+            las: LasFilter::all(),
+            crs: None,
+            dem_resolution: None,
+            max_read_bytes: DEFAULT_MAX_READ_BYTES,
+        }
+    }
 }
 
 /// What [`read_grid`] found besides the grid.
@@ -65,7 +82,7 @@ pub fn read_grid(
             (grid, info.crs, None, 0)
         }
         _ => {
-            let cloud = read_point_cloud(path)?;
+            let cloud = read_point_cloud_with_limit(path, source.max_read_bytes)?;
             let grid = ElevationGrid::from_points(
                 &cloud,
                 options.resolution,

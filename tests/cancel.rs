@@ -76,7 +76,7 @@ fn grid_searches_stop_when_cancelled_and_are_unchanged_otherwise() {
 #[test]
 fn a_long_search_is_stopped_from_another_thread() {
     let field = hills(200.0, 0.1); // 2001 x 2001 nodes: seconds of work
-    let (s, g) = (Point2::new(-99.0, -99.0), Point2::new(99.0, 99.0));
+    let (s, _g) = (Point2::new(-99.0, -99.0), Point2::new(99.0, 99.0));
     let config = SearchConfig {
         cancel: Some(Cancel::new()),
     };

@@ -358,7 +358,7 @@ impl PyTerrain {
         &self,
         py: Python<'_>,
         path: std::path::PathBuf,
-        layer: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
+        layer: Option<&Bound<'_, PyAny>>,
         sample: &str,
         compression: &str,
         pixel_is_point: bool,
@@ -366,7 +366,13 @@ impl PyTerrain {
         let grid = self.field.grid();
         let values = match layer {
             None => grid.heights().to_vec(),
-            Some(a) => {
+            Some(obj) => {
+                crate::points::reject_complex(obj, "layer")?;
+                let a: PyArrayLike2<'_, f64, AllowTypeChange> = obj.extract().map_err(|_| {
+                    value_err(
+                        "layer must be a 2-D array of numbers shaped like the terrain's heights",
+                    )
+                })?;
                 let shape = a.shape();
                 if shape != [grid.ny(), grid.nx()] {
                     return Err(value_err(format!(

@@ -361,7 +361,7 @@ fn run<P: Plant>(
         if let Some(o) = ended {
             break o;
         }
-        if step % 16 == 0 && roughplan_terrain::Cancel::is_set(sim.cancel.as_ref()) {
+        if step.is_multiple_of(16) && roughplan_terrain::Cancel::is_set(sim.cancel.as_ref()) {
             return Err(SimError::Cancelled);
         }
         plant.apply(&cmd);

@@ -254,7 +254,7 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
             continue;
         }
         expanded += 1;
-        if expanded % CANCEL_POLL == 0 && Cancel::is_set(cancel) {
+        if expanded.is_multiple_of(CANCEL_POLL) && Cancel::is_set(cancel) {
             return Err(PlanError::Cancelled);
         }
         if goal == Some(node) {

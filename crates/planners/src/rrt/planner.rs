@@ -819,7 +819,9 @@ pub(crate) fn run<M: Metric + ?Sized>(
         if planner.v.len() >= NONE as usize - 2 {
             break;
         }
-        if iterations % 64 == 0 && roughplan_terrain::Cancel::is_set(config.cancel.as_ref()) {
+        if iterations.is_multiple_of(64)
+            && roughplan_terrain::Cancel::is_set(config.cancel.as_ref())
+        {
             return Err(PlanError::Cancelled);
         }
         iterations += 1;

@@ -74,10 +74,10 @@ pub fn read_grid(
         }
         FileFormat::Tiff => {
             let (mut grid, info) = read_geotiff(path, options.max_cells)?;
-            if let Some(r) = source.dem_resolution {
-                if r != grid.resolution() {
-                    grid = grid.resample(r, Interpolation::Bilinear, options.max_cells)?;
-                }
+            if let Some(r) = source.dem_resolution
+                && r != grid.resolution()
+            {
+                grid = grid.resample(r, Interpolation::Bilinear, options.max_cells)?;
             }
             (grid, info.crs, None, 0)
         }

@@ -40,12 +40,11 @@ from roughplan._native import (
     evaluate,
     read_las,
     rrt_star,
-    rrt_star_batch,
     simulate,
-    simulate_batch,
     summarize,
     write_las,
 )
+from roughplan.progress import rrt_star_batch, simulate_batch
 
 from roughplan.problem import PAPER, PAPER_GOAL, PAPER_START
 

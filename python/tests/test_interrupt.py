@@ -34,6 +34,10 @@ SETUP = textwrap.dedent("""\
                                                     iterations=50_000_000, threads=2),
         "simulate": lambda: rp.simulate(flat, snake, max_time=100_000.0),
         "simulate_batch": lambda: rp.simulate_batch(flat, [snake, snake[::-1]], max_time=100_000.0, threads=2),
+        "rrt_star_batch_progress": lambda: rp.rrt_star_batch(flat, (10, 10), (90, 90), seeds=[0, 1, 2, 3],
+                                                             iterations=50_000_000, threads=2, progress=True),
+        "simulate_batch_progress": lambda: rp.simulate_batch(flat, [snake, snake[::-1], snake], max_time=100_000.0,
+                                                             threads=2, progress=True),
     }
     call = calls[kind]
     print("ready", flush=True)
@@ -46,7 +50,7 @@ SETUP = textwrap.dedent("""\
 """)
 
 CALLS = ["dijkstra", "astar", "cost_to_come", "rrt_star", "rrt_star_time", "rrt_star_batch", "simulate",
-         "simulate_batch"]
+         "simulate_batch", "rrt_star_batch_progress", "simulate_batch_progress"]
 
 #: Generous bound on signal-to-exit, seconds (the target is 0.5 s; the machine may be busy).
 BOUND = 2.0

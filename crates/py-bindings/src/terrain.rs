@@ -367,7 +367,8 @@ impl PyTerrain {
         let values = match layer {
             None => grid.heights().to_vec(),
             Some(obj) => {
-                crate::points::reject_complex(obj, "layer")?;
+                let obj =
+                    crate::points::checked_array(obj, "layer", crate::points::Masked::Unknown)?;
                 let a: PyArrayLike2<'_, f64, AllowTypeChange> = obj.extract().map_err(|_| {
                     value_err(
                         "layer must be a 2-D array of numbers shaped like the terrain's heights",

@@ -38,11 +38,13 @@ from roughplan._native import (
     cost_to_come,
     dijkstra,
     evaluate,
+    read_las,
     rrt_star,
     shortcut,
     simulate,
     summarize,
     theta_star,
+    write_las,
 )
 from roughplan.progress import rrt_star_batch, simulate_batch
 
@@ -70,6 +72,7 @@ __all__ = [
     "cost_to_come",
     "dijkstra",
     "evaluate",
+    "read_las",
     "rrt_star",
     "rrt_star_batch",
     "shortcut",
@@ -77,4 +80,5 @@ __all__ = [
     "simulate_batch",
     "summarize",
     "theta_star",
+    "write_las",
 ]

@@ -22,6 +22,7 @@ import numpy as np
 import roughplan
 from roughplan import problem
 from roughplan._native import Terrain
+from roughplan.geo import write_path_geojson
 from roughplan.files import atomic_write
 
 from roughplan.problem import (
@@ -133,16 +134,40 @@ def file_options(resolution: float, preprocess: str = "paper") -> Dict[str, Any]
         raise UsageError(f"--{e}") from None
 
 
-def load_terrain(spec: Optional[str], resolution: Optional[float], preprocess: str = "paper") -> Terrain:
+def source_options(args: argparse.Namespace) -> Dict[str, Any]:
+    """``Terrain.from_file`` keyword arguments from ``--classes``, ``--returns`` and ``--crs``."""
+    out: Dict[str, Any] = {}
+    classes = getattr(args, "classes", None)
+    if classes:
+        try:
+            out["classes"] = [int(c) for c in classes.split(",")]
+        except ValueError:
+            raise UsageError(f"--classes {classes!r}: expected LAS class codes separated by commas, e.g. 2 or 2,9")
+    returns = getattr(args, "returns", None)
+    if returns:
+        out["returns"] = returns if returns in ("all", "first", "last") else [
+            int(r) for r in returns.split(",") if r.strip().isdigit()] or returns
+    crs = getattr(args, "crs", None)
+    if crs:
+        out["crs"] = crs
+    return out
+
+
+def load_terrain(spec: Optional[str], resolution: Optional[float], preprocess: str = "paper",
+                 source: Optional[Dict[str, Any]] = None) -> Terrain:
     """:func:`roughplan.problem.load_terrain`, a missing file as a usage error and a sparse
     terrain's warning as one line on stderr."""
     file_options(resolution or DEFAULT_RESOLUTION, preprocess)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", problem.SparseTerrainWarning)
         try:
-            terrain = problem.load_terrain(spec, resolution, preprocess)
+            terrain = problem.load_terrain(spec, resolution, preprocess, source)
         except FileNotFoundError as e:
             raise UsageError(f"--{e}") from None
+        except ValueError as e:
+            if source:
+                raise UsageError(f"--terrain {spec!r}: {e}") from None
+            raise
     for w in caught:
         warn(str(w.message))
     return terrain
@@ -241,7 +266,7 @@ def terrain_summary(terrain: Terrain, name: str) -> dict:
 def cmd_terrain(args: argparse.Namespace) -> int:
     from roughplan.plot import save, terrain_figure
 
-    terrain = load_terrain(args.terrain, args.resolution, args.preprocess)
+    terrain = load_terrain(args.terrain, args.resolution, args.preprocess, source_options(args))
     os.makedirs(args.out, exist_ok=True)
     name = args.terrain or DEFAULT_TERRAIN
     summary = terrain_summary(terrain, name)
@@ -322,7 +347,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     goal = parse_xy(args.goal, "goal") if args.goal else None
     if args.html:
         check_html_target(args.html)
-    terrain = load_terrain(args.terrain, args.resolution, args.preprocess)
+    terrain = load_terrain(args.terrain, args.resolution, args.preprocess, source_options(args))
     if start is None or goal is None:
         ds, dg = default_query(terrain)
         start, goal = start or ds, goal or dg
@@ -394,6 +419,15 @@ def cmd_plan(args: argparse.Namespace) -> int:
     meta = {"planner": name, "metric": args.metric, "cost": r.cost, "start": list(start), "goal": list(goal),
             "terrain": spec}
     csv_path, json_path = write_path(r.path, args.out, meta)
+    write_path_geojson(r.path, os.path.join(args.out, "path.geojson"), terrain.crs, meta)
+    for layer in args.geotiff or []:
+        if layer == "heights":
+            terrain.write_geotiff(os.path.join(args.out, "heights.tif"))
+        elif layer == "slope":
+            terrain.write_geotiff(os.path.join(args.out, "slope.tif"), terrain.slope_map())
+        elif layer == "cost":
+            terrain.write_geotiff(os.path.join(args.out, "cost_to_come.tif"),
+                                  roughplan.cost_to_come(terrain, start, metric=metric, limits=limits))
     with atomic_write(os.path.join(args.out, "evaluation.json")) as f:
         json.dump(ev, f, indent=2)
     with atomic_write(os.path.join(args.out, "evaluation.md")) as f:
@@ -688,6 +722,13 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--informed", action="store_true", help="informed RRT* (ellipse sampling once a path exists)")
     pl.add_argument("--step", type=positive_float, default=DEFAULT_STEP, metavar="M",
                     help="the evaluator's resampling step in metres (default 0.1)")
+    pl.add_argument("--classes", metavar="C1,C2",
+                    help="LAS/LAZ input: keep only these classes (e.g. 2 for ground)")
+    pl.add_argument("--returns", metavar="first|last|N,M", help="LAS/LAZ input: keep only these returns")
+    pl.add_argument("--crs", metavar="EPSG:CODE",
+                    help="CRS of the input when the file carries none (recorded in path.geojson and GeoTIFFs)")
+    pl.add_argument("--geotiff", action="append", choices=("heights", "slope", "cost"),
+                    help="also write this layer as a GeoTIFF with the terrain's georeferencing (repeatable)")
     pl.add_argument("--out", default="out", help="output folder (default: out)")
     pl.add_argument("--html", metavar="FILE.html",
                     help="also write the 3D view of the terrain and the path (one offline HTML file; needs plotly)")

@@ -93,7 +93,8 @@ def is_synthetic(spec: Optional[str]) -> bool:
     return (spec or DEFAULT_TERRAIN).startswith("synthetic:")
 
 
-def load_terrain(spec: Optional[str], resolution: Optional[float] = None, preprocess: str = "paper") -> Terrain:
+def load_terrain(spec: Optional[str], resolution: Optional[float] = None, preprocess: str = "paper",
+                 source: Optional[Dict[str, Any]] = None) -> Terrain:
     """Loads ``synthetic:KIND`` (default: the built-in motocross-like field) or a point-cloud
     file (preprocessed by :func:`file_options`) at final resolution ``resolution`` (default
     0.3 m). A file whose grid is mostly unknown gives a :class:`SparseTerrainWarning`."""
@@ -105,7 +106,8 @@ def load_terrain(spec: Optional[str], resolution: Optional[float] = None, prepro
         raise FileNotFoundError(
             f"terrain {spec!r}: no such file (give a .pcd/.ply/.xyz/.csv point cloud or synthetic:KIND)"
         )
-    terrain = Terrain.from_file(spec, **file_options(r, preprocess))
+    # ``source``: LAS/LAZ filters and a CRS for the reader (``classes``, ``returns``, ``crs``).
+    terrain = Terrain.from_file(spec, **file_options(r, preprocess), **(source or {}))
     if terrain.known_fraction < 0.25:
         warnings.warn(
             f"only {100 * terrain.known_fraction:.0f}% of the grid's cells have data: the cloud is "

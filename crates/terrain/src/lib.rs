@@ -14,6 +14,7 @@
 //! ```
 
 mod cancel;
+mod crs;
 mod error;
 mod grid;
 mod heightfield;
@@ -23,8 +24,9 @@ pub mod process;
 mod synthetic;
 
 pub use cancel::Cancel;
+pub use crs::Crs;
 pub use error::{TerrainError, byte_size, compact, compact_value};
-pub use grid::{Aggregation, Bounds, DEFAULT_MAX_CELLS, ElevationGrid, MAX_ABS_HEIGHT};
+pub use grid::{Aggregation, Binner, Bounds, DEFAULT_MAX_CELLS, ElevationGrid, MAX_ABS_HEIGHT};
 pub use heightfield::{
     Heightfield, Interpolation, Sample, SlopeLimit, SlopePoint, THREE_POINT_DELTA,
 };

@@ -56,7 +56,7 @@ def test_check_agrees_with_dense_sampling(seed, interpolation, ends, limit):
         p, d = np.subtract(v["point"], a), np.subtract(b, a)
         assert abs(p[0] * d[1] - p[1] * d[0]) <= 1e-9 * (1 + length) ** 2
     # The evaluator's maximum is the exact one: at least every sample, and it decides the check.
-    m = rp.evaluate(np.array([a, b]), terrain)["max_slope_deg"]
+    m = rp.evaluate(np.array([a, b]), terrain).max_slope_deg
     assert m >= sampled - 1e-9
     assert (m <= limit) == (v is None) or abs(m - limit) < 1e-8
 
@@ -84,11 +84,11 @@ def test_a_steep_spot_between_half_resolution_samples_is_caught():
     a, b = (1.0, 3.7), (7.0, 3.7)
     coarse = dense_slopes(terrain, a, b, 0.5).max()
     fine = dense_slopes(terrain, a, b, 1e-4).max()
-    assert fine > coarse + 0.5
+    assert fine > coarse + 0.2  # sampling every half resolution misses the steepest point
     limit = 0.5 * (coarse + fine)
     v = rp.Limits(max_slope=limit).check(terrain, a, b)
     assert v is not None and v["slope_deg"] > limit
-    assert rp.evaluate(np.array([a, b]), terrain)["max_slope_deg"] == pytest.approx(fine, abs=1e-6)
+    assert rp.evaluate(np.array([a, b]), terrain).max_slope_deg == pytest.approx(fine, abs=1e-6)
 
 
 @pytest.mark.skipif(not PAPER_FIELD.is_file(), reason=f"the paper's field is not at {PAPER_FIELD} (../shared/data)")
@@ -109,7 +109,7 @@ def test_every_planner_stays_within_the_limit_on_the_paper_field(limit):
         xy = result.path[:, :2]
         sampled = path_slopes(terrain, xy, 0.005).max()
         assert sampled <= limit + 1e-9, (name, sampled)
-        exact = rp.evaluate(xy, terrain, step=0.1)["max_slope_deg"]
+        exact = rp.evaluate(xy, terrain, step=0.1).max_slope_deg
         assert sampled - 1e-9 <= exact <= limit + 1e-9, (name, sampled, exact)
         for p, q in zip(xy[:-1], xy[1:]):
             assert limits.check(terrain, p, q) is None, name

@@ -183,6 +183,42 @@ fn node_chain(field: &Heightfield, parents: &[u32], node: u32) -> Vec<Point3<f64
     chain
 }
 
+/// Where a grid planner starts: the one-point answer when start and goal coincide, else the
+/// grid graph with the start and goal snapped to its nodes.
+enum Endpoints<'a> {
+    Same(PlanResult),
+    Snapped(Graph<'a>, Snap, Snap),
+}
+
+/// The checks and set-up every grid planner (Dijkstra, A*, Lazy Theta*) does before it
+/// searches: the metric and both endpoints validated, then the graph built and the endpoints
+/// snapped.
+fn endpoints<'a, M: Metric + ?Sized>(
+    field: &'a Heightfield,
+    start: Point2<f64>,
+    goal: Point2<f64>,
+    metric: &M,
+    limits: &Limits,
+    clock: Instant,
+) -> Result<Endpoints<'a>, PlanError> {
+    metric.validate()?;
+    limits.check_endpoint(field, "start", start)?;
+    limits.check_endpoint(field, "goal", goal)?;
+    if start == goal {
+        return Ok(Endpoints::Same(PlanResult {
+            path: vec![on_terrain(field, start)],
+            cost: 0.0,
+            found: true,
+            nodes_expanded: 0,
+            seconds: clock.elapsed().as_secs_f64(),
+        }));
+    }
+    let graph = Graph::new(field, limits)?;
+    let s = snap(&graph, field, "start", start)?;
+    let t = snap(&graph, field, "goal", goal)?;
+    Ok(Endpoints::Snapped(graph, s, t))
+}
+
 fn plan<M: Metric + ?Sized>(
     field: &Heightfield,
     start: Point2<f64>,
@@ -193,21 +229,10 @@ fn plan<M: Metric + ?Sized>(
     config: &SearchConfig,
 ) -> Result<PlanResult, PlanError> {
     let clock = Instant::now();
-    metric.validate()?;
-    limits.check_endpoint(field, "start", start)?;
-    limits.check_endpoint(field, "goal", goal)?;
-    if start == goal {
-        return Ok(PlanResult {
-            path: vec![on_terrain(field, start)],
-            cost: 0.0,
-            found: true,
-            nodes_expanded: 0,
-            seconds: clock.elapsed().as_secs_f64(),
-        });
-    }
-    let graph = Graph::new(field, limits)?;
-    let s = snap(&graph, field, "start", start)?;
-    let t = snap(&graph, field, "goal", goal)?;
+    let (graph, s, t) = match endpoints(field, start, goal, metric, limits, clock)? {
+        Endpoints::Same(result) => return Ok(result),
+        Endpoints::Snapped(graph, s, t) => (graph, s, t),
+    };
     let start_join = if s.exact {
         0.0
     } else {

@@ -23,7 +23,7 @@ use roughplan_terrain::Heightfield;
 
 use super::graph::{Graph, NEIGHBOURS};
 use super::queue::Queue;
-use super::{join_cost, on_terrain, snap};
+use super::{Endpoints, endpoints, join_cost, on_terrain};
 use crate::{Limits, Metric, PlanError, PlanResult};
 
 const NONE: u32 = u32::MAX;
@@ -128,21 +128,10 @@ pub fn theta_star<M: Metric + ?Sized>(
     limits: &Limits,
 ) -> Result<PlanResult, PlanError> {
     let clock = Instant::now();
-    metric.validate()?;
-    limits.check_endpoint(field, "start", start)?;
-    limits.check_endpoint(field, "goal", goal)?;
-    if start == goal {
-        return Ok(PlanResult {
-            path: vec![on_terrain(field, start)],
-            cost: 0.0,
-            found: true,
-            nodes_expanded: 0,
-            seconds: clock.elapsed().as_secs_f64(),
-        });
-    }
-    let graph = Graph::new(field, limits)?;
-    let s = snap(&graph, field, "start", start)?;
-    let t = snap(&graph, field, "goal", goal)?;
+    let (graph, s, t) = match endpoints(field, start, goal, metric, limits, clock)? {
+        Endpoints::Same(result) => return Ok(result),
+        Endpoints::Snapped(graph, s, t) => (graph, s, t),
+    };
     let g = field.grid();
     let n = g.nx() * g.ny();
     let mut verts = Vertices {

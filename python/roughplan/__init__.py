@@ -48,10 +48,11 @@ from roughplan._native import (
 )
 from roughplan.progress import rrt_star_batch, simulate_batch
 
-from roughplan.problem import PAPER, PAPER_GOAL, PAPER_START
+from roughplan.problem import CLEAN, PAPER, PAPER_GOAL, PAPER_START
 
 __all__ = [
     "BatchSummary",
+    "CLEAN",
     "Combined",
     "Distance",
     "Energy",

@@ -29,19 +29,20 @@ class Terrain:
     def from_points(
         points: _ArrayLike,
         *,
-        resolution: float = 0.1,
+        resolution: Union[float, str, None] = None,
         aggregation: str = "max",
         fill: Optional[str] = None,
         smoothing: Optional[str] = None,
         decimate: int = 1,
         interpolation: str = "bicubic",
         max_cells: int = ...,
+        outliers: Optional[str] = None,
     ) -> Terrain: ...
     @staticmethod
     def from_file(
         path: Union[str, "os.PathLike[str]"],
         *,
-        resolution: Optional[float] = None,
+        resolution: Union[float, str, None] = None,
         aggregation: str = "max",
         fill: Optional[str] = None,
         smoothing: Optional[str] = None,
@@ -52,6 +53,7 @@ class Terrain:
         classes: Optional[Sequence[int]] = None,
         returns: Union[None, str, Sequence[int]] = None,
         crs: Optional[str] = None,
+        outliers: Optional[str] = None,
     ) -> Terrain: ...
     @staticmethod
     def synthetic(
@@ -80,6 +82,12 @@ class Terrain:
     def dropped_points(self) -> int: ...
     @property
     def height_range(self) -> Tuple[float, float]: ...
+    @property
+    def binning_resolution(self) -> Optional[float]: ...
+    @property
+    def point_density(self) -> Optional[float]: ...
+    @property
+    def outliers_removed(self) -> int: ...
     @property
     def crs(self) -> Optional[str]: ...
     def write_geotiff(

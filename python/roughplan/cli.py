@@ -96,6 +96,16 @@ def positive_float(text: str) -> float:
     return v
 
 
+def resolution_arg(text: str) -> Union[float, str]:
+    """``--resolution``: a number of metres > 0, or ``auto`` (from the point density)."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        return positive_float(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"expected 'auto' or a number of metres > 0, got {text!r}") from None
+
+
 def positive_int(text: str) -> int:
     try:
         v = int(text)
@@ -126,7 +136,7 @@ def slope_degrees(text: str) -> float:
 # --------------------------------------------------------------------------- terrains
 
 
-def file_options(resolution: float, preprocess: str = "paper") -> Dict[str, Any]:
+def file_options(resolution: problem.Resolution, preprocess: str = "paper") -> Dict[str, Any]:
     """:func:`roughplan.problem.file_options`, with a bad ``preprocess`` as a usage error."""
     try:
         return problem.file_options(resolution, preprocess)
@@ -153,10 +163,10 @@ def source_options(args: argparse.Namespace) -> Dict[str, Any]:
     return out
 
 
-def load_terrain(spec: Optional[str], resolution: Optional[float], preprocess: str = "paper",
+def load_terrain(spec: Optional[str], resolution: Optional[problem.Resolution], preprocess: str = "paper",
                  source: Optional[Dict[str, Any]] = None) -> Terrain:
-    """:func:`roughplan.problem.load_terrain`, a missing file as a usage error and a sparse
-    terrain's warning as one line on stderr."""
+    """:func:`roughplan.problem.load_terrain`, a missing file as a usage error, a sparse
+    terrain's warning as one line on stderr, and the automatic resolution's choice printed."""
     file_options(resolution or DEFAULT_RESOLUTION, preprocess)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", problem.SparseTerrainWarning)
@@ -170,7 +180,19 @@ def load_terrain(spec: Optional[str], resolution: Optional[float], preprocess: s
             raise
     for w in caught:
         warn(str(w.message))
+    describe_preprocessing(terrain, resolution)
     return terrain
+
+
+def describe_preprocessing(terrain: Terrain, resolution: Optional[problem.Resolution]) -> None:
+    """Prints what the automatic resolution chose and how many outliers were removed."""
+    if resolution == "auto" and terrain.point_density is None and terrain.binning_resolution is None:
+        print(f"resolution auto: a synthetic terrain or a DEM keeps {terrain.resolution:g} m")
+    if terrain.point_density is not None and terrain.binning_resolution is not None:
+        print(f"resolution auto: {terrain.binning_resolution:g} m from a density of "
+              f"{terrain.point_density:.1f} points/m^2 (so that about 95% of the scanned nodes get a point)")
+    if terrain.outliers_removed:
+        print(f"outliers: removed {terrain.outliers_removed} point(s) (statistical outlier removal)")
 
 
 def warn(message: str) -> None:
@@ -477,6 +499,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         simulate=not args.no_simulate,
         preprocess=args.preprocess,
         max_slope=args.max_slope,
+        resolution=args.resolution,
     )
     if args.html:
         check_html_target(args.html)
@@ -571,9 +594,13 @@ _PREPROCESS_HELP = (
     "for files: 'paper' (default) = the paper's pipeline: highest point per cell, harmonic hole "
     "filling, zero-phase Butterworth; to reach the final --resolution R it bins at 0.1 m and "
     "decimates by round(R/0.1) when R is a multiple of 0.1 m (0.3 m = bin 0.1, decimate 3, as in "
-    "the paper), else it bins at R without decimation. 'none' = highest point per R cell, no "
-    "filling or smoothing. Ignored for synthetic terrains"
+    "the paper), else it bins at R without decimation. 'clean' = for sparse, noisy real clouds: "
+    "statistical outlier removal, median per cell, the fill bounded by the data (unscanned areas "
+    "stay unknown), Butterworth; bins at R. 'none' = highest point per R cell, no filling or "
+    "smoothing. Ignored for synthetic terrains"
 )
+_RESOLUTION_HELP = ("; 'auto' bins at a step chosen from the point density (about 95%% of the scanned "
+                    "cells get a point) and prints it")
 
 _PLAN_EPILOG = """\
 outputs (in --out):
@@ -686,9 +713,9 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     t.add_argument("--terrain", help=_TERRAIN_HELP)
-    t.add_argument("--resolution", type=positive_float, default=0.1,
-                   help="final grid resolution in metres (default 0.1)")
-    t.add_argument("--preprocess", choices=("paper", "none"), default="paper", help=_PREPROCESS_HELP)
+    t.add_argument("--resolution", type=resolution_arg, default=0.1,
+                   help="final grid resolution in metres (default 0.1)" + _RESOLUTION_HELP)
+    t.add_argument("--preprocess", choices=problem.PREPROCESS, default="paper", help=_PREPROCESS_HELP)
     t.add_argument("--out", default="out", help="output folder (default: out)")
     t.set_defaults(func=cmd_terrain)
 
@@ -699,9 +726,10 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=_PLAN_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     pl.add_argument("--terrain", help=_TERRAIN_HELP)
-    pl.add_argument("--resolution", type=positive_float, default=DEFAULT_RESOLUTION,
-                    help="final grid resolution in metres (default 0.3, the paper's); see --preprocess")
-    pl.add_argument("--preprocess", choices=("paper", "none"), default="paper", help=_PREPROCESS_HELP)
+    pl.add_argument("--resolution", type=resolution_arg, default=DEFAULT_RESOLUTION,
+                    help="final grid resolution in metres (default 0.3, the paper's); see --preprocess"
+                         + _RESOLUTION_HELP)
+    pl.add_argument("--preprocess", choices=problem.PREPROCESS, default="paper", help=_PREPROCESS_HELP)
     pl.add_argument("--start", metavar="X,Y",
                     help="start in the terrain frame, metres (default: the paper's 13.8,-4.1 when it "
                          "lies on the terrain, else a point near one end)")
@@ -743,8 +771,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument("--terrain", help="point-cloud file, or synthetic:KIND; default the built-in synthetic "
                                      "motocross-like terrain")
-    r.add_argument("--preprocess", choices=("paper", "none"), default="paper",
-                   help="for files: the paper's preprocessing (default) or none; see 'roughplan plan --help'")
+    r.add_argument("--resolution", type=resolution_arg, default=None,
+                   help="the grid of Table 1, Fig. 9 and RRT* in metres (default 0.3, the paper's; added to the "
+                        "Dijkstra resolution sweep)" + _RESOLUTION_HELP)
+    r.add_argument("--preprocess", choices=problem.PREPROCESS, default="paper",
+                   help="for files: the paper's preprocessing (default), clean or none; see 'roughplan plan --help'")
     r.add_argument("--start", metavar="X,Y", help="start, metres (default: the paper's 13.8,-4.1 when on the terrain)")
     r.add_argument("--goal", metavar="X,Y", help="goal, metres (default: the paper's -15,1.25 when on the terrain)")
     r.add_argument("--runs", type=positive_int, default=None,
@@ -797,9 +828,9 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=_VIEW_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     v.add_argument("--terrain", help=_TERRAIN_HELP)
-    v.add_argument("--resolution", type=positive_float, default=DEFAULT_RESOLUTION,
-                   help="final grid resolution in metres (default 0.3)")
-    v.add_argument("--preprocess", choices=("paper", "none"), default="paper", help=_PREPROCESS_HELP)
+    v.add_argument("--resolution", type=resolution_arg, default=DEFAULT_RESOLUTION,
+                   help="final grid resolution in metres (default 0.3)" + _RESOLUTION_HELP)
+    v.add_argument("--preprocess", choices=problem.PREPROCESS, default="paper", help=_PREPROCESS_HELP)
     v.add_argument("--path", action="append", default=[], metavar="FILE",
                    help="a path to draw: path.csv or path.json from 'roughplan plan', or a table of x,y[,z] "
                         "(repeat for more)")

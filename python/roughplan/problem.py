@@ -56,31 +56,61 @@ PAPER: Dict[str, Any] = {
     "decimate": 3,
 }
 
+#: The preprocessing for real clouds, sparse and noisy (a SLAM map, a survey), for
+#: ``Terrain.from_file(path, **CLEAN)``: statistical outlier removal (16 neighbours, 3 standard
+#: deviations, as PCL's StatisticalOutlierRemoval), a binning step chosen from the point density
+#: (``"auto"``: most nodes of the scanned area get a point), the median height per node, the
+#: fill bounded by the data (a node is filled when known nodes within 1 m surround it in 6 of 8
+#: sectors; unscanned areas stay unknown) and the paper's zero-phase Butterworth smoothing.
+CLEAN: Dict[str, Any] = {
+    "resolution": "auto",
+    "outliers": "sor",
+    "aggregation": "median",
+    "fill": "bounded",
+    "smoothing": "paper",
+    "decimate": 1,
+}
+
+#: The preprocessing names of :func:`file_options` (and of ``--preprocess``).
+PREPROCESS = ("paper", "clean", "none")
+
 #: The paper's query on its motocross field (terrain frame, metres).
 PAPER_START = (13.8, -4.1)
 PAPER_GOAL = (-15.0, 1.25)
 
 Point = Tuple[float, float]
 Metric = Union[Distance, HeightVariation, Slope, Combined, Energy]
+#: A resolution: metres, or ``"auto"`` (chosen from the point density).
+Resolution = Union[float, str]
 
 
 class SparseTerrainWarning(UserWarning):
     """A point cloud too sparse for the grid: most of the grid's cells have no data."""
 
 
-def file_options(resolution: float, preprocess: str = "paper") -> Dict[str, Any]:
-    """``Terrain.from_file`` keyword arguments that give a grid of final resolution ``resolution``.
+def file_options(resolution: Resolution, preprocess: str = "paper") -> Dict[str, Any]:
+    """``Terrain.from_file`` keyword arguments that give a grid of final resolution ``resolution``
+    (metres, or ``"auto"``: binned at a step chosen from the point density, not decimated).
 
     ``preprocess="paper"``: the paper's pipeline (:data:`PAPER`: highest point per cell,
     harmonic hole filling, zero-phase Butterworth), binning at 0.1 m and decimating by
     ``round(R / 0.1)`` when R is a whole multiple of 0.1 m (0.3 m: the paper's bin 0.1,
-    decimate 3), else binning at R without decimation. ``"none"``: highest point per cell of
-    an R grid, no filling, no smoothing (cells without points stay unknown).
+    decimate 3), else binning at R without decimation. ``"clean"``: :data:`CLEAN` (outlier
+    removal, median per cell, bounded fill, Butterworth) binned at R. ``"none"``: highest point
+    per cell of an R grid, no filling, no smoothing (cells without points stay unknown).
     """
+    if not (resolution == "auto" or (isinstance(resolution, (int, float)) and not isinstance(resolution, bool)
+                                      and resolution > 0)):
+        raise ValueError(f"resolution must be 'auto' or a number of metres > 0, got {resolution!r}")
     if preprocess == "none":
         return {"resolution": resolution, "aggregation": "max"}
+    if preprocess == "clean":
+        return {**CLEAN, "resolution": resolution}
     if preprocess != "paper":
-        raise ValueError(f"preprocess must be 'paper' or 'none', got {preprocess!r}")
+        raise ValueError(f"preprocess must be one of {', '.join(map(repr, PREPROCESS))}, got {preprocess!r}")
+    if resolution == "auto":
+        return {**PAPER, "resolution": "auto", "decimate": 1}
+    assert not isinstance(resolution, str)
     base = float(PAPER["resolution"])
     k = round(resolution / base)
     if k >= 1 and abs(k * base - resolution) < 1e-6:
@@ -93,15 +123,18 @@ def is_synthetic(spec: Optional[str]) -> bool:
     return (spec or DEFAULT_TERRAIN).startswith("synthetic:")
 
 
-def load_terrain(spec: Optional[str], resolution: Optional[float] = None, preprocess: str = "paper",
+def load_terrain(spec: Optional[str], resolution: Optional[Resolution] = None, preprocess: str = "paper",
                  source: Optional[Dict[str, Any]] = None) -> Terrain:
     """Loads ``synthetic:KIND`` (default: the built-in motocross-like field) or a point-cloud
     file (preprocessed by :func:`file_options`) at final resolution ``resolution`` (default
-    0.3 m). A file whose grid is mostly unknown gives a :class:`SparseTerrainWarning`."""
+    0.3 m; ``"auto"``: from the point density, see ``Terrain.point_density``; a synthetic
+    terrain then has the default). A file whose grid is mostly unknown gives a
+    :class:`SparseTerrainWarning` that says what to try."""
     spec = spec or DEFAULT_TERRAIN
-    r = resolution or DEFAULT_RESOLUTION
+    r: Resolution = resolution or DEFAULT_RESOLUTION
     if spec.startswith("synthetic:"):
-        return Terrain.synthetic(spec[len("synthetic:"):], resolution=r, seed=0)
+        return Terrain.synthetic(spec[len("synthetic:"):], resolution=DEFAULT_RESOLUTION if r == "auto" else r,
+                                 seed=0)
     if not os.path.isfile(spec):
         raise FileNotFoundError(
             f"terrain {spec!r}: no such file (give a .pcd/.ply/.xyz/.csv point cloud or synthetic:KIND)"
@@ -109,13 +142,25 @@ def load_terrain(spec: Optional[str], resolution: Optional[float] = None, prepro
     # ``source``: LAS/LAZ filters and a CRS for the reader (``classes``, ``returns``, ``crs``).
     terrain = Terrain.from_file(spec, **file_options(r, preprocess), **(source or {}))
     if terrain.known_fraction < 0.25:
-        warnings.warn(
-            f"only {100 * terrain.known_fraction:.0f}% of the grid's cells have data: the cloud is "
-            f"sparser than the {r:g} m grid (try a coarser resolution, or no preprocessing)",
-            SparseTerrainWarning,
-            stacklevel=2,
-        )
+        warnings.warn(sparse_message(terrain, r, preprocess), SparseTerrainWarning, stacklevel=2)
     return terrain
+
+
+def sparse_message(terrain: Terrain, resolution: Resolution, preprocess: str) -> str:
+    """What :func:`load_terrain` warns when most of a terrain's grid is unknown, with a hint
+    that works: a coarser final resolution under the paper's preprocessing still bins at
+    0.1 m (it only decimates), so the hint is the binning step chosen from the density."""
+    known = f"only {100 * terrain.known_fraction:.0f}% of the grid's cells have data"
+    binned = terrain.binning_resolution
+    if resolution == "auto":
+        return (f"{known} at the automatic resolution ({binned:g} m): the points cover a small part of "
+                "their bounding box, or sparsely")
+    step = f"{binned:g} m" if binned is not None else f"{resolution:g} m"
+    why = (" (the paper's preprocessing bins at 0.1 m whatever the final resolution, and decimates)"
+           if preprocess == "paper" and binned is not None and abs(binned - 0.1) < 1e-9 else "")
+    return (f"{known}: the cloud is sparser than its {step} binning grid{why}; try resolution 'auto' "
+            "(a binning step chosen from the point density) or the 'clean' preprocessing "
+            "(--resolution auto, --preprocess clean)")
 
 
 def check_point(terrain: Terrain, xy: Point, name: str) -> None:
@@ -189,6 +234,7 @@ def make_metric(
 
 
 __all__ = [
+    "CLEAN",
     "DEFAULT_RESOLUTION",
     "DEFAULT_STEP",
     "DEFAULT_TERRAIN",
@@ -197,6 +243,8 @@ __all__ = [
     "PAPER_GOAL",
     "PAPER_START",
     "PLANNERS",
+    "PREPROCESS",
+    "Resolution",
     "SparseTerrainWarning",
     "check_point",
     "default_query",
@@ -204,4 +252,5 @@ __all__ = [
     "is_synthetic",
     "load_terrain",
     "make_metric",
+    "sparse_message",
 ]

@@ -24,7 +24,7 @@ import platform
 import sys
 import time
 from dataclasses import asdict, dataclass, field, fields
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -96,7 +96,9 @@ class Config:
     iterations_sweep: List[int] = field(default_factory=lambda: [500, 1000, 2000, 5000, 10000, 20000])
     resolutions: List[float] = field(default_factory=lambda: [0.1, 0.2, 0.3, 0.4, 0.5])
     table_iterations: int = 10000
-    resolution: float = 0.3
+    #: the grid of Table 1, Fig. 9 and RRT* (metres; "auto": chosen from the point density when
+    #: the terrain is loaded, then this number)
+    resolution: Union[float, str] = 0.3
     step: float = problem.DEFAULT_STEP
     simulate: bool = True
     preprocess: str = "paper"
@@ -122,6 +124,7 @@ class Config:
         preprocess: str = "paper",
         progress: bool = True,
         max_slope: Optional[float] = None,
+        resolution: Union[float, str, None] = None,
     ) -> "Config":
         """The full experiment, or with ``quick`` a small one (iterations 250..2000, resolutions
         0.2/0.3/0.5 m, 2 runs, 2000 RRT* iterations for Table 1). ``paper_reference=None``
@@ -140,9 +143,16 @@ class Config:
             c.runs = runs
         if iterations is not None:
             c.table_iterations = iterations
-        if c.resolution not in c.resolutions:
-            c.resolutions = sorted(c.resolutions + [c.resolution])
+        if resolution is not None:
+            c.resolution = resolution
+        c.add_resolution_to_sweep()
         return c
+
+    def add_resolution_to_sweep(self) -> None:
+        """Puts the main resolution (once it is a number) into the Dijkstra sweep."""
+        r = self.resolution
+        if not isinstance(r, str) and all(abs(r - x) > 1e-12 for x in self.resolutions):
+            self.resolutions = sorted(self.resolutions + [float(r)])
 
     def command(self) -> str:
         """The command line that runs this configuration."""
@@ -155,6 +165,10 @@ class Config:
             parts += ["--goal", f"{self.goal[0]:g},{self.goal[1]:g}"]
         if self.quick:
             parts.append("--quick")
+        if self.preprocess != "paper":
+            parts += ["--preprocess", self.preprocess]
+        if self.resolution != 0.3:
+            parts += ["--resolution", self.resolution if isinstance(self.resolution, str) else f"{self.resolution:g}"]
         parts += ["--runs", str(self.runs)]
         if self.table_iterations != (2000 if self.quick else 10000):
             parts += ["--iterations", str(self.table_iterations)]
@@ -396,6 +410,10 @@ def run(config: Config) -> Dict[str, Any]:
     t0 = time.perf_counter()
     terrain = problem.load_terrain(spec, config.resolution, config.preprocess)
     timings["terrain"] = time.perf_counter() - t0
+    if config.resolution == "auto":
+        # The automatic choice becomes the experiment's resolution (and joins the sweep).
+        config.resolution = float(terrain.resolution)
+        config.add_resolution_to_sweep()
     if config.start is None or config.goal is None:
         ds, dg = problem.default_query(terrain)
         start = config.start or ds
@@ -418,6 +436,9 @@ def run(config: Config) -> Dict[str, Any]:
         print(f"roughplan reproduce: {spec} at {terrain.resolution:g} m ({terrain.shape[1]} x {terrain.shape[0]} "
               f"nodes), start {start}, goal {goal}, {config.runs} runs, {mach['cpu_count']} cores"
               f"{', quick' if config.quick else ''}", file=log)
+        if terrain.point_density is not None:
+            print(f"resolution auto: {terrain.binning_resolution:g} m from a density of "
+                  f"{terrain.point_density:.1f} points/m^2", file=log)
 
     # ---- Figs. 7 and 8: RRT* against iterations
     t0 = time.perf_counter()

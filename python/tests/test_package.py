@@ -124,7 +124,7 @@ def test_problem_errors_are_value_errors_naming_the_value():
         problem.make_metric("speed", "dijkstra", t)
     with pytest.raises(ValueError, match="unknown planner 'bfs'"):
         problem.make_metric("distance", "bfs", t)
-    with pytest.raises(ValueError, match="preprocess must be 'paper' or 'none', got 'smooth'"):
+    with pytest.raises(ValueError, match="preprocess must be one of 'paper', 'clean', 'none', got 'smooth'"):
         problem.file_options(0.3, "smooth")
     with pytest.raises(FileNotFoundError, match="no/such.pcd"):
         problem.load_terrain("no/such.pcd")
@@ -153,4 +153,29 @@ def test_sparse_file_warns(tmp_path):
         t = problem.load_terrain(str(f), 0.5, "none")
     assert t.known_fraction < 0.25
     assert [w.category for w in caught] == [problem.SparseTerrainWarning]
-    assert "sparser than the 0.5 m grid" in str(caught[0].message)
+    message = str(caught[0].message)
+    assert "sparser than its 0.5 m binning grid" in message
+    assert "try resolution 'auto'" in message
+
+
+def test_the_sparse_hint_under_the_paper_preprocessing_names_the_real_binning(tmp_path):
+    # A coarser final resolution still bins at 0.1 m under the paper's pipeline: the hint says
+    # so and offers what works.
+    rng = np.random.default_rng(3)
+    xy = rng.uniform(0, 20, size=(2000, 2))  # 5 points/m^2
+    f = tmp_path / "thin.xyz"
+    np.savetxt(f, np.column_stack([xy, 0.1 * xy[:, 0]]))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        t = problem.load_terrain(str(f), 0.5, "paper")
+    assert t.binning_resolution == pytest.approx(0.1) and t.resolution == pytest.approx(0.5)
+    message = str(caught[0].message)
+    assert "bins at 0.1 m whatever the final resolution" in message
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        auto = problem.load_terrain(str(f), "auto", "paper")
+    assert caught == []
+    assert auto.binning_resolution == pytest.approx(auto.resolution)
+    assert 0.6 < auto.resolution < 1.0  # sqrt(ln 20 / 5) = 0.77
+    assert auto.point_density == pytest.approx(5.0, rel=0.1)
+    assert auto.known_fraction > 0.9

@@ -10,9 +10,9 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use roughplan_terrain::{
-    Aggregation, Crs, DEFAULT_MAX_CELLS, DEFAULT_MAX_READ_BYTES, ElevationGrid, GridOptions,
-    Heightfield, HoleFill, Interpolation, PointCloud, Sample, Smoothing, SyntheticKind,
-    TerrainError, synthetic,
+    Aggregation, BinningReport, Crs, DEFAULT_MAX_CELLS, DEFAULT_MAX_READ_BYTES, ElevationGrid,
+    GridOptions, Heightfield, HoleFill, Interpolation, OutlierRemoval, PointCloud, Resolution,
+    Sample, Smoothing, SyntheticKind, TerrainError, synthetic,
 };
 
 use roughplan_terrain::io::{
@@ -34,6 +34,7 @@ pub struct PyTerrain {
     pub(crate) field: Arc<Heightfield>,
     pub(crate) dropped_points: usize,
     pub(crate) crs: Option<Crs>,
+    pub(crate) binning: Option<BinningReport>,
 }
 
 impl PyTerrain {
@@ -43,6 +44,7 @@ impl PyTerrain {
             field: Arc::new(Heightfield::new(grid, interpolation)),
             dropped_points: 0,
             crs: None,
+            binning: None,
         })
     }
 }
@@ -63,8 +65,41 @@ fn parse_smoothing(s: Option<&str>) -> PyResult<Smoothing> {
         .map_err(terrain_err)
 }
 
+/// `resolution`: a number of metres or "auto" (None: `default`).
+fn parse_resolution(r: Option<&Bound<'_, PyAny>>, default: f64) -> PyResult<Resolution> {
+    let Some(r) = r else {
+        return Ok(Resolution::Fixed(default));
+    };
+    if let Ok(s) = r.extract::<String>() {
+        return match s.parse().map_err(terrain_err)? {
+            Resolution::Auto => Ok(Resolution::Auto),
+            Resolution::Fixed(_) => Err(value_err(format!(
+                "invalid resolution = {s:?}: expected \"auto\" or a number of metres > 0 (not a string of one)"
+            ))),
+        };
+    }
+    if r.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(value_err(
+            "invalid resolution = a bool: expected \"auto\" or a number of metres > 0",
+        ));
+    }
+    r.extract::<f64>().map(Resolution::Fixed).map_err(|_| {
+        value_err(format!(
+            "invalid resolution = {}: expected \"auto\" or a number of metres > 0",
+            r.repr()
+                .map(|r| r.to_string())
+                .unwrap_or_else(|_| "?".into())
+        ))
+    })
+}
+
+/// `outliers`: None or the [`OutlierRemoval`] string form ("sor", "sor:K:RATIO").
+fn parse_outliers(s: Option<&str>) -> PyResult<Option<OutlierRemoval>> {
+    s.map(str::parse).transpose().map_err(terrain_err)
+}
+
 fn grid_options(
-    resolution: f64,
+    resolution: Resolution,
     aggregation: &str,
     fill: Option<&str>,
     smoothing: Option<&str>,
@@ -73,6 +108,7 @@ fn grid_options(
 ) -> PyResult<GridOptions> {
     Ok(GridOptions {
         resolution,
+        outliers: None,
         aggregation: parse_aggregation(aggregation)?,
         fill: parse_fill(fill)?,
         smoothing: parse_smoothing(smoothing)?,
@@ -234,23 +270,28 @@ impl PyTerrain {
     }
 
     /// Builds a terrain from an (N, 3) array of x, y, z points binned onto a grid of the given
-    /// resolution (node (0, 0) at the smallest x and y; each point to its nearest node, combined
-    /// by `aggregation`: "max", "mean" or "min"); nodes without a point are unknown. Then, in
-    /// order: hole filling (`fill`), smoothing (`smoothing`), decimation by an integer factor.
-    /// Points with NaN or infinite coordinates are dropped and counted in `dropped_points`.
+    /// resolution (metres, or "auto": chosen from the point density so that most nodes of the
+    /// scanned area get a point; node (0, 0) at the smallest x and y; each point to its nearest
+    /// node, combined by `aggregation`: "max", "mean", "min", "median" or "percentile:P"); nodes
+    /// without a point are unknown. Before binning, `outliers="sor"` (or "sor:K:RATIO") removes
+    /// statistical outliers; after it, in order: hole filling (`fill`), smoothing
+    /// (`smoothing`), decimation by an integer factor. Points with NaN or infinite coordinates
+    /// are dropped and counted in `dropped_points`. `roughplan.CLEAN` holds the preprocessing
+    /// for sparse, noisy clouds.
     #[staticmethod]
-    #[pyo3(signature = (points, *, resolution = 0.1, aggregation = "max", fill = None, smoothing = None, decimate = 1,
-        interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS as i128))]
+    #[pyo3(signature = (points, *, resolution = None, aggregation = "max", fill = None, smoothing = None, decimate = 1,
+        interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS as i128, outliers = None))]
     fn from_points(
         py: Python<'_>,
         points: &Bound<'_, PyAny>,
-        resolution: f64,
+        resolution: Option<&Bound<'_, PyAny>>,
         aggregation: &str,
         fill: Option<&str>,
         smoothing: Option<&str>,
         decimate: i128,
         interpolation: &str,
         max_cells: i128,
+        outliers: Option<&str>,
     ) -> PyResult<Self> {
         let pts = extract_points::<3>(points, "points")?;
         if pts.single {
@@ -258,21 +299,23 @@ impl PyTerrain {
                 "points must have shape (N, 3); got a single point of shape (3,)",
             ));
         }
-        let options = grid_options(
-            resolution,
+        let mut options = grid_options(
+            parse_resolution(resolution, 0.1)?,
             aggregation,
             fill,
             smoothing,
             count("decimate", decimate)?,
             unsigned64("max_cells", max_cells)?,
         )?;
+        options.outliers = parse_outliers(outliers)?;
         let cloud = PointCloud::from_points(pts.rows);
         let dropped = cloud.dropped_non_finite();
-        let grid = py
-            .detach(|| ElevationGrid::from_points_with(&cloud, &options))
+        let (grid, report) = py
+            .detach(|| ElevationGrid::from_points_reported(&cloud, &options))
             .map_err(terrain_err)?;
         let mut t = PyTerrain::new(grid, interpolation)?;
         t.dropped_points = dropped;
+        t.binning = Some(report);
         Ok(t)
     }
 
@@ -281,16 +324,19 @@ impl PyTerrain {
     /// chunk, keeping only `classes`, e.g. `[2]` for ground, and `returns`: "first", "last" or
     /// a list of return numbers); a GeoTIFF DEM (.tif) keeps its own pixel grid unless
     /// `resolution` is given. The format is recognised by content where it has a signature.
-    /// `crs` ("EPSG:32723" or WKT) is recorded when the file has none. `roughplan.PAPER` holds
-    /// the paper's preprocessing (0.1 m, max, harmonic fill, Butterworth, decimate 3).
+    /// `crs` ("EPSG:32723" or WKT) is recorded when the file has none. `resolution="auto"` and
+    /// `outliers` work as in `from_points` (they read a LAS/LAZ file whole, under
+    /// `max_read_bytes`). `roughplan.PAPER` holds the paper's preprocessing (0.1 m, max,
+    /// harmonic fill, Butterworth, decimate 3), `roughplan.CLEAN` the one for sparse, noisy
+    /// clouds (outlier removal, auto resolution, median, bounded fill, Butterworth).
     #[staticmethod]
     #[pyo3(signature = (path, *, resolution = None, aggregation = "max", fill = None, smoothing = None, decimate = 1,
         interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS as i128, max_read_bytes = DEFAULT_MAX_READ_BYTES as i128,
-        classes = None, returns = None, crs = None))]
+        classes = None, returns = None, crs = None, outliers = None))]
     fn from_file(
         py: Python<'_>,
         path: std::path::PathBuf,
-        resolution: Option<f64>,
+        resolution: Option<&Bound<'_, PyAny>>,
         aggregation: &str,
         fill: Option<&str>,
         smoothing: Option<&str>,
@@ -301,16 +347,20 @@ impl PyTerrain {
         classes: Option<Vec<i128>>,
         returns: Option<&Bound<'_, PyAny>>,
         crs: Option<&str>,
+        outliers: Option<&str>,
     ) -> PyResult<Self> {
         let max_read_bytes = unsigned64("max_read_bytes", max_read_bytes)?;
-        let options = grid_options(
-            resolution.unwrap_or(0.1),
+        let resolution_given = resolution.is_some();
+        let resolution = parse_resolution(resolution, 0.1)?;
+        let mut options = grid_options(
+            resolution,
             aggregation,
             fill,
             smoothing,
             count("decimate", decimate)?,
             unsigned64("max_cells", max_cells)?,
         )?;
+        options.outliers = parse_outliers(outliers)?;
         let classes = classes
             .map(|c| {
                 c.into_iter()
@@ -330,7 +380,10 @@ impl PyTerrain {
                 returns: parse_returns(returns)?,
             },
             crs: crs.map(str::parse).transpose().map_err(terrain_err)?,
-            dem_resolution: resolution,
+            dem_resolution: match resolution {
+                Resolution::Fixed(r) if resolution_given => Some(r),
+                _ => None,
+            },
             max_read_bytes,
         };
         let (grid, info) = py
@@ -339,6 +392,7 @@ impl PyTerrain {
         let mut t = PyTerrain::new(grid, interpolation)?;
         t.dropped_points = info.dropped_non_finite;
         t.crs = info.crs;
+        t.binning = info.binning;
         Ok(t)
     }
 
@@ -491,6 +545,26 @@ impl PyTerrain {
     #[getter]
     fn dropped_points(&self) -> usize {
         self.dropped_points
+    }
+
+    /// The step at which the points were binned, metres (before any decimation; the chosen
+    /// one with `resolution="auto"`), or None for a terrain not built from points.
+    #[getter]
+    fn binning_resolution(&self) -> Option<f64> {
+        self.binning.map(|b| b.resolution)
+    }
+
+    /// With `resolution="auto"`: the point density measured, points per square metre (distinct
+    /// x, y positions), else None.
+    #[getter]
+    fn point_density(&self) -> Option<f64> {
+        self.binning.and_then(|b| b.auto).map(|a| a.density)
+    }
+
+    /// Points removed as statistical outliers (`outliers="sor"`), 0 without.
+    #[getter]
+    fn outliers_removed(&self) -> usize {
+        self.binning.map_or(0, |b| b.outliers_removed)
     }
 
     /// (min, max) of the known heights.

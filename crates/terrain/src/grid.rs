@@ -11,7 +11,12 @@ use crate::{PointCloud, TerrainError};
 pub const DEFAULT_MAX_CELLS: u64 = 100_000_000;
 
 /// How the points that fall on one grid node are combined into that node's height.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+///
+/// `Max`, `Mean` and `Min` stream: a node keeps one running value. The robust ones, `Median`
+/// and `Percentile`, keep every point's height until the grid is finished (16 bytes per point)
+/// and are not moved by a few wild points in a node: a node of 5 points keeps its median
+/// whatever 2 of them say.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum Aggregation {
     /// The highest point (the paper's choice: the robot rests on the top surface).
     #[default]
@@ -20,20 +25,93 @@ pub enum Aggregation {
     Mean,
     /// The lowest point.
     Min,
+    /// The median of the points (the mean of the two middle ones for an even count).
+    Median,
+    /// A percentile in `0..=100` of the points, interpolated linearly between the sorted
+    /// heights as numpy's default `percentile` does (0 is `Min`, 50 `Median`, 100 `Max`).
+    Percentile(f64),
+}
+
+const AGGREGATION_FORMS: &str =
+    "one of \"max\", \"mean\", \"min\", \"median\" or \"percentile:P\" (P in 0..100)";
+
+impl Aggregation {
+    /// True for the aggregations that keep every point's height (`Median`, `Percentile`).
+    pub fn is_robust(&self) -> bool {
+        matches!(self, Aggregation::Median | Aggregation::Percentile(_))
+    }
+
+    /// Checks a percentile's range.
+    pub fn check(&self) -> Result<(), TerrainError> {
+        if let Aggregation::Percentile(p) = *self
+            && !(0.0..=100.0).contains(&p)
+        {
+            return Err(TerrainError::invalid(
+                "aggregation percentile",
+                p,
+                "a percentile in 0..100",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The fraction `q` in `0..=1` at which a robust aggregation reads the sorted heights.
+    fn quantile(&self) -> f64 {
+        match *self {
+            Aggregation::Percentile(p) => p / 100.0,
+            _ => 0.5,
+        }
+    }
+}
+
+/// The `q`-quantile (`0..=1`) of sorted values, linear between order statistics.
+pub(crate) fn quantile_of_sorted(sorted: &[f64], q: f64) -> f64 {
+    let pos = q * (sorted.len() - 1) as f64;
+    let lo = pos.floor() as usize;
+    let hi = (lo + 1).min(sorted.len() - 1);
+    let t = pos - lo as f64;
+    if t == 0.0 {
+        sorted[lo]
+    } else {
+        sorted[lo] + t * (sorted[hi] - sorted[lo])
+    }
 }
 
 impl std::str::FromStr for Aggregation {
     type Err = TerrainError;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.to_ascii_lowercase().as_str() {
+        let t = s.trim().to_ascii_lowercase();
+        let bad = || TerrainError::invalid("aggregation", format!("{s:?}"), AGGREGATION_FORMS);
+        match t.as_str() {
             "max" => Ok(Aggregation::Max),
             "mean" => Ok(Aggregation::Mean),
             "min" => Ok(Aggregation::Min),
-            _ => Err(TerrainError::invalid(
-                "aggregation",
-                format!("{s:?}"),
-                "one of \"max\", \"mean\", \"min\"",
-            )),
+            "median" => Ok(Aggregation::Median),
+            _ => {
+                let p: f64 = t
+                    .strip_prefix("percentile:")
+                    .ok_or_else(bad)?
+                    .trim()
+                    .parse()
+                    .map_err(|_| bad())?;
+                if !(0.0..=100.0).contains(&p) {
+                    return Err(bad());
+                }
+                Ok(Aggregation::Percentile(p))
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for Aggregation {
+    /// The [`FromStr`](std::str::FromStr) form.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Aggregation::Max => write!(f, "max"),
+            Aggregation::Mean => write!(f, "mean"),
+            Aggregation::Min => write!(f, "min"),
+            Aggregation::Median => write!(f, "median"),
+            Aggregation::Percentile(p) => write!(f, "percentile:{p}"),
         }
     }
 }
@@ -146,6 +224,8 @@ pub struct Binner {
     aggregation: Aggregation,
     acc: Vec<f64>,
     counts: Vec<u32>,
+    /// Robust aggregations: every point as (node, height).
+    entries: Vec<(usize, f64)>,
 }
 
 impl Binner {
@@ -159,6 +239,7 @@ impl Binner {
         max_cells: u64,
     ) -> Result<Self, TerrainError> {
         check_resolution(resolution)?;
+        aggregation.check()?;
         let span_x = ((hi[0] - lo[0]) / resolution).round();
         let span_y = ((hi[1] - lo[1]) / resolution).round();
         if !(span_x.is_finite() && span_y.is_finite()) || span_x > 1e15 || span_y > 1e15 {
@@ -187,12 +268,17 @@ impl Binner {
             lo,
             resolution,
             aggregation,
-            acc: vec![f64::NAN; nx * ny],
+            acc: if aggregation.is_robust() {
+                Vec::new()
+            } else {
+                vec![f64::NAN; nx * ny]
+            },
             counts: if aggregation == Aggregation::Mean {
                 vec![0; nx * ny]
             } else {
                 Vec::new()
             },
+            entries: Vec::new(),
         })
     }
 
@@ -202,6 +288,10 @@ impl Binner {
         let ix = (((p[0] - self.lo[0]) / self.resolution).round() as usize).min(self.nx - 1);
         let iy = (((p[1] - self.lo[1]) / self.resolution).round() as usize).min(self.ny - 1);
         let k = iy * self.nx + ix;
+        if self.aggregation.is_robust() {
+            self.entries.push((k, p[2]));
+            return;
+        }
         let a = &mut self.acc[k];
         match self.aggregation {
             Aggregation::Max => *a = if a.is_nan() { p[2] } else { a.max(p[2]) },
@@ -210,6 +300,7 @@ impl Binner {
                 *a = if a.is_nan() { p[2] } else { *a + p[2] };
                 self.counts[k] += 1;
             }
+            Aggregation::Median | Aggregation::Percentile(_) => unreachable!("stored above"),
         }
     }
 
@@ -229,7 +320,19 @@ impl Binner {
             mut acc,
             counts,
             aggregation,
+            mut entries,
         } = self;
+        if aggregation.is_robust() {
+            acc = vec![f64::NAN; nx * ny];
+            entries.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+            let q = aggregation.quantile();
+            let mut zs = Vec::new();
+            for group in entries.chunk_by(|a, b| a.0 == b.0) {
+                zs.clear();
+                zs.extend(group.iter().map(|e| e.1));
+                acc[group[0].0] = quantile_of_sorted(&zs, q);
+            }
+        }
         if aggregation == Aggregation::Mean {
             for (a, &c) in acc.iter_mut().zip(&counts) {
                 if c > 0 {
@@ -476,6 +579,65 @@ mod tests {
         let g =
             ElevationGrid::from_points(&cloud, 0.5, Aggregation::Min, DEFAULT_MAX_CELLS).unwrap();
         assert_eq!(g.height_at_node(0, 0), Some(1.0));
+    }
+
+    #[test]
+    fn robust_aggregations_ignore_a_few_wild_points() {
+        let mut pts = Vec::new();
+        for (ix, iy) in [(0, 0), (1, 1)] {
+            for z in [1.0, 2.0, 3.0, 4.0] {
+                pts.push([ix as f64, iy as f64, z]);
+            }
+        }
+        pts.push([0.0, 0.0, 1e8]); // node (0, 0): 1, 2, 3, 4, 1e8
+        pts.push([1.0, 1.0, -1e8]); // node (1, 1): -1e8, 1, 2, 3, 4
+        let cloud = PointCloud::from_points(pts);
+        let g = |a| ElevationGrid::from_points(&cloud, 1.0, a, DEFAULT_MAX_CELLS).unwrap();
+        let m = g(Aggregation::Median);
+        assert_eq!(m.height_at_node(0, 0), Some(3.0));
+        assert_eq!(m.height_at_node(1, 1), Some(2.0));
+        assert_eq!(m.height_at_node(1, 0), None);
+        let p = g(Aggregation::Percentile(25.0));
+        assert_eq!(p.height_at_node(0, 0), Some(2.0));
+        assert_eq!(p.height_at_node(1, 1), Some(1.0));
+        let p = g(Aggregation::Percentile(62.5)); // position 2.5 of 0..4: between 3 and 4
+        assert_eq!(p.height_at_node(0, 0), Some(3.5));
+        let bits = |g: ElevationGrid| g.heights().iter().map(|h| h.to_bits()).collect::<Vec<_>>();
+        assert_eq!(
+            bits(g(Aggregation::Percentile(100.0))),
+            bits(g(Aggregation::Max))
+        );
+        assert_eq!(
+            bits(g(Aggregation::Percentile(0.0))),
+            bits(g(Aggregation::Min))
+        );
+        // Even count: the mean of the two middle heights.
+        let even = PointCloud::from_points([[0.0, 0.0, 1.0], [0.0, 0.0, 4.0], [1.0, 1.0, 0.0]]);
+        let e =
+            ElevationGrid::from_points(&even, 1.0, Aggregation::Median, DEFAULT_MAX_CELLS).unwrap();
+        assert_eq!(e.height_at_node(0, 0), Some(2.5));
+        for bad in [-1.0, 100.5, f64::NAN] {
+            assert!(matches!(
+                ElevationGrid::from_points(
+                    &cloud,
+                    1.0,
+                    Aggregation::Percentile(bad),
+                    DEFAULT_MAX_CELLS
+                ),
+                Err(TerrainError::InvalidParameter { .. })
+            ));
+        }
+        for (text, a) in [
+            ("median", Aggregation::Median),
+            ("percentile:90", Aggregation::Percentile(90.0)),
+            ("max", Aggregation::Max),
+        ] {
+            assert_eq!(text.parse::<Aggregation>().unwrap(), a);
+            assert_eq!(a.to_string(), text);
+        }
+        for bad in ["percentile", "percentile:x", "percentile:101", "p50", ""] {
+            assert!(bad.parse::<Aggregation>().is_err(), "{bad}");
+        }
     }
 
     #[test]

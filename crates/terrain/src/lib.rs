@@ -35,7 +35,10 @@ pub use io::{
 };
 pub use nalgebra;
 pub use points::PointCloud;
-pub use process::{GridOptions, HoleFill, IirFilter, Smoothing};
+pub use process::{
+    AutoResolution, BinningReport, GridOptions, HoleFill, IirFilter, OutlierRemoval, Resolution,
+    Smoothing,
+};
 pub use synthetic::{SyntheticKind, synthetic};
 
 /// The most threads a batch (RRT* seeds, simulations) may ask for. Larger counts are refused

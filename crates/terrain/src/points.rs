@@ -45,6 +45,13 @@ impl PointCloud {
         }
     }
 
+    /// The same cloud, counting `dropped` more points dropped for a non-finite coordinate
+    /// (for a cloud filtered from another one).
+    pub(crate) fn with_dropped(mut self, dropped: usize) -> Self {
+        self.dropped_non_finite += dropped;
+        self
+    }
+
     /// The stored (finite) points.
     pub fn points(&self) -> &[[f64; 3]] {
         &self.points

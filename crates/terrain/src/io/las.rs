@@ -752,7 +752,13 @@ mod tests {
         for ext in ["las", "laz"] {
             let path = dir.join(format!("g.{ext}"));
             write_las(&path, &cloud, &options).unwrap();
-            for aggregation in [Aggregation::Max, Aggregation::Mean, Aggregation::Min] {
+            for aggregation in [
+                Aggregation::Max,
+                Aggregation::Mean,
+                Aggregation::Min,
+                Aggregation::Median,
+                Aggregation::Percentile(90.0),
+            ] {
                 // Unfiltered: exactly from_points of the cloud read back.
                 let (grid, info) =
                     read_las_grid(&path, &LasFilter::all(), 0.25, aggregation, 1 << 20).unwrap();
@@ -788,6 +794,18 @@ mod tests {
                         Aggregation::Max => zs.iter().cloned().fold(f64::MIN, f64::max),
                         Aggregation::Min => zs.iter().cloned().fold(f64::MAX, f64::min),
                         Aggregation::Mean => zs.iter().sum::<f64>() / zs.len() as f64,
+                        // Brute force: sort, then numpy's linear percentile.
+                        Aggregation::Median | Aggregation::Percentile(_) => {
+                            let mut s = zs.clone();
+                            s.sort_by(f64::total_cmp);
+                            let q = match aggregation {
+                                Aggregation::Percentile(p) => p / 100.0,
+                                _ => 0.5,
+                            };
+                            let pos = q * (s.len() - 1) as f64;
+                            let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+                            s[lo] * (1.0 - (pos - lo as f64)) + s[hi] * (pos - lo as f64)
+                        }
                     };
                     assert!((h - want).abs() <= 1e-12, "{h} vs {want}");
                 }

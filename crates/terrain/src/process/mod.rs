@@ -22,12 +22,19 @@
 //! ```
 
 mod butterworth;
+mod density;
 mod fill;
+mod outliers;
 mod smooth;
 mod spec;
 
 pub use butterworth::{IirFilter, MAX_BUTTERWORTH_ORDER};
+pub use density::{
+    AUTO_COVERAGE, AutoResolution, DENSITY_NEIGHBOURS, DENSITY_SAMPLES, Resolution,
+    auto_resolution, point_density,
+};
 pub use fill::HoleFill;
+pub use outliers::OutlierRemoval;
 pub use smooth::Smoothing;
 
 use crate::grid::{check_resolution, check_size};
@@ -36,12 +43,14 @@ use crate::{
     TerrainError,
 };
 
-/// The steps that turn a point cloud into a planning grid, in order: binning at `resolution`
-/// with `aggregation`, hole filling, smoothing, decimation.
+/// The steps that turn a point cloud into a planning grid, in order: outlier removal,
+/// binning at `resolution` with `aggregation`, hole filling, smoothing, decimation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GridOptions {
-    /// Binning step in metres (before decimation).
-    pub resolution: f64,
+    /// Binning step (before decimation): metres, or chosen from the point density.
+    pub resolution: Resolution,
+    /// Statistical outlier removal of the points before binning, if any.
+    pub outliers: Option<OutlierRemoval>,
     /// How the points of one node are combined.
     pub aggregation: Aggregation,
     /// Hole filling after binning, if any.
@@ -59,7 +68,8 @@ impl Default for GridOptions {
     /// 0.1 m, maximum height per node, no filling, no smoothing, no decimation.
     fn default() -> Self {
         GridOptions {
-            resolution: 0.1,
+            resolution: Resolution::Fixed(0.1),
+            outliers: None,
             aggregation: Aggregation::Max,
             fill: None,
             smoothing: Smoothing::None,
@@ -105,6 +115,54 @@ impl GridOptions {
             ..GridOptions::default()
         }
     }
+
+    /// For real clouds, sparse and noisy: statistical outlier removal ([`OutlierRemoval`]'s
+    /// defaults), the resolution chosen from the point density ([`Resolution::Auto`]), the
+    /// median per node, the bounded fill ([`HoleFill::bounded`]) and the paper's Butterworth
+    /// smoothing; no decimation.
+    pub fn clean() -> Self {
+        GridOptions {
+            resolution: Resolution::Auto,
+            outliers: Some(OutlierRemoval::default()),
+            aggregation: Aggregation::Median,
+            fill: Some(HoleFill::bounded()),
+            smoothing: Smoothing::paper(),
+            decimate: 1,
+            max_cells: DEFAULT_MAX_CELLS,
+        }
+    }
+
+    /// The binning step for `cloud`: the fixed one, or the automatic one (see
+    /// [`auto_resolution`]) with what it measured.
+    pub fn binning_resolution(
+        &self,
+        cloud: &PointCloud,
+    ) -> Result<(f64, Option<AutoResolution>), TerrainError> {
+        match self.resolution {
+            Resolution::Fixed(r) => {
+                check_resolution(r)?;
+                Ok((r, None))
+            }
+            Resolution::Auto => {
+                let auto = auto_resolution(cloud)?;
+                Ok((auto.resolution, Some(auto)))
+            }
+        }
+    }
+}
+
+/// What building a grid from points decided and found (see
+/// [`ElevationGrid::from_points_reported`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BinningReport {
+    /// The binning step used, metres (before decimation).
+    pub resolution: f64,
+    /// With [`Resolution::Auto`]: the density measured and the step chosen.
+    pub auto: Option<AutoResolution>,
+    /// Points removed as outliers.
+    pub outliers_removed: usize,
+    /// Points binned.
+    pub points_binned: usize,
 }
 
 impl ElevationGrid {
@@ -113,6 +171,25 @@ impl ElevationGrid {
         cloud: &PointCloud,
         options: &GridOptions,
     ) -> Result<ElevationGrid, TerrainError> {
+        Ok(Self::from_points_reported(cloud, options)?.0)
+    }
+
+    /// [`ElevationGrid::from_points_with`], also saying which resolution was used and how many
+    /// outliers were removed.
+    pub fn from_points_reported(
+        cloud: &PointCloud,
+        options: &GridOptions,
+    ) -> Result<(ElevationGrid, BinningReport), TerrainError> {
+        let grid_and_report = Self::bin_reported(cloud, options)?;
+        Ok((options.process(grid_and_report.0)?, grid_and_report.1))
+    }
+
+    /// The binning steps of `options` only (outlier removal, binning), before
+    /// [`GridOptions::process`].
+    pub(crate) fn bin_reported(
+        cloud: &PointCloud,
+        options: &GridOptions,
+    ) -> Result<(ElevationGrid, BinningReport), TerrainError> {
         if options.decimate == 0 {
             return Err(TerrainError::invalid(
                 "decimate",
@@ -120,13 +197,28 @@ impl ElevationGrid {
                 "an integer factor >= 1",
             ));
         }
-        let grid = ElevationGrid::from_points(
-            cloud,
-            options.resolution,
-            options.aggregation,
-            options.max_cells,
-        )?;
-        options.process(grid)
+        options.aggregation.check()?;
+        let filtered;
+        let (cloud, outliers_removed) = match &options.outliers {
+            Some(sor) => {
+                let (kept, removed) = sor.apply(cloud)?;
+                filtered = kept;
+                (&filtered, removed)
+            }
+            None => (cloud, 0),
+        };
+        let (resolution, auto) = options.binning_resolution(cloud)?;
+        let grid =
+            ElevationGrid::from_points(cloud, resolution, options.aggregation, options.max_cells)?;
+        Ok((
+            grid,
+            BinningReport {
+                resolution,
+                auto,
+                outliers_removed,
+                points_binned: cloud.len(),
+            },
+        ))
     }
 
     /// Keeps every `factor`-th node along both axes, starting at node 0 (Matlab's

@@ -97,9 +97,20 @@ fn normalised_convolution(line: &mut [f64], kernel: &[f64], out: &mut Vec<f64>) 
 
 impl ElevationGrid {
     /// A smoothed copy of the grid (see [`Smoothing`]); the set of known nodes is unchanged.
+    ///
+    /// The filters run on deviations from a reference height (the mid-range of the known
+    /// heights truncated to whole metres), so a datum of 1e8 m does not cost precision; for
+    /// terrain within a metre of 0 the reference is 0 and nothing changes.
     pub fn smooth(&self, smoothing: Smoothing) -> Result<ElevationGrid, TerrainError> {
+        if smoothing == Smoothing::None {
+            return Ok(self.clone());
+        }
         let (nx, ny) = (self.nx(), self.ny());
         let mut out = self.clone();
+        let reference = super::fill::reference_height(self);
+        if reference != 0.0 {
+            out.heights_mut().iter_mut().for_each(|h| *h -= reference);
+        }
         match smoothing {
             Smoothing::None => {}
             Smoothing::Butterworth { order, cutoff } => {
@@ -127,6 +138,9 @@ impl ElevationGrid {
                     normalised_convolution(line, &kernel, &mut scratch);
                 });
             }
+        }
+        if reference != 0.0 {
+            out.heights_mut().iter_mut().for_each(|h| *h += reference);
         }
         Ok(out)
     }

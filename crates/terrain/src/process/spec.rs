@@ -25,7 +25,7 @@ use std::str::FromStr;
 use super::{HoleFill, Smoothing};
 use crate::TerrainError;
 
-const FILL_FORMS: &str = "\"harmonic\", \"harmonic_all\" or \"idw:RADIUS\" (metres)";
+const FILL_FORMS: &str = "\"harmonic\", \"harmonic_all\", \"idw:RADIUS\", \"bounded\", \"bounded:RADIUS\" or \"bounded:RADIUS:SECTORS\" (metres; sectors of 8)";
 const SMOOTHING_FORMS: &str = "\"none\", \"paper\", \"butterworth\", \"butterworth:ORDER:CUTOFF\" or \"gaussian:SIGMA\" (metres)";
 
 /// A finite number in `text`, else an error naming the whole option `spec` of `name`.
@@ -51,8 +51,10 @@ fn finite(v: f64, name: &'static str, spec: &str, forms: &str) -> Result<f64, Te
 impl FromStr for HoleFill {
     type Err = TerrainError;
 
-    /// Parses `"harmonic"` (every interior hole), `"harmonic_all"` (every unknown node) or
-    /// `"idw:RADIUS"` (inverse-distance weighting within RADIUS metres, power 2).
+    /// Parses `"harmonic"` (every interior hole), `"harmonic_all"` (every unknown node),
+    /// `"idw:RADIUS"` (inverse-distance weighting within RADIUS metres, power 2), or
+    /// `"bounded"`, `"bounded:RADIUS"`, `"bounded:RADIUS:SECTORS"` ([`HoleFill::Bounded`];
+    /// defaults 1 m and 6 sectors of 8).
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let t = s.trim();
         match t {
@@ -60,6 +62,25 @@ impl FromStr for HoleFill {
                 max_hole_cells: None,
             }),
             "harmonic_all" => Ok(HoleFill::HarmonicAll),
+            "bounded" => Ok(HoleFill::bounded()),
+            _ if t.starts_with("bounded:") => {
+                let parts: Vec<&str> = t.split(':').collect();
+                let radius_m = finite(
+                    number::<f64>(parts[1], "fill", s, FILL_FORMS)?,
+                    "fill",
+                    s,
+                    FILL_FORMS,
+                )?;
+                let min_sectors = match parts.len() {
+                    2 => 6,
+                    3 => number::<usize>(parts[2], "fill", s, FILL_FORMS)?,
+                    _ => return Err(TerrainError::invalid("fill", format!("{s:?}"), FILL_FORMS)),
+                };
+                Ok(HoleFill::Bounded {
+                    radius_m,
+                    min_sectors,
+                })
+            }
             _ => match t.strip_prefix("idw:") {
                 Some(r) => {
                     let radius_m = number::<f64>(r, "fill", s, FILL_FORMS)?;
@@ -86,6 +107,10 @@ impl fmt::Display for HoleFill {
             HoleFill::InverseDistance { radius_m, power } if *power == 2.0 => {
                 write!(f, "idw:{radius_m}")
             }
+            HoleFill::Bounded {
+                radius_m,
+                min_sectors,
+            } => write!(f, "bounded:{radius_m}:{min_sectors}"),
             other => write!(f, "{other:?}"),
         }
     }
@@ -150,6 +175,13 @@ mod tests {
             ),
             ("harmonic_all", HoleFill::HarmonicAll),
             (
+                "bounded:1.5:7",
+                HoleFill::Bounded {
+                    radius_m: 1.5,
+                    min_sectors: 7,
+                },
+            ),
+            (
                 "idw:2.5",
                 HoleFill::InverseDistance {
                     radius_m: 2.5,
@@ -161,6 +193,14 @@ mod tests {
             assert_eq!(text.parse::<HoleFill>().unwrap(), fill);
             assert_eq!(fill.to_string(), text);
         }
+        assert_eq!("bounded".parse::<HoleFill>().unwrap(), HoleFill::bounded());
+        assert_eq!(
+            "bounded:2".parse::<HoleFill>().unwrap(),
+            HoleFill::Bounded {
+                radius_m: 2.0,
+                min_sectors: 6
+            }
+        );
         // Ranges are checked where the fill is used, not here.
         assert_eq!(
             "idw:-2".parse::<HoleFill>().unwrap(),
@@ -182,6 +222,10 @@ mod tests {
             "idw:nan",
             "idw:inf",
             "harmonic:3",
+            "bounded:",
+            "bounded:x",
+            "bounded:1:2:3",
+            "bounded:1:-1",
         ] {
             match text.parse::<HoleFill>() {
                 Err(TerrainError::InvalidParameter {
@@ -191,7 +235,7 @@ mod tests {
                 }) => {
                     assert_eq!(name, "fill");
                     assert_eq!(value, format!("{text:?}"));
-                    assert!(expected.contains("idw:RADIUS"), "{expected}");
+                    assert!(expected.contains("bounded:RADIUS"), "{expected}");
                 }
                 other => panic!("{text:?} gave {other:?}"),
             }

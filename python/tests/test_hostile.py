@@ -68,7 +68,7 @@ def test_constructors_survive_hostile_input():
     for path in ["", "/", "no/such/file.pcd", "README.md", "pyproject.toml"]:
         assert isinstance(call(rp.Terrain.from_file, path), ALLOWED)
     for opt in [dict(fill="bogus"), dict(smoothing="gaussian:-1"), dict(smoothing="butterworth:0:0.8"),
-                dict(smoothing="butterworth:3:1.5"), dict(decimate=0), dict(aggregation="median"),
+                dict(smoothing="butterworth:3:1.5"), dict(decimate=0), dict(aggregation="mode"), dict(aggregation="percentile:200"),
                 dict(interpolation="nearest"), dict(fill="idw:-2"), dict(max_cells=0)]:
         assert isinstance(call(rp.Terrain.from_points, np.random.default_rng(0).random((50, 3)) * 5, **opt), ALLOWED)
 

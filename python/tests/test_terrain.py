@@ -116,8 +116,9 @@ def test_from_points_bins_with_max_and_counts_dropped():
     np.testing.assert_array_equal(t.heights, [[3.0, 0.0], [0.0, 2.0]])
     t = Terrain.from_points(pts, resolution=1.0, aggregation="mean")
     assert t.heights[0, 0] == 2.0
+    assert Terrain.from_points(pts, resolution=1.0, aggregation="median").heights[0, 0] == 2.0
     with pytest.raises(ValueError, match="aggregation"):
-        Terrain.from_points(pts, resolution=1.0, aggregation="median")
+        Terrain.from_points(pts, resolution=1.0, aggregation="mode")
     with pytest.raises(ValueError, match="shape"):
         Terrain.from_points(np.zeros((5, 2)), resolution=1.0)
     with pytest.raises(ValueError, match="empty"):

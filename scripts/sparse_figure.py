@@ -7,10 +7,12 @@ preprocessing and under roughplan.CLEAN, with a 40 m Dijkstra path where one exi
 
 from __future__ import annotations
 
+import io
 import sys
 
 import numpy as np
 from matplotlib.figure import Figure
+from PIL import Image
 
 import roughplan as rp
 from roughplan.plot import draw_path, draw_terrain, mark_start_goal
@@ -52,7 +54,11 @@ def main(out: str = "docs/img/sparse_fill.png") -> None:
         ax.set_ylim(-1, 61)
         if found:
             ax.legend(loc="upper left", fontsize=8)
-    fig.savefig(out, dpi=72)
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=72, format="png")
+    buf.seek(0)
+    # A 128-colour palette keeps the picture small for the README.
+    Image.open(buf).convert("RGB").quantize(colors=128).save(out, optimize=True)
     print(f"wrote {out}")
 
 

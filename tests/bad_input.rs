@@ -110,6 +110,13 @@ fn absurd_extents_are_refused_before_allocating_with_the_size() {
         msg.contains("1000001 x 1000001 cells (8000016000008 bytes)"),
         "{msg}"
     );
+    // And what planning on it would take, at the measured bytes per node.
+    assert!(
+        msg.contains(
+            "of heights, 61000122000061 bytes with its heightfield and a search (61 bytes a node)"
+        ),
+        "{msg}"
+    );
 }
 
 // ---- grids

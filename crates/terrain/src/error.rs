@@ -63,8 +63,10 @@ pub enum TerrainError {
     },
     /// The grid would be larger than the memory guard allows.
     #[error(
-        "grid of {} x {} cells ({}) exceeds the limit of {limit} cells; use a coarser resolution",
-        compact(*nx), compact(*ny), grid_bytes(*nx, *ny)
+        "grid of {} x {} cells ({}) of heights, {} with its heightfield and a search ({} bytes a node), \
+         exceeds the limit of {limit} cells; use a coarser resolution (or \"auto\", from the point density) or raise max_cells",
+        compact(*nx), compact(*ny), grid_bytes(*nx, *ny, 8), grid_bytes(*nx, *ny, PLANNING_BYTES_PER_NODE),
+        PLANNING_BYTES_PER_NODE
     )]
     GridTooLarge {
         /// Columns the grid would have (a whole number, possibly beyond any integer type).
@@ -161,11 +163,20 @@ pub fn byte_size(bytes: u128) -> String {
     }
 }
 
-/// The bytes of an `nx` x `ny` grid of f64 heights, for a message.
-fn grid_bytes(nx: f64, ny: f64) -> String {
-    // Both below 2^64: the product of two u64 times 8 fits in a u128.
+/// Peak memory of planning on a grid, bytes per node, as measured by `benches/big_map.py`
+/// (4096² and 8192² nodes): the grid's heights (8), the bicubic heightfield's nodes (32) and
+/// cell flags (1), and the search state with the cost-to-come field handed back (about 20).
+pub const PLANNING_BYTES_PER_NODE: u64 = 61;
+
+/// The bytes of an `nx` x `ny` grid at `per_node` bytes a node, for a message.
+fn grid_bytes(nx: f64, ny: f64, per_node: u64) -> String {
+    // Both below 2^64: their product fits in a u128; the bytes per node may not, so checked.
     if nx >= 0.0 && ny >= 0.0 && nx < 18446744073709551616.0 && ny < 18446744073709551616.0 {
-        byte_size((nx as u128) * (ny as u128) * 8)
+        let cells = (nx as u128) * (ny as u128);
+        match cells.checked_mul(per_node as u128) {
+            Some(b) => byte_size(b),
+            None => "more than 2^64 bytes".into(),
+        }
     } else {
         "more than 2^64 bytes".into()
     }

@@ -25,7 +25,7 @@ mod synthetic;
 
 pub use cancel::Cancel;
 pub use crs::Crs;
-pub use error::{TerrainError, byte_size, compact, compact_value};
+pub use error::{PLANNING_BYTES_PER_NODE, TerrainError, byte_size, compact, compact_value};
 pub use grid::{Aggregation, Binner, Bounds, DEFAULT_MAX_CELLS, ElevationGrid, MAX_ABS_HEIGHT};
 pub use heightfield::{
     Heightfield, Interpolation, Sample, SlopeLimit, SlopePoint, THREE_POINT_DELTA,

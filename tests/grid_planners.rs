@@ -225,6 +225,20 @@ fn check_path(
     goal: Point2<f64>,
     res: &PlanResult,
 ) {
+    check_path_sampled(field, limits, metric, start, goal, res, None)
+}
+
+/// [`check_path`] with the evaluator resampling at `step` (Theta* costs its segments over
+/// pieces no longer than a grid diagonal, the evaluator's pieces at that step).
+fn check_path_sampled(
+    field: &Heightfield,
+    limits: &Limits,
+    metric: &dyn Metric,
+    start: Point2<f64>,
+    goal: Point2<f64>,
+    res: &PlanResult,
+    step: Option<f64>,
+) {
     assert!(res.found);
     let (first, last) = (res.path.first().unwrap(), res.path.last().unwrap());
     assert_eq!((first.x, first.y), (start.x, start.y));
@@ -246,7 +260,7 @@ fn check_path(
             w[1]
         );
     }
-    let evaluated = path_cost(&res.path, field, None, metric).unwrap();
+    let evaluated = path_cost(&res.path, field, step, metric).unwrap();
     assert!(
         close(res.cost, evaluated),
         "{}: planner {} vs evaluator {}",
@@ -454,7 +468,8 @@ proptest! {
                 if !t.found {
                     continue;
                 }
-                check_path(&field, &limits, metric, s, g, &t);
+                let diagonal = std::f64::consts::SQRT_2 * field.grid().resolution();
+                check_path_sampled(&field, &limits, metric, s, g, &t, Some(diagonal));
                 if metric.name() == "distance" {
                     prop_assert!(t.cost <= a.cost * (1.0 + 1e-12), "theta* {} > A* {}", t.cost, a.cost);
                 }

@@ -314,10 +314,12 @@ def measure(path: np.ndarray, terrain: roughplan.Terrain, step: float, fixed: Se
     return Measures.of(roughplan.evaluate(path, terrain, step=step, metrics=list(fixed)))
 
 
-def own_costs(path: np.ndarray, terrain: roughplan.Terrain, metrics: Dict[str, Any]) -> Dict[str, float]:
-    """The path's cost in each of its planner's metrics on its own vertices (what planners
-    minimise), by metric name."""
-    e = roughplan.evaluate(path, terrain, step=None, metrics=list(metrics.values()))
+def own_costs(path: np.ndarray, terrain: roughplan.Terrain, metrics: Dict[str, Any],
+              step: Optional[float] = None) -> Dict[str, float]:
+    """The path's cost in each of its planner's metrics in the planner's own sampling (what
+    planners minimise), by metric name: on its own vertices (``step=None``), or, for Lazy
+    Theta*, which costs a segment over pieces no longer than a grid diagonal, at that step."""
+    e = roughplan.evaluate(path, terrain, step=step, metrics=list(metrics.values()))
     return {name: float(c) for name, (_, c) in zip(metrics, e.costs)}
 
 
@@ -487,7 +489,8 @@ def run(config: Config) -> Dict[str, Any]:
         if t.found:
             paths[("thetastar", m)] = t.path
             row.measures = measure(t.path, terrain, config.step, fixed)
-            row.own_costs = own_costs(t.path, terrain, plan_metrics["thetastar"])
+            row.own_costs = own_costs(t.path, terrain, plan_metrics["thetastar"],
+                                      step=math.sqrt(2.0) * terrain.resolution)
         table.append(row)
         bar.advance(1)
 

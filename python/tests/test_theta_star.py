@@ -47,8 +47,13 @@ def test_every_metric_cost_is_the_evaluators_and_limits_hold(metric):
     start, goal = (-8.0, -5.5), (8.0, 4.5)
     r = rp.theta_star(t, start, goal, metric=metric, limits=limits)
     assert r.found
-    own = rp.evaluate(r.path, t, metrics=[metric])
+    # Theta* costs a segment over pieces no longer than a grid diagonal: the evaluator's
+    # pieces at that step
+    own = rp.evaluate(r.path, t, step=math.sqrt(2.0) * t.resolution, metrics=[metric])
     assert r.cost == pytest.approx(own.cost(0), rel=1e-9)
+    # on the vertices alone (the chords) the long segments would look cheaper or equal
+    chords = rp.evaluate(r.path, t, step=None, metrics=[metric])
+    assert chords.cost(0) != pytest.approx(own.cost(0), rel=1e-9)
     # every segment within the limits: no sample along it steeper than the limit, none in the zone
     fine = rp.evaluate(r.path, t, step=0.05)
     assert fine.max_slope_deg <= 25.0 + 0.5

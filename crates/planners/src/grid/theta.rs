@@ -9,7 +9,9 @@
 //! grid edge). That is one line-of-sight check per expansion instead of one per relaxation.
 //!
 //! Here a segment is costed by the metric's own [`Metric::segment_cost`] on the continuous
-//! heightfield and must pass [`PreparedLimits::segment_allowed`], the same check that RRT*'s
+//! heightfield, summed over pieces no longer than a grid diagonal (so a long segment is
+//! measured at the grid's scale, not by its end points alone), and must pass
+//! [`PreparedLimits::segment_allowed`], the same check that RRT*'s
 //! segments pass, so the any-angle path obeys every hard limit. Because terrain metrics are
 //! not all shortest along straight lines (energy's segment pays for every bump under it), a
 //! relaxation keeps the cheaper of the segment from `u`'s parent and the grid edge from `u`.
@@ -24,6 +26,7 @@ use roughplan_terrain::Heightfield;
 use super::graph::{Graph, NEIGHBOURS};
 use super::queue::Queue;
 use super::{Endpoints, endpoints, join_cost, on_terrain};
+use crate::metric::{lerp, pieces};
 use crate::{Limits, Metric, PlanError, PlanResult};
 
 const NONE: u32 = u32::MAX;
@@ -96,7 +99,8 @@ impl Vertices<'_> {
 /// Lazy Theta* from `start` to `goal`: an any-angle path whose vertices are grid nodes (and
 /// the start and goal), joined by straight segments over the continuous heightfield.
 ///
-/// Each segment is costed by [`Metric::segment_cost`] and checked with
+/// Each segment is costed by [`Metric::segment_cost`] summed over equal pieces no longer
+/// than a grid diagonal (√2 resolutions; grid edges are one piece) and checked with
 /// [`Limits::segment_allowed`] (the check RRT* uses), so the path respects every hard limit;
 /// `cost` is the sum of its segments' costs. Start and goal are joined to the grid as for
 /// [`super::dijkstra`], but the path may leave them in any direction. The heuristic is
@@ -209,6 +213,42 @@ pub fn theta_star<M: Metric + ?Sized>(
     })
 }
 
+/// The cost of the straight segment `a → b` (points on the terrain) as the sum of
+/// [`Metric::segment_cost`] over equal pieces no longer than `piece`: the same pieces, bit
+/// for bit, as the evaluator's resampling at step `piece` (`path_cost(path, field,
+/// Some(piece), metric)`). The terrain under a long segment is then measured at the grid's
+/// own scale, as a grid path's edges measure it: metrics that cost a segment by its end
+/// points alone (the paper's distance, eq. (1)-(2), is the 3D chord) would otherwise price a
+/// long segment over a bump at its chord and let Theta* cut across terrain it never
+/// measured. A segment no longer than `piece` is one piece. `None` when a piece has no cost.
+pub(crate) fn surface_cost<M: Metric + ?Sized>(
+    metric: &M,
+    field: &Heightfield,
+    a: Point3<f64>,
+    b: Point3<f64>,
+    piece: f64,
+) -> Option<f64> {
+    let n = pieces((b.xy() - a.xy()).norm(), piece);
+    if n == 1 {
+        return metric.segment_cost_on_terrain(field, a, b);
+    }
+    // Each piece's end is evaluated once and handed on (`segment_cost_on_terrain` returns
+    // `segment_cost`'s bits given the heights).
+    let mut total = 0.0;
+    let mut from = a;
+    for i in 1..=n {
+        let to = if i == n {
+            b
+        } else {
+            let q = lerp(a.xy(), b.xy(), i, n);
+            Point3::new(q.x, q.y, field.height(q)?)
+        };
+        total += metric.segment_cost_on_terrain(field, from, to)?;
+        from = to;
+    }
+    Some(total)
+}
+
 struct Outcome {
     reached: bool,
     expanded: usize,
@@ -270,10 +310,13 @@ impl<M: Metric + ?Sized> Search<'_, M> {
         }
     }
 
-    /// The cost of the straight segment `p → v` when it is traversable, `None` when not.
+    /// The cost of the straight segment `p → v` when it is traversable, `None` when not:
+    /// the sum of the metric's segment costs over equal pieces of the segment no longer than
+    /// a grid diagonal (see [`surface_cost`]).
     fn segment(&self, p: u32, v: u32) -> Result<Option<f64>, PlanError> {
         let (a, b) = (self.verts.point(p), self.verts.point(v));
-        match self.metric.segment_cost_on_terrain(self.verts.field, a, b) {
+        let piece = std::f64::consts::SQRT_2 * self.verts.field.grid().resolution();
+        match surface_cost(self.metric, self.verts.field, a, b, piece) {
             Some(c) if c.is_nan() || c < 0.0 => Err(self.bad(c, a, b)),
             c => Ok(c),
         }
@@ -383,8 +426,17 @@ impl<M: Metric + ?Sized> Search<'_, M> {
                 }
                 // Through `u` by its grid edge (known traversable)...
                 let mut best = self.edge_cost(u, v)?.map(|c| (gu + c, u, true));
-                // ...or straight from `u`'s parent, on trust.
+                // ...or straight from `u`'s parent, on trust. The segment's cost (a sum over
+                // its pieces) is computed only when the metric's any-angle lower bound says it
+                // could win; the slack keeps rounding in the bound from hiding a tie.
+                let bar = best.map_or(self.cost[vi], |(b, _, _)| b.min(self.cost[vi]));
                 if p != NONE
+                    && (self.cost[p as usize]
+                        + self
+                            .metric
+                            .lower_bound(self.verts.point(p), self.verts.point(v)))
+                        * (1.0 - 1e-9)
+                        < bar
                     && let Some(c) = self.segment(p, v)?
                 {
                     let via = self.cost[p as usize] + c;

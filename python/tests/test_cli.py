@@ -5,6 +5,7 @@ import csv
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 
@@ -269,3 +270,27 @@ def test_default_query_off_the_paper_field():
     for p in (s, g):
         cli.check_point(t, p, "start")
     assert s[0] < g[0]
+
+
+def test_resolution_auto_and_the_clean_preprocessing_from_the_command_line(tmp_path, capsys):
+    rng = np.random.default_rng(4)
+    xy = rng.uniform(0.0, 20.0, size=(4000, 2))  # 10 points/m^2
+    f = tmp_path / "sparse.xyz"
+    np.savetxt(f, np.column_stack([xy, 0.05 * xy[:, 0]]))
+    code = cli.main(["terrain", "--terrain", str(f), "--resolution", "auto", "--preprocess", "clean",
+                     "--out", str(tmp_path / "t")])
+    out = capsys.readouterr().out
+    assert code == 0
+    # sqrt(ln 20 / 10) = 0.547 for the density itself; the measured one is within a few percent.
+    assert re.search(r"resolution auto: 0\.5[4-8] m from a density of (9\.\d|10\.\d) points/m\^2", out), out
+    for bad in ("fine", "-1", "0"):
+        assert cli.main(["plan", "--resolution", bad]) == 2
+        assert "expected 'auto' or a number of metres > 0" in capsys.readouterr().err
+    args = cli.build_parser().parse_args(["reproduce", "--resolution", "auto", "--preprocess", "clean"])
+    assert (args.resolution, args.preprocess) == ("auto", "clean")
+    from roughplan import reproduce
+
+    c = reproduce.Config.make(out=str(tmp_path / "r"), resolution=0.25, quick=True)
+    assert 0.25 in c.resolutions and "--resolution 0.25" in c.command()
+    c = reproduce.Config.make(out=str(tmp_path / "r"), resolution="auto")
+    assert c.resolution == "auto" and "--resolution auto" in c.command()

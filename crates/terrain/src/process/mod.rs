@@ -456,6 +456,51 @@ mod tests {
 }
 
 #[cfg(test)]
+mod clean_tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    fn sparse(seed: u64) -> Vec<[f64; 3]> {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        (0..25 * 30 * 30)
+            .map(|_| {
+                let (x, y) = (rng.random::<f64>() * 30.0, rng.random::<f64>() * 30.0);
+                [x, y, 0.5 * (x / 5.0).sin() + 0.02 * y]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_wild_point_does_not_ring_under_clean_but_does_under_the_paper() {
+        let mut pts = sparse(3);
+        pts.push([15.0, 15.0, 1e8]);
+        let cloud = PointCloud::from_points(pts);
+        let (grid, report) =
+            ElevationGrid::from_points_reported(&cloud, &GridOptions::clean()).unwrap();
+        assert_eq!(report.resolution, 0.35);
+        assert!(report.outliers_removed >= 1);
+        let (lo, hi) = grid.height_range();
+        assert!(lo > -0.6 && hi < 1.2, "{lo}..{hi}");
+        let paper = ElevationGrid::from_points_with(&cloud, &GridOptions::paper()).unwrap();
+        assert!(paper.height_range().1 > 1e6);
+    }
+
+    #[test]
+    fn clean_is_blind_to_a_datum_of_1e8() {
+        let pts = sparse(4);
+        let a = PointCloud::from_points(pts.clone());
+        let b = PointCloud::from_points(pts.iter().map(|p| [p[0], p[1], p[2] + 1e8]));
+        let ga = ElevationGrid::from_points_with(&a, &GridOptions::clean()).unwrap();
+        let gb = ElevationGrid::from_points_with(&b, &GridOptions::clean()).unwrap();
+        assert_eq!(ga.shape(), gb.shape());
+        for (x, y) in ga.heights().iter().zip(gb.heights()) {
+            assert_eq!(x.is_nan(), y.is_nan());
+            assert!(x.is_nan() || (y - 1e8 - x).abs() < 1e-6, "{x} vs {y}");
+        }
+    }
+}
+
+#[cfg(test)]
 mod field_tests {
     use super::*;
 

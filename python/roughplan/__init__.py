@@ -6,6 +6,8 @@ re-exports it. The pure-Python modules:
 * :mod:`roughplan.problem`: terrain specs and loading, metric names, default start and goal;
 * :mod:`roughplan.plot`: figures (matplotlib ``Figure`` objects; no backend is chosen);
 * :mod:`roughplan.reproduce`: the paper's experiment;
+* :mod:`roughplan.ros`: ROS bags in (PointCloud2, GridMap) and out (nav_msgs/Path), with the
+  ``roughplan[ros]`` extra;
 * :mod:`roughplan.cli`: the ``roughplan`` command line (the only module that parses arguments).
 
 >>> import roughplan
@@ -47,6 +49,7 @@ from roughplan._native import (
     write_las,
 )
 from roughplan.progress import rrt_star_batch, simulate_batch
+from roughplan import ros
 
 from roughplan.problem import PAPER, PAPER_GOAL, PAPER_START
 

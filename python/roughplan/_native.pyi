@@ -52,6 +52,9 @@ class Terrain:
         classes: Optional[Sequence[int]] = None,
         returns: Union[None, str, Sequence[int]] = None,
         crs: Optional[str] = None,
+        topic: Optional[str] = None,
+        message: Optional[int] = None,
+        layer: Optional[str] = None,
     ) -> Terrain: ...
     @staticmethod
     def synthetic(

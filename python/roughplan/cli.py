@@ -22,7 +22,7 @@ import numpy as np
 import roughplan
 from roughplan import problem
 from roughplan._native import Terrain
-from roughplan.geo import write_path_geojson
+from roughplan.geo import headings_deg, write_path_geojson
 from roughplan.files import atomic_write
 
 from roughplan.problem import (
@@ -135,7 +135,8 @@ def file_options(resolution: float, preprocess: str = "paper") -> Dict[str, Any]
 
 
 def source_options(args: argparse.Namespace) -> Dict[str, Any]:
-    """``Terrain.from_file`` keyword arguments from ``--classes``, ``--returns`` and ``--crs``."""
+    """``Terrain.from_file`` keyword arguments from ``--classes``, ``--returns``, ``--crs`` and
+    the bag options ``--topic``, ``--message``, ``--layer``."""
     out: Dict[str, Any] = {}
     classes = getattr(args, "classes", None)
     if classes:
@@ -150,7 +151,40 @@ def source_options(args: argparse.Namespace) -> Dict[str, Any]:
     crs = getattr(args, "crs", None)
     if crs:
         out["crs"] = crs
+    for name in ("topic", "message", "layer"):
+        value = getattr(args, name, None)
+        if value is not None:
+            out[name] = value
     return out
+
+
+def add_bag_options(p: argparse.ArgumentParser) -> None:
+    """``--topic``, ``--message`` and ``--layer``: what to read from a ROS bag ``--terrain``."""
+    p.add_argument("--topic", metavar="/TOPIC",
+                   help="ROS bag input: the PointCloud2 or GridMap topic (default: the bag's only one)")
+    p.add_argument("--message", type=int, metavar="N",
+                   help="ROS bag input: use only the topic's message N (0 = first, -1 = last; default: all "
+                        "clouds merged, or the last map)")
+    p.add_argument("--layer", metavar="NAME",
+                   help="ROS bag GridMap input: the layer to read (default elevation)")
+
+
+def check_path_bag_target(out: str) -> None:
+    """Fails early (before any planning) when the path bag cannot be written to ``out``."""
+    from roughplan import ros
+
+    try:
+        ros._rosbags()
+    except ImportError as e:
+        raise UsageError(f"--path-bag: {e}") from None
+    if os.path.lexists(out):
+        raise UsageError(f"--path-bag {out!r} exists already: roughplan does not overwrite it; choose a new name")
+    if out.lower().endswith((".db3", ".mcap")):
+        raise UsageError(f"--path-bag {out!r}: a ROS 2 bag is a folder: give the folder's name without the "
+                         f"extension (or end it in .bag for a ROS 1 bag)")
+    parent = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(parent):
+        raise UsageError(f"--path-bag {out!r}: the folder {parent} does not exist")
 
 
 def load_terrain(spec: Optional[str], resolution: Optional[float], preprocess: str = "paper",
@@ -191,27 +225,6 @@ def default_query(terrain: Terrain) -> Tuple[Tuple[float, float], Tuple[float, f
         return problem.default_query(terrain)
     except ValueError as e:
         raise UsageError(f"{e} (--start, --goal, --resolution)") from None
-
-
-def headings_deg(path: np.ndarray) -> np.ndarray:
-    """Heading of travel at each vertex in degrees, counter-clockwise from +x, in (-180, 180]:
-    the direction of the segment leaving the vertex (the last vertex keeps the previous one;
-    repeated points keep the heading before them)."""
-    p = np.asarray(path, dtype=float)
-    n = len(p)
-    out = np.zeros(n)
-    if n < 2:
-        return out
-    d = np.diff(p[:, :2], axis=0)
-    h = np.degrees(np.arctan2(d[:, 1], d[:, 0]))
-    moving = np.hypot(d[:, 0], d[:, 1]) > 0
-    last = float(h[moving][0]) if moving.any() else 0.0
-    for i in range(n - 1):
-        if moving[i]:
-            last = float(h[i])
-        out[i] = last
-    out[-1] = out[-2]
-    return out
 
 
 def write_path(path: np.ndarray, out_dir: str, meta: Dict[str, Any]) -> Tuple[str, str]:
@@ -347,6 +360,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     goal = parse_xy(args.goal, "goal") if args.goal else None
     if args.html:
         check_html_target(args.html)
+    if args.path_bag:
+        check_path_bag_target(args.path_bag)
     terrain = load_terrain(args.terrain, args.resolution, args.preprocess, source_options(args))
     if start is None or goal is None:
         ds, dg = default_query(terrain)
@@ -428,6 +443,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         elif layer == "cost":
             terrain.write_geotiff(os.path.join(args.out, "cost_to_come.tif"),
                                   roughplan.cost_to_come(terrain, start, metric=metric, limits=limits))
+    written_bag = write_path_bag(args, r.path) if args.path_bag else None
     with atomic_write(os.path.join(args.out, "evaluation.json")) as f:
         json.dump(ev, f, indent=2)
     with atomic_write(os.path.join(args.out, "evaluation.md")) as f:
@@ -446,6 +462,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
           f"energy {e.energy_j:.1f} J")
     print(f"wrote {csv_path}, {json_path}, {os.path.join(args.out, 'evaluation.json')}, "
           f"{os.path.join(args.out, 'evaluation.md')} and {png}")
+    if written_bag:
+        print(f"wrote {written_bag} (the path as nav_msgs/Path on {args.path_topic}, frame {written_bag_frame(args)})")
     if args.html:
         from roughplan import view
 
@@ -456,13 +474,42 @@ def cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def written_bag_frame(args: argparse.Namespace) -> str:
+    """The frame_id of the path bag: ``--frame-id``, else the frame of the bag the terrain was
+    read from, else "map"."""
+    if args.frame_id:
+        return str(args.frame_id)
+    spec = args.terrain
+    if spec and not is_synthetic(spec):
+        from roughplan import ros
+
+        if ros.is_bag(spec):
+            src = source_options(args)
+            info = ros.source_info(spec, topic=src.get("topic"), message=src.get("message"), layer=src.get("layer"))
+            if info.get("frame_id"):
+                return str(info["frame_id"])
+    return "map"
+
+
+def write_path_bag(args: argparse.Namespace, path: np.ndarray) -> str:
+    """Writes the planned path to ``--path-bag`` as ``nav_msgs/Path``."""
+    from roughplan import ros
+
+    try:
+        return ros.write_path_bag(args.path_bag, path, topic=args.path_topic, frame_id=written_bag_frame(args))
+    except FileExistsError as e:
+        raise UsageError(f"--path-bag: {e}") from None
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from roughplan import reproduce
 
     start = parse_xy(args.start, "start") if args.start else None
     goal = parse_xy(args.goal, "goal") if args.goal else None
-    if args.terrain and not is_synthetic(args.terrain) and not os.path.isfile(args.terrain):
-        raise UsageError(f"--terrain {args.terrain!r}: no such file (give a .pcd/.ply/.xyz/.csv point cloud)")
+    if args.terrain and not is_synthetic(args.terrain) and not (
+            os.path.isfile(args.terrain) or os.path.isfile(os.path.join(args.terrain, "metadata.yaml"))):
+        raise UsageError(f"--terrain {args.terrain!r}: no such file (give a point cloud, a GeoTIFF DEM, a ROS bag "
+                         f"or synthetic:KIND)")
     config = reproduce.Config.make(
         terrain=args.terrain,
         start=start,
@@ -477,6 +524,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         simulate=not args.no_simulate,
         preprocess=args.preprocess,
         max_slope=args.max_slope,
+        source=source_options(args),
     )
     if args.html:
         check_html_target(args.html)
@@ -522,7 +570,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     start = parse_xy(args.start, "start") if args.start else None
     goal = parse_xy(args.goal, "goal") if args.goal else None
     files = [(p, view.read_path(p)) for p in args.path]
-    terrain = load_terrain(args.terrain, args.resolution, args.preprocess)
+    terrain = load_terrain(args.terrain, args.resolution, args.preprocess, source_options(args))
     if plan and (start is None or goal is None):
         ds, dg = default_query(terrain)
         start, goal = start or ds, goal or dg
@@ -565,8 +613,9 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------------------- the parser
 
-_TERRAIN_HELP = ("point-cloud file (.pcd/.ply/.xyz/.csv) or synthetic:KIND (flat, incline:DEG, hills, "
-                 "ridges, motocross); default synthetic:motocross (x -19..19 m, y -13.5..13.5 m)")
+_TERRAIN_HELP = ("a point cloud (.pcd/.ply/.xyz/.csv/.las/.laz), a GeoTIFF DEM, a ROS bag (.bag or a ROS 2 "
+                 "bag folder; see --topic) or synthetic:KIND (flat, incline:DEG, hills, ridges, motocross); "
+                 "default synthetic:motocross (x -19..19 m, y -13.5..13.5 m)")
 _PREPROCESS_HELP = (
     "for files: 'paper' (default) = the paper's pipeline: highest point per cell, harmonic hole "
     "filling, zero-phase Butterworth; to reach the final --resolution R it bins at 0.1 m and "
@@ -689,6 +738,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--resolution", type=positive_float, default=0.1,
                    help="final grid resolution in metres (default 0.1)")
     t.add_argument("--preprocess", choices=("paper", "none"), default="paper", help=_PREPROCESS_HELP)
+    add_bag_options(t)
     t.add_argument("--out", default="out", help="output folder (default: out)")
     t.set_defaults(func=cmd_terrain)
 
@@ -729,6 +779,15 @@ def build_parser() -> argparse.ArgumentParser:
                     help="CRS of the input when the file carries none (recorded in path.geojson and GeoTIFFs)")
     pl.add_argument("--geotiff", action="append", choices=("heights", "slope", "cost"),
                     help="also write this layer as a GeoTIFF with the terrain's georeferencing (repeatable)")
+    add_bag_options(pl)
+    pl.add_argument("--path-bag", metavar="FILE.bag|FOLDER",
+                    help="also write the path as nav_msgs/Path to this new ROS bag (.bag: ROS 1; else a ROS 2 "
+                         "bag folder); never overwrites; needs pip install 'roughplan[ros]'")
+    pl.add_argument("--path-topic", default="/path", metavar="/TOPIC",
+                    help="topic of the path in --path-bag (default /path)")
+    pl.add_argument("--frame-id", metavar="FRAME",
+                    help="frame_id of the path in --path-bag (default: the frame of the --terrain bag's "
+                         "messages, else map)")
     pl.add_argument("--out", default="out", help="output folder (default: out)")
     pl.add_argument("--html", metavar="FILE.html",
                     help="also write the 3D view of the terrain and the path (one offline HTML file; needs plotly)")
@@ -741,8 +800,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Runs the paper's whole experiment (section 5) and writes figures, Table 1 and report.md.",
         epilog=_REPRODUCE_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    r.add_argument("--terrain", help="point-cloud file, or synthetic:KIND; default the built-in synthetic "
-                                     "motocross-like terrain")
+    r.add_argument("--terrain", help="a point cloud, GeoTIFF DEM or ROS bag file (or ROS 2 bag folder), or "
+                                     "synthetic:KIND; default the built-in synthetic motocross-like terrain")
+    add_bag_options(r)
     r.add_argument("--preprocess", choices=("paper", "none"), default="paper",
                    help="for files: the paper's preprocessing (default) or none; see 'roughplan plan --help'")
     r.add_argument("--start", metavar="X,Y", help="start, metres (default: the paper's 13.8,-4.1 when on the terrain)")
@@ -797,6 +857,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=_VIEW_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     v.add_argument("--terrain", help=_TERRAIN_HELP)
+    add_bag_options(v)
     v.add_argument("--resolution", type=positive_float, default=DEFAULT_RESOLUTION,
                    help="final grid resolution in metres (default 0.3)")
     v.add_argument("--preprocess", choices=("paper", "none"), default="paper", help=_PREPROCESS_HELP)

@@ -45,6 +45,27 @@ def path_geojson(path: np.ndarray, crs: Optional[str], properties: Optional[Dict
     return doc
 
 
+def headings_deg(path: np.ndarray) -> np.ndarray:
+    """Heading of travel at each vertex in degrees, counter-clockwise from +x, in (-180, 180]:
+    the direction of the segment leaving the vertex (the last vertex keeps the previous one;
+    repeated points keep the heading before them)."""
+    p = np.asarray(path, dtype=float)
+    n = len(p)
+    out = np.zeros(n)
+    if n < 2:
+        return out
+    d = np.diff(p[:, :2], axis=0)
+    h = np.degrees(np.arctan2(d[:, 1], d[:, 0]))
+    moving = np.hypot(d[:, 0], d[:, 1]) > 0
+    last = float(h[moving][0]) if moving.any() else 0.0
+    for i in range(n - 1):
+        if moving[i]:
+            last = float(h[i])
+        out[i] = last
+    out[-1] = out[-2]
+    return out
+
+
 def write_path_geojson(path: np.ndarray, out_path: str, crs: Optional[str],
                        properties: Optional[Dict[str, Any]] = None) -> str:
     """Writes :func:`path_geojson` to ``out_path`` (through a temporary file renamed at the end)."""

@@ -95,18 +95,21 @@ def is_synthetic(spec: Optional[str]) -> bool:
 
 def load_terrain(spec: Optional[str], resolution: Optional[float] = None, preprocess: str = "paper",
                  source: Optional[Dict[str, Any]] = None) -> Terrain:
-    """Loads ``synthetic:KIND`` (default: the built-in motocross-like field) or a point-cloud
-    file (preprocessed by :func:`file_options`) at final resolution ``resolution`` (default
-    0.3 m). A file whose grid is mostly unknown gives a :class:`SparseTerrainWarning`."""
+    """Loads ``synthetic:KIND`` (default: the built-in motocross-like field) or a file (a point
+    cloud, a DEM or a ROS bag, preprocessed by :func:`file_options`) at final resolution
+    ``resolution`` (default 0.3 m). A file whose grid is mostly unknown gives a
+    :class:`SparseTerrainWarning`."""
     spec = spec or DEFAULT_TERRAIN
     r = resolution or DEFAULT_RESOLUTION
     if spec.startswith("synthetic:"):
         return Terrain.synthetic(spec[len("synthetic:"):], resolution=r, seed=0)
-    if not os.path.isfile(spec):
+    if not (os.path.isfile(spec) or os.path.isfile(os.path.join(spec, "metadata.yaml"))):
         raise FileNotFoundError(
-            f"terrain {spec!r}: no such file (give a .pcd/.ply/.xyz/.csv point cloud or synthetic:KIND)"
+            f"terrain {spec!r}: no such file (give a point cloud (.pcd/.ply/.xyz/.csv/.las/.laz), a GeoTIFF "
+            f"DEM, a ROS bag (.bag, or a ROS 2 bag folder) or synthetic:KIND)"
         )
-    # ``source``: LAS/LAZ filters and a CRS for the reader (``classes``, ``returns``, ``crs``).
+    # ``source``: options of the reader: LAS/LAZ filters (``classes``, ``returns``), a CRS
+    # (``crs``), and for ROS bags ``topic``, ``message`` and ``layer``.
     terrain = Terrain.from_file(spec, **file_options(r, preprocess), **(source or {}))
     if terrain.known_fraction < 0.25:
         warnings.warn(

@@ -104,6 +104,9 @@ class Config:
     max_slope: Optional[float] = None
     #: also write the 3D view of Fig. 9's paths to this HTML file (needs plotly)
     html: Optional[str] = None
+    #: options of the terrain file's reader (``Terrain.from_file``): a ROS bag's ``topic``,
+    #: ``message`` and ``layer``
+    source: Dict[str, Any] = field(default_factory=dict)
 
     @classmethod
     def make(
@@ -122,6 +125,7 @@ class Config:
         preprocess: str = "paper",
         progress: bool = True,
         max_slope: Optional[float] = None,
+        source: Optional[Dict[str, Any]] = None,
     ) -> "Config":
         """The full experiment, or with ``quick`` a small one (iterations 250..2000, resolutions
         0.2/0.3/0.5 m, 2 runs, 2000 RRT* iterations for Table 1). ``paper_reference=None``
@@ -130,7 +134,7 @@ class Config:
             paper_reference = bool(terrain) and PAPER_FIELD_NAME in os.path.basename(str(terrain))
         c = cls(out=out, terrain=terrain, start=start, goal=goal, quick=quick, threads=threads,
                 paper_reference=bool(paper_reference), step=step, simulate=simulate, preprocess=preprocess,
-                progress=progress, max_slope=max_slope)
+                progress=progress, max_slope=max_slope, source=dict(source or {}))
         if quick:
             c.iterations_sweep = [250, 500, 1000, 2000]
             c.resolutions = [0.2, 0.3, 0.5]
@@ -149,6 +153,9 @@ class Config:
         parts = ["roughplan", "reproduce"]
         if self.terrain:
             parts += ["--terrain", self.terrain]
+        for name in ("topic", "message", "layer"):
+            if self.source.get(name) is not None:
+                parts += [f"--{name}", str(self.source[name])]
         if self.start:
             parts += ["--start", f"{self.start[0]:g},{self.start[1]:g}"]
         if self.goal:
@@ -394,7 +401,7 @@ def run(config: Config) -> Dict[str, Any]:
     timings: Dict[str, float] = {}
 
     t0 = time.perf_counter()
-    terrain = problem.load_terrain(spec, config.resolution, config.preprocess)
+    terrain = problem.load_terrain(spec, config.resolution, config.preprocess, config.source)
     timings["terrain"] = time.perf_counter() - t0
     if config.start is None or config.goal is None:
         ds, dg = problem.default_query(terrain)
@@ -443,7 +450,7 @@ def run(config: Config) -> Dict[str, Any]:
     for res in config.resolutions:
         bar.stage(f"Fig. 7/8: Dijkstra {res:g} m x {config.runs}")
         tl = time.perf_counter()
-        t_r = terrain if abs(res - config.resolution) < 1e-12 else problem.load_terrain(spec, res, config.preprocess)
+        t_r = terrain if abs(res - config.resolution) < 1e-12 else problem.load_terrain(spec, res, config.preprocess, config.source)
         load_s = time.perf_counter() - tl if t_r is not terrain else timings["terrain"]
         entry: Dict[str, Any] = {"resolution_m": res, "shape": list(t_r.shape), "terrain_seconds": load_s,
                                  "seconds": [], "found": False, "distance_m": float("nan"),

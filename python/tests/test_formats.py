@@ -272,6 +272,42 @@ def test_a_shifted_survey_plans_the_same_path_shifted_from_every_format(tmp_path
     r = plan(t, off)
     np.testing.assert_allclose(r.path[:, :2] - off, ref.path[:, :2], rtol=0, atol=1e-6)
     assert abs(r.cost - ref.cost) <= 1e-9 * ref.cost
+    # ROS bags (when the ros extra is installed): the cloud as a PointCloud2 of float64 fields
+    # (float32 cannot hold UTM coordinates to the millimetre) in a ROS 1 and a ROS 2 bag.
+    try:
+        import rosbags  # noqa: F401
+    except ImportError:
+        return
+    import bagfiles as bf
+
+    f64 = (("x", bf.FLOAT64, 0), ("y", bf.FLOAT64, 8), ("z", bf.FLOAT64, 16))
+    for name in ("cloud.bag", "cloud2"):
+        v = bf.version_of(tmp_path / name)
+        msg = bf.cloud(bf.store_for(v), v, shifted, fields=f64, point_step=24)
+        bag = bf.write(tmp_path / name, [("/points", rp.ros.POINTCLOUD2, msg)])
+        t = rp.Terrain.from_file(bag, resolution=0.25)
+        r = plan(t, off)
+        np.testing.assert_allclose(r.path[:, :2] - off, ref.path[:, :2], rtol=0, atol=1e-6)
+        assert abs(r.cost - ref.cost) <= 1e-9 * ref.cost
+    # A GridMap of the base terrain centred at the shifted position, with a circular-buffer
+    # start; it stores float32, so its reference is the base terrain in float32.
+    base32 = rp.Terrain.from_heights(base.heights.astype(np.float32), 0.25, base.origin)
+    ref32 = plan(base32, np.zeros(2))
+    ny, nx = base.shape
+    centre = (b[0] + (nx - 1) * 0.125 + SHIFT[0], b[2] + (ny - 1) * 0.125 + SHIFT[1])
+
+    def height(x, y):
+        return float(base32.heights[round((y - SHIFT[1] - b[2]) / 0.25), round((x - SHIFT[0] - b[0]) / 0.25)])
+
+    gm = bf.grid_map(bf.store_for(2), 2, height, nx=nx, ny=ny, resolution=0.25, centre=centre, start=(17, 5))
+    bag = bf.write(tmp_path / "map2", [("/elevation_map", rp.ros.GRID_MAP, gm)])
+    t = rp.Terrain.from_file(bag)
+    assert t.shape == base.shape
+    np.testing.assert_allclose(np.array(t.origin) - off, base.origin, rtol=0, atol=1e-6)
+    np.testing.assert_array_equal(t.heights, base32.heights)
+    r = plan(t, off)
+    np.testing.assert_allclose(r.path[:, :2] - off, ref32.path[:, :2], rtol=0, atol=1e-6)
+    assert abs(r.cost - ref32.cost) <= 1e-9 * ref32.cost
 
 
 # --- command line --------------------------------------------------------------------------

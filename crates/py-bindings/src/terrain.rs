@@ -16,8 +16,8 @@ use roughplan_terrain::{
 };
 
 use roughplan_terrain::io::{
-    GeoTiffCompression, GeoTiffSample, GeoTiffWriteOptions, LasFilter, Returns, SourceOptions,
-    read_grid, write_geotiff,
+    FileFormat, GeoTiffCompression, GeoTiffSample, GeoTiffWriteOptions, LasFilter, Returns,
+    SourceOptions, detect_format, read_grid, write_geotiff,
 };
 
 use crate::errors::{count, terrain_err, unsigned64, value_err};
@@ -106,6 +106,77 @@ pub(crate) fn parse_returns(returns: Option<&Bound<'_, PyAny>>) -> PyResult<Retu
         })
         .collect::<PyResult<Vec<u8>>>()
         .map(Returns::Numbers)
+}
+
+/// What to read from a ROS bag (see `roughplan.ros.read_bag`).
+struct BagRequest {
+    topic: Option<String>,
+    message: Option<i64>,
+    layer: Option<String>,
+}
+
+/// A ROS 2 bag folder (with its metadata.yaml), or a file whose content (or, without a
+/// signature, extension) says ROS bag, MCAP or SQLite.
+fn is_bag(path: &std::path::Path) -> bool {
+    if path.is_dir() {
+        return path.join("metadata.yaml").is_file();
+    }
+    matches!(
+        detect_format(path),
+        Ok(FileFormat::RosBag | FileFormat::Mcap | FileFormat::Sqlite)
+    )
+}
+
+/// A terrain from a ROS bag: `roughplan.ros` (pure Python, on rosbags) decodes the messages to
+/// points or a grid, which go through the same binning and processing as the other formats.
+fn from_bag(
+    py: Python<'_>,
+    path: &std::path::Path,
+    bag: BagRequest,
+    options: &GridOptions,
+    source: &SourceOptions,
+    interpolation: &str,
+) -> PyResult<PyTerrain> {
+    let ros = py.import("roughplan.ros")?;
+    let got = ros.call_method1(
+        "_terrain_source",
+        (path.to_path_buf(), bag.topic, bag.message, bag.layer),
+    )?;
+    let kind: String = got.get_item(0)?.extract()?;
+    let (grid, dropped) = if kind == "points" {
+        let pts = extract_points::<3>(&got.get_item(1)?, "points")?;
+        let cloud = PointCloud::from_points(pts.rows);
+        let dropped = cloud.dropped_non_finite();
+        let grid = py
+            .detach(|| ElevationGrid::from_points_with(&cloud, options))
+            .map_err(|e| value_err(format!("{}: {e}", path.display())))?;
+        (grid, dropped)
+    } else {
+        let heights = got.get_item(1)?;
+        let heights: PyArrayLike2<'_, f64, AllowTypeChange> = heights.extract()?;
+        let shape = heights.shape();
+        let (ny, nx) = (shape[0], shape[1]);
+        let data: Vec<f64> = heights.as_array().iter().copied().collect();
+        let resolution: f64 = got.get_item(2)?.extract()?;
+        let origin: (f64, f64) = got.get_item(3)?.extract()?;
+        let grid = py
+            .detach(|| {
+                let mut grid =
+                    ElevationGrid::from_heights(data, nx, ny, resolution, [origin.0, origin.1])?;
+                if let Some(r) = source.dem_resolution
+                    && r != grid.resolution()
+                {
+                    grid = grid.resample(r, Interpolation::Bilinear, options.max_cells)?;
+                }
+                options.process(grid)
+            })
+            .map_err(|e| value_err(format!("{}: {e}", path.display())))?;
+        (grid, 0)
+    };
+    let mut t = PyTerrain::new(grid, interpolation)?;
+    t.dropped_points = dropped;
+    t.crs = source.crs.clone();
+    Ok(t)
 }
 
 /// What one query returns per point.
@@ -281,12 +352,16 @@ impl PyTerrain {
     /// chunk, keeping only `classes`, e.g. `[2]` for ground, and `returns`: "first", "last" or
     /// a list of return numbers); a GeoTIFF DEM (.tif) keeps its own pixel grid unless
     /// `resolution` is given. The format is recognised by content where it has a signature.
+    /// ROS bags (a ROS 1 .bag, a ROS 2 bag folder, .db3 or .mcap; needs `roughplan[ros]`) are
+    /// read by `roughplan.ros.read_bag`: `topic` (default the only PointCloud2 or GridMap
+    /// topic), `message` (an index; default all clouds merged, or the last map) and `layer`
+    /// (a GridMap layer, default "elevation"); clouds are binned, maps kept like a DEM.
     /// `crs` ("EPSG:32723" or WKT) is recorded when the file has none. `roughplan.PAPER` holds
     /// the paper's preprocessing (0.1 m, max, harmonic fill, Butterworth, decimate 3).
     #[staticmethod]
     #[pyo3(signature = (path, *, resolution = None, aggregation = "max", fill = None, smoothing = None, decimate = 1,
         interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS as i128, max_read_bytes = DEFAULT_MAX_READ_BYTES as i128,
-        classes = None, returns = None, crs = None))]
+        classes = None, returns = None, crs = None, topic = None, message = None, layer = None))]
     fn from_file(
         py: Python<'_>,
         path: std::path::PathBuf,
@@ -301,6 +376,9 @@ impl PyTerrain {
         classes: Option<Vec<i128>>,
         returns: Option<&Bound<'_, PyAny>>,
         crs: Option<&str>,
+        topic: Option<String>,
+        message: Option<i64>,
+        layer: Option<String>,
     ) -> PyResult<Self> {
         let max_read_bytes = unsigned64("max_read_bytes", max_read_bytes)?;
         let options = grid_options(
@@ -333,6 +411,27 @@ impl PyTerrain {
             dem_resolution: resolution,
             max_read_bytes,
         };
+        if is_bag(&path) {
+            let bag = BagRequest {
+                topic,
+                message,
+                layer,
+            };
+            return from_bag(py, &path, bag, &options, &source, interpolation);
+        }
+        if let Some(option) = [
+            ("topic", topic.is_some()),
+            ("message", message.is_some()),
+            ("layer", layer.is_some()),
+        ]
+        .iter()
+        .find_map(|(name, given)| given.then_some(name))
+        {
+            return Err(value_err(format!(
+                "{}: {option} applies to ROS bags only, and this is not one (a ROS 1 .bag, a ROS 2 bag folder, .db3 or .mcap)",
+                path.display()
+            )));
+        }
         let (grid, info) = py
             .detach(|| read_grid(&path, &options, &source))
             .map_err(terrain_err)?;

@@ -238,7 +238,7 @@ pub fn read_point_cloud_with_limit(
                     match other {
                         FileFormat::Tiff =>
                             " (a GeoTIFF DEM is a grid: read it with io::read_geotiff)",
-                        _ => " (bags are not read yet)",
+                        _ => " (ROS bags are read from Python: Terrain.from_file with the roughplan[ros] extra)",
                     }
                 ),
             ));

@@ -182,8 +182,8 @@ def test_grid_map_with_circular_buffer_start_indices_matches_the_direct_oracle(t
 def test_grid_map_unknown_cells_processing_and_refusals(tmp_path):
     store = bf.store_for(2)
 
-    def holes(x, y):
-        return float("nan") if (round(x * 4) + round(y * 4)) % 11 == 0 else x * 0.1
+    def holes(x, y):  # an interior hole, which harmonic filling closes
+        return float("nan") if abs(x) < 0.5 and abs(y) < 0.3 else x * 0.1
 
     gm = bf.grid_map(store, 2, holes, nx=20, ny=16, resolution=0.25, centre=(0.0, 0.0), start=(4, 9))
     path = bf.write(tmp_path / "holes", [("/map", ros.GRID_MAP, gm)])
@@ -326,10 +326,10 @@ def test_plan_reads_a_bag_and_writes_the_path_bag(tmp_path, capsys):
     # The path bag is never overwritten: refused before planning.
     code = cli.main(args)
     assert code == 2 and "exists already" in capsys.readouterr().err
-    # A missing topic: exit 1, the topics named.
+    # A missing topic: a bad argument (exit 2), the bag's topics named.
     code = cli.main(["plan", "--terrain", str(path), "--topic", "/map", "--out", str(out)])
     err = capsys.readouterr().err
-    assert code == 1 and "no topic '/map'" in err and "/velodyne_points" in err
+    assert code == 2 and "--terrain" in err and "no topic '/map'" in err and "/velodyne_points" in err
 
 
 def test_reproduce_and_view_take_the_bag_options(tmp_path):

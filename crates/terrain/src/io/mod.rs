@@ -238,7 +238,8 @@ pub fn read_point_cloud_with_limit(
                     match other {
                         FileFormat::Tiff =>
                             " (a GeoTIFF DEM is a grid: read it with io::read_geotiff)",
-                        _ => " (ROS bags are read from Python: Terrain.from_file with the roughplan[ros] extra)",
+                        _ =>
+                            " (ROS bags are read from Python: Terrain.from_file with the roughplan[ros] extra)",
                     }
                 ),
             ));

@@ -341,3 +341,31 @@ def test_reproduce_and_view_take_the_bag_options(tmp_path):
     assert "--topic /map --layer z" in cfg.command()
     args = cli.build_parser().parse_args(["view", "--terrain", "run2", "--topic", "/c", "--message", "-1"])
     assert cli.source_options(args) == {"topic": "/c", "message": -1}
+
+
+def test_hostile_pointcloud2_headers_are_refused_with_the_reason():
+    store = bf.store_for(2)
+    pf = store.types["sensor_msgs/msg/PointField"]
+
+    def msg(**change):
+        m = bf.cloud(store, 2, cloud_points(12, 10))
+        for k, v in change.items():
+            setattr(m, k, v)
+        return m
+
+    cases = [
+        (msg(point_step=0), r"field x \(offset 0, 4 bytes\) does not fit in point_step 0"),
+        (msg(width=10**9, row_step=16 * 10**9), r"160 data bytes, but 1 rows of 1000000000 points"),
+        (msg(row_step=8), r"row_step 8 is shorter than width 10 x point_step 16"),
+        (msg(fields=[pf(name="x", offset=0, datatype=9, count=1), pf(name="y", offset=4, datatype=7, count=1),
+                     pf(name="z", offset=8, datatype=7, count=1)]), r"field x has datatype 9"),
+        (msg(fields=[pf(name="x", offset=0, datatype=7, count=0), pf(name="y", offset=4, datatype=7, count=1),
+                     pf(name="z", offset=8, datatype=7, count=1)]), r"field x has count 0"),
+        (msg(fields=[pf(name="x", offset=14, datatype=7, count=1), pf(name="y", offset=4, datatype=7, count=1),
+                     pf(name="z", offset=8, datatype=7, count=1)]), r"field x \(offset 14, 4 bytes\) does not fit"),
+    ]
+    for m, pattern in cases:
+        with pytest.raises(ValueError, match=pattern):
+            ros.pointcloud2_xyz(m, "hostile")
+    # An empty cloud is no points, not an error.
+    assert ros.pointcloud2_xyz(msg(width=0, row_step=0, data=np.zeros(0, np.uint8))).shape == (0, 3)

@@ -148,6 +148,19 @@ pub struct Binner {
     counts: Vec<u32>,
 }
 
+/// `v.round() as usize` (half away from zero, negative and NaN to 0, saturating), without the
+/// call to libm's `round` that x86-64 without SSE4.1 makes: the truncating cast is one
+/// instruction, and for `0 <= v < 2^53` the fraction `v - trunc(v)` is exact.
+#[inline]
+fn round_index(v: f64) -> usize {
+    let i = v as usize;
+    if v - i as f64 >= 0.5 {
+        i.saturating_add(1)
+    } else {
+        i
+    }
+}
+
 impl Binner {
     /// A binner for the box `lo`..`hi` at `resolution`. Refuses, before allocating, a grid of
     /// more than `max_cells` nodes, and a box narrower than one resolution step in x or y.
@@ -199,15 +212,61 @@ impl Binner {
     /// Adds one point (a finite one: callers drop non-finite points first).
     #[inline]
     pub fn add(&mut self, p: [f64; 3]) {
-        let ix = (((p[0] - self.lo[0]) / self.resolution).round() as usize).min(self.nx - 1);
-        let iy = (((p[1] - self.lo[1]) / self.resolution).round() as usize).min(self.ny - 1);
-        let k = iy * self.nx + ix;
+        let k = self.cell(&p);
+        self.update(k, p[2]);
+    }
+
+    /// Adds points in order, with the same result as one [`Binner::add`] per point, bit for
+    /// bit. The cells of a block of points are computed first and updated in a tight loop
+    /// after, so the cache misses of scattered cells overlap instead of waiting one by one
+    /// behind the index arithmetic (3x faster on a randomly ordered survey; see
+    /// `benches/las_read.rs`).
+    pub fn add_all(&mut self, points: &[[f64; 3]]) {
+        const BLOCK: usize = 512;
+        let mut cells = [0usize; BLOCK];
+        for block in points.chunks(BLOCK) {
+            let cells = &mut cells[..block.len()];
+            for (c, p) in cells.iter_mut().zip(block) {
+                *c = self.cell(p);
+            }
+            match self.aggregation {
+                Aggregation::Max => {
+                    for (&k, p) in cells.iter().zip(block) {
+                        let a = &mut self.acc[k];
+                        *a = if a.is_nan() { p[2] } else { a.max(p[2]) };
+                    }
+                }
+                Aggregation::Min => {
+                    for (&k, p) in cells.iter().zip(block) {
+                        let a = &mut self.acc[k];
+                        *a = if a.is_nan() { p[2] } else { a.min(p[2]) };
+                    }
+                }
+                Aggregation::Mean => {
+                    for (&k, p) in cells.iter().zip(block) {
+                        self.update(k, p[2]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The index of the node nearest to `p` (clamped to the grid).
+    #[inline]
+    fn cell(&self, p: &[f64; 3]) -> usize {
+        let ix = round_index((p[0] - self.lo[0]) / self.resolution).min(self.nx - 1);
+        let iy = round_index((p[1] - self.lo[1]) / self.resolution).min(self.ny - 1);
+        iy * self.nx + ix
+    }
+
+    #[inline]
+    fn update(&mut self, k: usize, z: f64) {
         let a = &mut self.acc[k];
         match self.aggregation {
-            Aggregation::Max => *a = if a.is_nan() { p[2] } else { a.max(p[2]) },
-            Aggregation::Min => *a = if a.is_nan() { p[2] } else { a.min(p[2]) },
+            Aggregation::Max => *a = if a.is_nan() { z } else { a.max(z) },
+            Aggregation::Min => *a = if a.is_nan() { z } else { a.min(z) },
             Aggregation::Mean => {
-                *a = if a.is_nan() { p[2] } else { *a + p[2] };
+                *a = if a.is_nan() { z } else { *a + z };
                 self.counts[k] += 1;
             }
         }
@@ -336,9 +395,7 @@ impl ElevationGrid {
             },
             other => other,
         })?;
-        for p in cloud.points() {
-            binner.add(*p);
-        }
+        binner.add_all(cloud.points());
         binner.finish()
     }
 
@@ -453,6 +510,73 @@ impl ElevationGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn round_index_is_round_then_saturating_cast() {
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.5,
+            1.5,
+            2.5,
+            0.49999999999999994,
+            0.5000000000000001,
+            -0.4,
+            -0.5,
+            -0.6,
+            -1e300,
+            4503599627370495.5,
+            4503599627370496.0,
+            9007199254740993.0,
+            1.8446744073709552e19,
+            1e30,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MIN_POSITIVE,
+        ];
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        for _ in 0..100_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            values.push((x >> 11) as f64 / (1u64 << 40) as f64 * 1000.0 - 1.0);
+            values.push(((x >> 40) as f64) + 0.5);
+        }
+        for v in values {
+            assert_eq!(round_index(v), v.round() as usize, "{v:e}");
+        }
+    }
+
+    #[test]
+    fn add_all_bins_exactly_as_one_add_per_point() {
+        let mut x = 12345u64;
+        let mut next = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let pts: Vec<[f64; 3]> = (0..5000)
+            .map(|_| [next() * 37.0, next() * 23.0, next() * 4.0 - 2.0])
+            .collect();
+        for aggregation in [Aggregation::Max, Aggregation::Min, Aggregation::Mean] {
+            let mut one = Binner::new([0.0, 0.0], [37.0, 23.0], 0.7, aggregation, 1 << 20).unwrap();
+            let mut all = Binner::new([0.0, 0.0], [37.0, 23.0], 0.7, aggregation, 1 << 20).unwrap();
+            for p in &pts {
+                one.add(*p);
+            }
+            // Blocks of uneven sizes, across the internal block boundary.
+            for part in pts.chunks(1234) {
+                all.add_all(part);
+            }
+            let (a, b) = (one.finish().unwrap(), all.finish().unwrap());
+            assert_eq!(a.heights().len(), b.heights().len());
+            for (u, v) in a.heights().iter().zip(b.heights()) {
+                assert!(u.to_bits() == v.to_bits(), "{aggregation:?}: {u} vs {v}");
+            }
+        }
+    }
 
     #[test]
     fn binning_keeps_max_and_marks_empty_nodes_unknown() {

@@ -16,6 +16,8 @@ use crate::{Aggregation, Binner, Crs, ElevationGrid, PointCloud, TerrainError};
 
 /// Points decoded per chunk while streaming a file.
 const CHUNK_POINTS: u64 = 1 << 16;
+/// Points handed to the binner at once while streaming (24 KiB: stays in the L1/L2 cache).
+const BIN_BLOCK: usize = 1024;
 
 /// Which returns of each laser pulse to keep.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -438,8 +440,16 @@ pub fn read_las_grid(
             },
             other => other,
         })?;
-    // Pass 2: bin.
-    let info = stream(path, filter, |p| binner.add(p))?;
+    // Pass 2: bin, a block of points at a time (see `Binner::add_all`).
+    let mut block: Vec<[f64; 3]> = Vec::with_capacity(BIN_BLOCK);
+    let info = stream(path, filter, |p| {
+        block.push(p);
+        if block.len() == BIN_BLOCK {
+            binner.add_all(&block);
+            block.clear();
+        }
+    })?;
+    binner.add_all(&block);
     Ok((binner.finish()?, info))
 }
 

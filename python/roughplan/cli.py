@@ -362,6 +362,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         check_html_target(args.html)
     if args.path_bag:
         check_path_bag_target(args.path_bag)
+        if not args.path_topic.startswith("/"):
+            raise UsageError(f"--path-topic {args.path_topic!r}: a ROS topic name starts with '/', e.g. /path")
     terrain = load_terrain(args.terrain, args.resolution, args.preprocess, source_options(args))
     if start is None or goal is None:
         ds, dg = default_query(terrain)

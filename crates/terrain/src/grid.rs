@@ -217,10 +217,9 @@ impl Binner {
     }
 
     /// Adds points in order, with the same result as one [`Binner::add`] per point, bit for
-    /// bit. The cells of a block of points are computed first and updated in a tight loop
-    /// after, so the cache misses of scattered cells overlap instead of waiting one by one
-    /// behind the index arithmetic (3x faster on a randomly ordered survey; see
-    /// `benches/las_read.rs`).
+    /// bit. The cells of a block of points are computed first and updated in a tight,
+    /// branch-free loop after, so the cache misses of scattered cells overlap instead of
+    /// waiting one by one behind the index arithmetic (see `benches/las_read.rs`).
     pub fn add_all(&mut self, points: &[[f64; 3]]) {
         const BLOCK: usize = 512;
         let mut cells = [0usize; BLOCK];
@@ -233,13 +232,13 @@ impl Binner {
                 Aggregation::Max => {
                     for (&k, p) in cells.iter().zip(block) {
                         let a = &mut self.acc[k];
-                        *a = if a.is_nan() { p[2] } else { a.max(p[2]) };
+                        *a = p[2].max(*a);
                     }
                 }
                 Aggregation::Min => {
                     for (&k, p) in cells.iter().zip(block) {
                         let a = &mut self.acc[k];
-                        *a = if a.is_nan() { p[2] } else { a.min(p[2]) };
+                        *a = p[2].min(*a);
                     }
                 }
                 Aggregation::Mean => {
@@ -262,9 +261,11 @@ impl Binner {
     #[inline]
     fn update(&mut self, k: usize, z: f64) {
         let a = &mut self.acc[k];
+        // `max` / `min` return the other value when one is NaN (an empty node), without a
+        // branch on the node's value that the processor would mispredict on every new node.
         match self.aggregation {
-            Aggregation::Max => *a = if a.is_nan() { z } else { a.max(z) },
-            Aggregation::Min => *a = if a.is_nan() { z } else { a.min(z) },
+            Aggregation::Max => *a = z.max(*a),
+            Aggregation::Min => *a = z.min(*a),
             Aggregation::Mean => {
                 *a = if a.is_nan() { z } else { *a + z };
                 self.counts[k] += 1;

@@ -106,6 +106,9 @@ class Config:
     max_slope: Optional[float] = None
     #: also write the 3D view of Fig. 9's paths to this HTML file (needs plotly)
     html: Optional[str] = None
+    #: options of the terrain file's reader (``Terrain.from_file``): a ROS bag's ``topic``,
+    #: ``message`` and ``layer``
+    source: Dict[str, Any] = field(default_factory=dict)
 
     @classmethod
     def make(
@@ -124,6 +127,7 @@ class Config:
         preprocess: str = "paper",
         progress: bool = True,
         max_slope: Optional[float] = None,
+        source: Optional[Dict[str, Any]] = None,
         resolution: Union[float, str, None] = None,
     ) -> "Config":
         """The full experiment, or with ``quick`` a small one (iterations 250..2000, resolutions
@@ -133,7 +137,7 @@ class Config:
             paper_reference = bool(terrain) and PAPER_FIELD_NAME in os.path.basename(str(terrain))
         c = cls(out=out, terrain=terrain, start=start, goal=goal, quick=quick, threads=threads,
                 paper_reference=bool(paper_reference), step=step, simulate=simulate, preprocess=preprocess,
-                progress=progress, max_slope=max_slope)
+                progress=progress, max_slope=max_slope, source=dict(source or {}))
         if quick:
             c.iterations_sweep = [250, 500, 1000, 2000]
             c.resolutions = [0.2, 0.3, 0.5]
@@ -159,6 +163,9 @@ class Config:
         parts = ["roughplan", "reproduce"]
         if self.terrain:
             parts += ["--terrain", self.terrain]
+        for name in ("topic", "message", "layer"):
+            if self.source.get(name) is not None:
+                parts += [f"--{name}", str(self.source[name])]
         if self.start:
             parts += ["--start", f"{self.start[0]:g},{self.start[1]:g}"]
         if self.goal:
@@ -410,7 +417,7 @@ def run(config: Config) -> Dict[str, Any]:
     timings: Dict[str, float] = {}
 
     t0 = time.perf_counter()
-    terrain = problem.load_terrain(spec, config.resolution, config.preprocess)
+    terrain = problem.load_terrain(spec, config.resolution, config.preprocess, config.source)
     timings["terrain"] = time.perf_counter() - t0
     if config.resolution == "auto":
         # The automatic choice becomes the experiment's resolution (and joins the sweep).
@@ -466,7 +473,7 @@ def run(config: Config) -> Dict[str, Any]:
     for res in config.resolutions:
         bar.stage(f"Fig. 7/8: Dijkstra {res:g} m x {config.runs}")
         tl = time.perf_counter()
-        t_r = terrain if abs(res - config.resolution) < 1e-12 else problem.load_terrain(spec, res, config.preprocess)
+        t_r = terrain if abs(res - config.resolution) < 1e-12 else problem.load_terrain(spec, res, config.preprocess, config.source)
         load_s = time.perf_counter() - tl if t_r is not terrain else timings["terrain"]
         entry: Dict[str, Any] = {"resolution_m": res, "shape": list(t_r.shape), "terrain_seconds": load_s,
                                  "seconds": [], "found": False, "distance_m": float("nan"),

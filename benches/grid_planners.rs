@@ -113,7 +113,7 @@ fn grid_planners_slope_limit(c: &mut Criterion) {
                     || Heightfield::new(g.clone(), Interpolation::Bicubic),
                     |f| {
                         black_box(
-                            dijkstra(&f, start, goal, &Distance, &limits)
+                            dijkstra(&f, (start, goal), &Distance, &limits)
                                 .expect("valid query")
                                 .cost,
                         )

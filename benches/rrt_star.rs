@@ -14,9 +14,11 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
-use roughplan::planners::{Distance, Limits, RrtStarConfig, rrt_star, rrt_star_batch};
+use roughplan::planners::{Batch, Distance, Limits, RrtStarConfig, rrt_star, rrt_star_batch};
 use roughplan::terrain::nalgebra::Point2;
-use roughplan::terrain::{ElevationGrid, Heightfield, Interpolation, SyntheticKind, synthetic};
+use roughplan::terrain::{
+    ElevationGrid, Heightfield, Interpolation, SyntheticKind, Threads, synthetic,
+};
 
 struct Problem {
     name: &'static str,
@@ -69,7 +71,7 @@ fn run(p: &Problem, iterations: usize, seed: u64) -> f64 {
         seed,
         ..p.config.clone()
     };
-    let r = rrt_star(&p.field, p.start, p.goal, &Distance, &p.limits, &config).unwrap();
+    let r = rrt_star(&p.field, (p.start, p.goal), &Distance, &p.limits, &config).unwrap();
     r.cost
 }
 
@@ -100,17 +102,16 @@ fn bench_batch(c: &mut Criterion) {
     group.sample_size(10);
     for threads in [1usize, 2] {
         group.bench_with_input(BenchmarkId::new("threads", threads), &threads, |b, &t| {
+            let batch = Batch::seeds(seeds.clone()).with_threads(Threads::new(t).unwrap());
             b.iter(|| {
                 black_box(
                     rrt_star_batch(
                         &p.field,
-                        p.start,
-                        p.goal,
+                        (p.start, p.goal),
                         &Distance,
                         &p.limits,
                         &config,
-                        &seeds,
-                        Some(t),
+                        &batch,
                     )
                     .unwrap(),
                 )

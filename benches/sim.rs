@@ -8,7 +8,7 @@
 use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use roughplan::sim::{ControllerConfig, RobotConfig, SimConfig, SimModel, simulate_with};
+use roughplan::sim::{SimConfig, SimModel, simulate};
 use roughplan::terrain::nalgebra::Point3;
 use roughplan::terrain::{ElevationGrid, Heightfield, Interpolation, SyntheticKind, synthetic};
 
@@ -39,8 +39,6 @@ fn sim(c: &mut Criterion) {
         .iter()
         .map(|&(x, y)| Point3::new(x, y, 0.0))
         .collect();
-    let robot = RobotConfig::default();
-    let controller = ControllerConfig::default();
     let mut group = c.benchmark_group("simulate_10s");
     group.sample_size(10);
     group.throughput(Throughput::Elements(1200));
@@ -56,7 +54,7 @@ fn sim(c: &mut Criterion) {
             };
             group.bench_with_input(BenchmarkId::new(model_name, name), &sim, |b, sim| {
                 b.iter(|| {
-                    let r = simulate_with(field, &path, &robot, &controller, sim).expect("runs");
+                    let r = simulate(field, &path, sim).expect("runs");
                     assert_eq!(r.steps, 1200);
                     black_box(r)
                 })

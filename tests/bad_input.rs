@@ -4,13 +4,13 @@
 use std::path::PathBuf;
 
 use roughplan::planners::{
-    Combined, Distance, Limits, PlanError, RrtStarConfig, astar, dijkstra, evaluate, rrt_star,
-    rrt_star_batch,
+    Batch, Combined, Distance, Limits, PlanError, RrtStarConfig, astar, dijkstra, evaluate,
+    rrt_star, rrt_star_batch,
 };
 use roughplan::terrain::nalgebra::Point2;
 use roughplan::terrain::{
-    Aggregation, DEFAULT_MAX_CELLS, ElevationGrid, Heightfield, Interpolation, PointCloud,
-    SyntheticKind, TerrainError, read_point_cloud, synthetic,
+    Aggregation, DEFAULT_MAX_CELLS, ElevationGrid, Heightfield, Interpolation, MAX_THREADS,
+    PointCloud, SyntheticKind, TerrainError, Threads, read_point_cloud, synthetic,
 };
 
 fn temp(name: &str, contents: &[u8]) -> PathBuf {
@@ -218,8 +218,7 @@ fn endpoints_outside_unknown_on_obstacles_or_too_steep_are_named() {
     let (good, far) = (Point2::new(1.0, 1.0), Point2::new(8.0, 8.0));
     let e = dijkstra(
         &field,
-        Point2::new(-1.0, 1.0),
-        far,
+        (Point2::new(-1.0, 1.0), far),
         &Distance,
         &Limits::none(),
     )
@@ -235,7 +234,7 @@ fn endpoints_outside_unknown_on_obstacles_or_too_steep_are_named() {
             .unwrap(),
         Interpolation::Bicubic,
     );
-    let e = astar(&holed, good, far, &Distance, &Limits::none()).unwrap_err();
+    let e = astar(&holed, (good, far), &Distance, &Limits::none()).unwrap_err();
     assert!(
         matches!(&e, PlanError::InvalidEndpoint { which: "goal", .. })
             && e.to_string().contains("unknown")
@@ -247,7 +246,7 @@ fn endpoints_outside_unknown_on_obstacles_or_too_steep_are_named() {
         Point2::new(7.0, 9.0),
     ];
     let limits = Limits::new(None, vec![zone]).unwrap();
-    let e = dijkstra(&field, good, far, &Distance, &limits).unwrap_err();
+    let e = dijkstra(&field, (good, far), &Distance, &limits).unwrap_err();
     assert!(e.to_string().contains("no-go"), "{e}");
     let steep = Heightfield::new(
         synthetic(
@@ -261,8 +260,7 @@ fn endpoints_outside_unknown_on_obstacles_or_too_steep_are_named() {
     );
     let e = dijkstra(
         &steep,
-        good,
-        far,
+        (good, far),
         &Distance,
         &Limits::new(Some(30.0), vec![]).unwrap(),
     )
@@ -275,8 +273,8 @@ fn start_equal_to_goal_is_one_point_and_unreachable_is_not_found() {
     let field = flat(10);
     let p = Point2::new(3.3, 4.1);
     for r in [
-        dijkstra(&field, p, p, &Distance, &Limits::none()),
-        astar(&field, p, p, &Distance, &Limits::none()),
+        dijkstra(&field, (p, p), &Distance, &Limits::none()),
+        astar(&field, (p, p), &Distance, &Limits::none()),
     ] {
         let r = r.unwrap();
         assert!(r.found && r.cost == 0.0 && r.path.len() == 1);
@@ -291,12 +289,11 @@ fn start_equal_to_goal_is_one_point_and_unreachable_is_not_found() {
         Interpolation::Bicubic,
     );
     let (a, b) = (Point2::new(1.0, 1.0), Point2::new(8.0, 8.0));
-    let r = dijkstra(&split, a, b, &Distance, &Limits::none()).unwrap();
+    let r = dijkstra(&split, (a, b), &Distance, &Limits::none()).unwrap();
     assert!(!r.found && r.path.is_empty() && r.cost.is_infinite());
     let q = rrt_star(
         &split,
-        a,
-        b,
+        (a, b),
         &Distance,
         &Limits::none(),
         &RrtStarConfig {
@@ -363,7 +360,7 @@ fn bad_weights_and_planner_parameters_are_named() {
         ),
     ];
     for (name, config) in bad {
-        let e = rrt_star(&field, a, b, &Distance, &Limits::none(), &config).unwrap_err();
+        let e = rrt_star(&field, (a, b), &Distance, &Limits::none(), &config).unwrap_err();
         assert!(
             matches!(&e, PlanError::InvalidParameter { name: n, .. } if *n == name),
             "{name}: {e}"
@@ -373,27 +370,6 @@ fn bad_weights_and_planner_parameters_are_named() {
         iterations: 100,
         ..Default::default()
     };
-    let e = rrt_star_batch(
-        &field,
-        a,
-        b,
-        &Distance,
-        &Limits::none(),
-        &config,
-        &[0, 1],
-        Some(0),
-    )
-    .unwrap_err();
-    assert!(
-        matches!(
-            e,
-            PlanError::InvalidParameter {
-                name: "threads",
-                ..
-            }
-        ),
-        "{e}"
-    );
     let e = evaluate(&[a, b], &field, Some(1e-12)).unwrap_err();
     assert!(
         matches!(e, PlanError::InvalidParameter { name: "step", .. }),
@@ -426,44 +402,36 @@ fn absurd_heights_are_rejected_so_interpolation_cannot_overflow() {
 
 #[test]
 fn thread_counts_beyond_the_cap_are_refused_before_any_thread_starts() {
-    let field = flat(10);
-    let (s, g) = (Point2::new(1.0, 1.0), Point2::new(8.0, 8.0));
-    let config = RrtStarConfig {
-        iterations: 50,
-        ..Default::default()
-    };
-    for n in [0, roughplan::terrain::MAX_THREADS + 1, 100_000] {
-        let e = rrt_star_batch(
-            &field,
-            s,
-            g,
-            &Distance,
-            &Limits::none(),
-            &config,
-            &[0],
-            Some(n),
-        )
-        .unwrap_err();
+    // The count is checked when the `Threads` is made: a batch never sees a bad one.
+    for n in [0, MAX_THREADS + 1, 100_000] {
+        let e = Threads::new(n).unwrap_err();
         assert!(
             matches!(
                 e,
-                PlanError::InvalidParameter {
+                TerrainError::InvalidParameter {
                     name: "threads",
                     ..
                 }
             ),
             "{e}"
         );
+        let e = n.to_string().parse::<Threads>().unwrap_err();
+        assert!(e.to_string().contains(&format!("threads = {n}")), "{e}");
     }
-    let ok = rrt_star_batch(
+    let field = flat(10);
+    let config = RrtStarConfig {
+        iterations: 50,
+        ..Default::default()
+    };
+    let most = Threads::new(MAX_THREADS).unwrap();
+    let batch = Batch::seeds([0, 1]).with_threads(most);
+    let runs = rrt_star_batch(
         &field,
-        s,
-        g,
+        ([1.0, 1.0], [8.0, 8.0]),
         &Distance,
         &Limits::none(),
         &config,
-        &[0],
-        Some(roughplan::terrain::MAX_THREADS),
+        &batch,
     );
-    assert!(ok.is_ok());
+    assert_eq!(runs.map(|r| r.len()), Ok(2));
 }

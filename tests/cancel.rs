@@ -5,15 +5,12 @@
 use std::time::Duration;
 
 use roughplan::planners::{
-    Distance, Limits, PlanError, RrtStarConfig, SearchConfig, Slope, astar, astar_with,
+    Batch, Distance, Limits, PlanError, RrtStarConfig, SearchConfig, Slope, astar, astar_with,
     cost_to_come, cost_to_come_with, dijkstra, dijkstra_with, rrt_star, rrt_star_batch,
 };
-use roughplan::sim::{
-    ControllerConfig, RobotConfig, SimConfig, SimError, SimModel, simulate_batch_with,
-    simulate_with,
-};
+use roughplan::sim::{SimConfig, SimError, SimModel, simulate, simulate_batch};
 use roughplan::terrain::nalgebra::{Point2, Point3};
-use roughplan::terrain::{Cancel, Heightfield, Interpolation, SyntheticKind, synthetic};
+use roughplan::terrain::{Cancel, Heightfield, Interpolation, SyntheticKind, Threads, synthetic};
 
 fn hills(size: f64, resolution: f64) -> Heightfield {
     Heightfield::new(
@@ -45,11 +42,14 @@ fn grid_searches_stop_when_cancelled_and_are_unchanged_otherwise() {
     let live = SearchConfig {
         cancel: Some(Cancel::new()),
     };
-    let d = dijkstra_with(&field, s, g, &Distance, &none, &live).unwrap();
-    let reference = dijkstra(&field, s, g, &Distance, &none).unwrap();
+    let d = dijkstra_with(&field, (s, g), &Distance, &none, &live).unwrap();
+    let reference = dijkstra(&field, (s, g), &Distance, &none).unwrap();
     assert_eq!((d.path.clone(), d.cost), (reference.path, reference.cost));
-    let a = astar_with(&field, s, g, &Distance, &none, &live).unwrap();
-    assert_eq!(a.cost, astar(&field, s, g, &Distance, &none).unwrap().cost);
+    let a = astar_with(&field, (s, g), &Distance, &none, &live).unwrap();
+    assert_eq!(
+        a.cost,
+        astar(&field, (s, g), &Distance, &none).unwrap().cost
+    );
     let c = cost_to_come_with(&field, s, &Distance, &none, &live).unwrap();
     assert_eq!(
         c.costs(),
@@ -60,11 +60,11 @@ fn grid_searches_stop_when_cancelled_and_are_unchanged_otherwise() {
         cancel: Some(cancelled()),
     };
     assert_eq!(
-        dijkstra_with(&field, s, g, &Distance, &none, &stop),
+        dijkstra_with(&field, (s, g), &Distance, &none, &stop),
         Err(PlanError::Cancelled)
     );
     assert_eq!(
-        astar_with(&field, s, g, &Slope::default(), &none, &stop),
+        astar_with(&field, (s, g), &Slope::default(), &none, &stop),
         Err(PlanError::Cancelled)
     );
     assert_eq!(
@@ -100,8 +100,8 @@ fn rrt_star_and_its_batches_stop_when_cancelled() {
         cancel: Some(Cancel::new()),
         ..plain.clone()
     };
-    let a = rrt_star(&field, s, g, &Distance, &none, &plain).unwrap();
-    let b = rrt_star(&field, s, g, &Distance, &none, &live).unwrap();
+    let a = rrt_star(&field, (s, g), &Distance, &none, &plain).unwrap();
+    let b = rrt_star(&field, (s, g), &Distance, &none, &live).unwrap();
     assert_eq!((a.path, a.cost, a.nodes), (b.path, b.cost, b.nodes));
 
     let stop = RrtStarConfig {
@@ -109,11 +109,19 @@ fn rrt_star_and_its_batches_stop_when_cancelled() {
         ..plain.clone()
     };
     assert_eq!(
-        rrt_star(&field, s, g, &Distance, &none, &stop).map(|_| ()),
+        rrt_star(&field, (s, g), &Distance, &none, &stop).map(|_| ()),
         Err(PlanError::Cancelled)
     );
     assert_eq!(
-        rrt_star_batch(&field, s, g, &Distance, &none, &stop, &[0, 1, 2], Some(2)).map(|_| ()),
+        rrt_star_batch(
+            &field,
+            (s, g),
+            &Distance,
+            &none,
+            &stop,
+            &Batch::seeds([0, 1, 2]).with_threads(Threads::new(2).unwrap())
+        )
+        .map(|_| ()),
         Err(PlanError::Cancelled)
     );
     // 50 million iterations (hours), and a time budget of a minute: both stopped from outside.
@@ -131,7 +139,14 @@ fn rrt_star_and_its_batches_stop_when_cancelled() {
         },
     ] {
         let t = cancel_later(config.cancel.as_ref().unwrap(), Duration::from_millis(100));
-        let r = rrt_star_batch(&field, s, g, &Distance, &none, &config, &[0, 1], Some(2));
+        let r = rrt_star_batch(
+            &field,
+            (s, g),
+            &Distance,
+            &none,
+            &config,
+            &Batch::seeds([0, 1]).with_threads(Threads::new(2).unwrap()),
+        );
         t.join().unwrap();
         assert_eq!(r.map(|_| ()), Err(PlanError::Cancelled));
     }
@@ -150,7 +165,6 @@ fn simulations_and_their_batches_stop_when_cancelled() {
             [Point3::new(a, y, 0.0), Point3::new(b, y, 0.0)]
         })
         .collect();
-    let (robot, controller) = (RobotConfig::default(), ControllerConfig::default());
     for model in [SimModel::Physics, SimModel::Kinematic] {
         let stop = SimConfig {
             model,
@@ -159,17 +173,11 @@ fn simulations_and_their_batches_stop_when_cancelled() {
             ..Default::default()
         };
         assert_eq!(
-            simulate_with(&field, &snake, &robot, &controller, &stop).map(|_| ()),
+            simulate(&field, &snake, &stop).map(|_| ()),
             Err(SimError::Cancelled)
         );
-        let runs = simulate_batch_with(
-            &field,
-            &[snake.clone(), snake.clone()],
-            &robot,
-            &controller,
-            &stop,
-            2,
-        );
+        let two = Threads::new(2).unwrap();
+        let runs = simulate_batch(&field, &[snake.clone(), snake.clone()], &stop, two);
         assert!(
             runs.iter()
                 .all(|r| r.as_ref().err() == Some(&SimError::Cancelled))
@@ -181,7 +189,7 @@ fn simulations_and_their_batches_stop_when_cancelled() {
         ..Default::default()
     };
     let t = cancel_later(config.cancel.as_ref().unwrap(), Duration::from_millis(200));
-    let r = simulate_with(&field, &snake, &robot, &controller, &config);
+    let r = simulate(&field, &snake, &config);
     t.join().unwrap();
     assert_eq!(r.map(|_| ()), Err(SimError::Cancelled));
     // Never set: the same run as without a handle.
@@ -190,12 +198,10 @@ fn simulations_and_their_batches_stop_when_cancelled() {
         model: SimModel::Kinematic,
         ..Default::default()
     };
-    let a = simulate_with(&field, &short, &robot, &controller, &kinematic).unwrap();
-    let b = simulate_with(
+    let a = simulate(&field, &short, &kinematic).unwrap();
+    let b = simulate(
         &field,
         &short,
-        &robot,
-        &controller,
         &SimConfig {
             cancel: Some(Cancel::new()),
             ..kinematic.clone()

@@ -281,8 +281,8 @@ proptest! {
                 }
                 let t = nodes[rng.random_range(0..nodes.len())];
                 let (ps, pt) = (node_point(&field, s), node_point(&field, t));
-                let d = dijkstra(&field, ps, pt, metric, &limits).unwrap();
-                let a = astar(&field, ps, pt, metric, &limits).unwrap();
+                let d = dijkstra(&field, (ps, pt), metric, &limits).unwrap();
+                let a = astar(&field, (ps, pt), metric, &limits).unwrap();
                 prop_assert!(close(d.cost, oracle[t]), "{}: dijkstra {} vs oracle {}", metric.name(), d.cost, oracle[t]);
                 prop_assert!(close(a.cost, d.cost), "{}: astar {} vs dijkstra {}", metric.name(), a.cost, d.cost);
                 prop_assert_eq!(d.found, oracle[t].is_finite());
@@ -311,8 +311,8 @@ proptest! {
                 let mut pick = || Point2::new(rng.random_range(b.min_x - 0.2..b.max_x + 0.2), rng.random_range(b.min_y - 0.2..b.max_y + 0.2));
                 let (s, g) = (pick(), pick());
                 let valid = limits.check_endpoint(&field, "start", s).is_ok() && limits.check_endpoint(&field, "goal", g).is_ok();
-                let d = dijkstra(&field, s, g, metric, &limits);
-                let a = astar(&field, s, g, metric, &limits);
+                let d = dijkstra(&field, (s, g), metric, &limits);
+                let a = astar(&field, (s, g), metric, &limits);
                 let (ns, ng) = (oracle_snap(&field, &limits, &allowed, s), oracle_snap(&field, &limits, &allowed, g));
                 if !valid || ns.is_none() || ng.is_none() {
                     prop_assert!(matches!(d, Err(PlanError::InvalidEndpoint { .. })), "{d:?}");
@@ -444,8 +444,8 @@ proptest! {
             for _ in 0..3 {
                 let mut pick = || Point2::new(rng.random_range(b.min_x..=b.max_x), rng.random_range(b.min_y..=b.max_y));
                 let (s, g) = (pick(), pick());
-                let (Ok(a), t) = (astar(&field, s, g, metric, &limits), theta_star(&field, s, g, metric, &limits)) else {
-                    let invalid = matches!(theta_star(&field, s, g, metric, &limits), Err(PlanError::InvalidEndpoint { .. }));
+                let (Ok(a), t) = (astar(&field, (s, g), metric, &limits), theta_star(&field, (s, g), metric, &limits)) else {
+                    let invalid = matches!(theta_star(&field, (s, g), metric, &limits), Err(PlanError::InvalidEndpoint { .. }));
                     prop_assert!(invalid, "{}: A* rejects the query, Theta* must too", metric.name());
                     continue;
                 };
@@ -474,7 +474,7 @@ proptest! {
             for _ in 0..3 {
                 let mut pick = || Point2::new(rng.random_range(b.min_x..=b.max_x), rng.random_range(b.min_y..=b.max_y));
                 let (s, g) = (pick(), pick());
-                let Ok(d) = dijkstra(&field, s, g, metric, &limits) else { continue };
+                let Ok(d) = dijkstra(&field, (s, g), metric, &limits) else { continue };
                 if !d.found {
                     continue;
                 }
@@ -512,8 +512,8 @@ fn theta_star_on_flat_ground_is_within_half_a_percent_of_the_straight_line() {
         if line < 2.0 {
             continue;
         }
-        let t = theta_star(&field, s, g, &Distance, &Limits::none()).unwrap();
-        let a = astar(&field, s, g, &Distance, &Limits::none()).unwrap();
+        let t = theta_star(&field, (s, g), &Distance, &Limits::none()).unwrap();
+        let a = astar(&field, (s, g), &Distance, &Limits::none()).unwrap();
         assert!(t.cost >= line * (1.0 - 1e-12));
         assert!(
             t.cost <= 1.005 * line,
@@ -550,8 +550,7 @@ fn shortcut_straightens_a_staircase_and_rejects_bad_paths() {
     let limits = Limits::new(None, vec![wall]).unwrap();
     let d = dijkstra(
         &field,
-        Point2::new(1.0, 2.0),
-        Point2::new(6.0, 3.0),
+        (Point2::new(1.0, 2.0), Point2::new(6.0, 3.0)),
         &Distance,
         &limits,
     )
@@ -597,8 +596,8 @@ fn combined_with_one_dominant_weight_ranks_like_that_metric() {
     ];
     for (metric, weights) in parts {
         let combined = Combined::for_terrain(&field, weights, &limits).unwrap();
-        let own = dijkstra(&field, s, g, metric.as_ref(), &limits).unwrap();
-        let via = dijkstra(&field, s, g, &combined, &limits).unwrap();
+        let own = dijkstra(&field, (s, g), metric.as_ref(), &limits).unwrap();
+        let via = dijkstra(&field, (s, g), &combined, &limits).unwrap();
         let own_cost = path_cost(&own.path, &field, None, metric.as_ref()).unwrap();
         let via_cost = path_cost(&via.path, &field, None, metric.as_ref()).unwrap();
         assert!(
@@ -678,8 +677,8 @@ fn paper_field_distance_path_is_about_32_m_and_grows_on_finer_grids() {
         field.contains(s),
         field.contains(g)
     );
-    let d = dijkstra(&field, s, g, &Distance, &limits).unwrap();
-    let a = astar(&field, s, g, &Distance, &limits).unwrap();
+    let d = dijkstra(&field, (s, g), &Distance, &limits).unwrap();
+    let a = astar(&field, (s, g), &Distance, &limits).unwrap();
     println!(
         "dijkstra distance at 0.3 m: {:.3} m ({} nodes expanded, {:.4} s); A*: {:.3} m ({} nodes, {:.4} s)",
         d.cost, d.nodes_expanded, d.seconds, a.cost, a.nodes_expanded, a.seconds
@@ -694,7 +693,7 @@ fn paper_field_distance_path_is_about_32_m_and_grows_on_finer_grids() {
     let mut by_resolution = Vec::new();
     for k in 1..=5 {
         let field = paper_field(k).unwrap();
-        let res = dijkstra(&field, s, g, &Distance, &limits).unwrap();
+        let res = dijkstra(&field, (s, g), &Distance, &limits).unwrap();
         println!(
             "resolution {:.1} m: distance {:.3} m, {} nodes expanded, {:.4} s",
             0.1 * k as f64,
@@ -730,7 +729,7 @@ fn paper_field_each_metric_path_is_best_in_its_own_metric() {
     ];
     let paths: Vec<PlanResult> = metrics
         .iter()
-        .map(|m| dijkstra(&field, s, g, m.as_ref(), &limits).unwrap())
+        .map(|m| dijkstra(&field, (s, g), m.as_ref(), &limits).unwrap())
         .collect();
     println!(
         "| path optimised for | distance (m) | height (m) | inclination (deg) | max slope (deg) | energy (J) | points |"

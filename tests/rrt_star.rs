@@ -5,13 +5,13 @@
 use std::path::PathBuf;
 
 use roughplan::planners::{
-    BatchSummary, Distance, Energy, Limits, Metric, RrtStarConfig, RrtStarResult, dijkstra,
+    Batch, BatchSummary, Distance, Energy, Limits, Metric, RrtStarConfig, RrtStarResult, dijkstra,
     path_cost, rrt_star, rrt_star_batch,
 };
 use roughplan::terrain::nalgebra::Point2;
 use roughplan::terrain::{
-    ElevationGrid, GridOptions, Heightfield, Interpolation, SyntheticKind, read_point_cloud,
-    synthetic,
+    ElevationGrid, GridOptions, Heightfield, Interpolation, SyntheticKind, Threads,
+    read_point_cloud, synthetic,
 };
 
 const PAPER_START: (f64, f64) = (13.8, -4.1);
@@ -55,7 +55,7 @@ fn paper_field_rrt_star_median_beats_dijkstra_at_10k_iterations() {
     let Some(field) = paper_field() else { return };
     let (start, goal) = (p(PAPER_START), p(PAPER_GOAL));
     let limits = Limits::none();
-    let grid = dijkstra(&field, start, goal, &Distance, &limits).unwrap();
+    let grid = dijkstra(&field, (start, goal), &Distance, &limits).unwrap();
     assert!(grid.found);
     // Exact goal, so that both planners connect the same two points.
     let config = RrtStarConfig {
@@ -65,13 +65,11 @@ fn paper_field_rrt_star_median_beats_dijkstra_at_10k_iterations() {
     };
     let runs = rrt_star_batch(
         &field,
-        start,
-        goal,
+        (start, goal),
         &Distance,
         &limits,
         &config,
-        &[1, 2, 3, 4, 5],
-        None,
+        &Batch::seeds([1, 2, 3, 4, 5]),
     )
     .unwrap();
     let costs: Vec<f64> = runs.iter().map(|r| r.cost).collect();
@@ -122,7 +120,7 @@ fn paper_field_cost_decreases_with_iterations() {
         history_every: 1_000,
         ..Default::default()
     };
-    let r = rrt_star(&field, start, goal, &Distance, &Limits::none(), &config).unwrap();
+    let r = rrt_star(&field, (start, goal), &Distance, &Limits::none(), &config).unwrap();
     assert_eq!(r.cost_history.len(), 6);
     assert!(
         r.cost_history.windows(2).all(|w| w[1] <= w[0]),
@@ -166,7 +164,7 @@ fn motocross_paths_respect_limits_and_cost_what_the_evaluator_says() {
             informed: true,
             ..Default::default()
         };
-        let r = rrt_star(&field, start, goal, metric, &limits, &config).unwrap();
+        let r = rrt_star(&field, (start, goal), metric, &limits, &config).unwrap();
         assert!(r.found, "{}", metric.name());
         assert!(r.informed);
         assert_eq!(r.path[0].xy(), start);
@@ -207,26 +205,22 @@ fn batch_results_are_identical_on_one_and_two_threads() {
     let one = strip(
         rrt_star_batch(
             &field,
-            start,
-            goal,
+            (start, goal),
             &Distance,
             &limits,
             &config,
-            &seeds,
-            Some(1),
+            &Batch::seeds(seeds).with_threads(Threads::new(1).unwrap()),
         )
         .unwrap(),
     );
     let two = strip(
         rrt_star_batch(
             &field,
-            start,
-            goal,
+            (start, goal),
             &Distance,
             &limits,
             &config,
-            &seeds,
-            Some(2),
+            &Batch::seeds(seeds).with_threads(Threads::new(2).unwrap()),
         )
         .unwrap(),
     );
@@ -249,7 +243,7 @@ fn flat_terrain_cost_is_close_to_the_straight_line() {
         seed: 4,
         ..Default::default()
     };
-    let r = rrt_star(&field, start, goal, &Distance, &Limits::none(), &config).unwrap();
+    let r = rrt_star(&field, (start, goal), &Distance, &Limits::none(), &config).unwrap();
     let straight = (goal - start).norm();
     assert!(r.cost >= straight - 1e-9);
     assert!(r.cost <= 1.02 * straight, "{} vs {straight}", r.cost);
@@ -270,8 +264,7 @@ fn more_iterations_never_cost_more_on_hills() {
     let run = |iterations| {
         rrt_star(
             &field,
-            start,
-            goal,
+            (start, goal),
             &energy,
             &limits,
             &RrtStarConfig {

@@ -4,13 +4,11 @@
 use roughplan::planners::{
     Distance, Evaluation, Limits, MetricKind, RrtStarConfig, dijkstra, evaluate, rrt_star,
 };
-use roughplan::sim::{
-    ControllerConfig, Outcome, RobotConfig, SimConfig, SimResult, simulate, simulate_batch_with,
-};
+use roughplan::sim::{ControllerConfig, Outcome, SimConfig, SimResult, simulate, simulate_batch};
 use roughplan::terrain::nalgebra::{Point2, Point3};
 use roughplan::terrain::process::GridOptions;
 use roughplan::terrain::{
-    ElevationGrid, Heightfield, Interpolation, SyntheticKind, read_point_cloud, synthetic,
+    ElevationGrid, Heightfield, Interpolation, SyntheticKind, Threads, read_point_cloud, synthetic,
 };
 
 /// The evaluator's sampling step for every comparison, metres.
@@ -59,17 +57,9 @@ fn a_driven_path_is_measured_like_a_planned_one() {
     .unwrap();
     let field = Heightfield::new(grid, Interpolation::Bilinear);
     let (start, goal) = (Point2::new(1.5, 1.5), Point2::new(13.0, 9.0));
-    let plan = dijkstra(&field, start, goal, &Distance, &Limits::none()).unwrap();
+    let plan = dijkstra(&field, (start, goal), &Distance, &Limits::none()).unwrap();
     assert!(plan.found);
-    let run = simulate(
-        &field,
-        &plan.path,
-        &RobotConfig::default(),
-        &ControllerConfig::default(),
-        1.0 / 120.0,
-        90.0,
-    )
-    .unwrap();
+    let run = simulate(&field, &plan.path, &SimConfig::new(1.0 / 120.0, 90.0)).unwrap();
     assert_eq!(run.outcome, Outcome::GoalReached);
     let (planned, driven) = planned_and_driven(&plan.path, &run, &field);
     println!(
@@ -133,8 +123,7 @@ fn drive_paper_paths(
             let (found, path) = if rrt {
                 let r = rrt_star(
                     field,
-                    start,
-                    goal,
+                    (start, goal),
                     &metric,
                     &limits,
                     &RrtStarConfig::default(),
@@ -142,7 +131,7 @@ fn drive_paper_paths(
                 .unwrap();
                 (r.found, r.path)
             } else {
-                let r = dijkstra(field, start, goal, &metric, &limits).unwrap();
+                let r = dijkstra(field, (start, goal), &metric, &limits).unwrap();
                 (r.found, r.path)
             };
             assert!(found, "{n}");
@@ -153,14 +142,7 @@ fn drive_paper_paths(
         max_time: 200.0,
         ..SimConfig::default()
     };
-    let runs = simulate_batch_with(
-        field,
-        &plans,
-        &RobotConfig::default(),
-        &ControllerConfig::default(),
-        &sim,
-        2,
-    );
+    let runs = simulate_batch(field, &plans, &sim, Threads::new(2).unwrap());
     plans
         .into_iter()
         .zip(runs)

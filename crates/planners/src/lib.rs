@@ -2,25 +2,25 @@
 //! the continuous heightfield, and one evaluator that measures any path in every metric.
 //!
 //! ```
-//! use nalgebra::Point2;
 //! use roughplan_planners::{
-//!     astar, dijkstra, evaluate, rrt_star, Distance, Limits, Metric, RrtStarConfig, Slope,
+//!     astar, dijkstra, evaluate, rrt_star, Distance, Limits, Metric, Query, RrtStarConfig, Slope,
 //! };
 //! use roughplan_terrain::{synthetic, Heightfield, Interpolation, SyntheticKind};
 //!
 //! // The built-in motocross-like field at 0.3 m, the paper's start and goal.
 //! let grid = synthetic(SyntheticKind::Motocross, [38.0, 27.0], 0.3, 0).unwrap();
 //! let field = Heightfield::new(grid, Interpolation::Bicubic);
-//! let (start, goal) = (Point2::new(13.8, -4.1), Point2::new(-15.0, 1.25));
+//! let query = Query::new([13.8, -4.1], [-15.0, 1.25]);
 //! let limits = Limits::new(Some(35.0), vec![]).unwrap();
 //!
-//! let d = dijkstra(&field, start, goal, &Distance, &limits).unwrap();
-//! let a = astar(&field, start, goal, &Distance, &limits).unwrap();
+//! // Every planner takes the query (or a (start, goal) pair), a metric and the limits.
+//! let d = dijkstra(&field, query, &Distance, &limits).unwrap();
+//! let a = astar(&field, query, &Distance, &limits).unwrap();
 //! assert!(d.found && (d.cost - a.cost).abs() <= 1e-9 * d.cost);
 //! assert!(a.nodes_expanded <= d.nodes_expanded);
 //!
 //! let config = RrtStarConfig { iterations: 5_000, seed: 1, ..Default::default() };
-//! let r = rrt_star(&field, start, goal, &Slope::default(), &limits, &config).unwrap();
+//! let r = rrt_star(&field, query, &Slope::default(), &limits, &config).unwrap();
 //! assert!(r.found);
 //!
 //! // One evaluator for every path: with the planner's own sampling it gives the planner's cost.
@@ -35,6 +35,7 @@ mod evaluate;
 mod grid;
 mod limits;
 mod metric;
+mod query;
 mod result;
 mod rrt;
 
@@ -49,7 +50,8 @@ pub use metric::{
     Combined, Distance, Energy, HeightRule, HeightVariation, Metric, MetricKind, Slope, SlopeRule,
     octile,
 };
+pub use query::Query;
 pub use result::PlanResult;
 pub use rrt::{
-    BatchSummary, Quartiles, RrtStarConfig, RrtStarResult, Tree, rrt_star, rrt_star_batch,
+    Batch, BatchSummary, Quartiles, RrtStarConfig, RrtStarResult, Tree, rrt_star, rrt_star_batch,
 };

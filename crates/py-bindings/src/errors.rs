@@ -61,13 +61,17 @@ pub fn unsigned64(name: &str, value: i128) -> PyResult<u64> {
 
 /// A thread count given as a Python int or None (all cores): from 1 to
 /// [`MAX_THREADS`](roughplan_terrain::MAX_THREADS), checked before any thread starts.
-pub fn threads(value: Option<i128>) -> PyResult<Option<usize>> {
-    let Some(value) = value else { return Ok(None) };
-    let max = roughplan_terrain::MAX_THREADS;
-    match usize::try_from(value) {
-        Ok(n) if (1..=max).contains(&n) => Ok(Some(n)),
-        _ => Err(value_err(format!(
-            "invalid threads = {value}: expected an integer from 1 to {max}, or None for all cores"
-        ))),
-    }
+pub fn threads(value: Option<i128>) -> PyResult<roughplan_terrain::Threads> {
+    let Some(value) = value else {
+        return Ok(roughplan_terrain::Threads::ALL);
+    };
+    usize::try_from(value)
+        .ok()
+        .and_then(|n| roughplan_terrain::Threads::new(n).ok())
+        .ok_or_else(|| {
+            value_err(format!(
+                "invalid threads = {value}: expected an integer from 1 to {}, or None for all cores",
+                roughplan_terrain::MAX_THREADS
+            ))
+        })
 }

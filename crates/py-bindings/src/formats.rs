@@ -65,6 +65,8 @@ pub fn py_read_las<'py>(
 #[pyfunction(name = "write_las")]
 #[pyo3(signature = (path, points, *, classification = None, return_number = None, number_of_returns = None,
     scale = (0.001, 0.001, 0.001), offset = None, crs = None, point_format = 6, compress = None))]
+// One Rust parameter per keyword of the Python signature: pyo3 has no keyword structs.
+#[allow(clippy::too_many_arguments)]
 pub fn py_write_las(
     py: Python<'_>,
     path: std::path::PathBuf,

@@ -5,9 +5,9 @@ use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use roughplan_planners::{
-    BatchSummary, Metric, MetricKind, PlanResult, RrtStarConfig, RrtStarResult, SearchConfig,
-    astar_with, cost_to_come_with, dijkstra_with, evaluate_with, rrt_star, rrt_star_batch,
-    shortcut, theta_star,
+    Batch, BatchSummary, Metric, MetricKind, PlanResult, Query, RrtStarConfig, RrtStarResult,
+    SearchConfig, astar_with, cost_to_come_with, dijkstra_with, evaluate_with, rrt_star,
+    rrt_star_batch, shortcut, theta_star,
 };
 
 use crate::errors::{count, plan_err, unsigned64, value_err};
@@ -223,28 +223,27 @@ impl PyRrtStarResult {
     }
 }
 
-struct Query {
-    start: Point2<f64>,
-    goal: Point2<f64>,
+/// A planner's arguments converted from Python: the query, the metric and the limits.
+struct Request {
+    query: Query,
     metric: MetricKind,
     limits: roughplan_planners::Limits,
 }
 
-fn query(
+fn request(
     py: Python<'_>,
     terrain: &PyTerrain,
     start: &Bound<'_, PyAny>,
     goal: &Bound<'_, PyAny>,
     metric: Option<&Bound<'_, PyAny>>,
     limits: Option<&PyLimits>,
-) -> PyResult<Query> {
+) -> PyResult<Request> {
     let s = extract_xy(start, "start")?;
     let g = extract_xy(goal, "goal")?;
     let limits = limits_of(limits);
     let metric = metric_kind(py, metric, &terrain.field, &limits)?;
-    Ok(Query {
-        start: Point2::new(s[0], s[1]),
-        goal: Point2::new(g[0], g[1]),
+    Ok(Request {
+        query: Query::new(s, g),
         metric,
         limits,
     })
@@ -259,7 +258,7 @@ fn grid_plan(
     metric: Option<&Bound<'_, PyAny>>,
     limits: Option<&PyLimits>,
 ) -> PyResult<PyPlanResult> {
-    let q = query(py, terrain, start, goal, metric, limits)?;
+    let q = request(py, terrain, start, goal, metric, limits)?;
     let field = terrain.field.clone();
     let long = field.grid().nx() * field.grid().ny() >= LONG_GRID_NODES;
     let result = interruptible(py, long, |cancel| {
@@ -267,10 +266,10 @@ fn grid_plan(
             cancel: Some(cancel),
         };
         match planner {
-            "astar" => astar_with(&field, q.start, q.goal, &q.metric, &q.limits, &config),
+            "astar" => astar_with(&field, q.query, &q.metric, &q.limits, &config),
             // Lazy Theta* takes no cancel handle: it is a small fraction of a full search.
-            "thetastar" => theta_star(&field, q.start, q.goal, &q.metric, &q.limits),
-            _ => dijkstra_with(&field, q.start, q.goal, &q.metric, &q.limits, &config),
+            "thetastar" => theta_star(&field, q.query, &q.metric, &q.limits),
+            _ => dijkstra_with(&field, q.query, &q.metric, &q.limits, &config),
         }
     })?
     .map_err(plan_err)?;
@@ -393,7 +392,7 @@ pub fn py_cost_to_come<'py>(
         let config = SearchConfig {
             cancel: Some(cancel),
         };
-        cost_to_come_with(&field, Point2::new(s[0], s[1]), &metric, &limits, &config)
+        cost_to_come_with(&field, s, &metric, &limits, &config)
     })?
     .map_err(plan_err)?;
     let (ny, nx) = cf.shape();
@@ -402,44 +401,14 @@ pub fn py_cost_to_come<'py>(
         .into_pyarray(py))
 }
 
-fn rrt_config(
-    iterations: usize,
-    time_budget: Option<f64>,
-    steer_length: Option<f64>,
-    gamma: Option<f64>,
-    radius: Option<f64>,
-    goal_radius: f64,
-    goal_bias: f64,
-    seed: u64,
-    informed: bool,
-    keep_tree: bool,
-    history_every: usize,
-) -> PyResult<RrtStarConfig> {
-    let c = RrtStarConfig {
-        iterations,
-        time_budget,
-        steer_length,
-        gamma,
-        radius,
-        goal_radius,
-        goal_bias,
-        seed,
-        informed,
-        keep_tree,
-        check_invariants: false,
-        history_every,
-        cancel: None,
-    };
-    c.validate().map_err(plan_err)?;
-    Ok(c)
-}
-
 /// RRT* (Karaman & Frazzoli) on the continuous heightfield, optionally informed (Gammell et
 /// al.). Deterministic for a given seed unless `time_budget` is set. The GIL is released.
 #[pyfunction(name = "rrt_star")]
 #[pyo3(signature = (terrain, start, goal, *, metric = None, limits = None, iterations = 10_000, time_budget = None,
     steer_length = None, gamma = None, radius = None, goal_radius = 0.5, goal_bias = 0.05, seed = 0,
     informed = false, keep_tree = false, history_every = 1))]
+// One Rust parameter per keyword of the Python signature: pyo3 has no keyword structs.
+#[allow(clippy::too_many_arguments)]
 pub fn py_rrt_star(
     py: Python<'_>,
     terrain: &PyTerrain,
@@ -460,8 +429,8 @@ pub fn py_rrt_star(
     history_every: i128,
 ) -> PyResult<PyRrtStarResult> {
     let seed = unsigned64("seed", seed)?;
-    let config = rrt_config(
-        count("iterations", iterations)?,
+    let config = RrtStarConfig {
+        iterations: count("iterations", iterations)?,
         time_budget,
         steer_length,
         gamma,
@@ -471,9 +440,11 @@ pub fn py_rrt_star(
         seed,
         informed,
         keep_tree,
-        count("history_every", history_every)?,
-    )?;
-    let q = query(py, terrain, start, goal, metric, limits)?;
+        history_every: count("history_every", history_every)?,
+        ..Default::default()
+    };
+    config.validate().map_err(plan_err)?;
+    let q = request(py, terrain, start, goal, metric, limits)?;
     let field = terrain.field.clone();
     let long = config.time_budget.is_some()
         || config.iterations == 0
@@ -483,7 +454,7 @@ pub fn py_rrt_star(
             cancel: Some(cancel),
             ..config
         };
-        rrt_star(&field, q.start, q.goal, &q.metric, &q.limits, &config)
+        rrt_star(&field, q.query, &q.metric, &q.limits, &config)
     })?
     .map_err(plan_err)?;
     Ok(PyRrtStarResult {
@@ -500,6 +471,8 @@ pub fn py_rrt_star(
 #[pyo3(signature = (terrain, start, goal, *, seeds = None, threads = None, metric = None, limits = None,
     iterations = 10_000, time_budget = None, steer_length = None, gamma = None, radius = None, goal_radius = 0.5,
     goal_bias = 0.05, informed = false, keep_tree = false, history_every = 1))]
+// One Rust parameter per keyword of the Python signature: pyo3 has no keyword structs.
+#[allow(clippy::too_many_arguments)]
 pub fn py_rrt_star_batch(
     py: Python<'_>,
     terrain: &PyTerrain,
@@ -528,39 +501,38 @@ pub fn py_rrt_star_batch(
             .collect::<PyResult<_>>()?,
         None => (0..5).collect(),
     };
-    let threads = crate::errors::threads(threads)?;
-    let config = rrt_config(
-        count("iterations", iterations)?,
+    let batch = Batch::seeds(seeds).with_threads(crate::errors::threads(threads)?);
+    let config = RrtStarConfig {
+        iterations: count("iterations", iterations)?,
         time_budget,
         steer_length,
         gamma,
         radius,
         goal_radius,
         goal_bias,
-        0,
         informed,
         keep_tree,
-        count("history_every", history_every)?,
-    )?;
-    let q = query(py, terrain, start, goal, metric, limits)?;
+        history_every: count("history_every", history_every)?,
+        ..Default::default()
+    };
+    config.validate().map_err(plan_err)?;
+    let q = request(py, terrain, start, goal, metric, limits)?;
     let field = terrain.field.clone();
     let long = config.time_budget.is_some()
         || config.iterations == 0
-        || config.iterations.saturating_mul(seeds.len()) >= LONG_ITERATIONS;
+        || config.iterations.saturating_mul(batch.seeds.len()) >= LONG_ITERATIONS;
     let runs = interruptible(py, long, |cancel| {
         let config = RrtStarConfig {
             cancel: Some(cancel),
             ..config
         };
-        rrt_star_batch(
-            &field, q.start, q.goal, &q.metric, &q.limits, &config, &seeds, threads,
-        )
+        rrt_star_batch(&field, q.query, &q.metric, &q.limits, &config, &batch)
     })?
     .map_err(plan_err)?;
     let name = q.metric.name().to_string();
     Ok(runs
         .into_iter()
-        .zip(seeds)
+        .zip(batch.seeds)
         .map(|(r, seed)| PyRrtStarResult {
             inner: r,
             metric: name.clone(),

@@ -8,7 +8,6 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use roughplan_sim::{
     ControllerConfig, RobotConfig, SimConfig, SimError, SimModel, SimResult, TrajectorySample,
-    simulate_batch_with, simulate_with,
 };
 
 use crate::errors::{count, terrain_err, value_err};
@@ -101,26 +100,40 @@ fn controller_config(d: Option<&Bound<'_, PyDict>>) -> PyResult<ControllerConfig
     Ok(c)
 }
 
-fn sim_config(
+/// The keyword arguments `simulate` and `simulate_batch` share, as Python gave them.
+struct RunArgs<'a, 'py> {
+    robot: Option<&'a Bound<'py, PyDict>>,
+    controller: Option<&'a Bound<'py, PyDict>>,
     dt: f64,
     max_time: f64,
-    model: &str,
+    model: &'a str,
     tip_limit: f64,
     stuck_time: f64,
-    terrain_subdivision: usize,
-) -> PyResult<SimConfig> {
-    let model: SimModel = model.parse().map_err(|_| {
-        value_err(format!(
-            "model must be \"physics\" or \"kinematic\", got {model:?}"
-        ))
-    })?;
-    Ok(SimConfig {
-        model,
-        tip_limit_deg: tip_limit,
-        stuck_time,
-        terrain_subdivision,
-        ..SimConfig::new(dt, max_time)
-    })
+    terrain_subdivision: i128,
+}
+
+impl RunArgs<'_, '_> {
+    /// The run's settings (the core checks their values when the run starts).
+    fn config(&self) -> PyResult<SimConfig> {
+        let robot = robot_config(self.robot)?;
+        let controller = controller_config(self.controller)?;
+        let terrain_subdivision = count("terrain_subdivision", self.terrain_subdivision)?;
+        let model: SimModel = self.model.parse().map_err(|_| {
+            value_err(format!(
+                "model must be \"physics\" or \"kinematic\", got {:?}",
+                self.model
+            ))
+        })?;
+        Ok(SimConfig {
+            robot,
+            controller,
+            model,
+            tip_limit_deg: self.tip_limit,
+            stuck_time: self.stuck_time,
+            terrain_subdivision,
+            ..SimConfig::new(self.dt, self.max_time)
+        })
+    }
 }
 
 fn path_of(obj: &Bound<'_, PyAny>, terrain: &PyTerrain, name: &str) -> PyResult<Vec<Point3<f64>>> {
@@ -281,6 +294,8 @@ impl PySimResult {
 #[pyfunction]
 #[pyo3(signature = (terrain, path, *, robot = None, controller = None, dt = 1.0 / 120.0, max_time = 300.0,
     model = "physics", tip_limit = 60.0, stuck_time = 5.0, terrain_subdivision = 1))]
+// One Rust parameter per keyword of the Python signature: pyo3 has no keyword structs.
+#[allow(clippy::too_many_arguments)]
 pub fn simulate(
     py: Python<'_>,
     terrain: &PyTerrain,
@@ -294,16 +309,17 @@ pub fn simulate(
     stuck_time: f64,
     terrain_subdivision: i128,
 ) -> PyResult<PySimResult> {
-    let robot = robot_config(robot)?;
-    let controller = controller_config(controller)?;
-    let config = sim_config(
+    let config = RunArgs {
+        robot,
+        controller,
         dt,
         max_time,
         model,
         tip_limit,
         stuck_time,
-        count("terrain_subdivision", terrain_subdivision)?,
-    )?;
+        terrain_subdivision,
+    }
+    .config()?;
     let path = path_of(path, terrain, "path")?;
     let field = terrain.field.clone();
     let r = crate::interrupt::interruptible(py, true, |cancel| {
@@ -311,7 +327,7 @@ pub fn simulate(
             cancel: Some(cancel),
             ..config
         };
-        simulate_with(&field, &path, &robot, &controller, &config)
+        roughplan_sim::simulate(&field, &path, &config)
     })?
     .map_err(sim_err)?;
     Ok(PySimResult { inner: r })
@@ -322,6 +338,8 @@ pub fn simulate(
 #[pyfunction]
 #[pyo3(signature = (terrain, paths, *, robot = None, controller = None, dt = 1.0 / 120.0, max_time = 300.0,
     model = "physics", tip_limit = 60.0, stuck_time = 5.0, terrain_subdivision = 1, threads = None))]
+// One Rust parameter per keyword of the Python signature: pyo3 has no keyword structs.
+#[allow(clippy::too_many_arguments)]
 pub fn simulate_batch(
     py: Python<'_>,
     terrain: &PyTerrain,
@@ -337,16 +355,17 @@ pub fn simulate_batch(
     threads: Option<i128>,
 ) -> PyResult<Vec<PySimResult>> {
     let threads = crate::errors::threads(threads)?;
-    let robot = robot_config(robot)?;
-    let controller = controller_config(controller)?;
-    let config = sim_config(
+    let config = RunArgs {
+        robot,
+        controller,
         dt,
         max_time,
         model,
         tip_limit,
         stuck_time,
-        count("terrain_subdivision", terrain_subdivision)?,
-    )?;
+        terrain_subdivision,
+    }
+    .config()?;
     let paths: Vec<Vec<Point3<f64>>> = paths
         .iter()
         .enumerate()
@@ -358,14 +377,7 @@ pub fn simulate_batch(
             cancel: Some(cancel),
             ..config
         };
-        simulate_batch_with(
-            &field,
-            &paths,
-            &robot,
-            &controller,
-            &config,
-            threads.unwrap_or(0),
-        )
+        roughplan_sim::simulate_batch(&field, &paths, &config, threads)
     })?;
     runs.into_iter()
         .enumerate()

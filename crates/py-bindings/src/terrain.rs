@@ -241,6 +241,8 @@ impl PyTerrain {
     #[staticmethod]
     #[pyo3(signature = (points, *, resolution = 0.1, aggregation = "max", fill = None, smoothing = None, decimate = 1,
         interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS as i128))]
+    // One Rust parameter per keyword of the Python signature: pyo3 has no keyword structs.
+    #[allow(clippy::too_many_arguments)]
     fn from_points(
         py: Python<'_>,
         points: &Bound<'_, PyAny>,
@@ -287,6 +289,8 @@ impl PyTerrain {
     #[pyo3(signature = (path, *, resolution = None, aggregation = "max", fill = None, smoothing = None, decimate = 1,
         interpolation = "bicubic", max_cells = DEFAULT_MAX_CELLS as i128, max_read_bytes = DEFAULT_MAX_READ_BYTES as i128,
         classes = None, returns = None, crs = None))]
+    // One Rust parameter per keyword of the Python signature: pyo3 has no keyword structs.
+    #[allow(clippy::too_many_arguments)]
     fn from_file(
         py: Python<'_>,
         path: std::path::PathBuf,

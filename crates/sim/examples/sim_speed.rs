@@ -6,7 +6,7 @@
 use std::time::Instant;
 
 use nalgebra::Point3;
-use roughplan_sim::{ControllerConfig, RobotConfig, SimConfig, SimModel, simulate_with};
+use roughplan_sim::{SimConfig, SimModel, simulate};
 use roughplan_terrain::{ElevationGrid, Heightfield, Interpolation, SyntheticKind, synthetic};
 
 /// 20 m x 20 m of smooth hills at 0.2 m, slopes up to about 28 degrees.
@@ -40,8 +40,6 @@ fn main() {
         .iter()
         .map(|&(x, y)| Point3::new(x, y, 0.0))
         .collect();
-    let robot = RobotConfig::default();
-    let controller = ControllerConfig::default();
     let rough = rough();
     for (name, field, path) in [("flat L", &flat, &l_path), ("rough", &rough, &rough_path)] {
         for model in [SimModel::Physics, SimModel::Kinematic] {
@@ -50,7 +48,7 @@ fn main() {
                 ..SimConfig::default()
             };
             let clock = Instant::now();
-            let r = simulate_with(field, path, &robot, &controller, &sim).expect("simulation");
+            let r = simulate(field, path, &sim).expect("simulation");
             let wall = clock.elapsed().as_secs_f64();
             println!(
                 "{name:7} {:9}: {} after {:6.1} simulated s in {:7.3} wall s = {:8.1} simulated s per wall s; \

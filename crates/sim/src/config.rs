@@ -272,7 +272,29 @@ impl std::str::FromStr for SimModel {
     }
 }
 
-/// Settings of one run.
+/// Everything a run needs besides the terrain and the path: the robot, its path follower, the
+/// model, the time step and limit, and the run's finer settings. Start from the defaults (or
+/// [`SimConfig::new`] for a time step and limit) and change what you need:
+///
+/// ```
+/// use roughplan_sim::{ControllerConfig, Outcome, RobotConfig, SimConfig, SimModel, simulate};
+/// use roughplan_terrain::{Heightfield, Interpolation, SyntheticKind, synthetic};
+/// use nalgebra::Point3;
+///
+/// let config = SimConfig {
+///     robot: RobotConfig { mass: 40.0, ..Default::default() },
+///     controller: ControllerConfig { speed: 0.3, ..Default::default() },
+///     ..SimConfig::kinematic(0.01, 60.0)
+/// };
+/// assert_eq!(config.model, SimModel::Kinematic);
+/// assert!(config.validate().is_ok());
+/// let field = Heightfield::new(synthetic(SyntheticKind::Flat, [6.0, 6.0], 0.25, 0).unwrap(), Interpolation::Bilinear);
+/// let path = [Point3::new(1.0, 1.0, 0.0), Point3::new(5.0, 1.0, 0.0)];
+/// assert_eq!(simulate(&field, &path, &config).unwrap().outcome, Outcome::GoalReached);
+/// // Every parameter is checked, and the error names it.
+/// let bad = SimConfig { robot: RobotConfig { wheel_radius: -0.1, ..Default::default() }, ..config };
+/// assert!(bad.validate().unwrap_err().to_string().contains("robot.wheel_radius = -0.1"));
+/// ```
 ///
 /// The physics defaults (dt = 1/120 s, 8 solver iterations of rapier's soft-constraint solver)
 /// were checked by convergence on a rough terrain (hills with slopes up to 28°): a 40 m drive
@@ -282,6 +304,10 @@ impl std::str::FromStr for SimModel {
 /// robot's creep falls from 2-5 mm/s to 0.5 mm/s.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimConfig {
+    /// The robot (its body, wheels and motors).
+    pub robot: RobotConfig,
+    /// The path follower that steers it.
+    pub controller: ControllerConfig,
     /// Robot model.
     pub model: SimModel,
     /// Time step, seconds (physics step and control period).
@@ -320,6 +346,8 @@ pub struct SimConfig {
 impl Default for SimConfig {
     fn default() -> Self {
         SimConfig {
+            robot: RobotConfig::default(),
+            controller: ControllerConfig::default(),
             model: SimModel::Physics,
             dt: 1.0 / 120.0,
             max_time: 300.0,
@@ -337,7 +365,7 @@ impl Default for SimConfig {
 }
 
 impl SimConfig {
-    /// The defaults with the given time step and time limit.
+    /// The defaults (physics model) with the given time step and time limit, seconds.
     pub fn new(dt: f64, max_time: f64) -> Self {
         SimConfig {
             dt,
@@ -346,8 +374,20 @@ impl SimConfig {
         }
     }
 
-    /// Checks every parameter.
+    /// The defaults with the kinematic model ([`SimModel::Kinematic`]) and the given time step
+    /// and time limit, seconds.
+    pub fn kinematic(dt: f64, max_time: f64) -> Self {
+        SimConfig {
+            model: SimModel::Kinematic,
+            ..SimConfig::new(dt, max_time)
+        }
+    }
+
+    /// Checks every parameter: the robot's (names `robot.*`), the controller's
+    /// (`controller.*`), then the run's.
     pub fn validate(&self) -> Result<(), SimError> {
+        self.robot.validate()?;
+        self.controller.validate()?;
         positive("dt", self.dt, "seconds")?;
         if self.dt > 0.1 {
             return Err(SimError::invalid("dt", self.dt, "at most 0.1 seconds"));

@@ -49,14 +49,6 @@ pub enum SimError {
         /// Simulated time of the failure, seconds since the start of driving.
         time: f64,
     },
-    /// The thread pool for a batch could not be built.
-    #[error("cannot build a thread pool of {threads} threads: {message}")]
-    ThreadPool {
-        /// Threads asked for.
-        threads: usize,
-        /// The pool builder's message.
-        message: String,
-    },
     /// The run was stopped through its [`Cancel`](roughplan_terrain::Cancel) handle before it
     /// ended.
     #[error("cancelled before it finished")]

@@ -4,52 +4,17 @@ use std::time::Instant;
 
 use nalgebra::{Matrix3, Point2, Point3, Vector3};
 use rayon::prelude::*;
-use roughplan_terrain::Heightfield;
+use roughplan_terrain::{Heightfield, Threads};
 
 use crate::path::Polyline;
 use crate::robot::{ChassisState, PhysicsRobot, terrain_frame};
 use crate::{
-    Command, ControllerConfig, CrossTrackStats, Outcome, PathFollower, RobotConfig, SimConfig,
-    SimError, SimModel, SimResult, TrajectorySample,
+    Command, CrossTrackStats, Outcome, PathFollower, SimConfig, SimError, SimModel, SimResult,
+    TrajectorySample,
 };
 
 /// The robot starts heading towards the path's point this far along it, metres.
 const INITIAL_HEADING_DISTANCE: f64 = 1.0;
-
-/// Drives `path` over `field` with the physics model, the default run settings and the given
-/// time step `dt` and time limit `max_time` (seconds). See [`simulate_with`].
-pub fn simulate(
-    field: &Heightfield,
-    path: &[Point3<f64>],
-    robot: &RobotConfig,
-    controller: &ControllerConfig,
-    dt: f64,
-    max_time: f64,
-) -> Result<SimResult, SimError> {
-    simulate_with(
-        field,
-        path,
-        robot,
-        controller,
-        &SimConfig::new(dt, max_time),
-    )
-}
-
-/// Drives `path` with the kinematic unicycle model (no physics; see [`SimModel::Kinematic`]).
-pub fn simulate_kinematic(
-    field: &Heightfield,
-    path: &[Point3<f64>],
-    robot: &RobotConfig,
-    controller: &ControllerConfig,
-    dt: f64,
-    max_time: f64,
-) -> Result<SimResult, SimError> {
-    let sim = SimConfig {
-        model: SimModel::Kinematic,
-        ..SimConfig::new(dt, max_time)
-    };
-    simulate_with(field, path, robot, controller, &sim)
-}
 
 /// Drives `path` (its x and y; the heights come from the terrain) over `field`.
 ///
@@ -68,19 +33,35 @@ pub fn simulate_kinematic(
 /// Only the path's points are checked against the terrain: a segment that crosses unknown
 /// cells is driven, and the run ends with [`Outcome::LeftTerrain`] when the robot gets there.
 ///
+/// The robot, the path follower, the model ([`SimModel::Physics`] or
+/// [`SimModel::Kinematic`]), the time step and the time limit all come from `config`.
+///
+/// ```
+/// use roughplan_sim::{Outcome, SimConfig, simulate};
+/// use roughplan_terrain::{Heightfield, Interpolation, SyntheticKind, synthetic};
+/// use nalgebra::Point3;
+///
+/// let grid = synthetic(SyntheticKind::Flat, [8.0, 8.0], 0.25, 0).unwrap();
+/// let field = Heightfield::new(grid, Interpolation::Bilinear);
+/// let path = [Point3::new(1.0, 1.0, 0.0), Point3::new(6.0, 1.0, 0.0), Point3::new(6.0, 6.0, 0.0)];
+/// let physics = simulate(&field, &path, &SimConfig::new(1.0 / 120.0, 120.0)).unwrap();
+/// let kinematic = simulate(&field, &path, &SimConfig::kinematic(0.01, 120.0)).unwrap();
+/// for run in [&physics, &kinematic] {
+///     assert_eq!(run.outcome, Outcome::GoalReached);
+///     assert!(run.cross_track.max < 0.3);
+/// }
+/// ```
+///
 /// Errors: invalid settings, a path of fewer than 2 distinct finite points, a path point with
 /// no terrain under it, or a physics state that became non-finite.
-pub fn simulate_with(
+pub fn simulate(
     field: &Heightfield,
     path: &[Point3<f64>],
-    robot: &RobotConfig,
-    controller: &ControllerConfig,
-    sim: &SimConfig,
+    config: &SimConfig,
 ) -> Result<SimResult, SimError> {
     let clock = Instant::now();
-    robot.validate()?;
-    controller.validate()?;
-    sim.validate()?;
+    config.validate()?;
+    let (robot, controller, sim) = (&config.robot, &config.controller, config);
     let line = Polyline::from_path(path)?;
     for (index, p) in path.iter().enumerate() {
         if let Err(e) = field.try_sample(Point2::new(p.x, p.y)) {
@@ -124,65 +105,43 @@ pub fn simulate_with(
     Ok(result)
 }
 
-/// Drives every path of `paths` (as [`simulate`] does, with the default run settings and the
-/// given `dt` and `max_time`) in parallel on `threads` threads (0 = one per core). The results
-/// are in the order of `paths` and do not depend on the number of threads.
+/// [`simulate`] over many paths in parallel on `threads`, with the same `config` for every
+/// path. The results are in the order of `paths` and do not depend on the number of threads.
+///
+/// ```
+/// use roughplan_sim::{Outcome, SimConfig, simulate, simulate_batch};
+/// use roughplan_terrain::{Heightfield, Interpolation, SyntheticKind, Threads, synthetic};
+/// use nalgebra::Point3;
+///
+/// let grid = synthetic(SyntheticKind::Flat, [8.0, 8.0], 0.25, 0).unwrap();
+/// let field = Heightfield::new(grid, Interpolation::Bilinear);
+/// let there = vec![Point3::new(1.0, 1.0, 0.0), Point3::new(6.0, 5.0, 0.0)];
+/// let back: Vec<_> = there.iter().rev().copied().collect();
+/// let config = SimConfig::kinematic(0.01, 60.0);
+/// let paths = [there, back, vec![Point3::new(1.0, 1.0, 0.0)]];
+/// let runs = simulate_batch(&field, &paths, &config, Threads::new(2).unwrap());
+/// let single = simulate(&field, &paths[0], &config).unwrap();
+/// assert_eq!(runs[0].as_ref().unwrap().trajectory, single.trajectory);
+/// assert_eq!(runs[1].as_ref().unwrap().outcome, Outcome::GoalReached);
+/// assert!(runs[2].is_err()); // one point is not a path; the other runs are unaffected
+/// ```
+///
+/// Errors (for every path, before any thread starts): the system cannot start the threads.
 pub fn simulate_batch(
     field: &Heightfield,
     paths: &[Vec<Point3<f64>>],
-    robot: &RobotConfig,
-    controller: &ControllerConfig,
-    dt: f64,
-    max_time: f64,
-    threads: usize,
+    config: &SimConfig,
+    threads: Threads,
 ) -> Vec<Result<SimResult, SimError>> {
-    simulate_batch_with(
-        field,
-        paths,
-        robot,
-        controller,
-        &SimConfig::new(dt, max_time),
-        threads,
-    )
-}
-
-/// [`simulate_with`] over many paths in parallel on `threads` threads (0 = one per core, more
-/// than [`MAX_THREADS`](roughplan_terrain::MAX_THREADS) an error for every path, before any
-/// thread starts), results in input order.
-pub fn simulate_batch_with(
-    field: &Heightfield,
-    paths: &[Vec<Point3<f64>>],
-    robot: &RobotConfig,
-    controller: &ControllerConfig,
-    sim: &SimConfig,
-    threads: usize,
-) -> Vec<Result<SimResult, SimError>> {
-    if threads > roughplan_terrain::MAX_THREADS {
-        let err = SimError::invalid(
-            "threads",
-            threads,
-            format!(
-                "at most {} threads, or 0 for one per core",
-                roughplan_terrain::MAX_THREADS
-            ),
-        );
-        return paths.iter().map(|_| Err(err.clone())).collect();
-    }
-    let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
-        Ok(pool) => pool,
-        Err(e) => {
-            let err = SimError::ThreadPool {
-                threads,
-                message: e.to_string(),
-            };
-            return paths.iter().map(|_| Err(err.clone())).collect();
-        }
-    };
-    pool.install(|| {
+    let runs = threads.install(|| {
         paths
             .par_iter()
-            .map(|p| simulate_with(field, p, robot, controller, sim))
+            .map(|p| simulate(field, p, config))
             .collect()
+    });
+    runs.unwrap_or_else(|e| {
+        let err = SimError::from(e);
+        paths.iter().map(|_| Err(err.clone())).collect()
     })
 }
 

@@ -4,9 +4,11 @@
 use nalgebra::{Point2, Point3};
 use roughplan_sim::{
     ControllerConfig, Outcome, PathFollower, RobotConfig, SimConfig, SimError, SimModel, SimResult,
-    simulate, simulate_batch_with, simulate_kinematic, simulate_with,
+    simulate, simulate_batch,
 };
-use roughplan_terrain::{ElevationGrid, Heightfield, Interpolation, SyntheticKind, synthetic};
+use roughplan_terrain::{
+    ElevationGrid, Heightfield, Interpolation, SyntheticKind, Threads, synthetic,
+};
 
 fn flat(w: f64, h: f64) -> Heightfield {
     Heightfield::new(
@@ -156,7 +158,7 @@ fn kinematic_runs_reach_the_goal_within_the_limits() {
     let field = flat(20.0, 20.0);
     let path = pts(&[(2.0, 2.0), (12.0, 2.0), (12.0, 12.0), (3.0, 17.0)]);
     let cfg = ControllerConfig::default();
-    let r = simulate_kinematic(&field, &path, &RobotConfig::default(), &cfg, 0.01, 200.0).unwrap();
+    let r = simulate(&field, &path, &SimConfig::kinematic(0.01, 200.0)).unwrap();
     report("kinematic zig-zag", &r);
     assert_eq!(r.outcome, Outcome::GoalReached);
     assert_eq!(r.model, SimModel::Kinematic);
@@ -181,15 +183,7 @@ fn kinematic_runs_reach_the_goal_within_the_limits() {
 fn physics_follows_a_straight_path_on_flat_ground() {
     let field = flat(20.0, 10.0);
     let path = pts(&[(2.0, 5.0), (15.0, 5.0)]);
-    let r = simulate(
-        &field,
-        &path,
-        &RobotConfig::default(),
-        &ControllerConfig::default(),
-        1.0 / 120.0,
-        60.0,
-    )
-    .unwrap();
+    let r = simulate(&field, &path, &SimConfig::new(1.0 / 120.0, 60.0)).unwrap();
     report("physics straight", &r);
     assert_eq!(r.outcome, Outcome::GoalReached);
     assert!(r.cross_track.max < 0.02, "{:?}", r.cross_track);
@@ -211,15 +205,7 @@ fn physics_follows_a_straight_path_on_flat_ground() {
 fn physics_follows_an_l_shaped_path_on_flat_ground() {
     let field = flat(16.0, 16.0);
     let path = pts(&[(2.0, 2.0), (12.0, 2.0), (12.0, 12.0)]);
-    let r = simulate(
-        &field,
-        &path,
-        &RobotConfig::default(),
-        &ControllerConfig::default(),
-        1.0 / 120.0,
-        90.0,
-    )
-    .unwrap();
+    let r = simulate(&field, &path, &SimConfig::new(1.0 / 120.0, 90.0)).unwrap();
     report("physics L", &r);
     assert_eq!(r.outcome, Outcome::GoalReached);
     // The corner is cut by a few centimetres; elsewhere the robot is on the line.
@@ -237,9 +223,7 @@ fn physics_follows_an_l_shaped_path_on_flat_ground() {
 #[test]
 fn physics_climbs_a_moderate_ramp_but_not_a_steep_one() {
     let path = pts(&[(1.0, 5.0), (10.0, 5.0)]);
-    let robot = RobotConfig::default();
-    let cfg = ControllerConfig::default();
-    let easy = simulate(&ramp(20.0, 3.0), &path, &robot, &cfg, 1.0 / 120.0, 60.0).unwrap();
+    let easy = simulate(&ramp(20.0, 3.0), &path, &SimConfig::new(1.0 / 120.0, 60.0)).unwrap();
     report("physics ramp 20 deg", &easy);
     assert_eq!(easy.outcome, Outcome::GoalReached);
     assert!(
@@ -248,7 +232,7 @@ fn physics_climbs_a_moderate_ramp_but_not_a_steep_one() {
         easy.max_pitch_deg
     );
     // 55 degrees: beyond the friction limit atan(1) = 45 degrees.
-    let steep = simulate(&ramp(55.0, 3.0), &path, &robot, &cfg, 1.0 / 120.0, 60.0).unwrap();
+    let steep = simulate(&ramp(55.0, 3.0), &path, &SimConfig::new(1.0 / 120.0, 60.0)).unwrap();
     report("physics ramp 55 deg", &steep);
     assert!(
         matches!(steep.outcome, Outcome::Stuck | Outcome::TippedOver),
@@ -262,17 +246,7 @@ fn physics_climbs_a_moderate_ramp_but_not_a_steep_one() {
 fn physics_runs_are_bit_identical() {
     let field = rough(8.0);
     let path = pts(&[(1.0, 1.0), (6.0, 2.0), (6.5, 6.0)]);
-    let run = || {
-        simulate(
-            &field,
-            &path,
-            &RobotConfig::default(),
-            &ControllerConfig::default(),
-            1.0 / 120.0,
-            12.0,
-        )
-        .unwrap()
-    };
+    let run = || simulate(&field, &path, &SimConfig::new(1.0 / 120.0, 12.0)).unwrap();
     let (a, b) = (run(), run());
     report("physics rough (determinism)", &a);
     assert_eq!(a.trajectory.len(), b.trajectory.len());
@@ -299,8 +273,6 @@ fn batch_results_are_in_input_order_and_equal_single_runs() {
         pts(&[(1.0, 1.0)]),
         pts(&[(2.0, 9.0), (9.0, 2.0)]),
     ];
-    let robot = RobotConfig::default();
-    let cfg = ControllerConfig::default();
     for model in [SimModel::Kinematic, SimModel::Physics] {
         let sim = SimConfig {
             model,
@@ -312,10 +284,10 @@ fn batch_results_are_in_input_order_and_equal_single_runs() {
             ..Default::default()
         };
         for threads in [1, 2] {
-            let batch = simulate_batch_with(&field, &paths, &robot, &cfg, &sim, threads);
+            let batch = simulate_batch(&field, &paths, &sim, Threads::new(threads).unwrap());
             assert_eq!(batch.len(), paths.len());
             for (p, b) in paths.iter().zip(&batch) {
-                let single = simulate_with(&field, p, &robot, &cfg, &sim);
+                let single = simulate(&field, p, &sim);
                 match (b, &single) {
                     (Ok(b), Ok(s)) => assert_eq!(b.trajectory, s.trajectory),
                     (Err(e), Err(f)) => assert_eq!(e, f),
@@ -331,19 +303,20 @@ fn batch_results_are_in_input_order_and_equal_single_runs() {
 fn invalid_inputs_are_rejected_with_context() {
     let field = flat(10.0, 10.0);
     let path = pts(&[(1.0, 1.0), (8.0, 1.0)]);
-    let robot = RobotConfig::default();
-    let cfg = ControllerConfig::default();
     let name = |r: Result<SimResult, SimError>| match r {
         Err(SimError::InvalidParameter { name, .. }) => name,
         other => panic!("{other:?}"),
     };
-    assert_eq!(name(simulate(&field, &path, &robot, &cfg, 0.0, 10.0)), "dt");
     assert_eq!(
-        name(simulate(&field, &path, &robot, &cfg, f64::NAN, 10.0)),
+        name(simulate(&field, &path, &SimConfig::new(0.0, 10.0))),
         "dt"
     );
     assert_eq!(
-        name(simulate(&field, &path, &robot, &cfg, 0.01, -1.0)),
+        name(simulate(&field, &path, &SimConfig::new(f64::NAN, 10.0))),
+        "dt"
+    );
+    assert_eq!(
+        name(simulate(&field, &path, &SimConfig::new(0.01, -1.0))),
         "max_time"
     );
     let bad = RobotConfig {
@@ -351,7 +324,14 @@ fn invalid_inputs_are_rejected_with_context() {
         ..Default::default()
     };
     assert_eq!(
-        name(simulate(&field, &path, &bad, &cfg, 0.01, 10.0)),
+        name(simulate(
+            &field,
+            &path,
+            &SimConfig {
+                robot: bad,
+                ..SimConfig::new(0.01, 10.0)
+            }
+        )),
         "robot.wheel_radius"
     );
     let bad = RobotConfig {
@@ -359,7 +339,14 @@ fn invalid_inputs_are_rejected_with_context() {
         ..Default::default()
     };
     assert_eq!(
-        name(simulate(&field, &path, &bad, &cfg, 0.01, 10.0)),
+        name(simulate(
+            &field,
+            &path,
+            &SimConfig {
+                robot: bad,
+                ..SimConfig::new(0.01, 10.0)
+            }
+        )),
         "robot.mass"
     );
     let bad = ControllerConfig {
@@ -367,28 +354,29 @@ fn invalid_inputs_are_rejected_with_context() {
         ..Default::default()
     };
     assert_eq!(
-        name(simulate(&field, &path, &robot, &bad, 0.01, 10.0)),
+        name(simulate(
+            &field,
+            &path,
+            &SimConfig {
+                controller: bad,
+                ..SimConfig::new(0.01, 10.0)
+            }
+        )),
         "controller.speed"
     );
-    let e = simulate(&field, &pts(&[(1.0, 1.0)]), &robot, &cfg, 0.01, 10.0).unwrap_err();
+    let e = simulate(&field, &pts(&[(1.0, 1.0)]), &SimConfig::new(0.01, 10.0)).unwrap_err();
     assert!(matches!(e, SimError::InvalidPath { .. }), "{e}");
     let e = simulate(
         &field,
         &pts(&[(1.0, 1.0), (f64::INFINITY, 1.0)]),
-        &robot,
-        &cfg,
-        0.01,
-        10.0,
+        &SimConfig::new(0.01, 10.0),
     )
     .unwrap_err();
     assert!(e.to_string().contains("point 1"), "{e}");
     match simulate(
         &field,
         &pts(&[(1.0, 1.0), (5.0, 5.0), (11.0, 5.0)]),
-        &robot,
-        &cfg,
-        0.01,
-        10.0,
+        &SimConfig::new(0.01, 10.0),
     ) {
         Err(SimError::PathOutsideTerrain { index, x, .. }) => assert_eq!((index, x), (2, 11.0)),
         other => panic!("{other:?}"),
@@ -410,15 +398,13 @@ fn kinematic_outcomes_left_terrain_and_tipped_over() {
         Interpolation::Bilinear,
     );
     let path = pts(&[(1.0, 5.0), (9.0, 5.0)]);
-    let robot = RobotConfig::default();
-    let cfg = ControllerConfig::default();
-    let k = simulate_kinematic(&holed, &path, &robot, &cfg, 0.01, 60.0).unwrap();
+    let k = simulate(&holed, &path, &SimConfig::kinematic(0.01, 60.0)).unwrap();
     assert_eq!(k.outcome, Outcome::LeftTerrain);
     let last = k.trajectory.last().unwrap();
     assert!(last.x > 4.5 && last.x < 4.8, "{last:?}");
     assert!(last.ground_z.is_nan());
     // Physics: the robot drops into the pit the unknown cells become.
-    let p = simulate(&holed, &path, &robot, &cfg, 1.0 / 120.0, 60.0).unwrap();
+    let p = simulate(&holed, &path, &SimConfig::new(1.0 / 120.0, 60.0)).unwrap();
     report("physics over unknown cells", &p);
     assert!(
         matches!(
@@ -441,7 +427,7 @@ fn kinematic_outcomes_left_terrain_and_tipped_over() {
         .unwrap(),
         Interpolation::Bilinear,
     );
-    let t = simulate_kinematic(&steep, &path, &robot, &cfg, 0.01, 60.0).unwrap();
+    let t = simulate(&steep, &path, &SimConfig::kinematic(0.01, 60.0)).unwrap();
     assert_eq!(t.outcome, Outcome::TippedOver);
     assert_eq!(t.steps, 0);
     assert!((t.max_tilt_deg - 65.0).abs() < 1e-9);

@@ -22,6 +22,7 @@ pub mod io;
 mod points;
 pub mod process;
 mod synthetic;
+mod threads;
 
 pub use cancel::Cancel;
 pub use crs::Crs;
@@ -37,8 +38,4 @@ pub use nalgebra;
 pub use points::PointCloud;
 pub use process::{GridOptions, HoleFill, IirFilter, Smoothing};
 pub use synthetic::{SyntheticKind, synthetic};
-
-/// The most threads a batch (RRT* seeds, simulations) may ask for. Larger counts are refused
-/// before any thread is started: a pool of thousands of threads takes tens of seconds to
-/// spawn and gains nothing over one per core.
-pub const MAX_THREADS: usize = 256;
+pub use threads::{MAX_THREADS, Threads};

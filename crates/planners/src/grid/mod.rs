@@ -21,8 +21,8 @@
 //! let grid = synthetic(SyntheticKind::Incline { angle_deg: 10.0 }, [10.0, 10.0], 0.5, 0).unwrap();
 //! let field = Heightfield::new(grid, Interpolation::Bicubic);
 //! let (start, goal) = (Point2::new(0.2, 0.3), Point2::new(9.0, 8.4));
-//! let d = dijkstra(&field, start, goal, &Distance, &Limits::none()).unwrap();
-//! let a = astar(&field, start, goal, &Distance, &Limits::none()).unwrap();
+//! let d = dijkstra(&field, (start, goal), &Distance, &Limits::none()).unwrap();
+//! let a = astar(&field, (start, goal), &Distance, &Limits::none()).unwrap();
 //! assert!(d.found && (d.cost - a.cost).abs() < 1e-9 * d.cost);
 //! assert!(a.nodes_expanded <= d.nodes_expanded);
 //! assert_eq!((d.path[0].x, d.path[0].y), (start.x, start.y));
@@ -42,9 +42,9 @@ use std::time::Instant;
 use nalgebra::{Point2, Point3};
 use roughplan_terrain::Heightfield;
 
-use crate::{Limits, Metric, PlanError, PlanResult};
+use crate::{Limits, Metric, PlanError, PlanResult, Query};
 use graph::Graph;
-use search::{NO_PARENT, search};
+use search::{NO_PARENT, Task, search};
 
 /// Where an endpoint joins the grid.
 #[derive(Debug, Clone, Copy)]
@@ -195,8 +195,7 @@ enum Endpoints<'a> {
 /// snapped.
 fn endpoints<'a, M: Metric + ?Sized>(
     field: &'a Heightfield,
-    start: Point2<f64>,
-    goal: Point2<f64>,
+    Query { start, goal }: Query,
     metric: &M,
     limits: &Limits,
     clock: Instant,
@@ -221,15 +220,15 @@ fn endpoints<'a, M: Metric + ?Sized>(
 
 fn plan<M: Metric + ?Sized>(
     field: &Heightfield,
-    start: Point2<f64>,
-    goal: Point2<f64>,
+    query: Query,
     metric: &M,
     limits: &Limits,
     astar: bool,
     config: &SearchConfig,
 ) -> Result<PlanResult, PlanError> {
     let clock = Instant::now();
-    let (graph, s, t) = match endpoints(field, start, goal, metric, limits, clock)? {
+    let Query { start, goal } = query;
+    let (graph, s, t) = match endpoints(field, query, metric, limits, clock)? {
         Endpoints::Same(result) => return Ok(result),
         Endpoints::Snapped(graph, s, t) => (graph, s, t),
     };
@@ -243,17 +242,14 @@ fn plan<M: Metric + ?Sized>(
     } else {
         join_cost(field, metric, "goal", goal, t.at, goal)?
     };
-    let cancel = config.cancel.as_ref();
-    let out = search(
-        &graph,
-        field,
-        metric,
-        s.node,
-        0.0,
-        Some(t.node),
+    let task = Task {
+        start: s.node,
+        start_cost: 0.0,
+        goal: Some(t.node),
         astar,
-        cancel,
-    )?;
+        cancel: config.cancel.as_ref(),
+    };
+    let out = search(&graph, field, metric, task)?;
     if !out.reached {
         return Ok(PlanResult {
             path: Vec::new(),
@@ -301,8 +297,8 @@ fn plan<M: Metric + ?Sized>(
 /// let grid = synthetic(SyntheticKind::Incline { angle_deg: 10.0 }, [10.0, 10.0], 0.5, 0).unwrap();
 /// let field = Heightfield::new(grid, Interpolation::Bicubic);
 /// let (start, goal) = (Point2::new(0.2, 0.3), Point2::new(9.0, 8.4));
-/// let d = dijkstra(&field, start, goal, &Distance, &Limits::none()).unwrap();
-/// let a = astar(&field, start, goal, &Distance, &Limits::none()).unwrap();
+/// let d = dijkstra(&field, (start, goal), &Distance, &Limits::none()).unwrap();
+/// let a = astar(&field, (start, goal), &Distance, &Limits::none()).unwrap();
 /// assert!(d.found && (d.cost - a.cost).abs() < 1e-9 * d.cost);
 /// assert!(a.nodes_expanded <= d.nodes_expanded);
 /// assert_eq!((d.path[0].x, d.path[0].y), (start.x, start.y));
@@ -314,15 +310,13 @@ fn plan<M: Metric + ?Sized>(
 /// negative or NaN edge cost. An unreachable goal is not an error (`found == false`).
 pub fn dijkstra<M: Metric + ?Sized>(
     field: &Heightfield,
-    start: Point2<f64>,
-    goal: Point2<f64>,
+    query: impl Into<Query>,
     metric: &M,
     limits: &Limits,
 ) -> Result<PlanResult, PlanError> {
     plan(
         field,
-        start,
-        goal,
+        query.into(),
         metric,
         limits,
         false,
@@ -349,34 +343,32 @@ pub struct SearchConfig {
 /// let field = Heightfield::new(grid, Interpolation::Bilinear);
 /// let config = SearchConfig { cancel: Some(Cancel::new()) };
 /// let (a, b) = (Point2::new(1.0, 1.0), Point2::new(99.0, 99.0)); // Flat covers 0..100 m
-/// assert!(dijkstra_with(&field, a, b, &Distance, &Limits::none(), &config).unwrap().found);
+/// assert!(dijkstra_with(&field, (a, b), &Distance, &Limits::none(), &config).unwrap().found);
 /// config.cancel.as_ref().unwrap().cancel(); // e.g. from another thread
 /// assert_eq!(
-///     dijkstra_with(&field, a, b, &Distance, &Limits::none(), &config),
+///     dijkstra_with(&field, (a, b), &Distance, &Limits::none(), &config),
 ///     Err(PlanError::Cancelled)
 /// );
 /// ```
 pub fn dijkstra_with<M: Metric + ?Sized>(
     field: &Heightfield,
-    start: Point2<f64>,
-    goal: Point2<f64>,
+    query: impl Into<Query>,
     metric: &M,
     limits: &Limits,
     config: &SearchConfig,
 ) -> Result<PlanResult, PlanError> {
-    plan(field, start, goal, metric, limits, false, config)
+    plan(field, query.into(), metric, limits, false, config)
 }
 
 /// [`astar`] with settings (a cancellation handle).
 pub fn astar_with<M: Metric + ?Sized>(
     field: &Heightfield,
-    start: Point2<f64>,
-    goal: Point2<f64>,
+    query: impl Into<Query>,
     metric: &M,
     limits: &Limits,
     config: &SearchConfig,
 ) -> Result<PlanResult, PlanError> {
-    plan(field, start, goal, metric, limits, true, config)
+    plan(field, query.into(), metric, limits, true, config)
 }
 
 /// A* from `start` to `goal` on the grid graph, with [`Metric::grid_lower_bound`] (to the
@@ -391,15 +383,13 @@ pub fn astar_with<M: Metric + ?Sized>(
 /// a custom metric needs only an admissible bound. Errors as [`dijkstra`].
 pub fn astar<M: Metric + ?Sized>(
     field: &Heightfield,
-    start: Point2<f64>,
-    goal: Point2<f64>,
+    query: impl Into<Query>,
     metric: &M,
     limits: &Limits,
 ) -> Result<PlanResult, PlanError> {
     plan(
         field,
-        start,
-        goal,
+        query.into(),
         metric,
         limits,
         true,
@@ -412,7 +402,7 @@ pub fn astar<M: Metric + ?Sized>(
 /// Costs include the start's join segment. Errors as [`dijkstra`].
 pub fn cost_to_come<M: Metric + ?Sized>(
     field: &Heightfield,
-    start: Point2<f64>,
+    start: impl Into<Point2<f64>>,
     metric: &M,
     limits: &Limits,
 ) -> Result<CostField, PlanError> {
@@ -422,12 +412,13 @@ pub fn cost_to_come<M: Metric + ?Sized>(
 /// [`cost_to_come`] with settings (a cancellation handle).
 pub fn cost_to_come_with<M: Metric + ?Sized>(
     field: &Heightfield,
-    start: Point2<f64>,
+    start: impl Into<Point2<f64>>,
     metric: &M,
     limits: &Limits,
     config: &SearchConfig,
 ) -> Result<CostField, PlanError> {
     let clock = Instant::now();
+    let start = start.into();
     metric.validate()?;
     limits.check_endpoint(field, "start", start)?;
     let graph = Graph::new(field, limits)?;
@@ -437,10 +428,14 @@ pub fn cost_to_come_with<M: Metric + ?Sized>(
     } else {
         join_cost(field, metric, "start", start, start, s.at)?
     };
-    let cancel = config.cancel.as_ref();
-    let out = search(
-        &graph, field, metric, s.node, start_join, None, false, cancel,
-    )?;
+    let task = Task {
+        start: s.node,
+        start_cost: start_join,
+        goal: None,
+        astar: false,
+        cancel: config.cancel.as_ref(),
+    };
+    let out = search(&graph, field, metric, task)?;
     let g = field.grid();
     Ok(CostField {
         nx: g.nx(),

@@ -43,7 +43,23 @@ pub(crate) struct Search {
     pub reached: bool,
 }
 
-/// Best-first search from `start` (whose cost-to-come is `start_cost`) over the graph.
+/// Where a search starts and what it looks for.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Task<'c> {
+    /// The start node.
+    pub start: u32,
+    /// The start node's cost-to-come (its join segment's cost, or 0).
+    pub start_cost: f64,
+    /// The node to stop at once settled; `None` settles every reachable node.
+    pub goal: Option<u32>,
+    /// Order the queue by A*'s key (only with a goal).
+    pub astar: bool,
+    /// Polled every [`CANCEL_POLL`] expanded nodes.
+    pub cancel: Option<&'c Cancel>,
+}
+
+/// Best-first search from `task.start` (whose cost-to-come is `task.start_cost`) over the
+/// graph.
 ///
 /// Without a goal it settles every reachable node (Dijkstra). With a goal it stops when the
 /// goal is settled; `astar` then orders the queue by cost-to-come plus
@@ -58,12 +74,15 @@ pub(crate) fn search<M: Metric + ?Sized>(
     graph: &Graph,
     field: &Heightfield,
     metric: &M,
-    start: u32,
-    start_cost: f64,
-    goal: Option<u32>,
-    astar: bool,
-    cancel: Option<&Cancel>,
+    task: Task<'_>,
 ) -> Result<Search, PlanError> {
+    let Task {
+        start,
+        start_cost,
+        goal,
+        astar,
+        cancel,
+    } = task;
     let args = (graph, field, metric, start, start_cost, goal, cancel);
     match (graph.is_trivial(), astar && goal.is_some()) {
         (true, true) => run::<M, true, true>(args),

@@ -33,7 +33,7 @@ pub const SHORTCUT_PASSES: usize = 16;
 ///
 /// let grid = synthetic(SyntheticKind::Incline { angle_deg: 10.0 }, [10.0, 10.0], 0.5, 0).unwrap();
 /// let field = Heightfield::new(grid, Interpolation::Bicubic);
-/// let d = dijkstra(&field, Point2::new(0.2, 0.3), Point2::new(9.0, 6.4), &Distance, &Limits::none()).unwrap();
+/// let d = dijkstra(&field, (Point2::new(0.2, 0.3), Point2::new(9.0, 6.4)), &Distance, &Limits::none()).unwrap();
 /// let s = shortcut(&d.path, &field, &Distance, &Limits::none()).unwrap();
 /// assert!(s.cost < d.cost && s.path.len() < d.path.len());
 /// assert_eq!(s.path[0], d.path[0]);

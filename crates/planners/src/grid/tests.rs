@@ -16,8 +16,8 @@ fn flat_grid_distance_is_the_octile_distance() {
     let field = flat(8, 1.0);
     let (s, g) = (Point2::new(0.0, 0.0), Point2::new(5.0, 3.0));
     for res in [
-        dijkstra(&field, s, g, &Distance, &Limits::none()).unwrap(),
-        astar(&field, s, g, &Distance, &Limits::none()).unwrap(),
+        dijkstra(&field, (s, g), &Distance, &Limits::none()).unwrap(),
+        astar(&field, (s, g), &Distance, &Limits::none()).unwrap(),
     ] {
         assert!(res.found);
         assert_relative_eq!(res.cost, 3.0 * 2f64.sqrt() + 2.0, max_relative = 1e-12);
@@ -26,8 +26,8 @@ fn flat_grid_distance_is_the_octile_distance() {
         assert_eq!(res.path[0], Point3::new(0.0, 0.0, 0.0));
         assert_eq!(*res.path.last().unwrap(), Point3::new(5.0, 3.0, 0.0));
     }
-    let d = dijkstra(&field, s, g, &Distance, &Limits::none()).unwrap();
-    let a = astar(&field, s, g, &Distance, &Limits::none()).unwrap();
+    let d = dijkstra(&field, (s, g), &Distance, &Limits::none()).unwrap();
+    let a = astar(&field, (s, g), &Distance, &Limits::none()).unwrap();
     assert!(
         a.nodes_expanded < d.nodes_expanded,
         "{} vs {}",
@@ -40,7 +40,7 @@ fn flat_grid_distance_is_the_octile_distance() {
 fn off_node_endpoints_are_joined_and_their_cost_counted() {
     let field = field_of(bumpy, 15, 0.5, [0.0, 0.0], Interpolation::Bicubic);
     let (s, g) = (Point2::new(0.7, 0.45), Point2::new(6.1, 5.3));
-    let res = dijkstra(&field, s, g, &Energy::default(), &Limits::none()).unwrap();
+    let res = dijkstra(&field, (s, g), &Energy::default(), &Limits::none()).unwrap();
     assert_eq!((res.path[0].x, res.path[0].y), (s.x, s.y));
     let last = res.path.last().unwrap();
     assert_eq!((last.x, last.y), (g.x, g.y));
@@ -55,7 +55,7 @@ fn off_node_endpoints_are_joined_and_their_cost_counted() {
 fn start_equal_to_goal_is_a_one_point_path() {
     let field = flat(5, 1.0);
     let p = Point2::new(1.3, 2.2);
-    let res = astar(&field, p, p, &Slope::default(), &Limits::none()).unwrap();
+    let res = astar(&field, (p, p), &Slope::default(), &Limits::none()).unwrap();
     assert!(res.found);
     assert_eq!((res.cost, res.path.len(), res.nodes_expanded), (0.0, 1, 0));
 }
@@ -74,16 +74,14 @@ fn unreachable_goal_is_not_an_error() {
     for res in [
         dijkstra(
             &field,
-            Point2::new(0.5, 1.0),
-            Point2::new(5.5, 3.0),
+            (Point2::new(0.5, 1.0), Point2::new(5.5, 3.0)),
             &Distance,
             &Limits::none(),
         )
         .unwrap(),
         astar(
             &field,
-            Point2::new(0.5, 1.0),
-            Point2::new(5.5, 3.0),
+            (Point2::new(0.5, 1.0), Point2::new(5.5, 3.0)),
             &Distance,
             &Limits::none(),
         )
@@ -104,8 +102,7 @@ fn unreachable_goal_is_not_an_error() {
     let limits = Limits::new(None, vec![wall]).unwrap();
     let res = dijkstra(
         &field,
-        Point2::new(0.0, 0.0),
-        Point2::new(6.0, 6.0),
+        (Point2::new(0.0, 0.0), Point2::new(6.0, 6.0)),
         &Distance,
         &limits,
     )
@@ -124,8 +121,7 @@ fn bad_endpoints_and_metrics_are_errors_naming_them() {
     let limits = Limits::new(None, vec![zone]).unwrap();
     let err = dijkstra(
         &field,
-        Point2::new(-0.5, 1.0),
-        Point2::new(1.0, 1.0),
+        (Point2::new(-0.5, 1.0), Point2::new(1.0, 1.0)),
         &Distance,
         &limits,
     )
@@ -136,8 +132,7 @@ fn bad_endpoints_and_metrics_are_errors_naming_them() {
     );
     let err = astar(
         &field,
-        Point2::new(1.0, 1.0),
-        Point2::new(4.8, 4.0),
+        (Point2::new(1.0, 1.0), Point2::new(4.8, 4.0)),
         &Distance,
         &limits,
     )
@@ -148,8 +143,7 @@ fn bad_endpoints_and_metrics_are_errors_naming_them() {
     );
     let err = dijkstra(
         &field,
-        Point2::new(1.0, 1.0),
-        Point2::new(2.0, 2.0),
+        (Point2::new(1.0, 1.0), Point2::new(2.0, 2.0)),
         &Energy {
             mass_kg: -1.0,
             ..Energy::default()
@@ -187,8 +181,7 @@ fn bad_endpoints_and_metrics_are_errors_naming_them() {
     }
     let err = dijkstra(
         &field,
-        Point2::new(1.0, 1.0),
-        Point2::new(2.0, 2.0),
+        (Point2::new(1.0, 1.0), Point2::new(2.0, 2.0)),
         &Negative,
         &Limits::none(),
     )
@@ -208,7 +201,7 @@ fn snapping_skips_nodes_the_join_cannot_reach() {
     ];
     let limits = Limits::new(None, vec![sliver]).unwrap();
     let start = Point2::new(1.6, 2.1);
-    let res = dijkstra(&field, start, Point2::new(4.0, 4.0), &Distance, &limits).unwrap();
+    let res = dijkstra(&field, (start, Point2::new(4.0, 4.0)), &Distance, &limits).unwrap();
     assert_eq!((res.path[1].x, res.path[1].y), (1.0, 2.0));
     for w in res.path.windows(2) {
         assert!(limits.segment_allowed(
@@ -238,8 +231,7 @@ fn cost_to_come_matches_dijkstra_and_extracts_paths() {
             }
             let d = dijkstra(
                 &field,
-                start,
-                Point2::new(x, y),
+                (start, Point2::new(x, y)),
                 &Energy::default(),
                 &limits,
             )
@@ -298,9 +290,9 @@ impl Metric for StraightLineBound {
 fn the_octile_bound_expands_fewer_nodes_for_the_same_cost() {
     let field = field_of(bumpy, 60, 0.25, [0.0, 0.0], Interpolation::Bicubic);
     let (s, g) = (Point2::new(0.3, 0.2), Point2::new(14.2, 9.1));
-    let d = dijkstra(&field, s, g, &Distance, &Limits::none()).unwrap();
-    let octile = astar(&field, s, g, &Distance, &Limits::none()).unwrap();
-    let straight = astar(&field, s, g, &StraightLineBound, &Limits::none()).unwrap();
+    let d = dijkstra(&field, (s, g), &Distance, &Limits::none()).unwrap();
+    let octile = astar(&field, (s, g), &Distance, &Limits::none()).unwrap();
+    let straight = astar(&field, (s, g), &StraightLineBound, &Limits::none()).unwrap();
     assert_relative_eq!(octile.cost, d.cost, max_relative = 1e-12);
     assert_relative_eq!(straight.cost, d.cost, max_relative = 1e-12);
     assert!(
@@ -314,13 +306,13 @@ fn the_octile_bound_expands_fewer_nodes_for_the_same_cost() {
     // worth of nodes, ties broken by node index.
     let flat = flat(40, 0.5);
     let (s, g) = (Point2::new(0.0, 0.0), Point2::new(19.5, 6.0));
-    let a = astar(&flat, s, g, &Distance, &Limits::none()).unwrap();
+    let a = astar(&flat, (s, g), &Distance, &Limits::none()).unwrap();
     assert_relative_eq!(
         a.cost,
         12.0 * 0.5 * 2f64.sqrt() + 27.0 * 0.5,
         max_relative = 1e-12
     );
-    let straight = astar(&flat, s, g, &StraightLineBound, &Limits::none()).unwrap();
+    let straight = astar(&flat, (s, g), &StraightLineBound, &Limits::none()).unwrap();
     assert!(
         3 * a.nodes_expanded < straight.nodes_expanded,
         "flat: octile {} vs straight line {}",
@@ -339,8 +331,7 @@ fn octile_distance_is_the_grid_path_length_on_flat_ground() {
     for (x, y) in [(8.0, 3.0), (2.0, 7.0), (5.0, 5.0), (0.0, 6.0)] {
         let d = dijkstra(
             &field,
-            Point2::new(0.0, 0.0),
-            Point2::new(x, y),
+            (Point2::new(0.0, 0.0), Point2::new(x, y)),
             &Distance,
             &Limits::none(),
         )

@@ -18,13 +18,13 @@
 
 use std::time::Instant;
 
-use nalgebra::{Point2, Point3};
+use nalgebra::Point3;
 use roughplan_terrain::Heightfield;
 
 use super::graph::{Graph, NEIGHBOURS};
 use super::queue::Queue;
 use super::{Endpoints, endpoints, join_cost, on_terrain};
-use crate::{Limits, Metric, PlanError, PlanResult};
+use crate::{Limits, Metric, PlanError, PlanResult, Query};
 
 const NONE: u32 = u32::MAX;
 
@@ -113,8 +113,8 @@ impl Vertices<'_> {
 /// let grid = synthetic(SyntheticKind::Incline { angle_deg: 10.0 }, [10.0, 10.0], 0.5, 0).unwrap();
 /// let field = Heightfield::new(grid, Interpolation::Bicubic);
 /// let (start, goal) = (Point2::new(0.2, 0.3), Point2::new(9.0, 6.4));
-/// let a = astar(&field, start, goal, &Distance, &Limits::none()).unwrap();
-/// let t = theta_star(&field, start, goal, &Distance, &Limits::none()).unwrap();
+/// let a = astar(&field, (start, goal), &Distance, &Limits::none()).unwrap();
+/// let t = theta_star(&field, (start, goal), &Distance, &Limits::none()).unwrap();
 /// assert!(t.found && t.cost < a.cost);
 /// assert!(t.path.len() < a.path.len());
 /// ```
@@ -122,13 +122,14 @@ impl Vertices<'_> {
 /// Errors as [`super::dijkstra`]. An unreachable goal is not an error (`found == false`).
 pub fn theta_star<M: Metric + ?Sized>(
     field: &Heightfield,
-    start: Point2<f64>,
-    goal: Point2<f64>,
+    query: impl Into<Query>,
     metric: &M,
     limits: &Limits,
 ) -> Result<PlanResult, PlanError> {
     let clock = Instant::now();
-    let (graph, s, t) = match endpoints(field, start, goal, metric, limits, clock)? {
+    let query = query.into();
+    let Query { start, goal } = query;
+    let (graph, s, t) = match endpoints(field, query, metric, limits, clock)? {
         Endpoints::Same(result) => return Ok(result),
         Endpoints::Snapped(graph, s, t) => (graph, s, t),
     };

@@ -1,80 +1,91 @@
 //! Batch runs: one RRT* planner per seed, in parallel, and summary statistics for box plots.
 
-use nalgebra::Point2;
 use rayon::prelude::*;
-use roughplan_terrain::Heightfield;
+use roughplan_terrain::{Heightfield, Threads};
 
 use super::planner::{Problem, run};
 use super::{RrtStarConfig, RrtStarResult};
-use crate::{Limits, Metric, PlanError};
+use crate::{Limits, Metric, PlanError, Query};
 
-/// Runs one RRT* query per seed in parallel with rayon and returns the results in the order of
-/// `seeds`. `config.seed` is ignored: run `i` uses `seeds[i]`.
-///
-/// `threads`: `None` uses rayon's global pool (all cores); `Some(n)` a local pool of `n`
-/// threads (`n == 0` and `n >` [`MAX_THREADS`](roughplan_terrain::MAX_THREADS) are errors, before
-/// any thread starts). Every run is independent and seeded, so the results are the
-/// same whatever the number of threads (apart from `seconds`, and unless a time budget is set).
+/// Which runs a batch makes ([`rrt_star_batch`]): one per seed, on `threads`.
 ///
 /// ```
-/// use nalgebra::Point2;
-/// use roughplan_planners::{BatchSummary, Distance, Limits, RrtStarConfig, rrt_star_batch};
-/// use roughplan_terrain::{Heightfield, Interpolation, SyntheticKind, synthetic};
+/// use roughplan_planners::Batch;
+/// use roughplan_terrain::Threads;
 ///
-/// let field = Heightfield::new(synthetic(SyntheticKind::Flat, [10.0, 10.0], 0.5, 0).unwrap(), Interpolation::Bicubic);
+/// let batch = Batch::runs(3).with_threads(Threads::new(2).unwrap());
+/// assert_eq!(batch, Batch { seeds: vec![0, 1, 2], threads: Threads::new(2).unwrap() });
+/// assert_eq!(Batch::seeds([7, 9]).threads, Threads::ALL);
+/// ```
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Batch {
+    /// One run per seed, results in this order; [`RrtStarConfig::seed`] is ignored.
+    pub seeds: Vec<u64>,
+    /// The threads the runs share: all cores by default.
+    pub threads: Threads,
+}
+
+impl Batch {
+    /// One run per seed of `seeds`, on all cores.
+    pub fn seeds(seeds: impl Into<Vec<u64>>) -> Self {
+        Batch {
+            seeds: seeds.into(),
+            threads: Threads::ALL,
+        }
+    }
+
+    /// `n` runs seeded `0, 1, ..., n - 1`, on all cores.
+    pub fn runs(n: u64) -> Self {
+        Batch::seeds((0..n).collect::<Vec<_>>())
+    }
+
+    /// The same runs on `threads`.
+    pub fn with_threads(self, threads: Threads) -> Self {
+        Batch { threads, ..self }
+    }
+}
+
+/// Runs one RRT* query per seed of the batch in parallel with rayon and returns the results
+/// in the order of `batch.seeds`. `config.seed` is ignored: run `i` uses `batch.seeds[i]`.
+///
+/// The runs share `batch.threads` ([`Threads::ALL`]: rayon's global pool; a count: a pool of
+/// its own). Every run is independent and seeded, so the results are the same whatever the
+/// number of threads (apart from `seconds`, and unless a time budget is set). The query, the
+/// metric, the limits and the settings are checked once, before any run starts.
+///
+/// ```
+/// use roughplan_planners::{Batch, BatchSummary, Distance, Limits, RrtStarConfig, rrt_star_batch};
+/// use roughplan_terrain::{Heightfield, Interpolation, SyntheticKind, Threads, synthetic};
+///
+/// let grid = synthetic(SyntheticKind::Flat, [10.0, 10.0], 0.5, 0).unwrap();
+/// let field = Heightfield::new(grid, Interpolation::Bicubic);
 /// let config = RrtStarConfig { iterations: 1_000, ..Default::default() };
-/// let (s, g) = (Point2::new(1.0, 1.0), Point2::new(9.0, 9.0));
-/// let runs = rrt_star_batch(&field, s, g, &Distance, &Limits::none(), &config, &[1, 2, 3, 4], Some(2)).unwrap();
+/// let batch = Batch::seeds([1, 2, 3, 4]).with_threads(Threads::new(2).unwrap());
+/// let runs = rrt_star_batch(&field, ([1.0, 1.0], [9.0, 9.0]), &Distance, &Limits::none(), &config, &batch)
+///     .unwrap();
 /// let summary = BatchSummary::from_results(&runs);
 /// assert_eq!(summary.runs, 4);
-/// assert!(summary.cost.unwrap().min >= (g - s).norm());
+/// assert!(summary.cost.unwrap().min >= 8.0 * 2f64.sqrt());
 /// ```
+///
+/// Errors as [`rrt_star`](crate::rrt_star), and a thread pool the system cannot start
+/// ([`PlanError::Terrain`] naming `threads`).
 pub fn rrt_star_batch<M: Metric + ?Sized>(
     field: &Heightfield,
-    start: Point2<f64>,
-    goal: Point2<f64>,
+    query: impl Into<Query>,
     metric: &M,
     limits: &Limits,
     config: &RrtStarConfig,
-    seeds: &[u64],
-    threads: Option<usize>,
+    batch: &Batch,
 ) -> Result<Vec<RrtStarResult>, PlanError> {
-    let problem = Problem::new(field, start, goal, metric, limits, config)?;
-    let go = || -> Result<Vec<RrtStarResult>, PlanError> {
-        seeds
+    let problem = Problem::new(field, query.into(), metric, limits, config)?;
+    batch.threads.install(|| {
+        batch
+            .seeds
             .par_iter()
             .map(|&seed| run(&problem, field, metric, config, seed))
             .collect()
-    };
-    match threads {
-        None => go(),
-        Some(0) => Err(PlanError::invalid(
-            "threads",
-            0,
-            "at least 1 thread, or None for all cores",
-        )),
-        Some(n) if n > roughplan_terrain::MAX_THREADS => Err(PlanError::invalid(
-            "threads",
-            n,
-            format!(
-                "at most {} threads, or None for all cores",
-                roughplan_terrain::MAX_THREADS
-            ),
-        )),
-        Some(n) => {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .map_err(|e| {
-                    PlanError::invalid(
-                        "threads",
-                        n,
-                        format!("a thread count the system can start ({e})"),
-                    )
-                })?;
-            pool.install(go)
-        }
-    }
+    })?
 }
 
 /// Five-number summary of a sample: smallest, quartiles, largest.

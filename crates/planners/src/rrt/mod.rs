@@ -37,7 +37,7 @@ mod planner;
 mod result;
 mod sampler;
 
-pub use batch::{BatchSummary, Quartiles, rrt_star_batch};
+pub use batch::{Batch, BatchSummary, Quartiles, rrt_star_batch};
 pub use config::RrtStarConfig;
 pub use planner::rrt_star;
 pub use result::{RrtStarResult, Tree};

@@ -14,7 +14,7 @@ use roughplan_terrain::{Bounds, Heightfield};
 use super::near::{Entry, Near, NearGrid, NearSet};
 use super::sampler::{Ellipse, Sampler};
 use super::{RrtStarConfig, RrtStarResult, Tree};
-use crate::{Limits, Metric, PlanError, PreparedLimits};
+use crate::{Limits, Metric, PlanError, PreparedLimits, Query};
 
 /// Marks "no vertex" in the parent / child / sibling links.
 const NONE: u32 = u32::MAX;
@@ -87,8 +87,7 @@ fn free_area(field: &Heightfield, limits: &PreparedLimits, no_limits: bool) -> f
 impl Problem {
     pub(crate) fn new<M: Metric + ?Sized>(
         field: &Heightfield,
-        start: Point2<f64>,
-        goal: Point2<f64>,
+        Query { start, goal }: Query,
         metric: &M,
         limits: &Limits,
         config: &RrtStarConfig,
@@ -888,20 +887,19 @@ pub(crate) fn run<M: Metric + ?Sized>(
 /// let field = Heightfield::new(grid, Interpolation::Bicubic);
 /// let config = RrtStarConfig { iterations: 3_000, seed: 1, ..Default::default() };
 /// let (start, goal) = (Point2::new(1.0, 1.0), Point2::new(9.0, 9.0));
-/// let result = rrt_star(&field, start, goal, &Distance, &Limits::none(), &config).unwrap();
+/// let result = rrt_star(&field, (start, goal), &Distance, &Limits::none(), &config).unwrap();
 /// assert!(result.found);
 /// // Not much longer than the straight line over the incline (~ 11.4 m).
 /// assert!(result.cost < 1.1 * 11.4);
 /// ```
 pub fn rrt_star<M: Metric + ?Sized>(
     field: &Heightfield,
-    start: Point2<f64>,
-    goal: Point2<f64>,
+    query: impl Into<Query>,
     metric: &M,
     limits: &Limits,
     config: &RrtStarConfig,
 ) -> Result<RrtStarResult, PlanError> {
-    let problem = Problem::new(field, start, goal, metric, limits, config)?;
+    let problem = Problem::new(field, query.into(), metric, limits, config)?;
     run(&problem, field, metric, config, config.seed)
 }
 
@@ -929,7 +927,14 @@ mod tests {
                 ..Default::default()
             };
             let (a, b) = (Point2::new(0.1, 0.1), Point2::new(0.9, 0.9));
-            let problem = Problem::new(&field, a, b, &Distance, &Limits::none(), &config).unwrap();
+            let problem = Problem::new(
+                &field,
+                Query::new(a, b),
+                &Distance,
+                &Limits::none(),
+                &config,
+            )
+            .unwrap();
             for n in (2..300_000).chain([1 << 30, usize::MAX / 4]) {
                 let expected = (gamma * ((n as f64).ln() / n as f64).sqrt()).min(eta);
                 assert_eq!(
@@ -950,8 +955,14 @@ mod tests {
         let field = Heightfield::new(grid, Interpolation::Bilinear);
         let config = RrtStarConfig::default();
         let (start, goal) = (Point2::new(0.5, 0.0), Point2::new(0.9, 0.9));
-        let problem =
-            Problem::new(&field, start, goal, &Distance, &Limits::none(), &config).unwrap();
+        let problem = Problem::new(
+            &field,
+            Query::new(start, goal),
+            &Distance,
+            &Limits::none(),
+            &config,
+        )
+        .unwrap();
         let mut planner = Planner::new(&field, &Distance, &problem, &config).unwrap();
         let mut points = vec![start];
         for i in 1..80 {

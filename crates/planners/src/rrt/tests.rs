@@ -4,7 +4,7 @@
 use nalgebra::{Point2, Point3};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
-use roughplan_terrain::{ElevationGrid, Heightfield, Interpolation};
+use roughplan_terrain::{ElevationGrid, Heightfield, Interpolation, Threads};
 
 use super::planner::Problem;
 use super::sampler::{Ellipse, Sampler};
@@ -335,7 +335,7 @@ fn invariants_hold_after_every_iteration_with_limits_and_several_metrics() {
             informed: k == 0,
             ..cfg(1500, 10 + k as u64)
         };
-        let r = rrt_star(&field, s, g, metric, &limits, &config).unwrap();
+        let r = rrt_star(&field, (s, g), metric, &limits, &config).unwrap();
         assert!(r.found, "{}", metric.name());
         assert!(r.nodes > 500);
     }
@@ -347,7 +347,7 @@ fn rewiring_lowers_costs_and_reaches_goal_vertices_in_subtrees() {
     // check that the best cost improves after the first solution and still matches the path.
     let field = rough(false, Interpolation::Bicubic);
     let (s, g) = (Point2::new(1.0, 1.0), Point2::new(18.5, 12.0));
-    let r = rrt_star(&field, s, g, &Distance, &Limits::none(), &cfg(4000, 3)).unwrap();
+    let r = rrt_star(&field, (s, g), &Distance, &Limits::none(), &cfg(4000, 3)).unwrap();
     let first = r
         .cost_history
         .iter()
@@ -372,8 +372,8 @@ fn best_cost_never_increases_and_longer_runs_extend_shorter_ones() {
     let field = rough(true, Interpolation::Bicubic);
     let (s, g) = (Point2::new(1.0, 1.0), Point2::new(18.5, 12.0));
     for metric in [&Distance as &dyn Metric, &Uphill] {
-        let short = rrt_star(&field, s, g, metric, &sloped(), &cfg(2000, 8)).unwrap();
-        let long = rrt_star(&field, s, g, metric, &sloped(), &cfg(4000, 8)).unwrap();
+        let short = rrt_star(&field, (s, g), metric, &sloped(), &cfg(2000, 8)).unwrap();
+        let long = rrt_star(&field, (s, g), metric, &sloped(), &cfg(4000, 8)).unwrap();
         assert_eq!(short.cost_history.len(), 2000);
         assert_eq!(long.cost_history.len(), 4000);
         assert!(
@@ -391,8 +391,7 @@ fn best_cost_never_increases_and_longer_runs_extend_shorter_ones() {
     // Subsampled history: entries after iterations 100, 200, ...
     let sub = rrt_star(
         &field,
-        s,
-        g,
+        (s, g),
         &Distance,
         &sloped(),
         &RrtStarConfig {
@@ -401,15 +400,14 @@ fn best_cost_never_increases_and_longer_runs_extend_shorter_ones() {
         },
     )
     .unwrap();
-    let full = rrt_star(&field, s, g, &Distance, &sloped(), &cfg(2050, 8)).unwrap();
+    let full = rrt_star(&field, (s, g), &Distance, &sloped(), &cfg(2050, 8)).unwrap();
     assert_eq!(sub.cost_history.len(), 20);
     for (i, c) in sub.cost_history.iter().enumerate() {
         assert_eq!(*c, full.cost_history[(i + 1) * 100 - 1]);
     }
     let none = rrt_star(
         &field,
-        s,
-        g,
+        (s, g),
         &Distance,
         &sloped(),
         &RrtStarConfig {
@@ -429,8 +427,8 @@ fn same_seed_same_result_other_seed_other_tree() {
         keep_tree: true,
         ..cfg(1500, 21)
     };
-    let a = rrt_star(&field, s, g, &Uphill, &sloped(), &config).unwrap();
-    let b = rrt_star(&field, s, g, &Uphill, &sloped(), &config).unwrap();
+    let a = rrt_star(&field, (s, g), &Uphill, &sloped(), &config).unwrap();
+    let b = rrt_star(&field, (s, g), &Uphill, &sloped(), &config).unwrap();
     assert_eq!(
         RrtStarResult {
             seconds: 0.0,
@@ -440,8 +438,7 @@ fn same_seed_same_result_other_seed_other_tree() {
     );
     let c = rrt_star(
         &field,
-        s,
-        g,
+        (s, g),
         &Uphill,
         &sloped(),
         &RrtStarConfig { seed: 22, ..config },
@@ -462,7 +459,7 @@ fn paths_start_at_start_end_in_the_goal_region_and_cost_their_segments() {
                 goal_radius,
                 ..cfg(2500, 4)
             };
-            let r = rrt_star(&field, s, g, metric, &limits, &config).unwrap();
+            let r = rrt_star(&field, (s, g), metric, &limits, &config).unwrap();
             assert!(r.found, "{} radius {goal_radius}", metric.name());
             assert_eq!(r.path[0].xy(), s);
             assert_eq!(r.path[0].z, field.height(s).unwrap());
@@ -515,7 +512,7 @@ fn flat_plane_cost_approaches_the_straight_line() {
             goal_radius,
             ..cfg(6000, 2)
         };
-        let r = rrt_star(&field, s, g, &Distance, &Limits::none(), &config).unwrap();
+        let r = rrt_star(&field, (s, g), &Distance, &Limits::none(), &config).unwrap();
         assert!(r.cost >= straight - goal_radius - 1e-9);
         assert!(
             r.cost <= 1.03 * straight,
@@ -536,7 +533,7 @@ fn informed_is_no_worse_than_plain_over_seeds() {
                     informed,
                     ..cfg(3000, 100 + seed)
                 };
-                let r = rrt_star(&field, s, g, &Distance, &Limits::none(), &config).unwrap();
+                let r = rrt_star(&field, (s, g), &Distance, &Limits::none(), &config).unwrap();
                 assert_eq!(r.informed, informed);
                 r.cost
             })
@@ -555,11 +552,10 @@ fn informed_is_no_worse_than_plain_over_seeds() {
 fn informed_falls_back_to_plain_for_metrics_without_planar_rate() {
     let field = rough(false, Interpolation::Bicubic);
     let (s, g) = (Point2::new(1.0, 1.0), Point2::new(18.5, 12.0));
-    let plain = rrt_star(&field, s, g, &Gradient, &Limits::none(), &cfg(1000, 1)).unwrap();
+    let plain = rrt_star(&field, (s, g), &Gradient, &Limits::none(), &cfg(1000, 1)).unwrap();
     let inf = rrt_star(
         &field,
-        s,
-        g,
+        (s, g),
         &Gradient,
         &Limits::none(),
         &RrtStarConfig {
@@ -585,7 +581,7 @@ fn every_vertex_of_an_informed_run_after_the_first_solution_came_from_the_ellips
         keep_tree: true,
         ..cfg(3000, 9)
     };
-    let r = rrt_star(&field, s, g, &Distance, &Limits::none(), &config).unwrap();
+    let r = rrt_star(&field, (s, g), &Distance, &Limits::none(), &config).unwrap();
     let tree = r.tree.unwrap();
     let first = r.cost_history.iter().position(|c| c.is_finite()).unwrap();
     // Vertices are added at most one per iteration (two with the exact goal), so the vertices
@@ -620,8 +616,7 @@ fn start_in_goal_region_gives_a_zero_cost_single_point_path() {
     let s = Point2::new(5.0, 5.0);
     let r = rrt_star(
         &field,
-        s,
-        Point2::new(5.2, 5.0),
+        (s, Point2::new(5.2, 5.0)),
         &Distance,
         &Limits::none(),
         &cfg(50, 0),
@@ -642,7 +637,7 @@ fn start_equal_to_an_exact_goal_is_found_at_once() {
         check_invariants: true,
         ..cfg(200, 1)
     };
-    let r = rrt_star(&field, s, s, &Distance, &Limits::none(), &config).unwrap();
+    let r = rrt_star(&field, (s, s), &Distance, &Limits::none(), &config).unwrap();
     assert!(r.found && r.informed);
     assert_eq!((r.cost, r.path.len()), (0.0, 1));
     assert!(r.cost_history.iter().all(|&c| c == 0.0));
@@ -672,8 +667,7 @@ fn an_unreachable_goal_is_not_an_error() {
     };
     let res = rrt_star(
         &field,
-        Point2::new(1.0, 2.5),
-        Point2::new(9.0, 2.5),
+        (Point2::new(1.0, 2.5), Point2::new(9.0, 2.5)),
         &Distance,
         &Limits::none(),
         &config,
@@ -695,8 +689,7 @@ fn tree_output_is_consistent() {
     let (s, g) = (Point2::new(1.0, 1.0), Point2::new(18.5, 12.0));
     let r = rrt_star(
         &field,
-        s,
-        g,
+        (s, g),
         &Uphill,
         &sloped(),
         &RrtStarConfig {
@@ -718,7 +711,7 @@ fn tree_output_is_consistent() {
         assert_eq!(t.parent_indices()[i], p as i64);
     }
     assert!(
-        rrt_star(&field, s, g, &Uphill, &sloped(), &cfg(100, 2))
+        rrt_star(&field, (s, g), &Uphill, &sloped(), &cfg(100, 2))
             .unwrap()
             .tree
             .is_none()
@@ -734,7 +727,7 @@ fn time_budget_stops_the_run() {
         time_budget: Some(0.05),
         ..Default::default()
     };
-    let r = rrt_star(&field, s, g, &Distance, &Limits::none(), &config).unwrap();
+    let r = rrt_star(&field, (s, g), &Distance, &Limits::none(), &config).unwrap();
     assert!(r.seconds >= 0.05 && r.seconds < 2.0, "{}", r.seconds);
     assert!(r.iterations > 10);
     // Both limits: whichever comes first (here the iteration count).
@@ -744,7 +737,7 @@ fn time_budget_stops_the_run() {
         ..Default::default()
     };
     assert_eq!(
-        rrt_star(&field, s, g, &Distance, &Limits::none(), &config)
+        rrt_star(&field, (s, g), &Distance, &Limits::none(), &config)
             .unwrap()
             .iterations,
         10
@@ -759,13 +752,13 @@ fn defaults_follow_the_reference_code() {
         iterations: 10,
         ..Default::default()
     };
-    let r = rrt_star(&field, s, g, &Distance, &Limits::none(), &config).unwrap();
+    let r = rrt_star(&field, (s, g), &Distance, &Limits::none(), &config).unwrap();
     assert!((r.steer_length - 10.0 / 20.0).abs() < 1e-12);
     let gamma = 2.0 * 1.5f64.sqrt() * (100.0 / std::f64::consts::PI).sqrt();
     assert!((r.gamma - gamma).abs() < 1e-9);
     // With a hole, the free area (and γ) shrinks by the unknown cells' share.
     let holed = rough(true, Interpolation::Bicubic);
-    let r = rrt_star(&holed, s, g, &Distance, &Limits::none(), &config).unwrap();
+    let r = rrt_star(&holed, (s, g), &Distance, &Limits::none(), &config).unwrap();
     let b = holed.bounds();
     let known_cells = (0..56)
         .flat_map(|iy| (0..80).map(move |ix| (ix, iy)))
@@ -781,7 +774,7 @@ fn bad_input_is_an_error_naming_the_value() {
     let field = rough(true, Interpolation::Bicubic);
     let ok = Point2::new(1.0, 1.0);
     let run = |s: Point2<f64>, g: Point2<f64>, c: &RrtStarConfig| {
-        rrt_star(&field, s, g, &Distance, &sloped(), c)
+        rrt_star(&field, (s, g), &Distance, &sloped(), c)
     };
     let which = |e: PlanError| match e {
         PlanError::InvalidEndpoint { which, .. } => which,
@@ -821,8 +814,7 @@ fn bad_input_is_an_error_naming_the_value() {
     );
     let e = rrt_star(
         &field,
-        ok,
-        Point2::new(18.0, 12.0),
+        (ok, Point2::new(18.0, 12.0)),
         &Negative,
         &Limits::none(),
         &cfg(50, 0),
@@ -833,27 +825,6 @@ fn bad_input_is_an_error_naming_the_value() {
             e,
             PlanError::InvalidParameter {
                 name: "segment cost",
-                ..
-            }
-        ),
-        "{e}"
-    );
-    let e = rrt_star_batch(
-        &field,
-        ok,
-        Point2::new(18.0, 12.0),
-        &Distance,
-        &Limits::none(),
-        &cfg(10, 0),
-        &[1],
-        Some(0),
-    )
-    .unwrap_err();
-    assert!(
-        matches!(
-            e,
-            PlanError::InvalidParameter {
-                name: "threads",
                 ..
             }
         ),
@@ -872,19 +843,45 @@ fn batch_matches_single_runs_whatever_the_thread_count() {
             .map(|r| RrtStarResult { seconds: 0.0, ..r })
             .collect::<Vec<_>>()
     };
-    let one =
-        strip(rrt_star_batch(&field, s, g, &Uphill, &sloped(), &config, &seeds, Some(1)).unwrap());
-    let two =
-        strip(rrt_star_batch(&field, s, g, &Uphill, &sloped(), &config, &seeds, Some(2)).unwrap());
-    let all =
-        strip(rrt_star_batch(&field, s, g, &Uphill, &sloped(), &config, &seeds, None).unwrap());
+    let one = strip(
+        rrt_star_batch(
+            &field,
+            (s, g),
+            &Uphill,
+            &sloped(),
+            &config,
+            &Batch::seeds(seeds).with_threads(Threads::new(1).unwrap()),
+        )
+        .unwrap(),
+    );
+    let two = strip(
+        rrt_star_batch(
+            &field,
+            (s, g),
+            &Uphill,
+            &sloped(),
+            &config,
+            &Batch::seeds(seeds).with_threads(Threads::new(2).unwrap()),
+        )
+        .unwrap(),
+    );
+    let all = strip(
+        rrt_star_batch(
+            &field,
+            (s, g),
+            &Uphill,
+            &sloped(),
+            &config,
+            &Batch::seeds(seeds),
+        )
+        .unwrap(),
+    );
     assert_eq!(one, two);
     assert_eq!(one, all);
     for (r, &seed) in one.iter().zip(&seeds) {
         let single = rrt_star(
             &field,
-            s,
-            g,
+            (s, g),
             &Uphill,
             &sloped(),
             &RrtStarConfig {
@@ -912,9 +909,16 @@ fn batch_matches_single_runs_whatever_the_thread_count() {
         costs.iter().copied().fold(f64::INFINITY, f64::min)
     );
     assert!(
-        rrt_star_batch(&field, s, g, &Uphill, &sloped(), &config, &[], Some(2))
-            .unwrap()
-            .is_empty()
+        rrt_star_batch(
+            &field,
+            (s, g),
+            &Uphill,
+            &sloped(),
+            &config,
+            &Batch::seeds(Vec::new()).with_threads(Threads::new(2).unwrap())
+        )
+        .unwrap()
+        .is_empty()
     );
 }
 
@@ -956,8 +960,7 @@ fn builtin_metrics_match_the_reference_keep_the_invariants_and_say_if_informed()
         compare_with_naive(&field, &metric, &limits, &config);
         let r = rrt_star(
             &field,
-            Point2::new(1.0, 1.0),
-            Point2::new(18.5, 12.0),
+            (Point2::new(1.0, 1.0), Point2::new(18.5, 12.0)),
             metric,
             &limits,
             &config,
@@ -986,10 +989,10 @@ fn a_nan_or_negative_lower_bound_counts_as_zero() {
     let field = rough(true, Interpolation::Bicubic);
     let (s, g) = (Point2::new(1.0, 1.0), Point2::new(18.5, 12.0));
     let config = cfg(800, 3);
-    let zero = rrt_star(&field, s, g, &Bound(0.0), &sloped(), &config).unwrap();
+    let zero = rrt_star(&field, (s, g), &Bound(0.0), &sloped(), &config).unwrap();
     assert!(zero.found);
     for bad in [f64::NAN, -1.0, f64::NEG_INFINITY] {
-        let r = rrt_star(&field, s, g, &Bound(bad), &sloped(), &config).unwrap();
+        let r = rrt_star(&field, (s, g), &Bound(bad), &sloped(), &config).unwrap();
         assert_eq!(
             RrtStarResult { seconds: 0.0, ..r },
             RrtStarResult {
@@ -1001,8 +1004,7 @@ fn a_nan_or_negative_lower_bound_counts_as_zero() {
     // And with the true bound the same tree is built (the bound only prunes work).
     let exact = rrt_star(
         &field,
-        s,
-        g,
+        (s, g),
         &Distance,
         &sloped(),
         &RrtStarConfig {
@@ -1013,8 +1015,7 @@ fn a_nan_or_negative_lower_bound_counts_as_zero() {
     .unwrap();
     let trivial = rrt_star(
         &field,
-        s,
-        g,
+        (s, g),
         &Bound(0.0),
         &sloped(),
         &RrtStarConfig {

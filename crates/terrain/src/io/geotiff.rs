@@ -468,36 +468,60 @@ pub fn write_geotiff(
     };
     super::write_atomically_owned(path, |file| {
         let mut out = BufWriter::new(file);
-        write_tiff(
-            &mut out,
+        let image = Image {
             width,
             height,
-            &rows,
-            options.sample,
+            rows: &rows,
+            sample: options.sample,
             compression,
-            &[res, res, 0.0],
-            &tiepoint,
-            &keys,
-            citation.as_deref(),
-        )
-        .map_err(|e| std::io::Error::other(e.to_string()))?;
+        };
+        let tags = GeoTags {
+            scale: &[res, res, 0.0],
+            tiepoint: &tiepoint,
+            keys: &keys,
+            citation: citation.as_deref(),
+        };
+        write_tiff(&mut out, &image, &tags).map_err(|e| std::io::Error::other(e.to_string()))?;
         out.into_inner().map_err(|e| e.into_error())
     })
 }
 
-#[allow(clippy::too_many_arguments)]
-fn write_tiff<W: std::io::Write + Seek>(
-    out: W,
+/// The pixels of a one-band image to write, top row first.
+struct Image<'a> {
     width: u32,
     height: u32,
-    rows: &[f64],
+    rows: &'a [f64],
     sample: GeoTiffSample,
     compression: Compression,
-    scale: &[f64],
-    tiepoint: &[f64],
-    keys: &[u16],
-    citation: Option<&str>,
+}
+
+/// The GeoTIFF tags that place the image: pixel scale, tie point, GeoKey directory and the
+/// optional ASCII parameters (a WKT citation).
+struct GeoTags<'a> {
+    scale: &'a [f64],
+    tiepoint: &'a [f64],
+    keys: &'a [u16],
+    citation: Option<&'a str>,
+}
+
+fn write_tiff<W: std::io::Write + Seek>(
+    out: W,
+    image: &Image<'_>,
+    tags: &GeoTags<'_>,
 ) -> tiff::TiffResult<()> {
+    let &Image {
+        width,
+        height,
+        rows,
+        sample,
+        compression,
+    } = image;
+    let &GeoTags {
+        scale,
+        tiepoint,
+        keys,
+        citation,
+    } = tags;
     let mut encoder = TiffEncoder::new(out)?.with_compression(compression);
     macro_rules! write_with {
         ($color:ty, $data:expr) => {{

@@ -145,35 +145,19 @@ fn parse_err(path: &Path, line: &Line<'_>, message: impl Into<String>) -> Terrai
     TerrainError::parse(path, at_line(line.number), message)
 }
 
-fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
-    if is_blank(bytes) {
-        return Err(TerrainError::parse(
-            path,
-            at_line(1),
-            "empty file; expected a PCD header (VERSION, FIELDS, SIZE, TYPE, COUNT, WIDTH, HEIGHT, POINTS, DATA)",
-        ));
-    }
-    let mut fields: Option<(Line<'_>, Vec<String>)> = None;
-    let mut sizes: Option<(Line<'_>, Vec<usize>)> = None;
-    let mut types: Option<(Line<'_>, Vec<u8>)> = None;
-    let mut counts: Option<(Line<'_>, Vec<usize>)> = None;
-    let mut width: Option<(Line<'_>, u64)> = None;
-    let mut height: Option<(Line<'_>, u64)> = None;
-    let mut points: Option<(Line<'_>, u64)> = None;
-    let mut seen: Vec<(String, usize)> = Vec::new();
-    let mut lines = Lines::new(bytes, 0, 1);
-    let (data_line, data) = loop {
-        let Some(line) = lines.next() else {
-            return Err(TerrainError::parse(
-                path,
-                at_line(lines.next_number()),
-                "the file ends inside the header (truncated header); expected a DATA line \
-                 (DATA ascii, binary or binary_compressed) before the points",
-            ));
-        };
+/// One keyword line of the header: its keyword (in upper case) and the values after it.
+struct Entry<'a> {
+    line: Line<'a>,
+    keyword: String,
+    values: Vec<&'a str>,
+}
+
+impl<'a> Entry<'a> {
+    /// The keyword line `line`, `None` for a blank or comment line.
+    fn of(line: Line<'a>, path: &Path) -> Result<Option<Self>, TerrainError> {
         let text = line.text.trim_ascii();
         if text.is_empty() || text.starts_with(b"#") {
-            continue;
+            return Ok(None);
         }
         let Ok(text) = std::str::from_utf8(text) else {
             return Err(parse_err(
@@ -184,133 +168,241 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
         };
         let mut words = text.split_ascii_whitespace();
         let keyword = words.next().unwrap_or_default().to_ascii_uppercase();
-        let values: Vec<&str> = words.collect();
-        if let Some((_, first)) = seen.iter().find(|(k, _)| *k == keyword) {
-            return Err(parse_err(
+        Ok(Some(Entry {
+            line,
+            keyword,
+            values: words.collect(),
+        }))
+    }
+
+    fn err(&self, path: &Path, message: impl Into<String>) -> TerrainError {
+        parse_err(path, &self.line, message)
+    }
+
+    /// The line's only value (`what` it is, for the message).
+    fn one_value(&self, path: &Path, what: &str) -> Result<&'a str, TerrainError> {
+        match self.values.as_slice() {
+            [v] => Ok(*v),
+            _ => Err(self.err(
                 path,
-                &line,
-                format!("duplicate {keyword} line (the first is on line {first})"),
+                format!(
+                    "{} has {} values; expected one {what}",
+                    self.keyword,
+                    self.values.len()
+                ),
+            )),
+        }
+    }
+
+    /// The line's only value, a whole number (WIDTH, HEIGHT, POINTS).
+    fn number(&self, path: &Path, what: &str) -> Result<(Line<'a>, u64), TerrainError> {
+        let v = self.one_value(path, what)?;
+        let n = v.parse::<u64>().map_err(|_| {
+            self.err(
+                path,
+                format!(
+                    "cannot parse {v:?} as a {} value; expected a whole number >= 0",
+                    self.keyword
+                ),
+            )
+        })?;
+        Ok((self.line, n))
+    }
+}
+
+/// The header's keyword lines, each read on its own, before they are checked together.
+#[derive(Default)]
+struct Declared<'a> {
+    fields: Option<(Line<'a>, Vec<String>)>,
+    sizes: Option<(Line<'a>, Vec<usize>)>,
+    types: Option<(Line<'a>, Vec<u8>)>,
+    counts: Option<(Line<'a>, Vec<usize>)>,
+    width: Option<(Line<'a>, u64)>,
+    height: Option<(Line<'a>, u64)>,
+    points: Option<(Line<'a>, u64)>,
+}
+
+/// `VERSION`: 0.5 to 0.7.
+fn version(entry: &Entry<'_>, path: &Path) -> Result<(), TerrainError> {
+    let v = entry.one_value(path, "version")?;
+    if matches!(v, "0.5" | ".5" | "0.6" | ".6" | "0.7" | ".7") {
+        Ok(())
+    } else {
+        Err(entry.err(
+            path,
+            format!("unsupported PCD version {v:?}; expected 0.6 or 0.7"),
+        ))
+    }
+}
+
+/// `FIELDS` (or `COLUMNS`): the fields' names, at least one.
+fn field_names<'a>(
+    entry: &Entry<'a>,
+    path: &Path,
+) -> Result<(Line<'a>, Vec<String>), TerrainError> {
+    if entry.values.is_empty() {
+        return Err(entry.err(
+            path,
+            format!("{} names no field; expected at least x y z", entry.keyword),
+        ));
+    }
+    let names = entry.values.iter().map(|s| s.to_string()).collect();
+    Ok((entry.line, names))
+}
+
+/// `SIZE`: bytes per value of each field, 1, 2, 4 or 8.
+fn sizes<'a>(entry: &Entry<'a>, path: &Path) -> Result<(Line<'a>, Vec<usize>), TerrainError> {
+    let sizes = entry.values.iter().map(|v| match v.parse::<usize>() {
+        Ok(s @ (1 | 2 | 4 | 8)) => Ok(s),
+        _ => Err(entry.err(
+            path,
+            format!("invalid SIZE {v:?}; expected 1, 2, 4 or 8 bytes"),
+        )),
+    });
+    Ok((entry.line, sizes.collect::<Result<_, _>>()?))
+}
+
+/// `TYPE`: the kind of each field, `F`, `I` or `U` (in upper case).
+fn types<'a>(entry: &Entry<'a>, path: &Path) -> Result<(Line<'a>, Vec<u8>), TerrainError> {
+    let types = entry.values.iter().map(|v| match v.as_bytes() {
+        [t @ (b'F' | b'I' | b'U' | b'f' | b'i' | b'u')] => Ok(t.to_ascii_uppercase()),
+        _ => Err(entry.err(
+            path,
+            format!("unknown TYPE {v:?}; expected F (float), I (signed) or U (unsigned integer)"),
+        )),
+    });
+    Ok((entry.line, types.collect::<Result<_, _>>()?))
+}
+
+/// `COUNT`: values per field, 1 to [`MAX_COUNT`].
+fn counts<'a>(entry: &Entry<'a>, path: &Path) -> Result<(Line<'a>, Vec<usize>), TerrainError> {
+    let counts = entry.values.iter().map(|v| match v.parse::<usize>() {
+        Ok(c @ 1..=MAX_COUNT) => Ok(c),
+        _ => Err(entry.err(
+            path,
+            format!("invalid COUNT {v:?}; expected a whole number 1..={MAX_COUNT}"),
+        )),
+    });
+    Ok((entry.line, counts.collect::<Result<_, _>>()?))
+}
+
+/// `DATA`: how the points are stored.
+fn data_encoding(entry: &Entry<'_>, path: &Path) -> Result<Data, TerrainError> {
+    match entry
+        .one_value(path, "encoding")?
+        .to_ascii_lowercase()
+        .as_str()
+    {
+        "ascii" => Ok(Data::Ascii),
+        "binary" => Ok(Data::Binary),
+        "binary_compressed" => Ok(Data::BinaryCompressed),
+        other => Err(entry.err(
+            path,
+            format!("unknown DATA encoding {other:?}; expected ascii, binary or binary_compressed"),
+        )),
+    }
+}
+
+/// Reads the header's lines up to `DATA`, each keyword by its own function; returns what they
+/// declare, the `DATA` line and the encoding.
+fn read_keywords<'a>(
+    bytes: &'a [u8],
+    path: &Path,
+) -> Result<(Declared<'a>, Line<'a>, Data), TerrainError> {
+    let mut declared = Declared::default();
+    let mut seen: Vec<(String, usize)> = Vec::new();
+    let mut lines = Lines::new(bytes, 0, 1);
+    loop {
+        let Some(line) = lines.next() else {
+            return Err(TerrainError::parse(
+                path,
+                at_line(lines.next_number()),
+                "the file ends inside the header (truncated header); expected a DATA line \
+                 (DATA ascii, binary or binary_compressed) before the points",
+            ));
+        };
+        let Some(entry) = Entry::of(line, path)? else {
+            continue;
+        };
+        if let Some((_, first)) = seen.iter().find(|(k, _)| *k == entry.keyword) {
+            return Err(entry.err(
+                path,
+                format!(
+                    "duplicate {} line (the first is on line {first})",
+                    entry.keyword
+                ),
             ));
         }
-        seen.push((keyword.clone(), line.number));
-        let one_value = |what: &str| -> Result<&str, TerrainError> {
-            match values.as_slice() {
-                [v] => Ok(v),
-                _ => Err(parse_err(
-                    path,
-                    &line,
-                    format!("{keyword} has {} values; expected one {what}", values.len()),
-                )),
-            }
-        };
-        let number = |v: &str| -> Result<u64, TerrainError> {
-            v.parse::<u64>().map_err(|_| {
-                parse_err(
-                    path,
-                    &line,
-                    format!(
-                        "cannot parse {v:?} as a {keyword} value; expected a whole number >= 0"
-                    ),
-                )
-            })
-        };
-        match keyword.as_str() {
-            "VERSION" => {
-                let v = one_value("version")?;
-                if !matches!(v, "0.5" | ".5" | "0.6" | ".6" | "0.7" | ".7") {
-                    return Err(parse_err(
-                        path,
-                        &line,
-                        format!("unsupported PCD version {v:?}; expected 0.6 or 0.7"),
-                    ));
-                }
-            }
-            "FIELDS" | "COLUMNS" => {
-                if values.is_empty() {
-                    return Err(parse_err(
-                        path,
-                        &line,
-                        format!("{keyword} names no field; expected at least x y z"),
-                    ));
-                }
-                fields = Some((line, values.iter().map(|s| s.to_string()).collect()));
-            }
-            "SIZE" => {
-                let v = values.iter().map(|v| match v.parse::<usize>() {
-                    Ok(s @ (1 | 2 | 4 | 8)) => Ok(s),
-                    _ => Err(parse_err(
-                        path,
-                        &line,
-                        format!("invalid SIZE {v:?}; expected 1, 2, 4 or 8 bytes"),
-                    )),
-                });
-                sizes = Some((line, v.collect::<Result<_, _>>()?));
-            }
-            "TYPE" => {
-                let v = values.iter().map(|v| match v.as_bytes() {
-                    [t @ (b'F' | b'I' | b'U' | b'f' | b'i' | b'u')] => Ok(t.to_ascii_uppercase()),
-                    _ => Err(parse_err(
-                        path,
-                        &line,
-                        format!("unknown TYPE {v:?}; expected F (float), I (signed) or U (unsigned integer)"),
-                    )),
-                });
-                types = Some((line, v.collect::<Result<_, _>>()?));
-            }
-            "COUNT" => {
-                let v = values.iter().map(|v| match v.parse::<usize>() {
-                    Ok(c @ 1..=MAX_COUNT) => Ok(c),
-                    _ => Err(parse_err(
-                        path,
-                        &line,
-                        format!("invalid COUNT {v:?}; expected a whole number 1..={MAX_COUNT}"),
-                    )),
-                });
-                counts = Some((line, v.collect::<Result<_, _>>()?));
-            }
-            "WIDTH" => width = Some((line, number(one_value("width")?)?)),
-            "HEIGHT" => height = Some((line, number(one_value("height")?)?)),
-            "POINTS" => points = Some((line, number(one_value("point count")?)?)),
+        seen.push((entry.keyword.clone(), line.number));
+        match entry.keyword.as_str() {
+            "VERSION" => version(&entry, path)?,
+            "FIELDS" | "COLUMNS" => declared.fields = Some(field_names(&entry, path)?),
+            "SIZE" => declared.sizes = Some(sizes(&entry, path)?),
+            "TYPE" => declared.types = Some(types(&entry, path)?),
+            "COUNT" => declared.counts = Some(counts(&entry, path)?),
+            "WIDTH" => declared.width = Some(entry.number(path, "width")?),
+            "HEIGHT" => declared.height = Some(entry.number(path, "height")?),
+            "POINTS" => declared.points = Some(entry.number(path, "point count")?),
             "VIEWPOINT" => {}
-            "DATA" => {
-                let data = match one_value("encoding")?.to_ascii_lowercase().as_str() {
-                    "ascii" => Data::Ascii,
-                    "binary" => Data::Binary,
-                    "binary_compressed" => Data::BinaryCompressed,
-                    other => {
-                        return Err(parse_err(
-                            path,
-                            &line,
-                            format!(
-                                "unknown DATA encoding {other:?}; expected ascii, binary or binary_compressed"
-                            ),
-                        ));
-                    }
-                };
-                break (line, data);
-            }
+            "DATA" => return Ok((declared, line, data_encoding(&entry, path)?)),
             _ => {
-                return Err(parse_err(
+                return Err(entry.err(
                     path,
-                    &line,
                     format!(
                         "unknown PCD header keyword {}; expected {KEYWORDS}",
-                        quote(keyword.as_bytes())
+                        quote(entry.keyword.as_bytes())
                     ),
                 ));
             }
         }
-    };
-    let missing = |what: &str| {
-        parse_err(
-            path,
-            &data_line,
-            format!("the header has no {what} line before DATA; expected {KEYWORDS}"),
-        )
-    };
-    let (fields_line, names) = fields.ok_or_else(|| missing("FIELDS"))?;
-    let (sizes_line, sizes) = sizes.ok_or_else(|| missing("SIZE"))?;
-    let (types_line, types) = types.ok_or_else(|| missing("TYPE"))?;
+    }
+}
+
+/// The error for a keyword the header lacks, on the `DATA` line.
+fn missing(path: &Path, data_line: &Line<'_>, what: &str) -> TerrainError {
+    parse_err(
+        path,
+        data_line,
+        format!("the header has no {what} line before DATA; expected {KEYWORDS}"),
+    )
+}
+
+/// The scalar type of `TYPE` `t` with `SIZE` `s`.
+fn scalar(t: u8, s: usize) -> Option<Scalar> {
+    Some(match (t, s) {
+        (b'F', 4) => Scalar::F32,
+        (b'F', 8) => Scalar::F64,
+        (b'I', 1) => Scalar::I8,
+        (b'I', 2) => Scalar::I16,
+        (b'I', 4) => Scalar::I32,
+        (b'I', 8) => Scalar::I64,
+        (b'U', 1) => Scalar::U8,
+        (b'U', 2) => Scalar::U16,
+        (b'U', 4) => Scalar::U32,
+        (b'U', 8) => Scalar::U64,
+        _ => return None,
+    })
+}
+
+/// The fields of `FIELDS`, `SIZE`, `TYPE` and `COUNT` together (one value per field in each,
+/// `COUNT` 1 when absent), with the `FIELDS` line.
+fn field_list<'a>(
+    declared: &mut Declared<'a>,
+    data_line: &Line<'_>,
+    path: &Path,
+) -> Result<(Line<'a>, Vec<Field>), TerrainError> {
+    let (fields_line, names) = declared
+        .fields
+        .take()
+        .ok_or_else(|| missing(path, data_line, "FIELDS"))?;
+    let (sizes_line, sizes) = declared
+        .sizes
+        .take()
+        .ok_or_else(|| missing(path, data_line, "SIZE"))?;
+    let (types_line, types) = declared
+        .types
+        .take()
+        .ok_or_else(|| missing(path, data_line, "TYPE"))?;
     let n = names.len();
     let wrong_length = |line: &Line<'_>, what: &str, got: usize| {
         parse_err(
@@ -325,43 +417,31 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
     if types.len() != n {
         return Err(wrong_length(&types_line, "TYPE", types.len()));
     }
-    let counts = match counts {
+    let counts = match declared.counts.take() {
         Some((line, c)) if c.len() != n => return Err(wrong_length(&line, "COUNT", c.len())),
         Some((_, c)) => c,
         None => vec![1; n],
     };
-    let mut parsed = Vec::with_capacity(n);
+    let mut fields = Vec::with_capacity(n);
     for (i, name) in names.into_iter().enumerate() {
-        let scalar = match (types[i], sizes[i]) {
-            (b'F', 4) => Scalar::F32,
-            (b'F', 8) => Scalar::F64,
-            (b'I', 1) => Scalar::I8,
-            (b'I', 2) => Scalar::I16,
-            (b'I', 4) => Scalar::I32,
-            (b'I', 8) => Scalar::I64,
-            (b'U', 1) => Scalar::U8,
-            (b'U', 2) => Scalar::U16,
-            (b'U', 4) => Scalar::U32,
-            (b'U', 8) => Scalar::U64,
-            (t, s) => {
-                return Err(parse_err(
-                    path,
-                    &types_line,
-                    format!(
-                        "field {name:?} has TYPE {} with SIZE {s}; a float field must have SIZE 4 or 8",
-                        t as char
-                    ),
-                ));
-            }
+        let Some(scalar) = scalar(types[i], sizes[i]) else {
+            return Err(parse_err(
+                path,
+                &types_line,
+                format!(
+                    "field {name:?} has TYPE {} with SIZE {}; a float field must have SIZE 4 or 8",
+                    types[i] as char, sizes[i]
+                ),
+            ));
         };
-        parsed.push(Field {
+        fields.push(Field {
             name,
             scalar,
             count: counts[i],
         });
     }
     // Record size and values per point must fit comfortably: n <= line length, count <= 2^20.
-    let record: Option<usize> = parsed.iter().try_fold(0usize, |acc, f| {
+    let record: Option<usize> = fields.iter().try_fold(0usize, |acc, f| {
         acc.checked_add(f.scalar.size().checked_mul(f.count)?)
     });
     if record.is_none_or(|r| r > u32::MAX as usize) {
@@ -371,15 +451,24 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
             "the fields' SIZE x COUNT add up to more than 4 GB per point",
         ));
     }
+    Ok((fields_line, fields))
+}
+
+/// Indices of the fields x, y and z, each of `COUNT` 1.
+fn xyz_fields(
+    fields: &[Field],
+    fields_line: &Line<'_>,
+    path: &Path,
+) -> Result<[usize; 3], TerrainError> {
     let mut xyz = [0; 3];
     for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
-        let Some(i) = parsed.iter().position(|f| f.name == axis) else {
+        let Some(i) = fields.iter().position(|f| f.name == axis) else {
             return Err(parse_err(
                 path,
-                &fields_line,
+                fields_line,
                 format!(
                     "no field {axis:?} among the FIELDS ({}); expected fields x, y and z",
-                    parsed
+                    fields
                         .iter()
                         .map(|f| f.name.as_str())
                         .collect::<Vec<_>>()
@@ -387,16 +476,26 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
                 ),
             ));
         };
-        if parsed[i].count != 1 {
+        if fields[i].count != 1 {
             return Err(parse_err(
                 path,
-                &fields_line,
-                format!("field {axis:?} has COUNT {}; expected 1", parsed[i].count),
+                fields_line,
+                format!("field {axis:?} has COUNT {}; expected 1", fields[i].count),
             ));
         }
         xyz[k] = i;
     }
-    let declared = match (width, height, points) {
+    Ok(xyz)
+}
+
+/// The number of points: `WIDTH x HEIGHT` (`HEIGHT` 1 when absent), which `POINTS` must
+/// match, or `POINTS` alone.
+fn point_count(
+    declared: &Declared<'_>,
+    data_line: &Line<'_>,
+    path: &Path,
+) -> Result<usize, TerrainError> {
+    let count = match (declared.width, declared.height, declared.points) {
         (Some((_, w)), h, p) => {
             let h = h.map_or(1, |(_, h)| h);
             let wh = w.checked_mul(h);
@@ -414,17 +513,27 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
             }
         }
         (None, _, Some((_, p))) => Some(p),
-        (None, _, None) => return Err(missing("WIDTH")),
+        (None, _, None) => return Err(missing(path, data_line, "WIDTH")),
     };
-    let Some(points) = declared.and_then(|p| usize::try_from(p).ok()) else {
-        return Err(parse_err(
+    count
+        .and_then(|p| usize::try_from(p).ok())
+        .ok_or_else(|| parse_err(path, data_line, "the declared number of points overflows"))
+}
+
+fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
+    if is_blank(bytes) {
+        return Err(TerrainError::parse(
             path,
-            &data_line,
-            "the declared number of points overflows",
+            at_line(1),
+            "empty file; expected a PCD header (VERSION, FIELDS, SIZE, TYPE, COUNT, WIDTH, HEIGHT, POINTS, DATA)",
         ));
-    };
+    }
+    let (mut declared, data_line, data) = read_keywords(bytes, path)?;
+    let (fields_line, fields) = field_list(&mut declared, &data_line, path)?;
+    let xyz = xyz_fields(&fields, &fields_line, path)?;
+    let points = point_count(&declared, &data_line, path)?;
     Ok(Header {
-        fields: parsed,
+        fields,
         points,
         data,
         body: data_line.end,

@@ -154,38 +154,15 @@ fn parse_err(path: &Path, line: &Line<'_>, message: impl Into<String>) -> Terrai
     TerrainError::parse(path, at_line(line.number), message)
 }
 
-fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
-    if is_blank(bytes) {
-        return Err(TerrainError::parse(
-            path,
-            at_line(1),
-            "empty file; expected a PLY header starting with \"ply\"",
-        ));
-    }
-    let mut lines = Lines::new(bytes, 0, 1);
-    match lines.next() {
-        Some(first) if first.text.trim_ascii() != b"ply" => {
-            return Err(parse_err(
-                path,
-                &first,
-                format!(
-                    "expected the PLY magic line \"ply\", found {}",
-                    quote(first.text.trim_ascii())
-                ),
-            ));
-        }
-        _ => {}
-    }
-    let mut encoding: Option<PlyEncoding> = None;
-    let mut elements: Vec<(Line<'_>, Element)> = Vec::new();
-    let end = loop {
-        let Some(line) = lines.next() else {
-            return Err(TerrainError::parse(
-                path,
-                at_line(lines.next_number()),
-                "the file ends inside the header (truncated header); expected an end_header line",
-            ));
-        };
+/// One line of the header, split into words.
+struct HeaderLine<'a> {
+    line: Line<'a>,
+    text: &'a str,
+    words: Vec<&'a str>,
+}
+
+impl<'a> HeaderLine<'a> {
+    fn of(line: Line<'a>, path: &Path) -> Result<Self, TerrainError> {
         let Ok(text) = std::str::from_utf8(line.text) else {
             return Err(parse_err(
                 path,
@@ -193,126 +170,193 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
                 "header line is not text (invalid UTF-8); expected a PLY header line",
             ));
         };
-        let words: Vec<&str> = text.split_ascii_whitespace().collect();
-        let wrong = |expected: &str| {
-            parse_err(
+        Ok(HeaderLine {
+            line,
+            text,
+            words: text.split_ascii_whitespace().collect(),
+        })
+    }
+
+    fn err(&self, path: &Path, message: impl Into<String>) -> TerrainError {
+        parse_err(path, &self.line, message)
+    }
+
+    /// The line does not have the shape its keyword needs.
+    fn malformed(&self, path: &Path, expected: &str) -> TerrainError {
+        self.err(
+            path,
+            format!(
+                "malformed header line {}; expected {expected}",
+                quote(self.text.trim().as_bytes())
+            ),
+        )
+    }
+
+    /// The scalar type called `name` on this line.
+    fn scalar(&self, path: &Path, name: &str) -> Result<Scalar, TerrainError> {
+        scalar_named(name).ok_or_else(|| {
+            self.err(
                 path,
-                &line,
                 format!(
-                    "malformed header line {}; expected {expected}",
-                    quote(text.trim().as_bytes())
+                    "unknown property type {}; expected one of {TYPE_NAMES}",
+                    quote(name.as_bytes())
                 ),
             )
-        };
-        let scalar = |name: &str| {
-            scalar_named(name).ok_or_else(|| {
-                parse_err(
+        })
+    }
+}
+
+/// The first line: `ply`.
+fn magic(lines: &mut Lines<'_>, path: &Path) -> Result<(), TerrainError> {
+    match lines.next() {
+        Some(first) if first.text.trim_ascii() != b"ply" => Err(parse_err(
+            path,
+            &first,
+            format!(
+                "expected the PLY magic line \"ply\", found {}",
+                quote(first.text.trim_ascii())
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// `format ENCODING 1.0`, the first of the header (`duplicate` when one came before).
+fn format(hl: &HeaderLine<'_>, duplicate: bool, path: &Path) -> Result<PlyEncoding, TerrainError> {
+    let ["format", format, version] = hl.words.as_slice() else {
+        return Err(hl.malformed(
+            path,
+            "format ascii|binary_little_endian|binary_big_endian 1.0",
+        ));
+    };
+    if duplicate {
+        return Err(hl.err(path, "duplicate format line"));
+    }
+    let encoding = match *format {
+        "ascii" => PlyEncoding::Ascii,
+        "binary_little_endian" => PlyEncoding::BinaryLittleEndian,
+        "binary_big_endian" => PlyEncoding::BinaryBigEndian,
+        other => {
+            return Err(hl.err(
+                path,
+                format!(
+                    "unknown PLY format {}; expected ascii, binary_little_endian or binary_big_endian",
+                    quote(other.as_bytes())
+                ),
+            ));
+        }
+    };
+    if !matches!(*version, "1.0" | "1") {
+        return Err(hl.err(
+            path,
+            format!("unsupported PLY version {version:?}; expected 1.0"),
+        ));
+    }
+    Ok(encoding)
+}
+
+/// `element NAME COUNT`: a new element, its properties to follow.
+fn element(hl: &HeaderLine<'_>, path: &Path) -> Result<Element, TerrainError> {
+    let ["element", name, count] = hl.words.as_slice() else {
+        return Err(hl.malformed(path, "element NAME COUNT"));
+    };
+    let count = count
+        .parse::<u64>()
+        .ok()
+        .and_then(|c| usize::try_from(c).ok())
+        .ok_or_else(|| {
+            hl.err(
+                path,
+                format!(
+                    "cannot parse {count:?} as the count of element {name}; expected a whole number >= 0"
+                ),
+            )
+        })?;
+    Ok(Element {
+        name: name.to_string(),
+        count,
+        properties: Vec::new(),
+    })
+}
+
+/// `property TYPE NAME` or `property list COUNT_TYPE ITEM_TYPE NAME`, of the last element.
+fn property(hl: &HeaderLine<'_>, path: &Path) -> Result<Property, TerrainError> {
+    match &hl.words[1..] {
+        ["list", count, item, name] => {
+            let count = hl.scalar(path, count)?;
+            if !count.is_integer() {
+                return Err(hl.err(
                     path,
-                    &line,
                     format!(
-                        "unknown property type {}; expected one of {TYPE_NAMES}",
-                        quote(name.as_bytes())
+                        "list {name} has length type {}; expected an integer type",
+                        scalar_name(count)
                     ),
-                )
+                ));
+            }
+            Ok(Property::List {
+                name: name.to_string(),
+                count,
+                item: hl.scalar(path, item)?,
             })
+        }
+        ["list", ..] => Err(hl.malformed(path, "property list COUNT_TYPE ITEM_TYPE NAME")),
+        [ty, name] => Ok(Property::Scalar {
+            name: name.to_string(),
+            scalar: hl.scalar(path, ty)?,
+        }),
+        _ => Err(hl.malformed(
+            path,
+            "property TYPE NAME or property list COUNT_TYPE ITEM_TYPE NAME",
+        )),
+    }
+}
+
+/// What the header's keyword lines declare, before they are checked together.
+struct Declared<'a> {
+    /// The format line's encoding, if there was one.
+    encoding: Option<PlyEncoding>,
+    /// The elements with their element lines.
+    elements: Vec<(Line<'a>, Element)>,
+    /// The `end_header` line.
+    end: Line<'a>,
+}
+
+/// Reads the header's lines after `ply` up to `end_header`, each keyword by its own function.
+fn read_keywords<'a>(lines: &mut Lines<'a>, path: &Path) -> Result<Declared<'a>, TerrainError> {
+    let mut encoding: Option<PlyEncoding> = None;
+    let mut elements: Vec<(Line<'a>, Element)> = Vec::new();
+    loop {
+        let Some(line) = lines.next() else {
+            return Err(TerrainError::parse(
+                path,
+                at_line(lines.next_number()),
+                "the file ends inside the header (truncated header); expected an end_header line",
+            ));
         };
-        match words.as_slice() {
+        let hl = HeaderLine::of(line, path)?;
+        match hl.words.as_slice() {
             [] | ["comment" | "obj_info", ..] => {}
-            ["format", format, version] => {
-                if encoding.is_some() {
-                    return Err(parse_err(path, &line, "duplicate format line"));
-                }
-                encoding = Some(match *format {
-                    "ascii" => PlyEncoding::Ascii,
-                    "binary_little_endian" => PlyEncoding::BinaryLittleEndian,
-                    "binary_big_endian" => PlyEncoding::BinaryBigEndian,
-                    other => {
-                        return Err(parse_err(
-                            path,
-                            &line,
-                            format!(
-                                "unknown PLY format {}; expected ascii, binary_little_endian or binary_big_endian",
-                                quote(other.as_bytes())
-                            ),
-                        ));
-                    }
-                });
-                if !matches!(*version, "1.0" | "1") {
-                    return Err(parse_err(
+            ["format", ..] => encoding = Some(format(&hl, encoding.is_some(), path)?),
+            ["element", ..] => elements.push((line, element(&hl, path)?)),
+            ["property", ..] => {
+                let Some((_, last)) = elements.last_mut() else {
+                    return Err(hl.err(
                         path,
-                        &line,
-                        format!("unsupported PLY version {version:?}; expected 1.0"),
-                    ));
-                }
-            }
-            ["format", ..] => {
-                return Err(wrong(
-                    "format ascii|binary_little_endian|binary_big_endian 1.0",
-                ));
-            }
-            ["element", name, count] => {
-                let count = count.parse::<u64>().ok().and_then(|c| usize::try_from(c).ok()).ok_or_else(|| {
-                    parse_err(
-                        path,
-                        &line,
-                        format!("cannot parse {count:?} as the count of element {name}; expected a whole number >= 0"),
-                    )
-                })?;
-                elements.push((
-                    line,
-                    Element {
-                        name: name.to_string(),
-                        count,
-                        properties: Vec::new(),
-                    },
-                ));
-            }
-            ["element", ..] => return Err(wrong("element NAME COUNT")),
-            ["property", rest @ ..] => {
-                let Some((_, element)) = elements.last_mut() else {
-                    return Err(parse_err(
-                        path,
-                        &line,
                         "property line before any element line; expected element NAME COUNT first",
                     ));
                 };
-                let property = match rest {
-                    ["list", count, item, name] => {
-                        let count = scalar(count)?;
-                        if !count.is_integer() {
-                            return Err(parse_err(
-                                path,
-                                &line,
-                                format!(
-                                    "list {name} has length type {}; expected an integer type",
-                                    scalar_name(count)
-                                ),
-                            ));
-                        }
-                        Property::List {
-                            name: name.to_string(),
-                            count,
-                            item: scalar(item)?,
-                        }
-                    }
-                    ["list", ..] => return Err(wrong("property list COUNT_TYPE ITEM_TYPE NAME")),
-                    [ty, name] => Property::Scalar {
-                        name: name.to_string(),
-                        scalar: scalar(ty)?,
-                    },
-                    _ => {
-                        return Err(wrong(
-                            "property TYPE NAME or property list COUNT_TYPE ITEM_TYPE NAME",
-                        ));
-                    }
-                };
-                element.properties.push(property);
+                last.properties.push(property(&hl, path)?);
             }
-            ["end_header"] => break line,
+            ["end_header"] => {
+                return Ok(Declared {
+                    encoding,
+                    elements,
+                    end: line,
+                });
+            }
             [keyword, ..] => {
-                return Err(parse_err(
+                return Err(hl.err(
                     path,
-                    &line,
                     format!(
                         "unknown PLY header keyword {}; expected format, element, property, comment, obj_info or end_header",
                         quote(keyword.as_bytes())
@@ -320,30 +364,41 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
                 ));
             }
         }
-    };
-    let Some(encoding) = encoding else {
-        return Err(parse_err(
-            path,
-            &end,
-            "the header has no format line; expected format ascii|binary_little_endian|binary_big_endian 1.0",
-        ));
-    };
-    let Some(vertex) = elements.iter().position(|(_, e)| e.name == "vertex") else {
-        let names: Vec<&str> = elements.iter().map(|(_, e)| e.name.as_str()).collect();
-        return Err(parse_err(
-            path,
-            &end,
-            format!(
-                "no element vertex (elements: {}); expected a vertex element with properties x, y and z",
-                if names.is_empty() {
-                    "none".to_string()
-                } else {
-                    names.join(" ")
-                }
-            ),
-        ));
-    };
-    let (vertex_line, element) = &elements[vertex];
+    }
+}
+
+/// Index of the `vertex` element.
+fn vertex_element(
+    elements: &[(Line<'_>, Element)],
+    end: &Line<'_>,
+    path: &Path,
+) -> Result<usize, TerrainError> {
+    elements
+        .iter()
+        .position(|(_, e)| e.name == "vertex")
+        .ok_or_else(|| {
+            let names: Vec<&str> = elements.iter().map(|(_, e)| e.name.as_str()).collect();
+            parse_err(
+                path,
+                end,
+                format!(
+                    "no element vertex (elements: {}); expected a vertex element with properties x, y and z",
+                    if names.is_empty() {
+                        "none".to_string()
+                    } else {
+                        names.join(" ")
+                    }
+                ),
+            )
+        })
+}
+
+/// Indices of the scalar properties x, y and z of the vertex element.
+fn xyz_properties(
+    element: &Element,
+    vertex_line: &Line<'_>,
+    path: &Path,
+) -> Result<[usize; 3], TerrainError> {
     let mut xyz = [0; 3];
     for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
         match element.properties.iter().position(|p| p.name() == axis) {
@@ -367,6 +422,34 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
             }
         }
     }
+    Ok(xyz)
+}
+
+fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, TerrainError> {
+    if is_blank(bytes) {
+        return Err(TerrainError::parse(
+            path,
+            at_line(1),
+            "empty file; expected a PLY header starting with \"ply\"",
+        ));
+    }
+    let mut lines = Lines::new(bytes, 0, 1);
+    magic(&mut lines, path)?;
+    let Declared {
+        encoding,
+        elements,
+        end,
+    } = read_keywords(&mut lines, path)?;
+    let Some(encoding) = encoding else {
+        return Err(parse_err(
+            path,
+            &end,
+            "the header has no format line; expected format ascii|binary_little_endian|binary_big_endian 1.0",
+        ));
+    };
+    let vertex = vertex_element(&elements, &end, path)?;
+    let (vertex_line, element) = &elements[vertex];
+    let xyz = xyz_properties(element, vertex_line, path)?;
     Ok(Header {
         encoding,
         elements: elements.into_iter().map(|(_, e)| e).collect(),

@@ -45,7 +45,7 @@ fn grid_planners(c: &mut Criterion) {
             |b, f| {
                 b.iter(|| {
                     black_box(
-                        dijkstra(f, start, goal, &Distance, &limits)
+                        dijkstra(f, (start, goal), &Distance, &limits)
                             .expect("valid query")
                             .cost,
                     )
@@ -58,7 +58,7 @@ fn grid_planners(c: &mut Criterion) {
             |b, f| {
                 b.iter(|| {
                     black_box(
-                        astar(f, start, goal, &Distance, &limits)
+                        astar(f, (start, goal), &Distance, &limits)
                             .expect("valid query")
                             .cost,
                     )
@@ -71,7 +71,7 @@ fn grid_planners(c: &mut Criterion) {
             |b, f| {
                 b.iter(|| {
                     black_box(
-                        theta_star(f, start, goal, &Distance, &limits)
+                        theta_star(f, (start, goal), &Distance, &limits)
                             .expect("valid query")
                             .cost,
                     )

@@ -366,10 +366,6 @@ fn bad_weights_and_planner_parameters_are_named() {
             "{name}: {e}"
         );
     }
-    let config = RrtStarConfig {
-        iterations: 100,
-        ..Default::default()
-    };
     let e = evaluate(&[a, b], &field, Some(1e-12)).unwrap_err();
     assert!(
         matches!(e, PlanError::InvalidParameter { name: "step", .. }),

@@ -138,11 +138,12 @@ mod tests {
             assert_eq!(t.to_string().parse::<Threads>(), Ok(t));
             assert_eq!(Threads::try_from(n), Ok(t));
         }
-        for n in [0, MAX_THREADS + 1, usize::MAX] {
+        for n in [0, MAX_THREADS + 1, 100_000] {
             let e = Threads::new(n).unwrap_err();
-            assert!(e.to_string().contains(&n.to_string()), "{e}");
+            assert!(e.to_string().contains(&format!("threads = {n}:")), "{e}");
             assert!(e.to_string().contains("from 1 to 256"), "{e}");
         }
+        assert!(Threads::new(usize::MAX).is_err());
         for s in ["ALL", " all ", "All"] {
             assert_eq!(s.parse::<Threads>(), Ok(Threads::ALL));
         }

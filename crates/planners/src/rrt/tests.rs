@@ -9,7 +9,7 @@ use roughplan_terrain::{ElevationGrid, Heightfield, Interpolation, Threads};
 use super::planner::Problem;
 use super::sampler::{Ellipse, Sampler};
 use super::*;
-use crate::{Combined, Distance, Energy, HeightVariation, Limits, Metric, PlanError, Slope};
+use crate::{Combined, Distance, Energy, HeightVariation, Limits, Metric, PlanError, Query, Slope};
 
 /// A rough synthetic terrain, 20 m x 14 m at 0.25 m: hills and a ridge, optionally with a block
 /// of unknown nodes.
@@ -111,7 +111,7 @@ fn naive<M: Metric>(
     limits: &Limits,
     config: &RrtStarConfig,
 ) -> (Vec<Point2<f64>>, Vec<Option<usize>>, f64) {
-    let problem = Problem::new(field, start, goal, metric, limits, config).unwrap();
+    let problem = Problem::new(field, Query::new(start, goal), metric, limits, config).unwrap();
     let (eta, gamma) = (problem.eta, problem.gamma);
     let prepared = limits.prepare().unwrap();
     let mut rng = Pcg64::seed_from_u64(config.seed);
@@ -238,7 +238,7 @@ fn compare_with_naive<M: Metric>(
         check_invariants: true,
         ..config.clone()
     };
-    let fast = rrt_star(field, s, g, metric, limits, &config).unwrap();
+    let fast = rrt_star(field, (s, g), metric, limits, &config).unwrap();
     let (pts, parents, best) = naive(field, s, g, metric, limits, &config);
     let tree = fast.tree.as_ref().unwrap();
     assert_eq!(

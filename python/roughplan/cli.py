@@ -1,4 +1,5 @@
-"""The ``roughplan`` command line: ``terrain``, ``plan``, ``reproduce``, ``bench`` and ``view``.
+"""The ``roughplan`` command line: ``terrain``, ``plan``, ``reproduce``, ``bench``, ``view`` and
+``traversability-check``.
 
 Bad arguments are reported as one line on stderr (``roughplan: error: ...``) with a non-zero
 exit code, never a traceback. Exit codes: 0 done, 1 bad input or a file that cannot be read or
@@ -330,6 +331,31 @@ def evaluation_markdown(ev: Dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def robot_of_args(args: argparse.Namespace) -> Optional[roughplan.Robot]:
+    """The robot of ``--robot`` (the EspeleoRobô's defaults) or ``--robot-config FILE.toml``."""
+    from roughplan.traversability import load_robot_config
+
+    path = getattr(args, "robot_config", None)
+    if path is not None:
+        if not os.path.isfile(path):
+            raise UsageError(f"--robot-config {path!r}: no such file")
+        try:
+            return load_robot_config(path)
+        except ValueError as e:
+            raise UsageError(f"--robot-config: {e}") from None
+    return roughplan.Robot() if getattr(args, "robot", False) else None
+
+
+def add_robot_options(parser: argparse.ArgumentParser, what: str) -> None:
+    g = parser.add_mutually_exclusive_group()
+    g.add_argument("--robot", action="store_true",
+                   help=f"{what} the EspeleoRobô's footprint limits (roll, pitch, step between wheels, "
+                        "belly clearance; see docs/traversability.md)")
+    g.add_argument("--robot-config", metavar="FILE.toml",
+                   help="as --robot with the robot's fields from a TOML file (any of chassis_length, ..., "
+                        "max_roll_deg, max_pitch_up_deg, max_pitch_down_deg, max_step, min_clearance)")
+
+
 def cmd_plan(args: argparse.Namespace) -> int:
     from roughplan.plot import PLANNER_NAMES, save, terrain_figure
 
@@ -353,7 +379,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
         start, goal = start or ds, goal or dg
     check_point(terrain, start, "start")
     check_point(terrain, goal, "goal")
-    limits = roughplan.Limits(max_slope=args.max_slope) if args.max_slope is not None else None
+    robot = robot_of_args(args)
+    limits = (roughplan.Limits(max_slope=args.max_slope, robot=robot)
+              if args.max_slope is not None or robot is not None else None)
     metric = make_metric(args.metric, args.planner, terrain, weights, limits)
 
     r: Union[roughplan.PlanResult, roughplan.RrtStarResult]
@@ -477,6 +505,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         simulate=not args.no_simulate,
         preprocess=args.preprocess,
         max_slope=args.max_slope,
+        robot=robot_of_args(args),
+        robot_config=args.robot_config,
     )
     if args.html:
         check_html_target(args.html)
@@ -616,6 +646,42 @@ examples:
 """
 
 
+def cmd_traversability_check(args: argparse.Namespace) -> int:
+    from roughplan import traversability
+
+    terrains = [t.strip() for t in args.terrains.split(",") if t.strip()] if args.terrains else None
+    for t in terrains or []:
+        if not is_synthetic(t):
+            raise UsageError(f"--terrains {t!r}: expected synthetic:KIND (the paper field has --paper-field)")
+    if args.paper_field is not None and not os.path.isfile(args.paper_field):
+        raise UsageError(f"--paper-field {args.paper_field!r}: no such file")
+    robot = robot_of_args(args)
+    report = traversability.traversability_check(
+        robot=robot, drives=args.drives, seed=args.seed, terrains=terrains,
+        paper_field=args.paper_field, paper_share=0.0 if args.no_paper else 0.4,
+        threads=args.threads, progress=True, choose=not args.no_choose,
+        log=lambda m: print(m, file=sys.stderr))
+    os.makedirs(args.out, exist_ok=True)
+    outcomes = ", ".join(f"{k} {v}" for k, v in sorted(report.outcomes().items()))
+    md = "\n".join([
+        "# Traversability check", "",
+        f"{len(report.drives)} drives ({outcomes}) on {', '.join(report.terrains)}"
+        + (f"; skipped: {', '.join(report.skipped)}" if report.skipped else "") + ".",
+        f"Seed {report.seed}; {report.meta['date']}; {report.meta['machine']}; "
+        f"{report.seconds:.0f} s. Limits chosen on the training half, figures on the held-out half.",
+        "", report.markdown(), "",
+        f"Chosen: `{report.chosen!r}`", "",
+        f"Consistency: {report.check_mismatches} drive(s) where the pose features and "
+        "`Limits(robot=...).check` disagree.", ""])
+    with atomic_write(os.path.join(args.out, "check.md")) as f:
+        f.write(md)
+    with atomic_write(os.path.join(args.out, "check.json")) as f:
+        json.dump(report.to_dict(), f, indent=1)
+    print(md)
+    print(f"wrote {os.path.join(args.out, 'check.md')} and check.json")
+    return 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from roughplan import bench
 
@@ -667,6 +733,8 @@ def build_parser() -> argparse.ArgumentParser:
               reproduce  the paper's experiment (Figs. 7-9, Table 1, report)
               bench      a planner sweep from a TOML spec, stored in OMPL's benchmark database
               view       a 3D view of a terrain and paths (one offline HTML file)
+              traversability-check
+                         robot limits and slope limits against the physics simulation
 
             run 'roughplan SUBCOMMAND --help' for each one's options and examples.
 
@@ -676,7 +744,8 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--version", action="version", version=f"roughplan {roughplan.__version__}")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{terrain,plan,reproduce,bench,view}")
+    sub = p.add_subparsers(dest="command", required=True,
+                           metavar="{terrain,plan,reproduce,bench,view,traversability-check}")
 
     t = sub.add_parser(
         "terrain", help="load a terrain and write a hillshade/slope map and a summary",
@@ -734,6 +803,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="also write the 3D view of the terrain and the path (one offline HTML file; needs plotly)")
     pl.add_argument("--color-by", choices=("height", "slope"), default="height",
                     help="the 3D view's surface colour (default height)")
+    add_robot_options(pl, "plan under")
     pl.set_defaults(func=cmd_plan)
 
     r = sub.add_parser(
@@ -770,7 +840,34 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--html", metavar="FILE.html",
                    help="also write the 3D view of Fig. 9's planned and driven paths (one offline HTML file; "
                         "needs plotly)")
+    add_robot_options(r, "plan every path under")
     r.set_defaults(func=cmd_reproduce)
+
+    tc = sub.add_parser(
+        "traversability-check",
+        help="the calibration experiment: robot footprint limits and slope limits against the simulation",
+        description="Drives random short straight segments (seeded; 1-3 m) in the physics simulation on the\n"
+                    "paper's field (when ../shared/data/campinhoremaster3.pcd exists) and on synthetic hills,\n"
+                    "ridges and motocross, and compares what the simulated robot did with the robot's limits\n"
+                    "(chosen on one half of the drives) and with blanket slope limits of 25-45 degrees, on\n"
+                    "the other half. Writes check.md (the table) and check.json (every drive).",
+        epilog="examples:\n  roughplan traversability-check --out out/check\n"
+               "  roughplan traversability-check --drives 40 --no-paper --out out/check-small\n",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    tc.add_argument("--drives", type=positive_int, default=400, help="drives in all (default 400)")
+    tc.add_argument("--seed", type=nonnegative_int, default=0, help="random seed (default 0)")
+    tc.add_argument("--paper-field", metavar="FILE", default=None,
+                    help="the paper's point cloud (default ../shared/data/campinhoremaster3.pcd)")
+    tc.add_argument("--no-paper", action="store_true", help="synthetic terrains only")
+    tc.add_argument("--terrains", metavar="SPEC,SPEC", default=None,
+                    help="synthetic terrains (default synthetic:hills,synthetic:ridges,synthetic:motocross)")
+    tc.add_argument("--threads", type=positive_int, default=None, help="simulation threads (default: all cores)")
+    tc.add_argument("--no-choose", action="store_true",
+                    help="report the given robot's limits without choosing new ones")
+    add_robot_options(tc, "report (and start from)")
+    tc.add_argument("--out", default="out/traversability", help="output folder (default: out/traversability)")
+    tc.set_defaults(func=cmd_traversability_check)
 
     b = sub.add_parser(
         "bench", help="run a planner sweep from a TOML spec (resumable; in-process or on Dask)",

@@ -102,6 +102,11 @@ class Config:
     preprocess: str = "paper"
     progress: bool = True
     max_slope: Optional[float] = None
+    #: plan under this robot's footprint limits and drive with its geometry (the fields of
+    #: ``roughplan.Robot``; None: plan for a point, drive the default robot)
+    robot: Optional[Dict[str, float]] = None
+    #: the TOML file the robot came from (for the command line), if any
+    robot_config: Optional[str] = None
     #: also write the 3D view of Fig. 9's paths to this HTML file (needs plotly)
     html: Optional[str] = None
 
@@ -122,6 +127,8 @@ class Config:
         preprocess: str = "paper",
         progress: bool = True,
         max_slope: Optional[float] = None,
+        robot: Optional[roughplan.Robot] = None,
+        robot_config: Optional[str] = None,
     ) -> "Config":
         """The full experiment, or with ``quick`` a small one (iterations 250..2000, resolutions
         0.2/0.3/0.5 m, 2 runs, 2000 RRT* iterations for Table 1). ``paper_reference=None``
@@ -130,7 +137,8 @@ class Config:
             paper_reference = bool(terrain) and PAPER_FIELD_NAME in os.path.basename(str(terrain))
         c = cls(out=out, terrain=terrain, start=start, goal=goal, quick=quick, threads=threads,
                 paper_reference=bool(paper_reference), step=step, simulate=simulate, preprocess=preprocess,
-                progress=progress, max_slope=max_slope)
+                progress=progress, max_slope=max_slope,
+                robot=robot.to_dict() if robot is not None else None, robot_config=robot_config)
         if quick:
             c.iterations_sweep = [250, 500, 1000, 2000]
             c.resolutions = [0.2, 0.3, 0.5]
@@ -166,6 +174,10 @@ class Config:
             parts.append("--paper-reference")
         if self.max_slope is not None:
             parts += ["--max-slope", f"{self.max_slope:g}"]
+        if self.robot_config:
+            parts += ["--robot-config", self.robot_config]
+        elif self.robot is not None:
+            parts.append("--robot")
         if not self.simulate:
             parts.append("--no-simulate")
         parts += ["--out", self.out]
@@ -359,11 +371,13 @@ def simulation_available() -> bool:
     return hasattr(roughplan, "simulate")
 
 
-def drive(terrain: roughplan.Terrain, path: np.ndarray, step: float) -> Tuple[Driven, np.ndarray]:
-    """Drives a path with ``roughplan.simulate`` and measures the driven path with the same
-    evaluator, resampled every ``step`` metres of arc length first
-    (``SimResult.driven_path_resampled``). Returns the result and the driven x, y."""
-    sim = roughplan.simulate(terrain, path)
+def drive(terrain: roughplan.Terrain, path: np.ndarray, step: float,
+          robot: Optional[roughplan.Robot] = None) -> Tuple[Driven, np.ndarray]:
+    """Drives a path with ``roughplan.simulate`` (the robot's geometry, default the
+    EspeleoRobô) and measures the driven path with the same evaluator, resampled every ``step``
+    metres of arc length first (``SimResult.driven_path_resampled``). Returns the result and
+    the driven x, y."""
+    sim = roughplan.simulate(terrain, path, robot=robot)
     traj = np.asarray(sim.trajectory, dtype=float)
     outcome, cross, tilt = str(sim.outcome), _float(sim.max_cross_track_error), _float(sim.max_tilt)
     try:
@@ -408,7 +422,9 @@ def run(config: Config) -> Dict[str, Any]:
     seeds = list(range(config.runs))
     # The paper planned without limits; --max-slope plans every path under a slope limit (the
     # simulated robot cannot climb much beyond atan(friction) = 45 degrees).
-    limits = roughplan.Limits(max_slope=config.max_slope) if config.max_slope is not None else None
+    robot = roughplan.Robot(**config.robot) if config.robot is not None else None
+    limits = (roughplan.Limits(max_slope=config.max_slope, robot=robot)
+              if config.max_slope is not None or robot is not None else None)
 
     total = (len(config.iterations_sweep) * config.runs + len(config.resolutions) * config.runs
              + len(TABLE_METRICS) * (2 + config.runs) + (3 * len(TABLE_METRICS) if simulate else 0) + 3)
@@ -525,7 +541,7 @@ def run(config: Config) -> Dict[str, Any]:
             bar.stage(f"simulation: {PLANNER_NAMES[key[0]]} {key[1]}")
             if key in paths:
                 try:
-                    row.driven, driven[key] = drive(terrain, paths[key], config.step)
+                    row.driven, driven[key] = drive(terrain, paths[key], config.step, robot)
                 except (ValueError, RuntimeError) as ex:
                     row.driven_error = " ".join(str(ex).split())
             bar.advance(1)
@@ -905,6 +921,9 @@ def report_markdown(results: Dict[str, Any]) -> str:
             ["evaluator step", f"{cfg['step']:g} m"],
             ["slope limit when planning", "none (as the paper)" if cfg.get("max_slope") is None
              else f"{cfg['max_slope']:g} deg"],
+            ["robot limits when planning", "none (planned for a point)" if cfg.get("robot") is None
+             else "roll {max_roll_deg:g}, pitch up {max_pitch_up_deg:g}, pitch down {max_pitch_down_deg:g} deg, "
+                  "step {max_step:g} m, clearance {min_clearance:g} m (docs/traversability.md)".format(**cfg["robot"])],
             ["RRT* threads", str(cfg["threads"] or f"all ({mach['cpu_count']})")],
             ["quick", "yes" if cfg["quick"] else "no"],
             ["paper's numbers shown", "yes" if cfg["paper_reference"] else "no"],

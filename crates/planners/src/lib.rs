@@ -47,7 +47,7 @@ pub use grid::{
 pub use limits::{Limits, PreparedLimits, Violation};
 pub use metric::{
     Combined, Distance, Energy, HeightRule, HeightVariation, Metric, MetricKind, Slope, SlopeRule,
-    octile,
+    Traversability, octile,
 };
 pub use result::PlanResult;
 pub use rrt::{

@@ -7,7 +7,7 @@
 use nalgebra::Point2;
 use parry2d_f64::math::Vector2;
 use parry2d_f64::utils::{point_in_poly2d, segments_intersection2d};
-use roughplan_terrain::{Heightfield, SlopeLimit, TerrainError};
+use roughplan_terrain::{Heightfield, Robot, RobotViolation, SlopeLimit, TerrainError};
 
 use crate::PlanError;
 
@@ -25,7 +25,11 @@ use crate::PlanError;
 ///   subdivision of the squared gradient along the segment where a bound exceeds the limit);
 /// * it touches no no-go zone: its ends are outside every zone and it crosses no zone's
 ///   border, so a segment that cuts a zone's corner is rejected even when no sample falls
-///   inside.
+///   inside;
+/// * with a `robot`, the robot driving it heads along it and every pose it takes breaks none
+///   of the robot's limits ([`Robot::violation`]), with known terrain under its whole
+///   footprint: poses are checked at both ends and at most [`Robot::pose_spacing`] (a quarter
+///   of the footprint's length) apart, at the segment's heading ([`Limits::robot_poses`]).
 ///
 /// The planners call [`Limits::prepare`] once per query, which validates the limits and
 /// converts the polygons; [`PreparedLimits`] answers the same questions without converting
@@ -37,6 +41,9 @@ pub struct Limits {
     /// Polygons (lists of at least 3 vertices, either orientation, implicitly closed) the
     /// robot must not enter.
     pub no_go: Vec<Vec<Point2<f64>>>,
+    /// The robot whose limits (roll, pitch, step, clearance over its footprint) every pose
+    /// along a segment must keep; `None` to plan for a point.
+    pub robot: Option<Robot>,
 }
 
 impl Limits {
@@ -53,14 +60,61 @@ impl Limits {
         let limits = Limits {
             max_slope_deg,
             no_go,
+            robot: None,
         };
         limits.validate()?;
         Ok(limits)
     }
 
-    /// Checks the slope limit (finite, 0 to 90 degrees) and the polygons (at least 3
-    /// vertices, all finite).
+    /// These limits with the robot's limits as well (validated).
+    pub fn with_robot(self, robot: Robot) -> Result<Self, PlanError> {
+        let limits = Limits {
+            robot: Some(robot),
+            ..self
+        };
+        limits.validate()?;
+        Ok(limits)
+    }
+
+    /// Where the robot stands while driving `a → b`: at both ends and at most
+    /// [`Robot::pose_spacing`] apart in between, `(point, heading)` with the heading of the
+    /// segment (0 for a segment of length 0).
+    pub fn robot_poses(
+        robot: &Robot,
+        a: Point2<f64>,
+        b: Point2<f64>,
+    ) -> impl Iterator<Item = (Point2<f64>, f64)> {
+        let d = b - a;
+        let len = d.norm();
+        let yaw = if len > 0.0 { d.y.atan2(d.x) } else { 0.0 };
+        let n = if len > 0.0 {
+            (len / robot.pose_spacing()).ceil().max(1.0) as usize
+        } else {
+            0
+        };
+        (0..=n).map(move |i| {
+            let p = if i == n {
+                b
+            } else {
+                a + d * (i as f64 / n as f64)
+            };
+            (p, yaw)
+        })
+    }
+
+    /// Checks the slope limit (finite, 0 to 90 degrees), the polygons (at least 3 vertices,
+    /// all finite) and the robot ([`Robot::validate`]).
     pub fn validate(&self) -> Result<(), PlanError> {
+        if let Some(robot) = &self.robot {
+            robot.validate().map_err(|e| match e {
+                TerrainError::InvalidParameter {
+                    name,
+                    value,
+                    expected,
+                } => PlanError::invalid(name, value, expected),
+                other => PlanError::invalid("robot", other, "a valid robot"),
+            })?;
+        }
         if let Some(max) = self.max_slope_deg
             && !(max.is_finite() && (0.0..=90.0).contains(&max))
         {
@@ -103,12 +157,13 @@ impl Limits {
         PreparedLimits {
             slope: self.max_slope_deg.map(SlopeLimit::new),
             zones: self.no_go.iter().map(|z| Zone::new(z)).collect(),
+            robot: self.robot,
         }
     }
 
-    /// True when there is neither a slope limit nor a no-go zone.
+    /// True when there is no slope limit, no no-go zone and no robot.
     pub fn is_unlimited(&self) -> bool {
-        self.max_slope_deg.is_none() && self.no_go.is_empty()
+        self.max_slope_deg.is_none() && self.no_go.is_empty() && self.robot.is_none()
     }
 
     /// True when `p` is traversable. (Preparing limits without no-go zones allocates nothing.)
@@ -206,8 +261,55 @@ impl Limits {
         if let Some(i) = self.no_go_at(p) {
             return Err(fail(format!("lies inside no-go zone {i}")));
         }
+        if let Some(robot) = &self.robot {
+            check_robot_endpoint(robot, field, p).map_err(fail)?;
+        }
         Ok(())
     }
+}
+
+/// Headings tried for a start or goal pose.
+const ENDPOINT_HEADINGS: usize = 16;
+
+/// The robot must be able to stand at `p` at some heading; else the reason, from the heading
+/// whose violation is the smallest (relative to its limit).
+fn check_robot_endpoint(robot: &Robot, field: &Heightfield, p: Point2<f64>) -> Result<(), String> {
+    let b = field.bounds();
+    let length = robot.footprint_length();
+    if length > b.width().min(b.height()) {
+        return Err(format!(
+            "cannot hold the robot: its footprint ({length} m long) is larger than the terrain ({} m x {} m)",
+            b.width(),
+            b.height()
+        ));
+    }
+    let mut best: Option<(f64, f64, RobotViolation)> = None;
+    let mut unknown = None;
+    for k in 0..ENDPOINT_HEADINGS {
+        let yaw = std::f64::consts::TAU * k as f64 / ENDPOINT_HEADINGS as f64;
+        match robot.pose_unchecked(field, p, yaw) {
+            Err(e) => unknown = Some(e),
+            Ok(pose) => match robot.violation(&pose) {
+                None => return Ok(()),
+                Some(v) => {
+                    let rel = v.relative_excess();
+                    if best.is_none_or(|(r, _, _)| rel < r) {
+                        best = Some((rel, yaw, v));
+                    }
+                }
+            },
+        }
+    }
+    Err(match (best, unknown) {
+        (Some((_, yaw, v)), _) => format!(
+            "breaks the robot's limits at every heading (at the best of {ENDPOINT_HEADINGS}, {:.1} degrees: {v})",
+            yaw.to_degrees()
+        ),
+        (None, Some(e)) => format!(
+            "leaves part of the robot's footprint without terrain height at every heading ({e})"
+        ),
+        (None, None) => "cannot hold the robot".into(),
+    })
 }
 
 /// Why a segment is not traversable (see [`Limits::check_segment`]).
@@ -237,6 +339,32 @@ pub enum Violation {
         /// The zone's index in [`Limits::no_go`].
         zone: usize,
     },
+    /// The robot centred at `(x, y)`, heading `yaw` (radians, the segment's heading), breaks
+    /// one of its limits.
+    Robot {
+        /// The pose's x.
+        x: f64,
+        /// The pose's y.
+        y: f64,
+        /// The pose's heading, radians.
+        yaw: f64,
+        /// Which limit, the pose's value and the limit's.
+        violation: RobotViolation,
+    },
+    /// The robot centred at `(x, y)`, heading `yaw`, has no terrain height under part of its
+    /// footprint: at `(px, py)`.
+    RobotNoHeight {
+        /// The pose's x.
+        x: f64,
+        /// The pose's y.
+        y: f64,
+        /// The pose's heading, radians.
+        yaw: f64,
+        /// The footprint point's x.
+        px: f64,
+        /// The footprint point's y.
+        py: f64,
+    },
 }
 
 impl std::fmt::Display for Violation {
@@ -253,6 +381,54 @@ impl std::fmt::Display for Violation {
                 "slope of {slope_deg} degrees at ({x}, {y}), beyond the limit of {max_deg} degrees"
             ),
             Violation::NoGo { zone } => write!(f, "enters no-go zone {zone}"),
+            Violation::Robot {
+                x,
+                y,
+                yaw,
+                violation,
+            } => write!(
+                f,
+                "the robot at ({x}, {y}) heading {:.1} degrees: {violation}",
+                yaw.to_degrees()
+            ),
+            Violation::RobotNoHeight { x, y, yaw, px, py } => write!(
+                f,
+                "the robot at ({x}, {y}) heading {:.1} degrees has no terrain height under its footprint at ({px}, {py})",
+                yaw.to_degrees()
+            ),
+        }
+    }
+}
+
+/// The robot's pose at `p` heading `yaw`, as a violation if it breaks a limit or lacks terrain.
+#[inline]
+pub(crate) fn robot_pose_violation(
+    robot: &Robot,
+    field: &Heightfield,
+    p: Point2<f64>,
+    yaw: f64,
+) -> Option<Violation> {
+    match robot.pose_unchecked(field, p, yaw) {
+        Ok(pose) => robot.violation(&pose).map(|violation| Violation::Robot {
+            x: p.x,
+            y: p.y,
+            yaw,
+            violation,
+        }),
+        Err(e) => {
+            let (px, py) = match e {
+                TerrainError::OutOfBounds { x, y, .. } | TerrainError::UnknownCell { x, y } => {
+                    (x, y)
+                }
+                _ => (p.x, p.y),
+            };
+            Some(Violation::RobotNoHeight {
+                x: p.x,
+                y: p.y,
+                yaw,
+                px,
+                py,
+            })
         }
     }
 }
@@ -339,6 +515,7 @@ impl Zone {
 pub struct PreparedLimits {
     slope: Option<SlopeLimit>,
     zones: Vec<Zone>,
+    robot: Option<Robot>,
 }
 
 impl PreparedLimits {
@@ -357,9 +534,28 @@ impl PreparedLimits {
         !self.zones.is_empty()
     }
 
-    /// True when there is neither a slope limit nor a no-go zone.
+    /// True when there is no slope limit, no no-go zone and no robot.
     pub fn is_unlimited(&self) -> bool {
-        self.slope.is_none() && self.zones.is_empty()
+        self.slope.is_none() && self.zones.is_empty() && self.robot.is_none()
+    }
+
+    /// The robot, if its limits apply.
+    pub fn robot(&self) -> Option<&Robot> {
+        self.robot.as_ref()
+    }
+
+    /// The first pose along `a → b` (see [`Limits::robot_poses`]) that breaks the robot's
+    /// limits or lacks terrain under its footprint; `None` when all keep them or there is no
+    /// robot.
+    pub fn robot_violation(
+        &self,
+        field: &Heightfield,
+        a: Point2<f64>,
+        b: Point2<f64>,
+    ) -> Option<Violation> {
+        let robot = self.robot.as_ref()?;
+        Limits::robot_poses(robot, a, b)
+            .find_map(|(p, yaw)| robot_pose_violation(robot, field, p, yaw))
     }
 
     /// The index of a no-go zone containing `p` (border included), if any.
@@ -381,6 +577,7 @@ impl PreparedLimits {
             && (field.is_fully_known() || covered(field, a, b))
             && self.slope_between_allowed(field, a, b)
             && !self.crosses_no_go(a, b)
+            && self.robot_violation(field, a, b).is_none()
     }
 
     /// Why the segment `a → b` is not traversable, or `None` (see [`Limits::check_segment`]).
@@ -411,10 +608,14 @@ impl PreparedLimits {
             Ok(None) => {}
         }
         let (va, vb) = (v2(a), v2(b));
-        self.zones
+        if let Some(zone) = self
+            .zones
             .iter()
             .position(|z| z.contains(va) || z.contains(vb) || z.crosses_border(va, vb))
-            .map(|zone| Violation::NoGo { zone })
+        {
+            return Some(Violation::NoGo { zone });
+        }
+        self.robot_violation(field, a, b)
     }
 
     /// True when the segment `a → b` meets the border of a no-go zone.
@@ -695,6 +896,7 @@ mod tests {
                             assert_eq!(zone, 0);
                             kinds[3] += 1;
                         }
+                        Some(other) => panic!("no robot here, got {other:?}"),
                     }
                 }
             }
@@ -704,6 +906,7 @@ mod tests {
         let bad = Limits {
             max_slope_deg: Some(120.0),
             no_go: vec![],
+            robot: None,
         };
         let (a, b) = (Point2::new(1.0, 1.0), Point2::new(2.0, 2.0));
         assert!(matches!(
@@ -758,6 +961,7 @@ mod tests {
         let bad = Limits {
             max_slope_deg: None,
             no_go: vec![tri[..2].to_vec()],
+            robot: None,
         };
         assert!(matches!(
             bad.check_endpoint(&field, "start", Point2::new(3.0, 3.0)),

@@ -12,6 +12,7 @@ mod metrics;
 mod planners;
 mod points;
 mod results;
+mod robot;
 mod sim;
 mod terrain;
 
@@ -25,7 +26,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<metrics::PySlope>()?;
     m.add_class::<metrics::PyCombined>()?;
     m.add_class::<metrics::PyEnergy>()?;
+    m.add_class::<metrics::PyTraversability>()?;
     m.add_class::<metrics::PyLimits>()?;
+    m.add_class::<robot::PyRobot>()?;
+    m.add_class::<robot::PyRobotPoses>()?;
     m.add_class::<planners::PyPlanResult>()?;
     m.add_class::<planners::PyRrtStarResult>()?;
     m.add_function(wrap_pyfunction!(planners::py_dijkstra, m)?)?;

@@ -6,12 +6,13 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use roughplan_planners::{
     Combined, Distance, Energy, HeightRule, HeightVariation, Limits, Metric, MetricKind, Slope,
-    SlopeRule, Violation,
+    SlopeRule, Traversability, Violation,
 };
 use roughplan_terrain::{Heightfield, THREE_POINT_DELTA};
 
 use crate::errors::{plan_err, value_err};
 use crate::points::{extract_points, extract_xy};
+use crate::robot::PyRobot;
 use crate::terrain::PyTerrain;
 
 /// The paper's distance metric: 3D length of each segment's chord over the terrain (metres).
@@ -209,8 +210,49 @@ impl PyEnergy {
     }
 }
 
+/// Distance weighted by how close the robot's poses come to its limits: a segment costs
+/// `L (1 + weight · mean risk)`, the risk of a pose the sum of (roll / max roll)², (pitch /
+/// max pitch up or down)², (step / max step)², (roughness / max step)² and the lost belly
+/// clearance's share of the allowed loss, squared (docs/traversability.md). Metres.
+#[pyclass(name = "Traversability", module = "roughplan._native", frozen)]
+#[derive(Clone)]
+pub struct PyTraversability {
+    pub(crate) inner: Traversability,
+}
+
+#[pymethods]
+impl PyTraversability {
+    #[new]
+    #[pyo3(signature = (robot = None, weight = 4.0))]
+    fn new(robot: Option<PyRef<'_, PyRobot>>, weight: f64) -> PyResult<Self> {
+        let inner = Traversability {
+            robot: robot.map(|r| r.inner).unwrap_or_default(),
+            weight,
+        };
+        inner.validate().map_err(plan_err)?;
+        Ok(PyTraversability { inner })
+    }
+    #[getter]
+    fn robot(&self) -> PyRobot {
+        PyRobot {
+            inner: self.inner.robot,
+        }
+    }
+    #[getter]
+    fn weight(&self) -> f64 {
+        self.inner.weight
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Traversability(robot=Robot(...), weight={})",
+            self.inner.weight
+        )
+    }
+}
+
 /// Hard limits: nothing is planned across unknown cells, slopes above `max_slope` degrees, or
-/// into a no-go polygon (each an (N, 2) array of vertices, N ≥ 3).
+/// into a no-go polygon (each an (N, 2) array of vertices, N ≥ 3), nor, with a `robot`,
+/// through a pose that breaks the robot's limits (roll, pitch, step, clearance).
 #[pyclass(name = "Limits", module = "roughplan._native", frozen)]
 #[derive(Clone)]
 pub struct PyLimits {
@@ -220,16 +262,27 @@ pub struct PyLimits {
 #[pymethods]
 impl PyLimits {
     #[new]
-    #[pyo3(signature = (max_slope = None, no_go = Vec::new()))]
-    fn new(max_slope: Option<f64>, no_go: Vec<Bound<'_, PyAny>>) -> PyResult<Self> {
+    #[pyo3(signature = (max_slope = None, no_go = Vec::new(), robot = None))]
+    fn new(
+        max_slope: Option<f64>,
+        no_go: Vec<Bound<'_, PyAny>>,
+        robot: Option<PyRef<'_, PyRobot>>,
+    ) -> PyResult<Self> {
         let mut polygons = Vec::with_capacity(no_go.len());
         for (i, poly) in no_go.iter().enumerate() {
             let pts = extract_points::<2>(poly, &format!("no_go[{i}]"))?;
             polygons.push(pts.rows.iter().map(|p| Point2::new(p[0], p[1])).collect());
         }
-        Ok(PyLimits {
-            inner: Limits::new(max_slope, polygons).map_err(plan_err)?,
-        })
+        let mut inner = Limits::new(max_slope, polygons).map_err(plan_err)?;
+        if let Some(r) = robot {
+            inner = inner.with_robot(r.inner).map_err(plan_err)?;
+        }
+        Ok(PyLimits { inner })
+    }
+    /// The robot whose limits apply, or None.
+    #[getter]
+    fn robot(&self) -> Option<PyRobot> {
+        self.inner.robot.map(|inner| PyRobot { inner })
     }
     #[getter]
     fn max_slope(&self) -> Option<f64> {
@@ -240,8 +293,11 @@ impl PyLimits {
         self.inner.no_go.len()
     }
     /// Why the straight segment `a → b` is not traversable on `terrain`, or `None` when it is
-    /// (the planners' own, certified check): a dict with `reason` ("no_height", "slope" or
-    /// "no_go"), `point` ((x, y) of the witness, None for "no_go"), `slope_deg` and `zone`.
+    /// (the planners' own check): a dict with `reason` ("no_height", "slope", "no_go",
+    /// "robot" or "robot_no_height"), `point` ((x, y) of the witness: the robot's centre for
+    /// the robot's reasons, None for "no_go"), `slope_deg`, `zone`, and for the robot
+    /// `limit` (the field broken, e.g. "max_roll_deg"), `value`, `bound`, `excess` (by how
+    /// much, in the limit's unit) and `yaw_deg` (the pose's heading); absent values are None.
     fn check<'py>(
         &self,
         py: Python<'py>,
@@ -261,6 +317,9 @@ impl PyLimits {
         };
         let d = PyDict::new(py);
         let none = py.None();
+        for k in ["limit", "value", "bound", "excess", "yaw_deg"] {
+            d.set_item(k, &none)?;
+        }
         match v {
             Violation::NoHeight { x, y } => {
                 d.set_item("reason", "no_height")?;
@@ -282,6 +341,29 @@ impl PyLimits {
                 d.set_item("slope_deg", &none)?;
                 d.set_item("zone", zone)?;
             }
+            Violation::Robot {
+                x,
+                y,
+                yaw,
+                violation,
+            } => {
+                d.set_item("reason", "robot")?;
+                d.set_item("point", (x, y))?;
+                d.set_item("slope_deg", &none)?;
+                d.set_item("zone", &none)?;
+                d.set_item("limit", violation.limit.name())?;
+                d.set_item("value", violation.value)?;
+                d.set_item("bound", violation.bound)?;
+                d.set_item("excess", violation.excess())?;
+                d.set_item("yaw_deg", yaw.to_degrees())?;
+            }
+            Violation::RobotNoHeight { x, y, yaw, .. } => {
+                d.set_item("reason", "robot_no_height")?;
+                d.set_item("point", (x, y))?;
+                d.set_item("slope_deg", &none)?;
+                d.set_item("zone", &none)?;
+                d.set_item("yaw_deg", yaw.to_degrees())?;
+            }
             other => {
                 d.set_item("reason", other.to_string())?;
                 d.set_item("point", &none)?;
@@ -293,9 +375,14 @@ impl PyLimits {
     }
     fn __repr__(&self) -> String {
         format!(
-            "Limits(max_slope={:?}, no_go=<{} polygon(s)>)",
+            "Limits(max_slope={:?}, no_go=<{} polygon(s)>, robot={})",
             self.inner.max_slope_deg,
-            self.inner.no_go.len()
+            self.inner.no_go.len(),
+            if self.inner.robot.is_some() {
+                "Robot(...)"
+            } else {
+                "None"
+            }
         )
     }
 }
@@ -327,6 +414,9 @@ pub fn metric_kind(
     if let Ok(m) = obj.cast::<PyEnergy>() {
         return Ok(MetricKind::Energy(m.get().inner));
     }
+    if let Ok(m) = obj.cast::<PyTraversability>() {
+        return Ok(MetricKind::Traversability(m.get().inner));
+    }
     if let Ok(m) = obj.cast::<PyCombined>() {
         let m = m.get();
         let c = match m.scales {
@@ -337,7 +427,7 @@ pub fn metric_kind(
         return Ok(MetricKind::Combined(c));
     }
     Err(value_err(format!(
-        "metric must be Distance(), HeightVariation(), Slope(), Combined(...), Energy(...) or one of the names {:?}, got {}",
+        "metric must be Distance(), HeightVariation(), Slope(), Combined(...), Energy(...), Traversability(...) or one of the names {:?}, got {}",
         MetricKind::NAMES,
         obj.repr()
             .map(|r| r.to_string())

@@ -52,7 +52,24 @@ macro_rules! overrides {
     }};
 }
 
-fn robot_config(d: Option<&Bound<'_, PyDict>>) -> PyResult<RobotConfig> {
+/// The `robot` argument: a `Robot` (its geometry, the default dynamics) or a dict of
+/// overrides of the simulated robot's parameters.
+fn robot_config(obj: Option<&Bound<'_, PyAny>>) -> PyResult<RobotConfig> {
+    if let Some(robot) = obj.and_then(crate::robot::robot_of) {
+        return Ok(RobotConfig::from_robot(&robot));
+    }
+    let d = match obj {
+        None => None,
+        Some(o) if o.is_none() => None,
+        Some(o) => Some(o.cast::<PyDict>().map_err(|_| {
+            value_err(format!(
+                "robot must be a Robot or a dict of simulation parameters, got {}",
+                o.repr()
+                    .map(|r| r.to_string())
+                    .unwrap_or_else(|_| "an unprintable object".into())
+            ))
+        })?),
+    };
     let mut r = RobotConfig::default();
     overrides!(
         d,
@@ -276,8 +293,9 @@ impl PySimResult {
 
 /// Drives `path` ((N, 2) or (N, 3); heights from the terrain) with a six-wheeled skid-steer
 /// robot (physics on rapier3d, or `model="kinematic"` for the unicycle model) and a
-/// vector-field path follower. `robot` and `controller` are dicts of overrides of the
-/// defaults (EspeleoRobô proportions). Deterministic; the GIL is released.
+/// vector-field path follower. `robot` is a `Robot` (its geometry, the default dynamics) or a
+/// dict of overrides of the defaults (EspeleoRobô proportions); `controller` a dict of
+/// overrides. Deterministic; the GIL is released.
 #[pyfunction]
 #[pyo3(signature = (terrain, path, *, robot = None, controller = None, dt = 1.0 / 120.0, max_time = 300.0,
     model = "physics", tip_limit = 60.0, stuck_time = 5.0, terrain_subdivision = 1))]
@@ -285,7 +303,7 @@ pub fn simulate(
     py: Python<'_>,
     terrain: &PyTerrain,
     path: &Bound<'_, PyAny>,
-    robot: Option<&Bound<'_, PyDict>>,
+    robot: Option<&Bound<'_, PyAny>>,
     controller: Option<&Bound<'_, PyDict>>,
     dt: f64,
     max_time: f64,
@@ -326,7 +344,7 @@ pub fn simulate_batch(
     py: Python<'_>,
     terrain: &PyTerrain,
     paths: Vec<Bound<'_, PyAny>>,
-    robot: Option<&Bound<'_, PyDict>>,
+    robot: Option<&Bound<'_, PyAny>>,
     controller: Option<&Bound<'_, PyDict>>,
     dt: f64,
     max_time: f64,

@@ -607,6 +607,21 @@ impl PyTerrain {
         Ok(Array1::from(out).into_pyarray(py))
     }
 
+    /// The robot's pose at each point of an (N, 2) array (or one (2,) point), heading `yaw`
+    /// radians (one float, or one per point): roll, pitch, step between wheels, belly
+    /// clearance and roughness as arrays (see `RobotPoses`; NaN where part of the footprint
+    /// has no terrain). `robot` defaults to `Robot()`.
+    #[pyo3(signature = (xy, yaw, robot = None))]
+    fn pose(
+        &self,
+        py: Python<'_>,
+        xy: &Bound<'_, PyAny>,
+        yaw: &Bound<'_, PyAny>,
+        robot: Option<PyRef<'_, crate::robot::PyRobot>>,
+    ) -> PyResult<crate::robot::PyRobotPoses> {
+        crate::robot::poses(py, &self.field, xy, yaw, robot.as_deref())
+    }
+
     fn __repr__(&self) -> String {
         let (ny, nx) = self.shape();
         let (min_x, max_x, min_y, max_y) = self.bounds();

@@ -1,5 +1,7 @@
 //! Settings of the robot, the path follower and the run.
 
+use roughplan_terrain::Robot;
+
 use crate::SimError;
 
 fn positive(name: &'static str, v: f64, unit: &str) -> Result<(), SimError> {
@@ -19,6 +21,8 @@ fn positive(name: &'static str, v: f64, unit: &str) -> Result<(), SimError> {
 ///
 /// The defaults follow the proportions of the EspeleoRobô, the six-wheeled inspection robot the
 /// paper plans for: a 0.55 m × 0.35 m × 0.12 m chassis, 30 kg in all, wheels of radius 0.15 m.
+/// The geometry comes from [`Robot::default`], the description the planners use, so the two
+/// cannot drift apart; [`RobotConfig::from_robot`] simulates any other [`Robot`].
 ///
 /// Frame of the chassis: x forward, y to the left, z up; its origin is the chassis box's centre.
 /// The wheels' axles are parallel to y, at x = −wheelbase/2, 0 and +wheelbase/2 and
@@ -63,28 +67,53 @@ pub struct RobotConfig {
 }
 
 impl Default for RobotConfig {
+    /// The geometry of [`Robot::default`] (the EspeleoRobô), with the dynamics below.
     fn default() -> Self {
+        RobotConfig::from_robot(&Robot::default())
+    }
+}
+
+impl RobotConfig {
+    /// The simulated robot with `robot`'s geometry and mass (the planners' description of the
+    /// same robot) and the default dynamics: wheel mass 0.5 kg, wheel inertia 0.05 kg·m²,
+    /// friction 1.0 (wheels) and 0.5 (chassis), 30 N·m per wheel motor, motor gain 10⁶.
+    pub fn from_robot(robot: &Robot) -> Self {
         RobotConfig {
-            chassis_length: 0.55,
-            chassis_width: 0.35,
-            chassis_height: 0.12,
-            mass: 30.0,
-            wheel_radius: 0.15,
-            wheel_width: 0.07,
+            chassis_length: robot.chassis_length,
+            chassis_width: robot.chassis_width,
+            chassis_height: robot.chassis_height,
+            mass: robot.mass,
+            wheel_radius: robot.wheel_radius,
+            wheel_width: robot.wheel_width,
             wheel_mass: 0.5,
             wheel_inertia: 0.05,
-            wheelbase: 0.54,
-            track_width: 0.44,
-            ground_clearance: 0.08,
+            wheelbase: robot.wheelbase,
+            track_width: robot.track_width,
+            ground_clearance: robot.ground_clearance,
             wheel_friction: 1.0,
             chassis_friction: 0.5,
             max_wheel_torque: 30.0,
             motor_gain: 1.0e6,
         }
     }
-}
 
-impl RobotConfig {
+    /// The planners' description of this robot: its geometry and mass, with `limits`'s
+    /// limits (roll, pitch, step, clearance).
+    pub fn robot(&self, limits: &Robot) -> Robot {
+        Robot {
+            chassis_length: self.chassis_length,
+            chassis_width: self.chassis_width,
+            chassis_height: self.chassis_height,
+            mass: self.mass,
+            wheel_radius: self.wheel_radius,
+            wheel_width: self.wheel_width,
+            wheelbase: self.wheelbase,
+            track_width: self.track_width,
+            ground_clearance: self.ground_clearance,
+            ..*limits
+        }
+    }
+
     /// Mass of the chassis alone, kg.
     pub fn chassis_mass(&self) -> f64 {
         self.mass - 6.0 * self.wheel_mass

@@ -21,6 +21,7 @@ mod heightfield;
 pub mod io;
 mod points;
 pub mod process;
+mod robot;
 mod synthetic;
 
 pub use cancel::Cancel;
@@ -36,6 +37,7 @@ pub use io::{
 pub use nalgebra;
 pub use points::PointCloud;
 pub use process::{GridOptions, HoleFill, IirFilter, Smoothing};
+pub use robot::{Robot, RobotLimit, RobotPose, RobotViolation, WHEEL_COUNT};
 pub use synthetic::{SyntheticKind, synthetic};
 
 /// The most threads a batch (RRT* seeds, simulations) may ask for. Larger counts are refused

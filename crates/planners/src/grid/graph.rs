@@ -1,9 +1,11 @@
 //! The implicit 8-connected grid graph of a query: which nodes and edges are traversable.
 
-use nalgebra::Point2;
-use roughplan_terrain::Heightfield;
+use std::sync::atomic::{AtomicU16, Ordering};
 
-use crate::limits::PreparedLimits;
+use nalgebra::Point2;
+use roughplan_terrain::{Heightfield, Robot};
+
+use crate::limits::{PreparedLimits, robot_pose_violation};
 use crate::{Limits, PlanError};
 
 const ALLOWED: u8 = 1;
@@ -30,6 +32,12 @@ pub(crate) const NEIGHBOURS: [(isize, isize); 8] = [
 /// one or two cells the edge runs through or along, and the no-go test only runs for edges
 /// whose end lies in a zone's bounding box grown by one resolution. When the field is fully
 /// known and there are no limits, everything is traversable and nothing is stored.
+///
+/// With a robot, an edge also needs every robot pose along it at its heading to keep the
+/// robot's limits (the poses of `PreparedLimits::robot_violation`). The poses at the nodes
+/// themselves are cached, computed lazily: a node has 8 edge headings, and the pose at yaw + π
+/// stands on the same footprint as at yaw (the robot is symmetric), with roll and pitch of
+/// opposite sign, so 4 poses per node answer all 8 headings (2 bytes per node).
 #[derive(Debug)]
 pub(crate) struct Graph<'a> {
     field: &'a Heightfield,
@@ -39,6 +47,25 @@ pub(crate) struct Graph<'a> {
     /// Empty when `trivial`.
     flags: Vec<u8>,
     trivial: bool,
+    /// Per node, with a robot: bit `8 + axis` set once the pose along `axis` (0..4: headings
+    /// 0, 45, 90 and 135 degrees) is known, bit `heading` (0..8, `axis + 4` for the opposite
+    /// heading) set when the pose at that heading keeps the limits.
+    poses: Vec<AtomicU16>,
+}
+
+/// The heading index (0..8) of the grid step `(dx, dy)`: `axis + 4 * flip`.
+#[inline]
+fn heading_index(dx: isize, dy: isize) -> usize {
+    match (dx.signum(), dy.signum()) {
+        (1, 0) => 0,
+        (1, 1) => 1,
+        (0, 1) => 2,
+        (-1, 1) => 3,
+        (-1, 0) => 4,
+        (-1, -1) => 5,
+        (0, -1) => 6,
+        _ => 7,
+    }
 }
 
 impl<'a> Graph<'a> {
@@ -80,6 +107,11 @@ impl<'a> Graph<'a> {
                 }
             }
         }
+        let poses = if limits.robot().is_some() {
+            (0..nx * ny).map(|_| AtomicU16::new(0)).collect()
+        } else {
+            Vec::new()
+        };
         Ok(Graph {
             field,
             nx,
@@ -87,7 +119,76 @@ impl<'a> Graph<'a> {
             limits,
             flags,
             trivial,
+            poses,
         })
+    }
+
+    /// True when the robot's pose at node `k` = `(ix, iy)`, heading `heading` (0..8, in steps
+    /// of 45 degrees from +x), keeps its limits (cached).
+    fn node_pose_allowed(
+        &self,
+        robot: &Robot,
+        k: usize,
+        (ix, iy): (usize, usize),
+        heading: usize,
+    ) -> bool {
+        let cell = &self.poses[k];
+        let axis = heading % 4;
+        let bits = cell.load(Ordering::Relaxed);
+        if bits & (1 << (8 + axis)) != 0 {
+            return bits & (1 << heading) != 0;
+        }
+        let [x, y] = self.field.grid().node_position(ix, iy);
+        let p = Point2::new(x, y);
+        let yaw = std::f64::consts::FRAC_PI_4 * axis as f64;
+        let mut new = 1u16 << (8 + axis);
+        if let Ok(pose) = robot.pose_unchecked(self.field, p, yaw) {
+            if robot.violation(&pose).is_none() {
+                new |= 1 << axis;
+            }
+            // The opposite heading: the same footprint, roll and pitch change sign.
+            let back = roughplan_terrain::RobotPose {
+                yaw: yaw + std::f64::consts::PI,
+                roll_deg: -pose.roll_deg,
+                pitch_deg: -pose.pitch_deg,
+                ..pose
+            };
+            if robot.violation(&back).is_none() {
+                new |= 1 << (axis + 4);
+            }
+        }
+        let bits = cell.fetch_or(new, Ordering::Relaxed) | new;
+        bits & (1 << heading) != 0
+    }
+
+    /// The robot's poses along the edge `a → b` keep its limits: the two nodes' (cached) at
+    /// the edge's heading, and any in between when the edge is longer than the pose spacing.
+    fn edge_poses_allowed(
+        &self,
+        robot: &Robot,
+        ka: usize,
+        kb: usize,
+        a: (usize, usize),
+        b: (usize, usize),
+    ) -> bool {
+        let (dx, dy) = (b.0 as isize - a.0 as isize, b.1 as isize - a.1 as isize);
+        let heading = heading_index(dx, dy);
+        if !self.node_pose_allowed(robot, ka, a, heading)
+            || !self.node_pose_allowed(robot, kb, b, heading)
+        {
+            return false;
+        }
+        let g = self.field.grid();
+        let [ax, ay] = g.node_position(a.0, a.1);
+        let [bx, by] = g.node_position(b.0, b.1);
+        let (pa, pb) = (Point2::new(ax, ay), Point2::new(bx, by));
+        let mut poses = Limits::robot_poses(robot, pa, pb);
+        let n = poses.size_hint().0;
+        // The first and the last pose are the nodes'.
+        poses.next();
+        poses
+            .take(n.saturating_sub(2))
+            .all(|(p, yaw)| robot_pose_violation(robot, self.field, p, yaw).is_none())
     }
 
     /// Columns.
@@ -146,6 +247,25 @@ impl<'a> Graph<'a> {
                 return false;
             }
         }
+        if !self.point_limits_allow_edge(ka, kb, a, b) {
+            return false;
+        }
+        match self.limits.robot() {
+            Some(robot) => self.edge_poses_allowed(robot, ka, kb, a, b),
+            None => true,
+        }
+    }
+
+    /// The slope limit and the no-go zones allow the edge (the known area checked already).
+    #[inline]
+    fn point_limits_allow_edge(
+        &self,
+        ka: usize,
+        kb: usize,
+        a: (usize, usize),
+        b: (usize, usize),
+    ) -> bool {
+        let f = self.field;
         let near = (self.flags[ka] | self.flags[kb]) & NEAR_NO_GO != 0;
         if self.limits.max_slope_deg().is_none() && !near {
             return true;
@@ -231,6 +351,66 @@ mod tests {
     use super::*;
     use crate::metric::test_support::field_of;
     use roughplan_terrain::{ElevationGrid, Interpolation};
+
+    /// With a robot, the cached per-node, per-heading poses give every edge the same answer as
+    /// the public segment check, direction by direction (uphill and downhill differ).
+    #[test]
+    fn robot_edges_agree_with_the_segment_check() {
+        let field = field_of(
+            |x, y| 0.25 * (1.3 * x).sin() * (0.9 * y).cos() + 0.3 * x,
+            31,
+            0.1,
+            [0.0, 0.0],
+            Interpolation::Bicubic,
+        );
+        let robot = Robot {
+            max_pitch_up_deg: 22.0,
+            max_pitch_down_deg: 30.0,
+            max_roll_deg: 12.0,
+            ..Robot::default()
+        };
+        let limits = Limits::none().with_robot(robot).unwrap();
+        let graph = Graph::new(&field, &limits).unwrap();
+        let g = field.grid();
+        let pos = |ix: usize, iy: usize| {
+            let [x, y] = g.node_position(ix, iy);
+            Point2::new(x, y)
+        };
+        let (mut allowed, mut refused, mut one_way) = (0, 0, 0);
+        for iy in 0..g.ny() {
+            for ix in 0..g.nx() {
+                for (dx, dy) in NEIGHBOURS {
+                    let (Some(jx), Some(jy)) =
+                        (ix.checked_add_signed(dx), iy.checked_add_signed(dy))
+                    else {
+                        continue;
+                    };
+                    if jx >= g.nx() || jy >= g.ny() {
+                        continue;
+                    }
+                    let (ka, kb) = (g.index(ix, iy), g.index(jx, jy));
+                    let fast = graph.edge_allowed(ka, kb, (ix, iy), (jx, jy));
+                    assert_eq!(
+                        fast,
+                        limits.segment_allowed(&field, pos(ix, iy), pos(jx, jy)),
+                        "edge ({ix}, {iy}) -> ({jx}, {jy})"
+                    );
+                    if fast {
+                        allowed += 1;
+                        if !graph.edge_allowed(kb, ka, (jx, jy), (ix, iy)) {
+                            one_way += 1;
+                        }
+                    } else {
+                        refused += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            allowed > 100 && refused > 100 && one_way > 10,
+            "{allowed} {refused} {one_way}"
+        );
+    }
 
     /// Every node flag and every edge answer equals the public, unoptimised limit checks.
     #[test]

@@ -61,7 +61,8 @@ fn node_pos(field: &Heightfield, ix: usize, iy: usize) -> Point2<f64> {
     Point2::new(x, y)
 }
 
-/// The nearest traversable node that the straight segment from `p` reaches within the limits.
+/// The nearest traversable node that the straight segment from `p` (to `p` for the goal)
+/// reaches within the limits.
 ///
 /// Nodes are visited in square rings around the node nearest to `p`; a node in ring `k` is at
 /// least `(k - 1/2)` resolutions away, so the search stops once the best candidate is nearer
@@ -108,7 +109,10 @@ fn snap(
                 break;
             }
             let at = node_pos(field, idx % nx, idx / nx);
-            if at == p || graph.limits().segment_allowed(field, p, at) {
+            // The robot drives from the start to its node and from the goal's node to the
+            // goal (pitch limits depend on the direction).
+            let (from, to) = if which == "goal" { (at, p) } else { (p, at) };
+            if at == p || graph.limits().segment_allowed(field, from, to) {
                 best = Some((d2, idx));
                 break;
             }

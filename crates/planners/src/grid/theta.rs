@@ -64,8 +64,9 @@ impl Vertices<'_> {
     }
 
     /// Calls `f(w)` for every neighbour `w` of `v` joined to it by a traversable grid edge
-    /// or join (in either direction: the graph's edges are undirected).
-    fn for_each_neighbour(&self, graph: &Graph, v: u32, mut f: impl FnMut(u32)) {
+    /// or join: the edge `v → w`, or `w → v` when `incoming` (with a robot's pitch limits an
+    /// edge can be traversable one way only).
+    fn for_each_neighbour(&self, graph: &Graph, v: u32, incoming: bool, mut f: impl FnMut(u32)) {
         let n = self.n() as u32;
         if v < n {
             let k = v as usize;
@@ -74,7 +75,13 @@ impl Vertices<'_> {
                 let (jx, jy) = (ix.wrapping_add_signed(dx), iy.wrapping_add_signed(dy));
                 if jx < self.nx && jy < self.ny {
                     let m = jy * self.nx + jx;
-                    if graph.node_allowed(m) && graph.edge_allowed(k, m, (ix, iy), (jx, jy)) {
+                    if graph.node_allowed(m)
+                        && if incoming {
+                            graph.edge_allowed(m, k, (jx, jy), (ix, iy))
+                        } else {
+                            graph.edge_allowed(k, m, (ix, iy), (jx, jy))
+                        }
+                    {
                         f(m as u32);
                     }
                 }
@@ -303,7 +310,7 @@ impl<M: Metric + ?Sized> Search<'_, M> {
         }
         let mut best: Option<(f64, u32)> = None;
         let mut err = None;
-        self.verts.for_each_neighbour(self.graph, v, |w| {
+        self.verts.for_each_neighbour(self.graph, v, true, |w| {
             if !self.closed[w as usize] || err.is_some() {
                 return;
             }
@@ -375,7 +382,7 @@ impl<M: Metric + ?Sized> Search<'_, M> {
             let p = self.parent[ui];
             neighbours.clear();
             self.verts
-                .for_each_neighbour(self.graph, u, |w| neighbours.push(w));
+                .for_each_neighbour(self.graph, u, false, |w| neighbours.push(w));
             for &v in &neighbours {
                 let vi = v as usize;
                 if self.closed[vi] {

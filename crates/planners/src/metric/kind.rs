@@ -3,7 +3,7 @@
 use nalgebra::{Point2, Point3};
 use roughplan_terrain::Heightfield;
 
-use super::{Combined, Distance, Energy, HeightVariation, Metric, Slope};
+use super::{Combined, Distance, Energy, HeightVariation, Metric, Slope, Traversability};
 use crate::{Limits, PlanError};
 
 /// One of the built-in metrics, chosen at run time (by the Python bindings or a command
@@ -21,11 +21,20 @@ pub enum MetricKind {
     Combined(Combined),
     /// [`Energy`].
     Energy(Energy),
+    /// [`Traversability`].
+    Traversability(Traversability),
 }
 
 impl MetricKind {
     /// The names [`MetricKind::from_name`] accepts.
-    pub const NAMES: [&'static str; 5] = ["distance", "height", "slope", "combined", "energy"];
+    pub const NAMES: [&'static str; 6] = [
+        "distance",
+        "height",
+        "slope",
+        "combined",
+        "energy",
+        "traversability",
+    ];
 
     /// The metric called `name` (case-insensitive, one of [`MetricKind::NAMES`]) with its
     /// default parameters. `"combined"` gets equal weights (1/3 each) and the terrain's scales
@@ -37,6 +46,7 @@ impl MetricKind {
             "height" | "height_variation" => MetricKind::Height(HeightVariation::default()),
             "slope" => MetricKind::Slope(Slope::default()),
             "energy" => MetricKind::Energy(Energy::default()),
+            "traversability" => MetricKind::Traversability(Traversability::default()),
             "combined" => {
                 MetricKind::Combined(Combined::for_terrain(field, [1.0 / 3.0; 3], limits)?)
             }
@@ -44,7 +54,7 @@ impl MetricKind {
                 return Err(PlanError::invalid(
                     "metric",
                     format!("{name:?}"),
-                    "one of \"distance\", \"height\", \"slope\", \"combined\", \"energy\"",
+                    "one of \"distance\", \"height\", \"slope\", \"combined\", \"energy\", \"traversability\"",
                 ));
             }
         })
@@ -59,6 +69,7 @@ macro_rules! delegate {
             MetricKind::Slope($m) => $e,
             MetricKind::Combined($m) => $e,
             MetricKind::Energy($m) => $e,
+            MetricKind::Traversability($m) => $e,
         }
     };
 }
@@ -136,6 +147,11 @@ impl From<Energy> for MetricKind {
         MetricKind::Energy(m)
     }
 }
+impl From<Traversability> for MetricKind {
+    fn from(m: Traversability) -> Self {
+        MetricKind::Traversability(m)
+    }
+}
 
 #[cfg(test)]
 mod tests {
@@ -156,6 +172,7 @@ mod tests {
                 MetricKind::Slope(d) => Box::new(d),
                 MetricKind::Combined(d) => Box::new(d),
                 MetricKind::Energy(d) => Box::new(d),
+                MetricKind::Traversability(d) => Box::new(d),
             };
             assert_eq!(
                 m.segment_cost(&field, a, b),

@@ -10,6 +10,7 @@
 //! | [`Slope`] | θ(p1) + θ(m) + θ(p2) + max(θ…) | degrees |
 //! | [`Combined`] | β1·D/s1 + β2·H/s2 + β3·S/s3 | dimensionless |
 //! | [`Energy`] | m·g·(climb + C_rr · planar length) | J |
+//! | [`Traversability`] | planar length × (1 + w · mean pose risk vs the robot's limits) | m |
 //!
 //! [`MetricKind`] picks one of them by name (for the Python bindings and the command line).
 
@@ -19,6 +20,7 @@ mod energy;
 mod height;
 mod kind;
 mod slope;
+mod traversability;
 
 pub use combined::Combined;
 pub use distance::Distance;
@@ -26,6 +28,7 @@ pub use energy::Energy;
 pub use height::{HeightRule, HeightVariation};
 pub use kind::MetricKind;
 pub use slope::{Slope, SlopeRule};
+pub use traversability::Traversability;
 
 use nalgebra::{Point2, Point3};
 use roughplan_terrain::Heightfield;

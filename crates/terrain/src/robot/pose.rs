@@ -1,0 +1,442 @@
+//! A robot's pose on a heightfield: where its wheels rest, how its chassis tilts, how much room
+//! is left under its belly.
+
+use nalgebra::Point2;
+
+use super::Robot;
+use crate::{Heightfield, TerrainError};
+
+/// The robot has six wheels: left front, left middle, left rear, right front, right middle,
+/// right rear.
+pub const WHEEL_COUNT: usize = 6;
+
+/// Pairs of neighbouring wheels along a side (front–middle, middle–rear).
+const NEIGHBOURS: [(usize, usize); 4] = [(0, 1), (1, 2), (3, 4), (4, 5)];
+
+/// Along-track offsets of the contact-patch samples, as fractions of the wheel radius.
+const PATCH_ALONG: [f64; 7] = [-0.9, -0.6, -0.3, 0.0, 0.3, 0.6, 0.9];
+/// Belly samples: a grid of this many points along and across the chassis' bottom.
+const BELLY_ALONG: usize = 7;
+const BELLY_ACROSS: usize = 5;
+
+/// The robot placed on the terrain at `(x, y)` heading `yaw`.
+///
+/// The model (rigid chassis, no suspension, static):
+///
+/// * **Wheel support.** A wheel of radius `r` at horizontal position `p` rests on the highest
+///   point of the terrain under it, as a vertical disc would: its centre is at
+///   `max h(q) + √(r² − s²)` over points `q` under its centre line, `s` being `q`'s offset
+///   from `p` along the heading (7 samples over ±0.9 r). So a wheel in front of a kerb is
+///   lifted by it as a real wheel is. The support height is the centre's height minus `r`.
+/// * **Chassis plane.** The rigid chassis rests on the wheel centres: its plane is the lowest
+///   plane that no wheel centre lies above, i.e. the facet of the wheel centres' upper convex
+///   hull above the chassis' centre (three wheels carry it; the others hang at or below
+///   it). On a plane every wheel touches and the chassis is parallel to the terrain.
+/// * **Roll and pitch** are the chassis plane's Euler angles (yaw, then pitch, then roll):
+///   `pitch = atan(b)`, positive nose up, and `roll = atan(c / √(1 + b²))`, positive when the
+///   left side is higher, for the plane `z = a + b u + c v` in the heading's frame (u
+///   forward, v to the left).
+/// * **Step** is the largest difference, between neighbouring wheels of a side, of how far
+///   they hang below the chassis plane: zero wherever the terrain under the wheels is planar,
+///   whatever its slope; half a kerb's height when the front wheels stand on it.
+/// * **Roughness** is the RMS of the six wheels' gaps below the chassis plane, metres.
+/// * **Clearance** is the smallest distance, perpendicular to the chassis, between the
+///   chassis' bottom and the terrain under it (a 7 × 5 grid over the chassis' bottom):
+///   `ground_clearance` on any plane, less over a ridge, negative where the terrain would
+///   cut into the belly.
+///
+/// Every sample must have a height: unknown terrain anywhere under the footprint makes
+/// [`Robot::pose`] fail.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotPose {
+    /// Centre x, metres.
+    pub x: f64,
+    /// Centre y, metres.
+    pub y: f64,
+    /// Heading, radians.
+    pub yaw: f64,
+    /// Ground height under the centre as the chassis sees it: the chassis plane, lowered by
+    /// the wheel radius, at the centre, metres.
+    pub height: f64,
+    /// Support height of each wheel (its centre's height minus its radius), metres.
+    pub wheel_support: [f64; WHEEL_COUNT],
+    /// Roll, degrees, positive when the left side is higher.
+    pub roll_deg: f64,
+    /// Pitch, degrees, positive nose up.
+    pub pitch_deg: f64,
+    /// Largest step between neighbouring wheels, metres (≥ 0).
+    pub step: f64,
+    /// Belly clearance, metres.
+    pub clearance: f64,
+    /// RMS of the wheels' gaps below the chassis plane, metres (≥ 0).
+    pub roughness: f64,
+}
+
+/// The plane `z = a + b u + c v`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Plane {
+    pub a: f64,
+    pub b: f64,
+    pub c: f64,
+}
+
+impl Plane {
+    fn at(&self, u: f64, v: f64) -> f64 {
+        self.a + self.b * u + self.c * v
+    }
+
+    /// The plane through three points, `None` when their projections are collinear.
+    fn through(p: [f64; 3], q: [f64; 3], r: [f64; 3]) -> Option<Plane> {
+        let (du1, dv1, dz1) = (q[0] - p[0], q[1] - p[1], q[2] - p[2]);
+        let (du2, dv2, dz2) = (r[0] - p[0], r[1] - p[1], r[2] - p[2]);
+        let det = du1 * dv2 - du2 * dv1;
+        let scale = (du1.abs() + dv1.abs()) * (du2.abs() + dv2.abs());
+        if det.abs() <= 1e-9 * scale || scale == 0.0 {
+            return None;
+        }
+        let b = (dz1 * dv2 - dz2 * dv1) / det;
+        let c = (du1 * dz2 - du2 * dz1) / det;
+        Some(Plane {
+            a: p[2] - b * p[0] - c * p[1],
+            b,
+            c,
+        })
+    }
+}
+
+/// True when the origin's projection lies in the triangle (border included, with a relative
+/// tolerance).
+fn triangle_holds_origin(p: [f64; 3], q: [f64; 3], r: [f64; 3]) -> bool {
+    let cross = |a: [f64; 3], b: [f64; 3]| a[0] * b[1] - a[1] * b[0];
+    let (d1, d2, d3) = (cross(p, q), cross(q, r), cross(r, p));
+    let tol = 1e-12 * (d1.abs() + d2.abs() + d3.abs());
+    (d1 >= -tol && d2 >= -tol && d3 >= -tol) || (d1 <= tol && d2 <= tol && d3 <= tol)
+}
+
+/// The lowest plane at the origin that no point lies above: the facet of the points' upper
+/// convex hull over the origin (which must lie inside the points' projected hull). Among
+/// facets of equal height there (the origin on a hull edge) the least tilted one.
+pub(crate) fn resting_plane(points: &[[f64; 3]; WHEEL_COUNT]) -> Plane {
+    let scale = points.iter().fold(1.0f64, |m, p| {
+        m.max(p[0].abs()).max(p[1].abs()).max(p[2].abs())
+    });
+    let tol = 1e-9 * scale;
+    let mut best: Option<Plane> = None;
+    for i in 0..WHEEL_COUNT {
+        for j in i + 1..WHEEL_COUNT {
+            for k in j + 1..WHEEL_COUNT {
+                let (p, q, r) = (points[i], points[j], points[k]);
+                if !triangle_holds_origin(p, q, r) {
+                    continue;
+                }
+                let Some(plane) = Plane::through(p, q, r) else {
+                    continue;
+                };
+                if points.iter().any(|s| s[2] > plane.at(s[0], s[1]) + tol) {
+                    continue;
+                }
+                let better = match best {
+                    None => true,
+                    Some(b) => {
+                        plane.a < b.a - tol
+                            || (plane.a <= b.a + tol && plane.b.hypot(plane.c) < b.b.hypot(b.c))
+                    }
+                };
+                if better {
+                    best = Some(plane);
+                }
+            }
+        }
+    }
+    // The origin lies inside the wheels' rectangle, so some facet holds it; should rounding
+    // reject them all, fall back to the least-squares plane.
+    best.unwrap_or_else(|| least_squares_plane(points))
+}
+
+fn least_squares_plane(points: &[[f64; 3]; WHEEL_COUNT]) -> Plane {
+    let n = WHEEL_COUNT as f64;
+    let (mu, mv, mz) = points.iter().fold((0.0, 0.0, 0.0), |(a, b, c), p| {
+        (a + p[0] / n, b + p[1] / n, c + p[2] / n)
+    });
+    let (mut suu, mut svv, mut suv, mut suz, mut svz) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for p in points {
+        let (u, v, z) = (p[0] - mu, p[1] - mv, p[2] - mz);
+        suu += u * u;
+        svv += v * v;
+        suv += u * v;
+        suz += u * z;
+        svz += v * z;
+    }
+    let det = suu * svv - suv * suv;
+    let (b, c) = if det.abs() > 0.0 {
+        ((suz * svv - svz * suv) / det, (svz * suu - suz * suv) / det)
+    } else {
+        (0.0, 0.0)
+    };
+    Plane {
+        a: mz - b * mu - c * mv,
+        b,
+        c,
+    }
+}
+
+impl Robot {
+    /// The robot at `p` heading `yaw` (radians) on `field` (see [`RobotPose`] for the model).
+    ///
+    /// Errors: invalid robot fields or a non-finite pose ([`TerrainError::InvalidParameter`]),
+    /// a footprint point outside the terrain ([`TerrainError::OutOfBounds`]) or on a cell of
+    /// unknown height ([`TerrainError::UnknownCell`]).
+    pub fn pose(
+        &self,
+        field: &Heightfield,
+        p: Point2<f64>,
+        yaw: f64,
+    ) -> Result<RobotPose, TerrainError> {
+        self.validate()?;
+        if !(p.x.is_finite() && p.y.is_finite()) {
+            return Err(TerrainError::invalid(
+                "position",
+                format!("({}, {})", p.x, p.y),
+                "a finite point",
+            ));
+        }
+        if !yaw.is_finite() {
+            return Err(TerrainError::invalid(
+                "yaw",
+                yaw,
+                "a finite angle in radians",
+            ));
+        }
+        self.pose_unchecked(field, p, yaw)
+    }
+
+    /// [`Robot::pose`] without validating the robot or the pose (the planners' hot path: both
+    /// are checked once per query).
+    pub fn pose_unchecked(
+        &self,
+        field: &Heightfield,
+        p: Point2<f64>,
+        yaw: f64,
+    ) -> Result<RobotPose, TerrainError> {
+        let (s, c) = yaw.sin_cos();
+        let at = |u: f64, v: f64| Point2::new(p.x + u * c - v * s, p.y + u * s + v * c);
+        let height = |q: Point2<f64>| -> Result<f64, TerrainError> {
+            match field.height(q) {
+                Some(h) => Ok(h),
+                None => Err(field
+                    .try_sample(q)
+                    .err()
+                    .unwrap_or(TerrainError::UnknownCell { x: q.x, y: q.y })),
+            }
+        };
+        let r = self.wheel_radius;
+        let mut centres = [[0.0; 3]; WHEEL_COUNT];
+        for (i, [u, v]) in self.wheel_xy().into_iter().enumerate() {
+            let mut top = f64::NEG_INFINITY;
+            for fa in PATCH_ALONG {
+                let ds = fa * r;
+                let lift = (r * r - ds * ds).sqrt();
+                top = top.max(height(at(u + ds, v))? + lift);
+            }
+            centres[i] = [u, v, top];
+        }
+        let plane = resting_plane(&centres);
+        let tilt_cos = 1.0 / (1.0 + plane.b * plane.b + plane.c * plane.c).sqrt();
+        let gaps: [f64; WHEEL_COUNT] =
+            std::array::from_fn(|i| plane.at(centres[i][0], centres[i][1]) - centres[i][2]);
+        let step = NEIGHBOURS
+            .iter()
+            .map(|&(i, j)| (gaps[i] - gaps[j]).abs())
+            .fold(0.0, f64::max);
+        let roughness = (gaps.iter().map(|g| g * g).sum::<f64>() / WHEEL_COUNT as f64).sqrt();
+        // The chassis' bottom lies (ground_clearance − r) from the wheel-centre plane along its
+        // normal.
+        let bottom_offset = (self.ground_clearance - r) / tilt_cos;
+        let mut clearance = f64::INFINITY;
+        for i in 0..BELLY_ALONG {
+            let u = self.chassis_length * (i as f64 / (BELLY_ALONG - 1) as f64 - 0.5);
+            for j in 0..BELLY_ACROSS {
+                let v = self.chassis_width * (j as f64 / (BELLY_ACROSS - 1) as f64 - 0.5);
+                let h = height(at(u, v))?;
+                clearance = clearance.min((plane.at(u, v) + bottom_offset - h) * tilt_cos);
+            }
+        }
+        Ok(RobotPose {
+            x: p.x,
+            y: p.y,
+            yaw,
+            height: plane.a - r,
+            wheel_support: std::array::from_fn(|i| centres[i][2] - r),
+            roll_deg: (plane.c / (1.0 + plane.b * plane.b).sqrt())
+                .atan()
+                .to_degrees(),
+            pitch_deg: plane.b.atan().to_degrees(),
+            step,
+            clearance,
+            roughness,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{ElevationGrid, Interpolation};
+
+    fn field_of(f: impl Fn(f64, f64) -> f64, n: usize, res: f64) -> Heightfield {
+        let mut h = Vec::with_capacity(n * n);
+        for iy in 0..n {
+            for ix in 0..n {
+                h.push(f(ix as f64 * res, iy as f64 * res));
+            }
+        }
+        Heightfield::new(
+            ElevationGrid::from_heights(h, n, n, res, [0.0, 0.0]).unwrap(),
+            Interpolation::Bicubic,
+        )
+    }
+
+    fn rng(mut state: u64) -> impl FnMut() -> f64 {
+        move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// On any plane `z = gx x + gy y`, roll and pitch are the plane's exact Euler angles at the
+    /// heading, every wheel touches, and the clearance is the ground clearance.
+    #[test]
+    fn on_planes_roll_and_pitch_are_exact() {
+        let robot = Robot::default();
+        let mut rnd = rng(7);
+        for _ in 0..40 {
+            let (gx, gy) = (rnd() - 0.5, rnd() - 0.5);
+            let field = field_of(|x, y| gx * x + gy * y, 41, 0.1);
+            let yaw = (rnd() - 0.5) * 6.0;
+            let pose = robot.pose(&field, Point2::new(2.0, 2.0), yaw).unwrap();
+            let (s, c) = yaw.sin_cos();
+            let b = gx * c + gy * s;
+            let cc = -gx * s + gy * c;
+            let pitch = b.atan().to_degrees();
+            let roll = (cc / (1.0 + b * b).sqrt()).atan().to_degrees();
+            assert!((pose.pitch_deg - pitch).abs() < 1e-6, "{pose:?} {pitch}");
+            assert!((pose.roll_deg - roll).abs() < 1e-6, "{pose:?} {roll}");
+            assert!(pose.step < 1e-9 && pose.roughness < 1e-9, "{pose:?}");
+            // A vertical disc's centre is r √(1 + b²) above the plane (the sampled patch finds it
+            // to within 2 mm); the bottom lies r − ground_clearance below the centres' plane.
+            let tilt_cos = 1.0 / (1.0 + b * b + cc * cc).sqrt();
+            let r = robot.wheel_radius;
+            let clearance = r * (1.0 + b * b).sqrt() * tilt_cos - r + robot.ground_clearance;
+            assert!(
+                (pose.clearance - clearance).abs() < 2e-3,
+                "{pose:?} {clearance}"
+            );
+            // The tilt of the chassis' normal is the terrain's slope.
+            let tilt = tilt_cos.acos();
+            let slope = (gx * gx + gy * gy).sqrt().atan();
+            assert!((tilt - slope).abs() < 1e-9);
+        }
+        // Flat ground: exactly the ground clearance, the height the terrain's.
+        let flat = field_of(|_, _| 1.5, 21, 0.1);
+        let pose = robot.pose(&flat, Point2::new(1.0, 1.0), 0.3).unwrap();
+        assert!((pose.clearance - 0.08).abs() < 1e-12 && (pose.height - 1.5).abs() < 1e-12);
+        assert!(pose.wheel_support.iter().all(|&h| (h - 1.5).abs() < 1e-12));
+    }
+
+    /// The resting plane is the minimum over planes of `max_i (z_i − b u_i − c v_i)` at the
+    /// origin: checked against a brute-force minimisation of that convex function.
+    #[test]
+    fn resting_plane_matches_brute_force_minimisation() {
+        let robot = Robot::default();
+        let mut rnd = rng(11);
+        for _ in 0..60 {
+            let pts: [[f64; 3]; WHEEL_COUNT] = std::array::from_fn(|i| {
+                let [u, v] = robot.wheel_xy()[i];
+                [u, v, 0.2 * (rnd() - 0.5)]
+            });
+            let plane = resting_plane(&pts);
+            assert!(pts.iter().all(|p| p[2] <= plane.at(p[0], p[1]) + 1e-12));
+            let height = |b: f64, c: f64| {
+                pts.iter()
+                    .map(|p| p[2] - b * p[0] - c * p[1])
+                    .fold(f64::NEG_INFINITY, f64::max)
+            };
+            let mut best = f64::INFINITY;
+            let n = 400;
+            for i in 0..=n {
+                for j in 0..=n {
+                    let b = -1.0 + 2.0 * i as f64 / n as f64;
+                    let c = -1.0 + 2.0 * j as f64 / n as f64;
+                    best = best.min(height(b, c));
+                }
+            }
+            // Brute force on a 0.005 grid of slopes: within 0.005 x 0.27 m of the optimum.
+            assert!(plane.a <= best + 1e-12, "{plane:?} vs {best}");
+            assert!(plane.a >= best - 0.003, "{plane:?} vs {best}");
+        }
+    }
+
+    #[test]
+    fn a_bump_under_the_belly_takes_clearance_and_a_kerb_under_the_front_is_a_step() {
+        let robot = Robot::default();
+        // A narrow 5 cm bump under the centre, out of the wheels' reach.
+        let bump = field_of(
+            |x, y| 0.05 * (-((x - 2.0).powi(2) + (y - 2.0).powi(2)) / 0.002).exp(),
+            81,
+            0.05,
+        );
+        let pose = robot.pose(&bump, Point2::new(2.0, 2.0), 0.0).unwrap();
+        assert!((pose.clearance - 0.03).abs() < 1e-3, "{pose:?}");
+        assert!(pose.roll_deg.abs() < 1e-6 && pose.pitch_deg.abs() < 1e-6);
+        // A kerb of 6 cm (a steep smooth rise at x = 2.2) under the front wheels only.
+        let kerb = field_of(|x, _| 0.06 / (1.0 + (-(x - 2.2) / 0.01).exp()), 81, 0.05);
+        let pose = robot.pose(&kerb, Point2::new(2.0, 2.0), 0.0).unwrap();
+        // Front wheels on the kerb (6 cm, plus the bicubic interpolant's overshoot at so sharp
+        // a rise), the others on the ground.
+        let w = pose.wheel_support;
+        assert!((w[0] - 0.06).abs() < 3e-3 && w[0] == w[3], "{pose:?}");
+        assert!(w[1].abs() < 1e-6 && w[2].abs() < 1e-6, "{pose:?}");
+        // The chassis rests on the front and rear wheels: pitch atan(front / wheelbase); the
+        // middle wheels hang half the front's height.
+        let pitch = (w[0] / 0.54).atan().to_degrees();
+        assert!((pose.pitch_deg - pitch).abs() < 1e-6, "{pose:?} {pitch}");
+        assert!((pose.step - 0.5 * w[0]).abs() < 1e-6, "{pose:?}");
+        assert!(pose.roll_deg.abs() < 1e-6);
+        // Heading the other way it is the rear wheels' kerb: the same pitch, nose down.
+        let back = robot
+            .pose(&kerb, Point2::new(2.0, 2.0), std::f64::consts::PI)
+            .unwrap();
+        assert!((back.pitch_deg + pitch).abs() < 1e-6, "{back:?}");
+    }
+
+    #[test]
+    fn unknown_terrain_under_the_footprint_is_an_error() {
+        let robot = Robot::default();
+        let mut h = vec![0.0; 41 * 41];
+        h[20 * 41 + 23] = f64::NAN;
+        let field = Heightfield::new(
+            ElevationGrid::from_heights(h, 41, 41, 0.1, [0.0, 0.0]).unwrap(),
+            Interpolation::Bicubic,
+        );
+        // The hole at (2.3, 2.0) is under the front-middle of the footprint.
+        assert!(matches!(
+            robot.pose(&field, Point2::new(2.0, 2.0), 0.0),
+            Err(TerrainError::UnknownCell { .. })
+        ));
+        assert!(robot.pose(&field, Point2::new(1.0, 1.0), 0.0).is_ok());
+        // Near the border the wheels fall off the terrain.
+        assert!(matches!(
+            robot.pose(&field, Point2::new(0.1, 2.0), 0.0),
+            Err(TerrainError::OutOfBounds { .. })
+        ));
+        assert!(matches!(
+            robot.pose(&field, Point2::new(f64::NAN, 2.0), 0.0),
+            Err(TerrainError::InvalidParameter {
+                name: "position",
+                ..
+            })
+        ));
+    }
+}

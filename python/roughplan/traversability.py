@@ -1,0 +1,441 @@
+"""The calibration experiment: the robot's footprint limits against the physics.
+
+Random short straight drives (seeded: position, heading and a length of 1-3 m) on the
+paper's field (when its point cloud is at hand) and on synthetic hills, ridges and
+motocross. For each drive, two verdicts:
+
+* predicted: does the drive keep the robot's limits (:class:`roughplan.Limits` with a
+  ``robot``, the planners' own check), or a blanket point-slope limit of 25 to 45 degrees;
+* driven: did the physics simulation (:func:`roughplan.simulate_batch`, the same robot's
+  geometry) reach the end (``goal_reached``) or not (``tipped_over``, ``stuck``, ...).
+
+"Traversable" is the positive class: precision is the share of the drives called traversable
+that the robot drove, recall the share of the drives it drove that were called traversable.
+The robot's limits are chosen on one half of the drives (the largest recall at a precision of
+at least 99 %, the most conservative limits among equals) and reported on the other half.
+
+>>> from roughplan import traversability as tv
+>>> c = tv.Confusion(tp=9, fp=1, fn=3, tn=7)
+>>> round(c.precision, 3), round(c.recall, 3)
+(0.9, 0.75)
+"""
+
+from __future__ import annotations
+
+import datetime
+import math
+import os
+import platform
+from dataclasses import dataclass, field
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from roughplan import _native
+from roughplan._native import Limits, Robot, Terrain
+from roughplan.progress import simulate_batch
+
+#: The blanket point-slope limits compared, degrees.
+SLOPE_LIMITS = (25.0, 30.0, 35.0, 40.0, 45.0)
+#: The synthetic terrains of the experiment.
+SYNTHETIC = ("synthetic:hills", "synthetic:ridges", "synthetic:motocross")
+#: Where the paper's point cloud is looked for, relative to the working directory.
+PAPER_FIELD = os.path.join("..", "shared", "data", "campinhoremaster3.pcd")
+#: The outcome that counts as driven.
+DRIVEN = "goal_reached"
+
+#: Candidate values of each limit in the choice of the defaults.
+ROLL_CANDIDATES = tuple(np.arange(10.0, 60.01, 2.5))
+PITCH_CANDIDATES = tuple(np.arange(10.0, 60.01, 2.5))
+STEP_CANDIDATES = tuple(np.round(np.arange(0.01, 0.2001, 0.01), 3))
+CLEARANCE_CANDIDATES = tuple(np.round(np.arange(0.0, 0.0801, 0.01), 3))
+
+FEATURES = ("max_roll_deg", "max_pitch_up_deg", "max_pitch_down_deg", "max_step", "min_clearance")
+
+
+@dataclass(frozen=True)
+class Confusion:
+    """Counts of one rule against the simulation ("traversable" is positive)."""
+
+    tp: int
+    fp: int
+    fn: int
+    tn: int
+
+    @property
+    def precision(self) -> float:
+        """TP / (TP + FP); NaN when nothing was called traversable."""
+        n = self.tp + self.fp
+        return self.tp / n if n else math.nan
+
+    @property
+    def recall(self) -> float:
+        """TP / (TP + FN); NaN when nothing was driven."""
+        n = self.tp + self.fn
+        return self.tp / n if n else math.nan
+
+    @staticmethod
+    def of(predicted: np.ndarray, driven: np.ndarray) -> "Confusion":
+        p, d = np.asarray(predicted, bool), np.asarray(driven, bool)
+        return Confusion(int(np.sum(p & d)), int(np.sum(p & ~d)), int(np.sum(~p & d)),
+                         int(np.sum(~p & ~d)))
+
+
+@dataclass
+class Drive:
+    """One straight drive and both verdicts."""
+
+    terrain: str
+    start: Tuple[float, float]
+    end: Tuple[float, float]
+    outcome: str
+    #: The worst pose values along the drive (see :data:`FEATURES`).
+    features: Dict[str, float]
+    #: Per blanket slope limit: within it (the planners' certified segment check).
+    within_slope: Dict[float, bool]
+    #: True for the half the limits are chosen on.
+    train: bool
+
+    @property
+    def driven(self) -> bool:
+        return self.outcome == DRIVEN
+
+
+@dataclass
+class Row:
+    """One rule of the table."""
+
+    rule: str
+    train: Confusion
+    held_out: Confusion
+
+
+@dataclass
+class CheckReport:
+    """The experiment's drives, the limits chosen and the table."""
+
+    drives: List[Drive]
+    chosen: Robot
+    given: Robot
+    rows: List[Row]
+    terrains: List[str]
+    skipped: List[str]
+    seed: int
+    #: Drives whose verdict from the features disagrees with ``Limits(robot=chosen).check``
+    #: (0 when the machinery is consistent).
+    check_mismatches: int
+    seconds: float
+    meta: Dict[str, str] = field(default_factory=dict)
+
+    def outcomes(self) -> Dict[str, int]:
+        out: Dict[str, int] = {}
+        for d in self.drives:
+            out[d.outcome] = out.get(d.outcome, 0) + 1
+        return out
+
+    def markdown(self) -> str:
+        """The table (held-out half first), as Markdown."""
+        lines = [
+            "| rule | held-out TP | FP | FN | TN | precision | recall | train precision | train recall |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        ]
+        for r in self.rows:
+            h, t = r.held_out, r.train
+            lines.append(
+                f"| {r.rule} | {h.tp} | {h.fp} | {h.fn} | {h.tn} | {_pct(h.precision)} | "
+                f"{_pct(h.recall)} | {_pct(t.precision)} | {_pct(t.recall)} |")
+        return "\n".join(lines)
+
+    def to_dict(self) -> Dict[str, Any]:
+        return {
+            "seed": self.seed,
+            "terrains": self.terrains,
+            "skipped": self.skipped,
+            "outcomes": self.outcomes(),
+            "chosen": self.chosen.to_dict(),
+            "given": self.given.to_dict(),
+            "check_mismatches": self.check_mismatches,
+            "seconds": self.seconds,
+            "meta": self.meta,
+            "rows": [
+                {"rule": r.rule,
+                 "train": {**r.train.__dict__, "precision": r.train.precision,
+                           "recall": r.train.recall},
+                 "held_out": {**r.held_out.__dict__, "precision": r.held_out.precision,
+                              "recall": r.held_out.recall}}
+                for r in self.rows
+            ],
+            "drives": [
+                {"terrain": d.terrain, "start": d.start, "end": d.end, "outcome": d.outcome,
+                 "train": d.train, **d.features,
+                 **{f"within_slope_{int(k)}": v for k, v in d.within_slope.items()}}
+                for d in self.drives
+            ],
+        }
+
+
+def _pct(v: float) -> str:
+    return "n/a" if math.isnan(v) else f"{100.0 * v:.1f} %"
+
+
+def pose_points(robot: Robot, a: np.ndarray, b: np.ndarray) -> Tuple[np.ndarray, float]:
+    """The poses the planners check along ``a -> b``: both ends and at most
+    ``robot.pose_spacing`` apart, ``(points (n+1, 2), yaw)``."""
+    d = b - a
+    length = float(np.hypot(d[0], d[1]))
+    yaw = math.atan2(d[1], d[0]) if length > 0 else 0.0
+    n = max(1, math.ceil(length / robot.pose_spacing)) if length > 0 else 0
+    t = np.arange(n + 1) / max(n, 1)
+    pts = a[None, :] + t[:, None] * d[None, :]
+    pts[-1] = b
+    return pts, yaw
+
+
+def drive_features(terrain: Terrain, robot: Robot, a: np.ndarray, b: np.ndarray
+                   ) -> Optional[Dict[str, float]]:
+    """The worst pose values along the drive; None when part of a footprint has no terrain."""
+    pts, yaw = pose_points(robot, a, b)
+    poses = terrain.pose(pts, yaw, robot)
+    if not bool(np.all(poses.known)):
+        return None
+    pitch = poses.pitch_deg
+    return {
+        "max_roll_deg": float(np.max(np.abs(poses.roll_deg))),
+        "max_pitch_up_deg": float(max(0.0, np.max(pitch))),
+        "max_pitch_down_deg": float(max(0.0, np.max(-pitch))),
+        "max_step": float(np.max(poses.step)),
+        "min_clearance": float(np.min(poses.clearance)),
+    }
+
+
+def keeps_limits(features: Dict[str, float], robot: Robot) -> bool:
+    """The robot's limits hold at every pose (from the worst values)."""
+    return (features["max_roll_deg"] <= robot.max_roll_deg
+            and features["max_pitch_up_deg"] <= robot.max_pitch_up_deg
+            and features["max_pitch_down_deg"] <= robot.max_pitch_down_deg
+            and features["max_step"] <= robot.max_step
+            and features["min_clearance"] >= robot.min_clearance)
+
+
+def random_drives(terrain: Terrain, robot: Robot, count: int, rng: np.random.Generator,
+                  min_length: float = 1.0, max_length: float = 3.0
+                  ) -> List[Tuple[np.ndarray, np.ndarray, Dict[str, float]]]:
+    """``count`` drives with uniform random start, heading and length, whose every pose has
+    terrain under its whole footprint (others are drawn again)."""
+    x0, x1, y0, y1 = terrain.bounds
+    margin = 0.5 * math.hypot(robot.footprint_length, robot.track_width + robot.wheel_width)
+    out: List[Tuple[np.ndarray, np.ndarray, Dict[str, float]]] = []
+    attempts = 0
+    while len(out) < count:
+        attempts += 1
+        if attempts > 200 * count + 1000:
+            raise ValueError(
+                f"found only {len(out)} of {count} drives with known terrain under the robot on "
+                f"this terrain after {attempts} attempts")
+        a = np.array([rng.uniform(x0 + margin, x1 - margin), rng.uniform(y0 + margin, y1 - margin)])
+        yaw = rng.uniform(-math.pi, math.pi)
+        length = rng.uniform(min_length, max_length)
+        b = a + length * np.array([math.cos(yaw), math.sin(yaw)])
+        if not (x0 + margin <= b[0] <= x1 - margin and y0 + margin <= b[1] <= y1 - margin):
+            continue
+        f = drive_features(terrain, robot, a, b)
+        if f is not None:
+            out.append((a, b, f))
+    return out
+
+
+def choose_limits(drives: Sequence[Drive], base: Robot, min_precision: float = 0.99) -> Robot:
+    """The limits with the largest recall at precision >= ``min_precision`` on ``drives``
+    (ties: the larger precision, then the most conservative limits), on the candidate grids
+    :data:`ROLL_CANDIDATES` ... :data:`CLEARANCE_CANDIDATES`. Counting is exact: each drive is
+    binned at the first candidate of each limit that lets it pass, and cumulative sums give
+    every combination's counts at once."""
+    grids = [np.array(ROLL_CANDIDATES), np.array(PITCH_CANDIDATES), np.array(PITCH_CANDIDATES),
+             np.array(STEP_CANDIDATES), np.array(CLEARANCE_CANDIDATES)[::-1]]
+    shape = tuple(len(g) + 1 for g in grids)
+    pos = np.zeros(shape, dtype=np.int64)
+    neg = np.zeros(shape, dtype=np.int64)
+    for d in drives:
+        f = d.features
+        idx = [
+            int(np.searchsorted(grids[0], f["max_roll_deg"] - 1e-12, "left")),
+            int(np.searchsorted(grids[1], f["max_pitch_up_deg"] - 1e-12, "left")),
+            int(np.searchsorted(grids[2], f["max_pitch_down_deg"] - 1e-12, "left")),
+            int(np.searchsorted(grids[3], f["max_step"] - 1e-12, "left")),
+            # descending clearances: the first one at or below the drive's clearance
+            int(np.sum(grids[4] > f["min_clearance"] + 1e-12)),
+        ]
+        (pos if d.driven else neg)[tuple(idx)] += 1
+    for axis in range(5):
+        pos = np.cumsum(pos, axis=axis)
+        neg = np.cumsum(neg, axis=axis)
+    core = tuple(slice(0, len(g)) for g in grids)
+    tp, fp = pos[core], neg[core]
+    positives = sum(1 for d in drives if d.driven)
+    called = tp + fp
+    with np.errstate(invalid="ignore", divide="ignore"):
+        precision = np.where(called > 0, tp / np.maximum(called, 1), 0.0)
+    recall = tp / max(positives, 1)
+    ok = (precision >= min_precision) & (called > 0)
+    if not ok.any():
+        ok = called > 0
+    score = np.where(ok, recall, -1.0)
+    best = score.max()
+    tied = ok & (score >= best - 1e-12)
+    prec_best = np.where(tied, precision, -1.0).max()
+    tied &= precision >= prec_best - 1e-12
+    # the most conservative: the smallest sum of candidate indices
+    idx = np.indices(tp.shape).sum(axis=0)
+    pick = np.unravel_index(np.argmin(np.where(tied, idx, np.iinfo(np.int64).max)), tp.shape)
+    values = [float(g[i]) for g, i in zip(grids, pick)]
+    kw = base.to_dict()
+    kw.update(max_roll_deg=values[0], max_pitch_up_deg=values[1], max_pitch_down_deg=values[2],
+              max_step=values[3], min_clearance=min(values[4], base.ground_clearance))
+    return Robot(**kw)
+
+
+def _load(spec: str, resolution: float) -> Terrain:
+    from roughplan.problem import PAPER, load_terrain
+    if spec.startswith("synthetic:"):
+        return load_terrain(spec, resolution)
+    return Terrain.from_file(spec, **PAPER)
+
+
+def traversability_check(
+    *,
+    robot: Optional[Robot] = None,
+    drives: int = 400,
+    seed: int = 0,
+    terrains: Optional[Sequence[str]] = None,
+    paper_field: Optional[str] = None,
+    paper_share: float = 0.4,
+    resolution: float = 0.3,
+    threads: Optional[int] = None,
+    progress: Any = False,
+    choose: bool = True,
+    sim_options: Optional[Dict[str, Any]] = None,
+    log: Optional[Callable[[str], None]] = None,
+) -> CheckReport:
+    """Runs the calibration experiment (see the module's text) and returns its report.
+
+    ``drives`` in all: ``paper_share`` of them on the paper's field when ``paper_field`` (by
+    default :data:`PAPER_FIELD`) exists, the rest shared evenly by the synthetic
+    ``terrains`` (default :data:`SYNTHETIC`). ``robot`` gives the geometry and the limits
+    reported as "given" (default ``Robot()``); with ``choose`` the limits are also chosen on
+    the training half. ``sim_options`` go to :func:`roughplan.simulate_batch`."""
+    import time
+
+    if drives < 2:
+        raise ValueError(f"drives must be at least 2 (one to choose on, one to report on), got {drives}")
+    if not (0.0 <= paper_share <= 1.0):
+        raise ValueError(f"paper_share must be from 0 to 1, got {paper_share}")
+    t0 = time.perf_counter()
+    robot = robot if robot is not None else Robot()
+    say = log or (lambda _m: None)
+    rng = np.random.default_rng(seed)
+    synthetic = list(terrains) if terrains is not None else list(SYNTHETIC)
+    field_path = paper_field if paper_field is not None else PAPER_FIELD
+    skipped: List[str] = []
+    plan: List[Tuple[str, int]] = []
+    use_paper = os.path.exists(field_path) and paper_share > 0
+    if not use_paper and paper_share > 0:
+        skipped.append(f"paper field ({field_path} not found)")
+    n_paper = int(round(drives * paper_share)) if use_paper else 0
+    if not synthetic:
+        n_paper = drives if use_paper else 0
+    if use_paper and n_paper:
+        plan.append((field_path, n_paper))
+    rest = drives - n_paper
+    for i, spec in enumerate(synthetic):
+        n = rest // len(synthetic) + (1 if i < rest % len(synthetic) else 0)
+        if n:
+            plan.append((spec, n))
+    if not plan:
+        raise ValueError("no terrain to drive on (the paper field is missing and no synthetic terrain was given)")
+    all_drives: List[Drive] = []
+    loaded: Dict[str, Terrain] = {}
+    for spec, n in plan:
+        say(f"{spec}: {n} drives")
+        terrain = _load(spec, resolution)
+        found = random_drives(terrain, robot, n, rng)
+        paths = [np.array([a, b]) for a, b, _ in found]
+        results = simulate_batch(terrain, paths, robot=robot, threads=threads, progress=progress,
+                                 **(sim_options or {}))
+        for k, ((a, b, f), res) in enumerate(zip(found, results)):
+            within = {s: Limits(max_slope=s).check(terrain, a, b) is None for s in SLOPE_LIMITS}
+            all_drives.append(Drive(spec if spec.startswith("synthetic:") else "paper field",
+                                    (float(a[0]), float(a[1])), (float(b[0]), float(b[1])),
+                                    res.outcome, f, within, train=(k % 2 == 0)))
+        loaded[spec] = terrain
+    train = [d for d in all_drives if d.train]
+    held = [d for d in all_drives if not d.train]
+    chosen = choose_limits(train, robot) if choose else robot
+    # the features' verdict must be the planners' own check (same poses, same model)
+    mismatches = 0
+    for spec, terrain in loaded.items():
+        name = spec if spec.startswith("synthetic:") else "paper field"
+        lim = Limits(robot=chosen)
+        for d in all_drives:
+            if d.terrain != name:
+                continue
+            ok = lim.check(terrain, d.start, d.end) is None
+            if ok != keeps_limits(d.features, chosen):
+                mismatches += 1
+
+    def conf(ds: Sequence[Drive], pred: Callable[[Drive], bool]) -> Confusion:
+        return Confusion.of(np.array([pred(d) for d in ds], bool),
+                            np.array([d.driven for d in ds], bool))
+
+    rows = [Row(f"robot limits, chosen on the training half ({_describe(chosen)})",
+                conf(train, lambda d: keeps_limits(d.features, chosen)),
+                conf(held, lambda d: keeps_limits(d.features, chosen)))]
+    if choose:
+        rows.append(Row(f"robot limits as given ({_describe(robot)})",
+                        conf(train, lambda d: keeps_limits(d.features, robot)),
+                        conf(held, lambda d: keeps_limits(d.features, robot))))
+    for s in SLOPE_LIMITS:
+        rows.append(Row(f"blanket point slope <= {s:g} deg",
+                        conf(train, lambda d, s=s: d.within_slope[s]),
+                        conf(held, lambda d, s=s: d.within_slope[s])))
+    meta = {
+        "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()}",
+        "roughplan": _native.__version__,
+    }
+    return CheckReport(all_drives, chosen, robot, rows, [s for s, _ in plan], skipped, seed,
+                       mismatches, time.perf_counter() - t0, meta)
+
+
+def _describe(r: Robot) -> str:
+    return (f"roll {r.max_roll_deg:g}, pitch up {r.max_pitch_up_deg:g}, pitch down "
+            f"{r.max_pitch_down_deg:g} deg, step {r.max_step:g} m, clearance {r.min_clearance:g} m")
+
+
+def load_robot_config(path: str) -> Robot:
+    """A :class:`roughplan.Robot` from a TOML file of its fields (any subset; the others keep
+    their defaults), at the top level or under a ``[robot]`` table. Unknown keys and
+    non-numbers are a ValueError naming them."""
+    try:
+        import tomllib  # Python 3.11+
+    except ImportError:  # pragma: no cover - older Pythons
+        import tomli as tomllib  # type: ignore[no-redef]
+    with open(path, "rb") as fh:
+        try:
+            data = tomllib.load(fh)
+        except tomllib.TOMLDecodeError as e:
+            raise ValueError(f"{path}: not valid TOML: {e}") from None
+    if set(data) == {"robot"} and isinstance(data["robot"], dict):
+        data = data["robot"]
+    known = set(Robot().to_dict())
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ValueError(f"{path}: unknown robot key(s) {unknown}; expected some of {sorted(known)}")
+    kw: Dict[str, float] = {}
+    for k, v in data.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ValueError(f"{path}: {k} = {v!r}: expected a number")
+        kw[k] = float(v)
+    try:
+        return Robot(**kw)
+    except ValueError as e:
+        raise ValueError(f"{path}: {e}") from None

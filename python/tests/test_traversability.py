@@ -1,0 +1,183 @@
+"""The robot: its description, its poses on the terrain against analytic oracles, robot limits
+in every planner (paths checked with the independent segment check), the calibration
+experiment's machinery (a few drives), TOML loading and bad input."""
+
+import math
+
+import numpy as np
+import pytest
+
+import roughplan as rp
+from roughplan import traversability as tv
+from roughplan.cli import main
+
+
+def plane(gx, gy, n=60, res=0.1):
+    x = np.arange(n) * res
+    X, Y = np.meshgrid(x, x)
+    return rp.Terrain.from_heights(gx * X + gy * Y, res, (0.0, 0.0))
+
+
+def test_robot_defaults_match_the_simulated_robot_and_validate():
+    r = rp.Robot()
+    assert (r.chassis_length, r.chassis_width, r.wheel_radius, r.wheelbase, r.track_width) == (
+        0.55, 0.35, 0.15, 0.54, 0.44)
+    assert rp.Robot(**r.to_dict()) == r
+    assert math.isclose(r.pose_spacing, r.footprint_length / 4)
+    for kw, text in [({"wheel_radius": 0.0}, "wheel_radius = 0"),
+                     ({"chassis_length": float("nan")}, "chassis_length = NaN"),
+                     ({"max_roll_deg": 120.0}, "max_roll_deg = 120"),
+                     ({"max_step": -0.1}, "max_step = -0.1"),
+                     ({"min_clearance": 0.5}, "min_clearance = 0.5")]:
+        with pytest.raises(ValueError, match=text):
+            rp.Robot(**kw)
+    with pytest.raises(TypeError):
+        rp.Robot(wheel_diameter=0.3)
+
+
+def test_pose_on_planes_is_the_planes_euler_angles():
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        gx, gy = rng.uniform(-0.5, 0.5, 2)
+        t = plane(gx, gy)
+        yaw = rng.uniform(-3, 3, 5)
+        xy = rng.uniform(1.5, 4.5, (5, 2))
+        p = t.pose(xy, yaw)
+        b = gx * np.cos(yaw) + gy * np.sin(yaw)
+        c = -gx * np.sin(yaw) + gy * np.cos(yaw)
+        np.testing.assert_allclose(p.pitch_deg, np.degrees(np.arctan(b)), atol=1e-6)
+        np.testing.assert_allclose(p.roll_deg, np.degrees(np.arctan(c / np.sqrt(1 + b * b))), atol=1e-6)
+        assert np.all(p.step < 1e-9) and np.all(p.roughness < 1e-9)
+        assert p.known.all() and p.wheel_support.shape == (5, 6)
+
+
+def test_pose_unknown_footprint_and_allowed():
+    h = np.zeros((40, 40))
+    h[20, 25] = np.nan
+    t = rp.Terrain.from_heights(h, 0.1, (0.0, 0.0))
+    p = t.pose([[2.0, 2.0], [1.0, 1.0], [0.1, 2.0]], 0.0)
+    assert list(p.known) == [False, True, False]
+    assert list(p.allowed) == [False, True, False]
+    assert np.isnan(p.roll_deg[0]) and p.clearance[1] == pytest.approx(0.08)
+    steep = plane(math.tan(math.radians(40)), 0.0)
+    q = steep.pose([3.0, 3.0], 0.0, rp.Robot(max_pitch_up_deg=35.0))
+    assert not q.allowed[0] and "max_pitch_up_deg" in q.violations[0]
+    # downhill the same slope is within a 45-degree pitch-down limit
+    q = steep.pose([3.0, 3.0], math.pi, rp.Robot(max_pitch_up_deg=35.0, max_pitch_down_deg=45.0))
+    assert q.allowed[0]
+    with pytest.raises(ValueError, match="yaw has 2 values for 1 points"):
+        steep.pose([3.0, 3.0], [0.0, 1.0])
+    small = rp.Terrain.from_heights(np.zeros((4, 4)), 0.1, (0.0, 0.0))
+    with pytest.raises(ValueError, match="larger than the terrain"):
+        small.pose([0.15, 0.15], 0.0)
+
+
+def test_limits_check_names_the_robot_limit_and_by_how_much():
+    t = plane(math.tan(math.radians(25)), 0.0)
+    lim = rp.Limits(robot=rp.Robot(max_pitch_up_deg=20.0, max_roll_deg=20.0, max_pitch_down_deg=30.0))
+    v = lim.check(t, (1.5, 3.0), (4.5, 3.0))
+    assert v["reason"] == "robot" and v["limit"] == "max_pitch_up_deg"
+    assert v["value"] == pytest.approx(25.0, abs=1e-6) and v["excess"] == pytest.approx(5.0, abs=1e-6)
+    assert v["point"] == pytest.approx((1.5, 3.0))
+    assert lim.check(t, (4.5, 3.0), (1.5, 3.0)) is None  # downhill: 25 <= 30
+    v = lim.check(t, (3.0, 1.5), (3.0, 4.5))
+    assert v["limit"] == "max_roll_deg"
+    assert rp.Limits(max_slope=30.0, robot=rp.Robot()).robot == rp.Robot()
+
+
+def test_planners_with_robot_limits_return_paths_the_check_accepts():
+    t = rp.Terrain.synthetic("hills", size=(16.0, 16.0), resolution=0.2, seed=1)
+    b = t.bounds
+    start, goal = (b[0] + 2.0, b[2] + 2.0), (b[1] - 2.0, b[3] - 2.0)
+    lim = rp.Limits(robot=rp.Robot())
+    results = [rp.dijkstra(t, start, goal, limits=lim), rp.astar(t, start, goal, limits=lim),
+               rp.theta_star(t, start, goal, limits=lim),
+               rp.rrt_star(t, start, goal, limits=lim, iterations=1500, seed=2)]
+    found = 0
+    for r in results:
+        if not r.found:
+            continue
+        found += 1
+        path = np.asarray(r.path)[:, :2]
+        for p, q in zip(path[:-1], path[1:]):
+            assert lim.check(t, p, q) is None, (r.planner, p, q, lim.check(t, p, q))
+    assert found >= 3
+
+
+def test_traversability_check_small_run_machinery():
+    report = tv.traversability_check(drives=8, seed=1, terrains=["synthetic:hills"], paper_share=0.0,
+                                     threads=2)
+    assert len(report.drives) == 8 and report.check_mismatches == 0
+    assert sum(report.outcomes().values()) == 8
+    for row in report.rows:
+        for c in (row.train, row.held_out):
+            assert c.tp + c.fp + c.fn + c.tn == 4
+    assert len(report.rows) == 2 + len(tv.SLOPE_LIMITS)
+    assert "blanket point slope <= 35 deg" in report.markdown()
+    for d in report.drives:
+        assert 1.0 <= math.dist(d.start, d.end) <= 3.0
+
+
+def test_choose_limits_is_exact_on_a_constructed_set():
+    def drive(roll, driven):
+        f = {"max_roll_deg": roll, "max_pitch_up_deg": 5.0, "max_pitch_down_deg": 5.0, "max_step": 0.0,
+             "min_clearance": 0.08}
+        return tv.Drive("x", (0, 0), (1, 0), "goal_reached" if driven else "tipped_over", f, {}, True)
+    drives = [drive(r, r < 30.0) for r in np.arange(5.0, 50.0, 1.0)]
+    chosen = tv.choose_limits(drives, rp.Robot())
+    # every roll below 30 drove: the limit is the largest candidate below 30
+    assert chosen.max_roll_deg == 27.5
+    assert chosen.max_pitch_up_deg == 10.0 and chosen.min_clearance == 0.08
+
+
+def test_robot_config_toml(tmp_path):
+    good = tmp_path / "r.toml"
+    good.write_text("[robot]\nmax_roll_deg = 25\nwheel_radius = 0.2\n")
+    r = tv.load_robot_config(str(good))
+    assert r.max_roll_deg == 25.0 and r.wheel_radius == 0.2 and r.wheelbase == 0.54
+    bad = tmp_path / "bad.toml"
+    bad.write_text("max_rol_deg = 25\n")
+    with pytest.raises(ValueError, match="unknown robot key"):
+        tv.load_robot_config(str(bad))
+    worse = tmp_path / "worse.toml"
+    worse.write_text("wheel_radius = -1\n")
+    with pytest.raises(ValueError, match="wheel_radius = -1"):
+        tv.load_robot_config(str(worse))
+    assert main(["plan", "--robot-config", str(bad), "--out", str(tmp_path / "o")]) != 0
+
+
+def test_cli_plan_with_robot(tmp_path, capsys):
+    out = tmp_path / "plan"
+    code = main(["plan", "--terrain", "synthetic:incline:10", "--resolution", "0.5", "--robot",
+                 "--out", str(out)])
+    assert code == 0
+    assert (out / "evaluation.json").exists()
+
+
+def test_simulate_accepts_a_robot():
+    t = rp.Terrain.synthetic("flat", size=(10.0, 10.0), resolution=0.25)
+    path = np.array([[2.0, 2.0], [5.0, 2.0]])
+    a = rp.simulate(t, path, robot=rp.Robot(), model="kinematic")
+    b = rp.simulate(t, path, model="kinematic")
+    assert a.outcome == b.outcome == "goal_reached"
+    with pytest.raises(ValueError, match="robot must be a Robot or a dict"):
+        rp.simulate(t, path, robot=3)
+
+
+def test_traversability_metric_alone_and_by_name():
+    t = rp.Terrain.synthetic("hills", size=(16.0, 16.0), resolution=0.25, seed=2)
+    b = t.bounds
+    start, goal = (b[0] + 2.0, b[2] + 2.0), (b[1] - 2.0, b[3] - 2.0)
+    m = rp.Traversability(robot=rp.Robot(), weight=4.0)
+    r = rp.dijkstra(t, start, goal, metric=m)
+    d = rp.dijkstra(t, start, goal, metric=rp.Distance())
+    assert r.found and r.metric == "traversability"
+    # at least the planar length, and a detour from the distance path costs distance
+    planar = np.sum(np.hypot(*np.diff(r.path[:, :2], axis=0).T))
+    assert r.cost >= planar - 1e-9
+    poses_r = [t.pose(p, 0.0) for p in r.path[::10, :2]]
+    assert all(p.known[0] for p in poses_r)
+    assert rp.dijkstra(t, start, goal, metric="traversability").cost == pytest.approx(r.cost)
+    assert d.found
+    with pytest.raises(ValueError, match="weight"):
+        rp.Traversability(weight=-1.0)

@@ -53,7 +53,7 @@ def test_pose_on_planes_is_the_planes_euler_angles():
 
 def test_pose_unknown_footprint_and_allowed():
     h = np.zeros((40, 40))
-    h[20, 25] = np.nan
+    h[20, 23] = np.nan
     t = rp.Terrain.from_heights(h, 0.1, (0.0, 0.0))
     p = t.pose([[2.0, 2.0], [1.0, 1.0], [0.1, 2.0]], 0.0)
     assert list(p.known) == [False, True, False]

@@ -157,7 +157,7 @@ impl Limits {
         PreparedLimits {
             slope: self.max_slope_deg.map(SlopeLimit::new),
             zones: self.no_go.iter().map(|z| Zone::new(z)).collect(),
-            robot: self.robot,
+            robot: self.robot.map(Box::new),
         }
     }
 
@@ -515,7 +515,8 @@ impl Zone {
 pub struct PreparedLimits {
     slope: Option<SlopeLimit>,
     zones: Vec<Zone>,
-    robot: Option<Robot>,
+    /// Boxed: a robot is 14 numbers, and the prepared limits travel by value.
+    robot: Option<Box<Robot>>,
 }
 
 impl PreparedLimits {
@@ -541,7 +542,7 @@ impl PreparedLimits {
 
     /// The robot, if its limits apply.
     pub fn robot(&self) -> Option<&Robot> {
-        self.robot.as_ref()
+        self.robot.as_deref()
     }
 
     /// The first pose along `a → b` (see [`Limits::robot_poses`]) that breaks the robot's
@@ -553,7 +554,7 @@ impl PreparedLimits {
         a: Point2<f64>,
         b: Point2<f64>,
     ) -> Option<Violation> {
-        let robot = self.robot.as_ref()?;
+        let robot = self.robot.as_deref()?;
         Limits::robot_poses(robot, a, b)
             .find_map(|(p, yaw)| robot_pose_violation(robot, field, p, yaw))
     }

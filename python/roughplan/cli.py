@@ -670,6 +670,7 @@ def cmd_traversability_check(args: argparse.Namespace) -> int:
         f"Seed {report.seed}; {report.meta['date']}; {report.meta['machine']}; "
         f"{report.seconds:.0f} s. Limits chosen on the training half, figures on the held-out half.",
         "", report.markdown(), "",
+        "Held-out half, per terrain:", "", report.per_terrain_markdown(), "",
         f"Chosen: `{report.chosen!r}`", "",
         f"Consistency: {report.check_mismatches} drive(s) where the pose features and "
         "`Limits(robot=...).check` disagree.", ""])

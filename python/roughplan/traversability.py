@@ -146,6 +146,22 @@ class CheckReport:
                 f"{_pct(h.recall)} | {_pct(t.precision)} | {_pct(t.recall)} |")
         return "\n".join(lines)
 
+    def per_terrain_markdown(self) -> str:
+        """Held-out figures per terrain: the chosen robot limits and each blanket slope limit."""
+        lines = ["| terrain | rule | TP | FP | FN | TN | precision | recall |",
+                 "|---|---|---:|---:|---:|---:|---:|---:|"]
+        for name in dict.fromkeys(d.terrain for d in self.drives):
+            held = [d for d in self.drives if d.terrain == name and not d.train]
+            driven = np.array([d.driven for d in held], bool)
+            rules: List[Tuple[str, Callable[[Drive], bool]]] = [
+                ("robot limits (chosen)", lambda d: keeps_limits(d.features, self.chosen))]
+            rules += [(f"slope <= {s:g} deg", lambda d, s=s: d.within_slope[s]) for s in SLOPE_LIMITS]
+            for rule, pred in rules:
+                c = Confusion.of(np.array([pred(d) for d in held], bool), driven)
+                lines.append(f"| {name} | {rule} | {c.tp} | {c.fp} | {c.fn} | {c.tn} | "
+                             f"{_pct(c.precision)} | {_pct(c.recall)} |")
+        return "\n".join(lines)
+
     def to_dict(self) -> Dict[str, Any]:
         return {
             "seed": self.seed,

@@ -33,8 +33,10 @@ use crate::TerrainError;
 /// The defaults are the EspeleoRobô's proportions, the inspection robot the paper plans for
 /// (the same numbers the simulation's robot has): a 0.55 m × 0.35 m × 0.12 m chassis, 30 kg,
 /// wheels of radius 0.15 m and width 0.07 m on a 0.54 m wheelbase and a 0.44 m track, 0.08 m
-/// of ground clearance. The default limits were chosen by the calibration experiment (driving
-/// random straight segments in the simulation, see the repository's `docs/traversability.md`).
+/// of ground clearance. The default roll and pitch limits were chosen by the calibration
+/// experiment (random straight drives in the simulation); the step and clearance limits were
+/// tightened from the calibration's non-binding values after planned paths got stuck on steps
+/// and on their belly (the repository's `docs/traversability.md` has both sets' figures).
 ///
 /// Frame of the chassis: x forward, y to the left, z up. The wheels' axles are parallel to y
 /// at x = −wheelbase/2, 0 and +wheelbase/2 and y = ±track_width/2.
@@ -86,8 +88,8 @@ impl Default for Robot {
             max_roll_deg: 37.5,
             max_pitch_up_deg: 35.0,
             max_pitch_down_deg: 50.0,
-            max_step: 0.19,
-            min_clearance: 0.0,
+            max_step: 0.12,
+            min_clearance: 0.01,
         }
     }
 }

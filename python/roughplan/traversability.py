@@ -155,6 +155,8 @@ class CheckReport:
             driven = np.array([d.driven for d in held], bool)
             rules: List[Tuple[str, Callable[[Drive], bool]]] = [
                 ("robot limits (chosen)", lambda d: keeps_limits(d.features, self.chosen))]
+            if self.given != self.chosen:
+                rules.append(("robot limits (as given)", lambda d: keeps_limits(d.features, self.given)))
             rules += [(f"slope <= {s:g} deg", lambda d, s=s: d.within_slope[s]) for s in SLOPE_LIMITS]
             for rule, pred in rules:
                 c = Confusion.of(np.array([pred(d) for d in held], bool), driven)

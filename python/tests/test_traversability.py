@@ -114,7 +114,8 @@ def test_traversability_check_small_run_machinery():
             assert c.tp + c.fp + c.fn + c.tn == 4
     assert len(report.rows) == 2 + len(tv.SLOPE_LIMITS)
     assert "blanket point slope <= 35 deg" in report.markdown()
-    assert report.per_terrain_markdown().count("synthetic:hills") == 1 + len(tv.SLOPE_LIMITS)
+    rules = 1 + (report.given != report.chosen) + len(tv.SLOPE_LIMITS)
+    assert report.per_terrain_markdown().count("synthetic:hills") == rules
     for d in report.drives:
         assert 1.0 <= math.dist(d.start, d.end) <= 3.0
 

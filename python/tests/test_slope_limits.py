@@ -69,7 +69,9 @@ def test_check_reports_no_height_and_no_go():
     assert v["reason"] == "no_height" and v["slope_deg"] is None
     zone = [(inside[0] + 0.5, y0 - 1), (inside[0] + 1.0, y0 - 1), (inside[0] + 1.0, y1 + 1)]
     v = rp.Limits(no_go=[zone]).check(terrain, inside, (x1 - 0.1, inside[1]))
-    assert v == {"reason": "no_go", "point": None, "slope_deg": None, "zone": 0}
+    assert v == {"reason": "no_go", "point": None, "slope_deg": None, "zone": 0,
+                 # the robot's fields, None without a robot
+                 "limit": None, "value": None, "bound": None, "excess": None, "yaw_deg": None}
     assert rp.Limits().check(terrain, inside, inside) is None
     with pytest.raises(ValueError, match="a must be finite"):
         rp.Limits().check(terrain, (np.nan, 0.0), inside)

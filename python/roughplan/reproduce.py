@@ -109,6 +109,9 @@ class Config:
     robot_config: Optional[str] = None
     #: also write the 3D view of Fig. 9's paths to this HTML file (needs plotly)
     html: Optional[str] = None
+    #: options of the terrain file's reader (``Terrain.from_file``): a ROS bag's ``topic``,
+    #: ``message`` and ``layer``
+    source: Dict[str, Any] = field(default_factory=dict)
 
     @classmethod
     def make(
@@ -129,6 +132,7 @@ class Config:
         max_slope: Optional[float] = None,
         robot: Optional[roughplan.Robot] = None,
         robot_config: Optional[str] = None,
+        source: Optional[Dict[str, Any]] = None,
     ) -> "Config":
         """The full experiment, or with ``quick`` a small one (iterations 250..2000, resolutions
         0.2/0.3/0.5 m, 2 runs, 2000 RRT* iterations for Table 1). ``paper_reference=None``
@@ -137,7 +141,7 @@ class Config:
             paper_reference = bool(terrain) and PAPER_FIELD_NAME in os.path.basename(str(terrain))
         c = cls(out=out, terrain=terrain, start=start, goal=goal, quick=quick, threads=threads,
                 paper_reference=bool(paper_reference), step=step, simulate=simulate, preprocess=preprocess,
-                progress=progress, max_slope=max_slope,
+                progress=progress, max_slope=max_slope, source=dict(source or {}),
                 robot=robot.to_dict() if robot is not None else None, robot_config=robot_config)
         if quick:
             c.iterations_sweep = [250, 500, 1000, 2000]
@@ -157,6 +161,9 @@ class Config:
         parts = ["roughplan", "reproduce"]
         if self.terrain:
             parts += ["--terrain", self.terrain]
+        for name in ("topic", "message", "layer"):
+            if self.source.get(name) is not None:
+                parts += [f"--{name}", str(self.source[name])]
         if self.start:
             parts += ["--start", f"{self.start[0]:g},{self.start[1]:g}"]
         if self.goal:
@@ -410,7 +417,7 @@ def run(config: Config) -> Dict[str, Any]:
     timings: Dict[str, float] = {}
 
     t0 = time.perf_counter()
-    terrain = problem.load_terrain(spec, config.resolution, config.preprocess)
+    terrain = problem.load_terrain(spec, config.resolution, config.preprocess, config.source)
     timings["terrain"] = time.perf_counter() - t0
     if config.start is None or config.goal is None:
         ds, dg = problem.default_query(terrain)
@@ -461,7 +468,7 @@ def run(config: Config) -> Dict[str, Any]:
     for res in config.resolutions:
         bar.stage(f"Fig. 7/8: Dijkstra {res:g} m x {config.runs}")
         tl = time.perf_counter()
-        t_r = terrain if abs(res - config.resolution) < 1e-12 else problem.load_terrain(spec, res, config.preprocess)
+        t_r = terrain if abs(res - config.resolution) < 1e-12 else problem.load_terrain(spec, res, config.preprocess, config.source)
         load_s = time.perf_counter() - tl if t_r is not terrain else timings["terrain"]
         entry: Dict[str, Any] = {"resolution_m": res, "shape": list(t_r.shape), "terrain_seconds": load_s,
                                  "seconds": [], "found": False, "distance_m": float("nan"),

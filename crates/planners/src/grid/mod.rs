@@ -110,8 +110,15 @@ fn snap(
             }
             let at = node_pos(field, idx % nx, idx / nx);
             // The robot drives from the start to its node and from the goal's node to the
-            // goal (pitch limits depend on the direction).
-            let (from, to) = if which == "goal" { (at, p) } else { (p, at) };
+            // goal (its pitch limits depend on the direction). Without a robot the check is
+            // made from `p`, as it always was: the certified slope check can differ by rounding
+            // between the two directions, and the planners' answers stay as they were.
+            let robot = graph.limits().robot().is_some();
+            let (from, to) = if which == "goal" && robot {
+                (at, p)
+            } else {
+                (p, at)
+            };
             if at == p || graph.limits().segment_allowed(field, from, to) {
                 best = Some((d2, idx));
                 break;

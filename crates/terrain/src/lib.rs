@@ -26,7 +26,7 @@ mod synthetic;
 
 pub use cancel::Cancel;
 pub use crs::Crs;
-pub use error::{TerrainError, byte_size, compact, compact_value};
+pub use error::{PLANNING_BYTES_PER_NODE, TerrainError, byte_size, compact, compact_value};
 pub use grid::{Aggregation, Binner, Bounds, DEFAULT_MAX_CELLS, ElevationGrid, MAX_ABS_HEIGHT};
 pub use heightfield::{
     Heightfield, Interpolation, Sample, SlopeLimit, SlopePoint, THREE_POINT_DELTA,
@@ -36,7 +36,10 @@ pub use io::{
 };
 pub use nalgebra;
 pub use points::PointCloud;
-pub use process::{GridOptions, HoleFill, IirFilter, Smoothing};
+pub use process::{
+    AutoResolution, BinningReport, GridOptions, HoleFill, IirFilter, OutlierRemoval, Resolution,
+    Smoothing,
+};
 pub use robot::{Robot, RobotLimit, RobotPose, RobotViolation, WHEEL_COUNT};
 pub use synthetic::{SyntheticKind, synthetic};
 

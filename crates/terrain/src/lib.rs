@@ -21,6 +21,7 @@ mod heightfield;
 pub mod io;
 mod points;
 pub mod process;
+mod robot;
 mod synthetic;
 mod threads;
 
@@ -40,5 +41,6 @@ pub use process::{
     AutoResolution, BinningReport, GridOptions, HoleFill, IirFilter, OutlierRemoval, Resolution,
     Smoothing,
 };
+pub use robot::{Robot, RobotLimit, RobotPose, RobotViolation, WHEEL_COUNT};
 pub use synthetic::{SyntheticKind, synthetic};
 pub use threads::{MAX_THREADS, Threads};

@@ -56,7 +56,7 @@ fn every_planner_returns_paths_that_keep_the_robot_limits() {
         ..Robot::default()
     };
     let limits = Limits::none().with_robot(robot).unwrap();
-    let free = dijkstra(&field, start, goal, &Distance, &Limits::none()).unwrap();
+    let free = dijkstra(&field, (start, goal), &Distance, &Limits::none()).unwrap();
     let free_xy: Vec<Point2<f64>> = free.path.iter().map(|p| p.xy()).collect();
     let broken = free_xy
         .windows(2)
@@ -67,15 +67,15 @@ fn every_planner_returns_paths_that_keep_the_robot_limits() {
         "the unlimited path should break the tight limits"
     );
 
-    let d = dijkstra(&field, start, goal, &Distance, &limits).unwrap();
-    let a = astar(&field, start, goal, &Distance, &limits).unwrap();
-    let t = theta_star(&field, start, goal, &Distance, &limits).unwrap();
+    let d = dijkstra(&field, (start, goal), &Distance, &limits).unwrap();
+    let a = astar(&field, (start, goal), &Distance, &limits).unwrap();
+    let t = theta_star(&field, (start, goal), &Distance, &limits).unwrap();
     let config = RrtStarConfig {
         iterations: 3000,
         seed: 4,
         ..Default::default()
     };
-    let r = rrt_star(&field, start, goal, &Distance, &limits, &config).unwrap();
+    let r = rrt_star(&field, (start, goal), &Distance, &limits, &config).unwrap();
     assert!(
         d.found && a.found && t.found,
         "{} {} {}",
@@ -175,7 +175,7 @@ fn a_start_the_robot_cannot_stand_on_names_the_limit() {
             ..Robot::default()
         })
         .unwrap();
-    let err = dijkstra(&field, start, goal, &Distance, &tight).unwrap_err();
+    let err = dijkstra(&field, (start, goal), &Distance, &tight).unwrap_err();
     let text = err.to_string();
     assert!(
         matches!(err, PlanError::InvalidEndpoint { which: "start", .. }),
@@ -193,14 +193,13 @@ fn a_start_the_robot_cannot_stand_on_names_the_limit() {
             ..Robot::default()
         })
         .unwrap();
-    let r = dijkstra(&field, start, goal, &Distance, &loose).unwrap();
+    let r = dijkstra(&field, (start, goal), &Distance, &loose).unwrap();
     assert!(r.found);
     // A robot longer than the terrain is refused with the sizes.
     let tiny = from_fn(|_, _| 0.0, 5, 0.1);
     let err = dijkstra(
         &tiny,
-        Point2::new(0.1, 0.1),
-        Point2::new(0.3, 0.3),
+        (Point2::new(0.1, 0.1), Point2::new(0.3, 0.3)),
         &Distance,
         &loose,
     )

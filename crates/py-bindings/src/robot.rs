@@ -78,6 +78,8 @@ impl PyRobot {
         max_step = None,
         min_clearance = None,
     ))]
+    // One Rust parameter per keyword of the Python signature: pyo3 has no keyword structs.
+    #[allow(clippy::too_many_arguments)]
     fn new(
         chassis_length: Option<f64>,
         chassis_width: Option<f64>,

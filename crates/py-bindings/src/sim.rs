@@ -119,7 +119,7 @@ fn controller_config(d: Option<&Bound<'_, PyDict>>) -> PyResult<ControllerConfig
 
 /// The keyword arguments `simulate` and `simulate_batch` share, as Python gave them.
 struct RunArgs<'a, 'py> {
-    robot: Option<&'a Bound<'py, PyDict>>,
+    robot: Option<&'a Bound<'py, PyAny>>,
     controller: Option<&'a Bound<'py, PyDict>>,
     dt: f64,
     max_time: f64,

@@ -234,11 +234,9 @@ pub struct Binner {
 #[inline]
 fn round_index(v: f64) -> usize {
     let i = v as usize;
-    if v - i as f64 >= 0.5 {
-        i.saturating_add(1)
-    } else {
-        i
-    }
+    // Without a branch: for scattered points the rounding direction is a coin toss, and a
+    // mispredicted branch costs more than the add.
+    i.saturating_add(usize::from(v - i as f64 >= 0.5))
 }
 
 impl Binner {
@@ -253,6 +251,36 @@ impl Binner {
     ) -> Result<Self, TerrainError> {
         check_resolution(resolution)?;
         aggregation.check()?;
+        let (nx, ny) = Self::shape_for(lo, hi, resolution, max_cells)?;
+        Ok(Binner {
+            nx,
+            ny,
+            lo,
+            resolution,
+            aggregation,
+            acc: if aggregation.is_robust() {
+                Vec::new()
+            } else {
+                vec![f64::NAN; nx * ny]
+            },
+            counts: if aggregation == Aggregation::Mean {
+                vec![0; nx * ny]
+            } else {
+                Vec::new()
+            },
+            entries: Vec::new(),
+        })
+    }
+
+    /// `(nx, ny)` of the grid [`Binner::new`] makes for the box `lo`..`hi`, with its errors (a
+    /// grid of more than `max_cells` nodes, a box narrower than one step), without allocating.
+    /// `resolution` must already be checked.
+    pub(crate) fn shape_for(
+        lo: [f64; 2],
+        hi: [f64; 2],
+        resolution: f64,
+        max_cells: u64,
+    ) -> Result<(usize, usize), TerrainError> {
         let span_x = ((hi[0] - lo[0]) / resolution).round();
         let span_y = ((hi[1] - lo[1]) / resolution).round();
         if !(span_x.is_finite() && span_y.is_finite()) || span_x > 1e15 || span_y > 1e15 {
@@ -274,25 +302,58 @@ impl Binner {
                 ),
             });
         }
-        let (nx, ny) = (nx as usize, ny as usize);
-        Ok(Binner {
+        Ok((nx as usize, ny as usize))
+    }
+
+    /// The first `nx` x `ny` nodes of this grid (`nx <= self.nx`, `ny <= self.ny`): what a
+    /// binner of that shape at the same `lo` would hold, provided no point added so far fell
+    /// outside it. A reader that bins into a box taken from a file's header, before it knows
+    /// the points' own box, keeps its work this way when the two boxes share `lo`.
+    pub(crate) fn crop(self, nx: usize, ny: usize) -> Binner {
+        assert!(
+            nx <= self.nx && ny <= self.ny,
+            "a crop never grows the grid"
+        );
+        let old_nx = self.nx;
+        let rows = |v: Vec<f64>| -> Vec<f64> {
+            if v.is_empty() {
+                return v;
+            }
+            v.chunks_exact(old_nx)
+                .take(ny)
+                .flat_map(|row| &row[..nx])
+                .copied()
+                .collect()
+        };
+        let counts = if self.counts.is_empty() {
+            Vec::new()
+        } else {
+            self.counts
+                .chunks_exact(old_nx)
+                .take(ny)
+                .flat_map(|row| &row[..nx])
+                .copied()
+                .collect()
+        };
+        let entries = self
+            .entries
+            .into_iter()
+            .map(|(k, z)| {
+                let (ix, iy) = (k % old_nx, k / old_nx);
+                debug_assert!(ix < nx && iy < ny, "a point outside the crop");
+                (iy * nx + ix, z)
+            })
+            .collect();
+        Binner {
             nx,
             ny,
-            lo,
-            resolution,
-            aggregation,
-            acc: if aggregation.is_robust() {
-                Vec::new()
-            } else {
-                vec![f64::NAN; nx * ny]
-            },
-            counts: if aggregation == Aggregation::Mean {
-                vec![0; nx * ny]
-            } else {
-                Vec::new()
-            },
-            entries: Vec::new(),
-        })
+            lo: self.lo,
+            resolution: self.resolution,
+            aggregation: self.aggregation,
+            acc: rows(self.acc),
+            counts,
+            entries,
+        }
     }
 
     /// Adds one point (a finite one: callers drop non-finite points first).

@@ -12,12 +12,14 @@ use std::path::Path;
 
 use las::{Builder, PointData, PointDataBuilder, Reader, Transform, Vector, Vlr, Writer};
 
+use crate::grid::check_resolution;
 use crate::{Aggregation, Binner, Crs, ElevationGrid, PointCloud, TerrainError};
 
-/// Points decoded per chunk while streaming a file.
-const CHUNK_POINTS: u64 = 1 << 16;
-/// Points handed to the binner at once while streaming (24 KiB: stays in the L1/L2 cache).
-const BIN_BLOCK: usize = 1024;
+/// Point records read (or decompressed) per chunk while streaming a file: 480 KiB of records
+/// in point format 6, which stay in the L2 cache while they are decoded.
+const CHUNK_POINTS: u64 = 1 << 13;
+/// The bytes of a point record that the reader decodes (the shortest format, 0, has 20).
+const MIN_RECORD: usize = 20;
 
 /// Which returns of each laser pulse to keep.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -231,7 +233,9 @@ fn open(path: &Path) -> Result<Opened, TerrainError> {
     }
     file.rewind().map_err(|e| super::io_error(path, &e))?;
     let reader = guard(path, "header", || {
-        Reader::new(BufReader::with_capacity(1 << 20, file))
+        // A buffer smaller than a chunk of records: uncompressed chunks are read straight
+        // into the point data, not copied through the buffer (LAZ reads go through it).
+        Reader::new(BufReader::with_capacity(1 << 16, file))
             .map_err(|e| las_error(path, "header", e))
     })?;
     let header = reader.header();
@@ -291,71 +295,233 @@ fn crs_of(header: &las::Header) -> Option<Crs> {
         .map(|code| Crs::Epsg(u32::from(code)))
 }
 
-/// Streams the kept points of a file through `visit`, chunk by chunk. Checks every point
-/// against the header's bounds (with a tolerance of one scale step), so a header that does not
-/// describe its points is an error, not a grid that silently clips them.
+/// Decodes the kept points of a run of point records straight from their bytes, in the layout
+/// every point format shares: X, Y and Z as little-endian `i32` at offsets 0, 4 and 8; the
+/// return byte at 14 (return number in bits 0–2 and number of returns in bits 3–5 for formats
+/// 0–5, bits 0–3 and 4–7 for the extended formats 6–10); the class in the low 5 bits of byte 15
+/// (formats 0–5) or in byte 16 (6–10). The same bytes the `las` crate's columns read; LAZ
+/// points come here after the `laz` crate has decompressed them into that layout.
+struct RecordDecoder {
+    record_len: usize,
+    class_offset: usize,
+    /// Keep a record by its class byte, as stored (flags included for formats 0–5).
+    keep_class: [bool; 256],
+    /// Keep a record by its return byte.
+    keep_return: [bool; 256],
+    keeps_all: bool,
+    scale: [f64; 3],
+    offset: [f64; 3],
+    /// The header's bounds widened by one scale step: a kept point outside is an error.
+    lo: [f64; 3],
+    hi: [f64; 3],
+}
+
+impl RecordDecoder {
+    fn new(
+        path: &Path,
+        header: &las::Header,
+        filter: &LasFilter,
+        record_len: usize,
+    ) -> Result<Self, TerrainError> {
+        if record_len < MIN_RECORD {
+            return Err(TerrainError::parse(
+                path,
+                "header",
+                format!(
+                    "point records of {record_len} bytes; every point format has at least {MIN_RECORD}"
+                ),
+            ));
+        }
+        let t = header.transforms();
+        for (axis, t) in ["x", "y", "z"].iter().zip([t.x, t.y, t.z]) {
+            if !(t.scale.is_finite() && t.offset.is_finite()) {
+                return Err(TerrainError::parse(
+                    path,
+                    "header",
+                    format!(
+                        "{axis} scale {} and offset {}: expected finite numbers",
+                        t.scale, t.offset
+                    ),
+                ));
+            }
+        }
+        let extended = header.point_format().is_extended;
+        let classes = filter.class_table();
+        let keep_class: [bool; 256] = std::array::from_fn(|b| {
+            let b = b as u8;
+            classes[usize::from(if extended { b } else { b & 0b1_1111 })]
+        });
+        let keep_return: [bool; 256] = std::array::from_fn(|b| {
+            let b = b as u8;
+            let (number, of) = if extended {
+                (b & 15, b >> 4)
+            } else {
+                (b & 7, (b >> 3) & 7)
+            };
+            filter.keeps_return(number, of)
+        });
+        let t = header.transforms();
+        let t = [t.x, t.y, t.z];
+        let b = header.bounds();
+        let (lo, hi) = ([b.min.x, b.min.y, b.min.z], [b.max.x, b.max.y, b.max.z]);
+        Ok(RecordDecoder {
+            record_len,
+            class_offset: if extended { 16 } else { 15 },
+            keeps_all: keep_class.iter().chain(&keep_return).all(|&k| k),
+            keep_class,
+            keep_return,
+            scale: t.map(|t| t.scale),
+            offset: t.map(|t| t.offset),
+            lo: std::array::from_fn(|a| lo[a] - t[a].scale.abs()),
+            hi: std::array::from_fn(|a| hi[a] + t[a].scale.abs()),
+        })
+    }
+
+    #[inline(always)]
+    fn keeps(&self, record: &[u8; MIN_RECORD]) -> bool {
+        self.keeps_all
+            || (self.keep_class[usize::from(record[self.class_offset])]
+                & self.keep_return[usize::from(record[14])])
+    }
+
+    /// The point of one record, scaled and offset in f64 as `scale * X + offset`: the `las`
+    /// crate's transform, to the bit.
+    #[inline(always)]
+    fn point(&self, record: &[u8; MIN_RECORD]) -> [f64; 3] {
+        let int = |at: usize| {
+            i32::from_le_bytes([record[at], record[at + 1], record[at + 2], record[at + 3]])
+        };
+        let ([sx, sy, sz], [ox, oy, oz]) = (self.scale, self.offset);
+        [
+            sx * f64::from(int(0)) + ox,
+            sy * f64::from(int(4)) + oy,
+            sz * f64::from(int(8)) + oz,
+        ]
+    }
+
+    /// The records of a run of point data (every format's record is longer than
+    /// [`MIN_RECORD`] bytes; the `las` crate's header checks the record length).
+    fn records<'a>(&self, bytes: &'a [u8]) -> impl Iterator<Item = &'a [u8; MIN_RECORD]> {
+        bytes
+            .chunks_exact(self.record_len)
+            .filter_map(|r| r.first_chunk::<MIN_RECORD>())
+    }
+
+    /// Decodes the kept points of `bytes` (whole records) into the front of `out`, which holds
+    /// at least one slot per record. Returns how many were kept with their box in x and y, or
+    /// the position among the records of the first kept point outside the header's bounds.
+    fn decode(&self, bytes: &[u8], out: &mut [[f64; 3]]) -> Result<Decoded, usize> {
+        // Every record is decoded into the next slot, which only a kept one claims: no branch
+        // on the filter, whose answer is random from point to point.
+        let mut kept = 0;
+        for (record, _) in self.records(bytes).zip(0..out.len()) {
+            out[kept] = self.point(record);
+            kept += usize::from(self.keeps(record));
+        }
+        // The block's box against the header's, once per block; the rare bad block is walked
+        // again to name the first bad point. (Scale and offset are finite, so no point is NaN
+        // and the box says whether every point is inside.)
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for p in &out[..kept] {
+            for a in 0..3 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        if (0..3).all(|a| lo[a] >= self.lo[a] && hi[a] <= self.hi[a]) || kept == 0 {
+            return Ok(Decoded {
+                kept,
+                lo: [lo[0], lo[1]],
+                hi: [hi[0], hi[1]],
+            });
+        }
+        Err(self
+            .records(bytes)
+            .position(|r| self.keeps(r) && self.outside(&self.point(r)).is_some())
+            .unwrap_or(0))
+    }
+
+    /// The first axis on which `p` lies outside the header's bounds.
+    fn outside(&self, p: &[f64; 3]) -> Option<usize> {
+        (0..3).find(|&a| !(p[a] >= self.lo[a] && p[a] <= self.hi[a]))
+    }
+}
+
+/// A decoded block: how many points were kept, and their box in x and y.
+struct Decoded {
+    kept: usize,
+    lo: [f64; 2],
+    hi: [f64; 2],
+}
+
+/// What [`stream`] saw: the header's information with the kept points counted, and the kept
+/// points' own box in x and y (`lo > hi` when none was kept).
+struct Streamed {
+    info: LasInfo,
+    lo: [f64; 2],
+    hi: [f64; 2],
+}
+
+/// Streams the kept points of an opened file through `visit`, a chunk of records at a time.
+/// Checks every kept point against the header's bounds (with a tolerance of one scale step),
+/// so a header that does not describe its points is an error, not a grid that silently clips
+/// them.
 fn stream(
     path: &Path,
+    opened: Opened,
     filter: &LasFilter,
-    mut visit: impl FnMut([f64; 3]),
-) -> Result<LasInfo, TerrainError> {
+    mut visit: impl FnMut(&[[f64; 3]]),
+) -> Result<Streamed, TerrainError> {
     let Opened {
         mut reader,
         mut info,
-    } = open(path)?;
-    let t = *reader.header().transforms();
-    let tol = [t.x.scale.abs(), t.y.scale.abs(), t.z.scale.abs()];
-    let (lo, hi) = info.header_bounds;
-    let keep_class = filter.class_table();
-    let all_returns = filter.returns == Returns::All;
+    } = opened;
     let mut data: PointData = PointDataBuilder::new().for_header(reader.header()).build();
+    let decoder = RecordDecoder::new(path, reader.header(), filter, data.record_len())?;
+    let mut points = vec![[0.0; 3]; CHUNK_POINTS as usize];
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     let mut index = 0u64;
     let mut kept = 0u64;
     loop {
-        let location = format!("point {index}");
-        let n = guard(path, &location, || {
+        let n = guard(path, &format!("point {index}"), || {
             reader
                 .fill_points(CHUNK_POINTS, &mut data)
-                .map_err(|e| las_error(path, &location, e))
+                .map_err(|e| las_error(path, &format!("point {index}"), e))
         })?;
         if n == 0 {
             break;
         }
-        let classes = data.classification();
-        let returns = data.return_number().zip(data.number_of_returns());
-        for (k, (((x, y), z), (class, ret))) in data
-            .x()
-            .zip(data.y())
-            .zip(data.z())
-            .zip(classes.zip(returns))
-            .enumerate()
-        {
-            if !keep_class[class as usize] || !(all_returns || filter.keeps_return(ret.0, ret.1)) {
-                continue;
-            }
-            let p = [x, y, z];
-            for a in 0..3 {
-                if !(p[a] >= lo[a] - tol[a] && p[a] <= hi[a] + tol[a]) {
-                    return Err(TerrainError::parse(
-                        path,
-                        format!("point {}", index + k as u64),
-                        format!(
-                            "{} = {} lies outside the header's bounds {}..{}; the header does not describe its points",
-                            ["x", "y", "z"][a],
-                            p[a],
-                            lo[a],
-                            hi[a]
-                        ),
-                    ));
-                }
-            }
-            visit(p);
-            kept += 1;
+        let block = decoder
+            .decode(data.raw_bytes(), &mut points)
+            .map_err(|k| {
+                let record = data.raw_bytes()[k * decoder.record_len..]
+                    .first_chunk::<MIN_RECORD>()
+                    .expect("a whole record");
+                let p = decoder.point(record);
+                let a = decoder.outside(&p).unwrap_or(0);
+                let (hlo, hhi) = info.header_bounds;
+                TerrainError::parse(
+                    path,
+                    format!("point {}", index + k as u64),
+                    format!(
+                        "{} = {} lies outside the header's bounds {}..{}; the header does not describe its points",
+                        ["x", "y", "z"][a],
+                        p[a],
+                        hlo[a],
+                        hhi[a]
+                    ),
+                )
+            })?;
+        for a in 0..2 {
+            lo[a] = lo[a].min(block.lo[a]);
+            hi[a] = hi[a].max(block.hi[a]);
         }
+        visit(&points[..block.kept]);
+        kept += block.kept as u64;
         index += n;
     }
     info.points_kept = kept;
-    Ok(info)
+    Ok(Streamed { info, lo, hi })
 }
 
 /// Reads the points of a LAS/LAZ file that pass `filter`, with what the header said.
@@ -377,8 +543,8 @@ pub(crate) fn read_las_within(
     filter: &LasFilter,
     max_bytes: u64,
 ) -> Result<(PointCloud, LasInfo), TerrainError> {
-    let declared = open(path)?.info.points_in_file;
-    let bytes = u128::from(declared) * 24;
+    let opened = open(path)?;
+    let bytes = u128::from(opened.info.points_in_file) * 24;
     if bytes > u128::from(max_bytes) {
         return Err(TerrainError::ReadTooLarge {
             path: path.to_path_buf(),
@@ -387,18 +553,28 @@ pub(crate) fn read_las_within(
         });
     }
     let mut cloud = PointCloud::default();
-    let info = stream(path, filter, |p| cloud.push(p))?;
-    Ok((cloud, info))
+    let streamed = stream(path, opened, filter, |block| {
+        for &p in block {
+            cloud.push(p);
+        }
+    })?;
+    Ok((cloud, streamed.info))
 }
 
 /// Reads a LAS/LAZ file straight into an elevation grid at `resolution`, keeping the points
 /// that pass `filter`, chunk by chunk: memory is the grid's plus one chunk of points.
 ///
-/// Two passes over the file: the first finds the kept points' x-y bounds, the second bins them.
-/// The grid is therefore exactly [`ElevationGrid::from_points`] of [`read_las`]'s cloud (node
-/// `(0, 0)` at the kept points' minimum; headers' bounds are often rounded, so they are only
-/// checked, not used), and it is refused before allocating when it would exceed `max_cells`
-/// nodes.
+/// The grid is exactly [`ElevationGrid::from_points`] of [`read_las`]'s cloud, bit for bit:
+/// node `(0, 0)` at the kept points' own minimum x and y, whatever the header says. It is
+/// refused before allocating when it would exceed `max_cells` nodes.
+///
+/// How many passes that takes: without a filter (or for LAZ, where decompression dominates),
+/// one pass bins into the box of the header's bounds while it tracks the points' own box. When
+/// the two share their minimum (writers that record the points' exact bounds, or round the
+/// maximum up only), the grid is cropped to the points' box and that is the result: one pass.
+/// Otherwise (a header's minimum rounded down, or a filter that drops the extreme points), a
+/// second pass bins into the points' box, now known. A filtered uncompressed file is read
+/// twice: the points' box first (cheap: no binning), then the binning.
 pub fn read_las_grid(
     path: impl AsRef<Path>,
     filter: &LasFilter,
@@ -407,15 +583,53 @@ pub fn read_las_grid(
     max_cells: u64,
 ) -> Result<(ElevationGrid, LasInfo), TerrainError> {
     let path = path.as_ref();
-    // Pass 1: the kept points' own bounds (x and y only; nothing is stored), so the grid is
-    // the one `from_points` builds from the same points, whatever the header's bounds say.
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    let info = stream(path, filter, |p| {
-        for a in 0..2 {
-            lo[a] = lo[a].min(p[a]);
-            hi[a] = hi[a].max(p[a]);
+    check_resolution(resolution)?;
+    aggregation.check()?;
+    let opened = open(path)?;
+    let (hlo, hhi) = opened.info.header_bounds;
+    let (header_lo, header_hi) = ([hlo[0], hlo[1]], [hhi[0], hhi[1]]);
+    let header_box_valid = (0..2).all(|a| {
+        header_lo[a].is_finite() && header_hi[a].is_finite() && header_lo[a] <= header_hi[a]
+    });
+    let speculate = header_box_valid && (*filter == LasFilter::all() || opened.info.compressed);
+    // A header's box too large for `max_cells` or narrower than one step may still hold a
+    // fine set of points: then the points' own box decides, after a first pass.
+    let speculative = speculate
+        .then(|| Binner::new(header_lo, header_hi, resolution, aggregation, max_cells).ok())
+        .flatten();
+    let (streamed, mut binner) = match speculative {
+        Some(mut binner) => {
+            let streamed = stream(path, opened, filter, |block| binner.add_all(block))?;
+            (streamed, Some(binner))
         }
-    })?;
+        None => (stream(path, opened, filter, |_| {})?, None),
+    };
+    let Streamed { info, lo, hi } = streamed;
+    let (nx, ny) = kept_grid_shape(path, &info, lo, hi, resolution, max_cells)?;
+    if let Some(b) = binner.take() {
+        // Same minimum (to the bit) and a grid at least as large: every point went to the node
+        // it has in the points' own grid (none reached the larger grid's extra rows or columns,
+        // see `Binner::crop`), so cropping gives that grid exactly.
+        let (bx, by) = b.shape();
+        let same_lo = (0..2).all(|a| lo[a].to_bits() == header_lo[a].to_bits());
+        if same_lo && nx <= bx && ny <= by {
+            return Ok((b.crop(nx, ny).finish()?, info));
+        }
+    }
+    let mut binner = Binner::new(lo, hi, resolution, aggregation, max_cells)?;
+    let streamed = stream(path, open(path)?, filter, |block| binner.add_all(block))?;
+    Ok((binner.finish()?, streamed.info))
+}
+
+/// The shape of the grid of the kept points' box, or the error that says why there is none.
+fn kept_grid_shape(
+    path: &Path,
+    info: &LasInfo,
+    lo: [f64; 2],
+    hi: [f64; 2],
+    resolution: f64,
+    max_cells: u64,
+) -> Result<(usize, usize), TerrainError> {
     if info.points_kept == 0 {
         return Err(TerrainError::NotEnoughPoints {
             message: if info.points_in_file == 0 {
@@ -429,28 +643,16 @@ pub fn read_las_grid(
             },
         });
     }
-    let mut binner =
-        Binner::new(lo, hi, resolution, aggregation, max_cells).map_err(|e| match e {
-            TerrainError::NotEnoughPoints { message } => TerrainError::NotEnoughPoints {
-                message: format!(
-                    "{}: {} point(s) {message}",
-                    path.display(),
-                    info.points_kept
-                ),
-            },
-            other => other,
-        })?;
-    // Pass 2: bin, a block of points at a time (see `Binner::add_all`).
-    let mut block: Vec<[f64; 3]> = Vec::with_capacity(BIN_BLOCK);
-    let info = stream(path, filter, |p| {
-        block.push(p);
-        if block.len() == BIN_BLOCK {
-            binner.add_all(&block);
-            block.clear();
-        }
-    })?;
-    binner.add_all(&block);
-    Ok((binner.finish()?, info))
+    Binner::shape_for(lo, hi, resolution, max_cells).map_err(|e| match e {
+        TerrainError::NotEnoughPoints { message } => TerrainError::NotEnoughPoints {
+            message: format!(
+                "{}: {} point(s) {message}",
+                path.display(),
+                info.points_kept
+            ),
+        },
+        other => other,
+    })
 }
 
 /// Writes a cloud as LAS, or LAZ when `options.compress` says so or the extension is `.laz`.

@@ -744,6 +744,49 @@ mod tests {
     }
 
     #[test]
+    fn a_crop_of_a_larger_grid_at_the_same_corner_is_the_smaller_grid() {
+        let mut x = 777u64;
+        let mut next = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        // Points inside [0, 37] x [0, 23], with the box's corners among them, and repeated
+        // nodes so that the robust aggregations see several heights per node.
+        let mut pts: Vec<[f64; 3]> = (0..6000)
+            .map(|_| [next() * 37.0, next() * 23.0, next() * 4.0 - 2.0])
+            .collect();
+        pts.extend([[0.0, 0.0, 1.0], [37.0, 23.0, -1.0]]);
+        let lo = [0.0, 0.0];
+        for aggregation in [
+            Aggregation::Max,
+            Aggregation::Min,
+            Aggregation::Mean,
+            Aggregation::Median,
+            Aggregation::Percentile(90.0),
+        ] {
+            let mut want = Binner::new(lo, [37.0, 23.0], 0.7, aggregation, 1 << 20).unwrap();
+            want.add_all(&pts);
+            // A box larger by 5 m in x and 0.3 m in y (the header of a file whose writer rounded
+            // its maximum up): the points fall on the same nodes, none beyond the crop.
+            let mut big = Binner::new(lo, [42.0, 23.3], 0.7, aggregation, 1 << 20).unwrap();
+            big.add_all(&pts);
+            let (nx, ny) = want.shape();
+            assert!(big.shape().0 > nx && big.shape().1 >= ny);
+            let (a, b) = (want.finish().unwrap(), big.crop(nx, ny).finish().unwrap());
+            assert_eq!((a.nx(), a.ny(), a.origin()), (b.nx(), b.ny(), b.origin()));
+            for (u, v) in a.heights().iter().zip(b.heights()) {
+                assert!(u.to_bits() == v.to_bits(), "{aggregation:?}: {u} vs {v}");
+            }
+        }
+        assert_eq!(
+            Binner::shape_for(lo, [37.0, 23.0], 0.7, 1 << 20).unwrap(),
+            (54, 34)
+        );
+    }
+
+    #[test]
     fn binning_keeps_max_and_marks_empty_nodes_unknown() {
         let cloud = PointCloud::from_points([
             [0.0, 0.0, 1.0],

@@ -125,6 +125,9 @@ pub struct LasInfo {
     pub crs: Option<Crs>,
     /// The header's bounds `([min_x, min_y, min_z], [max_x, max_y, max_z])`.
     pub header_bounds: ([f64; 3], [f64; 3]),
+    /// How many times the point data were read: 1 for [`read_las`]; 1 or 2 for
+    /// [`read_las_grid`] (see there).
+    pub point_passes: u32,
 }
 
 /// Per-point attributes and encoding choices for [`write_las`].
@@ -248,6 +251,7 @@ fn open(path: &Path) -> Result<Opened, TerrainError> {
         points_kept: 0,
         crs: crs_of(header),
         header_bounds: ([b.min.x, b.min.y, b.min.z], [b.max.x, b.max.y, b.max.z]),
+        point_passes: 0,
     };
     Ok(Opened { reader, info })
 }
@@ -521,6 +525,7 @@ fn stream(
         index += n;
     }
     info.points_kept = kept;
+    info.point_passes += 1;
     Ok(Streamed { info, lo, hi })
 }
 
@@ -617,8 +622,9 @@ pub fn read_las_grid(
         }
     }
     let mut binner = Binner::new(lo, hi, resolution, aggregation, max_cells)?;
-    let streamed = stream(path, open(path)?, filter, |block| binner.add_all(block))?;
-    Ok((binner.finish()?, streamed.info))
+    let mut second = stream(path, open(path)?, filter, |block| binner.add_all(block))?.info;
+    second.point_passes = 2;
+    Ok((binner.finish()?, second))
 }
 
 /// The shape of the grid of the kept points' box, or the error that says why there is none.
@@ -1021,6 +1027,209 @@ mod tests {
                     };
                     assert!((h - want).abs() <= 1e-12, "{h} vs {want}");
                 }
+            }
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Overwrites the bounds in a LAS/LAZ file's header (max x at byte 179, then min x, max y,
+    /// min y, max z, min z, little-endian f64).
+    fn set_header_bounds(path: &Path, lo: [f64; 3], hi: [f64; 3]) {
+        let mut bytes = std::fs::read(path).unwrap();
+        for (k, v) in [hi[0], lo[0], hi[1], lo[1], hi[2], lo[2]]
+            .iter()
+            .enumerate()
+        {
+            bytes[179 + 8 * k..187 + 8 * k].copy_from_slice(&v.to_le_bytes());
+        }
+        std::fs::write(path, bytes).unwrap();
+    }
+
+    #[test]
+    fn the_grid_is_the_points_own_whatever_the_header_bounds_say() {
+        let dir = temp_folder("las-header-box");
+        let (cloud, options) = survey(5, 6000, [500_000.0, 7_000_000.0]);
+        let (lo, hi) = cloud.bounds().unwrap();
+        // (header box, passes without a filter): the points' exact box and one with the
+        // maximum rounded up are read once; a minimum rounded down, a box too large for the
+        // grid's memory guard or no box at all (NaN) take a second pass.
+        let boxes = [
+            ((lo, hi), 1),
+            ((lo, [hi[0] + 3.3, hi[1] + 1.1, hi[2] + 0.5]), 1),
+            (([lo[0] - 0.7, lo[1], lo[2]], hi), 2),
+            (
+                (
+                    [lo[0], lo[1] - 0.013, lo[2] - 1.0],
+                    [hi[0] + 2.0, hi[1], hi[2]],
+                ),
+                2,
+            ),
+            (
+                (
+                    [lo[0] - 1e7, lo[1] - 1e7, lo[2]],
+                    [hi[0] + 1e7, hi[1], hi[2]],
+                ),
+                2,
+            ),
+        ];
+        for ext in ["las", "laz"] {
+            let path = dir.join(format!("b.{ext}"));
+            write_las(&path, &cloud, &options).unwrap();
+            for ((box_lo, box_hi), passes) in boxes {
+                set_header_bounds(&path, box_lo, box_hi);
+                for filter in [LasFilter::all(), LasFilter::classes([2])] {
+                    let (points, _) = read_las(&path, &filter).unwrap();
+                    for aggregation in [Aggregation::Max, Aggregation::Mean, Aggregation::Median] {
+                        let (grid, info) =
+                            read_las_grid(&path, &filter, 0.25, aggregation, 1 << 20).unwrap();
+                        let want = ElevationGrid::from_points(&points, 0.25, aggregation, 1 << 20)
+                            .unwrap();
+                        assert_eq!((grid.shape(), grid.origin()), (want.shape(), want.origin()));
+                        let same = grid
+                            .heights()
+                            .iter()
+                            .zip(want.heights())
+                            .all(|(a, b)| a.to_bits() == b.to_bits());
+                        assert!(same, "{ext} {box_lo:?} {filter:?} {aggregation:?}");
+                        assert_eq!(info.points_kept as usize, points.len());
+                        if filter == LasFilter::all() {
+                            assert_eq!(info.point_passes, passes, "{ext} {box_lo:?}");
+                        } else if ext == "las" {
+                            assert_eq!(info.point_passes, 2, "a filtered LAS: box, then bins");
+                        }
+                    }
+                }
+            }
+            // A point outside the header's box (beyond one scale step) is an error naming the
+            // first such point, not a clipped grid.
+            let first = cloud
+                .points()
+                .iter()
+                .position(|p| p[1] > hi[1] - 0.5 + 0.001)
+                .unwrap();
+            set_header_bounds(&path, lo, [hi[0], hi[1] - 0.5, hi[2]]);
+            let err = read_las_grid(&path, &LasFilter::all(), 0.25, Aggregation::Max, 1 << 20)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.contains(&format!("point {first}: y = "))
+                    && err.contains("lies outside the header's bounds"),
+                "{err}"
+            );
+            // Non-finite scales leave no point a number: refused, naming the axis.
+            let mut bytes = std::fs::read(&path).unwrap();
+            bytes[139..147].copy_from_slice(&f64::NAN.to_le_bytes());
+            std::fs::write(&path, bytes).unwrap();
+            let err = read_las(&path, &LasFilter::all()).unwrap_err().to_string();
+            assert!(err.contains("y scale NaN"), "{err}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn decoding_the_record_bytes_agrees_with_the_las_crate_in_every_format() {
+        // An independent decoder: the `las` crate's own point reader, record by record, on a
+        // file with every classification and return combination and extra bytes after each
+        // record (which the reader must step over).
+        let dir = temp_folder("las-decode");
+        for format in 0..=10u8 {
+            let path = dir.join(format!("d{format}.las"));
+            let mut point_format = las::point::Format::new(format).unwrap();
+            point_format.extra_bytes = 3;
+            let mut builder = Builder::from((1, 4));
+            builder.point_format = point_format;
+            builder.transforms = Vector {
+                x: Transform {
+                    scale: 0.01,
+                    offset: 512_000.0,
+                },
+                y: Transform {
+                    scale: 0.001,
+                    offset: 7_100_000.0,
+                },
+                z: Transform {
+                    scale: 0.0001,
+                    offset: -20.0,
+                },
+            };
+            let header = builder.into_header().unwrap();
+            let mut writer = Writer::from_path(&path, header).unwrap();
+            let max_returns = if format >= 6 { 15 } else { 7 };
+            let max_class = if format >= 6 { 255 } else { 31 };
+            let mut i = 0i32;
+            for of in 1..=max_returns {
+                for number in 1..=of {
+                    for class in (0..=max_class).step_by(7) {
+                        i += 1;
+                        let Ok(classification) = las::point::Classification::new(class) else {
+                            continue;
+                        };
+                        let mut p = las::Point {
+                            x: 512_000.0 + 0.01 * f64::from(i * 37 % 1000),
+                            y: 7_100_000.0 + 0.001 * f64::from(i * 91 % 5000),
+                            z: -20.0 + 0.0001 * f64::from(i * 13 % 70_000),
+                            return_number: number,
+                            number_of_returns: of,
+                            classification,
+                            extra_bytes: vec![0xA5, 0x5A, 0xFF],
+                            // The flags that share the class and return bytes, which the
+                            // reader must mask out.
+                            is_synthetic: i % 2 == 0,
+                            is_key_point: i % 3 == 0,
+                            is_withheld: i % 5 == 0,
+                            is_overlap: format >= 6 && i % 7 == 0,
+                            scanner_channel: if format >= 6 { (i % 4) as u8 } else { 0 },
+                            is_edge_of_flight_line: i % 2 == 1,
+                            scan_direction: if i % 3 == 1 {
+                                las::point::ScanDirection::LeftToRight
+                            } else {
+                                las::point::ScanDirection::RightToLeft
+                            },
+                            ..Default::default()
+                        };
+                        p.gps_time = point_format.has_gps_time.then_some(1.0);
+                        p.color = point_format.has_color.then(las::Color::default);
+                        p.nir = point_format.has_nir.then_some(0);
+                        p.waveform = point_format.has_waveform.then(Default::default);
+                        writer.write_point(p).unwrap();
+                    }
+                }
+            }
+            writer.close().unwrap();
+            let all: Vec<las::Point> = Reader::from_path(&path)
+                .unwrap()
+                .read_all()
+                .unwrap()
+                .points()
+                .map(|p| p.unwrap())
+                .collect();
+            for filter in [
+                LasFilter::all(),
+                LasFilter::classes([2, 7, 14]),
+                LasFilter {
+                    classes: None,
+                    returns: Returns::Last,
+                },
+                LasFilter {
+                    classes: Some(vec![0, 21]),
+                    returns: Returns::Numbers(vec![1, 3]),
+                },
+            ] {
+                let want: Vec<[f64; 3]> = all
+                    .iter()
+                    .filter(|p| {
+                        filter
+                            .classes
+                            .as_ref()
+                            .is_none_or(|c| c.contains(&u8::from(p.classification)))
+                            && filter.keeps_return(p.return_number, p.number_of_returns)
+                    })
+                    .map(|p| [p.x, p.y, p.z])
+                    .collect();
+                let (got, info) = read_las(&path, &filter).unwrap();
+                assert!(!want.is_empty(), "format {format} {filter:?}");
+                assert_eq!(info.points_in_file as usize, all.len());
+                assert_eq!(got.points(), &want[..], "format {format} {filter:?}");
             }
         }
         std::fs::remove_dir_all(&dir).unwrap();

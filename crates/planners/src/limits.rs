@@ -573,9 +573,23 @@ impl PreparedLimits {
 
     /// True when the straight segment `a → b` is traversable (see [`Limits`]).
     pub fn segment_allowed(&self, field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> bool {
+        self.segment_allowed_with(field, a, b, || covered(field, a, b))
+    }
+
+    /// [`PreparedLimits::segment_allowed`] with the known-area test `covered()` (the segment
+    /// lies in the known area; only asked when the field is not fully known) given by the
+    /// caller, who may know a faster way to the same answer.
+    #[inline]
+    pub(crate) fn segment_allowed_with(
+        &self,
+        field: &Heightfield,
+        a: Point2<f64>,
+        b: Point2<f64>,
+        covered: impl FnOnce() -> bool,
+    ) -> bool {
         self.point_allowed(field, a)
             && self.point_allowed(field, b)
-            && (field.is_fully_known() || covered(field, a, b))
+            && (field.is_fully_known() || covered())
             && self.slope_between_allowed(field, a, b)
             && !self.crosses_no_go(a, b)
             && self.robot_violation(field, a, b).is_none()

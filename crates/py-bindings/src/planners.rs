@@ -396,7 +396,7 @@ pub fn py_cost_to_come<'py>(
     })?
     .map_err(plan_err)?;
     let (ny, nx) = cf.shape();
-    Ok(Array2::from_shape_vec((ny, nx), cf.costs().to_vec())
+    Ok(Array2::from_shape_vec((ny, nx), cf.into_costs())
         .expect("ny * nx costs")
         .into_pyarray(py))
 }

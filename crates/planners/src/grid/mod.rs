@@ -498,6 +498,11 @@ impl CostField {
         &self.costs
     }
 
+    /// The row-major costs by value (as [`CostField::costs`]), without copying them.
+    pub fn into_costs(self) -> Vec<f64> {
+        self.costs
+    }
+
     /// Row-major parent index per node (`iy * nx + ix` of the previous node on the optimal
     /// path), `u32::MAX` for the start node and unreachable nodes.
     pub fn parents(&self) -> &[u32] {

@@ -20,13 +20,14 @@
 
 use std::time::Instant;
 
-use nalgebra::Point3;
+use nalgebra::{Point2, Point3};
 use roughplan_terrain::Heightfield;
 
 use super::graph::{Graph, NEIGHBOURS};
 use super::queue::Queue;
 use super::{Endpoints, endpoints, join_cost, on_terrain};
 use crate::metric::{lerp, pieces};
+use crate::limits::covered;
 use crate::{Limits, Metric, PlanError, PlanResult, Query};
 
 const NONE: u32 = u32::MAX;
@@ -193,6 +194,7 @@ pub fn theta_star<M: Metric + ?Sized>(
         // or join, or a checked segment).
         verified: vec![false; extra as usize],
         closed: vec![false; extra as usize],
+        known: KnownCells::new(field),
     };
     let out = search.run()?;
     let cost = search.cost[verts.goal as usize];
@@ -272,6 +274,71 @@ struct Search<'a, M: ?Sized> {
     parent: Vec<u32>,
     verified: Vec<bool>,
     closed: Vec<bool>,
+    known: KnownCells,
+}
+
+/// Counts of unknown cells over rectangles of cells (a summed-area table), so that a segment
+/// whose surrounding rectangle of cells is all known passes the known-area test without
+/// walking its cells. Empty when the field is fully known (the test is then not asked).
+struct KnownCells {
+    /// Cells per row plus one.
+    w: usize,
+    /// `sums[iy * w + ix]`: unknown cells among cells `(0..ix, 0..iy)`.
+    sums: Vec<u32>,
+    origin: [f64; 2],
+    resolution: f64,
+}
+
+impl KnownCells {
+    fn new(field: &Heightfield) -> Self {
+        let g = field.grid();
+        let (cx, cy) = (g.nx() - 1, g.ny() - 1);
+        let w = cx + 1;
+        let mut sums = Vec::new();
+        if !field.is_fully_known() {
+            sums = vec![0u32; w * (cy + 1)];
+            for iy in 0..cy {
+                let mut row = 0u32;
+                for ix in 0..cx {
+                    row += !field.cell_is_known(ix, iy) as u32;
+                    sums[(iy + 1) * w + ix + 1] = sums[iy * w + ix + 1] + row;
+                }
+            }
+        }
+        KnownCells {
+            w,
+            sums,
+            origin: g.origin(),
+            resolution: g.resolution(),
+        }
+    }
+
+    /// True when every cell within one cell of the segment `a → b`'s bounding box is known
+    /// and the box lies in the grid: the segment then lies in the known area, the answer
+    /// of `covered(field, a, b)`. False means "not shown here".
+    fn all_known_around(&self, a: Point2<f64>, b: Point2<f64>) -> bool {
+        if self.sums.is_empty() {
+            return false;
+        }
+        let h = self.sums.len() / self.w;
+        let (cells_x, cells_y) = ((self.w - 1) as f64, (h - 1) as f64);
+        let r = self.resolution;
+        let fx = [(a.x - self.origin[0]) / r, (b.x - self.origin[0]) / r];
+        let fy = [(a.y - self.origin[1]) / r, (b.y - self.origin[1]) / r];
+        let (x0, x1) = (fx[0].min(fx[1]), fx[0].max(fx[1]));
+        let (y0, y1) = (fy[0].min(fy[1]), fy[0].max(fy[1]));
+        // Inside the grid (NaN fails too).
+        if !(x0 >= 0.0 && y0 >= 0.0 && x1 <= cells_x && y1 <= cells_y) {
+            return false;
+        }
+        // Cells `lo..hi` in each direction: those the box touches, and one more each side.
+        let lo = |f: f64| (f as usize).saturating_sub(1);
+        let hi = |f: f64, n: usize| ((f as usize) + 2).min(n);
+        let (ix0, ix1) = (lo(x0), hi(x1, self.w - 1));
+        let (iy0, iy1) = (lo(y0), hi(y1, h - 1));
+        let s = |ix: usize, iy: usize| u64::from(self.sums[iy * self.w + ix]);
+        s(ix1, iy1) + s(ix0, iy0) == s(ix0, iy1) + s(ix1, iy0)
+    }
 }
 
 impl<M: Metric + ?Sized> Search<'_, M> {
@@ -332,9 +399,11 @@ impl<M: Metric + ?Sized> Search<'_, M> {
 
     fn line_of_sight(&self, p: u32, v: u32) -> bool {
         let (a, b) = (self.verts.point(p), self.verts.point(v));
-        self.graph
-            .limits()
-            .segment_allowed(self.verts.field, a.xy(), b.xy())
+        let (a, b) = (a.xy(), b.xy());
+        let field = self.verts.field;
+        self.graph.limits().segment_allowed_with(field, a, b, || {
+            self.known.all_known_around(a, b) || covered(field, a, b)
+        })
     }
 
     fn key(&self, v: u32) -> f64 {
@@ -437,8 +506,18 @@ impl<M: Metric + ?Sized> Search<'_, M> {
                 // ...or straight from `u`'s parent, on trust. The segment's cost (a sum over
                 // its pieces) is computed only when the metric's any-angle lower bound says it
                 // could win; the slack keeps rounding in the bound from hiding a tie.
+                //
+                // When `v` already hangs from `p` by an unchecked segment, that segment was
+                // costed from the same two points, so costing it again would give the same
+                // bits: `cost[p] + c == cost[v]` (a parent is an expanded vertex, whose cost
+                // no longer changes), which cannot improve `v` whichever of it and the grid
+                // edge wins. Skipping it is exact, and saves about a third of Theta*'s time
+                // on the paper's field (vertices expanded side by side share their parent,
+                // so each would cost the same segments to their common neighbours again).
                 let bar = best.map_or(self.cost[vi], |(b, _, _)| b.min(self.cost[vi]));
+                let same_segment = self.parent[vi] == p && !self.verified[vi];
                 if p != NONE
+                    && !same_segment
                     && (self.cost[p as usize]
                         + self
                             .metric

@@ -26,8 +26,8 @@ use roughplan_terrain::Heightfield;
 use super::graph::{Graph, NEIGHBOURS};
 use super::queue::Queue;
 use super::{Endpoints, endpoints, join_cost, on_terrain};
-use crate::metric::{lerp, pieces};
 use crate::limits::covered;
+use crate::metric::{lerp, pieces};
 use crate::{Limits, Metric, PlanError, PlanResult, Query};
 
 const NONE: u32 = u32::MAX;
@@ -545,5 +545,61 @@ impl<M: Metric + ?Sized> Search<'_, M> {
             reached: false,
             expanded,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use roughplan_terrain::{ElevationGrid, Interpolation};
+
+    /// The summed-area shortcut only ever says "covered" where the cell walk says so too, and
+    /// says it often enough to matter.
+    #[test]
+    fn known_cells_shortcut_agrees_with_the_cell_walk() {
+        let (nx, ny, r) = (23usize, 19usize, 0.4);
+        let mut state = 12_345u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            state >> 33
+        };
+        let h: Vec<f64> = (0..nx * ny)
+            .map(|k| {
+                let (ix, iy) = (k % nx, k / nx);
+                // A hole and a ragged unknown border.
+                let hole = (8..11).contains(&ix) && (6..9).contains(&iy);
+                if hole || (ix + iy < 4) || next() % 37 == 0 {
+                    f64::NAN
+                } else {
+                    0.1 * (ix as f64).sin() + 0.05 * iy as f64
+                }
+            })
+            .collect();
+        let field = Heightfield::new(
+            ElevationGrid::from_heights(h, nx, ny, r, [-3.0, 1.5]).unwrap(),
+            Interpolation::Bicubic,
+        );
+        assert!(!field.is_fully_known());
+        let known = KnownCells::new(&field);
+        let g = field.grid();
+        let (mut shown, mut walked) = (0, 0);
+        for _ in 0..20_000 {
+            let (ax, ay) = ((next() as usize) % nx, (next() as usize) % ny);
+            let (bx, by) = ((next() as usize) % nx, (next() as usize) % ny);
+            let [x0, y0] = g.node_position(ax, ay);
+            let [x1, y1] = g.node_position(bx, by);
+            let (a, b) = (Point2::new(x0, y0), Point2::new(x1, y1));
+            let fast = known.all_known_around(a, b);
+            let exact = covered(&field, a, b);
+            assert!(!fast || exact, "{a} -> {b}");
+            shown += fast as usize;
+            walked += exact as usize;
+        }
+        // Points off the grid are never shown covered.
+        assert!(!known.all_known_around(Point2::new(-10.0, 2.0), Point2::new(0.0, 3.0)));
+        assert!(!known.all_known_around(Point2::new(f64::NAN, 2.0), Point2::new(0.0, 3.0)));
+        assert!(shown > 500 && walked > shown, "{shown} {walked}");
     }
 }

@@ -1023,6 +1023,29 @@ def run_jobs(jobs: Sequence[Job], data: TerrainData) -> List[Dict[str, Any]]:
     return [run_job(j, data) for j in jobs]
 
 
+def _chunks(jobs: Sequence[Job], workers: int, chunk: Optional[int]) -> List[List[Job]]:
+    """The jobs cut into Dask tasks, each of one terrain, in submission order.
+
+    ``chunk`` fixes the size. By default the sizes shrink as the sweep goes (guided
+    self-scheduling): each chunk takes a quarter of the remaining jobs' fair share per worker,
+    at most 16 and at least 1, so the first tasks amortise the scheduling cost and the last
+    ones are single jobs, and no worker idles at the end while another still has a long chunk.
+    """
+    by_terrain: Dict[str, List[Job]] = {}
+    for j in jobs:
+        by_terrain.setdefault(j.terrain.key, []).append(j)
+    out: List[List[Job]] = []
+    remaining = len(jobs)
+    for group in by_terrain.values():
+        i = 0
+        while i < len(group):
+            size = chunk or max(1, min(16, remaining // (4 * workers)))
+            out.append(list(group[i: i + size]))
+            i += size
+            remaining -= len(out[-1])
+    return out
+
+
 def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any, chunk: Optional[int],
               on_done: Callable[[Job, Dict[str, Any]], None]) -> None:
     from distributed import as_completed
@@ -1032,14 +1055,10 @@ def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any, c
         # Each terrain goes to every worker once; jobs refer to it by its future.
         scattered = {k: client.scatter(d, broadcast=True, hash=False) for k, d in data.items()}
         # A Dask task costs milliseconds of scheduling (tens on a busy machine), so jobs go in
-        # chunks of one terrain: about 8 chunks per worker, at most 16 jobs in a chunk. A
-        # chunk's jobs are stored, each in its own transaction, when the chunk comes back.
+        # chunks of one terrain. A chunk's jobs are stored, each in its own transaction, when
+        # the chunk comes back.
         workers = max(1, len(client.scheduler_info().get("workers", {})))
-        size = chunk or max(1, min(16, len(jobs) // (8 * workers)))
-        by_terrain: Dict[str, List[Job]] = {}
-        for j in jobs:
-            by_terrain.setdefault(j.terrain.key, []).append(j)
-        chunks = [group[i: i + size] for group in by_terrain.values() for i in range(0, len(group), size)]
+        chunks = _chunks(jobs, workers, chunk)
         futures = client.map(run_jobs, chunks, [scattered[c[0].terrain.key] for c in chunks],
                              key=[f"roughplan-jobs-{c[0].key}-{len(c)}" for c in chunks], pure=False)
         chunk_of = {f.key: c for f, c in zip(futures, chunks)}
@@ -1078,7 +1097,7 @@ def run(spec: Union[Spec, str, "os.PathLike[str]"], out: Optional[Union[str, "os
     database are not run again. Without ``out`` the results are kept in memory only.
     ``threads``: the in-process engine's pool size (default: all cores); ``dask``: ``"local:N"``,
     a scheduler address or a ``distributed.Client``; ``chunk``: jobs per Dask task (default:
-    about 8 tasks per worker, at most 16 jobs each). ``progress``: a bar on a terminal, plain
+    sizes that shrink from at most 16 to single jobs as the sweep goes). ``progress``: a bar on a terminal, plain
     lines otherwise (default on); False for none.
     A Ctrl-C stops the run after storing the jobs that finished, then raises KeyboardInterrupt.
     """

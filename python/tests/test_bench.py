@@ -586,6 +586,38 @@ def test_results_are_identical_across_thread_counts():
     assert comparable(one) == comparable(two)
 
 
+def test_dask_chunks_shrink_to_single_jobs_and_never_mix_terrains():
+    two_terrains = SMALL.replace("[queries]", """[[terrains]]
+name = "hills2"
+synthetic = "hills"
+size = [12.0, 12.0]
+resolution = 0.5
+seed = 4
+
+[queries]""")
+    jobs = bench.expand(bench.parse_spec(two_terrains))
+    assert len({j.terrain.key for j in jobs}) == 2
+    for workers in (1, 2, 5):
+        chunks = bench._chunks(jobs, workers, None)
+        # Every job once, in submission order; each chunk of one terrain.
+        assert [j.key for c in chunks for j in c] == [j.key for j in jobs]
+        assert all(len({j.terrain.key for j in c}) == 1 for c in chunks)
+        sizes = [len(c) for c in chunks]
+        assert max(sizes) <= 16 and min(sizes) >= 1
+        # Guided: a chunk is at most a quarter of the fair share of what remains.
+        remaining = len(jobs)
+        for n in sizes:
+            assert n <= max(1, remaining // (4 * workers))
+            remaining -= n
+        assert sizes[-1] == 1
+    # A fixed size is kept (except where a terrain's jobs run out).
+    fixed = bench._chunks(jobs, 2, 3)
+    for key in {j.terrain.key for j in jobs}:
+        sizes = [len(c) for c in fixed if c[0].terrain.key == key]
+        n = sum(j.terrain.key == key for j in jobs)
+        assert sizes == [3] * (n // 3) + ([n % 3] if n % 3 else [])
+
+
 def test_results_are_identical_on_a_two_worker_dask_cluster(tmp_path):
     pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
     from distributed import Client, LocalCluster

@@ -6,7 +6,8 @@ use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 use roughplan::planners::{
     Combined, Distance, Energy, HeightVariation, Limits, Metric, MetricKind, PlanError, PlanResult,
-    Slope, astar, cost_to_come, dijkstra, evaluate, path_cost, shortcut, theta_star,
+    Slope, Traversability, astar, cost_to_come, dijkstra, evaluate, path_cost, shortcut,
+    theta_star,
 };
 use roughplan::terrain::nalgebra::{Point2, Point3};
 use roughplan::terrain::process::GridOptions;
@@ -115,6 +116,13 @@ fn all_metrics(field: &Heightfield, limits: &Limits) -> Vec<Box<dyn Metric>> {
             rolling_resistance: 0.4,
         }),
         Box::new(MetricKind::from_name("combined", field, limits).unwrap()),
+        Box::new(Traversability::default()),
+        Box::new(
+            Combined::for_terrain(field, [0.5, 0.3, 0.2], limits)
+                .unwrap()
+                .with_traversability([0.4, 0.2, 0.1, 0.3], Traversability::default())
+                .unwrap(),
+        ),
     ]
 }
 
@@ -328,16 +336,22 @@ proptest! {
                 let d = dijkstra(&field, (s, g), metric, &limits);
                 let a = astar(&field, (s, g), metric, &limits);
                 let (ns, ng) = (oracle_snap(&field, &limits, &allowed, s), oracle_snap(&field, &limits, &allowed, g));
-                if !valid || ns.is_none() || ng.is_none() {
+                // A join the metric cannot cost (e.g. a robot's footprint off the terrain) is
+                // an invalid endpoint too.
+                let join = |p: Point2<f64>, q: Point2<f64>| if p == q { Some(0.0) } else { metric.segment_cost(&field, p, q) };
+                let joins = ns.zip(ng).and_then(|(ns, ng)| {
+                    Some((join(s, node_point(&field, ns))?, join(node_point(&field, ng), g)?))
+                });
+                if !valid || joins.is_none() {
                     prop_assert!(matches!(d, Err(PlanError::InvalidEndpoint { .. })), "{d:?}");
                     prop_assert!(matches!(a, Err(PlanError::InvalidEndpoint { .. })), "{a:?}");
                     continue;
                 }
                 let (d, a) = (d.unwrap(), a.unwrap());
                 let (ns, ng) = (ns.unwrap(), ng.unwrap());
-                let join = |p: Point2<f64>, q: Point2<f64>| if p == q { 0.0 } else { metric.segment_cost(&field, p, q).unwrap() };
+                let (js, jg) = joins.unwrap();
                 let inner = oracle_dijkstra(&adj, ns)[ng];
-                let want = join(s, node_point(&field, ns)) + inner + join(node_point(&field, ng), g);
+                let want = js + inner + jg;
                 prop_assert!(close(d.cost, want), "{}: dijkstra {} vs oracle {}", metric.name(), d.cost, want);
                 prop_assert!(close(a.cost, d.cost), "{}: astar {} vs dijkstra {}", metric.name(), a.cost, d.cost);
                 if d.found {

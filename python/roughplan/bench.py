@@ -72,7 +72,7 @@ class SpecError(ValueError):
 #: Planner types a spec may list.
 PLANNER_TYPES = ("dijkstra", "astar", "rrt_star")
 #: Metric names a spec may list.
-METRIC_NAMES = ("distance", "height", "slope", "combined", "energy")
+METRIC_NAMES = ("distance", "height", "slope", "combined", "energy", "traversability")
 #: RRT* parameters a spec may set (each a value or a list of values: a grid axis).
 RRT_STAR_PARAMS = ("iterations", "informed", "goal_bias", "goal_radius", "steer_length", "gamma", "radius")
 #: Progress samples stored per RRT* run (the best cost every ``iterations / N`` iterations).
@@ -405,9 +405,10 @@ def _metric(m: Any, where: str) -> MetricSpec:
     for k in sorted(allowed & set(m)):
         v = m[k]
         if k == "weights":
-            if not (isinstance(v, list) and len(v) == 3 and all(_is_number(w) and w > 0 for w in v)
+            if not (isinstance(v, list) and len(v) in (3, 4) and all(_is_number(w) and w > 0 for w in v)
                     and abs(sum(v) - 1.0) <= 1e-6):
-                raise SpecError(f"{where}: weights must be three numbers > 0 summing to 1, got {v!r}")
+                raise SpecError(f"{where}: weights must be three numbers > 0 summing to 1 (distance, height, "
+                                f"slope), or four with the traversability term's, got {v!r}")
             params.append((k, tuple(float(w) for w in v)))
         else:
             if not _is_number(v) or not v > 0:

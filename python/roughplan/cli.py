@@ -68,23 +68,25 @@ def parse_xy(text: str, name: str) -> Tuple[float, float]:
     return (x, y)
 
 
-def parse_weights(text: str) -> Tuple[float, float, float]:
-    """``b1,b2,b3``: three weights > 0 summing to 1 (within 1e-6; then normalised exactly)."""
+def parse_weights(text: str) -> Tuple[float, ...]:
+    """``b1,b2,b3`` or ``b1,b2,b3,b4``: three weights > 0 (distance, height, slope), or four with
+    the robot's traversability term, summing to 1 (within 1e-6; then normalised exactly)."""
     parts = text.split(",")
     try:
-        if len(parts) != 3:
+        if len(parts) not in (3, 4):
             raise ValueError
         w = [float(p) for p in parts]
     except ValueError:
         raise UsageError(
-            f"--weights must be three numbers b1,b2,b3 (distance, height, slope), got {text!r}"
+            f"--weights must be three numbers b1,b2,b3 (distance, height, slope) or four b1,b2,b3,b4 "
+            f"(and traversability), got {text!r}"
         ) from None
     if not all(math.isfinite(v) and v > 0 for v in w):
         raise UsageError(f"--weights must all be > 0 (the paper's beta_i > 0), got {text!r}")
     total = sum(w)
     if abs(total - 1.0) > 1e-6:
         raise UsageError(f"--weights must sum to 1, got {text!r} (sum {total:g})")
-    return (w[0] / total, w[1] / total, w[2] / total)
+    return tuple(v / total for v in w)
 
 
 def positive_float(text: str) -> float:
@@ -421,7 +423,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     robot = robot_of_args(args)
     limits = (roughplan.Limits(max_slope=args.max_slope, robot=robot)
               if args.max_slope is not None or robot is not None else None)
-    metric = make_metric(args.metric, args.planner, terrain, weights, limits)
+    metric = make_metric(args.metric, args.planner, terrain, weights, limits, robot=robot)
 
     r: Union[roughplan.PlanResult, roughplan.RrtStarResult]
     if args.planner == "rrtstar":
@@ -448,10 +450,14 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
     os.makedirs(args.out, exist_ok=True)
     eval_metrics = [roughplan.Distance(), roughplan.HeightVariation(), roughplan.Slope(),
-                    make_metric("combined", args.planner, terrain, weights, limits), roughplan.Energy()]
+                    make_metric("combined", args.planner, terrain, weights, limits, robot=robot), roughplan.Energy()]
+    eval_names = ["distance", "height", "slope", "combined", "energy"]
+    if robot is not None or args.metric == "traversability" or (weights is not None and len(weights) == 4):
+        eval_metrics.append(make_metric("traversability", args.planner, terrain, limits=limits, robot=robot))
+        eval_names.append("traversability")
     e = roughplan.evaluate(r.path, terrain, step=args.step, metrics=eval_metrics, limits=limits)
     own = roughplan.evaluate(r.path, terrain, step=None, metrics=[metric], limits=limits)
-    costs = {name: cost for name, (_, cost) in zip(("distance", "height", "slope", "combined", "energy"), e.costs)}
+    costs = {name: cost for name, (_, cost) in zip(eval_names, e.costs)}
     spec = args.terrain or DEFAULT_TERRAIN
     ev: Dict[str, Any] = {
         "terrain": {"spec": spec, "resolution_m": terrain.resolution, "shape": list(terrain.shape),
@@ -859,10 +865,13 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--planner", choices=PLANNERS, default="dijkstra", help="default dijkstra")
     pl.add_argument("--metric", choices=METRICS, default="distance",
                     help="distance (3D length), height (height variation), slope, combined "
-                         "(b1 distance + b2 height + b3 slope, each on a per-metre scale) or energy "
-                         "(30 kg robot); default distance")
-    pl.add_argument("--weights", metavar="B1,B2,B3",
-                    help="combined metric weights > 0 summing to 1 (default 1/3,1/3,1/3)")
+                         "(b1 distance + b2 height + b3 slope, each on a per-metre scale), energy "
+                         "(30 kg robot) or traversability (metres weighted by the robot's roll, pitch, "
+                         "step and clearance relative to its limits; the --robot / --robot-config "
+                         "robot, else the default); default distance")
+    pl.add_argument("--weights", metavar="B1,B2,B3[,B4]",
+                    help="combined metric weights > 0 summing to 1 (default 1/3,1/3,1/3); a fourth adds the "
+                         "robot's traversability term (the --robot / --robot-config robot, else the default)")
     pl.add_argument("--max-slope", type=slope_degrees, metavar="DEG",
                     help="hard limit: never cross slopes steeper than DEG degrees")
     pl.add_argument("--iterations", type=positive_int, metavar="N", help="RRT* iterations (default 10000)")

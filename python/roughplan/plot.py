@@ -30,6 +30,7 @@ METRIC_COLOURS: Dict[str, str] = {
     "slope": "#009E73",  # green
     "combined": "#CC79A7",  # pink
     "energy": "#56B4E9",  # sky blue
+    "traversability": "#D55E00",  # vermilion
 }
 
 #: Line style per planner.

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import os
 import warnings
-from typing import Any, Dict, Optional, Tuple, Union
+from typing import Any, Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -30,12 +30,14 @@ from roughplan._native import (
     Energy,
     HeightVariation,
     Limits,
+    Robot,
     Slope,
     Terrain,
+    Traversability,
 )
 
 #: The metric names (of the command line and of :func:`make_metric`).
-METRICS = ("distance", "height", "slope", "combined", "energy")
+METRICS = ("distance", "height", "slope", "combined", "energy", "traversability")
 #: The planner names.
 PLANNERS = ("dijkstra", "astar", "thetastar", "rrtstar")
 #: The default terrain: the built-in synthetic motocross-like field.
@@ -211,14 +213,17 @@ def make_metric(
     name: str,
     planner: str,
     terrain: Terrain,
-    weights: Optional[Tuple[float, float, float]] = None,
+    weights: Optional[Sequence[float]] = None,
     limits: Optional[Limits] = None,
+    robot: Optional[Robot] = None,
 ) -> Metric:
     """The metric object for a metric name (one of :data:`METRICS`) and a planner (one of
     :data:`PLANNERS`). RRT* and Lazy Theta* plan the height metric with the subsampled rule
     (their segments are long: the three-point rule would jump over relief); grid planners use the paper's
     three-point rule. The combined metric's scales are fixed for the terrain (under
-    ``limits``), so an evaluator measures with the same scales the planner used."""
+    ``limits``), so an evaluator measures with the same scales the planner used; four
+    ``weights`` add the traversability term. The traversability metric (and that term) is for
+    ``robot``, else the robot of ``limits``, else the default robot."""
     if planner not in PLANNERS:
         raise ValueError(f"unknown planner {planner!r} (expected one of {', '.join(PLANNERS)})")
     if name == "distance":
@@ -227,9 +232,16 @@ def make_metric(
         return HeightVariation(rule="subsampled" if planner in ("rrtstar", "thetastar") else "three_point")
     if name == "slope":
         return Slope()
+    if robot is None and limits is not None:
+        robot = limits.robot
     if name == "combined":
-        c = Combined(weights=weights) if weights else Combined()
+        if weights is not None and len(weights) == 4:
+            c = Combined(weights=weights, traversability=Traversability(robot=robot))
+        else:
+            c = Combined(weights=weights) if weights else Combined()
         return c.for_terrain(terrain, limits)
+    if name == "traversability":
+        return Traversability(robot=robot)
     if name == "energy":
         return Energy()
     raise ValueError(f"unknown metric {name!r} (expected one of {', '.join(METRICS)})")

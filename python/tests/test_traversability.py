@@ -183,3 +183,54 @@ def test_traversability_metric_alone_and_by_name():
     assert d.found
     with pytest.raises(ValueError, match="weight"):
         rp.Traversability(weight=-1.0)
+
+
+def test_combined_with_a_traversability_term():
+    t = rp.Terrain.synthetic("hills", size=(16.0, 16.0), resolution=0.25, seed=2)
+    b = t.bounds
+    start, goal = (b[0] + 2.0, b[2] + 2.0), (b[1] - 2.0, b[3] - 2.0)
+    robot = rp.Robot(max_roll_deg=25.0)
+    trav = rp.Traversability(robot=robot, weight=2.0)
+    four = rp.Combined(weights=(0.1, 0.2, 0.3, 0.4), traversability=trav).for_terrain(t)
+    assert four.weights == pytest.approx((0.1, 0.2, 0.3, 0.4))
+    assert four.traversability is not None and four.traversability.weight == 2.0
+    assert four.traversability.robot.max_roll_deg == 25.0
+    three = rp.Combined(weights=(0.1 / 0.6, 0.2 / 0.6, 0.3 / 0.6)).for_terrain(t)
+    # The first three terms keep the three-term metric's terrain scales.
+    assert four.scales == pytest.approx(three.scales, rel=1e-12)
+    r = rp.astar(t, start, goal, metric=four)
+    assert r.found and r.metric == "combined"
+    assert rp.dijkstra(t, start, goal, metric=four).cost == pytest.approx(r.cost, rel=1e-9)
+    # Its cost, re-measured on the path's own vertices, is the weighted sum of the parts'.
+    parts = rp.evaluate(r.path, t, step=None, metrics=[four, three, trav])
+    c4, c3, ct = (parts.cost(k) for k in range(3))
+    assert c4 == pytest.approx(r.cost, rel=1e-9)
+    assert c4 == pytest.approx(0.6 * c3 + 0.4 * ct, rel=1e-9)
+    # Weights: four with the term, three without; the default with the term is 1/4 each.
+    assert rp.Combined(traversability=trav).weights == (0.25, 0.25, 0.25, 0.25)
+    with pytest.raises(ValueError, match="four numbers"):
+        rp.Combined(weights=(0.2, 0.3, 0.5), traversability=trav)
+    with pytest.raises(ValueError, match="three numbers"):
+        rp.Combined(weights=(0.1, 0.2, 0.3, 0.4))
+    with pytest.raises(ValueError, match="weights"):
+        rp.Combined(weights=(0.1, 0.2, 0.3, 0.5), traversability=trav)
+
+
+def test_cli_traversability_metric_and_four_weights(tmp_path):
+    import json
+
+    for extra in (["--metric", "traversability"], ["--metric", "combined", "--weights", "0.4,0.2,0.2,0.2"]):
+        out = tmp_path / extra[1]
+        # (the default robot; a short query, as the metric places the robot along every edge)
+        code = main(["plan", "--terrain", "synthetic:hills", "--resolution", "0.5", "--planner", "astar",
+                     "--start=-6,-5", "--goal", "4,3", *extra, "--out", str(out)])
+        assert code == 0
+        ev = json.loads((out / "evaluation.json").read_text())
+        costs = ev["evaluation"]["costs"]
+        assert set(costs) == {"distance", "height", "slope", "combined", "energy", "traversability"}
+        # The traversability metric costs at least the planar length.
+        assert costs["traversability"] >= ev["evaluation"]["planar_length_m"] - 1e-9
+        if extra[1] == "traversability":
+            assert ev["planner"]["cost"] == pytest.approx(costs["traversability"], rel=0.05)
+    assert main(["plan", "--terrain", "synthetic:hills", "--resolution", "0.5", "--metric", "combined",
+                 "--weights", "0.4,0.2,0.2,0.1,0.1", "--out", str(tmp_path / "bad")]) == 2

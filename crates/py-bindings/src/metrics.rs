@@ -5,8 +5,8 @@ use nalgebra::Point2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use roughplan_planners::{
-    Combined, Distance, Energy, HeightRule, HeightVariation, Limits, Metric, MetricKind, Slope,
-    SlopeRule, Traversability, Violation,
+    Combined, Distance, Energy, HeightRule, HeightVariation, Limits, Metric, MetricKind, PlanError,
+    Slope, SlopeRule, Traversability, Violation,
 };
 use roughplan_terrain::{Heightfield, THREE_POINT_DELTA};
 
@@ -115,32 +115,117 @@ impl PySlope {
 
 /// β1·D/s1 + β2·H/s2 + β3·S/s3 with weights β > 0 summing to 1. Without `scales`, each s_i is
 /// the terrain's mean cost per planar metre of that metric (computed when planning, or once with
-/// `for_terrain`), so that the weights mean what they say.
+/// `for_terrain`), so that the weights mean what they say. With `traversability`, a fourth term
+/// β4·T (the robot's Traversability, 1 per flat metre) and four weights summing to 1.
 #[pyclass(name = "Combined", module = "roughplan._native", frozen)]
 #[derive(Clone)]
 pub struct PyCombined {
     pub(crate) weights: [f64; 3],
     pub(crate) scales: Option<[f64; 3]>,
+    /// The fourth term and its weight β4.
+    pub(crate) traversability: Option<(Traversability, f64)>,
+}
+
+/// Three weights, or four when there is a traversability term.
+fn extract_weights(obj: &Bound<'_, PyAny>, four: bool) -> PyResult<Vec<f64>> {
+    let n = if four { 4 } else { 3 };
+    let what = if four {
+        "four numbers (distance, height, slope, traversability) since traversability is given"
+    } else {
+        "three numbers (distance, height, slope), or four with traversability=Traversability(...)"
+    };
+    let shown = || {
+        obj.repr()
+            .map(|r| r.to_string())
+            .unwrap_or_else(|_| "an unprintable object".into())
+    };
+    let v: Vec<f64> = obj
+        .extract::<Vec<f64>>()
+        .map_err(|_| value_err(format!("weights must be {what}, got {}", shown())))?;
+    if v.len() != n {
+        return Err(value_err(format!(
+            "weights must be {what}, got {} numbers: {}",
+            v.len(),
+            shown()
+        )));
+    }
+    Ok(v)
+}
+
+impl PyCombined {
+    /// The Rust metric with the given scales.
+    pub(crate) fn with_scales(&self, scales: [f64; 3]) -> Result<Combined, PlanError> {
+        let c = Combined::with_scales(self.normalised(), scales)?;
+        self.finish(c)
+    }
+
+    /// The Rust metric with the scales of `field` under `limits`.
+    pub(crate) fn for_field(
+        &self,
+        field: &Heightfield,
+        limits: &Limits,
+    ) -> Result<Combined, PlanError> {
+        let c = Combined::for_terrain(field, self.normalised(), limits)?;
+        self.finish(c)
+    }
+
+    /// The first three weights scaled to sum to 1 (what the three-term constructors check).
+    fn normalised(&self) -> [f64; 3] {
+        match self.traversability {
+            None => self.weights,
+            Some((_, w4)) => self.weights.map(|w| w / (1.0 - w4)),
+        }
+    }
+
+    fn all_weights(&self) -> Vec<f64> {
+        let mut w = self.weights.to_vec();
+        w.extend(self.traversability.map(|(_, w4)| w4));
+        w
+    }
+
+    fn finish(&self, c: Combined) -> Result<Combined, PlanError> {
+        match self.traversability {
+            None => Ok(c),
+            Some((t, w4)) => {
+                let [a, b, d] = self.weights;
+                c.with_traversability([a, b, d, w4], t)
+            }
+        }
+    }
 }
 
 #[pymethods]
 impl PyCombined {
     #[new]
-    #[pyo3(signature = (weights = None, scales = None))]
+    #[pyo3(signature = (weights = None, scales = None, traversability = None))]
     fn new(
         weights: Option<&Bound<'_, PyAny>>,
         scales: Option<&Bound<'_, PyAny>>,
+        traversability: Option<PyRef<'_, PyTraversability>>,
     ) -> PyResult<Self> {
-        let weights = match weights {
-            Some(w) => crate::points::extract_triple(w, "weights")?,
-            None => [1.0 / 3.0; 3],
+        let t = traversability.map(|t| t.inner);
+        let w = match weights {
+            Some(w) => extract_weights(w, t.is_some())?,
+            None if t.is_some() => vec![0.25; 4],
+            None => vec![1.0 / 3.0; 3],
         };
         let scales = scales
             .map(|s| crate::points::extract_triple(s, "scales"))
             .transpose()?;
+        let m = PyCombined {
+            weights: [w[0], w[1], w[2]],
+            scales,
+            traversability: t.map(|t| (t, w[3])),
+        };
         // Validate now, so that a bad weight fails at construction.
-        Combined::with_scales(weights, scales.unwrap_or([1.0; 3])).map_err(plan_err)?;
-        Ok(PyCombined { weights, scales })
+        match t {
+            None => Combined::with_scales(m.weights, scales.unwrap_or([1.0; 3])).map(|_| ()),
+            Some(t) => Combined::with_scales([1.0 / 3.0; 3], scales.unwrap_or([1.0; 3]))
+                .and_then(|c| c.with_traversability([w[0], w[1], w[2], w[3]], t))
+                .map(|_| ()),
+        }
+        .map_err(plan_err)?;
+        Ok(m)
     }
 
     /// The same weights with the scales of `terrain` (under `limits`) fixed.
@@ -153,28 +238,39 @@ impl PyCombined {
     ) -> PyResult<PyCombined> {
         let limits = limits.map(|l| l.inner.clone()).unwrap_or_default();
         let field = terrain.field.clone();
-        let weights = self.weights;
         let c = py
-            .detach(|| Combined::for_terrain(&field, weights, &limits))
+            .detach(|| self.for_field(&field, &limits))
             .map_err(plan_err)?;
         Ok(PyCombined {
-            weights,
             scales: Some(c.scales()),
+            ..self.clone()
         })
     }
 
+    /// (β1, β2, β3), or (β1, β2, β3, β4) with a traversability term.
     #[getter]
-    fn weights(&self) -> (f64, f64, f64) {
-        (self.weights[0], self.weights[1], self.weights[2])
+    fn weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        pyo3::types::PyTuple::new(py, self.all_weights())
     }
     #[getter]
     fn scales(&self) -> Option<(f64, f64, f64)> {
         self.scales.map(|s| (s[0], s[1], s[2]))
     }
+    /// The traversability term, if any.
+    #[getter]
+    fn traversability(&self) -> Option<PyTraversability> {
+        self.traversability
+            .map(|(inner, _)| PyTraversability { inner })
+    }
     fn __repr__(&self) -> String {
+        let w: Vec<String> = self.all_weights().iter().map(|w| w.to_string()).collect();
+        let t = match self.traversability {
+            Some((t, _)) => format!(", traversability=Traversability(weight={})", t.weight),
+            None => String::new(),
+        };
         format!(
-            "Combined(weights={:?}, scales={:?})",
-            self.weights(),
+            "Combined(weights=({}), scales={:?}{t})",
+            w.join(", "),
             self.scales()
         )
     }
@@ -420,8 +516,8 @@ pub fn metric_kind(
     if let Ok(m) = obj.cast::<PyCombined>() {
         let m = m.get();
         let c = match m.scales {
-            Some(s) => Combined::with_scales(m.weights, s),
-            None => py.detach(|| Combined::for_terrain(field, m.weights, limits)),
+            Some(s) => m.with_scales(s),
+            None => py.detach(|| m.for_field(field, limits)),
         }
         .map_err(plan_err)?;
         return Ok(MetricKind::Combined(c));

@@ -3,7 +3,7 @@
 use nalgebra::{Point2, Point3};
 use roughplan_terrain::Heightfield;
 
-use super::{Distance, HeightRule, HeightVariation, Metric, Slope, SlopeRule};
+use super::{Distance, HeightRule, HeightVariation, Metric, Slope, SlopeRule, Traversability};
 use crate::{Limits, PlanError};
 
 /// The paper's combined metric, eq. (8)-(9), with each term put on one scale:
@@ -23,6 +23,11 @@ use crate::{Limits, PlanError};
 /// * [`Combined::with_scales`] takes explicit scales (> 0), e.g. to compare terrains.
 ///
 /// The combined cost is dimensionless (per metre of a typical path).
+///
+/// **A fourth term, the robot's [`Traversability`]** ([`Combined::with_traversability`]):
+/// `C = β1·D/s1 + β2·H/s2 + β3·S/s3 + β4·T`, the four weights > 0 summing to 1. `T` costs
+/// a metre of flat ground 1 and grows with the poses' risk, so it needs no terrain scale
+/// (its scale is 1: a flat metre, like a typical metre of distance).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Combined {
     weights: [f64; 3],
@@ -31,16 +36,22 @@ pub struct Combined {
     slope: Slope,
     /// `weights / scales`.
     k: [f64; 3],
+    /// The traversability term and its weight β4.
+    traversability: Option<(Traversability, f64)>,
 }
 
-fn check_weights(weights: [f64; 3]) -> Result<(), PlanError> {
-    let shown = || format!("({}, {}, {})", weights[0], weights[1], weights[2]);
+fn check_weights(weights: &[f64]) -> Result<(), PlanError> {
+    let shown = || {
+        let parts: Vec<String> = weights.iter().map(|w| w.to_string()).collect();
+        format!("({})", parts.join(", "))
+    };
     if weights.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
-        return Err(PlanError::invalid(
-            "weights",
-            shown(),
-            "three finite weights > 0 (distance, height, slope) summing to 1",
-        ));
+        let expected = if weights.len() == 4 {
+            "four finite weights > 0 (distance, height, slope, traversability) summing to 1"
+        } else {
+            "three finite weights > 0 (distance, height, slope) summing to 1"
+        };
+        return Err(PlanError::invalid("weights", shown(), expected));
     }
     let sum: f64 = weights.iter().sum();
     if (sum - 1.0).abs() > 1e-9 {
@@ -82,7 +93,7 @@ impl Combined {
         height: HeightVariation,
         slope: Slope,
     ) -> Result<Self, PlanError> {
-        check_weights(weights)?;
+        check_weights(&weights)?;
         check_scales(scales)?;
         height.validate()?;
         slope.validate()?;
@@ -97,6 +108,41 @@ impl Combined {
             height,
             slope,
             k,
+            traversability: None,
+        })
+    }
+
+    /// The four-term metric: `weights` are (β1, β2, β3, β4) for distance, height, slope and
+    /// `traversability`, all > 0 and summing to 1; `scales` those of the first three (the
+    /// traversability term's scale is 1). The height and slope parts keep `self`'s rules; its
+    /// weights are replaced.
+    ///
+    /// ```
+    /// use roughplan_planners::{Combined, Traversability};
+    ///
+    /// let c = Combined::with_scales([0.4, 0.3, 0.3], [1.0, 0.1, 20.0])
+    ///     .unwrap()
+    ///     .with_traversability([0.4, 0.2, 0.2, 0.2], Traversability::default())
+    ///     .unwrap();
+    /// assert_eq!(c.traversability().map(|(_, w)| w), Some(0.2));
+    /// ```
+    pub fn with_traversability(
+        self,
+        weights: [f64; 4],
+        traversability: Traversability,
+    ) -> Result<Self, PlanError> {
+        check_weights(&weights)?;
+        traversability.validate()?;
+        let [w1, w2, w3, w4] = weights;
+        Ok(Combined {
+            weights: [w1, w2, w3],
+            k: [
+                w1 / self.scales[0],
+                w2 / self.scales[1],
+                w3 / self.scales[2],
+            ],
+            traversability: Some((traversability, w4)),
+            ..self
         })
     }
 
@@ -107,7 +153,7 @@ impl Combined {
         weights: [f64; 3],
         limits: &Limits,
     ) -> Result<Self, PlanError> {
-        check_weights(weights)?;
+        check_weights(&weights)?;
         let (height, slope) = (HeightVariation::default(), Slope::default());
         let scales = Self::terrain_scales(field, limits, &height, &slope)?;
         Self::with_parts(weights, scales, height, slope)
@@ -159,6 +205,26 @@ impl Combined {
         self.weights
     }
 
+    /// The traversability term and its weight β4, if the metric has one
+    /// ([`Combined::with_traversability`]).
+    pub fn traversability(&self) -> Option<(Traversability, f64)> {
+        self.traversability
+    }
+
+    #[inline]
+    fn plus_traversability(
+        &self,
+        base: f64,
+        field: &Heightfield,
+        a: Point2<f64>,
+        b: Point2<f64>,
+    ) -> Option<f64> {
+        match &self.traversability {
+            None => Some(base),
+            Some((t, w)) => Some(base + w * t.segment_cost(field, a, b)?),
+        }
+    }
+
     /// The scales `(s1, s2, s3)` the three terms are divided by.
     pub fn scales(&self) -> [f64; 3] {
         self.scales
@@ -199,24 +265,39 @@ impl Metric for Combined {
                 gb.atan().to_degrees(),
             );
             let s = ta + tm + tb + ta.max(tm).max(tb);
-            return Some(self.k[0] * d + self.k[1] * h + self.k[2] * s);
+            return self.plus_traversability(
+                self.k[0] * d + self.k[1] * h + self.k[2] * s,
+                field,
+                a,
+                b,
+            );
         }
         let d = Distance.segment_cost(field, a, b)?;
         let h = self.height.segment_cost(field, a, b)?;
         let s = self.slope.segment_cost(field, a, b)?;
-        Some(self.k[0] * d + self.k[1] * h + self.k[2] * s)
+        self.plus_traversability(self.k[0] * d + self.k[1] * h + self.k[2] * s, field, a, b)
     }
 
-    /// `β1/s1` times the distance bound (the other two parts are bounded by 0).
+    /// `β1/s1` times the distance bound (the height and slope parts are bounded by 0), plus
+    /// β4 times the traversability part's bound (the planar distance). A sum of admissible,
+    /// consistent bounds of the parts is admissible and consistent for the sum.
     #[inline]
     fn lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
-        self.k[0] * Distance.lower_bound(a, b)
+        let d = self.k[0] * Distance.lower_bound(a, b);
+        match &self.traversability {
+            None => d,
+            Some((t, w)) => d + w * t.lower_bound(a, b),
+        }
     }
 
-    /// `β1/s1` times the distance part's grid bound (the other two parts are bounded by 0).
+    /// `β1/s1` times the distance part's grid bound, plus β4 times the traversability part's.
     #[inline]
     fn grid_lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
-        self.k[0] * Distance.grid_lower_bound(a, b)
+        let d = self.k[0] * Distance.grid_lower_bound(a, b);
+        match &self.traversability {
+            None => d,
+            Some((t, w)) => d + w * t.grid_lower_bound(a, b),
+        }
     }
 
     fn lower_bound_is_symmetric(&self) -> bool {
@@ -224,14 +305,23 @@ impl Metric for Combined {
     }
 
     fn planar_rate(&self) -> f64 {
-        self.k[0]
+        match &self.traversability {
+            None => self.k[0],
+            Some((t, w)) => self.k[0] + w * t.planar_rate(),
+        }
     }
 
     fn validate(&self) -> Result<(), PlanError> {
-        check_weights(self.weights)?;
         check_scales(self.scales)?;
         self.height.validate()?;
-        self.slope.validate()
+        self.slope.validate()?;
+        match &self.traversability {
+            None => check_weights(&self.weights),
+            Some((t, w)) => {
+                check_weights(&[self.weights[0], self.weights[1], self.weights[2], *w])?;
+                t.validate()
+            }
+        }
     }
 }
 
@@ -300,6 +390,68 @@ mod tests {
             0.2 * d / 1.5 + 0.3 * h2 / 0.25 + 0.5 * s2 / 40.0,
             max_relative = 1e-14
         );
+    }
+
+    #[test]
+    fn the_traversability_term_adds_its_weighted_cost() {
+        let field = field_of(bumpy, 40, 0.25, [0.0, 0.0], Interpolation::Bicubic);
+        let (a, b) = (Point2::new(3.3, 3.4), Point2::new(6.1, 5.2));
+        let three = Combined::with_scales([0.2, 0.3, 0.5], [1.5, 0.25, 40.0]).unwrap();
+        let t = Traversability::default();
+        let four = three.with_traversability([0.1, 0.2, 0.3, 0.4], t).unwrap();
+        let d = Distance.segment_cost(&field, a, b).unwrap();
+        let h = HeightVariation::default()
+            .segment_cost(&field, a, b)
+            .unwrap();
+        let s = Slope::default().segment_cost(&field, a, b).unwrap();
+        let r = t.segment_cost(&field, a, b).unwrap();
+        assert!(r > (b - a).norm(), "the bumps carry some risk: {r}");
+        assert_relative_eq!(
+            four.segment_cost(&field, a, b).unwrap(),
+            0.1 * d / 1.5 + 0.2 * h / 0.25 + 0.3 * s / 40.0 + 0.4 * r,
+            max_relative = 1e-14
+        );
+        assert_eq!(four.weights(), [0.1, 0.2, 0.3]);
+        assert_eq!(four.scales(), three.scales());
+        assert_eq!(four.traversability(), Some((t, 0.4)));
+        assert_eq!(three.traversability(), None);
+        assert!(four.validate().is_ok());
+        // Bounds: the distance part's plus the planar distance's share.
+        let lift = |p: Point2<f64>| Point3::new(p.x, p.y, field.height(p).unwrap());
+        let lb = four.lower_bound(lift(a), lift(b));
+        assert_relative_eq!(
+            lb,
+            0.1 / 1.5 * Distance.lower_bound(lift(a), lift(b)) + 0.4 * (b - a).norm(),
+            max_relative = 1e-14
+        );
+        assert!(lb <= four.segment_cost(&field, a, b).unwrap());
+        assert_relative_eq!(four.planar_rate(), 0.1 / 1.5 + 0.4, max_relative = 1e-14);
+        // The footprint leaves the terrain near its border: undefined, like the part.
+        let (a, b) = (Point2::new(0.05, 0.05), Point2::new(1.0, 0.05));
+        assert_eq!(t.segment_cost(&field, a, b), None);
+        assert_eq!(four.segment_cost(&field, a, b), None);
+        assert!(three.segment_cost(&field, a, b).is_some());
+    }
+
+    #[test]
+    fn four_weights_are_validated() {
+        let three = Combined::with_scales([0.2, 0.3, 0.5], [1.0; 3]).unwrap();
+        let t = Traversability::default();
+        for w in [
+            [0.25, 0.25, 0.25, 0.0],
+            [0.25, 0.25, 0.25, 0.3],
+            [0.25, 0.25, f64::NAN, 0.25],
+        ] {
+            match three.with_traversability(w, t) {
+                Err(PlanError::InvalidParameter { name, value, .. }) => {
+                    assert_eq!(name, "weights");
+                    assert_eq!(value.matches(", ").count(), 3, "all four named: {value}");
+                }
+                other => panic!("{w:?}: {other:?}"),
+            }
+        }
+        let bad = Traversability { weight: -1.0, ..t };
+        assert!(three.with_traversability([0.25; 4], bad).is_err());
     }
 
     #[test]

@@ -823,3 +823,58 @@ fn paper_field_each_metric_path_is_best_in_its_own_metric() {
         }
     }
 }
+
+/// A join to the grid longer than a grid diagonal (the nearer nodes are in no-go zones) is
+/// costed over pieces like every other Lazy Theta* segment: the cost is the evaluator's at
+/// the diagonal step.
+#[test]
+fn theta_star_costs_a_long_join_over_pieces() {
+    let (n, r) = (20usize, 0.5);
+    let mut h = Vec::with_capacity(n * n);
+    for iy in 0..n {
+        for ix in 0..n {
+            let (x, y) = (ix as f64 * r, iy as f64 * r);
+            h.push(0.3 * (1.3 * x).sin() * (0.9 * y).cos() + 0.05 * x);
+        }
+    }
+    let field = Heightfield::new(
+        ElevationGrid::from_heights(h, n, n, r, [0.0, 0.0]).unwrap(),
+        Interpolation::Bicubic,
+    );
+    let goal = Point2::new(5.2, 5.1);
+    // Small squares around every node within a diagonal of the goal.
+    let square = |cx: f64, cy: f64| {
+        vec![
+            Point2::new(cx - 0.05, cy - 0.05),
+            Point2::new(cx + 0.05, cy - 0.05),
+            Point2::new(cx + 0.05, cy + 0.05),
+            Point2::new(cx - 0.05, cy + 0.05),
+        ]
+    };
+    let diagonal = std::f64::consts::SQRT_2 * r;
+    let mut no_go = Vec::new();
+    for iy in 0..n {
+        for ix in 0..n {
+            let p = Point2::new(ix as f64 * r, iy as f64 * r);
+            if (p - goal).norm() <= diagonal + 1e-9 {
+                no_go.push(square(p.x, p.y));
+            }
+        }
+    }
+    let limits = Limits::new(None, no_go).unwrap();
+    let start = Point2::new(1.1, 1.3);
+    for metric in [
+        &Slope::paper() as &dyn Metric,
+        &HeightVariation::subsampled(None),
+        &Distance,
+    ] {
+        let t = theta_star(&field, (start, goal), metric, &limits).unwrap();
+        assert!(t.found);
+        let last = t.path[t.path.len() - 2];
+        assert!(
+            (xy(&last) - goal).norm() > diagonal,
+            "the goal's join is longer than a diagonal: {last}"
+        );
+        check_path_sampled(&field, &limits, metric, start, goal, &t, Some(diagonal));
+    }
+}

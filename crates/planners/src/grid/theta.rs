@@ -20,7 +20,7 @@
 
 use std::time::Instant;
 
-use nalgebra::Point3;
+use nalgebra::{Point2, Point3};
 use roughplan_terrain::Heightfield;
 
 use super::graph::{Graph, NEIGHBOURS};
@@ -159,14 +159,39 @@ pub fn theta_star<M: Metric + ?Sized>(
     };
     let mut extra = n as u32;
     let (mut start_join_cost, mut goal_join_cost) = (0.0, 0.0);
+    // A join is costed like every other segment: over pieces no longer than a grid diagonal.
+    // (The snapped node is the nearest one whose join keeps the limits, so a join can be
+    // longer than a diagonal when nearer nodes are refused.)
+    let piece = std::f64::consts::SQRT_2 * g.resolution();
+    let join_cost = |which: &'static str, p: Point2<f64>, a: Point2<f64>, b: Point2<f64>| {
+        let whole = join_cost(field, metric, which, p, a, b)?;
+        if pieces((b - a).norm(), piece) == 1 {
+            return Ok(whole);
+        }
+        surface_cost(metric, field, on_terrain(field, a), on_terrain(field, b), piece).ok_or_else(|| {
+            PlanError::InvalidEndpoint {
+                which,
+                x: p.x,
+                y: p.y,
+                reason: format!(
+                    "cannot be joined to the grid: metric {:?} gives no cost for a piece of the segment ({}, {}) -> ({}, {})",
+                    metric.name(),
+                    a.x,
+                    a.y,
+                    b.x,
+                    b.y
+                ),
+            }
+        })
+    };
     if !s.exact {
-        start_join_cost = join_cost(field, metric, "start", start, start, s.at)?;
+        start_join_cost = join_cost("start", start, start, s.at)?;
         verts.start = extra;
         verts.start_join = Some(s.node);
         extra += 1;
     }
     if !t.exact {
-        goal_join_cost = join_cost(field, metric, "goal", goal, t.at, goal)?;
+        goal_join_cost = join_cost("goal", goal, t.at, goal)?;
         verts.goal = extra;
         verts.goal_join = Some(t.node);
         extra += 1;

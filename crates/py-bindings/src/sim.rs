@@ -24,16 +24,16 @@ fn sim_err(e: SimError) -> PyErr {
     }
 }
 
-/// Sets the named fields of a config struct from a dict of overrides; an unknown key is a
-/// ValueError listing the valid ones.
+/// Sets the named places (fields of a config struct) from a dict of overrides; an unknown key
+/// is a ValueError listing the valid ones.
 macro_rules! overrides {
-    ($dict:expr, $what:literal, $cfg:expr, [$($field:ident),* $(,)?]) => {{
+    ($dict:expr, $what:literal, [$($key:ident => $place:expr),* $(,)?]) => {{
         if let Some(d) = $dict {
             for (k, v) in d.iter() {
                 let key: String = k.extract().map_err(|_| value_err(concat!($what, " keys must be strings")))?;
                 match key.as_str() {
-                    $(stringify!($field) => {
-                        $cfg.$field = v.extract().map_err(|_| {
+                    $(stringify!($key) => {
+                        $place = v.extract().map_err(|_| {
                             value_err(format!("{}[{:?}] must be a number, got {}", $what, key, v))
                         })?;
                     })*
@@ -42,7 +42,7 @@ macro_rules! overrides {
                             "unknown {} parameter {:?}; expected one of {:?}",
                             $what,
                             key,
-                            [$(stringify!($field)),*]
+                            [$(stringify!($key)),*]
                         )))
                     }
                 }
@@ -73,23 +73,22 @@ fn robot_config(obj: Option<&Bound<'_, PyAny>>) -> PyResult<RobotConfig> {
     overrides!(
         d,
         "robot",
-        r,
         [
-            chassis_length,
-            chassis_width,
-            chassis_height,
-            mass,
-            wheel_radius,
-            wheel_width,
-            wheel_mass,
-            wheel_inertia,
-            wheelbase,
-            track_width,
-            ground_clearance,
-            wheel_friction,
-            chassis_friction,
-            max_wheel_torque,
-            motor_gain,
+            chassis_length => r.robot.chassis_length,
+            chassis_width => r.robot.chassis_width,
+            chassis_height => r.robot.chassis_height,
+            mass => r.robot.mass,
+            wheel_radius => r.robot.wheel_radius,
+            wheel_width => r.robot.wheel_width,
+            wheel_mass => r.wheel_mass,
+            wheel_inertia => r.wheel_inertia,
+            wheelbase => r.robot.wheelbase,
+            track_width => r.robot.track_width,
+            ground_clearance => r.robot.ground_clearance,
+            wheel_friction => r.wheel_friction,
+            chassis_friction => r.chassis_friction,
+            max_wheel_torque => r.max_wheel_torque,
+            motor_gain => r.motor_gain,
         ]
     );
     Ok(r)
@@ -100,18 +99,17 @@ fn controller_config(d: Option<&Bound<'_, PyDict>>) -> PyResult<ControllerConfig
     overrides!(
         d,
         "controller",
-        c,
         [
-            speed,
-            field_gain,
-            lookahead,
-            skid_factor,
-            max_speed,
-            max_yaw_rate,
-            max_wheel_speed,
-            goal_tolerance,
-            slow_down_distance,
-            min_speed,
+            speed => c.speed,
+            field_gain => c.field_gain,
+            lookahead => c.lookahead,
+            skid_factor => c.skid_factor,
+            max_speed => c.max_speed,
+            max_yaw_rate => c.max_yaw_rate,
+            max_wheel_speed => c.max_wheel_speed,
+            goal_tolerance => c.goal_tolerance,
+            slow_down_distance => c.slow_down_distance,
+            min_speed => c.min_speed,
         ]
     );
     Ok(c)

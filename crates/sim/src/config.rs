@@ -30,29 +30,15 @@ fn positive(name: &'static str, v: f64, unit: &str) -> Result<(), SimError> {
 /// chassis and flat ground.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotConfig {
-    /// Chassis length along x, metres.
-    pub chassis_length: f64,
-    /// Chassis width along y, metres.
-    pub chassis_width: f64,
-    /// Chassis height along z, metres.
-    pub chassis_height: f64,
-    /// Total mass (chassis and wheels), kg. The chassis gets `mass − 6 · wheel_mass`.
-    pub mass: f64,
-    /// Wheel radius, metres.
-    pub wheel_radius: f64,
-    /// Wheel width, metres.
-    pub wheel_width: f64,
+    /// The robot's geometry and mass: the planners' description of it, so the simulated robot
+    /// is the one that was planned for (its limits are not used by the simulation). The
+    /// chassis gets `robot.mass − 6 · wheel_mass`.
+    pub robot: Robot,
     /// Mass of one wheel, kg.
     pub wheel_mass: f64,
     /// Moment of inertia of one wheel about its axle, including the reflected inertia of its
     /// motor and gearbox (rotor inertia × gear ratio²), kg·m².
     pub wheel_inertia: f64,
-    /// Distance between the front and the rear axle, metres (the middle axle is halfway).
-    pub wheelbase: f64,
-    /// Distance between the centre planes of the left and the right wheels, metres (B).
-    pub track_width: f64,
-    /// Gap between the bottom of the chassis and flat ground, metres.
-    pub ground_clearance: f64,
     /// Coulomb friction coefficient of the wheels on the terrain.
     pub wheel_friction: f64,
     /// Coulomb friction coefficient of the chassis on the terrain (when it scrapes).
@@ -79,17 +65,9 @@ impl RobotConfig {
     /// friction 1.0 (wheels) and 0.5 (chassis), 30 N·m per wheel motor, motor gain 10⁶.
     pub fn from_robot(robot: &Robot) -> Self {
         RobotConfig {
-            chassis_length: robot.chassis_length,
-            chassis_width: robot.chassis_width,
-            chassis_height: robot.chassis_height,
-            mass: robot.mass,
-            wheel_radius: robot.wheel_radius,
-            wheel_width: robot.wheel_width,
+            robot: *robot,
             wheel_mass: 0.5,
             wheel_inertia: 0.05,
-            wheelbase: robot.wheelbase,
-            track_width: robot.track_width,
-            ground_clearance: robot.ground_clearance,
             wheel_friction: 1.0,
             chassis_friction: 0.5,
             max_wheel_torque: 30.0,
@@ -97,38 +75,21 @@ impl RobotConfig {
         }
     }
 
-    /// The planners' description of this robot: its geometry and mass, with `limits`'s
-    /// limits (roll, pitch, step, clearance).
-    pub fn robot(&self, limits: &Robot) -> Robot {
-        Robot {
-            chassis_length: self.chassis_length,
-            chassis_width: self.chassis_width,
-            chassis_height: self.chassis_height,
-            mass: self.mass,
-            wheel_radius: self.wheel_radius,
-            wheel_width: self.wheel_width,
-            wheelbase: self.wheelbase,
-            track_width: self.track_width,
-            ground_clearance: self.ground_clearance,
-            ..*limits
-        }
-    }
-
     /// Mass of the chassis alone, kg.
     pub fn chassis_mass(&self) -> f64 {
-        self.mass - 6.0 * self.wheel_mass
+        self.robot.mass - 6.0 * self.wheel_mass
     }
 
     /// Height of the chassis centre above flat ground, metres.
     pub fn chassis_centre_height(&self) -> f64 {
-        self.ground_clearance + 0.5 * self.chassis_height
+        self.robot.ground_clearance + 0.5 * self.robot.chassis_height
     }
 
     /// Wheel-centre positions in the chassis frame, `[x, y, z]`: left front, left middle, left
     /// rear, right front, right middle, right rear.
     pub fn wheel_positions(&self) -> [[f64; 3]; 6] {
-        let z = self.wheel_radius - self.chassis_centre_height();
-        let (hx, hy) = (0.5 * self.wheelbase, 0.5 * self.track_width);
+        let z = self.robot.wheel_radius - self.chassis_centre_height();
+        let (hx, hy) = (0.5 * self.robot.wheelbase, 0.5 * self.robot.track_width);
         [
             [hx, hy, z],
             [0.0, hy, z],
@@ -141,17 +102,21 @@ impl RobotConfig {
 
     /// Checks every parameter.
     pub fn validate(&self) -> Result<(), SimError> {
-        positive("robot.chassis_length", self.chassis_length, "metres")?;
-        positive("robot.chassis_width", self.chassis_width, "metres")?;
-        positive("robot.chassis_height", self.chassis_height, "metres")?;
-        positive("robot.mass", self.mass, "kg")?;
-        positive("robot.wheel_radius", self.wheel_radius, "metres")?;
-        positive("robot.wheel_width", self.wheel_width, "metres")?;
+        positive("robot.chassis_length", self.robot.chassis_length, "metres")?;
+        positive("robot.chassis_width", self.robot.chassis_width, "metres")?;
+        positive("robot.chassis_height", self.robot.chassis_height, "metres")?;
+        positive("robot.mass", self.robot.mass, "kg")?;
+        positive("robot.wheel_radius", self.robot.wheel_radius, "metres")?;
+        positive("robot.wheel_width", self.robot.wheel_width, "metres")?;
         positive("robot.wheel_mass", self.wheel_mass, "kg")?;
         positive("robot.wheel_inertia", self.wheel_inertia, "kg·m²")?;
-        positive("robot.wheelbase", self.wheelbase, "metres")?;
-        positive("robot.track_width", self.track_width, "metres")?;
-        positive("robot.ground_clearance", self.ground_clearance, "metres")?;
+        positive("robot.wheelbase", self.robot.wheelbase, "metres")?;
+        positive("robot.track_width", self.robot.track_width, "metres")?;
+        positive(
+            "robot.ground_clearance",
+            self.robot.ground_clearance,
+            "metres",
+        )?;
         positive(
             "robot.wheel_friction",
             self.wheel_friction,
@@ -169,7 +134,7 @@ impl RobotConfig {
         if self.chassis_mass() <= 0.0 {
             return Err(SimError::invalid(
                 "robot.mass",
-                self.mass,
+                self.robot.mass,
                 format!(
                     "more than the six wheels' mass 6 x {} = {} kg",
                     self.wheel_mass,
@@ -177,13 +142,13 @@ impl RobotConfig {
                 ),
             ));
         }
-        if self.track_width <= self.wheel_width {
+        if self.robot.track_width <= self.robot.wheel_width {
             return Err(SimError::invalid(
                 "robot.track_width",
-                self.track_width,
+                self.robot.track_width,
                 format!(
                     "more than the wheel width {} m (the wheels of both sides would overlap)",
-                    self.wheel_width
+                    self.robot.wheel_width
                 ),
             ));
         }
@@ -307,11 +272,13 @@ impl std::str::FromStr for SimModel {
 ///
 /// ```
 /// use roughplan_sim::{ControllerConfig, Outcome, RobotConfig, SimConfig, SimModel, simulate};
-/// use roughplan_terrain::{Heightfield, Interpolation, SyntheticKind, synthetic};
+/// use roughplan_terrain::{Heightfield, Interpolation, Robot, SyntheticKind, synthetic};
 /// use nalgebra::Point3;
 ///
+/// // The planners' Robot (40 kg here) with the simulation's default dynamics.
+/// let robot = Robot { mass: 40.0, ..Default::default() };
 /// let config = SimConfig {
-///     robot: RobotConfig { mass: 40.0, ..Default::default() },
+///     robot: RobotConfig::from_robot(&robot),
 ///     controller: ControllerConfig { speed: 0.3, ..Default::default() },
 ///     ..SimConfig::kinematic(0.01, 60.0)
 /// };
@@ -321,7 +288,8 @@ impl std::str::FromStr for SimModel {
 /// let path = [Point3::new(1.0, 1.0, 0.0), Point3::new(5.0, 1.0, 0.0)];
 /// assert_eq!(simulate(&field, &path, &config).unwrap().outcome, Outcome::GoalReached);
 /// // Every parameter is checked, and the error names it.
-/// let bad = SimConfig { robot: RobotConfig { wheel_radius: -0.1, ..Default::default() }, ..config };
+/// let thin = Robot { wheel_radius: -0.1, ..Default::default() };
+/// let bad = SimConfig { robot: RobotConfig::from_robot(&thin), ..config };
 /// assert!(bad.validate().unwrap_err().to_string().contains("robot.wheel_radius = -0.1"));
 /// ```
 ///

@@ -51,7 +51,11 @@ pub(crate) fn terrain_frame(gradient: [f64; 2], yaw: f64) -> Matrix3<f64> {
 /// other two axes, the solid cylinder's `m (3 r² + w²) / 12`, raised if needed to keep the
 /// inertia tensor physical (each principal moment at most the sum of the other two).
 fn wheel_mass_properties(robot: &RobotConfig) -> MassProperties {
-    let (m, r, w) = (robot.wheel_mass, robot.wheel_radius, robot.wheel_width);
+    let (m, r, w) = (
+        robot.wheel_mass,
+        robot.robot.wheel_radius,
+        robot.robot.wheel_width,
+    );
     let axial = robot.wheel_inertia;
     let radial = (m * (3.0 * r * r + w * w) / 12.0).max(0.5 * axial);
     MassProperties::new(Vector::ZERO, m, Vector::new(radial, axial, radial))
@@ -105,7 +109,7 @@ impl PhysicsRobot {
             let w = centre + rot * o;
             if let Some(s) = field.sample(Point2::new(w.x, w.y)) {
                 let nz = s.normal().z;
-                lift = lift.max(s.height + robot.wheel_radius / nz - w.z);
+                lift = lift.max(s.height + robot.robot.wheel_radius / nz - w.z);
             }
         }
         centre.z += lift + 0.005;
@@ -122,9 +126,9 @@ impl PhysicsRobot {
             .can_sleep(false)
             .build();
         let chassis_collider = ColliderBuilder::cuboid(
-            0.5 * robot.chassis_length,
-            0.5 * robot.chassis_width,
-            0.5 * robot.chassis_height,
+            0.5 * robot.robot.chassis_length,
+            0.5 * robot.robot.chassis_width,
+            0.5 * robot.robot.chassis_height,
         )
         .mass(robot.chassis_mass())
         .friction(robot.chassis_friction)
@@ -135,8 +139,8 @@ impl PhysicsRobot {
         let (chassis, _) = world.insert(chassis_body, chassis_collider);
 
         let border = (0.02f64)
-            .min(0.25 * robot.wheel_width)
-            .min(0.2 * robot.wheel_radius);
+            .min(0.25 * robot.robot.wheel_width)
+            .min(0.2 * robot.robot.wheel_radius);
         let gain = robot.motor_gain;
         let mut joints = Vec::with_capacity(6);
         for o in &offsets {
@@ -147,8 +151,8 @@ impl PhysicsRobot {
                 .build();
             // parry's cylinders are along their local y: the axle.
             let collider = ColliderBuilder::round_cylinder(
-                0.5 * robot.wheel_width - border,
-                robot.wheel_radius - border,
+                0.5 * robot.robot.wheel_width - border,
+                robot.robot.wheel_radius - border,
                 border,
             )
             .mass_properties(wheel_mass_properties(robot))

@@ -73,7 +73,12 @@ pub fn simulate(
             });
         }
     }
-    let follower = PathFollower::new(path, controller, robot.track_width, robot.wheel_radius)?;
+    let follower = PathFollower::new(
+        path,
+        controller,
+        robot.robot.track_width,
+        robot.robot.wheel_radius,
+    )?;
     let start = line.points()[0];
     // Heading: towards the path's point one metre along (the first segment's direction when it
     // is longer), so that a short first segment (a grid path's hop from the start onto the

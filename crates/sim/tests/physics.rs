@@ -7,7 +7,7 @@ use roughplan_sim::{
     simulate, simulate_batch,
 };
 use roughplan_terrain::{
-    ElevationGrid, Heightfield, Interpolation, SyntheticKind, Threads, synthetic,
+    ElevationGrid, Heightfield, Interpolation, Robot, SyntheticKind, Threads, synthetic,
 };
 
 fn flat(w: f64, h: f64) -> Heightfield {
@@ -83,7 +83,8 @@ fn drive_unicycle(
     seconds: f64,
 ) -> Vec<(f64, f64, f64)> {
     let robot = RobotConfig::default();
-    let mut f = PathFollower::new(path, cfg, robot.track_width, robot.wheel_radius).unwrap();
+    let mut f =
+        PathFollower::new(path, cfg, robot.robot.track_width, robot.robot.wheel_radius).unwrap();
     let dt = 0.005;
     let (mut x, mut y, mut yaw) = start;
     let mut out = Vec::new();
@@ -320,7 +321,10 @@ fn invalid_inputs_are_rejected_with_context() {
         "max_time"
     );
     let bad = RobotConfig {
-        wheel_radius: -0.1,
+        robot: Robot {
+            wheel_radius: -0.1,
+            ..Default::default()
+        },
         ..Default::default()
     };
     assert_eq!(
@@ -335,7 +339,10 @@ fn invalid_inputs_are_rejected_with_context() {
         "robot.wheel_radius"
     );
     let bad = RobotConfig {
-        mass: 2.0,
+        robot: Robot {
+            mass: 2.0,
+            ..Default::default()
+        },
         ..Default::default()
     };
     assert_eq!(

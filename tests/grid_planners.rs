@@ -6,7 +6,8 @@ use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 use roughplan::planners::{
     Combined, Distance, Energy, HeightVariation, Limits, Metric, MetricKind, PlanError, PlanResult,
-    Slope, astar, cost_to_come, dijkstra, evaluate, path_cost, shortcut, theta_star,
+    Slope, Traversability, astar, cost_to_come, dijkstra, evaluate, path_cost, shortcut,
+    theta_star,
 };
 use roughplan::terrain::nalgebra::{Point2, Point3};
 use roughplan::terrain::process::GridOptions;
@@ -115,6 +116,13 @@ fn all_metrics(field: &Heightfield, limits: &Limits) -> Vec<Box<dyn Metric>> {
             rolling_resistance: 0.4,
         }),
         Box::new(MetricKind::from_name("combined", field, limits).unwrap()),
+        Box::new(Traversability::default()),
+        Box::new(
+            Combined::for_terrain(field, [0.5, 0.3, 0.2], limits)
+                .unwrap()
+                .with_traversability([0.4, 0.2, 0.1, 0.3], Traversability::default())
+                .unwrap(),
+        ),
     ]
 }
 
@@ -328,16 +336,22 @@ proptest! {
                 let d = dijkstra(&field, (s, g), metric, &limits);
                 let a = astar(&field, (s, g), metric, &limits);
                 let (ns, ng) = (oracle_snap(&field, &limits, &allowed, s), oracle_snap(&field, &limits, &allowed, g));
-                if !valid || ns.is_none() || ng.is_none() {
+                // A join the metric cannot cost (e.g. a robot's footprint off the terrain) is
+                // an invalid endpoint too.
+                let join = |p: Point2<f64>, q: Point2<f64>| if p == q { Some(0.0) } else { metric.segment_cost(&field, p, q) };
+                let joins = ns.zip(ng).and_then(|(ns, ng)| {
+                    Some((join(s, node_point(&field, ns))?, join(node_point(&field, ng), g)?))
+                });
+                if !valid || joins.is_none() {
                     prop_assert!(matches!(d, Err(PlanError::InvalidEndpoint { .. })), "{d:?}");
                     prop_assert!(matches!(a, Err(PlanError::InvalidEndpoint { .. })), "{a:?}");
                     continue;
                 }
                 let (d, a) = (d.unwrap(), a.unwrap());
                 let (ns, ng) = (ns.unwrap(), ng.unwrap());
-                let join = |p: Point2<f64>, q: Point2<f64>| if p == q { 0.0 } else { metric.segment_cost(&field, p, q).unwrap() };
+                let (js, jg) = joins.unwrap();
                 let inner = oracle_dijkstra(&adj, ns)[ng];
-                let want = join(s, node_point(&field, ns)) + inner + join(node_point(&field, ng), g);
+                let want = js + inner + jg;
                 prop_assert!(close(d.cost, want), "{}: dijkstra {} vs oracle {}", metric.name(), d.cost, want);
                 prop_assert!(close(a.cost, d.cost), "{}: astar {} vs dijkstra {}", metric.name(), a.cost, d.cost);
                 if d.found {
@@ -807,5 +821,60 @@ fn paper_field_each_metric_path_is_best_in_its_own_metric() {
                 m.name()
             );
         }
+    }
+}
+
+/// A join to the grid longer than a grid diagonal (the nearer nodes are in no-go zones) is
+/// costed over pieces like every other Lazy Theta* segment: the cost is the evaluator's at
+/// the diagonal step.
+#[test]
+fn theta_star_costs_a_long_join_over_pieces() {
+    let (n, r) = (20usize, 0.5);
+    let mut h = Vec::with_capacity(n * n);
+    for iy in 0..n {
+        for ix in 0..n {
+            let (x, y) = (ix as f64 * r, iy as f64 * r);
+            h.push(0.3 * (1.3 * x).sin() * (0.9 * y).cos() + 0.05 * x);
+        }
+    }
+    let field = Heightfield::new(
+        ElevationGrid::from_heights(h, n, n, r, [0.0, 0.0]).unwrap(),
+        Interpolation::Bicubic,
+    );
+    let goal = Point2::new(5.2, 5.1);
+    // Small squares around every node within a diagonal of the goal.
+    let square = |cx: f64, cy: f64| {
+        vec![
+            Point2::new(cx - 0.05, cy - 0.05),
+            Point2::new(cx + 0.05, cy - 0.05),
+            Point2::new(cx + 0.05, cy + 0.05),
+            Point2::new(cx - 0.05, cy + 0.05),
+        ]
+    };
+    let diagonal = std::f64::consts::SQRT_2 * r;
+    let mut no_go = Vec::new();
+    for iy in 0..n {
+        for ix in 0..n {
+            let p = Point2::new(ix as f64 * r, iy as f64 * r);
+            if (p - goal).norm() <= diagonal + 1e-9 {
+                no_go.push(square(p.x, p.y));
+            }
+        }
+    }
+    let limits = Limits::new(None, no_go).unwrap();
+    let start = Point2::new(1.1, 1.3);
+    for metric in [
+        &Slope::paper() as &dyn Metric,
+        &HeightVariation::subsampled(None),
+        &Distance,
+    ] {
+        let t = theta_star(&field, (start, goal), metric, &limits).unwrap();
+        assert!(t.found);
+        let last = t.path[t.path.len() - 2];
+        assert!(
+            (xy(&last) - goal).norm() > diagonal,
+            "the goal's join is longer than a diagonal: {last}"
+        );
+        check_path_sampled(&field, &limits, metric, start, goal, &t, Some(diagonal));
     }
 }

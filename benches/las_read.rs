@@ -1,7 +1,9 @@
 //! LAS/LAZ read + bin throughput: `read_las_grid` streaming a file of 10^7 points (written by
 //! the benchmark itself, point format 6, a 400 x 400 m survey in UTM coordinates) into a
-//! 0.5 m grid. Reports points per second; the target for uncompressed LAS is >= 20 M points/s.
-//! The LAZ file (the same points) shows what decompression costs.
+//! 0.5 m grid: one pass over the points when the header's box starts at theirs, as it does for
+//! `write_las`'s files; two for the ground-only filter. Reports points per second; the target
+//! for uncompressed LAS is >= 20 M points/s. The LAZ file (the same points) shows what
+//! decompression costs.
 //!
 //! `cargo bench --bench las_read` (needs ~0.5 GB in the temporary folder; the files are
 //! removed at the end). `LAS_BENCH_POINTS=N` changes the point count.
@@ -102,6 +104,7 @@ fn bench(c: &mut Criterion) {
             read_las_grid(path, filter, 0.5, Aggregation::Max, 1 << 24).expect("read");
         assert!(info.points_kept > 0);
         black_box(grid);
+        info.point_passes
     };
     println!(
         "read + bin of {n} points into a 0.5 m grid, best of 3 (wall and CPU time of the thread):"
@@ -112,9 +115,10 @@ fn bench(c: &mut Criterion) {
         ("las_ground_only", &las, LasFilter::classes([2]), 3),
         ("laz", &laz, LasFilter::all(), 2),
     ] {
-        let (wall, cpu) = timed(runs, || read(path, &filter));
+        let mut passes = 0;
+        let (wall, cpu) = timed(runs, || passes = read(path, &filter));
         println!(
-            "  {name:16} wall {wall:7.3} s = {:6.2} M points/s   CPU {cpu:7.3} s = {:6.2} M points per CPU second",
+            "  {name:16} wall {wall:7.3} s = {:6.2} M points/s   CPU {cpu:7.3} s = {:6.2} M points per CPU second   ({passes} pass(es) over the points)",
             n as f64 / wall / 1e6,
             n as f64 / cpu / 1e6
         );

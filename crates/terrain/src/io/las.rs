@@ -234,6 +234,16 @@ fn open(path: &Path) -> Result<Opened, TerrainError> {
             ));
         }
     }
+    if compressed {
+        check_laz_chunk_count(
+            path,
+            &mut file,
+            u64::from(raw.offset_to_point_data),
+            points,
+            file_len,
+        )
+        .map_err(|e| super::io_error(path, &e))??;
+    }
     file.rewind().map_err(|e| super::io_error(path, &e))?;
     let reader = guard(path, "header", || {
         // A buffer smaller than a chunk of records: uncompressed chunks are read straight
@@ -254,6 +264,56 @@ fn open(path: &Path) -> Result<Opened, TerrainError> {
         point_passes: 0,
     };
     Ok(Opened { reader, info })
+}
+
+/// Refuses a LAZ chunk table that declares more chunks than the file could hold, before the
+/// `laz` crate allocates an entry for each (a few corrupt bytes would otherwise ask for
+/// gigabytes; found by fuzzing). The table is found as the `laz` crate finds it: its offset is
+/// the first 8 bytes of the point data, or the file's last 8 when those do not point past
+/// them. Every chunk holds at least one point and one byte, so a count above the declared
+/// points or the file's size is corrupt. Anything else is left to the decoder's own errors.
+fn check_laz_chunk_count(
+    path: &Path,
+    file: &mut std::fs::File,
+    data_start: u64,
+    points: u64,
+    file_len: u64,
+) -> std::io::Result<Result<(), TerrainError>> {
+    let mut read_u64_at = |at: std::io::SeekFrom, file: &mut std::fs::File| {
+        file.seek(at)?;
+        let mut b = [0u8; 8];
+        Ok::<_, std::io::Error>((read_up_to(file, &mut b)? == 8).then(|| u64::from_le_bytes(b)))
+    };
+    if data_start.saturating_add(8) > file_len || file_len < 8 {
+        return Ok(Ok(()));
+    }
+    let Some(mut table) = read_u64_at(std::io::SeekFrom::Start(data_start), file)? else {
+        return Ok(Ok(()));
+    };
+    if (table as i64) <= data_start as i64 {
+        match read_u64_at(std::io::SeekFrom::End(-8), file)? {
+            Some(t) if (t as i64) > data_start as i64 => table = t,
+            _ => return Ok(Ok(())),
+        }
+    }
+    if table.saturating_add(8) > file_len {
+        return Ok(Ok(()));
+    }
+    let Some(head) = read_u64_at(std::io::SeekFrom::Start(table), file)? else {
+        return Ok(Ok(()));
+    };
+    let chunks = head >> 32;
+    if chunks > points.max(1) || chunks > file_len {
+        return Ok(Err(TerrainError::parse(
+            path,
+            format!("byte offset {table}"),
+            format!(
+                "the LAZ chunk table declares {chunks} chunks, more than the header's {points} \
+                 points or the file's {file_len} bytes can fill"
+            ),
+        )));
+    }
+    Ok(Ok(()))
 }
 
 /// Reads into `buf` until it is full or the input ends; returns how many bytes were read.
@@ -1324,6 +1384,56 @@ mod tests {
             read_las(dir.join("none.las"), &LasFilter::all()),
             Err(TerrainError::Io { .. })
         ));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_laz_chunk_table_declaring_too_many_chunks_is_refused_before_allocating() {
+        let dir = temp_folder("las-chunk-count");
+        // The fuzzer's input: a LAZ header whose chunk table claims ~150 million chunks in a
+        // 1.3 kB file (the `laz` crate then asked for 2.4 GB).
+        let fuzzed = dir.join("fuzzed.laz");
+        std::fs::write(
+            &fuzzed,
+            include_bytes!("regressions/las-chunk-count-oom.laz"),
+        )
+        .unwrap();
+        let err = read_las(&fuzzed, &LasFilter::all())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("the LAZ chunk table declares"), "{err}");
+        // The same in a good file: the count at the chunk table's offset, one more chunk than
+        // points, is refused; the count as written reads.
+        let (cloud, options) = survey(2, 300, [0.0, 0.0]);
+        let path = dir.join("good.laz");
+        write_las(&path, &cloud, &options).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let raw = las::raw::Header::read_from(&bytes[..]).unwrap();
+        let at = raw.offset_to_point_data as usize;
+        let table = u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()) as usize;
+        let written = u32::from_le_bytes(bytes[table + 4..table + 8].try_into().unwrap());
+        assert!((1..=300).contains(&written), "{written}");
+        for (count, ok) in [(written, true), (301, false), (u32::MAX, false)] {
+            let mut bad = bytes.clone();
+            bad[table + 4..table + 8].copy_from_slice(&count.to_le_bytes());
+            let cut = dir.join("count.laz");
+            std::fs::write(&cut, &bad).unwrap();
+            match read_las(&cut, &LasFilter::all()) {
+                Ok((back, _)) => {
+                    assert!(ok, "{count} chunks");
+                    assert_close(&back, &cloud, 1e-6);
+                }
+                Err(e) => {
+                    assert!(!ok, "{count}: {e}");
+                    assert!(
+                        e.to_string().contains(&format!(
+                            "declares {count} chunks, more than the header's 300 points"
+                        )),
+                        "{e}"
+                    );
+                }
+            }
+        }
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -212,16 +212,29 @@ fn open(path: &Path) -> Result<Opened, TerrainError> {
     file.rewind().map_err(|e| super::io_error(path, &e))?;
     let raw = las::raw::Header::read_from(BufReader::new(&mut file))
         .map_err(|e| las_error(path, "header", e))?;
-    let points = raw
-        .large_file
-        .map(|l| l.number_of_point_records)
-        .filter(|&n| n > 0)
-        .unwrap_or(u64::from(raw.number_of_point_records));
+    // The count the `las` crate reads: the legacy field unless it is 0 (LAS 1.4 R15 says a
+    // reader uses a non-zero legacy count when the two disagree).
+    let points = match (raw.number_of_point_records, raw.large_file) {
+        (0, Some(l)) => l.number_of_point_records,
+        (legacy, _) => u64::from(legacy),
+    };
     let compressed =
         raw.point_data_record_format & 0x80 != 0 || raw.point_data_record_format & 0x40 != 0;
+    let Some(needed) = points
+        .checked_mul(u64::from(raw.point_data_record_length))
+        .and_then(|b| b.checked_add(u64::from(raw.offset_to_point_data)))
+    else {
+        // Refused here: the `las` crate computes this size without a check (found by fuzzing).
+        return Err(TerrainError::parse(
+            path,
+            "header",
+            format!(
+                "the header declares {points} points of {} bytes, more bytes than any file can hold",
+                raw.point_data_record_length
+            ),
+        ));
+    };
     if !compressed {
-        let needed = u64::from(raw.offset_to_point_data)
-            .saturating_add(points.saturating_mul(u64::from(raw.point_data_record_length)));
         if needed > file_len {
             return Err(TerrainError::parse(
                 path,
@@ -279,7 +292,7 @@ fn check_laz_chunk_count(
     points: u64,
     file_len: u64,
 ) -> std::io::Result<Result<(), TerrainError>> {
-    let mut read_u64_at = |at: std::io::SeekFrom, file: &mut std::fs::File| {
+    let read_u64_at = |at: std::io::SeekFrom, file: &mut std::fs::File| {
         file.seek(at)?;
         let mut b = [0u8; 8];
         Ok::<_, std::io::Error>((read_up_to(file, &mut b)? == 8).then(|| u64::from_le_bytes(b)))
@@ -1402,6 +1415,17 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("the LAZ chunk table declares"), "{err}");
+        // Another: a point count whose size in bytes overflows 64 bits (the `las` crate's
+        // size arithmetic overflowed).
+        std::fs::write(
+            &fuzzed,
+            include_bytes!("regressions/las-point-bytes-overflow.laz"),
+        )
+        .unwrap();
+        let err = read_las(&fuzzed, &LasFilter::all())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("more bytes than any file can hold"), "{err}");
         // The same in a good file: the count at the chunk table's offset, one more chunk than
         // points, is refused; the count as written reads.
         let (cloud, options) = survey(2, 300, [0.0, 0.0]);

@@ -248,6 +248,8 @@ fn open(path: &Path) -> Result<Opened, TerrainError> {
         }
     }
     if compressed {
+        check_laz_items(path, &mut file, &raw, file_len)
+            .map_err(|e| super::io_error(path, &e))??;
         check_laz_chunk_count(
             path,
             &mut file,
@@ -277,6 +279,43 @@ fn open(path: &Path) -> Result<Opened, TerrainError> {
         point_passes: 0,
     };
     Ok(Opened { reader, info })
+}
+
+/// Refuses a LAZ file whose LASzip record lists no compressed items, which the `laz` crate
+/// meets with a panic (found by fuzzing). The records follow the header; the LASzip one is
+/// user "laszip encoded", record 22204, with the item count at byte 32 of its data.
+fn check_laz_items(
+    path: &Path,
+    file: &mut std::fs::File,
+    raw: &las::raw::Header,
+    file_len: u64,
+) -> std::io::Result<Result<(), TerrainError>> {
+    let mut at = u64::from(raw.header_size);
+    for _ in 0..raw.number_of_variable_length_records {
+        if at.saturating_add(54) > file_len {
+            break;
+        }
+        file.seek(std::io::SeekFrom::Start(at))?;
+        let mut head = [0u8; 54];
+        if read_up_to(file, &mut head)? < 54 {
+            break;
+        }
+        let user = &head[2..18];
+        let record = u16::from_le_bytes([head[18], head[19]]);
+        let len = u64::from(u16::from_le_bytes([head[20], head[21]]));
+        if user.starts_with(b"laszip encoded") && record == 22204 && len >= 34 {
+            let mut data = [0u8; 34];
+            if read_up_to(file, &mut data)? == 34 && u16::from_le_bytes([data[32], data[33]]) == 0 {
+                return Ok(Err(TerrainError::parse(
+                    path,
+                    format!("byte offset {}", at + 54 + 32),
+                    "the LASzip record lists no compressed items (expected at least the point's)",
+                )));
+            }
+        }
+        at += 54 + len;
+    }
+    Ok(Ok(()))
 }
 
 /// Refuses a LAZ chunk table that declares more chunks than the file could hold, before the
@@ -1426,6 +1465,12 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("more bytes than any file can hold"), "{err}");
+        // And a LASzip record that lists no compressed items (the laz crate panicked).
+        std::fs::write(&fuzzed, include_bytes!("regressions/laz-no-items.laz")).unwrap();
+        let err = read_las(&fuzzed, &LasFilter::all())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("lists no compressed items"), "{err}");
         // The same in a good file: the count at the chunk table's offset, one more chunk than
         // points, is refused; the count as written reads.
         let (cloud, options) = survey(2, 300, [0.0, 0.0]);

@@ -77,20 +77,40 @@ pub const THREE_POINT_DELTA: f64 = 1e-3;
 pub struct Heightfield {
     grid: ElevationGrid,
     interpolation: Interpolation,
-    /// Per cell `(ix, iy)` (row-major over `(ny-1) x (nx-1)`): all four corners known.
-    cell_known: Vec<bool>,
+    /// Per cell `(ix, iy)` (row-major over `(ny-1) x (nx-1)`), one bit: all four corners known.
+    cell_known: CellMask,
     all_known: bool,
-    /// Bicubic only: per node, the height and its derivatives in index units (per node
-    /// step), side by side so that a lookup reads its four corners from two cache lines.
-    nodes: Vec<HermiteNode>,
+    /// Bicubic only: per node, the derivatives of the height in index units (per node step).
+    /// The height itself is read from the grid, which already holds it: keeping it here too
+    /// would cost 8 more bytes per node.
+    derivatives: Vec<NodeDerivatives>,
     /// Per cell, an upper bound of the gradient norm anywhere in it, built by tiles on demand.
     gradient_bounds: GradientBounds,
 }
 
-/// A node's `[h, ∂h/∂i, ∂h/∂j, ∂²h/∂i∂j]` (index units), aligned to 32 bytes.
+/// A node's `[∂h/∂i, ∂h/∂j, ∂²h/∂i∂j]` (index units): 24 bytes.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-#[repr(C, align(32))]
-struct HermiteNode([f64; 4]);
+struct NodeDerivatives([f64; 3]);
+
+/// One bit per cell, set when the cell's four corners are known.
+#[derive(Debug, Clone)]
+struct CellMask(Vec<u64>);
+
+impl CellMask {
+    fn new(cells: usize) -> Self {
+        CellMask(vec![0; cells.div_ceil(64)])
+    }
+
+    #[inline]
+    fn set(&mut self, k: usize) {
+        self.0[k >> 6] |= 1 << (k & 63);
+    }
+
+    #[inline]
+    fn get(&self, k: usize) -> bool {
+        (self.0[k >> 6] >> (k & 63)) & 1 != 0
+    }
+}
 
 /// Derivative along one lattice line at position `i` of `n`, in index units, from the values
 /// `get(k)` (None = unknown). Central where possible, else second-order one-sided, else first
@@ -276,47 +296,58 @@ impl Heightfield {
     /// Builds the heightfield over `grid` with the chosen interpolant.
     pub fn new(grid: ElevationGrid, interpolation: Interpolation) -> Self {
         let (nx, ny) = (grid.nx(), grid.ny());
-        let mut cell_known = vec![false; (nx - 1) * (ny - 1)];
+        let mut cell_known = CellMask::new((nx - 1) * (ny - 1));
         for iy in 0..ny - 1 {
             for ix in 0..nx - 1 {
-                cell_known[iy * (nx - 1) + ix] = grid.is_known(ix, iy)
+                if grid.is_known(ix, iy)
                     && grid.is_known(ix + 1, iy)
                     && grid.is_known(ix, iy + 1)
-                    && grid.is_known(ix + 1, iy + 1);
+                    && grid.is_known(ix + 1, iy + 1)
+                {
+                    cell_known.set(iy * (nx - 1) + ix);
+                }
             }
         }
         let all_known = grid.known_count() == nx * ny;
-        let mut nodes = Vec::new();
+        let mut derivatives = Vec::new();
         if interpolation == Interpolation::Bicubic {
-            let mut dx = vec![0.0; nx * ny];
-            let mut dy = vec![0.0; nx * ny];
-            let mut dxy = vec![0.0; nx * ny];
+            derivatives = vec![NodeDerivatives::default(); nx * ny];
             for iy in 0..ny {
                 for ix in 0..nx {
-                    let k = iy * nx + ix;
-                    dx[k] = line_derivative(ix, nx, |j| grid.height_at_node(j, iy));
-                    dy[k] = line_derivative(iy, ny, |j| grid.height_at_node(ix, j));
+                    let d = &mut derivatives[iy * nx + ix].0;
+                    d[0] = line_derivative(ix, nx, |j| grid.height_at_node(j, iy));
+                    d[1] = line_derivative(iy, ny, |j| grid.height_at_node(ix, j));
                 }
             }
+            // The cross derivative differences ∂h/∂j along the row: one row's worth of
+            // scratch, not a third array over the grid.
+            let mut row = vec![0.0; nx];
             for iy in 0..ny {
-                for ix in 0..nx {
-                    let known = |j: usize| grid.is_known(j, iy).then(|| dy[iy * nx + j]);
-                    dxy[iy * nx + ix] = line_derivative(ix, nx, known);
+                let line = &derivatives[iy * nx..(iy + 1) * nx];
+                for (ix, r) in row.iter_mut().enumerate() {
+                    let known = |j: usize| grid.is_known(j, iy).then(|| line[j].0[1]);
+                    *r = line_derivative(ix, nx, known);
+                }
+                for (d, &r) in derivatives[iy * nx..(iy + 1) * nx].iter_mut().zip(&row) {
+                    d.0[2] = r;
                 }
             }
-            let h = grid.heights();
-            nodes = (0..nx * ny)
-                .map(|k| HermiteNode([h[k], dx[k], dy[k], dxy[k]]))
-                .collect();
         }
         Heightfield {
             grid,
             interpolation,
             cell_known,
             all_known,
-            nodes,
+            derivatives,
             gradient_bounds: GradientBounds::new(nx - 1, ny - 1),
         }
+    }
+
+    /// Bicubic only: node `k`'s `[h, ∂h/∂i, ∂h/∂j, ∂²h/∂i∂j]` (index units).
+    #[inline]
+    fn hermite_node(&self, k: usize) -> [f64; 4] {
+        let [dx, dy, dxy] = self.derivatives[k].0;
+        [self.grid.heights()[k], dx, dy, dxy]
     }
 
     /// The underlying grid.
@@ -349,7 +380,7 @@ impl Heightfield {
     pub fn cell_is_known(&self, ix: usize, iy: usize) -> bool {
         ix + 1 < self.grid.nx()
             && iy + 1 < self.grid.ny()
-            && self.cell_known[iy * (self.grid.nx() - 1) + ix]
+            && self.cell_known.get(iy * (self.grid.nx() - 1) + ix)
     }
 
     /// Finds a fully known cell containing `p` and the local coordinates in it.
@@ -388,7 +419,7 @@ impl Heightfield {
         let ix = (fx as usize).min(nx - 2);
         let iy = (fy as usize).min(ny - 2);
         let (u, v) = (fx - ix as f64, fy - iy as f64);
-        if self.all_known || self.cell_known[iy * (nx - 1) + ix] {
+        if self.all_known || self.cell_known.get(iy * (nx - 1) + ix) {
             return Ok((ix, iy, u, v));
         }
         // On a cell border the point also belongs to the neighbouring cell(s).
@@ -402,7 +433,7 @@ impl Heightfield {
                 if !(-TOL..=1.0 + TOL).contains(&cv) || cy >= ny - 1 {
                     continue;
                 }
-                if self.cell_known[cy * (nx - 1) + cx] {
+                if self.cell_known.get(cy * (nx - 1) + cx) {
                     return Ok((cx, cy, cu.clamp(0.0, 1.0), cv.clamp(0.0, 1.0)));
                 }
             }
@@ -526,7 +557,7 @@ impl Heightfield {
         st.tiles[ty * gb.cx.div_ceil(TILE) + tx].get_or_init(|| {
             for jy in ty * TILE..((ty + 1) * TILE).min(gb.cy) {
                 for jx in tx * TILE..((tx + 1) * TILE).min(gb.cx) {
-                    let b = if self.cell_known[jy * gb.cx + jx] {
+                    let b = if self.cell_known.get(jy * gb.cx + jx) {
                         round_up_f32(self.compute_gradient_bound(jx, jy))
                     } else {
                         f32::INFINITY
@@ -555,7 +586,7 @@ impl Heightfield {
             Interpolation::Bicubic => {
                 // Control point (i, j), i along u: the value of corner (i >= 2, j >= 2), plus
                 // or minus a third of its derivatives (Hermite to Bernstein).
-                let node = |a: usize, b: usize| self.nodes[corners[a + 2 * b]].0;
+                let node = |a: usize, b: usize| self.hermite_node(corners[a + 2 * b]);
                 const SIGN: [f64; 4] = [0.0, 1.0, -1.0, 0.0];
                 let mut c = [[0.0; 4]; 4];
                 for (i, row) in c.iter_mut().enumerate() {
@@ -578,7 +609,7 @@ impl Heightfield {
                 }
                 let scale: f64 = corners
                     .iter()
-                    .map(|&k| self.nodes[k].0.iter().map(|x| x.abs()).sum::<f64>())
+                    .map(|&k| self.hermite_node(k).iter().map(|x| x.abs()).sum::<f64>())
                     .sum();
                 (mu, mv, 1.5 * scale)
             }
@@ -638,7 +669,7 @@ impl Heightfield {
                 let corners = [(k00, 0, 0), (k10, 1, 0), (k01, 0, 1), (k11, 1, 1)];
                 let mut f = 0.0;
                 for (k, a, b) in corners {
-                    let HermiteNode([val, ddx, ddy, ddxy]) = self.nodes[k];
+                    let [val, ddx, ddy, ddxy] = self.hermite_node(k);
                     let (au, bu_) = (bu[a], bu[2 + a]);
                     let (av, bv_) = (bv[b], bv[2 + b]);
                     f += val * au * av + ddx * bu_ * av + ddy * au * bv_ + ddxy * bu_ * bv_;
@@ -677,7 +708,7 @@ impl Heightfield {
                 let corners = [(k00, 0, 0), (k10, 1, 0), (k01, 0, 1), (k11, 1, 1)];
                 let (mut f, mut fu, mut fv) = (0.0, 0.0, 0.0);
                 for (k, a, b) in corners {
-                    let HermiteNode([val, ddx, ddy, ddxy]) = self.nodes[k];
+                    let [val, ddx, ddy, ddxy] = self.hermite_node(k);
                     // A_a, B_a along u; A_b, B_b along v.
                     let (au, bu_) = (bu[a], bu[2 + a]);
                     let (av, bv_) = (bv[b], bv[2 + b]);

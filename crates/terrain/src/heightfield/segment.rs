@@ -45,7 +45,7 @@
 
 use nalgebra::Point2;
 
-use super::{Heightfield, HermiteNode, Interpolation, SlopeLimit};
+use super::{Heightfield, Interpolation, SlopeLimit};
 use crate::TerrainError;
 
 /// Most halvings of a piece's parameter interval.
@@ -309,7 +309,7 @@ impl Heightfield {
                 && u < 1.0 - INSIDE
                 && v > INSIDE
                 && v < 1.0 - INSIDE
-                && (self.all_known || self.cell_known[iy * (nx - 1) + ix])
+                && (self.all_known || self.cell_known.get(iy * (nx - 1) + ix))
             {
                 return Ok((ix, iy));
             }
@@ -347,11 +347,11 @@ impl Heightfield {
             Interpolation::Bicubic => {
                 // Power coefficients a[i][j] of h = Σ a_ij u^i v^j, the corner value h00
                 // subtracted (it does not change the gradient, and it keeps the sums small).
-                let base = self.nodes[k00].0[0];
+                let base = self.grid.heights()[k00];
                 let mut a = [[0.0; 4]; 4];
                 for (c, &k) in corners.iter().enumerate() {
                     let (ca, cb) = (c & 1, c >> 1);
-                    let HermiteNode([val, ddx, ddy, ddxy]) = self.nodes[k];
+                    let [val, ddx, ddy, ddxy] = self.hermite_node(k);
                     let terms = [
                         (val - base, ca, cb),
                         (ddx, 2 + ca, cb),

@@ -629,6 +629,21 @@ impl PyTerrain {
         (o[0], o[1])
     }
 
+    /// Bytes held by the terrain's arrays, part by part: {"heights": 8 per node, "derivatives":
+    /// 24 per node (bicubic; 0 for bilinear), "known_cells": a bit per cell, "slope_bounds": 4
+    /// per cell once a slope limit was checked (else 0), "total": their sum}.
+    #[getter]
+    fn memory(&self) -> std::collections::HashMap<&'static str, usize> {
+        let m = self.field.memory();
+        std::collections::HashMap::from([
+            ("heights", m.heights),
+            ("derivatives", m.derivatives),
+            ("known_cells", m.known_cells),
+            ("slope_bounds", m.slope_bounds),
+            ("total", m.total()),
+        ])
+    }
+
     /// "bilinear" or "bicubic".
     #[getter]
     fn interpolation(&self) -> &'static str {

@@ -221,6 +221,28 @@ impl std::fmt::Debug for GradientBounds {
     }
 }
 
+/// The bytes a [`Heightfield`] holds, part by part (see [`Heightfield::memory`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct HeightfieldMemory {
+    /// The grid's heights: 8 bytes (f64) per node.
+    pub heights: usize,
+    /// Bicubic only: the node derivatives ∂h/∂x, ∂h/∂y, ∂²h/∂x∂y, 24 bytes (3 f64) per node;
+    /// 0 for bilinear.
+    pub derivatives: usize,
+    /// Which cells have four known corners: one bit per cell.
+    pub known_cells: usize,
+    /// The per-cell gradient bounds of the slope-limit checks (4 bytes, an f32 rounded up,
+    /// per cell) and their tiles' flags: 0 until a slope limit is first checked.
+    pub slope_bounds: usize,
+}
+
+impl HeightfieldMemory {
+    /// The sum of the parts.
+    pub fn total(&self) -> usize {
+        self.heights + self.derivatives + self.known_cells + self.slope_bounds
+    }
+}
+
 /// A slope limit in degrees, prepared for [`Heightfield::slope_within`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SlopeLimit {
@@ -368,6 +390,22 @@ impl Heightfield {
     /// The rectangle covered by the grid's nodes.
     pub fn bounds(&self) -> Bounds {
         self.grid.bounds()
+    }
+
+    /// The bytes held by the heightfield's arrays, part by part (the few fixed-size fields
+    /// aside). Heights are stored once, in the grid; the bicubic patches are formed from them
+    /// and the stored derivatives at each query.
+    pub fn memory(&self) -> HeightfieldMemory {
+        use std::mem::size_of;
+        let slope_bounds = self.gradient_bounds.store.get().map_or(0, |st| {
+            st.cells.len() * size_of::<AtomicU32>() + st.tiles.len() * size_of::<OnceLock<()>>()
+        });
+        HeightfieldMemory {
+            heights: size_of_val(self.grid.heights()),
+            derivatives: self.derivatives.capacity() * size_of::<NodeDerivatives>(),
+            known_cells: self.cell_known.0.capacity() * size_of::<u64>(),
+            slope_bounds,
+        }
     }
 
     /// True when every node is known, so every in-bounds point has a height.
@@ -746,6 +784,42 @@ mod tests {
             }
         }
         ElevationGrid::from_heights(h, nx, ny, r, o).unwrap()
+    }
+
+    #[test]
+    fn memory_counts_each_part_once() {
+        let (nx, ny) = (100, 80);
+        let g = grid_of(
+            |x, y| (0.3 * x).sin() + 0.1 * y * y,
+            nx,
+            ny,
+            0.5,
+            [1.0, -2.0],
+        );
+        let bicubic = Heightfield::new(g.clone(), Interpolation::Bicubic);
+        let m = bicubic.memory();
+        let cells = (nx - 1) * (ny - 1);
+        assert_eq!(m.heights, 8 * nx * ny);
+        assert_eq!(m.derivatives, 24 * nx * ny);
+        assert_eq!(m.known_cells, 8 * cells.div_ceil(64));
+        assert_eq!(m.slope_bounds, 0, "no slope limit checked yet");
+        assert_eq!(m.total(), m.heights + m.derivatives + m.known_cells);
+        // About 32 bytes a node: heights once, three derivatives, a bit per cell.
+        assert!((m.total() as f64 / (nx * ny) as f64) < 32.2, "{m:?}");
+        // The first slope check allocates the bounds: 4 bytes per cell and the tiles' flags.
+        assert!(
+            bicubic
+                .slope_within(Point2::new(10.0, 5.0), &SlopeLimit::new(30.0))
+                .is_some()
+        );
+        let after = bicubic.memory();
+        assert!(
+            after.slope_bounds >= 4 * cells && after.slope_bounds < 5 * cells,
+            "{after:?}"
+        );
+        let bilinear = Heightfield::new(g, Interpolation::Bilinear).memory();
+        assert_eq!(bilinear.derivatives, 0);
+        assert_eq!(bilinear.heights, m.heights);
     }
 
     fn probe_points() -> Vec<Point2<f64>> {

@@ -30,7 +30,8 @@ pub use crs::Crs;
 pub use error::{PLANNING_BYTES_PER_NODE, TerrainError, byte_size, compact, compact_value};
 pub use grid::{Aggregation, Binner, Bounds, DEFAULT_MAX_CELLS, ElevationGrid, MAX_ABS_HEIGHT};
 pub use heightfield::{
-    Heightfield, Interpolation, Sample, SlopeLimit, SlopePoint, THREE_POINT_DELTA,
+    Heightfield, HeightfieldMemory, Interpolation, Sample, SlopeLimit, SlopePoint,
+    THREE_POINT_DELTA,
 };
 pub use io::{
     DEFAULT_MAX_READ_BYTES, parse_point_cloud, read_point_cloud, read_point_cloud_with_limit,

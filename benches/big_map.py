@@ -7,10 +7,13 @@ metric. Memory is read from /proc/self/status: the resident set after building t
 (VmRSS, minus the interpreter's before), and the peak (VmHWM, reset through
 /proc/self/clear_refs before each search) while each search runs. The cost-to-come call returns
 its field as a float64 array: 8 of its bytes per node are the answer handed to Python, not
-search state; they are reported apart. Throughput is reached nodes per second of the search.
+search state; they are reported apart. The terrain's bytes are also broken down as the terrain
+itself counts them (`Terrain.memory`: heights, derivatives, known-cell bits, slope bounds), and
+the search state is the peak above the terrain's resident set. Throughput is reached nodes per
+second of the search.
 
     python3 benches/big_map.py [--sizes 1024 4096 8192] [--res 0.1]
-    python3 benches/big_map.py --sizes 10000     # 10^8 nodes: about 7 GB at 65 bytes per node
+    python3 benches/big_map.py --sizes 10000     # 10^8 nodes: about 5 GB at about 50 bytes per node
 
 Linux only (reads /proc). Run on an otherwise idle machine; quote `uptime` with the figures.
 """
@@ -56,6 +59,8 @@ def child(n: int, res: float) -> dict:
     terrain_kib = status_kib("VmRSS") - base
     build_peak_kib = status_kib("VmHWM") - base
     nodes = n * n
+    # The terrain's own account of its arrays, part by part (no slope limit here, so no bounds).
+    parts = {k: v / nodes for k, v in terrain.memory.items()}
     ox, oy = terrain.origin
     start, goal = (ox + res, oy + res), (ox + side - res, oy + side - res)
     metric = roughplan.Distance()
@@ -76,6 +81,9 @@ def child(n: int, res: float) -> dict:
     return {
         "n": n, "nodes": nodes, "res_m": res,
         "build_s": build_s, "terrain_bytes_per_node": terrain_kib * 1024 / nodes,
+        "terrain_parts_bytes_per_node": parts,
+        "astar_search_bytes_per_node": (astar_peak_kib - terrain_kib) * 1024 / nodes,
+        "cost_to_come_search_bytes_per_node": (ctc_peak_kib - terrain_kib) * 1024 / nodes - 8.0,
         "build_peak_bytes_per_node": build_peak_kib * 1024 / nodes,
         "astar_s": astar_s, "astar_expanded": a.nodes_expanded,
         "astar_peak_bytes_per_node": astar_peak_kib * 1024 / nodes,
@@ -107,6 +115,12 @@ def main() -> None:
               f"B/node in {row['astar_s']:.2f} s, cost-to-come peak {row['cost_to_come_peak_bytes_per_node']:.1f} "
               f"B/node ({row['cost_to_come_peak_minus_output_bytes_per_node']:.1f} without the returned field) "
               f"in {row['cost_to_come_s']:.2f} s = {row['cost_to_come_nodes_per_s'] / 1e6:.2f} M nodes/s", flush=True)
+        p = row["terrain_parts_bytes_per_node"]
+        print(f"        breakdown, B/node: heights {p['heights']:.2f} + derivatives {p['derivatives']:.2f} + known cells "
+              f"{p['known_cells']:.3f} + slope bounds {p['slope_bounds']:.2f} = {p['total']:.2f} held by the terrain "
+              f"(resident {row['terrain_bytes_per_node']:.2f}); search state above the terrain: A* "
+              f"{row['astar_search_bytes_per_node']:.2f}, cost-to-come {row['cost_to_come_search_bytes_per_node']:.2f} "
+              f"(+ 8 returned)", flush=True)
     base = rows[0]["cost_to_come_nodes_per_s"]
     for row in rows[1:]:
         print(f"cost-to-come throughput at {row['n']}^2: {100 * row['cost_to_come_nodes_per_s'] / base:.0f}% "

@@ -164,9 +164,10 @@ pub fn byte_size(bytes: u128) -> String {
 }
 
 /// Peak memory of planning on a grid, bytes per node, as measured by `benches/big_map.py`
-/// (4096² and 8192² nodes): the grid's heights (8), the bicubic heightfield's nodes (32) and
-/// cell flags (1), and the search state with the cost-to-come field handed back (about 20).
-pub const PLANNING_BYTES_PER_NODE: u64 = 61;
+/// (4096² and 8192² nodes, 52.3 rounded up): the grid's heights (8), the bicubic heightfield's
+/// node derivatives (24) and known-cell bits (1/8), and the search state with the cost-to-come
+/// field handed back (about 20).
+pub const PLANNING_BYTES_PER_NODE: u64 = 53;
 
 /// The bytes of an `nx` x `ny` grid at `per_node` bytes a node, for a message.
 fn grid_bytes(nx: f64, ny: f64, per_node: u64) -> String {

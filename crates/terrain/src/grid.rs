@@ -7,8 +7,10 @@
 
 use crate::{PointCloud, TerrainError};
 
-/// Default memory guard: at most this many grid nodes (800 MB of `f64` heights).
-pub const DEFAULT_MAX_CELLS: u64 = 100_000_000;
+/// Default memory guard: at most this many grid nodes (1.2 GB of `f64` heights; about 8 GB to
+/// plan on at [`crate::PLANNING_BYTES_PER_NODE`]). A 1 km x 1 km area at 0.1 m, 10,001² nodes,
+/// fits.
+pub const DEFAULT_MAX_CELLS: u64 = 150_000_000;
 
 /// How the points that fall on one grid node are combined into that node's height.
 ///
@@ -763,6 +765,19 @@ mod tests {
         for bad in ["percentile", "percentile:x", "percentile:101", "p50", ""] {
             assert!(bad.parse::<Aggregation>().is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn the_default_guard_admits_a_square_kilometre_at_a_decimetre() {
+        // Nodes at both ends: 10,001 a side.
+        assert!(check_size(10_001, 10_001, DEFAULT_MAX_CELLS).is_ok());
+        let err = check_size(12_248, 12_248, DEFAULT_MAX_CELLS).unwrap_err();
+        let msg = err.to_string();
+        // 12,248² = 150,013,504 nodes: their heights and what planning on them takes.
+        let planning = 150_013_504 * crate::PLANNING_BYTES_PER_NODE;
+        assert!(msg.contains("limit of 150000000 cells"), "{msg}");
+        assert!(msg.contains("1200108032 bytes"), "{msg}");
+        assert!(msg.contains(&format!("{planning} bytes")), "{msg}");
     }
 
     #[test]

@@ -152,3 +152,23 @@ def test_complex_arrays_are_rejected_not_truncated():
         incline().height(np.ones((2, 2), dtype=complex))
     with pytest.raises(ValueError, match="complex"):
         Terrain.from_points(np.ones((4, 3), dtype=np.complex64))
+
+
+def test_memory_counts_heights_once_derivatives_and_bits():
+    ny, nx = 70, 90
+    h = np.fromfunction(lambda i, j: np.sin(0.2 * j) + 0.01 * i * i, (ny, nx))
+    t = Terrain.from_heights(h, resolution=0.5, interpolation="bicubic")
+    m = t.memory
+    assert set(m) == {"heights", "derivatives", "known_cells", "slope_bounds", "total"}
+    cells = (nx - 1) * (ny - 1)
+    assert m["heights"] == 8 * nx * ny
+    assert m["derivatives"] == 24 * nx * ny
+    assert m["known_cells"] == 8 * math.ceil(cells / 64)
+    assert m["slope_bounds"] == 0
+    assert m["total"] == m["heights"] + m["derivatives"] + m["known_cells"]
+    # A slope-limited plan builds the per-cell bounds (an f32 each): 4 bytes a cell and flags.
+    roughplan.astar(t, (1.0, 1.0), (40.0, 30.0), limits=roughplan.Limits(max_slope=85.0))
+    after = t.memory
+    assert 4 * cells <= after["slope_bounds"] < 5 * cells
+    assert after["total"] == m["total"] + after["slope_bounds"]
+    assert Terrain.from_heights(h, resolution=0.5, interpolation="bilinear").memory["derivatives"] == 0

@@ -5,9 +5,9 @@ synthetic Hills terrain of N x N nodes at 0.1 m (the grid and its bicubic height
 corner to corner and Dijkstra's full cost-to-come field from a corner, both under the distance
 metric. Memory is read from /proc/self/status: the resident set after building the terrain
 (VmRSS, minus the interpreter's before), and the peak (VmHWM, reset through
-/proc/self/clear_refs before each search) while each search runs. The cost-to-come call returns
-its field as a float64 array: 8 of its bytes per node are the answer handed to Python, not
-search state; they are reported apart. The terrain's bytes are also broken down as the terrain
+/proc/self/clear_refs before each search) while each search runs. The cost-to-come call hands
+the search's own float64 cost array to Python as its field (no copy), so its 8 bytes per node
+are both search state and the answer. The terrain's bytes are also broken down as the terrain
 itself counts them (`Terrain.memory`: heights, derivatives, known-cell bits, slope bounds), and
 the search state is the peak above the terrain's resident set. Throughput is reached nodes per
 second of the search.
@@ -83,14 +83,13 @@ def child(n: int, res: float) -> dict:
         "build_s": build_s, "terrain_bytes_per_node": terrain_kib * 1024 / nodes,
         "terrain_parts_bytes_per_node": parts,
         "astar_search_bytes_per_node": (astar_peak_kib - terrain_kib) * 1024 / nodes,
-        "cost_to_come_search_bytes_per_node": (ctc_peak_kib - terrain_kib) * 1024 / nodes - 8.0,
+        "cost_to_come_search_bytes_per_node": (ctc_peak_kib - terrain_kib) * 1024 / nodes,
         "build_peak_bytes_per_node": build_peak_kib * 1024 / nodes,
         "astar_s": astar_s, "astar_expanded": a.nodes_expanded,
         "astar_peak_bytes_per_node": astar_peak_kib * 1024 / nodes,
         "cost_to_come_s": ctc_s, "reached": reached,
         "cost_to_come_nodes_per_s": reached / ctc_s,
         "cost_to_come_peak_bytes_per_node": ctc_peak_kib * 1024 / nodes,
-        "cost_to_come_peak_minus_output_bytes_per_node": ctc_peak_kib * 1024 / nodes - 8.0,
     }
 
 
@@ -113,14 +112,13 @@ def main() -> None:
         print(f"{n:>6}^2 = {row['nodes']:>11,} nodes: terrain {row['terrain_bytes_per_node']:.1f} B/node "
               f"(build peak {row['build_peak_bytes_per_node']:.1f}), A* peak {row['astar_peak_bytes_per_node']:.1f} "
               f"B/node in {row['astar_s']:.2f} s, cost-to-come peak {row['cost_to_come_peak_bytes_per_node']:.1f} "
-              f"B/node ({row['cost_to_come_peak_minus_output_bytes_per_node']:.1f} without the returned field) "
-              f"in {row['cost_to_come_s']:.2f} s = {row['cost_to_come_nodes_per_s'] / 1e6:.2f} M nodes/s", flush=True)
+              f"B/node (its returned field included) in {row['cost_to_come_s']:.2f} s = {row['cost_to_come_nodes_per_s'] / 1e6:.2f} M nodes/s", flush=True)
         p = row["terrain_parts_bytes_per_node"]
         print(f"        breakdown, B/node: heights {p['heights']:.2f} + derivatives {p['derivatives']:.2f} + known cells "
               f"{p['known_cells']:.3f} + slope bounds {p['slope_bounds']:.2f} = {p['total']:.2f} held by the terrain "
               f"(resident {row['terrain_bytes_per_node']:.2f}); search state above the terrain: A* "
               f"{row['astar_search_bytes_per_node']:.2f}, cost-to-come {row['cost_to_come_search_bytes_per_node']:.2f} "
-              f"(+ 8 returned)", flush=True)
+              f"(8 of them the f64 field returned)", flush=True)
     base = rows[0]["cost_to_come_nodes_per_s"]
     for row in rows[1:]:
         print(f"cost-to-come throughput at {row['n']}^2: {100 * row['cost_to_come_nodes_per_s'] / base:.0f}% "

@@ -113,7 +113,7 @@ fn absurd_extents_are_refused_before_allocating_with_the_size() {
     // And what planning on it would take, at the measured bytes per node.
     assert!(
         msg.contains(
-            "of heights, 53000106000053 bytes with its heightfield and a search (53 bytes a node)"
+            "of heights, 45000090000045 bytes with its heightfield and a search (45 bytes a node)"
         ),
         "{msg}"
     );

@@ -164,10 +164,11 @@ pub fn byte_size(bytes: u128) -> String {
 }
 
 /// Peak memory of planning on a grid, bytes per node, as measured by `benches/big_map.py`
-/// (4096² and 8192² nodes, 52.3 rounded up): the grid's heights (8), the bicubic heightfield's
-/// node derivatives (24) and known-cell bits (1/8), and the search state with the cost-to-come
-/// field handed back (about 20).
-pub const PLANNING_BYTES_PER_NODE: u64 = 53;
+/// (4096² to 10⁸ nodes, 44.3-44.5 rounded up): the grid's heights (8), the bicubic
+/// heightfield's node derivatives (24) and known-cell bits (1/8), and the search state (about
+/// 12: f64 costs, which `cost_to_come` hands back as its field, and u32 parents). A slope limit
+/// adds about 5 (per-cell bounds and node flags).
+pub const PLANNING_BYTES_PER_NODE: u64 = 45;
 
 /// The bytes of an `nx` x `ny` grid at `per_node` bytes a node, for a message.
 fn grid_bytes(nx: f64, ny: f64, per_node: u64) -> String {

@@ -7,8 +7,8 @@
 
 use crate::{PointCloud, TerrainError};
 
-/// Default memory guard: at most this many grid nodes (1.2 GB of `f64` heights; about 8 GB to
-/// plan on at [`crate::PLANNING_BYTES_PER_NODE`]). A 1 km x 1 km area at 0.1 m, 10,001² nodes,
+/// Default memory guard: at most this many grid nodes (1.2 GB of `f64` heights; about 6.8 GB
+/// to plan on at [`crate::PLANNING_BYTES_PER_NODE`]). A 1 km x 1 km area at 0.1 m, 10,001² nodes,
 /// fits.
 pub const DEFAULT_MAX_CELLS: u64 = 150_000_000;
 

@@ -15,9 +15,11 @@ use las::{Builder, PointData, PointDataBuilder, Reader, Transform, Vector, Vlr, 
 use crate::grid::check_resolution;
 use crate::{Aggregation, Binner, Crs, ElevationGrid, PointCloud, TerrainError};
 
-/// Point records read (or decompressed) per chunk while streaming a file: 480 KiB of records
+/// Point records read (or decompressed) per chunk while streaming a file: 240 KiB of records
 /// in point format 6, which stay in the L2 cache while they are decoded.
 const CHUNK_POINTS: u64 = 1 << 13;
+/// At most this many bytes of point records per chunk (more only for a single record).
+const CHUNK_BYTES: u64 = 1 << 18;
 /// The bytes of a point record that the reader decodes (the shortest format, 0, has 20).
 const MIN_RECORD: usize = 20;
 
@@ -234,18 +236,16 @@ fn open(path: &Path) -> Result<Opened, TerrainError> {
             ),
         ));
     };
-    if !compressed {
-        if needed > file_len {
-            return Err(TerrainError::parse(
-                path,
-                format!("byte offset {file_len}"),
-                format!(
-                    "truncated: the header declares {points} points of {} bytes from byte offset {}, \
-                     {needed} bytes in all, but the file has {file_len} bytes",
-                    raw.point_data_record_length, raw.offset_to_point_data
-                ),
-            ));
-        }
+    if !compressed && needed > file_len {
+        return Err(TerrainError::parse(
+            path,
+            format!("byte offset {file_len}"),
+            format!(
+                "truncated: the header declares {points} points of {} bytes from byte offset {}, \
+                 {needed} bytes in all, but the file has {file_len} bytes",
+                raw.point_data_record_length, raw.offset_to_point_data
+            ),
+        ));
     }
     if compressed {
         check_laz_items(path, &mut file, &raw, file_len)
@@ -594,14 +594,18 @@ fn stream(
     } = opened;
     let mut data: PointData = PointDataBuilder::new().for_header(reader.header()).build();
     let decoder = RecordDecoder::new(path, reader.header(), filter, data.record_len())?;
-    let mut points = vec![[0.0; 3]; CHUNK_POINTS as usize];
+    // Fewer records per chunk when they are long (up to 65,535 bytes each), so that a chunk's
+    // bytes stay near CHUNK_BYTES whatever the header declares (the fuzzer's LAZ headers with
+    // huge records made each chunk hundreds of MB).
+    let chunk = (CHUNK_BYTES / decoder.record_len as u64).clamp(1, CHUNK_POINTS);
+    let mut points = vec![[0.0; 3]; chunk as usize];
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     let mut index = 0u64;
     let mut kept = 0u64;
     loop {
         let n = guard(path, &format!("point {index}"), || {
             reader
-                .fill_points(CHUNK_POINTS, &mut data)
+                .fill_points(chunk, &mut data)
                 .map_err(|e| las_error(path, &format!("point {index}"), e))
         })?;
         if n == 0 {

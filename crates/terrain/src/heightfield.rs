@@ -272,6 +272,11 @@ fn hermite(t: f64) -> ([f64; 4], [f64; 4]) {
     )
 }
 
+/// Grid coordinates (in node steps) within this distance of an integer are put on it by
+/// [`Heightfield::sample`]: such points are evaluated on the grid line, in the cell `sample` picks
+/// there. The certified segment checks cut segments at the edges of these bands.
+pub(crate) const SNAP_TOL: f64 = 1e-9;
+
 impl Heightfield {
     /// Builds the heightfield over `grid` with the chosen interpolant.
     pub fn new(grid: ElevationGrid, interpolation: Interpolation) -> Self {
@@ -359,7 +364,7 @@ impl Heightfield {
         let (nx, ny) = (g.nx(), g.ny());
         let o = g.origin();
         let r = g.resolution();
-        const TOL: f64 = 1e-9;
+        const TOL: f64 = SNAP_TOL;
         // A point within a billionth of a cell of a grid line is put on it, so that a node's
         // position (origin + index · resolution, rounded) gives back exactly the node's height.
         // (`f + 0.5` truncated is the nearest integer wherever snapping matters: from -0.5 on;

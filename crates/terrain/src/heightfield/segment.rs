@@ -3,10 +3,12 @@
 //!
 //! # The argument
 //!
-//! A segment `a → b` is cut where it crosses grid lines; each piece lies in one closed cell,
-//! the cell [`Heightfield::sample`] uses for the piece's points. Inside a cell the gradient is a
-//! polynomial in the local coordinates `(u, v)`, and along the piece `u` and `v` are linear in
-//! the piece's parameter `s ∈ [0, 1]`, so each component of the gradient is a polynomial in `s`:
+//! A segment `a → b` is cut into pieces on which [`Heightfield::sample`] evaluates every point in
+//! one cell by one formula: where it crosses a grid line, and where a grid coordinate enters or
+//! leaves the band within `SNAP_TOL` (1e-9 of a cell) of a grid line, inside which `sample` puts
+//! the coordinate on the line. Inside a cell the gradient is a polynomial in the local
+//! coordinates `(u, v)`, and along a piece each is linear in the piece's parameter `s ∈ [0, 1]`
+//! (constant, 0 or 1, inside a band), so each component of the gradient is a polynomial in `s`:
 //!
 //! * bicubic: `∂h/∂u` has degree 2 in `u` and 3 in `v`, `∂h/∂v` degree 3 in `u` and 2 in `v`,
 //!   so both have degree at most 5 in `s`;
@@ -37,19 +39,25 @@
 //! dropped, the others are halved; the result is the largest value of `G` at an examined
 //! point, and no point of the segment exceeds it by more than that tolerance.
 //!
-//! Bilinear gradients jump across cell borders; a point on a border takes the gradient of the
-//! cell [`Heightfield::sample`] picks for it. Every piece is checked as a closed interval, so the
-//! points where the segment crosses a grid line are checked with both neighbouring cells'
-//! gradients; where it passes exactly through a node, the node's own sample is checked too
-//! (the cell `sample` picks there may be neither piece's).
+//! Bilinear gradients jump across cell borders, and inside a band `sample` may pick a cell the
+//! segment never enters (beside a node it passes close to, or across a line it runs along
+//! within 1e-9 of a cell). The pieces follow `sample`'s choice, so those points are checked with
+//! the gradient `sample` gives them. Every piece is checked as a closed interval, so at a
+//! piece's ends both neighbouring formulas are checked (the stricter reading; `sample` attains
+//! each of them at points as close to the end as rounding allows).
 
 use nalgebra::Point2;
 
-use super::{Heightfield, HermiteNode, Interpolation, SlopeLimit};
+use super::{Heightfield, HermiteNode, Interpolation, SNAP_TOL, SlopeLimit};
 use crate::TerrainError;
 
 /// Most halvings of a piece's parameter interval.
 pub(crate) const MAX_DEPTH: u32 = 40;
+
+/// Pieces shorter than this (in cells) between two band edges are rounding slivers (see
+/// `walk_pieces`): a hundredth of the snapping band, above the rounding of grid coordinates up
+/// to 10⁴ cells.
+const SLIVER: f64 = 1e-11;
 
 /// Relative tolerance of the comparisons of `G` (squared gradient, index units).
 const REL_TOL: f64 = 4e-12;
@@ -192,23 +200,31 @@ struct Piece {
     dv: f64,
 }
 
-/// Parameters `t` in (0, 1), increasing, where `f0 + t (f1 - f0)` crosses an integer.
-fn crossings(f0: f64, f1: f64) -> impl Iterator<Item = f64> {
+/// Parameters `t` in (0, 1), increasing, where `f0 + t (f1 - f0)` enters or leaves the band of
+/// width `2 SNAP_TOL` around an integer (where [`Heightfield::sample`] puts the coordinate on
+/// the grid line).
+fn band_edges(f0: f64, f1: f64) -> impl Iterator<Item = f64> {
     let d = f1 - f0;
-    let flat = d.abs() < 1e-12 || !d.is_finite();
-    let (first, last, step): (i64, i64, i64) = if flat {
-        (1, 0, 1)
-    } else if d > 0.0 {
-        (f0.floor() as i64 + 1, f1.ceil() as i64 - 1, 1)
+    let (k0, k1) = if d != 0.0 && d.is_finite() {
+        (f0.min(f1).floor() as i64 - 1, f0.max(f1).ceil() as i64 + 1)
     } else {
-        (f0.ceil() as i64 - 1, f1.floor() as i64 + 1, -1)
+        (0, -1)
     };
-    let count = if flat {
-        0
-    } else {
-        ((last - first) * step + 1).max(0)
-    };
-    (0..count).map(move |i| ((first + i * step) as f64 - f0) / d)
+    let n = (k1 - k0 + 1).max(0);
+    (0..2 * n)
+        .map(move |i| {
+            // Edges ascending in value (k - tol, k + tol, k + 1 - tol, ...), so ascending in `t`
+            // when `d > 0`; descending otherwise.
+            let i = if d > 0.0 { i } else { 2 * n - 1 - i };
+            let k = (k0 + i / 2) as f64;
+            let e = if i % 2 == 0 {
+                k - SNAP_TOL
+            } else {
+                k + SNAP_TOL
+            };
+            (e - f0) / d
+        })
+        .filter(|t| *t > 0.0 && *t < 1.0)
 }
 
 /// Outcome of walking the pieces: stop with a value, or go on.
@@ -218,17 +234,22 @@ enum Walk<T> {
 }
 
 impl Heightfield {
-    /// Calls `f` for each piece of `a → b` in order from `a`, and `node(t)` (bilinear only) where
-    /// the segment passes through a grid node between its ends. Errors where a piece has no
+    /// Calls `f` for each piece of `a → b` in order from `a`. Errors where a piece has no
     /// height (out of bounds, or an unknown cell), naming a point of it.
+    ///
+    /// The pieces follow [`Heightfield::sample`] exactly: the segment is cut where it enters or
+    /// leaves a cell and where a grid coordinate enters or leaves the band within `SNAP_TOL` of a
+    /// grid line. Inside a band `sample` evaluates the point on the line (in the cell it picks
+    /// there, which may be neither neighbouring piece's: near a node, or beside a segment that
+    /// runs along a line), so there the piece's coordinate is constant.
     fn walk_pieces<T>(
         &self,
         a: Point2<f64>,
         b: Point2<f64>,
         mut f: impl FnMut(&Piece) -> Walk<T>,
-        mut node: impl FnMut(f64) -> Walk<T>,
     ) -> Result<Option<T>, TerrainError> {
-        // Both ends in the (convex) bounds, so every piece is, and there are at most nx + ny.
+        // Both ends in the (convex) bounds, so every piece is, and there are at most
+        // 4 (nx + ny) + 1.
         self.locate(a)?;
         self.locate(b)?;
         let g = &self.grid;
@@ -237,51 +258,47 @@ impl Heightfield {
         let (fx0, fx1) = ((a.x - o[0]) / r, (b.x - o[0]) / r);
         let (fy0, fy1) = ((a.y - o[1]) / r, (b.y - o[1]) / r);
         let (dx, dy) = (fx1 - fx0, fy1 - fy0);
-        let bilinear = self.interpolation == Interpolation::Bilinear;
-        let mut xs = crossings(fx0, fx1).peekable();
-        let mut ys = crossings(fy0, fy1).peekable();
+        let span = dx.abs().max(dy.abs());
+        let mut xs = band_edges(fx0, fx1).peekable();
+        let mut ys = band_edges(fy0, fy1).peekable();
         let mut t0 = 0.0;
         loop {
-            let (tx, ty) = (xs.peek().copied(), ys.peek().copied());
-            let t1 = match (tx, ty) {
-                (Some(x), Some(y)) => {
-                    if bilinear
-                        && (x - y).abs() * (dx.abs() + dy.abs()) < 1e-9
-                        && let Walk::Stop(v) = node(x)
-                    {
-                        return Ok(Some(v));
-                    }
-                    if x <= y {
-                        xs.next();
-                        x
-                    } else {
-                        ys.next();
-                        y
-                    }
+            let t1 = match (xs.peek().copied(), ys.peek().copied()) {
+                (Some(x), Some(y)) if x <= y => {
+                    xs.next();
+                    x
+                }
+                (_, Some(y)) => {
+                    ys.next();
+                    y
                 }
                 (Some(x), None) => {
                     xs.next();
                     x
                 }
-                (None, Some(y)) => {
-                    ys.next();
-                    y
-                }
                 (None, None) => 1.0,
             }
             .min(1.0);
-            if t1 > t0 || t1 >= 1.0 {
+            // A piece between two band edges that coincide up to rounding (a grid diagonal
+            // enters both bands of its end node at once, up to an ulp) is rounding, not a part
+            // of the segment `sample` can be said to evaluate by a formula: it is left to its
+            // neighbours' closed ends. The first and the last piece are always kept.
+            let sliver = t0 > 0.0 && t1 < 1.0 && (t1 - t0) * span < SLIVER;
+            if (t1 > t0 || t1 >= 1.0) && !sliver {
                 let tm = 0.5 * (t0 + t1);
-                let (ix, iy) = self.cell_of(a + (b - a) * tm, fx0 + tm * dx, fy0 + tm * dy)?;
+                let q = if tm >= 1.0 { b } else { a + (b - a) * tm };
+                let (ix, iy, u, v) = self.cell_of(q, fx0 + tm * dx, fy0 + tm * dy)?;
+                // A snapped coordinate is an integer, so 0 or 1 in its cell; a free one is not.
+                let (snap_x, snap_y) = (u == 0.0 || u == 1.0, v == 0.0 || v == 1.0);
                 let piece = Piece {
                     ix,
                     iy,
                     t0,
                     t1,
-                    u0: fx0 + t0 * dx - ix as f64,
-                    v0: fy0 + t0 * dy - iy as f64,
-                    du: (t1 - t0) * dx,
-                    dv: (t1 - t0) * dy,
+                    u0: if snap_x { u } else { fx0 + t0 * dx - ix as f64 },
+                    v0: if snap_y { v } else { fy0 + t0 * dy - iy as f64 },
+                    du: if snap_x { 0.0 } else { (t1 - t0) * dx },
+                    dv: if snap_y { 0.0 } else { (t1 - t0) * dy },
                 };
                 if let Walk::Stop(v) = f(&piece) {
                     return Ok(Some(v));
@@ -294,10 +311,16 @@ impl Heightfield {
         }
     }
 
-    /// The cell [`Heightfield::locate`] picks for `q`, whose grid coordinates are `(fx, fy)`:
-    /// directly when `q` lies well inside a known cell, else by `locate`.
+    /// The cell and local coordinates [`Heightfield::locate`] gives for `q`, whose grid
+    /// coordinates are `(fx, fy)`: directly when `q` lies well inside a known cell, else by
+    /// `locate`.
     #[inline]
-    fn cell_of(&self, q: Point2<f64>, fx: f64, fy: f64) -> Result<(usize, usize), TerrainError> {
+    fn cell_of(
+        &self,
+        q: Point2<f64>,
+        fx: f64,
+        fy: f64,
+    ) -> Result<(usize, usize, f64, f64), TerrainError> {
         const INSIDE: f64 = 1e-8;
         if fx >= 0.0 && fy >= 0.0 {
             let (ix, iy) = (fx as usize, fy as usize);
@@ -311,11 +334,10 @@ impl Heightfield {
                 && v < 1.0 - INSIDE
                 && (self.all_known || self.cell_known[iy * (nx - 1) + ix])
             {
-                return Ok((ix, iy));
+                return Ok((ix, iy, u, v));
             }
         }
-        let (ix, iy, _, _) = self.locate(q)?;
-        Ok((ix, iy))
+        self.locate(q)
     }
 
     /// True when the gradient bound of cell `(ix, iy)` proves `limit` at every point of the
@@ -439,7 +461,7 @@ impl Heightfield {
         self.try_sample(b)?;
         if !self.all_known {
             // Part of the segment without height is an error whatever the slopes.
-            self.walk_pieces(a, b, |_| Walk::<()>::Continue, |_| Walk::Continue)?;
+            self.walk_pieces(a, b, |_| Walk::<()>::Continue)?;
         }
         if !(max_deg >= 0.0) {
             return Ok(Some(SlopePoint {
@@ -466,30 +488,22 @@ impl Heightfield {
     ) -> Result<Option<SlopePoint>, TerrainError> {
         let max_deg = limit.max_deg();
         if max_deg >= 90.0 {
-            return self.walk_pieces(a, b, |_| Walk::<SlopePoint>::Continue, |_| Walk::Continue);
+            return self.walk_pieces(a, b, |_| Walk::<SlopePoint>::Continue);
         }
         if !(max_deg >= 0.0) {
             return self.slope_violation(a, b, limit);
         }
         let k2 = (self.grid.resolution() * max_deg.to_radians().tan()).powi(2);
         let tol = k2 * (1.0 + REL_TOL);
-        self.walk_pieces(
-            a,
-            b,
-            |p| {
-                if f64::from(self.gradient_bound(p.ix, p.iy)) <= limit.fast_below {
-                    return Walk::Continue;
-                }
-                match self.decide_piece(a, b, p, tol, max_deg) {
-                    Some(w) => Walk::Stop(w),
-                    None => Walk::Continue,
-                }
-            },
-            |t| match self.exceeding(a + (b - a) * t, max_deg) {
+        self.walk_pieces(a, b, |p| {
+            if f64::from(self.gradient_bound(p.ix, p.iy)) <= limit.fast_below {
+                return Walk::Continue;
+            }
+            match self.decide_piece(a, b, p, tol, max_deg) {
                 Some(w) => Walk::Stop(w),
                 None => Walk::Continue,
-            },
-        )
+            }
+        })
     }
 
     /// Bernstein subdivision of one piece against `G <= tol`: a witness, or `None` when certified.
@@ -537,8 +551,10 @@ impl Heightfield {
     /// Exact to a stated tolerance, not sampled: per piece (cell) the squared gradient is a
     /// polynomial of degree at most 10, maximised by Bernstein branch and bound; cells whose
     /// gradient bound cannot beat the best value found are skipped. No point of the segment has
-    /// a slope more than 1e-9 degrees above the returned one (the value's own rounding aside);
-    /// the returned slope is attained at the returned point.
+    /// a slope more than 1e-9 degrees above the returned one (the value's own rounding aside).
+    /// The pieces are closed, so where a bilinear gradient jumps (at the edge of a grid line's
+    /// band) the value may be the limit from one side; the returned point is then the point of
+    /// that side nearest the edge among a few tried, where the slope is within a hair of it.
     pub fn max_slope_along(
         &self,
         a: Point2<f64>,
@@ -547,68 +563,73 @@ impl Heightfield {
         let sa = self.try_sample(a)?;
         let sb = self.try_sample(b)?;
         let r = self.grid.resolution();
-        // Best squared gradient in index units, and where.
-        let (mut best, mut at) = if sb.gradient.norm() > sa.gradient.norm() {
-            ((sb.gradient.norm() * r).powi(2), b)
+        // Best squared gradient in index units, and where: a point, and the piece and its
+        // parameter when it came from a piece's polynomial.
+        type Where = (Point2<f64>, Option<(Piece, f64)>);
+        let (mut best, mut at): (f64, Where) = if sb.gradient.norm() > sa.gradient.norm() {
+            ((sb.gradient.norm() * r).powi(2), (b, None))
         } else {
-            ((sa.gradient.norm() * r).powi(2), a)
+            ((sa.gradient.norm() * r).powi(2), (a, None))
         };
-        let consider = |g2: f64, q: Point2<f64>, best: &mut f64, at: &mut Point2<f64>| {
+        let consider = |g2: f64, p: &Piece, s: f64, best: &mut f64, at: &mut Where| {
             if g2 > *best {
                 *best = g2;
-                *at = q;
+                *at = (Self::piece_point(a, b, p, s), Some((*p, s)));
             }
         };
-        let mut nodes = Vec::new();
-        self.walk_pieces(
-            a,
-            b,
-            |p| {
-                let bound = f64::from(self.gradient_bound(p.ix, p.iy)) * r;
-                if bound * bound <= best * (1.0 + REL_TOL) {
-                    return Walk::<()>::Continue;
+        self.walk_pieces(a, b, |p| {
+            let bound = f64::from(self.gradient_bound(p.ix, p.iy)) * r;
+            if bound * bound <= best * (1.0 + REL_TOL) {
+                return Walk::<()>::Continue;
+            }
+            let c = self.squared_gradient_along(p);
+            consider(c[0], p, 0.0, &mut best, &mut at);
+            consider(c[N], p, 1.0, &mut best, &mut at);
+            let mut stack: Vec<([f64; N + 1], f64, f64, u32)> = vec![(c, 0.0, 1.0, 0)];
+            while let Some((c, s0, s1, depth)) = stack.pop() {
+                if max_coefficient(&c) <= best * (1.0 + REL_TOL) || depth >= MAX_DEPTH {
+                    continue;
                 }
-                let c = self.squared_gradient_along(p);
-                consider(c[0], Self::piece_point(a, b, p, 0.0), &mut best, &mut at);
-                consider(c[N], Self::piece_point(a, b, p, 1.0), &mut best, &mut at);
-                let mut stack: Vec<([f64; N + 1], f64, f64, u32)> = vec![(c, 0.0, 1.0, 0)];
-                while let Some((c, s0, s1, depth)) = stack.pop() {
-                    if max_coefficient(&c) <= best * (1.0 + REL_TOL) || depth >= MAX_DEPTH {
-                        continue;
-                    }
-                    let (left, right) = split(&c);
-                    let sm = 0.5 * (s0 + s1);
-                    consider(left[N], Self::piece_point(a, b, p, sm), &mut best, &mut at);
-                    // The half with the larger coefficients first: it raises `best` sooner.
-                    if max_coefficient(&left) > max_coefficient(&right) {
-                        stack.push((right, sm, s1, depth + 1));
-                        stack.push((left, s0, sm, depth + 1));
-                    } else {
-                        stack.push((left, s0, sm, depth + 1));
-                        stack.push((right, sm, s1, depth + 1));
-                    }
+                let (left, right) = split(&c);
+                let sm = 0.5 * (s0 + s1);
+                consider(left[N], p, sm, &mut best, &mut at);
+                // The half with the larger coefficients first: it raises `best` sooner.
+                if max_coefficient(&left) > max_coefficient(&right) {
+                    stack.push((right, sm, s1, depth + 1));
+                    stack.push((left, s0, sm, depth + 1));
+                } else {
+                    stack.push((left, s0, sm, depth + 1));
+                    stack.push((right, sm, s1, depth + 1));
                 }
-                Walk::Continue
-            },
-            |t| {
-                nodes.push(a + (b - a) * t);
-                Walk::Continue
-            },
-        )?;
-        let mut slope_deg = (best.max(0.0).sqrt() / r).atan().to_degrees();
-        for q in nodes {
-            if let Some(s) = self.sample(q) {
-                let d = s.slope().to_degrees();
-                if d > slope_deg {
-                    slope_deg = d;
-                    at = q;
+            }
+            Walk::Continue
+        })?;
+        let slope_deg = (best.max(0.0).sqrt() / r).atan().to_degrees();
+        let (mut point, from) = at;
+        if let Some((p, s)) = from
+            && (s == 0.0 || s == 1.0)
+        {
+            // The end of a piece: `sample` may evaluate it in the neighbouring piece (a band's
+            // edge, where a bilinear gradient jumps). Step into the piece (a band is a few 1e-9
+            // of a cell long) until `sample` agrees to 1e-9 degrees, keeping the closest point.
+            let slope_at = |q: Point2<f64>| {
+                self.sample(q)
+                    .map_or(f64::NEG_INFINITY, |x| x.slope().to_degrees())
+            };
+            let mut off = (slope_at(point) - slope_deg).abs();
+            for k in [40, 30, 20, 10, 4, 1] {
+                if off <= 1e-9 {
+                    break;
+                }
+                let h = 0.5f64.powi(k);
+                let q = Self::piece_point(a, b, &p, if s == 0.0 { h } else { 1.0 - h });
+                let d = (slope_at(q) - slope_deg).abs();
+                if d < off {
+                    (off, point) = (d, q);
                 }
             }
         }
-        Ok(SlopePoint {
-            point: at,
-            slope_deg,
-        })
+        Ok(SlopePoint { point, slope_deg })
     }
 }
 
@@ -621,7 +642,11 @@ mod tests {
 
     /// Brute force: the slope (as `sample` evaluates it) every `1e-4` of the segment's length,
     /// both ends included; `None` where a sample has no height.
-    fn dense(field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> Option<(f64, Point2<f64>)> {
+    pub(super) fn dense(
+        field: &Heightfield,
+        a: Point2<f64>,
+        b: Point2<f64>,
+    ) -> Option<(f64, Point2<f64>)> {
         let n = 10_000;
         let mut best = (f64::NEG_INFINITY, a);
         for i in 0..=n {
@@ -638,36 +663,53 @@ mod tests {
         Some(best)
     }
 
-    /// Brute force at the grid-line crossings, where bilinear gradients jump: the slope at each
-    /// crossing and a millionth of a cell to either side of it (the largest, or `-inf`).
-    fn at_crossings(field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> f64 {
+    /// Brute force around the grid lines, where bilinear gradients jump and `sample` puts points
+    /// within 1e-9 of a cell on the line: the parameters where either coordinate crosses a grid
+    /// line or is 1e-9 of a cell off it cut the segment into intervals; the slope at three points
+    /// inside each (near both ends and in the middle; not in rounding slivers a few `SLIVER`
+    /// cells long, which the exact walk leaves to their neighbours) and at the ends (the
+    /// largest, or `-inf`).
+    pub(super) fn at_crossings(field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> f64 {
         let g = field.grid();
         let (o, r) = (g.origin(), g.resolution());
-        let (d, span) = (b - a, ((b - a).x.abs() + (b - a).y.abs()) / r);
-        let mut ts = Vec::new();
-        for i in 0..g.nx() {
-            let x = o[0] + i as f64 * r;
-            if d.x != 0.0 {
-                ts.push((x - a.x) / d.x);
+        let (fa, fb) = (((a - Point2::from(o)) / r), ((b - Point2::from(o)) / r));
+        let mut ts = vec![0.0, 1.0];
+        for (f0, f1, n) in [(fa.x, fb.x, g.nx()), (fa.y, fb.y, g.ny())] {
+            if f1 == f0 {
+                continue;
             }
-        }
-        for j in 0..g.ny() {
-            let y = o[1] + j as f64 * r;
-            if d.y != 0.0 {
-                ts.push((y - a.y) / d.y);
-            }
-        }
-        let dt = if span > 0.0 { 1e-6 / span } else { 0.0 };
-        let mut best = f64::NEG_INFINITY;
-        for t in ts {
-            for t in [t - dt, t, t + dt] {
-                if (0.0..=1.0).contains(&t)
-                    && let Some(s) = field.sample(a + d * t)
-                {
-                    best = best.max(s.slope().to_degrees());
+            for k in 0..n {
+                for off in [-1e-9, 0.0, 1e-9] {
+                    let t = (k as f64 + off - f0) / (f1 - f0);
+                    if t > 0.0 && t < 1.0 {
+                        ts.push(t);
+                    }
                 }
             }
         }
+        ts.sort_by(f64::total_cmp);
+        let mut best = f64::NEG_INFINITY;
+        let mut at = |t: f64| {
+            let q = if t >= 1.0 { b } else { a + (b - a) * t };
+            if let Some(s) = field.sample(q) {
+                best = best.max(s.slope().to_degrees());
+            }
+        };
+        // Not inside rounding slivers, nor within SLIVER of a cell of an edge: `sample`'s own
+        // grid coordinates carry rounding (~1e-14 of a cell), so right at an edge it may take
+        // the sliver's cell (see `walk_pieces`).
+        let span = (fb - fa).abs().max();
+        let margin = SLIVER / span.max(f64::MIN_POSITIVE);
+        for w in ts.windows(2) {
+            let d = margin.max(1e-6 * (w[1] - w[0]));
+            if (w[1] - w[0]) * span >= 3.0 * SLIVER {
+                for t in [w[0] + d, 0.5 * (w[0] + w[1]), w[1] - d] {
+                    at(t);
+                }
+            }
+        }
+        at(0.0);
+        at(1.0);
         best
     }
 
@@ -789,37 +831,39 @@ mod tests {
                     }
                     Err(other) => return Err(TestCaseError::fail(format!("{other:?}"))),
                 };
+                // Bilinear slopes jump at grid lines (and where `sample` puts a point on a line,
+                // the cell it picks may be neither neighbouring piece's), so the brute force also
+                // samples at and just beside every grid-line crossing.
+                let brute = dense_max.max(at_crossings(&field, a, b));
                 // The maximum is at least every sample, and attained (to rounding) on the segment.
+                // Around the grid lines, 1e-7 degrees: next to a rounding sliver (left to its
+                // neighbours), `sample` can be that much steeper a few 1e-9 of a cell away.
                 prop_assert!(
-                    max.slope_deg >= dense_max - 1e-9,
-                    "{interpolation:?} {a} -> {b}: {} < {dense_max}",
+                    max.slope_deg >= dense_max - 1e-9 && max.slope_deg >= brute - 1e-7,
+                    "{interpolation:?} {a} -> {b}: {} < {dense_max} or {brute}",
                     max.slope_deg
                 );
-                // Bilinear slopes jump at grid lines (and a node's sample may belong to neither
-                // neighbouring piece), so the brute force also samples the crossings.
-                let brute = dense_max.max(at_crossings(&field, a, b));
                 prop_assert!(
                     max.slope_deg <= brute + 1e-3,
                     "{interpolation:?} {a} -> {b}: {} >> {brute}",
                     max.slope_deg
                 );
                 prop_assert!(off_segment(max.point, a, b) <= 1e-9 * (1.0 + (b - a).norm()));
-                if interpolation == Interpolation::Bicubic {
-                    let at = field.sample(max.point).unwrap().slope().to_degrees();
-                    prop_assert!(
-                        (at - max.slope_deg).abs() <= 1e-7,
-                        "{at} vs {}",
-                        max.slope_deg
-                    );
-                }
+                let at = field.sample(max.point).unwrap().slope().to_degrees();
+                prop_assert!(
+                    (at - max.slope_deg).abs() <= 1e-7,
+                    "{interpolation:?} {a} -> {b}: {at} at {} vs {}",
+                    max.point,
+                    max.slope_deg
+                );
                 let mut limits = vec![
-                    dense_max,
-                    dense_max + 1e-7,
-                    dense_max - 1e-7,
+                    brute,
+                    brute + 1e-7,
+                    brute - 1e-7,
                     max.slope_deg,
                     max.slope_deg + 1e-8,
                     max.slope_deg - 1e-8,
-                    rng.random_range(0.0..dense_max.max(1e-3) * 1.2),
+                    rng.random_range(0.0..brute.max(1e-3) * 1.2),
                     0.0,
                     90.0,
                 ];
@@ -828,8 +872,9 @@ mod tests {
                     let limit = SlopeLimit::new(max_deg);
                     match field.slope_violation(a, b, &limit) {
                         Ok(None) => prop_assert!(
-                            dense_max <= max_deg + 1e-9,
-                            "{interpolation:?} {a} -> {b}: accepted at {max_deg}, sampled {dense_max}"
+                            dense_max <= max_deg + 1e-9 && brute <= max_deg + 1e-7,
+                            "{interpolation:?} {a} -> {b}: accepted at {max_deg}, sampled \
+                             {dense_max}, {brute} around grid lines"
                         ),
                         Ok(Some(w)) => {
                             prop_assert!(w.slope_deg > max_deg);
@@ -847,17 +892,9 @@ mod tests {
                     field.slope_violation(a, b, &SlopeLimit::new(max.slope_deg + 1e-6)),
                     Ok(None)
                 );
-                // Bicubic: the maximum is attained, so just below it fails. Bilinear: `sample`
-                // snaps points within 1e-9 of a cell of a grid line onto it, where the gradient
-                // jumps, so the largest slope it returns can stay below the closed pieces'
-                // maximum; just below the best brute-force sample fails.
-                let floor = if interpolation == Interpolation::Bicubic {
-                    max.slope_deg
-                } else {
-                    brute
-                };
-                if floor > 1e-6 {
-                    let below = field.slope_violation(a, b, &SlopeLimit::new(floor - 1e-6));
+                // The maximum is attained, so just below it fails.
+                if max.slope_deg > 1e-6 {
+                    let below = field.slope_violation(a, b, &SlopeLimit::new(max.slope_deg - 1e-6));
                     prop_assert!(
                         matches!(below, Ok(Some(_))),
                         "{interpolation:?} {a:?} -> {b:?}: {max:?} {below:?}"
@@ -1039,5 +1076,43 @@ mod tests {
         let limit = SlopeLimit::new(0.5 * (coarse + m.slope_deg));
         let w = field.slope_violation(a, b, &limit).unwrap().unwrap();
         assert!(w.slope_deg > limit.max_deg());
+    }
+
+    /// A rough bilinear terrain (proptest seed 9077843373618749375) and a segment that passes
+    /// within 1e-9 of a cell of node (7, 2) and then runs just below the grid line y = 2 at a
+    /// shallow angle. `sample` puts those points on the line, so it evaluates them in cell
+    /// (6, 2), which the segment never enters: 71.92 degrees there, against 69.51 at the end
+    /// `b`. The walk once cut only at grid lines (cell (6, 1) after the node), so the maximum
+    /// reported 69.51 and a limit just below 71.92 was accepted although `sample` exceeds it.
+    #[test]
+    fn a_point_that_sample_snaps_into_a_cell_the_segment_misses_is_checked() {
+        let seed = 9_077_843_373_618_749_375;
+        let field = Heightfield::new(terrain(seed, false, 0.0, false), Interpolation::Bilinear);
+        let a = Point2::new(4.731518870511073, 14.92670153127766);
+        let b = Point2::new(2.9360984499497285, 14.924917997895545);
+        let brute = dense(&field, a, b)
+            .unwrap()
+            .0
+            .max(at_crossings(&field, a, b));
+        assert!(brute > 71.92, "{brute}");
+        let max = field.max_slope_along(a, b).unwrap();
+        assert!((max.slope_deg - brute).abs() < 1e-6, "{max:?} vs {brute}");
+        let at = field.sample(max.point).unwrap().slope().to_degrees();
+        assert!((at - max.slope_deg).abs() < 1e-9, "{at} vs {max:?}");
+        let w = field
+            .slope_violation(a, b, &SlopeLimit::new(max.slope_deg - 1e-6))
+            .unwrap()
+            .unwrap();
+        assert!(w.slope_deg > max.slope_deg - 1e-6);
+        assert_eq!(
+            field.sample(w.point).unwrap().slope().to_degrees(),
+            w.slope_deg
+        );
+        assert_eq!(
+            field.slope_violation(a, b, &SlopeLimit::new(max.slope_deg + 1e-9)),
+            Ok(None)
+        );
+        // The whole proptest case.
+        check_terrain(terrain(seed, false, 0.0, false), seed ^ 0xabcd).unwrap();
     }
 }

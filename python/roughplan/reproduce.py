@@ -891,7 +891,8 @@ def table1_markdown(results: Dict[str, Any]) -> str:
         f"segment is cut into pieces of at most {step:g} m and heights are re-read from the "
         f"{results['terrain']['resolution_m']:g} m heightfield. distance = 3D length; height = the height-variation "
         f"metric (paper's three-point rule over each piece's planar length); inclination = the slope metric "
-        f"(θ1 + θm + θ2 + max) summed over the pieces; max angle = the steepest slope at any piece end or midpoint; "
+        f"(θ1 + θm + θ2 + max) summed over the pieces; max angle = the steepest slope anywhere along the path "
+        f"(exact, not sampled); "
         f"energy = the energy metric (30 kg).",
         "",
         f"Dijkstra: the {cfg['resolution']:g} m 8-connected grid. Lazy Theta*: any-angle paths through the same "

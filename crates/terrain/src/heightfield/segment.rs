@@ -666,8 +666,8 @@ mod tests {
     /// Brute force around the grid lines, where bilinear gradients jump and `sample` puts points
     /// within 1e-9 of a cell on the line: the parameters where either coordinate crosses a grid
     /// line or is 1e-9 of a cell off it cut the segment into intervals; the slope at three points
-    /// inside each (near both ends and in the middle; not in rounding slivers a few `SLIVER`
-    /// cells long, which the exact walk leaves to their neighbours) and at the ends (the
+    /// inside each (near both ends and in the middle; not in rounding slivers shorter than
+    /// `SLIVER` cells, which the exact walk leaves to their neighbours) and at the ends (the
     /// largest, or `-inf`).
     pub(super) fn at_crossings(field: &Heightfield, a: Point2<f64>, b: Point2<f64>) -> f64 {
         let g = field.grid();
@@ -695,14 +695,15 @@ mod tests {
                 best = best.max(s.slope().to_degrees());
             }
         };
-        // Not inside rounding slivers, nor within SLIVER of a cell of an edge: `sample`'s own
-        // grid coordinates carry rounding (~1e-14 of a cell), so right at an edge it may take
-        // the sliver's cell (see `walk_pieces`).
+        // Not inside rounding slivers, nor within SLIVER of a cell of an edge (a quarter of a
+        // short interval): `sample`'s own grid coordinates carry rounding (~1e-14 of a cell),
+        // so right at an edge it may take the sliver's cell (see `walk_pieces`).
         let span = (fb - fa).abs().max();
         let margin = SLIVER / span.max(f64::MIN_POSITIVE);
         for w in ts.windows(2) {
-            let d = margin.max(1e-6 * (w[1] - w[0]));
-            if (w[1] - w[0]) * span >= 3.0 * SLIVER {
+            let len = w[1] - w[0];
+            let d = (1e-6 * len).max(margin.min(0.25 * len));
+            if len * span >= SLIVER {
                 for t in [w[0] + d, 0.5 * (w[0] + w[1]), w[1] - d] {
                     at(t);
                 }

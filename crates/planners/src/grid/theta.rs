@@ -20,12 +20,13 @@
 
 use std::time::Instant;
 
-use nalgebra::Point3;
+use nalgebra::{Point2, Point3};
 use roughplan_terrain::Heightfield;
 
 use super::graph::{Graph, NEIGHBOURS};
 use super::queue::Queue;
 use super::{Endpoints, endpoints, join_cost, on_terrain};
+use crate::limits::covered;
 use crate::metric::{lerp, pieces};
 use crate::{Limits, Metric, PlanError, PlanResult, Query};
 
@@ -159,14 +160,39 @@ pub fn theta_star<M: Metric + ?Sized>(
     };
     let mut extra = n as u32;
     let (mut start_join_cost, mut goal_join_cost) = (0.0, 0.0);
+    // A join is costed like every other segment: over pieces no longer than a grid diagonal.
+    // (The snapped node is the nearest one whose join keeps the limits, so a join can be
+    // longer than a diagonal when nearer nodes are refused.)
+    let piece = std::f64::consts::SQRT_2 * g.resolution();
+    let join_cost = |which: &'static str, p: Point2<f64>, a: Point2<f64>, b: Point2<f64>| {
+        let whole = join_cost(field, metric, which, p, a, b)?;
+        if pieces((b - a).norm(), piece) == 1 {
+            return Ok(whole);
+        }
+        surface_cost(metric, field, on_terrain(field, a), on_terrain(field, b), piece).ok_or_else(|| {
+            PlanError::InvalidEndpoint {
+                which,
+                x: p.x,
+                y: p.y,
+                reason: format!(
+                    "cannot be joined to the grid: metric {:?} gives no cost for a piece of the segment ({}, {}) -> ({}, {})",
+                    metric.name(),
+                    a.x,
+                    a.y,
+                    b.x,
+                    b.y
+                ),
+            }
+        })
+    };
     if !s.exact {
-        start_join_cost = join_cost(field, metric, "start", start, start, s.at)?;
+        start_join_cost = join_cost("start", start, start, s.at)?;
         verts.start = extra;
         verts.start_join = Some(s.node);
         extra += 1;
     }
     if !t.exact {
-        goal_join_cost = join_cost(field, metric, "goal", goal, t.at, goal)?;
+        goal_join_cost = join_cost("goal", goal, t.at, goal)?;
         verts.goal = extra;
         verts.goal_join = Some(t.node);
         extra += 1;
@@ -193,6 +219,7 @@ pub fn theta_star<M: Metric + ?Sized>(
         // or join, or a checked segment).
         verified: vec![false; extra as usize],
         closed: vec![false; extra as usize],
+        known: KnownCells::new(field),
     };
     let out = search.run()?;
     let cost = search.cost[verts.goal as usize];
@@ -272,6 +299,71 @@ struct Search<'a, M: ?Sized> {
     parent: Vec<u32>,
     verified: Vec<bool>,
     closed: Vec<bool>,
+    known: KnownCells,
+}
+
+/// Counts of unknown cells over rectangles of cells (a summed-area table), so that a segment
+/// whose surrounding rectangle of cells is all known passes the known-area test without
+/// walking its cells. Empty when the field is fully known (the test is then not asked).
+struct KnownCells {
+    /// Cells per row plus one.
+    w: usize,
+    /// `sums[iy * w + ix]`: unknown cells among cells `(0..ix, 0..iy)`.
+    sums: Vec<u32>,
+    origin: [f64; 2],
+    resolution: f64,
+}
+
+impl KnownCells {
+    fn new(field: &Heightfield) -> Self {
+        let g = field.grid();
+        let (cx, cy) = (g.nx() - 1, g.ny() - 1);
+        let w = cx + 1;
+        let mut sums = Vec::new();
+        if !field.is_fully_known() {
+            sums = vec![0u32; w * (cy + 1)];
+            for iy in 0..cy {
+                let mut row = 0u32;
+                for ix in 0..cx {
+                    row += !field.cell_is_known(ix, iy) as u32;
+                    sums[(iy + 1) * w + ix + 1] = sums[iy * w + ix + 1] + row;
+                }
+            }
+        }
+        KnownCells {
+            w,
+            sums,
+            origin: g.origin(),
+            resolution: g.resolution(),
+        }
+    }
+
+    /// True when every cell within one cell of the segment `a → b`'s bounding box is known
+    /// and the box lies in the grid: the segment then lies in the known area, the answer
+    /// of `covered(field, a, b)`. False means "not shown here".
+    fn all_known_around(&self, a: Point2<f64>, b: Point2<f64>) -> bool {
+        if self.sums.is_empty() {
+            return false;
+        }
+        let h = self.sums.len() / self.w;
+        let (cells_x, cells_y) = ((self.w - 1) as f64, (h - 1) as f64);
+        let r = self.resolution;
+        let fx = [(a.x - self.origin[0]) / r, (b.x - self.origin[0]) / r];
+        let fy = [(a.y - self.origin[1]) / r, (b.y - self.origin[1]) / r];
+        let (x0, x1) = (fx[0].min(fx[1]), fx[0].max(fx[1]));
+        let (y0, y1) = (fy[0].min(fy[1]), fy[0].max(fy[1]));
+        // Inside the grid (NaN fails too).
+        if !(x0 >= 0.0 && y0 >= 0.0 && x1 <= cells_x && y1 <= cells_y) {
+            return false;
+        }
+        // Cells `lo..hi` in each direction: those the box touches, and one more each side.
+        let lo = |f: f64| (f as usize).saturating_sub(1);
+        let hi = |f: f64, n: usize| ((f as usize) + 2).min(n);
+        let (ix0, ix1) = (lo(x0), hi(x1, self.w - 1));
+        let (iy0, iy1) = (lo(y0), hi(y1, h - 1));
+        let s = |ix: usize, iy: usize| u64::from(self.sums[iy * self.w + ix]);
+        s(ix1, iy1) + s(ix0, iy0) == s(ix0, iy1) + s(ix1, iy0)
+    }
 }
 
 impl<M: Metric + ?Sized> Search<'_, M> {
@@ -332,9 +424,11 @@ impl<M: Metric + ?Sized> Search<'_, M> {
 
     fn line_of_sight(&self, p: u32, v: u32) -> bool {
         let (a, b) = (self.verts.point(p), self.verts.point(v));
-        self.graph
-            .limits()
-            .segment_allowed(self.verts.field, a.xy(), b.xy())
+        let (a, b) = (a.xy(), b.xy());
+        let field = self.verts.field;
+        self.graph.limits().segment_allowed_with(field, a, b, || {
+            self.known.all_known_around(a, b) || covered(field, a, b)
+        })
     }
 
     fn key(&self, v: u32) -> f64 {
@@ -437,8 +531,18 @@ impl<M: Metric + ?Sized> Search<'_, M> {
                 // ...or straight from `u`'s parent, on trust. The segment's cost (a sum over
                 // its pieces) is computed only when the metric's any-angle lower bound says it
                 // could win; the slack keeps rounding in the bound from hiding a tie.
+                //
+                // When `v` already hangs from `p` by an unchecked segment, that segment was
+                // costed from the same two points, so costing it again would give the same
+                // bits: `cost[p] + c == cost[v]` (a parent is an expanded vertex, whose cost
+                // no longer changes), which cannot improve `v` whichever of it and the grid
+                // edge wins. Skipping it is exact, and saves about a third of Theta*'s time
+                // on the paper's field (vertices expanded side by side share their parent,
+                // so each would cost the same segments to their common neighbours again).
                 let bar = best.map_or(self.cost[vi], |(b, _, _)| b.min(self.cost[vi]));
+                let same_segment = self.parent[vi] == p && !self.verified[vi];
                 if p != NONE
+                    && !same_segment
                     && (self.cost[p as usize]
                         + self
                             .metric
@@ -466,5 +570,61 @@ impl<M: Metric + ?Sized> Search<'_, M> {
             reached: false,
             expanded,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use roughplan_terrain::{ElevationGrid, Interpolation};
+
+    /// The summed-area shortcut only ever says "covered" where the cell walk says so too, and
+    /// says it often enough to matter.
+    #[test]
+    fn known_cells_shortcut_agrees_with_the_cell_walk() {
+        let (nx, ny, r) = (23usize, 19usize, 0.4);
+        let mut state = 12_345u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            state >> 33
+        };
+        let h: Vec<f64> = (0..nx * ny)
+            .map(|k| {
+                let (ix, iy) = (k % nx, k / nx);
+                // A hole and a ragged unknown border.
+                let hole = (8..11).contains(&ix) && (6..9).contains(&iy);
+                if hole || (ix + iy < 4) || next() % 37 == 0 {
+                    f64::NAN
+                } else {
+                    0.1 * (ix as f64).sin() + 0.05 * iy as f64
+                }
+            })
+            .collect();
+        let field = Heightfield::new(
+            ElevationGrid::from_heights(h, nx, ny, r, [-3.0, 1.5]).unwrap(),
+            Interpolation::Bicubic,
+        );
+        assert!(!field.is_fully_known());
+        let known = KnownCells::new(&field);
+        let g = field.grid();
+        let (mut shown, mut walked) = (0, 0);
+        for _ in 0..20_000 {
+            let (ax, ay) = ((next() as usize) % nx, (next() as usize) % ny);
+            let (bx, by) = ((next() as usize) % nx, (next() as usize) % ny);
+            let [x0, y0] = g.node_position(ax, ay);
+            let [x1, y1] = g.node_position(bx, by);
+            let (a, b) = (Point2::new(x0, y0), Point2::new(x1, y1));
+            let fast = known.all_known_around(a, b);
+            let exact = covered(&field, a, b);
+            assert!(!fast || exact, "{a} -> {b}");
+            shown += fast as usize;
+            walked += exact as usize;
+        }
+        // Points off the grid are never shown covered.
+        assert!(!known.all_known_around(Point2::new(-10.0, 2.0), Point2::new(0.0, 3.0)));
+        assert!(!known.all_known_around(Point2::new(f64::NAN, 2.0), Point2::new(0.0, 3.0)));
+        assert!(shown > 500 && walked > shown, "{shown} {walked}");
     }
 }

@@ -51,6 +51,7 @@ import sqlite3
 import sys
 import threading
 import time
+import uuid
 from typing import Any, Callable, Dict, Iterable, Iterator, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -1060,8 +1061,12 @@ def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any, c
         # the chunk comes back.
         workers = max(1, len(client.scheduler_info().get("workers", {})))
         chunks = _chunks(jobs, workers, chunk)
+        # Task keys unique to this run: a key submitted again on the same client while the
+        # scheduler still forgets the last run's task of that name can leave its future
+        # pending forever (a rerun of the same spec on one client hung that way).
+        run_id = uuid.uuid4().hex[:12]
         futures = client.map(run_jobs, chunks, [scattered[c[0].terrain.key] for c in chunks],
-                             key=[f"roughplan-jobs-{c[0].key}-{len(c)}" for c in chunks], pure=False)
+                             key=[f"roughplan-jobs-{run_id}-{c[0].key}-{len(c)}" for c in chunks], pure=False)
         chunk_of = {f.key: c for f, c in zip(futures, chunks)}
         # Results come back in batches as they finish (one round trip per batch, not per chunk).
         ac = as_completed(futures, with_results=True)

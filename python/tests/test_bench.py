@@ -484,7 +484,7 @@ seed = 5
 pairs = [[[-6.0, -6.0], [6.0, 6.0]]]
 [[planners]]
 type = "rrt_star"
-iterations = 2500
+iterations = 10000
 [[planners]]
 type = "dijkstra"
 """
@@ -525,7 +525,9 @@ def test_sigkill_at_any_moment_then_rerun_loses_and_duplicates_nothing(tmp_path)
     out = tmp_path / "out"
     db = out / "results.db"
     killed_at = []
-    for target in (3, 20):  # kill twice, at different points, while jobs are finishing
+    # Kill twice, at different points, while RRT* jobs are still to run (the 24 Dijkstra jobs
+    # take a millisecond each: killing among them could land after the run has finished).
+    for target in (3, 12):
         proc = subprocess.Popen(_bench_cmd(spec, out, "--quiet", "--threads", "2"), cwd=tmp_path)
         _wait_for_runs(proc, db, target)
         proc.send_signal(signal.SIGKILL)

@@ -493,6 +493,85 @@ impl Heightfield {
         if !(max_deg >= 0.0) {
             return self.slope_violation(a, b, limit);
         }
+        if self.cells_within_along(a, b, limit) {
+            return Ok(None);
+        }
+        self.slope_violation_walk(a, b, limit)
+    }
+
+    /// True when every cell in which [`Heightfield::sample`] can evaluate a point of the closed
+    /// segment `a → b` is known and certified within `limit` by its gradient bound
+    /// ([`Heightfield::cell_within`]); false when that is not proven (then the pieces decide).
+    ///
+    /// `sample` evaluates a point of the segment in a cell that contains its grid coordinates
+    /// after rounding (far below `1e-8` of a cell here) and snapping (`SNAP_TOL`): a cell within
+    /// `eps` of the segment in each coordinate. So the segment, grown by `eps` on every side, is
+    /// walked along its major axis slab by slab (one column or row each, grown by `eps`), and
+    /// every cell it meets must be certified. Both ends in bounds, so every point is, and the
+    /// indices are clamped as `sample` clamps them. When this holds, the walk over the pieces
+    /// accepts too (its pieces lie in these cells, each certified by its bound): the decision
+    /// is the same, without cutting the segment.
+    fn cells_within_along(&self, a: Point2<f64>, b: Point2<f64>, limit: &SlopeLimit) -> bool {
+        let g = &self.grid;
+        let (nx, ny) = (g.nx(), g.ny());
+        let o = g.origin();
+        let r = g.resolution();
+        let (fx0, fx1) = ((a.x - o[0]) / r, (b.x - o[0]) / r);
+        let (fy0, fy1) = ((a.y - o[1]) / r, (b.y - o[1]) / r);
+        let (wx, wy) = ((nx - 1) as f64, (ny - 1) as f64);
+        let inside = |f: f64, w: f64| f >= 0.0 && f <= w;
+        if !(inside(fx0, wx) && inside(fx1, wx) && inside(fy0, wy) && inside(fy1, wy)) {
+            return false;
+        }
+        let (dx, dy) = (fx1 - fx0, fy1 - fy0);
+        // Rounding of the points `a + (b - a) t` and of their grid coordinates, in cells: a few
+        // ulps of the coordinates' magnitude; 64 of them, plus ten snapping bands.
+        let m = [a.x, a.y, b.x, b.y, o[0], o[1]]
+            .iter()
+            .fold(0.0f64, |m, c| m.max(c.abs()));
+        let eps = 10.0 * SNAP_TOL + 64.0 * f64::EPSILON * (m / r + dx.abs() + dy.abs());
+        // Along the major axis `p` (so the minor one `q` changes by at most one per step).
+        let swap = dy.abs() > dx.abs();
+        let (p0, p1, q0, q1) = if swap {
+            (fy0, fy1, fx0, fx1)
+        } else {
+            (fx0, fx1, fy0, fy1)
+        };
+        let (p0, q0, p1, q1) = if p0 <= p1 {
+            (p0, q0, p1, q1)
+        } else {
+            (p1, q1, p0, q0)
+        };
+        let slope = if p1 > p0 { (q1 - q0) / (p1 - p0) } else { 0.0 };
+        let (np, nq) = if swap { (ny, nx) } else { (nx, ny) };
+        let clamp = |c: i64, n: usize| c.clamp(0, n as i64 - 2) as usize;
+        for c in (p0 - eps).floor() as i64..=(p1 + eps).floor() as i64 {
+            // The segment's points within `eps` of slab `c`, and their minor coordinates.
+            let lo = (c as f64 - eps).max(p0);
+            let hi = (c as f64 + 1.0 + eps).min(p1);
+            let (ql, qh) = (q0 + (lo - p0) * slope, q0 + (hi - p0) * slope);
+            let (qmin, qmax) = (ql.min(qh) - eps, ql.max(qh) + eps);
+            let cp = clamp(c, np);
+            for k in qmin.floor() as i64..=qmax.floor() as i64 {
+                let ck = clamp(k, nq);
+                let (ix, iy) = if swap { (ck, cp) } else { (cp, ck) };
+                if !self.cell_within(ix, iy, limit) {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// [`Heightfield::slope_violation_between`] by the pieces alone (no shortcut over cells);
+    /// for `0 <= limit < 90` degrees.
+    fn slope_violation_walk(
+        &self,
+        a: Point2<f64>,
+        b: Point2<f64>,
+        limit: &SlopeLimit,
+    ) -> Result<Option<SlopePoint>, TerrainError> {
+        let max_deg = limit.max_deg();
         let k2 = (self.grid.resolution() * max_deg.to_radians().tan()).powi(2);
         let tol = k2 * (1.0 + REL_TOL);
         self.walk_pieces(a, b, |p| {
@@ -1115,5 +1194,183 @@ mod tests {
         );
         // The whole proptest case.
         check_terrain(terrain(seed, false, 0.0, false), seed ^ 0xabcd).unwrap();
+    }
+
+    /// Brute force for the shortcut over cells: the cell `sample` evaluates in (`locate`) at
+    /// points every 1e-4 of the segment's length and where either grid coordinate is at, or
+    /// up to 2e-9 of a cell from, a grid line (inside and outside the snapping bands, and on
+    /// their edges): true when every such cell is certified within `limit` by its bound.
+    fn sampled_cells_within(
+        field: &Heightfield,
+        a: Point2<f64>,
+        b: Point2<f64>,
+        limit: &SlopeLimit,
+    ) -> bool {
+        let g = field.grid();
+        let (o, r) = (g.origin(), g.resolution());
+        let (fa, fb) = (((a - Point2::from(o)) / r), ((b - Point2::from(o)) / r));
+        let mut ts: Vec<f64> = (0..=10_000).map(|i| i as f64 / 10_000.0).collect();
+        for (f0, f1, n) in [(fa.x, fb.x, g.nx()), (fa.y, fb.y, g.ny())] {
+            if f1 == f0 {
+                continue;
+            }
+            for k in 0..n {
+                for off in [
+                    -2e-9, -1.01e-9, -1e-9, -0.99e-9, -0.5e-9, 0.0, 0.5e-9, 0.99e-9, 1e-9, 1.01e-9,
+                    2e-9,
+                ] {
+                    let t = (k as f64 + off - f0) / (f1 - f0);
+                    if (0.0..=1.0).contains(&t) {
+                        ts.push(t);
+                    }
+                }
+            }
+        }
+        ts.into_iter().all(|t| {
+            let q = if t >= 1.0 { b } else { a + (b - a) * t };
+            matches!(field.locate(q), Ok((ix, iy, _, _)) if field.cell_within(ix, iy, limit))
+        })
+    }
+
+    /// Segments that run along grid lines, at and beside them (inside, on the edge of and
+    /// outside the snapping band), at shallow angles across them, through nodes, and anywhere.
+    fn line_hugging_segments(
+        grid: &ElevationGrid,
+        rng: &mut rand_pcg::Pcg64,
+    ) -> Vec<(Point2<f64>, Point2<f64>)> {
+        let (nx, ny) = (grid.nx(), grid.ny());
+        let (o, r) = (grid.origin(), grid.resolution());
+        let at = |fx: f64, fy: f64| {
+            Point2::new(
+                o[0] + fx.clamp(0.0, (nx - 1) as f64) * r,
+                o[1] + fy.clamp(0.0, (ny - 1) as f64) * r,
+            )
+        };
+        let offsets = [
+            0.0, 1e-10, -1e-10, 5e-10, -5e-10, 1e-9, -1e-9, 2e-9, -2e-9, 1e-8, -1e-8, 1e-7, -1e-7,
+            1e-3, -1e-3,
+        ];
+        let mut out = Vec::new();
+        for k in 0..24 {
+            let off = offsets[rng.random_range(0..offsets.len())];
+            let off2 = offsets[rng.random_range(0..offsets.len())];
+            let (i, j) = (
+                rng.random_range(0..nx) as f64,
+                rng.random_range(0..ny) as f64,
+            );
+            let (s0, s1) = (
+                rng.random_range(0.0..(nx - 1) as f64),
+                rng.random_range(0.0..(nx - 1) as f64),
+            );
+            let (w0, w1) = (
+                rng.random_range(0.0..(ny - 1) as f64),
+                rng.random_range(0.0..(ny - 1) as f64),
+            );
+            let seg = match k % 6 {
+                // Along (or beside) a row line, from anywhere on it to anywhere.
+                0 => (at(s0, j + off), at(s1, j + off)),
+                // Along (or beside) a column line.
+                1 => (at(i + off, w0), at(i + off, w1)),
+                // At a shallow angle across a row line: the ends off by different amounts.
+                2 => (at(s0, j + off), at(s1, j + off2)),
+                3 => (at(i + off, w0), at(i + off2, w1)),
+                // From (beside) a node along a diagonal.
+                4 => {
+                    let d = rng.random_range(1..4) as f64
+                        * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+                    (at(i + off, j + off2), at(i + off + d, j + off2 + d))
+                }
+                _ => (at(s0, w0), at(s1, w1)),
+            };
+            out.push(seg);
+        }
+        out
+    }
+
+    /// The shortcut over cells is exact: where it accepts, every cell `sample` evaluates a
+    /// point of the segment in is certified by its bound (brute force along the segment and
+    /// around every grid line), the walk over the pieces accepts too, and the dense and
+    /// grid-line samples stay within the limit. Limits at and around the bounds of the cells
+    /// near the segment, so that it must tell a cell across a line from one beside it.
+    #[test]
+    fn cells_shortcut_is_exact_along_and_across_grid_lines_and_through_nodes() {
+        let (mut accepted, mut declined) = (0, 0);
+        for seed in 0..60u64 {
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(seed ^ 0x5eed);
+            let grid = terrain(
+                seed,
+                seed % 3 == 0,
+                if seed % 2 == 0 { 0.0 } else { 120.0 },
+                seed % 5 == 4,
+            );
+            for interpolation in [Interpolation::Bilinear, Interpolation::Bicubic] {
+                let field = Heightfield::new(grid.clone(), interpolation);
+                for (a, b) in line_hugging_segments(&grid, &mut rng) {
+                    let (ix, iy) = (
+                        rng.random_range(0..grid.nx() - 1),
+                        rng.random_range(0..grid.ny() - 1),
+                    );
+                    let bound = field.cell_slope_bound(ix, iy).min(89.0);
+                    for max_deg in [bound + 1e-4, bound - 1e-9, bound + 0.5, 89.0, 5.0] {
+                        let limit = SlopeLimit::new(max_deg);
+                        if !field.cells_within_along(a, b, &limit) {
+                            declined += 1;
+                            continue;
+                        }
+                        accepted += 1;
+                        assert!(
+                            sampled_cells_within(&field, a, b, &limit),
+                            "{interpolation:?} seed {seed} {a} -> {b} at {max_deg}: a point in an \
+                             uncertified cell"
+                        );
+                        assert_eq!(
+                            field.slope_violation_walk(a, b, &limit),
+                            Ok(None),
+                            "{interpolation:?} seed {seed} {a} -> {b} at {max_deg}"
+                        );
+                        let brute = dense(&field, a, b)
+                            .unwrap()
+                            .0
+                            .max(at_crossings(&field, a, b));
+                        assert!(brute <= max_deg + 1e-9, "{brute} > {max_deg}");
+                    }
+                }
+            }
+        }
+        // Not vacuous: both outcomes occur often.
+        assert!(
+            accepted > 1000 && declined > 1000,
+            "{accepted} accepted, {declined} declined"
+        );
+    }
+
+    /// A steep row of cells above a flat plain (bilinear): a segment just below the line
+    /// between them, inside the snapping band, is evaluated in the steep cells, so the shortcut
+    /// declines and the walk rejects it; outside the band it lies in the flat cells, and both
+    /// accept.
+    #[test]
+    fn cells_shortcut_follows_the_snapping_band_beside_a_steep_row() {
+        let (nx, ny, r) = (8, 6, 0.5);
+        // Rows 0..=3 flat, row 4 raised by 1 m: cells of row 3 (between y = 3 and 4) are steep.
+        let h = (0..nx * ny)
+            .map(|k| if k / nx >= 4 { 1.0 } else { 0.0 })
+            .collect();
+        let grid = ElevationGrid::from_heights(h, nx, ny, r, [0.0, 0.0]).unwrap();
+        let field = Heightfield::new(grid, Interpolation::Bilinear);
+        let limit = SlopeLimit::new(10.0);
+        for (off, in_band) in [(5e-10, true), (0.9e-9, true), (1e-6, false), (1e-3, false)] {
+            let y = (3.0 - off) * r;
+            let (a, b) = (Point2::new(0.3, y), Point2::new(3.1, y));
+            let walk = field.slope_violation_walk(a, b, &limit).unwrap();
+            assert_eq!(walk.is_some(), in_band, "{off}: {walk:?}");
+            assert_eq!(field.slope_violation(a, b, &limit).unwrap(), walk);
+            if in_band {
+                assert!(!field.cells_within_along(a, b, &limit), "{off}");
+            }
+            // Far enough from the band the shortcut decides alone.
+            if off >= 1e-6 {
+                assert!(field.cells_within_along(a, b, &limit), "{off}");
+            }
+        }
     }
 }

@@ -48,7 +48,9 @@
 
 use nalgebra::Point2;
 
-use super::{Heightfield, Interpolation, SNAP_TOL, SlopeLimit};
+use std::sync::atomic::Ordering;
+
+use super::{Heightfield, Interpolation, SNAP_TOL, SlopeLimit, UNBUILT};
 use crate::TerrainError;
 
 /// Most halvings of a piece's parameter interval.
@@ -227,6 +229,9 @@ fn band_edges(f0: f64, f1: f64) -> impl Iterator<Item = f64> {
         .filter(|t| *t > 0.0 && *t < 1.0)
 }
 
+/// Every parameter: [`Heightfield::walk_pieces`] visits every piece.
+const ALL: (f64, f64) = (f64::NEG_INFINITY, f64::INFINITY);
+
 /// Outcome of walking the pieces: stop with a value, or go on.
 enum Walk<T> {
     Continue,
@@ -246,6 +251,7 @@ impl Heightfield {
         &self,
         a: Point2<f64>,
         b: Point2<f64>,
+        keep: (f64, f64),
         mut f: impl FnMut(&Piece) -> Walk<T>,
     ) -> Result<Option<T>, TerrainError> {
         // Both ends in the (convex) bounds, so every piece is, and there are at most
@@ -285,6 +291,14 @@ impl Heightfield {
             // neighbours' closed ends. The first and the last piece are always kept.
             let sliver = t0 > 0.0 && t1 < 1.0 && (t1 - t0) * span < SLIVER;
             if (t1 > t0 || t1 >= 1.0) && !sliver {
+                if t1 < keep.0 || t0 > keep.1 {
+                    // Outside the parameters the caller asks for: skipped, not even located.
+                    t0 = t1;
+                    if t1 >= 1.0 {
+                        return Ok(None);
+                    }
+                    continue;
+                }
                 let tm = 0.5 * (t0 + t1);
                 let q = if tm >= 1.0 { b } else { a + (b - a) * tm };
                 let (ix, iy, u, v) = self.cell_of(q, fx0 + tm * dx, fy0 + tm * dy)?;
@@ -461,7 +475,7 @@ impl Heightfield {
         self.try_sample(b)?;
         if !self.all_known {
             // Part of the segment without height is an error whatever the slopes.
-            self.walk_pieces(a, b, |_| Walk::<()>::Continue)?;
+            self.walk_pieces(a, b, ALL, |_| Walk::<()>::Continue)?;
         }
         if !(max_deg >= 0.0) {
             return Ok(Some(SlopePoint {
@@ -488,30 +502,40 @@ impl Heightfield {
     ) -> Result<Option<SlopePoint>, TerrainError> {
         let max_deg = limit.max_deg();
         if max_deg >= 90.0 {
-            return self.walk_pieces(a, b, |_| Walk::<SlopePoint>::Continue);
+            return self.walk_pieces(a, b, ALL, |_| Walk::<SlopePoint>::Continue);
         }
         if !(max_deg >= 0.0) {
             return self.slope_violation(a, b, limit);
         }
-        if self.cells_within_along(a, b, limit) {
-            return Ok(None);
+        match self.uncertified_range(a, b, limit) {
+            None => Ok(None),
+            Some(keep) => self.slope_violation_walk(a, b, limit, keep),
         }
-        self.slope_violation_walk(a, b, limit)
     }
 
-    /// True when every cell in which [`Heightfield::sample`] can evaluate a point of the closed
-    /// segment `a → b` is known and certified within `limit` by its gradient bound
-    /// ([`Heightfield::cell_within`]); false when that is not proven (then the pieces decide).
+    /// Where the cells' gradient bounds leave the segment `a → b` to its pieces: `None` when
+    /// every cell in which [`Heightfield::sample`] can evaluate a point of the closed segment
+    /// is known and certified within `limit` ([`Heightfield::cell_within`]); else parameters
+    /// `(lo, hi)` such that every point at a parameter outside `[lo, hi]` is evaluated in such a
+    /// cell (the whole line when that is not proven).
     ///
     /// `sample` evaluates a point of the segment in a cell that contains its grid coordinates
     /// after rounding (far below `1e-8` of a cell here) and snapping (`SNAP_TOL`): a cell within
     /// `eps` of the segment in each coordinate. So the segment, grown by `eps` on every side, is
     /// walked along its major axis slab by slab (one column or row each, grown by `eps`), and
-    /// every cell it meets must be certified. Both ends in bounds, so every point is, and the
-    /// indices are clamped as `sample` clamps them. When this holds, the walk over the pieces
-    /// accepts too (its pieces lie in these cells, each certified by its bound): the decision
-    /// is the same, without cutting the segment.
-    fn cells_within_along(&self, a: Point2<f64>, b: Point2<f64>, limit: &SlopeLimit) -> bool {
+    /// the cells each slab meets are looked up. Both ends in bounds, so every point is, and the
+    /// indices are clamped as `sample` clamps them. A point lies in the slab of the cell
+    /// `sample` picks for it; outside the parameters of the slabs with an uncertified cell
+    /// (grown by `2 eps`), every point is certified. The walk over the pieces skips the pieces
+    /// there, which it would have certified by their cells' bounds anyway: the decision is the
+    /// same, without cutting the whole segment.
+    fn uncertified_range(
+        &self,
+        a: Point2<f64>,
+        b: Point2<f64>,
+        limit: &SlopeLimit,
+    ) -> Option<(f64, f64)> {
+        const WHOLE: Option<(f64, f64)> = Some((f64::NEG_INFINITY, f64::INFINITY));
         let g = &self.grid;
         let (nx, ny) = (g.nx(), g.ny());
         let o = g.origin();
@@ -521,7 +545,7 @@ impl Heightfield {
         let (wx, wy) = ((nx - 1) as f64, (ny - 1) as f64);
         let inside = |f: f64, w: f64| f >= 0.0 && f <= w;
         if !(inside(fx0, wx) && inside(fx1, wx) && inside(fy0, wy) && inside(fy1, wy)) {
-            return false;
+            return WHOLE;
         }
         let (dx, dy) = (fx1 - fx0, fy1 - fy0);
         // Rounding of the points `a + (b - a) t` and of their grid coordinates, in cells: a few
@@ -530,37 +554,68 @@ impl Heightfield {
             .iter()
             .fold(0.0f64, |m, c| m.max(c.abs()));
         let eps = 10.0 * SNAP_TOL + 64.0 * f64::EPSILON * (m / r + dx.abs() + dy.abs());
-        // Along the major axis `p` (so the minor one `q` changes by at most one per step).
+        // Along the major axis `p` (so the minor one `q` changes by at most one per slab).
         let swap = dy.abs() > dx.abs();
-        let (p0, p1, q0, q1) = if swap {
+        let (pa, pb, qa, qb) = if swap {
             (fy0, fy1, fx0, fx1)
         } else {
             (fx0, fx1, fy0, fy1)
         };
-        let (p0, q0, p1, q1) = if p0 <= p1 {
-            (p0, q0, p1, q1)
+        let (p0, q0, p1, q1) = if pa <= pb {
+            (pa, qa, pb, qb)
         } else {
-            (p1, q1, p0, q0)
+            (pb, qb, pa, qa)
         };
         let slope = if p1 > p0 { (q1 - q0) / (p1 - p0) } else { 0.0 };
         let (np, nq) = if swap { (ny, nx) } else { (nx, ny) };
         let clamp = |c: i64, n: usize| c.clamp(0, n as i64 - 2) as usize;
-        for c in (p0 - eps).floor() as i64..=(p1 + eps).floor() as i64 {
+        // The bounds looked up directly (an unknown cell's is +inf, which no limit passes).
+        let gb = &self.gradient_bounds;
+        let st = gb.store();
+        let certified = |ix: usize, iy: usize| {
+            let bits = st.cells[iy * gb.cx + ix].load(Ordering::Relaxed);
+            let bound = if bits == UNBUILT {
+                self.gradient_bound(ix, iy)
+            } else {
+                f32::from_bits(bits)
+            };
+            f64::from(bound) <= limit.fast_below
+        };
+        // Coordinates here are at least `-eps > -1`, so truncation toward zero differs from
+        // the floor only where both clamp to cell 0; slab -1, skipped so, meets no cell that
+        // slab 0 does not.
+        let mut uncertified: Option<(i64, i64)> = None;
+        for c in (p0 - eps) as i64..=(p1 + eps) as i64 {
             // The segment's points within `eps` of slab `c`, and their minor coordinates.
             let lo = (c as f64 - eps).max(p0);
             let hi = (c as f64 + 1.0 + eps).min(p1);
             let (ql, qh) = (q0 + (lo - p0) * slope, q0 + (hi - p0) * slope);
             let (qmin, qmax) = (ql.min(qh) - eps, ql.max(qh) + eps);
             let cp = clamp(c, np);
-            for k in qmin.floor() as i64..=qmax.floor() as i64 {
+            let all = (qmin as i64..=qmax as i64).all(|k| {
                 let ck = clamp(k, nq);
-                let (ix, iy) = if swap { (ck, cp) } else { (cp, ck) };
-                if !self.cell_within(ix, iy, limit) {
-                    return false;
+                if swap {
+                    certified(ck, cp)
+                } else {
+                    certified(cp, ck)
                 }
+            });
+            if !all {
+                uncertified = Some(uncertified.map_or((c, c), |(first, _)| (first, c)));
             }
         }
-        true
+        let (first, last) = uncertified?;
+        if pb == pa {
+            return WHOLE;
+        }
+        // The parameters of the uncertified slabs' points, grown by `2 eps` (which also covers
+        // the rounding of this division).
+        let t = |p: f64| (p - pa) / (pb - pa);
+        let (t0, t1) = (
+            t(first as f64 - 2.0 * eps),
+            t(last as f64 + 1.0 + 2.0 * eps),
+        );
+        Some((t0.min(t1), t0.max(t1)))
     }
 
     /// [`Heightfield::slope_violation_between`] by the pieces alone (no shortcut over cells);
@@ -570,11 +625,12 @@ impl Heightfield {
         a: Point2<f64>,
         b: Point2<f64>,
         limit: &SlopeLimit,
+        keep: (f64, f64),
     ) -> Result<Option<SlopePoint>, TerrainError> {
         let max_deg = limit.max_deg();
         let k2 = (self.grid.resolution() * max_deg.to_radians().tan()).powi(2);
         let tol = k2 * (1.0 + REL_TOL);
-        self.walk_pieces(a, b, |p| {
+        self.walk_pieces(a, b, keep, |p| {
             if f64::from(self.gradient_bound(p.ix, p.iy)) <= limit.fast_below {
                 return Walk::Continue;
             }
@@ -656,7 +712,7 @@ impl Heightfield {
                 *at = (Self::piece_point(a, b, p, s), Some((*p, s)));
             }
         };
-        self.walk_pieces(a, b, |p| {
+        self.walk_pieces(a, b, ALL, |p| {
             let bound = f64::from(self.gradient_bound(p.ix, p.iy)) * r;
             if bound * bound <= best * (1.0 + REL_TOL) {
                 return Walk::<()>::Continue;
@@ -1199,12 +1255,14 @@ mod tests {
     /// Brute force for the shortcut over cells: the cell `sample` evaluates in (`locate`) at
     /// points every 1e-4 of the segment's length and where either grid coordinate is at, or
     /// up to 2e-9 of a cell from, a grid line (inside and outside the snapping bands, and on
-    /// their edges): true when every such cell is certified within `limit` by its bound.
+    /// their edges), at the parameters outside `skip`: true when every such cell is certified
+    /// within `limit` by its bound.
     fn sampled_cells_within(
         field: &Heightfield,
         a: Point2<f64>,
         b: Point2<f64>,
         limit: &SlopeLimit,
+        skip: (f64, f64),
     ) -> bool {
         let g = field.grid();
         let (o, r) = (g.origin(), g.resolution());
@@ -1226,10 +1284,12 @@ mod tests {
                 }
             }
         }
-        ts.into_iter().all(|t| {
-            let q = if t >= 1.0 { b } else { a + (b - a) * t };
-            matches!(field.locate(q), Ok((ix, iy, _, _)) if field.cell_within(ix, iy, limit))
-        })
+        ts.into_iter()
+            .filter(|t| *t < skip.0 || *t > skip.1)
+            .all(|t| {
+                let q = if t >= 1.0 { b } else { a + (b - a) * t };
+                matches!(field.locate(q), Ok((ix, iy, _, _)) if field.cell_within(ix, iy, limit))
+            })
     }
 
     /// Segments that run along grid lines, at and beside them (inside, on the edge of and
@@ -1287,22 +1347,21 @@ mod tests {
         out
     }
 
-    /// The shortcut over cells is exact: where it accepts, every cell `sample` evaluates a
-    /// point of the segment in is certified by its bound (brute force along the segment and
-    /// around every grid line), the walk over the pieces accepts too, and the dense and
-    /// grid-line samples stay within the limit. Limits at and around the bounds of the cells
-    /// near the segment, so that it must tell a cell across a line from one beside it.
+    /// The shortcut over cells is exact: where it certifies the whole segment, every cell
+    /// `sample` evaluates a point of the segment in is certified by its bound (brute force
+    /// along the segment and around every grid line), the walk over all the pieces accepts
+    /// too, and the dense and grid-line samples stay within the limit; where it leaves a range
+    /// of parameters to the pieces, the points outside it are in certified cells, and the walk
+    /// over the pieces in that range gives exactly the answer of the walk over all of them.
+    /// Limits at and around the bounds of random cells, so that it must tell a cell across a
+    /// line from one beside it.
     #[test]
     fn cells_shortcut_is_exact_along_and_across_grid_lines_and_through_nodes() {
-        let (mut accepted, mut declined) = (0, 0);
+        let (mut whole, mut partial, mut left) = (0, 0, 0);
         for seed in 0..60u64 {
             let mut rng = rand_pcg::Pcg64::seed_from_u64(seed ^ 0x5eed);
-            let grid = terrain(
-                seed,
-                seed % 3 == 0,
-                if seed % 2 == 0 { 0.0 } else { 120.0 },
-                seed % 5 == 4,
-            );
+            let offset = if seed % 2 == 0 { 0.0 } else { 120.0 };
+            let grid = terrain(seed, seed % 3 == 0, offset, seed % 5 == 4);
             for interpolation in [Interpolation::Bilinear, Interpolation::Bicubic] {
                 let field = Heightfield::new(grid.clone(), interpolation);
                 for (a, b) in line_hugging_segments(&grid, &mut rng) {
@@ -1313,34 +1372,47 @@ mod tests {
                     let bound = field.cell_slope_bound(ix, iy).min(89.0);
                     for max_deg in [bound + 1e-4, bound - 1e-9, bound + 0.5, 89.0, 5.0] {
                         let limit = SlopeLimit::new(max_deg);
-                        if !field.cells_within_along(a, b, &limit) {
-                            declined += 1;
+                        let case = format!("{interpolation:?} seed {seed} {a} -> {b} at {max_deg}");
+                        let Some(keep) = field.uncertified_range(a, b, &limit) else {
+                            whole += 1;
+                            assert!(
+                                sampled_cells_within(&field, a, b, &limit, ALL),
+                                "{case}: a point in an uncertified cell"
+                            );
+                            assert_eq!(
+                                field.slope_violation_walk(a, b, &limit, ALL),
+                                Ok(None),
+                                "{case}"
+                            );
+                            let brute = dense(&field, a, b)
+                                .unwrap()
+                                .0
+                                .max(at_crossings(&field, a, b));
+                            assert!(brute <= max_deg + 1e-9, "{case}: {brute}");
                             continue;
+                        };
+                        if keep.0 > 0.0 || keep.1 < 1.0 {
+                            partial += 1;
+                        } else {
+                            left += 1;
                         }
-                        accepted += 1;
                         assert!(
-                            sampled_cells_within(&field, a, b, &limit),
-                            "{interpolation:?} seed {seed} {a} -> {b} at {max_deg}: a point in an \
-                             uncertified cell"
+                            sampled_cells_within(&field, a, b, &limit, keep),
+                            "{case}: a point outside {keep:?} in an uncertified cell"
                         );
                         assert_eq!(
-                            field.slope_violation_walk(a, b, &limit),
-                            Ok(None),
-                            "{interpolation:?} seed {seed} {a} -> {b} at {max_deg}"
+                            field.slope_violation_walk(a, b, &limit, keep),
+                            field.slope_violation_walk(a, b, &limit, ALL),
+                            "{case}: {keep:?}"
                         );
-                        let brute = dense(&field, a, b)
-                            .unwrap()
-                            .0
-                            .max(at_crossings(&field, a, b));
-                        assert!(brute <= max_deg + 1e-9, "{brute} > {max_deg}");
                     }
                 }
             }
         }
-        // Not vacuous: both outcomes occur often.
+        // Not vacuous: every outcome occurs often.
         assert!(
-            accepted > 1000 && declined > 1000,
-            "{accepted} accepted, {declined} declined"
+            whole > 1000 && partial > 300 && left > 300,
+            "{whole} certified, {partial} partly, {left} left to the pieces"
         );
     }
 
@@ -1361,16 +1433,16 @@ mod tests {
         for (off, in_band) in [(5e-10, true), (0.9e-9, true), (1e-6, false), (1e-3, false)] {
             let y = (3.0 - off) * r;
             let (a, b) = (Point2::new(0.3, y), Point2::new(3.1, y));
-            let walk = field.slope_violation_walk(a, b, &limit).unwrap();
+            let walk = field.slope_violation_walk(a, b, &limit, ALL).unwrap();
             assert_eq!(walk.is_some(), in_band, "{off}: {walk:?}");
             assert_eq!(field.slope_violation(a, b, &limit).unwrap(), walk);
-            if in_band {
-                assert!(!field.cells_within_along(a, b, &limit), "{off}");
-            }
-            // Far enough from the band the shortcut decides alone.
-            if off >= 1e-6 {
-                assert!(field.cells_within_along(a, b, &limit), "{off}");
-            }
+            // In the band the steep cells are left to the pieces; far enough from it the
+            // shortcut decides alone.
+            assert_eq!(
+                field.uncertified_range(a, b, &limit).is_some(),
+                in_band,
+                "{off}"
+            );
         }
     }
 }

@@ -568,43 +568,46 @@ impl Heightfield {
         };
         let slope = if p1 > p0 { (q1 - q0) / (p1 - p0) } else { 0.0 };
         let (np, nq) = if swap { (ny, nx) } else { (nx, ny) };
-        let clamp = |c: i64, n: usize| c.clamp(0, n as i64 - 2) as usize;
-        // The bounds looked up directly (an unknown cell's is +inf, which no limit passes).
+        // The bounds looked up directly. Bounds are non-negative f32 (+inf for an unknown
+        // cell), and for those the order of the bits is the order of the values, so one integer
+        // comparison with the largest f32 within the limit decides a built cell; anything
+        // above it is uncertified, or not built yet (`UNBUILT`, above +inf): then built.
+        if !(limit.fast_below >= 0.0) {
+            return WHOLE;
+        }
+        let mut within = limit.fast_below as f32;
+        if f64::from(within) > limit.fast_below {
+            within = within.next_down();
+        }
+        let within = within.to_bits();
         let gb = &self.gradient_bounds;
-        let st = gb.store();
-        let certified = |ix: usize, iy: usize| {
-            let bits = st.cells[iy * gb.cx + ix].load(Ordering::Relaxed);
-            let bound = if bits == UNBUILT {
-                self.gradient_bound(ix, iy)
-            } else {
-                f32::from_bits(bits)
-            };
-            f64::from(bound) <= limit.fast_below
+        let cells = &gb.store().cells;
+        let (step_p, step_q) = if swap { (gb.cx, 1) } else { (1, gb.cx) };
+        let certified = |k: usize| {
+            let bits = cells[k].load(Ordering::Relaxed);
+            bits <= within || (bits == UNBUILT && self.built_bound_within(k, limit))
         };
+        let clamp = |c: i64, n: usize| c.clamp(0, n as i64 - 2) as usize;
         // Coordinates here are at least `-eps > -1`, so truncation toward zero differs from
         // the floor only where both clamp to cell 0; slab -1, skipped so, meets no cell that
         // slab 0 does not.
-        let mut uncertified: Option<(i64, i64)> = None;
+        let (mut first, mut last) = (i64::MAX, i64::MIN);
         for c in (p0 - eps) as i64..=(p1 + eps) as i64 {
             // The segment's points within `eps` of slab `c`, and their minor coordinates.
             let lo = (c as f64 - eps).max(p0);
             let hi = (c as f64 + 1.0 + eps).min(p1);
             let (ql, qh) = (q0 + (lo - p0) * slope, q0 + (hi - p0) * slope);
             let (qmin, qmax) = (ql.min(qh) - eps, ql.max(qh) + eps);
-            let cp = clamp(c, np);
-            let all = (qmin as i64..=qmax as i64).all(|k| {
-                let ck = clamp(k, nq);
-                if swap {
-                    certified(ck, cp)
-                } else {
-                    certified(cp, ck)
-                }
-            });
-            if !all {
-                uncertified = Some(uncertified.map_or((c, c), |(first, _)| (first, c)));
+            let base = clamp(c, np) * step_p;
+            let (k0, k1) = (clamp(qmin as i64, nq), clamp(qmax as i64, nq));
+            if !(k0..=k1).all(|k| certified(base + k * step_q)) {
+                first = first.min(c);
+                last = c;
             }
         }
-        let (first, last) = uncertified?;
+        if first > last {
+            return None;
+        }
         if pb == pa {
             return WHOLE;
         }
@@ -616,6 +619,14 @@ impl Heightfield {
             t(last as f64 + 1.0 + 2.0 * eps),
         );
         Some((t0.min(t1), t0.max(t1)))
+    }
+
+    /// Builds the bound of cell `k` (row-major) and tells whether it is within `limit`.
+    #[cold]
+    #[inline(never)]
+    fn built_bound_within(&self, k: usize, limit: &SlopeLimit) -> bool {
+        let cx = self.gradient_bounds.cx;
+        f64::from(self.gradient_bound(k % cx, k / cx)) <= limit.fast_below
     }
 
     /// [`Heightfield::slope_violation_between`] by the pieces alone (no shortcut over cells);

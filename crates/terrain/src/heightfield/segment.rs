@@ -33,6 +33,10 @@
 //! No sampling decides anything: every accepted piece is certified by coefficients, every
 //! rejection names a point whose slope, as [`Heightfield::sample`] evaluates it, exceeds the
 //! limit. The per-cell gradient bounds decide most cells without building the polynomial.
+//! Before any cutting, the cells in which `sample` can evaluate a point of the segment (the
+//! segment grown by 1e-8 of a cell, slab by slab) are looked up: when all are certified by
+//! their bounds the segment is accepted as it stands, and otherwise the pieces are decided only
+//! over the parameters of the slabs with an uncertified cell (see `uncertified_range`).
 //!
 //! The maximum slope is found by the same bounds as a branch and bound: an interval whose
 //! largest coefficient does not exceed the best value found so far (by a relative `4e-12`) is

@@ -4,7 +4,7 @@ use nalgebra::Point3;
 use roughplan_terrain::{Cancel, Heightfield};
 
 use super::graph::{Graph, NEIGHBOURS};
-use super::queue::{Entry, Queue};
+use super::queue::{CostQueue, Entry, Queue};
 use crate::{Metric, PlanError};
 
 /// "No parent".
@@ -112,7 +112,10 @@ struct State<'a, M: ?Sized, const TRIVIAL: bool, const ASTAR: bool> {
     parents: Vec<u32>,
     /// A*'s settled nodes (empty for Dijkstra, which needs no closed set: see `live`).
     closed: Bitmap,
+    /// A*'s queue (empty for Dijkstra).
     queue: Queue,
+    /// Dijkstra's queue (empty for A*).
+    costs_queue: CostQueue,
     /// A*'s goal.
     goal_point: Option<Point3<f64>>,
 }
@@ -136,15 +139,17 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool> State<'_, M, TR
     /// True unless the entry is stale (Dijkstra only; A* checks `closed`).
     ///
     /// A Dijkstra entry is live exactly when its key is still its node's cost: a node's cost
-    /// only drops, each drop pushes one entry, and a settled node cannot drop again (edge
-    /// costs are >= 0). The queue also uses this to drop stale entries in bulk.
+    /// only drops, and a settled node cannot drop again (edge costs are >= 0). The queue
+    /// drops most stale entries itself and pops each live (key, node) once; this catches an
+    /// entry of the current bucket whose node was improved since.
     #[inline(always)]
     fn live(costs: &[f64], e: Entry) -> bool {
         ASTAR || e == Entry::new(costs[e.node() as usize], e.node())
     }
 
     /// Relaxes the edge from node `k = (ix, iy)`, of cost-to-come `gk`, to its neighbour
-    /// `m = (jx, jy)` (in the grid); `floor` is a lower bound of the edge's cost.
+    /// `m = (jx, jy)` (in the grid), whose cost-to-come is `cm`; `floor` is a lower bound of
+    /// the edge's cost.
     ///
     /// `field` and `metric` are `self`'s, passed as the search's own arguments: the compiler
     /// then knows that the search's stores leave them alone, keeps the grid's dimensions and
@@ -156,7 +161,7 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool> State<'_, M, TR
         field: &Heightfield,
         metric: &M,
         (k, ix, iy, gk): (usize, usize, usize, f64),
-        (m, jx, jy): (usize, usize, usize),
+        (m, jx, jy, cm): (usize, usize, usize, f64),
         floor: f64,
     ) -> Result<(), PlanError> {
         if !TRIVIAL && !self.graph.node_allowed(m) {
@@ -165,7 +170,6 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool> State<'_, M, TR
         // No way through `k` can improve a node that is already as cheap as `k` plus the
         // edge's least possible cost (so Dijkstra never improves a settled node); this also
         // saves computing most edge costs that would not improve anything.
-        let cm = self.costs[m];
         if cm <= gk + floor {
             return Ok(());
         }
@@ -186,8 +190,12 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool> State<'_, M, TR
                 // Reopen a settled node (only for a bound that is not consistent).
                 self.closed.clear(m);
             }
-            let key = self.key((m, jx, jy), gm);
-            self.queue.push(key, m as u32);
+            if ASTAR {
+                let key = self.key((m, jx, jy), gm);
+                self.queue.push(key, m as u32);
+            } else {
+                self.costs_queue.push(gm, cm, m as u32);
+            }
         }
         Ok(())
     }
@@ -238,12 +246,17 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
         parents: vec![NO_PARENT; n],
         closed: Bitmap::new(if ASTAR { n } else { 0 }),
         queue: Queue::new(),
+        costs_queue: CostQueue::new(),
         goal_point: goal.map(|k| node_point(field, nx, k as usize)),
     };
     s.costs[start as usize] = start_cost;
     let su = start as usize;
-    let key = s.key((su, su % nx, su / nx), start_cost);
-    s.queue.push(key, start);
+    if ASTAR {
+        let key = s.key((su, su % nx, su / nx), start_cost);
+        s.queue.push(key, start);
+    } else {
+        s.costs_queue.push(start_cost, f64::INFINITY, start);
+    }
     let mut expanded = 0usize;
     let mut reached = false;
     // A lower bound of each edge's cost: `planar_rate` times its planar length (0 when the
@@ -260,7 +273,12 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
     let nx32 = nx as u32;
     loop {
         let costs = &s.costs;
-        let Some(entry) = s.queue.pop(|e| State::<M, TRIVIAL, ASTAR>::live(costs, e)) else {
+        let popped = if ASTAR {
+            s.queue.pop(|_| true)
+        } else {
+            s.costs_queue.pop(costs)
+        };
+        let Some(entry) = popped else {
             break;
         };
         let node = entry.node();
@@ -289,14 +307,23 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
             // `NEIGHBOURS`, unrolled, with no range tests.
             let (up, down) = (k + nx, k - nx);
             let (f, me, straight, diagonal) = (field, metric, floor_straight, floor_diagonal);
-            s.relax(f, me, from, (k + 1, ix + 1, iy), straight)?;
-            s.relax(f, me, from, (k - 1, ix - 1, iy), straight)?;
-            s.relax(f, me, from, (up, ix, iy + 1), straight)?;
-            s.relax(f, me, from, (down, ix, iy - 1), straight)?;
-            s.relax(f, me, from, (up + 1, ix + 1, iy + 1), diagonal)?;
-            s.relax(f, me, from, (up - 1, ix - 1, iy + 1), diagonal)?;
-            s.relax(f, me, from, (down + 1, ix + 1, iy - 1), diagonal)?;
-            s.relax(f, me, from, (down - 1, ix - 1, iy - 1), diagonal)?;
+            // The neighbours' costs, read first by rows of three (three range checks instead
+            // of eight; a relaxation only writes its own neighbour's cost).
+            let row = |c: &[f64], mid: usize| -> [f64; 3] {
+                let r = &c[mid - 1..mid + 2];
+                [r[0], r[1], r[2]]
+            };
+            let [c_sw, c_s, c_se] = row(&s.costs, down);
+            let [c_w, _, c_e] = row(&s.costs, k);
+            let [c_nw, c_n, c_ne] = row(&s.costs, up);
+            s.relax(f, me, from, (k + 1, ix + 1, iy, c_e), straight)?;
+            s.relax(f, me, from, (k - 1, ix - 1, iy, c_w), straight)?;
+            s.relax(f, me, from, (up, ix, iy + 1, c_n), straight)?;
+            s.relax(f, me, from, (down, ix, iy - 1, c_s), straight)?;
+            s.relax(f, me, from, (up + 1, ix + 1, iy + 1, c_ne), diagonal)?;
+            s.relax(f, me, from, (up - 1, ix - 1, iy + 1, c_nw), diagonal)?;
+            s.relax(f, me, from, (down + 1, ix + 1, iy - 1, c_se), diagonal)?;
+            s.relax(f, me, from, (down - 1, ix - 1, iy - 1, c_sw), diagonal)?;
         } else {
             for (dx, dy) in NEIGHBOURS {
                 let jx = ix.wrapping_add_signed(dx);
@@ -307,7 +334,8 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
                     } else {
                         floor_straight
                     };
-                    s.relax(field, metric, from, (jy * nx + jx, jx, jy), floor)?;
+                    let m = jy * nx + jx;
+                    s.relax(field, metric, from, (m, jx, jy, s.costs[m]), floor)?;
                 }
             }
         }

@@ -19,11 +19,6 @@
 //! binary heap, `near`, merged with `sorted` at each pop: with zero-cost edges or a single
 //! bucket the queue is just that heap.
 //!
-//! Dijkstra uses [`CostQueue`], the same scheme specialised to keys that are the nodes'
-//! costs-to-come and never drop below the last pop: the buckets ahead hold bare `u32` nodes and
-//! read their keys back from the cost array, so stale entries are recognised there without
-//! storing a key.
-//!
 //! The width adapts to the keys: the queue starts as a plain heap (one bucket) and, after
 //! [`FIRST_RETUNE`] pops and then at doubling intervals up to [`RETUNE_EVERY`], sets `w` from
 //! the spread of the queued keys so that a bucket holds about [`PER_BUCKET`] of them, and
@@ -76,9 +71,6 @@ const RETUNE_EVERY: u32 = 1 << 16;
 /// Aimed-at entries per bucket. Bigger buckets cost more to sort; smaller ones mean more
 /// bucket loads, each with some fixed cost: 8 to 12 measured best on 1000² grids.
 const PER_BUCKET: f64 = 12.0;
-/// [`CostQueue`]'s aimed-at entries per bucket: it counts live entries only (the other queue
-/// counts stale ones too), so fewer per bucket here give about the same bucket sizes.
-const COST_PER_BUCKET: f64 = 8.0;
 /// Bounds of the ring's length (a power of two).
 const MIN_RING: usize = 64;
 const MAX_RING: usize = 1 << 14;
@@ -88,51 +80,6 @@ const MIN_TO_BUCKET: usize = 128;
 /// 2^52: for `0 <= x < 2^52`, the bits of `x + 2^52` are those of 2^52 plus `x` rounded to an
 /// integer.
 const TWO_52: f64 = 4_503_599_627_370_496.0;
-
-/// The bucket of `key` for buckets of width `1 / inv_width`: non-decreasing in the order of
-/// [`f64::total_cmp`].
-#[inline(always)]
-fn bucket_of(key: f64, inv_width: f64) -> u64 {
-    let x = key * inv_width;
-    if x >= 0.0 {
-        // `x` rounded to an integer, offset by the bits of 2^52: two instructions instead
-        // of a saturating float-to-int conversion, and still non-decreasing for
-        // `x >= 2^52` and infinity (the bits of non-negative floats are ordered).
-        (x + TWO_52).to_bits()
-    } else if key.is_nan() {
-        // NaN keys order last (positive) or first (negative).
-        if key.is_sign_positive() { u64::MAX } else { 0 }
-    } else if x.is_nan() {
-        // ±inf × 0 (plain-heap mode): in the one bucket of the finite keys.
-        TWO_52.to_bits()
-    } else {
-        // Negative keys: below every non-negative one.
-        0
-    }
-}
-
-/// The bucket width's inverse and the ring's length for the queued `keys` (finite; reordered):
-/// about `per_bucket` keys per bucket, a ring spanning twice their spread; `(0, MIN_RING)`
-/// (one bucket: a plain heap) when there are too few or they do not spread.
-fn tune(keys: &mut [f64], per_bucket: f64) -> (f64, usize) {
-    if keys.len() >= MIN_TO_BUCKET {
-        // The spread of the keys: from the least to the median (robust to a few far ones).
-        let mid = keys.len() / 2;
-        let (_, &mut median, _) = keys.select_nth_unstable_by(mid, f64::total_cmp);
-        let least = keys[..mid].iter().copied().fold(median, f64::min);
-        // `mid` keys lie in [least, median]: `per_bucket` of them per width.
-        let width = (median - least) * per_bucket / mid as f64;
-        if width > 0.0 && width.is_finite() && (1.0 / width).is_finite() {
-            // Span about twice the keys' full spread (twice `median - least` buckets).
-            let spread = 4.0 * mid as f64 / per_bucket;
-            let ring_len = (spread as usize)
-                .clamp(MIN_RING, MAX_RING)
-                .next_power_of_two();
-            return (1.0 / width, ring_len);
-        }
-    }
-    (0.0, MIN_RING)
-}
 
 /// The priority queue; see the module documentation.
 #[derive(Debug)]
@@ -186,7 +133,22 @@ impl Queue {
     /// bucket always holds lower keys (which is all the ordering needs).
     #[inline(always)]
     fn bucket(&self, key: f64) -> u64 {
-        bucket_of(key, self.inv_width)
+        let x = key * self.inv_width;
+        if x >= 0.0 {
+            // `x` rounded to an integer, offset by the bits of 2^52: two instructions instead
+            // of a saturating float-to-int conversion, and still non-decreasing for
+            // `x >= 2^52` and infinity (the bits of non-negative floats are ordered).
+            (x + TWO_52).to_bits()
+        } else if key.is_nan() {
+            // NaN keys order last (positive) or first (negative).
+            if key.is_sign_positive() { u64::MAX } else { 0 }
+        } else if x.is_nan() {
+            // ±inf × 0 (plain-heap mode): in the one bucket of the finite keys.
+            TWO_52.to_bits()
+        } else {
+            // Negative keys: below every non-negative one.
+            0
+        }
     }
 
     /// Adds `node` with key `key`.
@@ -294,13 +256,29 @@ impl Queue {
         all.append(&mut self.overflow);
         self.in_ring = 0;
         self.overflow_min = u64::MAX;
+        // The spread of the keys: from the least to the median (robust to a few far ones).
         let mut keys: Vec<f64> = all
             .iter()
             .map(|e| e.key())
             .filter(|k| k.is_finite())
             .collect();
-        let (inv_width, ring_len) = tune(&mut keys, PER_BUCKET);
-        self.inv_width = inv_width;
+        self.inv_width = 0.0;
+        let mut ring_len = MIN_RING;
+        if keys.len() >= MIN_TO_BUCKET {
+            let mid = keys.len() / 2;
+            let (_, &mut median, _) = keys.select_nth_unstable_by(mid, f64::total_cmp);
+            let least = keys[..mid].iter().copied().fold(median, f64::min);
+            // `mid` keys lie in [least, median]: `PER_BUCKET` of them per width.
+            let width = (median - least) * PER_BUCKET / mid as f64;
+            if width > 0.0 && width.is_finite() && (1.0 / width).is_finite() {
+                self.inv_width = 1.0 / width;
+                // Span about twice the keys' full spread (twice `median - least` buckets).
+                let spread = 4.0 * mid as f64 / PER_BUCKET;
+                ring_len = (spread as usize)
+                    .clamp(MIN_RING, MAX_RING)
+                    .next_power_of_two();
+            }
+        }
         if self.ring.len() != ring_len {
             self.ring.resize_with(ring_len, Vec::new);
         }
@@ -309,241 +287,6 @@ impl Queue {
         self.cur = all.iter().map(|e| self.bucket(e.key())).min().unwrap_or(0);
         for e in all {
             self.insert(e.key(), e);
-        }
-    }
-}
-
-/// Dijkstra's queue: the same bucket scheme as [`Queue`], specialised to keys that are the
-/// nodes' cost-to-come and never drop below the last popped key.
-///
-/// It pops the live entries in the same order as [`Queue`] (a binary heap of [`Entry`]
-/// values), but the buckets ahead of the current one hold bare `u32` nodes (4 bytes instead
-/// of 16): a node's key is read back from the cost array when its bucket becomes current, and
-/// an entry whose node's cost no longer falls in its bucket is stale and dropped there. A push
-/// that improves a node within the bucket it already waits in adds nothing, since the
-/// waiting entry reads the new cost. Duplicates (a node whose stale entry and live entry land
-/// in one bucket after the overflow is spread or the width adjusted) sit side by side once the
-/// bucket is sorted and are dropped then, so each live (key, node) pops once.
-///
-/// The caller must keep `costs[node]` equal to the last key pushed for `node`, push only
-/// keys that are not below the last popped one, and still check that what it pops is live
-/// (`key == costs[node]`: an entry of the current bucket whose node was improved since).
-#[derive(Debug)]
-pub(crate) struct CostQueue {
-    /// The live entries of bucket `cur` when it became current, in ascending order (the
-    /// first to pop last).
-    sorted: Vec<Entry>,
-    /// Entries pushed since into bucket `cur`, as a heap.
-    near: BinaryHeap<Entry>,
-    /// `ring[b & mask]` holds the nodes waiting in bucket `b`, for `cur < b <= cur + mask`.
-    ring: Vec<Vec<u32>>,
-    mask: u64,
-    /// Entries in the ring.
-    in_ring: usize,
-    /// Nodes pushed into buckets `> cur + mask` (when they were pushed), unordered.
-    overflow: Vec<u32>,
-    /// The least bucket pushed into `overflow` (`u64::MAX` when empty).
-    overflow_min: u64,
-    /// The current bucket.
-    cur: u64,
-    /// `1 / w`; 0 puts every entry with a non-negative key in one bucket (a plain heap).
-    inv_width: f64,
-    /// Pops left until the next width adjustment.
-    until_retune: u32,
-    /// The current interval between two width adjustments.
-    retune_every: u32,
-    /// The largest interval ([`RETUNE_EVERY`]; tests lower it).
-    max_retune_every: u32,
-}
-
-impl CostQueue {
-    /// An empty queue (a plain heap until the first width adjustment).
-    pub(crate) fn new() -> Self {
-        CostQueue {
-            sorted: Vec::new(),
-            near: BinaryHeap::new(),
-            ring: (0..MIN_RING).map(|_| Vec::new()).collect(),
-            mask: MIN_RING as u64 - 1,
-            in_ring: 0,
-            overflow: Vec::new(),
-            overflow_min: u64::MAX,
-            cur: 0,
-            inv_width: 0.0,
-            until_retune: FIRST_RETUNE,
-            retune_every: FIRST_RETUNE,
-            max_retune_every: RETUNE_EVERY,
-        }
-    }
-
-    /// The bucket of `key`, as [`Queue`]'s.
-    #[inline(always)]
-    fn bucket(&self, key: f64) -> u64 {
-        bucket_of(key, self.inv_width)
-    }
-
-    /// Records that `node`'s cost dropped from `old` to `key` (`costs[node] == key` already).
-    #[inline(always)]
-    pub(crate) fn push(&mut self, key: f64, old: f64, node: u32) {
-        let b = self.bucket(key);
-        if b <= self.cur {
-            self.near.push(Entry::new(key, node));
-        } else if old.is_finite() && self.bucket(old) == b {
-            // The node already waits in bucket `b` (a bucket ahead of `cur` holds every
-            // node whose cost falls in it): that entry will read the new cost.
-        } else {
-            self.place(b, node);
-        }
-    }
-
-    /// Puts `node`, of bucket `b > cur`, in the ring or the overflow.
-    #[inline(always)]
-    fn place(&mut self, b: u64, node: u32) {
-        if b - self.cur <= self.mask {
-            self.ring[(b & self.mask) as usize].push(node);
-            self.in_ring += 1;
-        } else {
-            self.overflow.push(node);
-            self.overflow_min = self.overflow_min.min(b);
-        }
-    }
-
-    /// Removes and returns the first entry (least key, then least node) of those not known
-    /// to be stale; `costs` is the caller's cost array.
-    #[inline(always)]
-    pub(crate) fn pop(&mut self, costs: &[f64]) -> Option<Entry> {
-        loop {
-            let e = match (self.sorted.last(), self.near.peek()) {
-                (Some(a), Some(b)) if b > a => self.near.pop(),
-                (Some(_), _) => self.sorted.pop(),
-                (None, Some(_)) => self.near.pop(),
-                (None, None) => {
-                    if self.advance(costs) {
-                        continue;
-                    }
-                    return None;
-                }
-            };
-            self.until_retune -= 1;
-            if self.until_retune == 0 {
-                self.retune(costs);
-            }
-            return e;
-        }
-    }
-
-    /// Makes the next non-empty bucket current (`sorted` and `near` are empty, so every node
-    /// of a bucket `<= cur` is settled); false when the queue is empty.
-    #[inline(never)]
-    fn advance(&mut self, costs: &[f64]) -> bool {
-        loop {
-            if self.in_ring == 0 {
-                if self.overflow.is_empty() {
-                    return false;
-                }
-                // Jump over the empty buckets.
-                self.cur = self.overflow_min - 1;
-            }
-            self.cur += 1;
-            if self.cur >= self.overflow_min {
-                // The least overflowing bucket is due: spread the overflow over the ring again,
-                // each node by its cost now (a node moves at most once per ring length of
-                // buckets). Nodes of a bucket below `cur` are settled: their entries are stale.
-                let mut overflow = std::mem::take(&mut self.overflow);
-                self.overflow_min = u64::MAX;
-                for &node in &overflow {
-                    let b = self.bucket(costs[node as usize]);
-                    if b == self.cur {
-                        self.ring[(b & self.mask) as usize].push(node);
-                        self.in_ring += 1;
-                    } else if b > self.cur {
-                        self.place(b, node);
-                    }
-                }
-                overflow.clear();
-                if self.overflow.is_empty() {
-                    // Keep the allocation.
-                    self.overflow = overflow;
-                }
-            }
-            let cur = self.cur;
-            let inv_width = self.inv_width;
-            let slot = &mut self.ring[(cur & self.mask) as usize];
-            if !slot.is_empty() {
-                self.in_ring -= slot.len();
-                for &node in slot.iter() {
-                    let key = costs[node as usize];
-                    // Live when its cost still falls in this bucket (a lower cost is settled).
-                    if bucket_of(key, inv_width) == cur {
-                        self.sorted.push(Entry::new(key, node));
-                    }
-                }
-                slot.clear();
-                // A handful of entries: an insertion sort, in practice.
-                self.sorted.sort_unstable();
-                self.sorted.dedup();
-            }
-            if !self.sorted.is_empty() {
-                return true;
-            }
-        }
-    }
-
-    /// Sets the bucket width from the waiting nodes' costs and puts each in its new bucket.
-    #[cold]
-    #[inline(never)]
-    fn retune(&mut self, costs: &[f64]) {
-        self.retune_every = (2 * self.retune_every).min(self.max_retune_every);
-        self.until_retune = self.retune_every;
-        // Every node still waiting, once: those of the current bucket by their live entries,
-        // the others by any entry whose node's cost lies beyond the current bucket.
-        let mut nodes: Vec<u32> = Vec::with_capacity(
-            self.in_ring + self.overflow.len() + self.sorted.len() + self.near.len(),
-        );
-        for slot in &mut self.ring {
-            nodes.append(slot);
-        }
-        nodes.append(&mut self.overflow);
-        // A node of the current bucket or below waits in `sorted` or `near`, or is settled.
-        let (cur, inv_width) = (self.cur, self.inv_width);
-        nodes.retain(|&n| bucket_of(costs[n as usize], inv_width) > cur);
-        let live = |e: &Entry| e.key().to_bits() == costs[e.node() as usize].to_bits();
-        nodes.extend(self.sorted.drain(..).filter(live).map(Entry::node));
-        nodes.extend(
-            std::mem::take(&mut self.near)
-                .into_vec()
-                .iter()
-                .filter(|e| live(e))
-                .map(|e| e.node()),
-        );
-        nodes.sort_unstable();
-        nodes.dedup();
-        self.in_ring = 0;
-        self.overflow_min = u64::MAX;
-        let mut keys: Vec<f64> = nodes
-            .iter()
-            .map(|&n| costs[n as usize])
-            .filter(|k| k.is_finite())
-            .collect();
-        let (inv_width, ring_len) = tune(&mut keys, COST_PER_BUCKET);
-        self.inv_width = inv_width;
-        if self.ring.len() != ring_len {
-            self.ring.resize_with(ring_len, Vec::new);
-        }
-        self.mask = ring_len as u64 - 1;
-        // The least bucket becomes the heap's.
-        self.cur = nodes
-            .iter()
-            .map(|&n| self.bucket(costs[n as usize]))
-            .min()
-            .unwrap_or(0);
-        for n in nodes {
-            let key = costs[n as usize];
-            let b = self.bucket(key);
-            if b <= self.cur {
-                self.near.push(Entry::new(key, n));
-            } else {
-                self.place(b, n);
-            }
         }
     }
 }
@@ -728,88 +471,6 @@ mod tests {
                 same_as_a_heap(seed, true, false, retune_every);
                 same_as_a_heap(seed, false, false, retune_every);
                 same_as_a_heap(seed, false, true, retune_every);
-            }
-        }
-    }
-    /// A Dijkstra workload (keys never below the last pop, strict improvements only) through
-    /// [`CostQueue`] and a binary heap side by side: the same live entries in the same order,
-    /// with ties of keys (zero-cost steps, keys on a coarse lattice), pushes within the current
-    /// bucket, far keys in the overflow and frequent width adjustments.
-    fn cost_queue_same_as_a_heap(seed: u64, start: f64, lattice: bool, retune_every: u32) {
-        let mut rng = Lcg(seed);
-        let nodes = 30_000u32;
-        let mut costs = vec![f64::INFINITY; nodes as usize];
-        let mut q = CostQueue::new();
-        q.max_retune_every = retune_every;
-        let mut heap = BinaryHeap::new();
-        let push =
-            |q: &mut CostQueue, heap: &mut BinaryHeap<Entry>, costs: &mut [f64], k: f64, n: u32| {
-                let old = costs[n as usize];
-                costs[n as usize] = k;
-                q.push(k, old, n);
-                heap.push(Entry::new(k, n));
-            };
-        for n in 0..50 {
-            let key = if n == 0 { start } else { start + rng.unit() };
-            push(&mut q, &mut heap, &mut costs, key, n);
-        }
-        let mut popped = 0;
-        let mut settled = vec![false; nodes as usize];
-        loop {
-            let live =
-                |e: &Entry, costs: &[f64]| e.key().to_bits() == costs[e.node() as usize].to_bits();
-            let want = loop {
-                match heap.pop() {
-                    Some(e) if !live(&e, &costs) => {}
-                    other => break other,
-                }
-            };
-            let got = loop {
-                match q.pop(&costs) {
-                    Some(e) if !live(&e, &costs) => {}
-                    other => break other,
-                }
-            };
-            assert_eq!(got, want, "seed {seed}, pop {popped}");
-            let Some(e) = got else { break };
-            let n = e.node() as usize;
-            assert!(!settled[n], "seed {seed}: node {n} popped twice");
-            settled[n] = true;
-            popped += 1;
-            let k = e.key();
-            if popped > 25_000 {
-                continue;
-            }
-            for _ in 0..(rng.next() % 5) {
-                let m = (rng.next() % nodes as u64) as u32;
-                let step = match rng.next() % 10 {
-                    0 => 0.0,
-                    1 => 1e-9,
-                    2 => 50.0 * rng.unit(),
-                    _ => rng.unit(),
-                };
-                let step = if lattice {
-                    (step * 4.0).floor() / 4.0
-                } else {
-                    step
-                };
-                let key = k + step;
-                if key < costs[m as usize] {
-                    push(&mut q, &mut heap, &mut costs, key, m);
-                }
-            }
-        }
-        assert!(popped > 10_000, "seed {seed}: only {popped} pops");
-    }
-
-    #[test]
-    fn cost_queue_pops_in_the_same_order_as_a_binary_heap() {
-        for seed in 0..4 {
-            for retune_every in [RETUNE_EVERY, 997, 61] {
-                for start in [0.0, 3.25, -2.0] {
-                    cost_queue_same_as_a_heap(seed, start, false, retune_every);
-                    cost_queue_same_as_a_heap(seed, start, true, retune_every);
-                }
             }
         }
     }

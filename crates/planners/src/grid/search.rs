@@ -4,7 +4,7 @@ use nalgebra::Point3;
 use roughplan_terrain::{Cancel, Heightfield};
 
 use super::graph::{Graph, NEIGHBOURS};
-use super::queue::{CostQueue, Entry, Queue};
+use super::queue::{Entry, Queue};
 use crate::{Metric, PlanError};
 
 /// "No parent".
@@ -112,10 +112,7 @@ struct State<'a, M: ?Sized, const TRIVIAL: bool, const ASTAR: bool> {
     parents: Vec<u32>,
     /// A*'s settled nodes (empty for Dijkstra, which needs no closed set: see `live`).
     closed: Bitmap,
-    /// A*'s queue (empty for Dijkstra).
     queue: Queue,
-    /// Dijkstra's queue (empty for A*).
-    costs_queue: CostQueue,
     /// A*'s goal.
     goal_point: Option<Point3<f64>>,
 }
@@ -139,9 +136,8 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool> State<'_, M, TR
     /// True unless the entry is stale (Dijkstra only; A* checks `closed`).
     ///
     /// A Dijkstra entry is live exactly when its key is still its node's cost: a node's cost
-    /// only drops, and a settled node cannot drop again (edge costs are >= 0). The queue
-    /// drops most stale entries itself and pops each live (key, node) once; this catches an
-    /// entry of the current bucket whose node was improved since.
+    /// only drops, each drop pushes one entry, and a settled node cannot drop again (edge
+    /// costs are >= 0). The queue also uses this to drop stale entries in bulk.
     #[inline(always)]
     fn live(costs: &[f64], e: Entry) -> bool {
         ASTAR || e == Entry::new(costs[e.node() as usize], e.node())
@@ -190,12 +186,8 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool> State<'_, M, TR
                 // Reopen a settled node (only for a bound that is not consistent).
                 self.closed.clear(m);
             }
-            if ASTAR {
-                let key = self.key((m, jx, jy), gm);
-                self.queue.push(key, m as u32);
-            } else {
-                self.costs_queue.push(gm, cm, m as u32);
-            }
+            let key = self.key((m, jx, jy), gm);
+            self.queue.push(key, m as u32);
         }
         Ok(())
     }
@@ -246,17 +238,12 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
         parents: vec![NO_PARENT; n],
         closed: Bitmap::new(if ASTAR { n } else { 0 }),
         queue: Queue::new(),
-        costs_queue: CostQueue::new(),
         goal_point: goal.map(|k| node_point(field, nx, k as usize)),
     };
     s.costs[start as usize] = start_cost;
     let su = start as usize;
-    if ASTAR {
-        let key = s.key((su, su % nx, su / nx), start_cost);
-        s.queue.push(key, start);
-    } else {
-        s.costs_queue.push(start_cost, f64::INFINITY, start);
-    }
+    let key = s.key((su, su % nx, su / nx), start_cost);
+    s.queue.push(key, start);
     let mut expanded = 0usize;
     let mut reached = false;
     // A lower bound of each edge's cost: `planar_rate` times its planar length (0 when the
@@ -273,12 +260,7 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
     let nx32 = nx as u32;
     loop {
         let costs = &s.costs;
-        let popped = if ASTAR {
-            s.queue.pop(|_| true)
-        } else {
-            s.costs_queue.pop(costs)
-        };
-        let Some(entry) = popped else {
+        let Some(entry) = s.queue.pop(|e| State::<M, TRIVIAL, ASTAR>::live(costs, e)) else {
             break;
         };
         let node = entry.node();

@@ -144,8 +144,7 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool> State<'_, M, TR
     }
 
     /// Relaxes the edge from node `k = (ix, iy)`, of cost-to-come `gk`, to its neighbour
-    /// `m = (jx, jy)` (in the grid), whose cost-to-come is `cm`; `floor` is a lower bound of
-    /// the edge's cost.
+    /// `m = (jx, jy)` (in the grid); `floor` is a lower bound of the edge's cost.
     ///
     /// `field` and `metric` are `self`'s, passed as the search's own arguments: the compiler
     /// then knows that the search's stores leave them alone, keeps the grid's dimensions and
@@ -157,7 +156,7 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool> State<'_, M, TR
         field: &Heightfield,
         metric: &M,
         (k, ix, iy, gk): (usize, usize, usize, f64),
-        (m, jx, jy, cm): (usize, usize, usize, f64),
+        (m, jx, jy): (usize, usize, usize),
         floor: f64,
     ) -> Result<(), PlanError> {
         if !TRIVIAL && !self.graph.node_allowed(m) {
@@ -166,6 +165,7 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool> State<'_, M, TR
         // No way through `k` can improve a node that is already as cheap as `k` plus the
         // edge's least possible cost (so Dijkstra never improves a settled node); this also
         // saves computing most edge costs that would not improve anything.
+        let cm = self.costs[m];
         if cm <= gk + floor {
             return Ok(());
         }
@@ -289,23 +289,14 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
             // `NEIGHBOURS`, unrolled, with no range tests.
             let (up, down) = (k + nx, k - nx);
             let (f, me, straight, diagonal) = (field, metric, floor_straight, floor_diagonal);
-            // The neighbours' costs, read first by rows of three (three range checks instead
-            // of eight; a relaxation only writes its own neighbour's cost).
-            let row = |c: &[f64], mid: usize| -> [f64; 3] {
-                let r = &c[mid - 1..mid + 2];
-                [r[0], r[1], r[2]]
-            };
-            let [c_sw, c_s, c_se] = row(&s.costs, down);
-            let [c_w, _, c_e] = row(&s.costs, k);
-            let [c_nw, c_n, c_ne] = row(&s.costs, up);
-            s.relax(f, me, from, (k + 1, ix + 1, iy, c_e), straight)?;
-            s.relax(f, me, from, (k - 1, ix - 1, iy, c_w), straight)?;
-            s.relax(f, me, from, (up, ix, iy + 1, c_n), straight)?;
-            s.relax(f, me, from, (down, ix, iy - 1, c_s), straight)?;
-            s.relax(f, me, from, (up + 1, ix + 1, iy + 1, c_ne), diagonal)?;
-            s.relax(f, me, from, (up - 1, ix - 1, iy + 1, c_nw), diagonal)?;
-            s.relax(f, me, from, (down + 1, ix + 1, iy - 1, c_se), diagonal)?;
-            s.relax(f, me, from, (down - 1, ix - 1, iy - 1, c_sw), diagonal)?;
+            s.relax(f, me, from, (k + 1, ix + 1, iy), straight)?;
+            s.relax(f, me, from, (k - 1, ix - 1, iy), straight)?;
+            s.relax(f, me, from, (up, ix, iy + 1), straight)?;
+            s.relax(f, me, from, (down, ix, iy - 1), straight)?;
+            s.relax(f, me, from, (up + 1, ix + 1, iy + 1), diagonal)?;
+            s.relax(f, me, from, (up - 1, ix - 1, iy + 1), diagonal)?;
+            s.relax(f, me, from, (down + 1, ix + 1, iy - 1), diagonal)?;
+            s.relax(f, me, from, (down - 1, ix - 1, iy - 1), diagonal)?;
         } else {
             for (dx, dy) in NEIGHBOURS {
                 let jx = ix.wrapping_add_signed(dx);
@@ -316,8 +307,7 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
                     } else {
                         floor_straight
                     };
-                    let m = jy * nx + jx;
-                    s.relax(field, metric, from, (m, jx, jy, s.costs[m]), floor)?;
+                    s.relax(field, metric, from, (jy * nx + jx, jx, jy), floor)?;
                 }
             }
         }

@@ -630,7 +630,8 @@ impl PyTerrain {
     }
 
     /// Bytes held by the terrain's arrays, part by part: {"heights": 8 per node, "derivatives":
-    /// 24 per node (bicubic; 0 for bilinear), "known_cells": a bit per cell, "slope_bounds": 4
+    /// 24 per node (bicubic; 0 for bilinear), "known_cells": a bit per cell (plus 4 per node once
+    /// Lazy Theta* ran on a terrain with unknown cells), "slope_bounds": 4
     /// per cell once a slope limit was checked (else 0), "total": their sum}.
     #[getter]
     fn memory(&self) -> std::collections::HashMap<&'static str, usize> {

@@ -567,11 +567,13 @@ impl ElevationGrid {
     }
 
     /// Columns (nodes along x).
+    #[inline]
     pub fn nx(&self) -> usize {
         self.nx
     }
 
     /// Rows (nodes along y).
+    #[inline]
     pub fn ny(&self) -> usize {
         self.ny
     }
@@ -582,16 +584,19 @@ impl ElevationGrid {
     }
 
     /// Node spacing in metres.
+    #[inline]
     pub fn resolution(&self) -> f64 {
         self.resolution
     }
 
     /// Position of node `(0, 0)`.
+    #[inline]
     pub fn origin(&self) -> [f64; 2] {
         self.origin
     }
 
     /// Row-major heights, `NaN` where unknown.
+    #[inline]
     pub fn heights(&self) -> &[f64] {
         &self.heights
     }

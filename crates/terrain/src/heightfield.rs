@@ -86,6 +86,10 @@ pub struct Heightfield {
     derivatives: Vec<NodeDerivatives>,
     /// Per cell, an upper bound of the gradient norm anywhere in it, built by tiles on demand.
     gradient_bounds: GradientBounds,
+    /// Counts of unknown cells over the rectangles of cells from the grid's corner (a
+    /// summed-area table, 4 bytes per cell), built on the first
+    /// [`Heightfield::unknown_cells_in`] on a field with unknown cells.
+    unknown_sums: OnceLock<Box<[u32]>>,
 }
 
 /// A node's `[∂h/∂i, ∂h/∂j, ∂²h/∂i∂j]` (index units): 24 bytes.
@@ -229,7 +233,9 @@ pub struct HeightfieldMemory {
     /// Bicubic only: the node derivatives ∂h/∂x, ∂h/∂y, ∂²h/∂x∂y, 24 bytes (3 f64) per node;
     /// 0 for bilinear.
     pub derivatives: usize,
-    /// Which cells have four known corners: one bit per cell.
+    /// Which cells have four known corners: one bit per cell; plus, once
+    /// [`Heightfield::unknown_cells_in`] was asked on a field with unknown cells (Lazy
+    /// Theta*'s line-of-sight checks ask it), their summed-area table, 4 bytes per node.
     pub known_cells: usize,
     /// The per-cell gradient bounds of the slope-limit checks (4 bytes, an f32 rounded up,
     /// per cell) and their tiles' flags: 0 until a slope limit is first checked.
@@ -367,6 +373,7 @@ impl Heightfield {
             all_known,
             derivatives,
             gradient_bounds: GradientBounds::new(nx - 1, ny - 1),
+            unknown_sums: OnceLock::new(),
         }
     }
 
@@ -378,6 +385,7 @@ impl Heightfield {
     }
 
     /// The underlying grid.
+    #[inline]
     pub fn grid(&self) -> &ElevationGrid {
         &self.grid
     }
@@ -388,6 +396,7 @@ impl Heightfield {
     }
 
     /// Node spacing in metres.
+    #[inline]
     pub fn resolution(&self) -> f64 {
         self.grid.resolution()
     }
@@ -408,7 +417,8 @@ impl Heightfield {
         HeightfieldMemory {
             heights: size_of_val(self.grid.heights()),
             derivatives: self.derivatives.capacity() * size_of::<NodeDerivatives>(),
-            known_cells: self.cell_known.0.capacity() * size_of::<u64>(),
+            known_cells: self.cell_known.0.capacity() * size_of::<u64>()
+                + self.unknown_sums.get().map_or(0, |t| size_of_val(&**t)),
             slope_bounds,
         }
     }
@@ -416,6 +426,34 @@ impl Heightfield {
     /// True when every node is known, so every in-bounds point has a height.
     pub fn is_fully_known(&self) -> bool {
         self.all_known
+    }
+
+    /// How many of the cells `(ix, iy)` with `ix0 <= ix < ix1` and `iy0 <= iy < iy1` are not
+    /// fully known (a corner unknown); the range is clipped to the grid's cells. O(1): the
+    /// first call on a field with unknown cells builds a summed-area table of them (4 bytes
+    /// per cell, kept with the field and counted in [`HeightfieldMemory::known_cells`]); a
+    /// fully known field needs none.
+    pub fn unknown_cells_in(&self, ix0: usize, iy0: usize, ix1: usize, iy1: usize) -> u64 {
+        let (cx, cy) = (self.grid.nx() - 1, self.grid.ny() - 1);
+        let (ix1, iy1) = (ix1.min(cx), iy1.min(cy));
+        if self.all_known || ix0 >= ix1 || iy0 >= iy1 {
+            return 0;
+        }
+        let w = cx + 1;
+        let sums = self.unknown_sums.get_or_init(|| {
+            // sums[iy * w + ix]: unknown cells among cells (0..ix, 0..iy).
+            let mut sums = vec![0u32; w * (cy + 1)].into_boxed_slice();
+            for iy in 0..cy {
+                let mut row = 0u32;
+                for ix in 0..cx {
+                    row += !self.cell_known.get(iy * cx + ix) as u32;
+                    sums[(iy + 1) * w + ix + 1] = sums[iy * w + ix + 1] + row;
+                }
+            }
+            sums
+        });
+        let s = |ix: usize, iy: usize| u64::from(sums[iy * w + ix]);
+        s(ix1, iy1) + s(ix0, iy0) - s(ix0, iy1) - s(ix1, iy0)
     }
 
     /// True when all four corners of cell `(ix, iy)` (between nodes `ix..=ix+1`, `iy..=iy+1`) are known.
@@ -427,8 +465,42 @@ impl Heightfield {
     }
 
     /// Finds a fully known cell containing `p` and the local coordinates in it.
-    #[inline]
+    ///
+    /// Most points lie well inside a known cell: then no snapping to a grid line applies, the
+    /// point is in bounds and the cell is the one it lies in, so the answer is the cell and the
+    /// fractional parts of the grid coordinates, the same bits [`Heightfield::locate_general`]
+    /// gives (it computes the same quotients; snapping moves only coordinates within
+    /// `SNAP_TOL` of an integer, and the margin here is ten times that).
+    #[inline(always)]
     fn locate(&self, p: Point2<f64>) -> Result<(usize, usize, f64, f64), TerrainError> {
+        const INSIDE: f64 = 1e-8;
+        let g = &self.grid;
+        let o = g.origin();
+        let r = g.resolution();
+        let (fx, fy) = ((p.x - o[0]) / r, (p.y - o[1]) / r);
+        // NaN fails the comparisons; a huge coordinate saturates the cast and fails the bound.
+        if fx >= 0.0 && fy >= 0.0 {
+            let (ix, iy) = (fx as usize, fy as usize);
+            let (u, v) = (fx - ix as f64, fy - iy as f64);
+            let nx = g.nx();
+            if ix < nx - 1
+                && iy < g.ny() - 1
+                && u > INSIDE
+                && u < 1.0 - INSIDE
+                && v > INSIDE
+                && v < 1.0 - INSIDE
+                && (self.all_known || self.cell_known.get(iy * (nx - 1) + ix))
+            {
+                return Ok((ix, iy, u, v));
+            }
+        }
+        self.locate_general(p)
+    }
+
+    /// [`Heightfield::locate`] for any point: snapping to grid lines, bounds, and the
+    /// neighbouring cells of a point on a cell border.
+    #[inline(never)]
+    fn locate_general(&self, p: Point2<f64>) -> Result<(usize, usize, f64, f64), TerrainError> {
         let g = &self.grid;
         let (nx, ny) = (g.nx(), g.ny());
         let o = g.origin();
@@ -789,6 +861,47 @@ mod tests {
             }
         }
         ElevationGrid::from_heights(h, nx, ny, r, o).unwrap()
+    }
+
+    #[test]
+    fn unknown_cells_in_counts_like_a_brute_force() {
+        let (nx, ny) = (23, 17);
+        let mut h: Vec<f64> = (0..nx * ny).map(|k| (k as f64 * 0.37).sin()).collect();
+        // A hole, a ragged unknown border and scattered unknown nodes.
+        for (k, z) in h.iter_mut().enumerate() {
+            let (ix, iy) = (k % nx, k / nx);
+            if (8..12).contains(&ix) && (5..9).contains(&iy) || ix + iy < 4 || k % 41 == 7 {
+                *z = f64::NAN;
+            }
+        }
+        let g = ElevationGrid::from_heights(h, nx, ny, 0.5, [0.0, 0.0]).unwrap();
+        let f = Heightfield::new(g, Interpolation::Bilinear);
+        let before = f.memory().known_cells;
+        let (cx, cy) = (nx - 1, ny - 1);
+        for ix0 in 0..=cx {
+            for ix1 in ix0..=cx + 2 {
+                for (iy0, iy1) in [(0, cy), (3, 9), (5, 6), (0, 1), (7, cy + 3), (4, 4)] {
+                    let brute = (iy0..iy1.min(cy))
+                        .flat_map(|iy| (ix0..ix1.min(cx)).map(move |ix| (ix, iy)))
+                        .filter(|&(ix, iy)| !f.cell_is_known(ix, iy))
+                        .count() as u64;
+                    assert_eq!(
+                        f.unknown_cells_in(ix0, iy0, ix1, iy1),
+                        brute,
+                        "cells {ix0}..{ix1} x {iy0}..{iy1}"
+                    );
+                }
+            }
+        }
+        // The table is kept with the field and counted: 4 bytes per cell plus a row and a column.
+        assert_eq!(f.memory().known_cells, before + 4 * nx * ny);
+        // A fully known field needs no table.
+        let full = Heightfield::new(
+            grid_of(|x, y| x + y, 5, 4, 1.0, [0.0, 0.0]),
+            Interpolation::Bicubic,
+        );
+        assert_eq!(full.unknown_cells_in(0, 0, 9, 9), 0);
+        assert_eq!(full.memory().known_cells, 8);
     }
 
     #[test]

@@ -299,40 +299,26 @@ struct Search<'a, M: ?Sized> {
     parent: Vec<u32>,
     verified: Vec<bool>,
     closed: Vec<bool>,
-    known: KnownCells,
+    known: KnownCells<'a>,
 }
 
-/// Counts of unknown cells over rectangles of cells (a summed-area table), so that a segment
-/// whose surrounding rectangle of cells is all known passes the known-area test without
-/// walking its cells. Empty when the field is fully known (the test is then not asked).
-struct KnownCells {
-    /// Cells per row plus one.
-    w: usize,
-    /// `sums[iy * w + ix]`: unknown cells among cells `(0..ix, 0..iy)`.
-    sums: Vec<u32>,
+/// The known-area test by rectangles of cells: a segment whose surrounding rectangle of
+/// cells is all known (counted in O(1) by the field's summed-area table of unknown cells,
+/// built once per field, [`Heightfield::unknown_cells_in`]) passes without walking its cells.
+/// Not asked when the field is fully known.
+struct KnownCells<'a> {
+    field: Option<&'a Heightfield>,
+    cells: (usize, usize),
     origin: [f64; 2],
     resolution: f64,
 }
 
-impl KnownCells {
-    fn new(field: &Heightfield) -> Self {
+impl<'a> KnownCells<'a> {
+    fn new(field: &'a Heightfield) -> Self {
         let g = field.grid();
-        let (cx, cy) = (g.nx() - 1, g.ny() - 1);
-        let w = cx + 1;
-        let mut sums = Vec::new();
-        if !field.is_fully_known() {
-            sums = vec![0u32; w * (cy + 1)];
-            for iy in 0..cy {
-                let mut row = 0u32;
-                for ix in 0..cx {
-                    row += !field.cell_is_known(ix, iy) as u32;
-                    sums[(iy + 1) * w + ix + 1] = sums[iy * w + ix + 1] + row;
-                }
-            }
-        }
         KnownCells {
-            w,
-            sums,
+            field: (!field.is_fully_known()).then_some(field),
+            cells: (g.nx() - 1, g.ny() - 1),
             origin: g.origin(),
             resolution: g.resolution(),
         }
@@ -342,11 +328,11 @@ impl KnownCells {
     /// and the box lies in the grid: the segment then lies in the known area, the answer
     /// of `covered(field, a, b)`. False means "not shown here".
     fn all_known_around(&self, a: Point2<f64>, b: Point2<f64>) -> bool {
-        if self.sums.is_empty() {
+        let Some(field) = self.field else {
             return false;
-        }
-        let h = self.sums.len() / self.w;
-        let (cells_x, cells_y) = ((self.w - 1) as f64, (h - 1) as f64);
+        };
+        let (cx, cy) = self.cells;
+        let (cells_x, cells_y) = (cx as f64, cy as f64);
         let r = self.resolution;
         let fx = [(a.x - self.origin[0]) / r, (b.x - self.origin[0]) / r];
         let fy = [(a.y - self.origin[1]) / r, (b.y - self.origin[1]) / r];
@@ -359,10 +345,9 @@ impl KnownCells {
         // Cells `lo..hi` in each direction: those the box touches, and one more each side.
         let lo = |f: f64| (f as usize).saturating_sub(1);
         let hi = |f: f64, n: usize| ((f as usize) + 2).min(n);
-        let (ix0, ix1) = (lo(x0), hi(x1, self.w - 1));
-        let (iy0, iy1) = (lo(y0), hi(y1, h - 1));
-        let s = |ix: usize, iy: usize| u64::from(self.sums[iy * self.w + ix]);
-        s(ix1, iy1) + s(ix0, iy0) == s(ix0, iy1) + s(ix1, iy0)
+        let (ix0, ix1) = (lo(x0), hi(x1, cx));
+        let (iy0, iy1) = (lo(y0), hi(y1, cy));
+        field.unknown_cells_in(ix0, iy0, ix1, iy1) == 0
     }
 }
 

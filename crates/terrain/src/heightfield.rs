@@ -323,6 +323,9 @@ impl Heightfield {
     /// Builds the heightfield over `grid` with the chosen interpolant.
     pub fn new(grid: ElevationGrid, interpolation: Interpolation) -> Self {
         let (nx, ny) = (grid.nx(), grid.ny());
+        // The heights are read at random by every query and along a wavefront by the grid
+        // searches: on 2 MiB pages where the system allows (see `mem`), the derivatives too.
+        crate::mem::advise_huge_pages(grid.heights());
         let mut cell_known = CellMask::new((nx - 1) * (ny - 1));
         for iy in 0..ny - 1 {
             for ix in 0..nx - 1 {
@@ -338,7 +341,7 @@ impl Heightfield {
         let all_known = grid.known_count() == nx * ny;
         let mut derivatives = Vec::new();
         if interpolation == Interpolation::Bicubic {
-            derivatives = vec![NodeDerivatives::default(); nx * ny];
+            derivatives = crate::mem::filled_vec(nx * ny, NodeDerivatives::default());
             for iy in 0..ny {
                 for ix in 0..nx {
                     let d = &mut derivatives[iy * nx + ix].0;

@@ -19,6 +19,7 @@ mod error;
 mod grid;
 mod heightfield;
 pub mod io;
+pub mod mem;
 mod points;
 pub mod process;
 mod robot;

@@ -1,7 +1,7 @@
 //! The search engine shared by Dijkstra, A* and the cost-to-come field.
 
 use nalgebra::Point3;
-use roughplan_terrain::{Cancel, Heightfield};
+use roughplan_terrain::{Cancel, Heightfield, mem};
 
 use super::graph::{Graph, NEIGHBOURS};
 use super::queue::{Entry, Queue};
@@ -15,7 +15,7 @@ struct Bitmap(Vec<u64>);
 
 impl Bitmap {
     fn new(n: usize) -> Self {
-        Bitmap(vec![0; n.div_ceil(64)])
+        Bitmap(mem::filled_vec(n.div_ceil(64), 0))
     }
     #[inline]
     fn get(&self, k: usize) -> bool {
@@ -234,8 +234,9 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
         graph,
         field,
         metric,
-        costs: vec![f64::INFINITY; n],
-        parents: vec![NO_PARENT; n],
+        // On 2 MiB pages where the system allows (see `mem`): a big search touches every row.
+        costs: mem::filled_vec(n, f64::INFINITY),
+        parents: mem::filled_vec(n, NO_PARENT),
         closed: Bitmap::new(if ASTAR { n } else { 0 }),
         queue: Queue::new(),
         goal_point: goal.map(|k| node_point(field, nx, k as usize)),

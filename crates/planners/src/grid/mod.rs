@@ -259,6 +259,7 @@ fn plan<M: Metric + ?Sized>(
         goal: Some(t.node),
         astar,
         cancel: config.cancel.as_ref(),
+        lookahead: None,
     };
     let out = search(&graph, field, metric, task)?;
     if !out.reached {
@@ -445,6 +446,7 @@ pub fn cost_to_come_with<M: Metric + ?Sized>(
         goal: None,
         astar: false,
         cancel: config.cancel.as_ref(),
+        lookahead: None,
     };
     let out = search(&graph, field, metric, task)?;
     let g = field.grid();

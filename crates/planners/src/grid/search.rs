@@ -56,6 +56,9 @@ pub(crate) struct Task<'c> {
     pub astar: bool,
     /// Polled every [`CANCEL_POLL`] expanded nodes.
     pub cancel: Option<&'c Cancel>,
+    /// Forces Dijkstra's look-ahead on or off (`None`: by the grid's size). The results are
+    /// the same either way; tests compare the two.
+    pub lookahead: Option<bool>,
 }
 
 /// Best-first search from `task.start` (whose cost-to-come is `task.start_cost`) over the
@@ -82,14 +85,29 @@ pub(crate) fn search<M: Metric + ?Sized>(
         goal,
         astar,
         cancel,
+        lookahead,
     } = task;
     let args = (graph, field, metric, start, start_cost, goal, cancel);
-    match (graph.is_trivial(), astar && goal.is_some()) {
-        (true, true) => run::<M, true, true>(args),
-        (true, false) => run::<M, true, false>(args),
-        (false, true) => run::<M, false, true>(args),
-        (false, false) => run::<M, false, false>(args),
+    let ahead = look_ahead(graph.nx() * graph.ny(), lookahead);
+    match (graph.is_trivial(), astar && goal.is_some(), ahead) {
+        (true, true, _) => run::<M, true, true, false>(args),
+        (false, true, _) => run::<M, false, true, false>(args),
+        (true, false, false) => run::<M, true, false, false>(args),
+        (false, false, false) => run::<M, false, false, false>(args),
+        (true, false, true) => run::<M, true, false, true>(args),
+        (false, false, true) => run::<M, false, false, true>(args),
     }
+}
+
+/// Grids of at least this many nodes (512²) are searched with Dijkstra's look-ahead (see
+/// [`Window`]): their search state and heights (20 bytes per node, 5 MiB here) outgrow the
+/// L2 cache. Measured on the 2-core VM (docs/benchmarks.md, "Big maps"): 5 % slower at 256²,
+/// 5 % faster at 512², 12 % at 1024², several times at 8192².
+pub(crate) const LOOK_AHEAD_MIN_NODES: usize = 1 << 18;
+
+/// Whether a Dijkstra search of `n` nodes looks ahead: by size, unless the task says.
+fn look_ahead(n: usize, forced: Option<bool>) -> bool {
+    forced.unwrap_or(n >= LOOK_AHEAD_MIN_NODES)
 }
 
 /// Nodes expanded between two looks at the cancellation flag.
@@ -104,7 +122,10 @@ fn node_point(field: &Heightfield, nx: usize, k: usize) -> Point3<f64> {
 }
 
 /// The state of a search, and the relaxation of one edge.
-struct State<'a, M: ?Sized, const TRIVIAL: bool, const ASTAR: bool> {
+///
+/// `AHEAD`: Dijkstra with look-ahead (see [`Window`]); `next` then holds the queue's first
+/// entry, taken out so that the loop can see its key before committing to it.
+struct State<'a, M: ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bool> {
     graph: &'a Graph<'a>,
     field: &'a Heightfield,
     metric: &'a M,
@@ -115,9 +136,16 @@ struct State<'a, M: ?Sized, const TRIVIAL: bool, const ASTAR: bool> {
     queue: Queue,
     /// A*'s goal.
     goal_point: Option<Point3<f64>>,
+    /// With `AHEAD`: the least entry of the queue and `next` together, held out of the queue
+    /// (`None` only when the queue is empty).
+    next: Option<Entry>,
+    /// Nodes expanded so far.
+    expanded: usize,
 }
 
-impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool> State<'_, M, TRIVIAL, ASTAR> {
+impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bool>
+    State<'_, M, TRIVIAL, ASTAR, AHEAD>
+{
     /// The queue key of node `k = (ix, iy)` reached at cost `g`. The caller passes the
     /// node's grid coordinates, which it knows, so that no division is needed to find them.
     #[inline(always)]
@@ -187,9 +215,175 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool> State<'_, M, TR
                 self.closed.clear(m);
             }
             let key = self.key((m, jx, jy), gm);
-            self.queue.push(key, m as u32);
+            self.push(key, m as u32);
         }
         Ok(())
+    }
+
+    /// Queues node `m` at `key`; with `AHEAD`, an entry before `next` takes its place.
+    #[inline(always)]
+    fn push(&mut self, key: f64, m: u32) {
+        if AHEAD {
+            let e = Entry::new(key, m);
+            // `BinaryHeap` order: the greater entry is the first to pop. No `next` means an
+            // empty queue.
+            match self.next {
+                None => {
+                    self.next = Some(e);
+                    return;
+                }
+                Some(n) if e > n => {
+                    self.next = Some(e);
+                    self.queue.push(n.key(), n.node());
+                    return;
+                }
+                Some(_) => {}
+            }
+        }
+        self.queue.push(key, m);
+    }
+
+    /// Takes the first entry from the queue (and `next`, with `AHEAD`), in order.
+    #[inline(always)]
+    fn pop(&mut self) -> Option<Entry> {
+        let costs = &self.costs;
+        let popped = self.queue.pop(|e| Self::live(costs, e));
+        if AHEAD {
+            std::mem::replace(&mut self.next, popped)
+        } else {
+            popped
+        }
+    }
+
+    /// Prefetches the three rows around node `k = (ix, iy)` of the costs and the heights,
+    /// which its expansion is going to read.
+    #[inline(always)]
+    fn prefetch(&self, nx: usize, (k, ix): (usize, usize)) {
+        if ix == 0 || k < nx + 1 {
+            return;
+        }
+        let heights = self.field.grid().heights();
+        for row in [k - nx - 1, k - 1, k + nx - 1] {
+            mem::prefetch(&self.costs, row);
+            mem::prefetch(&self.costs, row + 2);
+            mem::prefetch(heights, row);
+            mem::prefetch(heights, row + 2);
+        }
+    }
+
+    /// Expands node `entry.node() = (ix, iy)` unless its entry is stale (or, for A*, it is
+    /// settled already). True when it is the goal (then it is not expanded).
+    #[inline(always)]
+    fn expand(
+        &mut self,
+        field: &Heightfield,
+        metric: &M,
+        entry: Entry,
+        (ix, iy): (usize, usize),
+        (goal, cancel): (Option<u32>, Option<&Cancel>),
+        (floor_straight, floor_diagonal): (f64, f64),
+    ) -> Result<bool, PlanError> {
+        let node = entry.node();
+        let k = node as usize;
+        if ASTAR {
+            if self.closed.get(k) {
+                return Ok(false);
+            }
+            self.closed.set(k);
+        } else if !Self::live(&self.costs, entry) {
+            return Ok(false);
+        }
+        self.expanded += 1;
+        if self.expanded.is_multiple_of(CANCEL_POLL) && Cancel::is_set(cancel) {
+            return Err(PlanError::Cancelled);
+        }
+        if goal == Some(node) {
+            return Ok(true);
+        }
+        let (nx, ny) = (field.grid().nx(), field.grid().ny());
+        let from = (k, ix, iy, self.costs[k]);
+        if ix > 0 && iy > 0 && ix + 1 < nx && iy + 1 < ny {
+            // Interior node (nearly all of them): the 8 neighbours in the order of
+            // `NEIGHBOURS`, unrolled, with no range tests.
+            let (up, down) = (k + nx, k - nx);
+            let (f, me, straight, diagonal) = (field, metric, floor_straight, floor_diagonal);
+            self.relax(f, me, from, (k + 1, ix + 1, iy), straight)?;
+            self.relax(f, me, from, (k - 1, ix - 1, iy), straight)?;
+            self.relax(f, me, from, (up, ix, iy + 1), straight)?;
+            self.relax(f, me, from, (down, ix, iy - 1), straight)?;
+            self.relax(f, me, from, (up + 1, ix + 1, iy + 1), diagonal)?;
+            self.relax(f, me, from, (up - 1, ix - 1, iy + 1), diagonal)?;
+            self.relax(f, me, from, (down + 1, ix + 1, iy - 1), diagonal)?;
+            self.relax(f, me, from, (down - 1, ix - 1, iy - 1), diagonal)?;
+        } else {
+            for (dx, dy) in NEIGHBOURS {
+                let jx = ix.wrapping_add_signed(dx);
+                let jy = iy.wrapping_add_signed(dy);
+                if jx < nx && jy < ny {
+                    let floor = if dx != 0 && dy != 0 {
+                        floor_diagonal
+                    } else {
+                        floor_straight
+                    };
+                    self.relax(field, metric, from, (jy * nx + jx, jx, jy), floor)?;
+                }
+            }
+        }
+        Ok(false)
+    }
+}
+
+/// Dijkstra's look-ahead: the next few entries to expand, taken from the queue early so that
+/// the rows they will read can be prefetched while the ones before them are expanded.
+///
+/// Taking entries early changes nothing when every entry in the window has a key below the
+/// first one's key plus `floor`, a lower bound of every edge's cost (`floor > 0`): expanding
+/// an entry of key `g` only pushes keys `>= g + floor` (rounding is monotone), which come
+/// after every entry behind it in the window, and cannot lower the cost of any of their nodes
+/// (a node's cost is at most its entry's key), so an entry that was live when taken is still
+/// live, and a stale one still stale, when its turn comes. The nodes are expanded in exactly
+/// the order, and with exactly the results, of the loop without look-ahead. A metric with no
+/// positive `floor` gets a window of one: no look-ahead. The same lower bound already lets
+/// `relax` skip edges (see `Metric::planar_rate`).
+struct Window {
+    /// Entries with their node's `(ix, iy)`, a ring from `head`.
+    ring: [(Entry, u32, u32); WINDOW],
+    head: usize,
+    len: usize,
+}
+
+/// Entries in the look-ahead window: the rows of the first are prefetched that many
+/// expansions before it is expanded.
+const WINDOW: usize = 8;
+
+impl Window {
+    fn new() -> Self {
+        Window {
+            ring: [(Entry::new(0.0, 0), 0, 0); WINDOW],
+            head: 0,
+            len: 0,
+        }
+    }
+
+    #[inline(always)]
+    fn first_key(&self) -> Option<f64> {
+        (self.len > 0).then(|| self.ring[self.head].0.key())
+    }
+
+    #[inline(always)]
+    fn push(&mut self, item: (Entry, u32, u32)) {
+        self.ring[(self.head + self.len) % WINDOW] = item;
+        self.len += 1;
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<(Entry, u32, u32)> {
+        (self.len > 0).then(|| {
+            let item = self.ring[self.head];
+            self.head = (self.head + 1) % WINDOW;
+            self.len -= 1;
+            item
+        })
     }
 }
 
@@ -222,7 +416,7 @@ type RunArgs<'a, M> = (
     Option<&'a Cancel>,
 );
 
-fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
+fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bool>(
     (graph, field, metric, start, start_cost, goal, cancel): RunArgs<'_, M>,
 ) -> Result<Search, PlanError> {
     // The grid's dimensions as the field has them (the same as the graph's), so that the
@@ -230,7 +424,7 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
     let (nx, ny) = (field.grid().nx(), field.grid().ny());
     debug_assert_eq!((nx, ny), (graph.nx(), graph.ny()));
     let n = nx * ny;
-    let mut s = State::<M, TRIVIAL, ASTAR> {
+    let mut s = State::<M, TRIVIAL, ASTAR, AHEAD> {
         graph,
         field,
         metric,
@@ -240,12 +434,13 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
         closed: Bitmap::new(if ASTAR { n } else { 0 }),
         queue: Queue::new(),
         goal_point: goal.map(|k| node_point(field, nx, k as usize)),
+        next: None,
+        expanded: 0,
     };
     s.costs[start as usize] = start_cost;
     let su = start as usize;
     let key = s.key((su, su % nx, su / nx), start_cost);
-    s.queue.push(key, start);
-    let mut expanded = 0usize;
+    s.push(key, start);
     let mut reached = false;
     // A lower bound of each edge's cost: `planar_rate` times its planar length (0 when the
     // metric has none), for a straight and a diagonal edge.
@@ -258,65 +453,53 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
     let r = field.resolution();
     let floor_straight = rate * r * (1.0 - 1e-12);
     let floor_diagonal = rate * (r * std::f64::consts::SQRT_2) * (1.0 - 1e-12);
+    let floors = (floor_straight, floor_diagonal);
     let nx32 = nx as u32;
-    loop {
-        let costs = &s.costs;
-        let Some(entry) = s.queue.pop(|e| State::<M, TRIVIAL, ASTAR>::live(costs, e)) else {
-            break;
-        };
-        let node = entry.node();
-        let k = node as usize;
-        if ASTAR {
-            if s.closed.get(k) {
-                continue;
-            }
-            s.closed.set(k);
-        } else if !State::<M, TRIVIAL, ASTAR>::live(costs, entry) {
-            continue;
-        }
-        expanded += 1;
-        if expanded.is_multiple_of(CANCEL_POLL) && Cancel::is_set(cancel) {
-            return Err(PlanError::Cancelled);
-        }
-        if goal == Some(node) {
-            reached = true;
-            break;
-        }
-        // 32-bit division: the grid has fewer than 2^32 nodes.
-        let (ix, iy) = ((node % nx32) as usize, (node / nx32) as usize);
-        let from = (k, ix, iy, s.costs[k]);
-        if ix > 0 && iy > 0 && ix + 1 < nx && iy + 1 < ny {
-            // Interior node (nearly all of them): the 8 neighbours in the order of
-            // `NEIGHBOURS`, unrolled, with no range tests.
-            let (up, down) = (k + nx, k - nx);
-            let (f, me, straight, diagonal) = (field, metric, floor_straight, floor_diagonal);
-            s.relax(f, me, from, (k + 1, ix + 1, iy), straight)?;
-            s.relax(f, me, from, (k - 1, ix - 1, iy), straight)?;
-            s.relax(f, me, from, (up, ix, iy + 1), straight)?;
-            s.relax(f, me, from, (down, ix, iy - 1), straight)?;
-            s.relax(f, me, from, (up + 1, ix + 1, iy + 1), diagonal)?;
-            s.relax(f, me, from, (up - 1, ix - 1, iy + 1), diagonal)?;
-            s.relax(f, me, from, (down + 1, ix + 1, iy - 1), diagonal)?;
-            s.relax(f, me, from, (down - 1, ix - 1, iy - 1), diagonal)?;
-        } else {
-            for (dx, dy) in NEIGHBOURS {
-                let jx = ix.wrapping_add_signed(dx);
-                let jy = iy.wrapping_add_signed(dy);
-                if jx < nx && jy < ny {
-                    let floor = if dx != 0 && dy != 0 {
-                        floor_diagonal
-                    } else {
-                        floor_straight
-                    };
-                    s.relax(field, metric, from, (jy * nx + jx, jx, jy), floor)?;
+    // 32-bit division: the grid has fewer than 2^32 nodes.
+    let coords = |node: u32| (node % nx32, node / nx32);
+    if AHEAD {
+        let mut window = Window::new();
+        loop {
+            // Fill the window with entries that come before anything their predecessors'
+            // expansions can push (see `Window`).
+            while window.len < WINDOW {
+                let Some(e) = s.next else { break };
+                if window
+                    .first_key()
+                    .is_some_and(|g| !(e.key() < g + floor_straight))
+                {
+                    break;
                 }
+                s.pop();
+                let (ix, iy) = coords(e.node());
+                s.prefetch(nx, (e.node() as usize, ix as usize));
+                window.push((e, ix, iy));
+                #[cfg(test)]
+                tests::LONGEST_WINDOW.with(|w| w.set(w.get().max(window.len)));
+            }
+            let Some((entry, ix, iy)) = window.pop() else {
+                break;
+            };
+            let at = (ix as usize, iy as usize);
+            if s.expand(field, metric, entry, at, (goal, cancel), floors)? {
+                reached = true;
+                break;
+            }
+        }
+    } else {
+        while let Some(entry) = s.pop() {
+            let (ix, iy) = coords(entry.node());
+            let at = (ix as usize, iy as usize);
+            if s.expand(field, metric, entry, at, (goal, cancel), floors)? {
+                reached = true;
+                break;
             }
         }
     }
     Ok(Search {
         costs: s.costs,
         parents: s.parents,
-        expanded,
+        expanded: s.expanded,
         reached,
     })
 }
@@ -324,6 +507,98 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::metric::test_support::bumpy;
+    use crate::{Distance, Energy, Limits, Slope};
+    use roughplan_terrain::{ElevationGrid, Interpolation};
+    use std::cell::Cell;
+
+    thread_local! {
+        /// The most entries the look-ahead window has held (on this thread).
+        pub(super) static LONGEST_WINDOW: Cell<usize> = const { Cell::new(0) };
+    }
+
+    /// Searches with and without look-ahead; returns the longest window seen.
+    fn same_with_and_without_look_ahead<M: Metric + ?Sized>(
+        field: &Heightfield,
+        metric: &M,
+        limits: &Limits,
+        start: u32,
+        goal: Option<u32>,
+    ) -> usize {
+        let graph = Graph::new(field, limits).unwrap();
+        let run = |lookahead| {
+            let task = Task {
+                start,
+                start_cost: 0.25,
+                goal,
+                astar: false,
+                cancel: None,
+                lookahead: Some(lookahead),
+            };
+            search(&graph, field, metric, task).unwrap()
+        };
+        let plain = run(false);
+        LONGEST_WINDOW.with(|w| w.set(0));
+        let ahead = run(true);
+        let what = format!("{} from {start} to {goal:?}, {limits:?}", metric.name());
+        let bits = |c: &[f64]| c.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&plain.costs), bits(&ahead.costs), "costs, {what}");
+        assert_eq!(plain.parents, ahead.parents, "parents, {what}");
+        assert_eq!(plain.expanded, ahead.expanded, "expanded, {what}");
+        assert_eq!(plain.reached, ahead.reached, "reached, {what}");
+        let reached = plain.costs.iter().filter(|c| c.is_finite()).count();
+        assert!(
+            reached > if goal.is_some() { 4 } else { 1000 },
+            "{what}: {reached}"
+        );
+        LONGEST_WINDOW.with(|w| w.get())
+    }
+
+    fn field(nx: usize, ny: usize, r: f64, h: impl Fn(f64, f64) -> f64) -> Heightfield {
+        let heights = (0..nx * ny)
+            .map(|k| h((k % nx) as f64 * r, (k / nx) as f64 * r))
+            .collect();
+        let grid = ElevationGrid::from_heights(heights, nx, ny, r, [0.0, 0.0]).unwrap();
+        Heightfield::new(grid, Interpolation::Bicubic)
+    }
+
+    #[test]
+    fn look_ahead_changes_no_cost_parent_or_count() {
+        let (nx, ny) = (61, 47);
+        // Flat ground ties many keys exactly (the ties go to the lower node); the bumpy
+        // terrain has a slope limit, so the graph is not trivial.
+        let flat = field(nx, ny, 0.5, |_, _| 0.0);
+        let hilly = field(nx, ny, 0.1, bumpy);
+        let slope_limit = Limits::new(Some(36.0), vec![]).unwrap();
+        let none = Limits::none();
+        let centre = (ny / 2 * nx + nx / 2) as u32;
+        let far = (nx * ny - 2) as u32;
+        let mut longest = 0;
+        for (f, limits) in [(&flat, &none), (&hilly, &none), (&hilly, &slope_limit)] {
+            for (start, goal) in [
+                (nx as u32 + 1, None),
+                (centre, None),
+                (centre, Some(far)),
+                (7, Some(3)),
+            ] {
+                for metric in [&Distance as &dyn Metric, &Energy::default()] {
+                    let w = same_with_and_without_look_ahead(f, metric, limits, start, goal);
+                    longest = longest.max(w);
+                }
+                // No planar rate: no look-ahead, and still the same.
+                let w = same_with_and_without_look_ahead(f, &Slope::default(), limits, start, goal);
+                assert_eq!(w, 1, "a window without a floor");
+            }
+        }
+        assert_eq!(longest, WINDOW, "the window fills");
+    }
+
+    #[test]
+    fn look_ahead_is_chosen_by_size_unless_forced() {
+        assert!(!look_ahead(LOOK_AHEAD_MIN_NODES - 1, None));
+        assert!(look_ahead(LOOK_AHEAD_MIN_NODES, None));
+        assert!(look_ahead(4, Some(true)) && !look_ahead(1 << 30, Some(false)));
+    }
 
     #[test]
     fn bitmap_sets_and_clears() {

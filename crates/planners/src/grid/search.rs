@@ -15,7 +15,7 @@ struct Bitmap(Vec<u64>);
 
 impl Bitmap {
     fn new(n: usize) -> Self {
-        Bitmap(mem::filled_vec(n.div_ceil(64), 0))
+        Bitmap(vec![0; n.div_ceil(64)])
     }
     #[inline]
     fn get(&self, k: usize) -> bool {
@@ -428,9 +428,20 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: 
         graph,
         field,
         metric,
-        // On 2 MiB pages where the system allows (see `mem`): a big search touches every row.
-        costs: mem::filled_vec(n, f64::INFINITY),
-        parents: mem::filled_vec(n, NO_PARENT),
+        // Dijkstra's on 2 MiB pages where the system allows (see `mem`): it touches every
+        // row, and the walks of small pages cost it more than the slower first touch of huge
+        // ones. A* touches few nodes, and on the 2-core VM writing its arrays on huge pages
+        // took it twice as long (docs/benchmarks.md, "Big maps").
+        costs: if ASTAR {
+            vec![f64::INFINITY; n]
+        } else {
+            mem::filled_vec(n, f64::INFINITY)
+        },
+        parents: if ASTAR {
+            vec![NO_PARENT; n]
+        } else {
+            mem::filled_vec(n, NO_PARENT)
+        },
         closed: Bitmap::new(if ASTAR { n } else { 0 }),
         queue: Queue::new(),
         goal_point: goal.map(|k| node_point(field, nx, k as usize)),

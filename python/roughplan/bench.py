@@ -43,6 +43,7 @@ import datetime
 import hashlib
 import itertools
 import json
+import logging
 import math
 import os
 import platform
@@ -1048,9 +1049,68 @@ def _chunks(jobs: Sequence[Job], workers: int, chunk: Optional[int]) -> List[Lis
     return out
 
 
+# How long the Dask engine waits without a chunk coming back before it asks the scheduler
+# (and the workers) where its outstanding chunks are; a chunk found lost on two checks in a
+# row is submitted again, at most _DASK_RESUBMITS times.
+_DASK_WATCH_SECONDS = 10.0
+_DASK_RESUBMITS = 3
+
+_log = logging.getLogger("roughplan.bench")
+
+
+def _lost_chunks(client: Any, futures: Sequence[Any]) -> Dict[str, str]:
+    """Which of ``futures`` (all pending on the client) can never come back, with why: the
+    scheduler has forgotten or released the task, holds its result or error without having
+    told the client, or says it is processing on a worker that is gone or does not know it.
+    Queued, waiting and consistently processing tasks are not lost."""
+    # Local functions, which cloudpickle ships by value: the scheduler need not have
+    # roughplan installed.
+    def scheduler_states(dask_scheduler: Any, keys: Sequence[str]) -> Dict[str, Tuple[str, Optional[str]]]:
+        out = {}
+        for k in keys:
+            ts = dask_scheduler.tasks.get(k)
+            if ts is None:
+                out[k] = ("forgotten", None)
+            else:
+                out[k] = (str(ts.state), ts.processing_on.address if ts.processing_on is not None else None)
+        return out
+
+    def worker_states(dask_worker: Any, keys: Sequence[str]) -> Dict[str, Optional[str]]:
+        tasks = dask_worker.state.tasks
+        return {k: (str(tasks[k].state) if k in tasks else None) for k in keys}
+
+    keys = [f.key for f in futures]
+    try:
+        states = client.run_on_scheduler(scheduler_states, keys=keys)
+    except Exception as e:  # the scheduler is unreachable: the client's own timeouts report that
+        _log.warning("Dask engine: cannot ask the scheduler for the state of %d chunks: %s", len(keys), e)
+        return {}
+    lost: Dict[str, str] = {}
+    on_worker: Dict[str, List[str]] = {}
+    for k, (state, worker) in states.items():
+        if state in ("forgotten", "released", "memory", "erred"):
+            lost[k] = f"the scheduler says {state!r} while the client waits"
+        elif state == "processing" and worker is not None:
+            on_worker.setdefault(worker, []).append(k)
+    if on_worker:
+        try:
+            alive = set(client.scheduler_info().get("workers", {}))
+            for worker, ks in on_worker.items():
+                if worker not in alive:
+                    lost.update({k: f"processing on {worker}, which is gone" for k in ks})
+                    continue
+                there = client.run(worker_states, keys=ks, workers=[worker]).get(worker, {})
+                for k in ks:
+                    if there.get(k) in (None, "memory", "released", "forgotten", "error"):
+                        lost[k] = f"processing on {worker} by the scheduler, {there.get(k)!r} on that worker"
+        except Exception as e:
+            _log.warning("Dask engine: cannot ask the workers about %d chunks: %s", len(on_worker), e)
+    return lost
+
+
 def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any, chunk: Optional[int],
               on_done: Callable[[Job, Dict[str, Any]], None]) -> None:
-    from distributed import as_completed
+    import queue
 
     client, cluster, close = _dask_client(dask)
     try:
@@ -1061,26 +1121,85 @@ def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any, c
         # the chunk comes back.
         workers = max(1, len(client.scheduler_info().get("workers", {})))
         chunks = _chunks(jobs, workers, chunk)
-        # Task keys unique to this run: a key submitted again on the same client while the
-        # scheduler still forgets the last run's task of that name can leave its future
-        # pending forever (a rerun of the same spec on one client hung that way).
+        # Task keys unique to this run and attempt, so that no key is ever submitted twice.
         run_id = uuid.uuid4().hex[:12]
-        futures = client.map(run_jobs, chunks, [scattered[c[0].terrain.key] for c in chunks],
-                             key=[f"roughplan-jobs-{run_id}-{c[0].key}-{len(c)}" for c in chunks], pure=False)
-        chunk_of = {f.key: c for f, c in zip(futures, chunks)}
-        # Results come back in batches as they finish (one round trip per batch, not per chunk).
-        ac = as_completed(futures, with_results=True)
+        # Finished futures are handed over by the futures' own done-callbacks, which run on
+        # this client's event loop. (distributed's as_completed, used before, tracks futures
+        # on the *default* client's loop, the last client made: with a second client alive,
+        # as in the engines benchmark, it called this client's gather from another client's
+        # event-loop thread, a race that now and then killed the tracking of a chunk, and
+        # the run waited for it forever.)
+        finished: "queue.Queue[Any]" = queue.Queue()
+        pending: Dict[str, Tuple[Any, List[Job], int]] = {}
+        suspects: Dict[str, str] = {}
+
+        def submit(group: Sequence[List[Job]], attempt: int) -> None:
+            keys = [f"roughplan-jobs-{run_id}-{attempt}-{c[0].key}-{len(c)}" for c in group]
+            fs = client.map(run_jobs, group, [scattered[c[0].terrain.key] for c in group], key=keys, pure=False)
+            for f, c in zip(fs, group):
+                pending[f.key] = (f, c, attempt)
+                f.add_done_callback(finished.put)
+
+        def resubmit(key: str, why: str) -> None:
+            f, c, attempt = pending.pop(key)
+            if attempt >= _DASK_RESUBMITS:
+                raise RuntimeError(f"the Dask engine lost the chunk of {len(c)} jobs starting at job {c[0].key} "
+                                   f"{attempt + 1} times (last: {why}); the jobs stored so far are kept")
+            _log.warning("Dask engine: chunk %s lost (%s); submitting it again", key, why)
+            client.cancel([f])
+            submit([c], attempt + 1)
+
+        def store(batch: List[Any]) -> None:
+            ok = [f for f in batch if f.status == "finished"]
+            for f, results in zip(ok, client.gather(ok)):  # one round trip per batch
+                _, c, _ = pending.pop(f.key)
+                suspects.pop(f.key, None)
+                for job, result in zip(c, results):
+                    on_done(job, result)
+            for f in batch:
+                if f.status == "error":
+                    f.result()  # raises the job's exception, as the in-process engine does
+                elif f.status == "cancelled":
+                    resubmit(f.key, "cancelled")
+
+        submit(chunks, 0)
         try:
-            for batch in ac.batches():
-                for f, results in batch:
-                    for job, result in zip(chunk_of[f.key], results):
-                        on_done(job, result)
+            while pending:
+                try:
+                    batch = [finished.get(timeout=_DASK_WATCH_SECONDS)]
+                except queue.Empty:
+                    # Nothing came back for a while: a done future whose notice went astray
+                    # is taken as it is; a chunk the scheduler lost is submitted again once it
+                    # is seen lost twice in a row (not a message still in flight).
+                    done = [f for f, _, _ in pending.values() if f.done()]
+                    if done:
+                        store(done)
+                        continue
+                    lost = _lost_chunks(client, [f for f, _, _ in pending.values()])
+                    for k, why in lost.items():
+                        if suspects.get(k) is not None and k in pending:
+                            resubmit(k, why)
+                    suspects.clear()
+                    suspects.update(lost)
+                    continue
+                while True:
+                    try:
+                        batch.append(finished.get_nowait())
+                    except queue.Empty:
+                        break
+                # A future of a chunk already stored or submitted again is stale.
+                fresh: Dict[str, Any] = {}
+                for f in batch:
+                    if f.key in pending and pending[f.key][0] is f:
+                        fresh[f.key] = f
+                store(list(fresh.values()))
         except KeyboardInterrupt:
+            futures = [f for f, _, _ in pending.values()]
             client.cancel([f for f in futures if not f.done()])
             for f in futures:
                 if f.status == "finished":
                     try:
-                        for job, result in zip(chunk_of[f.key], f.result(timeout=30)):
+                        for job, result in zip(pending[f.key][1], f.result(timeout=30)):
                             on_done(job, result)
                     except Exception:
                         pass

@@ -649,6 +649,83 @@ def test_results_are_identical_on_a_two_worker_dask_cluster(tmp_path):
         bench.run(spec, dask="somewhere", progress=False)
 
 
+def test_the_dask_engine_waits_on_its_own_client_not_the_default_one():
+    # The engines benchmark keeps two clients; distributed's as_completed (used before) tracked
+    # the first client's futures on the default client's event loop (the newest client's),
+    # and that cross-thread gather now and then lost a chunk: the run waited forever. With the
+    # default client's event loop held up, such a run cannot finish; the engine must.
+    pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
+    import threading
+
+    from distributed import Client, LocalCluster
+
+    spec = bench.parse_spec(SMALL.replace("seeds = [0, 1]", "seeds = [0]"))
+    local = bench.run(spec, threads=1, progress=False)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
+            Client(cluster) as mine:
+        other = Client(cluster.scheduler_address)  # the newest client: the default one
+        hold = threading.Event()
+        out: Dict[str, Any] = {}
+        try:
+            other.loop.add_callback(hold.wait, 120)  # blocks the other client's event loop
+            worker = threading.Thread(target=lambda: out.setdefault("records", bench.run(spec, dask=mine,
+                                                                                           progress=False)))
+            worker.start()
+            worker.join(90)
+            finished = not worker.is_alive()
+        finally:
+            hold.set()
+            worker.join(120)
+            other.close()
+    assert finished, "the Dask engine waited on another client's event loop"
+    assert comparable(out["records"]) == comparable(local)
+
+
+def test_the_dask_engine_resubmits_a_chunk_the_scheduler_lost(tmp_path, monkeypatch, caplog):
+    # A chunk the scheduler forgets without telling the client (here: released behind its
+    # back just after submission) would leave the client waiting forever; the watchdog finds
+    # it (on two checks in a row), submits it again, and every job is stored exactly once
+    # with the same results.
+    pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    monkeypatch.setattr(bench, "_DASK_WATCH_SECONDS", 0.3)
+    spec = small_spec()
+    local = bench.run(spec, threads=2, progress=False)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
+            Client(cluster) as client:
+        submit = client.map
+        lost: List[str] = []
+
+        def forget(dask_scheduler: Any, key: str, client_id: str) -> bool:
+            if key not in dask_scheduler.tasks:
+                return False
+            dask_scheduler.client_releases_keys(keys=[key], client=client_id)
+            return True
+
+        def map_and_lose_the_first(*args: Any, **kwargs: Any) -> Any:
+            fs = submit(*args, **kwargs)
+            if not lost:
+                lost.append(fs[0].key)
+                deadline = time.monotonic() + 30
+                while not client.run_on_scheduler(forget, key=fs[0].key, client_id=client.id):
+                    assert time.monotonic() < deadline, "the scheduler never saw the chunk"
+                    time.sleep(0.01)
+            return fs
+
+        monkeypatch.setattr(client, "map", map_and_lose_the_first)
+        with caplog.at_level(logging.WARNING, logger="roughplan.bench"):
+            on_dask = bench.run(spec, tmp_path / "dask", dask=client, progress=False)
+    assert lost and any(lost[0] in r.getMessage() and "submitting it again" in r.getMessage()
+                        for r in caplog.records)
+    assert comparable(on_dask) == comparable(local)
+    with sqlite3.connect(tmp_path / "dask" / "results.db") as db:
+        keys = [k for (k,) in db.execute("SELECT job_key FROM runs")]
+    assert sorted(keys) == sorted(j.key for j in bench.expand(spec))
+
+
 # --------------------------------------------------------------------------- command line
 
 

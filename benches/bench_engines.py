@@ -5,13 +5,15 @@
 in a fresh SQLite database per run, on:
 
 - the in-process engine with 1 and 2 threads;
-- a Dask LocalCluster of 1 and 2 worker processes (one thread each), started before the
-  clock (a cluster's start-up is paid once per sweep, not per job).
+- a Dask LocalCluster of 1 and 2 worker processes (one thread each; `bench.local_cluster`, what
+  `--dask local:N` starts), started before the clock (a cluster's start-up is paid once per
+  sweep, not per job).
 
 The engines run interleaved, round after round, so a busy machine slows them alike; the
-table gives the median of the rounds. Per-job overhead: 256 trivial jobs (Dijkstra on a
-4 x 4 m flat square), wall time per job times workers minus the mean time a job takes in
-the worker.
+table gives the median of the rounds. "In a job": the mean time an RRT* job takes inside its
+worker (thread or process), so that a slower engine shows whether its jobs ran slower or it
+lost time between them. Per-job overhead: 256 trivial jobs (Dijkstra on a 4 x 4 m flat
+square), wall time per job times workers minus the mean time a job takes in the worker.
 
     python benches/bench_engines.py [--jobs 256] [--iterations 10000] [--rounds 3]
 """
@@ -79,13 +81,13 @@ def main() -> int:
     ap.add_argument("--rounds", type=int, default=3)
     args = ap.parse_args()
 
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     load_before = os.getloadavg()[0]
     hills = bench.parse_spec(HILLS.format(jobs=args.jobs, iterations=args.iterations))
     tiny = bench.parse_spec(TINY.format(jobs=args.jobs))
-    clusters = {n: LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
-                for n in (1, 2)}
+    # The clusters `dask="local:N"` starts (single-thread workers, Dask's profiler off).
+    clusters = {n: bench.local_cluster(n) for n in (1, 2)}
     clients = {n: Client(c) for n, c in clusters.items()}
     engines = {
         "in-process, 1 thread": ({"threads": 1}, 1),
@@ -99,12 +101,14 @@ def main() -> int:
         timed(bench.parse_spec(TINY.format(jobs=2)), **kw)
 
     walls = {k: [] for k in engines}
+    in_job = {k: [] for k in engines}
     overhead = {k: [] for k in engines}
     reference = None
     for rnd in range(args.rounds):
         for name, (kw, workers) in engines.items():
             wall, recs = timed(hills, **kw)
             walls[name].append(wall)
+            in_job[name].append(statistics.mean(r["wall_time"] for r in recs))
             costs = [(r["job_key"], r["cost"], r["path"].tobytes()) for r in recs]
             if reference is None:
                 reference = costs
@@ -124,14 +128,17 @@ def main() -> int:
     print(f"\n{args.jobs} jobs of {args.iterations}-iteration RRT* on Hills; median of {args.rounds} interleaved "
           f"rounds; {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; "
           f"load average (1 min) before: {load_before:.1f}, after: {os.getloadavg()[0]:.1f}\n")
-    print("| engine | wall (s) | jobs/s | per-job overhead (ms) |")
-    print("|---|---:|---:|---:|")
+    print("| engine | wall (s) | jobs/s | in a job (ms) | per-job overhead (ms) |")
+    print("|---|---:|---:|---:|---:|")
     for k in engines:
-        print(f"| {k} | {med[k]:.2f} | {thr[k]:.1f} | {1000 * statistics.median(overhead[k]):.2f} |")
+        print(f"| {k} | {med[k]:.2f} | {thr[k]:.1f} | {1000 * statistics.median(in_job[k]):.1f} "
+              f"| {1000 * statistics.median(overhead[k]):.2f} |")
     d1, d2 = thr["Dask LocalCluster, 1 worker"], thr["Dask LocalCluster, 2 workers"]
     t2 = thr["in-process, 2 threads"]
     print(f"\nDask 2 workers / 1 worker: {d2 / d1:.2f}x (target >= 1.7)")
-    print(f"Dask 2 workers / in-process 2 threads: {d2 / t2:.2f} (target within 10 %: >= 0.90)")
+    print(f"Dask 2 workers / in-process 2 threads: {d2 / t2:.2f} (target within 10 %: >= 0.90); per round: "
+          + ", ".join(f"{t / d:.2f}" for t, d in zip(walls["in-process, 2 threads"],
+                                                     walls["Dask LocalCluster, 2 workers"])))
     print(f"in-process 2 threads / 1 thread: {t2 / thr['in-process, 1 thread']:.2f}x")
     print("results identical (costs and paths, bit for bit) across all engines and rounds: yes")
     return 0

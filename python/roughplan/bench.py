@@ -995,11 +995,44 @@ def _run_threads(jobs: Sequence[Job], data: Mapping[str, TerrainData], threads: 
             raise
 
 
+def local_cluster(n: int, **kwargs: Any) -> Any:
+    """A Dask ``LocalCluster`` of ``n`` single-thread worker processes set up for planner jobs
+    (what ``dask="local:N"`` starts; ``kwargs`` go to ``LocalCluster``).
+
+    Dask's defaults are made for tasks of Python code and big data, and cost planner jobs,
+    which run in native code, time on a two-core machine: each worker's statistical profiler
+    samples its threads every 10 ms, every process checks its event loop every 20 ms and its
+    memory every 100 ms, and workers run with ``MALLOC_TRIM_THRESHOLD_=65536``, which also
+    stops glibc from adapting its mmap threshold, so the planners' large buffers are mapped
+    and unmapped afresh in every job. Here the profiler is off, the checks run every second or
+    two, and the allocator keeps its defaults (the other variables Dask sets, such as
+    ``OMP_NUM_THREADS=1``, are kept). A worker's memory limit still holds."""
+    try:
+        import dask.config
+        from distributed import LocalCluster
+    except ImportError:
+        raise SpecError("the Dask engine needs dask and distributed: pip install 'roughplan[dask]'") from None
+    environ = {k: v for k, v in (dask.config.get("distributed.nanny.pre-spawn-environ", None) or {}).items()
+               if k != "MALLOC_TRIM_THRESHOLD_"}
+    lean = {
+        "distributed.worker.profile.enabled": False,
+        "distributed.admin.tick.interval": "1s",
+        "distributed.worker.memory.monitor-interval": "1s",
+        "distributed.admin.system-monitor.interval": "2s",
+        "distributed.nanny.pre-spawn-environ": environ,
+    }
+    options: Dict[str, Any] = {"threads_per_worker": 1, "processes": True, "dashboard_address": ":0"}
+    options.update(kwargs)
+    # The nannies and the scheduler read the configuration when they start.
+    with dask.config.set(lean):
+        return LocalCluster(n_workers=n, **options)
+
+
 def _dask_client(dask: Any) -> Tuple[Any, Any, bool]:
     """A Dask client for ``"local:N"``, an address (``"tcp://HOST:8786"``) or a ready Client;
     the LocalCluster it started (or None); and whether to close them afterwards."""
     try:
-        from distributed import Client, LocalCluster
+        from distributed import Client
     except ImportError:
         raise SpecError("the Dask engine needs dask and distributed: pip install 'roughplan[dask]'") from None
     if isinstance(dask, Client):
@@ -1011,7 +1044,7 @@ def _dask_client(dask: Any) -> Tuple[Any, Any, bool]:
         n = dask[len("local:"):]
         if not n.isdigit() or int(n) < 1:
             raise SpecError(f"dask 'local:N' needs N >= 1 worker processes, got {dask!r}")
-        cluster = LocalCluster(n_workers=int(n), threads_per_worker=1, processes=True, dashboard_address=":0")
+        cluster = local_cluster(int(n))
         return Client(cluster), cluster, True
     if "://" not in dask:
         raise SpecError(f"dask must be 'local:N' or a scheduler address such as 'tcp://HOST:8786', got {dask!r}")

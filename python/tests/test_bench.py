@@ -649,6 +649,28 @@ def test_results_are_identical_on_a_two_worker_dask_cluster(tmp_path):
         bench.run(spec, dask="somewhere", progress=False)
 
 
+def test_the_local_cluster_is_set_up_for_planner_jobs():
+    # What dask="local:N" starts: single-thread workers without Dask's profiler or its
+    # MALLOC_TRIM_THRESHOLD_, with Dask's other worker variables kept.
+    pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
+    import dask.config
+    from distributed import Client
+
+    def settings() -> tuple:
+        return (os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.environ.get("OMP_NUM_THREADS"),
+                dask.config.get("distributed.worker.profile.enabled"))
+
+    with bench.local_cluster(2) as cluster, Client(cluster) as client:
+        info = client.scheduler_info()["workers"]
+        assert len(info) == 2 and all(w["nthreads"] == 1 for w in info.values())
+        assert set(client.run(settings).values()) == {(None, "1", False)}
+        spec = bench.parse_spec(SMALL.replace("seeds = [0, 1]", "seeds = [0]"))
+        assert comparable(bench.run(spec, dask=client, progress=False)) == comparable(
+            bench.run(spec, threads=1, progress=False))
+    # The configuration of this process is left as it was.
+    assert dask.config.get("distributed.worker.profile.enabled") is True
+
+
 def test_the_dask_engine_waits_on_its_own_client_not_the_default_one():
     # The engines benchmark keeps two clients; distributed's as_completed (used before) tracked
     # the first client's futures on the default client's event loop (the newest client's),

@@ -1012,8 +1012,8 @@ def local_cluster(n: int, **kwargs: Any) -> Any:
         from distributed import LocalCluster
     except ImportError:
         raise SpecError("the Dask engine needs dask and distributed: pip install 'roughplan[dask]'") from None
-    environ = {k: v for k, v in (dask.config.get("distributed.nanny.pre-spawn-environ", None) or {}).items()
-               if k != "MALLOC_TRIM_THRESHOLD_"}
+    dask_environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", None) or {})
+    environ = {k: v for k, v in dask_environ.items() if k != "MALLOC_TRIM_THRESHOLD_"}
     lean = {
         "distributed.worker.profile.enabled": False,
         "distributed.admin.tick.interval": "1s",
@@ -1023,9 +1023,20 @@ def local_cluster(n: int, **kwargs: Any) -> Any:
     }
     options: Dict[str, Any] = {"threads_per_worker": 1, "processes": True, "dashboard_address": ":0"}
     options.update(kwargs)
-    # The nannies and the scheduler read the configuration when they start.
-    with dask.config.set(lean):
-        return LocalCluster(n_workers=n, **options)
+    # A nanny writes its variables into this process's environment for good, and the workers
+    # it spawns inherit them: the trim variable an earlier cluster of Dask's left there (its
+    # value as Dask sets it) is taken out while the workers start, then put back.
+    trim = os.environ.get("MALLOC_TRIM_THRESHOLD_")
+    left_by_dask = trim is not None and trim == str(dask_environ.get("MALLOC_TRIM_THRESHOLD_"))
+    try:
+        if left_by_dask:
+            del os.environ["MALLOC_TRIM_THRESHOLD_"]
+        # The nannies and the scheduler read the configuration when they start.
+        with dask.config.set(lean):
+            return LocalCluster(n_workers=n, **options)
+    finally:
+        if left_by_dask:
+            os.environ["MALLOC_TRIM_THRESHOLD_"] = trim  # type: ignore[assignment]
 
 
 def _dask_client(dask: Any) -> Tuple[Any, Any, bool]:

@@ -649,7 +649,7 @@ def test_results_are_identical_on_a_two_worker_dask_cluster(tmp_path):
         bench.run(spec, dask="somewhere", progress=False)
 
 
-def test_the_local_cluster_is_set_up_for_planner_jobs():
+def test_the_local_cluster_is_set_up_for_planner_jobs(monkeypatch):
     # What dask="local:N" starts: single-thread workers without Dask's profiler or its
     # MALLOC_TRIM_THRESHOLD_, with Dask's other worker variables kept.
     pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
@@ -660,6 +660,10 @@ def test_the_local_cluster_is_set_up_for_planner_jobs():
         return (os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.environ.get("OMP_NUM_THREADS"),
                 dask.config.get("distributed.worker.profile.enabled"))
 
+    # A nanny of Dask's own settings leaves MALLOC_TRIM_THRESHOLD_ in this process's
+    # environment, where later workers would inherit it.
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_",
+                       str(dask.config.get("distributed.nanny.pre-spawn-environ")["MALLOC_TRIM_THRESHOLD_"]))
     with bench.local_cluster(2) as cluster, Client(cluster) as client:
         info = client.scheduler_info()["workers"]
         assert len(info) == 2 and all(w["nthreads"] == 1 for w in info.values())
@@ -667,8 +671,9 @@ def test_the_local_cluster_is_set_up_for_planner_jobs():
         spec = bench.parse_spec(SMALL.replace("seeds = [0, 1]", "seeds = [0]"))
         assert comparable(bench.run(spec, dask=client, progress=False)) == comparable(
             bench.run(spec, threads=1, progress=False))
-    # The configuration of this process is left as it was.
+    # The configuration and the environment of this process are left as they were.
     assert dask.config.get("distributed.worker.profile.enabled") is True
+    assert os.environ["MALLOC_TRIM_THRESHOLD_"] == "65536"
 
 
 def test_the_dask_engine_waits_on_its_own_client_not_the_default_one():

@@ -1003,10 +1003,10 @@ def local_cluster(n: int, **kwargs: Any) -> Any:
     which run in native code, time on a two-core machine: each worker's statistical profiler
     samples its threads every 10 ms, every process checks its event loop every 20 ms and its
     memory every 100 ms, and workers run with ``MALLOC_TRIM_THRESHOLD_=65536``, which also
-    stops glibc from adapting its mmap threshold, so the planners' large buffers are mapped
-    and unmapped afresh in every job. Here the profiler is off, the checks run every second or
-    two, and the allocator keeps its defaults (the other variables Dask sets, such as
-    ``OMP_NUM_THREADS=1``, are kept). A worker's memory limit still holds."""
+    stops glibc from adapting its mmap threshold. Here the profiler is off, the checks run
+    every second or two, and the allocator keeps its defaults (the other variables Dask sets,
+    such as ``OMP_NUM_THREADS=1``, are kept). A worker's memory limit still holds. Measured in
+    docs/bench.md."""
     try:
         import dask.config
         from distributed import LocalCluster

@@ -1110,7 +1110,7 @@ def _lost_chunks(client: Any, futures: Sequence[Any]) -> Dict[str, str]:
     # Local functions, which cloudpickle ships by value: the scheduler need not have
     # roughplan installed.
     def scheduler_states(dask_scheduler: Any, keys: Sequence[str]) -> Dict[str, Tuple[str, Optional[str]]]:
-        out = {}
+        out: Dict[str, Tuple[str, Optional[str]]] = {}
         for k in keys:
             ts = dask_scheduler.tasks.get(k)
             if ts is None:

@@ -305,7 +305,7 @@ impl Heightfield {
                 }
                 let tm = 0.5 * (t0 + t1);
                 let q = if tm >= 1.0 { b } else { a + (b - a) * tm };
-                let (ix, iy, u, v) = self.cell_of(q, fx0 + tm * dx, fy0 + tm * dy)?;
+                let (ix, iy, u, v) = self.locate(q)?;
                 // A snapped coordinate is an integer, so 0 or 1 in its cell; a free one is not.
                 let (snap_x, snap_y) = (u == 0.0 || u == 1.0, v == 0.0 || v == 1.0);
                 let piece = Piece {
@@ -327,35 +327,6 @@ impl Heightfield {
                 return Ok(None);
             }
         }
-    }
-
-    /// The cell and local coordinates [`Heightfield::locate`] gives for `q`, whose grid
-    /// coordinates are `(fx, fy)`: directly when `q` lies well inside a known cell, else by
-    /// `locate`.
-    #[inline]
-    fn cell_of(
-        &self,
-        q: Point2<f64>,
-        fx: f64,
-        fy: f64,
-    ) -> Result<(usize, usize, f64, f64), TerrainError> {
-        const INSIDE: f64 = 1e-8;
-        if fx >= 0.0 && fy >= 0.0 {
-            let (ix, iy) = (fx as usize, fy as usize);
-            let (u, v) = (fx - ix as f64, fy - iy as f64);
-            let (nx, ny) = (self.grid.nx(), self.grid.ny());
-            if ix + 1 < nx
-                && iy + 1 < ny
-                && u > INSIDE
-                && u < 1.0 - INSIDE
-                && v > INSIDE
-                && v < 1.0 - INSIDE
-                && (self.all_known || self.cell_known.get(iy * (nx - 1) + ix))
-            {
-                return Ok((ix, iy, u, v));
-            }
-        }
-        self.locate(q)
     }
 
     /// True when the gradient bound of cell `(ix, iy)` proves `limit` at every point of the

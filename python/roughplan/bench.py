@@ -72,7 +72,7 @@ class SpecError(ValueError):
 
 
 #: Planner types a spec may list.
-PLANNER_TYPES = ("dijkstra", "astar", "rrt_star")
+PLANNER_TYPES = ("dijkstra", "astar", "theta_star", "rrt_star")
 #: Metric names a spec may list.
 METRIC_NAMES = ("distance", "height", "slope", "combined", "energy", "traversability")
 #: RRT* parameters a spec may set (each a value or a list of values: a grid axis).
@@ -663,14 +663,17 @@ def _check_on_terrain(t: Terrain, xy: Tuple[float, float], where: str) -> None:
         raise SpecError(f"{where} ({xy[0]:g}, {xy[1]:g}) lies on a part of the terrain without data")
 
 
+# A spec's planner types by the names `roughplan plan` gives them.
+_PROBLEM_PLANNER = {"dijkstra": "dijkstra", "astar": "astar", "theta_star": "thetastar", "rrt_star": "rrtstar"}
+
+
 def _metric_object(ms: MetricSpec, planner: str, terrain: Terrain, limits: Any) -> Any:
     """The metric of a job, as ``roughplan plan`` makes it (RRT* plans height with the
     subsampled rule; the combined metric's scales are fixed for the terrain)."""
     p = dict(ms.params)
     if ms.name == "energy" and p:
         return roughplan.Energy(**p)
-    return make_metric(ms.name, "rrtstar" if planner == "rrt_star" else planner, terrain,
-                       weights=p.get("weights"), limits=limits)
+    return make_metric(ms.name, _PROBLEM_PLANNER[planner], terrain, weights=p.get("weights"), limits=limits)
 
 
 def run_job(job: Job, data: TerrainData) -> Dict[str, Any]:
@@ -682,6 +685,7 @@ def run_job(job: Job, data: TerrainData) -> Dict[str, Any]:
     p = dict(job.planner.params)
     values: Dict[str, Any] = {c: None for c in RUN_COLUMNS}
     progress: List[Tuple[float, int, Optional[float]]] = []
+    r: Union[roughplan.RrtStarResult, roughplan.PlanResult]
     if job.planner.type == "rrt_star":
         iterations = int(p.get("iterations", 10_000))
         every = max(1, iterations // PROGRESS_SAMPLES)
@@ -702,10 +706,11 @@ def run_job(job: Job, data: TerrainData) -> Dict[str, Any]:
                       best_cost=float(r.cost) if r.found else None,
                       status=STATUS_EXACT if r.found else STATUS_TIMEOUT)
     else:
-        fn = roughplan.dijkstra if job.planner.type == "dijkstra" else roughplan.astar
-        r = fn(terrain, job.start, job.goal, metric=metric, limits=limits)
-        values.update(graph_states=int(r.nodes_expanded), nodes_expanded=int(r.nodes_expanded),
-                      status=STATUS_EXACT if r.found else STATUS_INFEASIBLE)
+        fn = {"dijkstra": roughplan.dijkstra, "astar": roughplan.astar, "theta_star": roughplan.theta_star}
+        g = fn[job.planner.type](terrain, job.start, job.goal, metric=metric, limits=limits)
+        values.update(graph_states=int(g.nodes_expanded), nodes_expanded=int(g.nodes_expanded),
+                      status=STATUS_EXACT if g.found else STATUS_INFEASIBLE)
+        r = g
     path = np.ascontiguousarray(r.path, dtype=np.float64)
     values.update(time=float(r.seconds), solved=bool(r.found), approximate_solution=False, seed=job.seed,
                   metric=job.metric.label, job_key=job.key)
@@ -813,7 +818,7 @@ class Store:
                      socket.gethostname(), _cpuinfo(), datetime.datetime.now().strftime("%Y-%m-%d %H:%M:%S"),
                      str(job.seed), setup, job.experiment_key, job.terrain.name, job.start[0], job.start[1],
                      job.goal[0], job.goal[1]))
-                eid = int(cur.lastrowid)
+                eid = _rowid(cur)
             else:
                 eid = int(row[0])
         return eid
@@ -824,7 +829,7 @@ class Store:
         if pid is None:
             row = self.conn.execute("SELECT id FROM plannerConfigs WHERE name = ? AND settings = ?", k).fetchone()
             if row is None:
-                pid = int(self.conn.execute("INSERT INTO plannerConfigs VALUES (NULL, ?, ?)", k).lastrowid)
+                pid = _rowid(self.conn.execute("INSERT INTO plannerConfigs VALUES (NULL, ?, ?)", k))
             else:
                 pid = int(row[0])
         return pid
@@ -841,7 +846,7 @@ class Store:
             vals = [eid, pid] + [_sql_value(v[c]) for c in RUN_COLUMNS]
             cur = self.conn.execute(f"INSERT INTO runs ({', '.join(cols)}) VALUES ({', '.join('?' * len(cols))})",
                                     vals)
-            rid = int(cur.lastrowid)
+            rid = _rowid(cur)
             path = np.ascontiguousarray(result["path"], dtype="<f8")
             self.conn.execute("INSERT INTO paths VALUES (?, ?)", (rid, path.tobytes()))
             self.conn.executemany("INSERT OR IGNORE INTO progress (runid, time, iterations, best_cost) "
@@ -855,6 +860,14 @@ class Store:
 
     def close(self) -> None:
         self.conn.close()
+
+
+def _rowid(cur: sqlite3.Cursor) -> int:
+    """The id of the row an INSERT just added (set after every successful INSERT)."""
+    rid = cur.lastrowid
+    if rid is None:  # pragma: no cover - sqlite3 sets it after every INSERT
+        raise RuntimeError("the results database returned no row id for an INSERT")
+    return int(rid)
 
 
 class _Transaction:
@@ -931,7 +944,7 @@ class _Progress:
         self.enabled = True if enabled is None else enabled
         self.bar = None
         if self.enabled and sys.stderr.isatty():
-            from tqdm import tqdm
+            from tqdm import tqdm  # type: ignore[import-untyped]
 
             try:
                 width = os.get_terminal_size(sys.stderr.fileno()).columns

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import os
 import warnings
-from typing import Any, Dict, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Optional, Sequence, Tuple, Union, cast
 
 import numpy as np
 
@@ -81,7 +81,7 @@ PAPER_START = (13.8, -4.1)
 PAPER_GOAL = (-15.0, 1.25)
 
 Point = Tuple[float, float]
-Metric = Union[Distance, HeightVariation, Slope, Combined, Energy]
+Metric = Union[Distance, HeightVariation, Slope, Combined, Energy, Traversability]
 #: A resolution: metres, or ``"auto"`` (chosen from the point density).
 Resolution = Union[float, str]
 
@@ -135,8 +135,8 @@ def load_terrain(spec: Optional[str], resolution: Optional[Resolution] = None, p
     spec = spec or DEFAULT_TERRAIN
     r: Resolution = resolution or DEFAULT_RESOLUTION
     if spec.startswith("synthetic:"):
-        return Terrain.synthetic(spec[len("synthetic:"):], resolution=DEFAULT_RESOLUTION if r == "auto" else r,
-                                 seed=0)
+        res = DEFAULT_RESOLUTION if r == "auto" else cast(float, r)
+        return Terrain.synthetic(spec[len("synthetic:"):], resolution=res, seed=0)
     if not (os.path.isfile(spec) or os.path.isfile(os.path.join(spec, "metadata.yaml"))):
         raise FileNotFoundError(
             f"terrain {spec!r}: no such file (give a point cloud (.pcd/.ply/.xyz/.csv/.las/.laz), a GeoTIFF "

@@ -77,7 +77,7 @@ class StageProgress:
         self.start = time.perf_counter()
         self.bar: Any = None
         if enabled and is_terminal(self.stream):
-            from tqdm import tqdm
+            from tqdm import tqdm  # type: ignore[import-untyped]
 
             self.bar = tqdm(total=self.total, file=self.stream, desc=desc, unit="step", dynamic_ncols=True,
                             bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}] {postfix}")
@@ -134,7 +134,7 @@ def _reporter(progress: ProgressArg, total: int, desc: str) -> "tuple[Callable[[
     """(advance, close) for a batch's ``progress`` argument."""
     if callable(progress):
         return progress, lambda: None
-    from tqdm import tqdm
+    from tqdm import tqdm  # type: ignore[import-untyped]
 
     bar = tqdm(total=total, desc=desc, unit="run", disable=None, file=sys.stderr)
     return bar.update, bar.close

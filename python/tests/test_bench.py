@@ -51,6 +51,9 @@ type = "dijkstra"
 type = "astar"
 
 [[planners]]
+type = "theta_star"
+
+[[planners]]
 type = "rrt_star"
 iterations = [300, 600]
 informed = [false, true]
@@ -77,8 +80,9 @@ def comparable(records: List[Dict[str, Any]]) -> List[tuple]:
 def test_the_jobs_are_the_cross_product_with_stable_distinct_keys():
     spec = small_spec()
     jobs = bench.expand(spec)
-    # 1 terrain x 2 queries x (dijkstra + astar + 4 rrt_star grid points) x 2 metrics x 2 seeds
-    assert len(jobs) == 1 * 2 * 6 * 2 * 2
+    # 1 terrain x 2 queries x (dijkstra + astar + theta_star + 4 rrt_star grid points) x 2 metrics
+    # x 2 seeds
+    assert len(jobs) == 1 * 2 * 7 * 2 * 2
     assert len({j.key for j in jobs}) == len(jobs)
     assert [j.key for j in bench.expand(small_spec())] == [j.key for j in jobs]
     configs = {j.config_name for j in jobs}
@@ -94,7 +98,7 @@ def test_the_jobs_are_the_cross_product_with_stable_distinct_keys():
 def test_resolution_lists_make_terrain_variants():
     spec = bench.parse_spec(SMALL.replace("resolution = 0.25", "resolution = [0.25, 0.5]"))
     assert [t.name for t in spec.terrains] == ["hills@0.25", "hills@0.5"]
-    assert len(bench.expand(spec)) == 2 * 2 * 6 * 2 * 2
+    assert len(bench.expand(spec)) == 2 * 2 * 7 * 2 * 2
 
 
 @pytest.mark.parametrize("old,new,message", [
@@ -175,8 +179,8 @@ def test_results_equal_direct_planner_calls(small_run):
             assert [c for _, _, c in rec["progress"]] == [
                 float(c) if np.isfinite(c) else None for c in hist[every - 1::every]]
         else:
-            r = (rp.dijkstra if job.planner.type == "dijkstra" else rp.astar)(t, job.start, job.goal, metric=m,
-                                                                             limits=lim)
+            grid = {"dijkstra": rp.dijkstra, "astar": rp.astar, "theta_star": rp.theta_star}[job.planner.type]
+            r = grid(t, job.start, job.goal, metric=m, limits=lim)
         assert rec["solved"] == r.found
         np.testing.assert_array_equal(rec["path"], r.path)
         if r.found:
@@ -187,7 +191,7 @@ def test_results_equal_direct_planner_calls(small_run):
             assert rec["evaluated_cost"] == ev.costs[0][1]
             assert rec["solution_segments"] == len(r.path) - 1
             checked.add(job.planner.type)
-    assert checked == {"dijkstra", "astar", "rrt_star"}
+    assert checked == {"dijkstra", "astar", "theta_star", "rrt_star"}
     # Dijkstra and A* agree on the optimal grid cost (an independent oracle of each other).
     by = {(rec["experiment"], rec["metric"], rec["seed"], rec["planner"].split("[")[0]): rec for rec in records}
     for (e, m, s, p), rec in by.items():
@@ -820,6 +824,7 @@ def test_the_quick_spec_exercises_every_planner():
     spec = bench.load_spec(REPO / "benches" / "specs" / "quick.toml")
     jobs = bench.expand(spec)
     kinds = {(j.planner.type, dict(j.planner.params).get("informed", False)) for j in jobs}
-    assert kinds == {("dijkstra", False), ("astar", False), ("rrt_star", False), ("rrt_star", True)}
+    assert kinds == {("dijkstra", False), ("astar", False), ("theta_star", False), ("rrt_star", False),
+                     ("rrt_star", True)}
     for name in ("paper.toml", "field.toml"):
         bench.load_spec(REPO / "benches" / "specs" / name)  # parses

@@ -206,6 +206,9 @@ class Spec:
     time_limit: Optional[float] = None
     step: float = 0.1
     text: str = ""
+    #: The robot whose limits every planner keeps (``[limits] robot``): every field of
+    #: ``roughplan.Robot``, sorted, the defaults filled in; None for a point robot.
+    robot: Optional[Tuple[Tuple[str, float], ...]] = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -225,6 +228,7 @@ class Job:
     no_go: Tuple[Tuple[Tuple[float, float], ...], ...]
     time_limit: Optional[float]
     step: float
+    robot: Optional[Tuple[Tuple[str, float], ...]] = None
 
     @property
     def config_name(self) -> str:
@@ -303,7 +307,7 @@ def parse_spec(text: str, source: str = "spec") -> Spec:
     limits = d.get("limits", {})
     if not isinstance(limits, dict):
         raise SpecError(f"{source}: [limits] must be a table, got {limits!r}")
-    _no_unknown(limits, {"max_slope", "no_go", "time_limit"}, f"{source} [limits]")
+    _no_unknown(limits, {"max_slope", "no_go", "time_limit", "robot"}, f"{source} [limits]")
     max_slope = limits.get("max_slope")
     if max_slope is not None and (not _is_number(max_slope) or not 0 < max_slope < 90):
         raise SpecError(f"{source}: limits.max_slope must be an angle in degrees in (0, 90), got {max_slope!r}")
@@ -311,6 +315,7 @@ def parse_spec(text: str, source: str = "spec") -> Spec:
     if time_limit is not None and (not _is_number(time_limit) or not time_limit > 0):
         raise SpecError(f"{source}: limits.time_limit must be a number of seconds > 0, got {time_limit!r}")
     no_go = tuple(_polygon(p, f"{source}: limits.no_go[{i}]") for i, p in enumerate(limits.get("no_go", [])))
+    robot = _robot(limits.get("robot", False), f"{source}: limits.robot")
 
     metrics = d.get("metrics", ["distance"])
     if not isinstance(metrics, list) or not metrics:
@@ -360,7 +365,34 @@ def parse_spec(text: str, source: str = "spec") -> Spec:
         time_limit=None if time_limit is None else float(time_limit),
         step=float(step),
         text=text,
+        robot=robot,
     )
+
+
+def _robot(v: Any, where: str) -> Optional[Tuple[Tuple[str, float], ...]]:
+    """``[limits] robot``: false (a point robot), true (the default robot) or a table of
+    ``roughplan.Robot`` fields; returns every field of the robot, sorted."""
+    if v is False:
+        return None
+    if v is True:
+        fields: Dict[str, Any] = {}
+    elif isinstance(v, dict):
+        fields = v
+        bad = [k for k, x in v.items() if isinstance(x, bool) or not _is_number(x)]
+        if bad:
+            raise SpecError(f"{where}.{bad[0]} must be a number, got {v[bad[0]]!r}")
+    else:
+        raise SpecError(f"{where} must be true, false or a table of robot fields (e.g. max_step = 0.1), got {v!r}")
+    try:
+        r = roughplan.Robot(**fields)
+    except TypeError:
+        known = sorted(roughplan.Robot().to_dict())
+        unknown = sorted(set(fields) - set(known))
+        raise SpecError(f"{where}: unknown field(s) {', '.join(map(repr, unknown))} "
+                        f"(expected some of {', '.join(known)})") from None
+    except ValueError as e:
+        raise SpecError(f"{where}: {e}") from None
+    return tuple(sorted(r.to_dict().items()))
 
 
 def _is_number(v: Any) -> bool:
@@ -578,8 +610,10 @@ def _terrain(data: TerrainData) -> Terrain:
         return t
 
 
-def _limits(max_slope: Optional[float], no_go: Sequence[Sequence[Tuple[float, float]]]) -> Any:
-    return roughplan.Limits(max_slope=max_slope, no_go=[list(p) for p in no_go])
+def _limits(max_slope: Optional[float], no_go: Sequence[Sequence[Tuple[float, float]]],
+            robot: Optional[Tuple[Tuple[str, float], ...]] = None) -> Any:
+    return roughplan.Limits(max_slope=max_slope, no_go=[list(p) for p in no_go],
+                            robot=None if robot is None else roughplan.Robot(**dict(robot)))
 
 
 def random_queries(terrain: Terrain, n: int, min_distance: float, seed: int, limits: Any = None,
@@ -627,7 +661,7 @@ def expand(spec: Spec, data: Optional[Mapping[str, TerrainData]] = None) -> List
     ``data`` (terrain key -> :class:`TerrainData`) avoids building terrains again."""
     data = dict(data or {})
     jobs: List[Job] = []
-    limits = _limits(spec.max_slope, spec.no_go)
+    limits = _limits(spec.max_slope, spec.no_go, spec.robot)
     for ts in spec.terrains:
         q = spec.terrain_queries.get(ts.name, spec.queries)
         if ts.key not in data:
@@ -641,8 +675,11 @@ def expand(spec: Spec, data: Optional[Mapping[str, TerrainData]] = None) -> List
             pairs += random_queries(t, q["random"], q["min_distance"], q["seed"], limits,
                                     where=f"terrain {ts.name!r} queries")
         for qi, (start, goal) in enumerate(pairs):
-            exp_key = _hash({"terrain": dict(ts.params), "start": start, "goal": goal, "max_slope": spec.max_slope,
-                             "no_go": spec.no_go, "time_limit": spec.time_limit, "step": spec.step})
+            setup = {"terrain": dict(ts.params), "start": start, "goal": goal, "max_slope": spec.max_slope,
+                     "no_go": spec.no_go, "time_limit": spec.time_limit, "step": spec.step}
+            if spec.robot is not None:  # (so that the keys of a spec without a robot stay as they were)
+                setup["robot"] = dict(spec.robot)
+            exp_key = _hash(setup)
             exp_name = f"{spec.name}/{ts.name}/q{qi}"
             for ps in spec.planners:
                 for ms in spec.metrics:
@@ -650,7 +687,7 @@ def expand(spec: Spec, data: Optional[Mapping[str, TerrainData]] = None) -> List
                         key = _hash({"experiment": exp_key, "planner": ps.type, "params": dict(ps.params),
                                      "metric": [ms.name, dict(ms.params)], "seed": seed})
                         jobs.append(Job(key, exp_name, exp_key, ts, start, goal, ps, ms, seed, spec.max_slope,
-                                        spec.no_go, spec.time_limit, spec.step))
+                                        spec.no_go, spec.time_limit, spec.step, spec.robot))
     return jobs
 
 
@@ -680,7 +717,7 @@ def run_job(job: Job, data: TerrainData) -> Dict[str, Any]:
     """Runs one job (in any process) and returns its stored values, path and progress."""
     t0 = time.perf_counter()
     terrain = _terrain(data)
-    limits = _limits(job.max_slope, job.no_go)
+    limits = _limits(job.max_slope, job.no_go, job.robot)
     metric = _metric_object(job.metric, job.planner.type, terrain, limits)
     p = dict(job.planner.params)
     values: Dict[str, Any] = {c: None for c in RUN_COLUMNS}
@@ -808,7 +845,8 @@ class Store:
             if row is None:
                 setup = json.dumps({"terrain": dict(job.terrain.params), "terrain_name": job.terrain.name,
                                     "start": job.start, "goal": job.goal, "max_slope": job.max_slope,
-                                    "no_go": job.no_go, "time_limit": job.time_limit, "step": job.step},
+                                    "no_go": job.no_go, "time_limit": job.time_limit, "step": job.step,
+                                    "robot": None if job.robot is None else dict(job.robot)},
                                    sort_keys=True, indent=1) + "\n"  # as OMPL stores multi-line values
                 cur = self.conn.execute(
                     "INSERT INTO experiments (name, totaltime, timelimit, memorylimit, runcount, version, hostname,"

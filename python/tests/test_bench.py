@@ -116,12 +116,62 @@ def test_resolution_lists_make_terrain_variants():
     ('name = "small"', 'name = "my sweep"', "name must be a non-empty string without spaces"),
     ('name = "hills"', 'name = "a/b"', "name must be a non-empty string without spaces"),
     ('pairs = [[[-4.5, -4.5], [4.5, 4.0]]]', 'pairs = [[[-4.5, -4.5], [4.5]]]', "expected a point [x, y]"),
+    ('max_slope = 30.0', 'max_slope = 30.0\nrobot = "yes"', "limits.robot must be true, false or a table"),
+    ('max_slope = 30.0', 'max_slope = 30.0\nrobot = { wheels = 8 }', "limits.robot: unknown field(s) 'wheels'"),
+    ('max_slope = 30.0', 'max_slope = 30.0\nrobot = { max_step = true }', "limits.robot.max_step must be a number"),
+    ('max_slope = 30.0', 'max_slope = 30.0\nrobot = { max_roll_deg = -5.0 }', "invalid max_roll_deg = -5"),
 ])
 def test_bad_specs_name_the_value_and_what_was_expected(old, new, message):
     assert old in SMALL
     with pytest.raises(bench.SpecError) as e:
         bench.parse_spec(SMALL.replace(old, new, 1))
     assert message in str(e.value)
+
+
+def test_a_robot_in_the_limits_is_kept_by_every_planner_and_decides_the_keys():
+    """``[limits] robot``: the jobs carry the whole robot (defaults filled in), their keys change
+    with it (and not for a spec without one), every planner keeps its limits (each stored path's
+    segments pass ``Limits.check``, an independent check), and the results are the direct
+    calls' with the same limits."""
+    tilt = "max_roll_deg = 15.0, max_pitch_up_deg = 15.0, max_pitch_down_deg = 15.0"
+    text = SMALL.replace("max_slope = 30.0", f"max_slope = 30.0\nrobot = {{ {tilt} }}", 1)
+    spec = bench.parse_spec(text)
+    robot = rp.Robot(max_roll_deg=15.0, max_pitch_up_deg=15.0, max_pitch_down_deg=15.0)
+    assert spec.robot == tuple(sorted(robot.to_dict().items()))
+    jobs = bench.expand(spec)
+    plain = {j.key for j in bench.expand(small_spec())}
+    assert {j.key for j in jobs}.isdisjoint(plain)
+    assert {j.key for j in bench.expand(bench.parse_spec(SMALL.replace("max_slope = 30.0",
+                                                                       "max_slope = 30.0\nrobot = false")))} == plain
+    default = bench.parse_spec(SMALL.replace("max_slope = 30.0", "max_slope = 30.0\nrobot = true", 1))
+    assert default.robot == tuple(sorted(rp.Robot().to_dict().items()))
+    assert {j.key for j in bench.expand(default)}.isdisjoint({j.key for j in jobs})
+    # One query, distance only, the grid planners, Lazy Theta* and one RRT* point: a quick run.
+    text = text.replace("random = 1", "random = 0").replace('metrics = ["distance", "energy"]', 'metrics = ["distance"]')
+    text = text.replace("iterations = [300, 600]\ninformed = [false, true]", "iterations = 300")
+    spec = bench.parse_spec(text)
+    records = bench.run(spec, progress=False, threads=2)
+    t = rp.Terrain.synthetic("hills", size=(12.0, 12.0), resolution=0.25, seed=3)
+    lim = rp.Limits(max_slope=30.0, robot=robot)
+    grid = {"dijkstra": rp.dijkstra, "astar": rp.astar, "theta_star": rp.theta_star}
+    solved = set()
+    for job, rec in zip(bench.expand(spec), records):
+        assert job.robot == spec.robot and rec["job_key"] == job.key
+        if job.planner.type == "rrt_star":
+            r = rp.rrt_star(t, job.start, job.goal, limits=lim, iterations=300, seed=job.seed)
+        else:
+            r = grid[job.planner.type](t, job.start, job.goal, limits=lim)
+        assert rec["solved"] == r.found
+        np.testing.assert_array_equal(rec["path"], r.path)
+        if r.found:
+            solved.add(job.planner.type)
+            xy = rec["path"][:, :2]
+            for a, b in zip(xy[:-1], xy[1:]):
+                assert lim.check(t, a, b) is None
+    assert {"dijkstra", "astar", "theta_star"} <= solved
+    # The robot binds here: the grid path under its limits costs more than under the slope limit alone.
+    d = next(rec for job, rec in zip(bench.expand(spec), records) if job.planner.type == "dijkstra")
+    assert d["cost"] > rp.dijkstra(t, d["path"][0, :2], d["path"][-1, :2], limits=rp.Limits(max_slope=30.0)).cost
 
 
 def test_bad_toml_and_missing_file():

@@ -744,7 +744,8 @@ def cmd_traversability_check(args: argparse.Namespace) -> int:
         robot=robot, drives=args.drives, seed=args.seed, terrains=terrains,
         paper_field=args.paper_field, paper_share=0.0 if args.no_paper else 0.4,
         threads=args.threads, progress=True, choose=not args.no_choose,
-        log=lambda m: print(m, file=sys.stderr))
+        log=lambda m: print(m, file=sys.stderr), path_drives=args.path_drives, rounds=args.rounds,
+        path_precision=args.path_precision)
     os.makedirs(args.out, exist_ok=True)
     outcomes = ", ".join(f"{k} {v}" for k, v in sorted(report.outcomes().items()))
     md = "\n".join([
@@ -755,7 +756,9 @@ def cmd_traversability_check(args: argparse.Namespace) -> int:
         f"{report.seconds:.0f} s. Limits chosen on the training half, figures on the held-out half.",
         "", report.markdown(), "",
         "Held-out half, per terrain:", "", report.per_terrain_markdown(), "",
-        f"Chosen: `{report.chosen!r}`", "",
+        "Held-out half, random drives and path pieces apart:", "", report.per_kind_markdown(), "",
+        "Chosen after each round: " + "; ".join(f"({traversability._describe(r)})" for r in report.history),
+        "", f"Chosen: `{report.chosen!r}`", "",
         f"Consistency: {report.check_mismatches} drive(s) where the pose features and "
         "`Limits(robot=...).check` disagree.", ""])
     with atomic_write(os.path.join(args.out, "check.md")) as f:
@@ -966,6 +969,14 @@ def build_parser() -> argparse.ArgumentParser:
     tc.add_argument("--terrains", metavar="SPEC,SPEC", default=None,
                     help="synthetic terrains (default synthetic:hills,synthetic:ridges,synthetic:motocross)")
     tc.add_argument("--threads", type=positive_int, default=None, help="simulation threads (default: all cores)")
+    tc.add_argument("--path-drives", type=nonnegative_int, default=400,
+                    help="pieces of planned paths driven in each round (default 400; 0: random drives only)")
+    tc.add_argument("--rounds", type=nonnegative_int, default=3,
+                    help="rounds of planning under the limits chosen so far, driving the paths' pieces and "
+                         "choosing again (default 3)")
+    tc.add_argument("--path-precision", type=float, default=0.99,
+                    help="the precision the chosen limits must reach on the training path pieces on their "
+                         "own (default 0.99)")
     tc.add_argument("--no-choose", action="store_true",
                     help="report the given robot's limits without choosing new ones")
     add_robot_options(tc, "report (and start from)")

@@ -839,6 +839,23 @@ def checks(results: Dict[str, Any]) -> List[Dict[str, Any]]:
         monotone = all(a[1] >= b[1] - 1e-9 for a, b in zip(meds, meds[1:]))
         add(f"RRT* median distance decreases with iterations ({meds[0][0]} vs {meds[-1][0]})", holds,
             ", ".join(f"{n}: {d:.3f}" for n, d in meds) + ("" if monotone else " (not monotone)"))
+    drove = [r for r in rows if r.get("found") and (r.get("driven_outcome") or r.get("driven_error"))]
+    if results.get("simulation") and drove:
+        cfg = results["config"]
+        under = ("the robot's limits" if cfg.get("robot") is not None
+                 else f"a {cfg['max_slope']:g}-degree slope limit" if cfg.get("max_slope") is not None
+                 else "no limits")
+        per = []
+        for p in PLANNERS:
+            mine = [r for r in drove if r["planner"] == p]
+            if mine:
+                ok = [r for r in mine if r.get("driven_outcome") == "goal_reached"]
+                bad = ", ".join(f"{r['metric']} {r.get('driven_outcome') or 'not driven'}" for r in mine
+                                if r.get("driven_outcome") != "goal_reached")
+                per.append(f"{PLANNER_NAMES[p]} {len(ok)} of {len(mine)}" + (f" ({bad})" if bad else ""))
+        reached = sum(1 for r in drove if r.get("driven_outcome") == "goal_reached")
+        add(f"every path planned under {under} reaches the goal in the simulation", reached == len(drove),
+            f"{reached} of {len(drove)} paths reached the goal: " + "; ".join(per))
     if results["config"]["paper_reference"] and dd:
         res = results["terrain"]["resolution_m"]
         add(f"Dijkstra distance at {res:g} m is about 32 m (paper 31.944 m)", abs(dd["distance_m"] - 31.944) <= 1.0,

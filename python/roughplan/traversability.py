@@ -95,10 +95,21 @@ class Drive:
     within_slope: Dict[float, bool]
     #: True for the half the limits are chosen on.
     train: bool
+    #: ``"random"`` (a random straight drive) or ``"path"`` (a piece of a path planned under
+    #: the limits chosen in the round before, see :func:`path_pieces`).
+    kind: str = "random"
+    #: The polyline driven (a path piece's points; None: the straight ``start -> end``).
+    points: Optional[List[Tuple[float, float]]] = None
+    #: The choice round that added the drive (0: the random drives).
+    round: int = 0
 
     @property
     def driven(self) -> bool:
         return self.outcome == DRIVEN
+
+    def polyline(self) -> np.ndarray:
+        """The points driven, ``(n, 2)``."""
+        return np.asarray(self.points if self.points is not None else [self.start, self.end], float)
 
 
 @dataclass
@@ -126,6 +137,8 @@ class CheckReport:
     check_mismatches: int
     seconds: float
     meta: Dict[str, str] = field(default_factory=dict)
+    #: The limits chosen after each round (the first on the random drives alone).
+    history: List[Robot] = field(default_factory=list)
 
     def outcomes(self) -> Dict[str, int]:
         out: Dict[str, int] = {}
@@ -164,6 +177,33 @@ class CheckReport:
                              f"{_pct(c.precision)} | {_pct(c.recall)} |")
         return "\n".join(lines)
 
+    def per_kind_markdown(self) -> str:
+        """Held-out figures of the random drives and of the path pieces apart, per terrain
+        group (all, the paper field, the synthetic terrains)."""
+        lines = ["| drives (held-out) | rule | TP | FP | FN | TN | precision | recall |",
+                 "|---|---|---:|---:|---:|---:|---:|---:|"]
+        groups: List[Tuple[str, Callable[[Drive], bool]]] = [
+            ("all", lambda d: True), ("paper field", lambda d: d.terrain == "paper field"),
+            ("synthetic", lambda d: d.terrain != "paper field")]
+        for kind in ("random", "path"):
+            for gname, gsel in groups:
+                held = [d for d in self.drives if not d.train and d.kind == kind and gsel(d)]
+                if not held:
+                    continue
+                driven = np.array([d.driven for d in held], bool)
+                rules: List[Tuple[str, Callable[[Drive], bool]]] = [
+                    ("robot limits (chosen)", lambda d: keeps_limits(d.features, self.chosen))]
+                if self.given != self.chosen:
+                    rules.append(("robot limits (as given)",
+                                  lambda d: keeps_limits(d.features, self.given)))
+                rules += [(f"slope <= {s:g} deg", lambda d, s=s: d.within_slope[s])
+                          for s in (35.0, 40.0, 45.0)]
+                for rule, pred in rules:
+                    c = Confusion.of(np.array([pred(d) for d in held], bool), driven)
+                    lines.append(f"| {kind}, {gname} ({len(held)}) | {rule} | {c.tp} | {c.fp} | "
+                                 f"{c.fn} | {c.tn} | {_pct(c.precision)} | {_pct(c.recall)} |")
+        return "\n".join(lines)
+
     def to_dict(self) -> Dict[str, Any]:
         return {
             "seed": self.seed,
@@ -172,6 +212,7 @@ class CheckReport:
             "outcomes": self.outcomes(),
             "chosen": self.chosen.to_dict(),
             "given": self.given.to_dict(),
+            "history": [r.to_dict() for r in self.history],
             "check_mismatches": self.check_mismatches,
             "seconds": self.seconds,
             "meta": self.meta,
@@ -185,7 +226,8 @@ class CheckReport:
             ],
             "drives": [
                 {"terrain": d.terrain, "start": d.start, "end": d.end, "outcome": d.outcome,
-                 "train": d.train, **d.features,
+                 "train": d.train, "kind": d.kind, "round": d.round, "points": d.points,
+                 **d.features,
                  **{f"within_slope_{int(k)}": v for k, v in d.within_slope.items()}}
                 for d in self.drives
             ],
@@ -226,6 +268,97 @@ def drive_features(terrain: Terrain, robot: Robot, a: np.ndarray, b: np.ndarray
     }
 
 
+def polyline_features(terrain: Terrain, robot: Robot, points: np.ndarray
+                      ) -> Optional[Dict[str, float]]:
+    """The worst pose values over every segment of a polyline (each segment's poses at its
+    own heading, as the planners check a path); None when part of a footprint has no terrain."""
+    worst: Optional[Dict[str, float]] = None
+    for a, b in zip(points[:-1], points[1:]):
+        if float(np.hypot(*(b - a))) == 0.0:
+            continue
+        f = drive_features(terrain, robot, a, b)
+        if f is None:
+            return None
+        if worst is None:
+            worst = f
+        else:
+            worst = {k: (min(worst[k], v) if k == "min_clearance" else max(worst[k], v))
+                     for k, v in f.items()}
+    return worst
+
+
+def cut_path(path: np.ndarray, rng: np.random.Generator, min_length: float = 1.0,
+             max_length: float = 3.0) -> List[np.ndarray]:
+    """Consecutive pieces of a path, each of a random arc length from ``min_length`` to
+    ``max_length`` (the last one dropped when shorter than ``min_length``); each piece keeps
+    the path's vertices inside it and ends at interpolated points."""
+    pts = np.asarray(path, float)[:, :2]
+    seg = np.hypot(*(pts[1:] - pts[:-1]).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    total = float(s[-1])
+
+    def at(x: float) -> np.ndarray:
+        i = int(np.clip(np.searchsorted(s, x, "right") - 1, 0, len(seg) - 1))
+        t = 0.0 if seg[i] == 0 else (x - s[i]) / seg[i]
+        return np.asarray(pts[i] + t * (pts[i + 1] - pts[i]))
+
+    pieces: List[np.ndarray] = []
+    lo = 0.0
+    while True:
+        hi = lo + float(rng.uniform(min_length, max_length))
+        if hi > total:
+            break
+        inner = pts[(s > lo + 1e-9) & (s < hi - 1e-9)]
+        pieces.append(np.vstack([at(lo), inner, at(hi)]))
+        lo = hi
+    return pieces
+
+
+def path_pieces(terrain: Terrain, robot: Robot, count: int, rng: np.random.Generator,
+                min_query: float = 8.0, max_attempts: int = 200, rrt_iterations: int = 2000
+                ) -> List[Tuple[np.ndarray, Dict[str, float]]]:
+    """About ``count`` drives that planners seek out: pieces (1-3 m, :func:`cut_path`) of
+    shortest-distance paths planned under ``Limits(robot=robot)`` between random start and
+    goal points at least ``min_query`` apart, by Dijkstra and by RRT* (``rrt_iterations``,
+    seeded from ``rng``) in turn. A shortest path hugs the edge of what the limits allow
+    (steps, belly clearance, side slopes), which random drives rarely meet; RRT*'s long
+    straight segments cross rough ground that grid paths go round. Queries whose start or
+    goal the robot cannot stand on, or with no path, are drawn again (at most
+    ``max_attempts`` queries)."""
+    from roughplan import Distance, dijkstra, rrt_star
+
+    x0, x1, y0, y1 = terrain.bounds
+    margin = 0.5 * math.hypot(robot.footprint_length, robot.track_width + robot.wheel_width) + 0.2
+    limits = Limits(robot=robot)
+    out: List[Tuple[np.ndarray, Dict[str, float]]] = []
+    planned = 0
+    for _ in range(max_attempts):
+        if len(out) >= count:
+            break
+        a = (float(rng.uniform(x0 + margin, x1 - margin)), float(rng.uniform(y0 + margin, y1 - margin)))
+        b = (float(rng.uniform(x0 + margin, x1 - margin)), float(rng.uniform(y0 + margin, y1 - margin)))
+        if math.dist(a, b) < min_query:
+            continue
+        try:
+            if planned % 2 == 0:
+                r = dijkstra(terrain, a, b, metric=Distance(), limits=limits)
+            else:
+                r = rrt_star(terrain, a, b, metric=Distance(), limits=limits, iterations=rrt_iterations,
+                             seed=int(rng.integers(2**31)))
+            planned += 1
+        except ValueError:  # the robot cannot stand at the start or the goal, or no terrain there
+            continue
+        if not r.found:
+            continue
+        for piece in cut_path(np.asarray(r.path), rng):
+            f = polyline_features(terrain, robot, piece)
+            if f is not None:
+                out.append((piece, f))
+            if len(out) >= count:
+                break
+    return out
+
+
 def keeps_limits(features: Dict[str, float], robot: Robot) -> bool:
     """The robot's limits hold at every pose (from the worst values)."""
     return (features["max_roll_deg"] <= robot.max_roll_deg
@@ -262,14 +395,10 @@ def random_drives(terrain: Terrain, robot: Robot, count: int, rng: np.random.Gen
     return out
 
 
-def choose_limits(drives: Sequence[Drive], base: Robot, min_precision: float = 0.99) -> Robot:
-    """The limits with the largest recall at precision >= ``min_precision`` on ``drives``
-    (ties: the larger precision, then the most conservative limits), on the candidate grids
-    :data:`ROLL_CANDIDATES` ... :data:`CLEARANCE_CANDIDATES`. Counting is exact: each drive is
-    binned at the first candidate of each limit that lets it pass, and cumulative sums give
-    every combination's counts at once."""
-    grids = [np.array(ROLL_CANDIDATES), np.array(PITCH_CANDIDATES), np.array(PITCH_CANDIDATES),
-             np.array(STEP_CANDIDATES), np.array(CLEARANCE_CANDIDATES)[::-1]]
+def _counts(drives: Sequence[Drive], grids: List[np.ndarray]) -> Tuple[np.ndarray, np.ndarray]:
+    """(TP, FP) of every combination of the candidate ``grids``, exactly: each drive is binned
+    at the first candidate of each limit that lets it pass, and cumulative sums give every
+    combination's counts at once."""
     shape = tuple(len(g) + 1 for g in grids)
     pos = np.zeros(shape, dtype=np.int64)
     neg = np.zeros(shape, dtype=np.int64)
@@ -288,13 +417,32 @@ def choose_limits(drives: Sequence[Drive], base: Robot, min_precision: float = 0
         pos = np.cumsum(pos, axis=axis)
         neg = np.cumsum(neg, axis=axis)
     core = tuple(slice(0, len(g)) for g in grids)
-    tp, fp = pos[core], neg[core]
+    return pos[core], neg[core]
+
+
+def choose_limits(drives: Sequence[Drive], base: Robot, min_precision: float = 0.99,
+                  path_precision: Optional[float] = None) -> Robot:
+    """The limits with the largest recall at precision >= ``min_precision`` on ``drives``
+    (ties: the larger precision, then the most conservative limits), on the candidate grids
+    :data:`ROLL_CANDIDATES` ... :data:`CLEARANCE_CANDIDATES`. With ``path_precision``, the
+    drives cut from planned paths (``kind == "path"``) must also reach that precision on their
+    own: a path of 30 m is some 15 such pieces, so whole paths need a per-piece precision far
+    above the per-drive one. The counting is exact (see :func:`_counts`)."""
+    grids = [np.array(ROLL_CANDIDATES), np.array(PITCH_CANDIDATES), np.array(PITCH_CANDIDATES),
+             np.array(STEP_CANDIDATES), np.array(CLEARANCE_CANDIDATES)[::-1]]
+    tp, fp = _counts(drives, grids)
     positives = sum(1 for d in drives if d.driven)
     called = tp + fp
-    with np.errstate(invalid="ignore", divide="ignore"):
-        precision = np.where(called > 0, tp / np.maximum(called, 1), 0.0)
+    precision = np.where(called > 0, tp / np.maximum(called, 1), 0.0)
     recall = tp / max(positives, 1)
     ok = (precision >= min_precision) & (called > 0)
+    pieces = [d for d in drives if d.kind == "path"]
+    if path_precision is not None and pieces:
+        ptp, pfp = _counts(pieces, grids)
+        pcalled = ptp + pfp
+        # no piece called traversable: no false positive either
+        pprec = np.where(pcalled > 0, ptp / np.maximum(pcalled, 1), 1.0)
+        ok &= pprec >= path_precision
     if not ok.any():
         ok = called > 0
     score = np.where(ok, recall, -1.0)
@@ -333,6 +481,9 @@ def traversability_check(
     choose: bool = True,
     sim_options: Optional[Dict[str, Any]] = None,
     log: Optional[Callable[[str], None]] = None,
+    path_drives: int = 0,
+    rounds: int = 1,
+    path_precision: Optional[float] = None,
 ) -> CheckReport:
     """Runs the calibration experiment (see the module's text) and returns its report.
 
@@ -340,13 +491,23 @@ def traversability_check(
     default :data:`PAPER_FIELD`) exists, the rest shared evenly by the synthetic
     ``terrains`` (default :data:`SYNTHETIC`). ``robot`` gives the geometry and the limits
     reported as "given" (default ``Robot()``); with ``choose`` the limits are also chosen on
-    the training half. ``sim_options`` go to :func:`roughplan.simulate_batch`."""
+    the training half. ``sim_options`` go to :func:`roughplan.simulate_batch`.
+
+    ``path_drives`` > 0 adds, in each of ``rounds`` rounds, about that many pieces of paths
+    planned under the limits chosen so far (:func:`path_pieces`, shared by the terrains like
+    the random drives; the pieces of half of the paths train, of the other half are held
+    out), and chooses again on the whole training half, with ``path_precision`` for the
+    pieces (see :func:`choose_limits`)."""
     import time
 
     if drives < 2:
         raise ValueError(f"drives must be at least 2 (one to choose on, one to report on), got {drives}")
     if not (0.0 <= paper_share <= 1.0):
         raise ValueError(f"paper_share must be from 0 to 1, got {paper_share}")
+    if path_drives < 0 or rounds < 0:
+        raise ValueError(f"path_drives and rounds must be >= 0, got {path_drives} and {rounds}")
+    if path_precision is not None and not (0.0 <= path_precision <= 1.0):
+        raise ValueError(f"path_precision must be from 0 to 1, got {path_precision}")
     t0 = time.perf_counter()
     robot = robot if robot is not None else Robot()
     say = log or (lambda _m: None)
@@ -372,31 +533,67 @@ def traversability_check(
         raise ValueError("no terrain to drive on (the paper field is missing and no synthetic terrain was given)")
     all_drives: List[Drive] = []
     loaded: Dict[str, Terrain] = {}
+
+    def name_of(spec: str) -> str:
+        return spec if spec.startswith("synthetic:") else "paper field"
+
+    def add(spec: str, terrain: Terrain, lines: List[np.ndarray], feats: List[Dict[str, float]],
+            train: List[bool], kind: str, round_: int) -> None:
+        results = simulate_batch(terrain, lines, robot=robot, threads=threads, progress=progress,
+                                 **(sim_options or {}))
+        for line, f, tr, res in zip(lines, feats, train, results):
+            within = {s: all(Limits(max_slope=s).check(terrain, p, q) is None
+                             for p, q in zip(line[:-1], line[1:])) for s in SLOPE_LIMITS}
+            pts = [(float(x), float(y)) for x, y in line]
+            all_drives.append(Drive(name_of(spec), pts[0], pts[-1], res.outcome, f, within,
+                                    train=tr, kind=kind,
+                                    points=pts if kind != "random" else None, round=round_))
+
     for spec, n in plan:
         say(f"{spec}: {n} drives")
         terrain = _load(spec, resolution)
         found = random_drives(terrain, robot, n, rng)
-        paths = [np.array([a, b]) for a, b, _ in found]
-        results = simulate_batch(terrain, paths, robot=robot, threads=threads, progress=progress,
-                                 **(sim_options or {}))
-        for k, ((a, b, f), res) in enumerate(zip(found, results)):
-            within = {s: Limits(max_slope=s).check(terrain, a, b) is None for s in SLOPE_LIMITS}
-            all_drives.append(Drive(spec if spec.startswith("synthetic:") else "paper field",
-                                    (float(a[0]), float(a[1])), (float(b[0]), float(b[1])),
-                                    res.outcome, f, within, train=(k % 2 == 0)))
+        add(spec, terrain, [np.array([a, b]) for a, b, _ in found], [f for _, _, f in found],
+            [k % 2 == 0 for k in range(len(found))], "random", 0)
         loaded[spec] = terrain
+
+    def choose_now() -> Robot:
+        train = [d for d in all_drives if d.train]
+        return choose_limits(train, robot, path_precision=path_precision) if choose else robot
+
+    chosen = choose_now()
+    history = [chosen]
+    for round_ in range(1, rounds + 1 if choose else 1):
+        if path_drives <= 0:
+            break
+        say(f"round {round_}: pieces of paths planned under {_describe(chosen)}")
+        for i, (spec, _) in enumerate(plan):
+            n = path_drives // len(plan) + (1 if i < path_drives % len(plan) else 0)
+            if not n:
+                continue
+            terrain = loaded[spec]
+            # two independent sets of queries: one for each half, so that no path has pieces
+            # on both sides
+            tr = path_pieces(terrain, chosen, (n + 1) // 2, rng)
+            ho = path_pieces(terrain, chosen, n // 2, rng)
+            say(f"{spec}: {len(tr) + len(ho)} path pieces")
+            pieces = tr + ho
+            add(spec, terrain, [p for p, _ in pieces], [f for _, f in pieces],
+                [True] * len(tr) + [False] * len(ho), "path", round_)
+        chosen = choose_now()
+        history.append(chosen)
     train = [d for d in all_drives if d.train]
     held = [d for d in all_drives if not d.train]
-    chosen = choose_limits(train, robot) if choose else robot
     # the features' verdict must be the planners' own check (same poses, same model)
     mismatches = 0
+    lim = Limits(robot=chosen)
     for spec, terrain in loaded.items():
-        name = spec if spec.startswith("synthetic:") else "paper field"
-        lim = Limits(robot=chosen)
         for d in all_drives:
-            if d.terrain != name:
+            if d.terrain != name_of(spec):
                 continue
-            ok = lim.check(terrain, d.start, d.end) is None
+            line = d.polyline()
+            ok = all(lim.check(terrain, p, q) is None for p, q in zip(line[:-1], line[1:])
+                     if float(np.hypot(*(q - p))) > 0)
             if ok != keeps_limits(d.features, chosen):
                 mismatches += 1
 
@@ -421,7 +618,7 @@ def traversability_check(
         "roughplan": _native.__version__,
     }
     return CheckReport(all_drives, chosen, robot, rows, [s for s, _ in plan], skipped, seed,
-                       mismatches, time.perf_counter() - t0, meta)
+                       mismatches, time.perf_counter() - t0, meta, history)
 
 
 def _describe(r: Robot) -> str:

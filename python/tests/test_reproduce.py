@@ -170,6 +170,10 @@ def test_driven_columns_with_a_simulation(tmp_path, monkeypatch):
     assert row["driven_distance_m"] > 0 and row["step_m"] == cfg.step
     md = (tmp_path / "table1.md").read_text()
     assert "driven: distance" in md
+    # report.md states how many paths reached the goal, per planner, and under which limits
+    n = len(t)
+    assert (f"every path planned under no limits reaches the goal in the simulation: holds. {n} of {n} "
+            "paths reached the goal: Dijkstra") in (tmp_path / "report.md").read_text()
     # Fig. 9 gains a column of driven panels: two rows of two instead of one row
     import matplotlib.image as mpimg
 
@@ -248,4 +252,7 @@ def test_quick_with_a_slope_limit_and_the_real_simulation(tmp_path, capsys):
     assert len(reached) >= len(rows) // 2, rows
     for k in reached:
         assert num(rows[k], "driven_distance_m") == pytest.approx(num(rows[k], "distance_m"), rel=0.25)
-    assert "30 deg" in (out / "report.md").read_text()
+    report = (out / "report.md").read_text()
+    assert "30 deg" in report
+    assert (f"every path planned under a 30-degree slope limit reaches the goal in the simulation" in report
+            and f"{len(reached)} of {len(rows)} paths reached the goal" in report)

@@ -120,6 +120,21 @@ def test_traversability_check_small_run_machinery():
         assert 1.0 <= math.dist(d.start, d.end) <= 3.0
 
 
+def test_traversability_check_with_path_pieces():
+    report = tv.traversability_check(drives=6, seed=2, terrains=["synthetic:hills"], paper_share=0.0,
+                                     threads=2, path_drives=8, rounds=1, path_precision=1.0)
+    pieces = [d for d in report.drives if d.kind == "path"]
+    assert 4 <= len(pieces) <= 8 and all(d.round == 1 for d in pieces)
+    assert {d.train for d in pieces} == {True, False}
+    assert report.check_mismatches == 0 and len(report.history) == 2
+    for d in pieces:
+        line = d.polyline()
+        assert len(line) >= 2 and 1.0 - 1e-9 <= float(np.sum(np.hypot(*(line[1:] - line[:-1]).T))) <= 3.0 + 1e-9
+    assert "path, all" in report.per_kind_markdown()
+    with pytest.raises(ValueError, match="path_precision must be from 0 to 1, got 2"):
+        tv.traversability_check(drives=4, path_precision=2.0)
+
+
 def test_choose_limits_is_exact_on_a_constructed_set():
     def drive(roll, driven):
         f = {"max_roll_deg": roll, "max_pitch_up_deg": 5.0, "max_pitch_down_deg": 5.0, "max_step": 0.0,
@@ -130,6 +145,37 @@ def test_choose_limits_is_exact_on_a_constructed_set():
     # every roll below 30 drove: the limit is the largest candidate below 30
     assert chosen.max_roll_deg == 27.5
     assert chosen.max_pitch_up_deg == 10.0 and chosen.min_clearance == 0.08
+
+
+def test_choose_limits_path_precision_counts_the_path_pieces_apart():
+    def drive(step, driven, kind):
+        f = {"max_roll_deg": 5.0, "max_pitch_up_deg": 5.0, "max_pitch_down_deg": 5.0, "max_step": step,
+             "min_clearance": 0.08}
+        return tv.Drive("x", (0, 0), (1, 0), "goal_reached" if driven else "stuck", f, {}, True, kind=kind)
+    # 200 random drives: every step below 0.15 m drove; one path piece with a 0.105 m step got stuck
+    drives = [drive(s, s < 0.15, "random") for s in np.linspace(0.0, 0.2, 200)]
+    drives += [drive(s, True, "path") for s in np.linspace(0.0, 0.1, 20)] + [drive(0.105, False, "path")]
+    # 1 false positive in 170 called: within 99 %, so the step limit stays at 0.15 m ...
+    assert tv.choose_limits(drives, rp.Robot()).max_step == pytest.approx(0.15)
+    # ... unless the path pieces must be called without a false positive
+    assert tv.choose_limits(drives, rp.Robot(), path_precision=1.0).max_step == pytest.approx(0.10)
+
+
+def test_cut_path_pieces_are_consecutive_and_1_to_3_m():
+    rng = np.random.default_rng(0)
+    path = np.array([[0.0, 0.0], [5.0, 0.0], [5.0, 7.0], [9.0, 10.0]])
+    pieces = tv.cut_path(path, rng)
+    assert len(pieces) >= 4
+    total = 0.0
+    for a, b in zip(pieces[:-1], pieces[1:]):
+        np.testing.assert_allclose(a[-1], b[0])
+    for p in pieces:
+        length = float(np.sum(np.hypot(*(p[1:] - p[:-1]).T)))
+        assert 1.0 - 1e-9 <= length <= 3.0 + 1e-9
+        total += length
+    assert total <= 17.0 + 1e-9 and 17.0 - total < 3.0
+    np.testing.assert_allclose(pieces[0][0], path[0])
+    assert any(np.allclose(q, [5.0, 0.0]) for p in pieces for q in p)  # the corner is kept
 
 
 def test_robot_config_toml(tmp_path):

@@ -33,10 +33,10 @@ use crate::TerrainError;
 /// The defaults are the EspeleoRobô's proportions, the inspection robot the paper plans for
 /// (the same numbers the simulation's robot has): a 0.55 m × 0.35 m × 0.12 m chassis, 30 kg,
 /// wheels of radius 0.15 m and width 0.07 m on a 0.54 m wheelbase and a 0.44 m track, 0.08 m
-/// of ground clearance. The default roll and pitch limits were chosen by the calibration
-/// experiment (random straight drives in the simulation); the step and clearance limits were
-/// tightened from the calibration's non-binding values after planned paths got stuck on steps
-/// and on their belly (the repository's `docs/traversability.md` has both sets' figures).
+/// of ground clearance. The default limits are the ones the calibration experiment chose on
+/// its training half: random straight drives and pieces of paths planned under the limits
+/// chosen so far, driven in the simulation (the repository's `docs/traversability.md` has the
+/// procedure and the held-out figures).
 ///
 /// Frame of the chassis: x forward, y to the left, z up. The wheels' axles are parallel to y
 /// at x = −wheelbase/2, 0 and +wheelbase/2 and y = ±track_width/2.
@@ -85,10 +85,10 @@ impl Default for Robot {
             wheelbase: 0.54,
             track_width: 0.44,
             ground_clearance: 0.08,
-            max_roll_deg: 37.5,
+            max_roll_deg: 32.5,
             max_pitch_up_deg: 35.0,
             max_pitch_down_deg: 50.0,
-            max_step: 0.12,
+            max_step: 0.18,
             min_clearance: 0.01,
         }
     }

@@ -954,11 +954,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="the calibration experiment: robot footprint limits and slope limits against the simulation",
         description="Drives random short straight segments (seeded; 1-3 m) in the physics simulation on the\n"
                     "paper's field (when ../shared/data/campinhoremaster3.pcd exists) and on synthetic hills,\n"
-                    "ridges and motocross, and compares what the simulated robot did with the robot's limits\n"
+                    "ridges and motocross, then in rounds 1-3 m pieces of paths planned under the limits\n"
+                    "chosen so far, and compares what the simulated robot did with the robot's limits\n"
                     "(chosen on one half of the drives) and with blanket slope limits of 25-45 degrees, on\n"
                     "the other half. Writes check.md (the table) and check.json (every drive).",
         epilog="examples:\n  roughplan traversability-check --out out/check\n"
-               "  roughplan traversability-check --drives 40 --no-paper --out out/check-small\n",
+               "  roughplan traversability-check --drives 40 --path-drives 0 --no-paper --out out/check-small\n",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     tc.add_argument("--drives", type=positive_int, default=400, help="drives in all (default 400)")

@@ -2,7 +2,9 @@
 
 Random short straight drives (seeded: position, heading and a length of 1-3 m) on the
 paper's field (when its point cloud is at hand) and on synthetic hills, ridges and
-motocross. For each drive, two verdicts:
+motocross, and, in rounds, 1-3 m pieces of paths planned under the limits chosen so far
+(:func:`path_pieces`: what planners seek out, which random drives rarely meet). For each
+drive, two verdicts:
 
 * predicted: does the drive keep the robot's limits (:class:`roughplan.Limits` with a
   ``robot``, the planners' own check), or a blanket point-slope limit of 25 to 45 degrees;
@@ -12,7 +14,8 @@ motocross. For each drive, two verdicts:
 "Traversable" is the positive class: precision is the share of the drives called traversable
 that the robot drove, recall the share of the drives it drove that were called traversable.
 The robot's limits are chosen on one half of the drives (the largest recall at a precision of
-at least 99 %, the most conservative limits among equals) and reported on the other half.
+at least 99 %, and optionally a precision of its own on the path pieces; the most
+conservative limits among equals) and reported on the other half.
 
 >>> from roughplan import traversability as tv
 >>> c = tv.Confusion(tp=9, fp=1, fn=3, tn=7)

@@ -202,6 +202,20 @@ def test_cli_plan_with_robot(tmp_path, capsys):
     assert (out / "evaluation.json").exists()
 
 
+def test_cli_traversability_check_with_path_pieces(tmp_path, capsys):
+    out = tmp_path / "check"
+    code = main(["traversability-check", "--drives", "6", "--path-drives", "4", "--rounds", "1", "--no-paper",
+                 "--terrains", "synthetic:hills", "--threads", "2", "--out", str(out)])
+    assert code == 0
+    md = (out / "check.md").read_text()
+    assert "| path, all (" in md and "Chosen after each round: (" in md
+    assert {d["kind"] for d in __import__("json").loads((out / "check.json").read_text())["drives"]} == {
+        "random", "path"}
+    assert main(["traversability-check", "--drives", "4", "--path-precision", "1.5", "--no-paper",
+                 "--out", str(out)]) == 1
+    assert "path_precision must be from 0 to 1, got 1.5" in capsys.readouterr().err
+
+
 def test_simulate_accepts_a_robot():
     t = rp.Terrain.synthetic("flat", size=(10.0, 10.0), resolution=0.25)
     path = np.array([[2.0, 2.0], [5.0, 2.0]])

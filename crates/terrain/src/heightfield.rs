@@ -476,11 +476,29 @@ impl Heightfield {
     /// `SNAP_TOL` of an integer, and the margin here is ten times that).
     #[inline(always)]
     fn locate(&self, p: Point2<f64>) -> Result<(usize, usize, f64, f64), TerrainError> {
+        let [fx, fy] = self.grid_coordinates(p);
+        match self.locate_inside(fx, fy) {
+            Some(cell) => Ok(cell),
+            None => self.locate_general(p),
+        }
+    }
+
+    /// The grid coordinates of `p` (in node steps from the origin), as every lookup computes
+    /// them.
+    #[inline(always)]
+    fn grid_coordinates(&self, p: Point2<f64>) -> [f64; 2] {
+        let o = self.grid.origin();
+        let r = self.grid.resolution();
+        [(p.x - o[0]) / r, (p.y - o[1]) / r]
+    }
+
+    /// [`Heightfield::locate`]'s fast path, from the grid coordinates of the point: the cell
+    /// and local coordinates when the point lies well inside a known cell, `None` when the
+    /// general search must decide.
+    #[inline(always)]
+    fn locate_inside(&self, fx: f64, fy: f64) -> Option<(usize, usize, f64, f64)> {
         const INSIDE: f64 = 1e-8;
         let g = &self.grid;
-        let o = g.origin();
-        let r = g.resolution();
-        let (fx, fy) = ((p.x - o[0]) / r, (p.y - o[1]) / r);
         // NaN fails the comparisons; a huge coordinate saturates the cast and fails the bound.
         if fx >= 0.0 && fy >= 0.0 {
             let (ix, iy) = (fx as usize, fy as usize);
@@ -494,10 +512,10 @@ impl Heightfield {
                 && v < 1.0 - INSIDE
                 && (self.all_known || self.cell_known.get(iy * (nx - 1) + ix))
             {
-                return Ok((ix, iy, u, v));
+                return Some((ix, iy, u, v));
             }
         }
-        self.locate_general(p)
+        None
     }
 
     /// [`Heightfield::locate`] for any point: snapping to grid lines, bounds, and the
@@ -581,6 +599,38 @@ impl Heightfield {
     pub fn height(&self, p: Point2<f64>) -> Option<f64> {
         let (ix, iy, u, v) = self.locate(p).ok()?;
         Some(self.eval_height(ix, iy, u, v))
+    }
+
+    /// The heights at `points` written to `out`: `out[i]` is bit for bit
+    /// `self.height(points[i])`. False when a point has no height (then `out` is partly
+    /// written) or when `out` is not as long as `points`.
+    ///
+    /// For a batch of points (a segment's resampling) this is faster than a call of
+    /// [`Heightfield::height`] per point: the points' grid coordinates are computed first, a
+    /// few at a time, so that their divisions do not wait on one another, and then each point
+    /// is located and evaluated.
+    pub fn heights_at(&self, points: &[Point2<f64>], out: &mut [f64]) -> bool {
+        const CHUNK: usize = 8;
+        if out.len() != points.len() {
+            return false;
+        }
+        for (ps, hs) in points.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
+            let mut coords = [[0.0; 2]; CHUNK];
+            for (c, &p) in coords.iter_mut().zip(ps) {
+                *c = self.grid_coordinates(p);
+            }
+            for ((&[fx, fy], &p), h) in coords.iter().zip(ps).zip(hs.iter_mut()) {
+                let (ix, iy, u, v) = match self.locate_inside(fx, fy) {
+                    Some(cell) => cell,
+                    None => match self.locate_general(p) {
+                        Ok(cell) => cell,
+                        Err(_) => return false,
+                    },
+                };
+                *h = self.eval_height(ix, iy, u, v);
+            }
+        }
+        true
     }
 
     /// ∇h(p), or `None` outside the known area.

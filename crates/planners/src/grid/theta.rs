@@ -268,19 +268,32 @@ pub(crate) fn surface_cost<M: Metric + ?Sized>(
         return metric.segment_cost_on_terrain(field, a, b);
     }
     // Each piece's end is evaluated once and handed on (`segment_cost_on_terrain` returns
-    // `segment_cost`'s bits given the heights).
+    // `segment_cost`'s bits given the heights). The inner ends' heights are looked up a batch
+    // at a time (`heights_at`: the same bits as `height`, with the lookups' divisions side by
+    // side), and the pieces summed in order, so the sum has the bits of a piece-by-piece loop;
+    // it is `None` exactly when that loop's would be (some end or piece has no value).
+    const BATCH: usize = 16;
+    let mut points = [Point2::origin(); BATCH];
+    let mut heights = [0.0; BATCH];
     let mut total = 0.0;
     let mut from = a;
-    for i in 1..=n {
-        let to = if i == n {
-            b
-        } else {
-            let q = lerp(a.xy(), b.xy(), i, n);
-            Point3::new(q.x, q.y, field.height(q)?)
-        };
-        total += metric.segment_cost_on_terrain(field, from, to)?;
-        from = to;
+    let mut i = 1;
+    while i < n {
+        let m = (n - i).min(BATCH);
+        for (j, q) in points[..m].iter_mut().enumerate() {
+            *q = lerp(a.xy(), b.xy(), i + j, n);
+        }
+        if !field.heights_at(&points[..m], &mut heights[..m]) {
+            return None;
+        }
+        for (q, &h) in points[..m].iter().zip(&heights[..m]) {
+            let to = Point3::new(q.x, q.y, h);
+            total += metric.segment_cost_on_terrain(field, from, to)?;
+            from = to;
+        }
+        i += m;
     }
+    total += metric.segment_cost_on_terrain(field, from, b)?;
     Some(total)
 }
 

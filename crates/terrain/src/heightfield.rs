@@ -619,14 +619,17 @@ impl Heightfield {
             for (c, &p) in coords.iter_mut().zip(ps) {
                 *c = self.grid_coordinates(p);
             }
-            for ((&[fx, fy], &p), h) in coords.iter().zip(ps).zip(hs.iter_mut()) {
-                let (ix, iy, u, v) = match self.locate_inside(fx, fy) {
+            let mut cells = [(0, 0, 0.0, 0.0); CHUNK];
+            for ((&[fx, fy], &p), cell) in coords.iter().zip(ps).zip(&mut cells) {
+                *cell = match self.locate_inside(fx, fy) {
                     Some(cell) => cell,
                     None => match self.locate_general(p) {
                         Ok(cell) => cell,
                         Err(_) => return false,
                     },
                 };
+            }
+            for (&(ix, iy, u, v), h) in cells.iter().zip(hs.iter_mut()) {
                 *h = self.eval_height(ix, iy, u, v);
             }
         }
@@ -817,7 +820,7 @@ impl Heightfield {
 
     /// The value of [`Heightfield::eval`] alone, without the gradient: the same expressions in
     /// the same order, so the same bits as `eval(..).height`.
-    #[inline]
+    #[inline(always)]
     fn eval_height(&self, ix: usize, iy: usize, u: f64, v: f64) -> f64 {
         let g = &self.grid;
         let nx = g.nx();

@@ -53,12 +53,15 @@ impl Vertices<'_> {
         self.nx * self.ny
     }
 
+    #[inline]
     fn point(&self, v: u32) -> Point3<f64> {
         let n = self.n() as u32;
         if v < n {
             let g = self.field.grid();
             let k = v as usize;
-            let [x, y] = g.node_position(k % self.nx, k / self.nx);
+            // 32-bit division: the vertices are numbered in a u32.
+            let nx = self.nx as u32;
+            let [x, y] = g.node_position((v % nx) as usize, (v / nx) as usize);
             Point3::new(x, y, g.heights()[k])
         } else if v == self.start {
             self.start_point
@@ -411,8 +414,7 @@ impl<M: Metric + ?Sized> Search<'_, M> {
     /// The cost of the straight segment `p → v` when it is traversable, `None` when not:
     /// the sum of the metric's segment costs over equal pieces of the segment no longer than
     /// a grid diagonal (see [`surface_cost`]).
-    fn segment(&self, p: u32, v: u32) -> Result<Option<f64>, PlanError> {
-        let (a, b) = (self.verts.point(p), self.verts.point(v));
+    fn segment(&self, a: Point3<f64>, b: Point3<f64>) -> Result<Option<f64>, PlanError> {
         let piece = std::f64::consts::SQRT_2 * self.verts.field.grid().resolution();
         match surface_cost(self.metric, self.verts.field, a, b, piece) {
             Some(c) if c.is_nan() || c < 0.0 => Err(self.bad(c, a, b)),
@@ -430,10 +432,12 @@ impl<M: Metric + ?Sized> Search<'_, M> {
     }
 
     fn key(&self, v: u32) -> f64 {
-        self.cost[v as usize]
-            + self
-                .metric
-                .lower_bound(self.verts.point(v), self.verts.goal_point)
+        self.key_at(v, self.verts.point(v))
+    }
+
+    /// [`Search::key`] of `v`, at `at == self.verts.point(v)`.
+    fn key_at(&self, v: u32, at: Point3<f64>) -> f64 {
+        self.cost[v as usize] + self.metric.lower_bound(at, self.verts.goal_point)
     }
 
     /// Lazy Theta*'s `SetVertex`: when the segment from `v`'s parent fails the check, `v`
@@ -516,6 +520,12 @@ impl<M: Metric + ?Sized> Search<'_, M> {
             }
             let gu = self.cost[ui];
             let p = self.parent[ui];
+            // The parent's point and cost, the same for every neighbour.
+            let (pp, gp) = if p == NONE {
+                (self.verts.start_point, f64::INFINITY)
+            } else {
+                (self.verts.point(p), self.cost[p as usize])
+            };
             neighbours.clear();
             self.verts
                 .for_each_neighbour(self.graph, u, false, |w| neighbours.push(w));
@@ -539,17 +549,13 @@ impl<M: Metric + ?Sized> Search<'_, M> {
                 // so each would cost the same segments to their common neighbours again).
                 let bar = best.map_or(self.cost[vi], |(b, _, _)| b.min(self.cost[vi]));
                 let same_segment = self.parent[vi] == p && !self.verified[vi];
+                let pv = self.verts.point(v);
                 if p != NONE
                     && !same_segment
-                    && (self.cost[p as usize]
-                        + self
-                            .metric
-                            .lower_bound(self.verts.point(p), self.verts.point(v)))
-                        * (1.0 - 1e-9)
-                        < bar
-                    && let Some(c) = self.segment(p, v)?
+                    && (gp + self.metric.lower_bound(pp, pv)) * (1.0 - 1e-9) < bar
+                    && let Some(c) = self.segment(pp, pv)?
                 {
-                    let via = self.cost[p as usize] + c;
+                    let via = gp + c;
                     if best.is_none_or(|(b, _, _)| via < b) {
                         best = Some((via, p, false));
                     }
@@ -560,7 +566,7 @@ impl<M: Metric + ?Sized> Search<'_, M> {
                     self.cost[vi] = c;
                     self.parent[vi] = from;
                     self.verified[vi] = verified;
-                    queue.push(self.key(v), v);
+                    queue.push(self.key_at(v, pv), v);
                 }
             }
         }

@@ -524,21 +524,8 @@ impl Heightfield {
     fn locate_general(&self, p: Point2<f64>) -> Result<(usize, usize, f64, f64), TerrainError> {
         let g = &self.grid;
         let (nx, ny) = (g.nx(), g.ny());
-        let o = g.origin();
-        let r = g.resolution();
         const TOL: f64 = SNAP_TOL;
-        // A point within a billionth of a cell of a grid line is put on it, so that a node's
-        // position (origin + index · resolution, rounded) gives back exactly the node's height.
-        // (`f + 0.5` truncated is the nearest integer wherever snapping matters: from -0.5 on;
-        // further out the point is out of bounds either way. It avoids a libm call.)
-        let snap = |f: f64| {
-            let k = (f + 0.5) as i64 as f64;
-            if (f - k).abs() < TOL { k } else { f }
-        };
-        let fx = snap((p.x - o[0]) / r);
-        let fy = snap((p.y - o[1]) / r);
-        if !(fx >= -TOL && fx <= (nx - 1) as f64 + TOL && fy >= -TOL && fy <= (ny - 1) as f64 + TOL)
-        {
+        let Some((ix, iy, u, v)) = self.snapped(self.grid_coordinates(p)) else {
             let b = g.bounds();
             return Err(TerrainError::OutOfBounds {
                 x: p.x,
@@ -548,13 +535,7 @@ impl Heightfield {
                 min_y: b.min_y,
                 max_y: b.max_y,
             });
-        }
-        let fx = fx.clamp(0.0, (nx - 1) as f64);
-        let fy = fy.clamp(0.0, (ny - 1) as f64);
-        // Truncation is floor here (fx, fy >= 0).
-        let ix = (fx as usize).min(nx - 2);
-        let iy = (fy as usize).min(ny - 2);
-        let (u, v) = (fx - ix as f64, fy - iy as f64);
+        };
         if self.all_known || self.cell_known.get(iy * (nx - 1) + ix) {
             return Ok((ix, iy, u, v));
         }
@@ -575,6 +556,37 @@ impl Heightfield {
             }
         }
         Err(TerrainError::UnknownCell { x: p.x, y: p.y })
+    }
+
+    /// The first step of [`Heightfield::locate_general`], from the grid coordinates `[fx, fy]`
+    /// of a point: coordinates within a billionth of a cell of a grid line are put on it, and
+    /// the cell is the one the point lies in, clamped into the grid (a point on the last grid
+    /// line is in the cell before it), with the local coordinates there. `None` when the point
+    /// is out of bounds. The cell need not be known.
+    #[inline(always)]
+    fn snapped(&self, [fx, fy]: [f64; 2]) -> Option<(usize, usize, f64, f64)> {
+        let g = &self.grid;
+        let (nx, ny) = (g.nx(), g.ny());
+        const TOL: f64 = SNAP_TOL;
+        // A point within a billionth of a cell of a grid line is put on it, so that a node's
+        // position (origin + index · resolution, rounded) gives back exactly the node's height.
+        // (`f + 0.5` truncated is the nearest integer wherever snapping matters: from -0.5 on;
+        // further out the point is out of bounds either way. It avoids a libm call.)
+        let snap = |f: f64| {
+            let k = (f + 0.5) as i64 as f64;
+            if (f - k).abs() < TOL { k } else { f }
+        };
+        let (fx, fy) = (snap(fx), snap(fy));
+        if !(fx >= -TOL && fx <= (nx - 1) as f64 + TOL && fy >= -TOL && fy <= (ny - 1) as f64 + TOL)
+        {
+            return None;
+        }
+        let fx = fx.clamp(0.0, (nx - 1) as f64);
+        let fy = fy.clamp(0.0, (ny - 1) as f64);
+        // Truncation is floor here (fx, fy >= 0).
+        let ix = (fx as usize).min(nx - 2);
+        let iy = (fy as usize).min(ny - 2);
+        Some((ix, iy, fx - ix as f64, fy - iy as f64))
     }
 
     /// True when `p` has a height.
@@ -623,9 +635,17 @@ impl Heightfield {
             for ((&[fx, fy], &p), cell) in coords.iter().zip(ps).zip(&mut cells) {
                 *cell = match self.locate_inside(fx, fy) {
                     Some(cell) => cell,
-                    None => match self.locate_general(p) {
-                        Ok(cell) => cell,
-                        Err(_) => return false,
+                    // On a grid line (a segment between nodes often runs along one or through
+                    // nodes): `locate_general`'s common case inline, its answer when the cell
+                    // the point snaps into is known.
+                    None => match self.snapped([fx, fy]).filter(|&(ix, iy, _, _)| {
+                        self.all_known || self.cell_known.get(iy * (self.grid.nx() - 1) + ix)
+                    }) {
+                        Some(cell) => cell,
+                        None => match self.locate_general(p) {
+                            Ok(cell) => cell,
+                            Err(_) => return false,
+                        },
                     },
                 };
             }

@@ -1016,6 +1016,76 @@ mod tests {
         assert_eq!(bilinear.heights, m.heights);
     }
 
+    /// `heights_at` gives `height`'s bits at every point: inside cells, on grid lines and
+    /// nodes (exactly and within the snapping band), beside unknown nodes, on the border and
+    /// out of bounds; a batch with a point without height is refused.
+    #[test]
+    fn heights_at_gives_the_bits_of_height() {
+        let (nx, ny, r, o) = (23, 17, 0.3000000000000001, [-2.5, 1.25]);
+        let unknown = [(5, 5), (6, 5), (12, 9), (0, 16), (22, 3)];
+        let h = (0..nx * ny)
+            .map(|k| {
+                let (ix, iy) = (k % nx, k / nx);
+                let (x, y) = (o[0] + ix as f64 * r, o[1] + iy as f64 * r);
+                if unknown.contains(&(ix, iy)) {
+                    f64::NAN
+                } else {
+                    (1.3 * x).sin() * (0.7 * y).cos() + 0.05 * x * y
+                }
+            })
+            .collect();
+        let g = ElevationGrid::from_heights(h, nx, ny, r, o).unwrap();
+        let mut state = 99u64;
+        let mut unit = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for interp in [Interpolation::Bicubic, Interpolation::Bilinear] {
+            let hf = Heightfield::new(g.clone(), interp);
+            let mut points = Vec::new();
+            for _ in 0..4000 {
+                // Grid coordinates: in cells, on lines, on nodes, near them, and beyond.
+                let coord = |u: f64, w: f64, n: usize| match (w * 6.0) as u32 {
+                    0 => (u * n as f64).round(),
+                    1 => (u * n as f64).round() + (w - 0.25) * 4e-9,
+                    2 => (u * n as f64).round() + (w - 0.25) * 1e-7,
+                    _ => u * (n as f64 + 1.0) - 0.5,
+                };
+                let (fx, fy) = (coord(unit(), unit(), nx - 1), coord(unit(), unit(), ny - 1));
+                points.push(Point2::new(o[0] + fx * r, o[1] + fy * r));
+            }
+            let mut out = vec![0.0; points.len()];
+            // One point at a time, and in batches of every length up to a few chunks.
+            let mut missing = 0;
+            for (p, h) in points.iter().zip(out.iter_mut()) {
+                let want = hf.height(*p);
+                assert_eq!(hf.heights_at(&[*p], std::slice::from_mut(h)), want.is_some());
+                match want {
+                    Some(w) => assert_eq!(h.to_bits(), w.to_bits(), "{p}"),
+                    None => missing += 1,
+                }
+            }
+            assert!(missing > 100 && missing < 3000, "{missing}");
+            let known: Vec<Point2<f64>> =
+                points.iter().copied().filter(|&p| hf.contains(p)).collect();
+            for len in [1, 7, 8, 9, 16, 17, 40] {
+                for batch in known.chunks(len) {
+                    let mut hs = vec![0.0; batch.len()];
+                    assert!(hf.heights_at(batch, &mut hs));
+                    for (p, h) in batch.iter().zip(&hs) {
+                        assert_eq!(h.to_bits(), hf.height(*p).unwrap().to_bits(), "{p}");
+                    }
+                }
+            }
+            let off = Point2::new(o[0] - 1.0, o[1]);
+            let mut hs = vec![0.0; 3];
+            assert!(!hf.heights_at(&[known[0], off, known[1]], &mut hs));
+            assert!(!hf.heights_at(&known[..2], &mut hs), "lengths differ");
+        }
+    }
+
     fn probe_points() -> Vec<Point2<f64>> {
         let mut pts = Vec::new();
         for i in 0..23 {

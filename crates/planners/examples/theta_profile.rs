@@ -9,7 +9,9 @@ use roughplan_terrain::{ElevationGrid, Heightfield, Interpolation};
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if args.len() < 11 {
-        eprintln!("usage: {}", "theta_profile <heights.f64> <nx> <ny> <resolution> <ox> <oy> <sx> <sy> <gx> <gy> [repeats] [theta|astar|both]");
+        eprintln!(
+            "usage: theta_profile <heights.f64> <nx> <ny> <resolution> <ox> <oy> <sx> <sy> <gx> <gy> [repeats] [theta|astar|both]"
+        );
         std::process::exit(2);
     }
     let num = |i: usize| -> f64 { args[i].parse().expect("a number") };

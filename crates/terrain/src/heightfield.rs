@@ -1061,7 +1061,10 @@ mod tests {
             let mut missing = 0;
             for (p, h) in points.iter().zip(out.iter_mut()) {
                 let want = hf.height(*p);
-                assert_eq!(hf.heights_at(&[*p], std::slice::from_mut(h)), want.is_some());
+                assert_eq!(
+                    hf.heights_at(&[*p], std::slice::from_mut(h)),
+                    want.is_some()
+                );
                 match want {
                     Some(w) => assert_eq!(h.to_bits(), w.to_bits(), "{p}"),
                     None => missing += 1,

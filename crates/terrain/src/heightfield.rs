@@ -857,10 +857,20 @@ impl Heightfield {
             Interpolation::Bicubic => {
                 let bu = hermite_values(u);
                 let bv = hermite_values(v);
-                let corners = [(k00, 0, 0), (k10, 1, 0), (k01, 0, 1), (k11, 1, 1)];
+                // The cell's two rows of nodes as slices: two range checks per array instead
+                // of one per corner. The corners' values are `hermite_node`'s.
+                let (h0, h1) = (&h[k00..k10 + 1], &h[k01..k11 + 1]);
+                let d = &self.derivatives;
+                let (d0, d1) = (&d[k00..k10 + 1], &d[k01..k11 + 1]);
+                let corners = [
+                    (h0[0], &d0[0], 0, 0),
+                    (h0[1], &d0[1], 1, 0),
+                    (h1[0], &d1[0], 0, 1),
+                    (h1[1], &d1[1], 1, 1),
+                ];
                 let mut f = 0.0;
-                for (k, a, b) in corners {
-                    let [val, ddx, ddy, ddxy] = self.hermite_node(k);
+                for (val, node, a, b) in corners {
+                    let [ddx, ddy, ddxy] = node.0;
                     let (au, bu_) = (bu[a], bu[2 + a]);
                     let (av, bv_) = (bv[b], bv[2 + b]);
                     f += val * au * av + ddx * bu_ * av + ddy * au * bv_ + ddxy * bu_ * bv_;

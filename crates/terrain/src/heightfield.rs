@@ -476,11 +476,29 @@ impl Heightfield {
     /// `SNAP_TOL` of an integer, and the margin here is ten times that).
     #[inline(always)]
     fn locate(&self, p: Point2<f64>) -> Result<(usize, usize, f64, f64), TerrainError> {
+        let [fx, fy] = self.grid_coordinates(p);
+        match self.locate_inside(fx, fy) {
+            Some(cell) => Ok(cell),
+            None => self.locate_general(p),
+        }
+    }
+
+    /// The grid coordinates of `p` (in node steps from the origin), as every lookup computes
+    /// them.
+    #[inline(always)]
+    fn grid_coordinates(&self, p: Point2<f64>) -> [f64; 2] {
+        let o = self.grid.origin();
+        let r = self.grid.resolution();
+        [(p.x - o[0]) / r, (p.y - o[1]) / r]
+    }
+
+    /// [`Heightfield::locate`]'s fast path, from the grid coordinates of the point: the cell
+    /// and local coordinates when the point lies well inside a known cell, `None` when the
+    /// general search must decide.
+    #[inline(always)]
+    fn locate_inside(&self, fx: f64, fy: f64) -> Option<(usize, usize, f64, f64)> {
         const INSIDE: f64 = 1e-8;
         let g = &self.grid;
-        let o = g.origin();
-        let r = g.resolution();
-        let (fx, fy) = ((p.x - o[0]) / r, (p.y - o[1]) / r);
         // NaN fails the comparisons; a huge coordinate saturates the cast and fails the bound.
         if fx >= 0.0 && fy >= 0.0 {
             let (ix, iy) = (fx as usize, fy as usize);
@@ -494,10 +512,10 @@ impl Heightfield {
                 && v < 1.0 - INSIDE
                 && (self.all_known || self.cell_known.get(iy * (nx - 1) + ix))
             {
-                return Ok((ix, iy, u, v));
+                return Some((ix, iy, u, v));
             }
         }
-        self.locate_general(p)
+        None
     }
 
     /// [`Heightfield::locate`] for any point: snapping to grid lines, bounds, and the
@@ -506,21 +524,8 @@ impl Heightfield {
     fn locate_general(&self, p: Point2<f64>) -> Result<(usize, usize, f64, f64), TerrainError> {
         let g = &self.grid;
         let (nx, ny) = (g.nx(), g.ny());
-        let o = g.origin();
-        let r = g.resolution();
         const TOL: f64 = SNAP_TOL;
-        // A point within a billionth of a cell of a grid line is put on it, so that a node's
-        // position (origin + index · resolution, rounded) gives back exactly the node's height.
-        // (`f + 0.5` truncated is the nearest integer wherever snapping matters: from -0.5 on;
-        // further out the point is out of bounds either way. It avoids a libm call.)
-        let snap = |f: f64| {
-            let k = (f + 0.5) as i64 as f64;
-            if (f - k).abs() < TOL { k } else { f }
-        };
-        let fx = snap((p.x - o[0]) / r);
-        let fy = snap((p.y - o[1]) / r);
-        if !(fx >= -TOL && fx <= (nx - 1) as f64 + TOL && fy >= -TOL && fy <= (ny - 1) as f64 + TOL)
-        {
+        let Some((ix, iy, u, v)) = self.snapped(self.grid_coordinates(p)) else {
             let b = g.bounds();
             return Err(TerrainError::OutOfBounds {
                 x: p.x,
@@ -530,13 +535,7 @@ impl Heightfield {
                 min_y: b.min_y,
                 max_y: b.max_y,
             });
-        }
-        let fx = fx.clamp(0.0, (nx - 1) as f64);
-        let fy = fy.clamp(0.0, (ny - 1) as f64);
-        // Truncation is floor here (fx, fy >= 0).
-        let ix = (fx as usize).min(nx - 2);
-        let iy = (fy as usize).min(ny - 2);
-        let (u, v) = (fx - ix as f64, fy - iy as f64);
+        };
         if self.all_known || self.cell_known.get(iy * (nx - 1) + ix) {
             return Ok((ix, iy, u, v));
         }
@@ -557,6 +556,37 @@ impl Heightfield {
             }
         }
         Err(TerrainError::UnknownCell { x: p.x, y: p.y })
+    }
+
+    /// The first step of [`Heightfield::locate_general`], from the grid coordinates `[fx, fy]`
+    /// of a point: coordinates within a billionth of a cell of a grid line are put on it, and
+    /// the cell is the one the point lies in, clamped into the grid (a point on the last grid
+    /// line is in the cell before it), with the local coordinates there. `None` when the point
+    /// is out of bounds. The cell need not be known.
+    #[inline(always)]
+    fn snapped(&self, [fx, fy]: [f64; 2]) -> Option<(usize, usize, f64, f64)> {
+        let g = &self.grid;
+        let (nx, ny) = (g.nx(), g.ny());
+        const TOL: f64 = SNAP_TOL;
+        // A point within a billionth of a cell of a grid line is put on it, so that a node's
+        // position (origin + index · resolution, rounded) gives back exactly the node's height.
+        // (`f + 0.5` truncated is the nearest integer wherever snapping matters: from -0.5 on;
+        // further out the point is out of bounds either way. It avoids a libm call.)
+        let snap = |f: f64| {
+            let k = (f + 0.5) as i64 as f64;
+            if (f - k).abs() < TOL { k } else { f }
+        };
+        let (fx, fy) = (snap(fx), snap(fy));
+        if !(fx >= -TOL && fx <= (nx - 1) as f64 + TOL && fy >= -TOL && fy <= (ny - 1) as f64 + TOL)
+        {
+            return None;
+        }
+        let fx = fx.clamp(0.0, (nx - 1) as f64);
+        let fy = fy.clamp(0.0, (ny - 1) as f64);
+        // Truncation is floor here (fx, fy >= 0).
+        let ix = (fx as usize).min(nx - 2);
+        let iy = (fy as usize).min(ny - 2);
+        Some((ix, iy, fx - ix as f64, fy - iy as f64))
     }
 
     /// True when `p` has a height.
@@ -581,6 +611,49 @@ impl Heightfield {
     pub fn height(&self, p: Point2<f64>) -> Option<f64> {
         let (ix, iy, u, v) = self.locate(p).ok()?;
         Some(self.eval_height(ix, iy, u, v))
+    }
+
+    /// The heights at `points` written to `out`: `out[i]` is bit for bit
+    /// `self.height(points[i])`. False when a point has no height (then `out` is partly
+    /// written) or when `out` is not as long as `points`.
+    ///
+    /// For a batch of points (a segment's resampling) this is faster than a call of
+    /// [`Heightfield::height`] per point: the points' grid coordinates are computed first, a
+    /// few at a time, so that their divisions do not wait on one another, and then each point
+    /// is located and evaluated.
+    pub fn heights_at(&self, points: &[Point2<f64>], out: &mut [f64]) -> bool {
+        const CHUNK: usize = 8;
+        if out.len() != points.len() {
+            return false;
+        }
+        for (ps, hs) in points.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
+            let mut coords = [[0.0; 2]; CHUNK];
+            for (c, &p) in coords.iter_mut().zip(ps) {
+                *c = self.grid_coordinates(p);
+            }
+            let mut cells = [(0, 0, 0.0, 0.0); CHUNK];
+            for ((&[fx, fy], &p), cell) in coords.iter().zip(ps).zip(&mut cells) {
+                *cell = match self.locate_inside(fx, fy) {
+                    Some(cell) => cell,
+                    // On a grid line (a segment between nodes often runs along one or through
+                    // nodes): `locate_general`'s common case inline, its answer when the cell
+                    // the point snaps into is known.
+                    None => match self.snapped([fx, fy]).filter(|&(ix, iy, _, _)| {
+                        self.all_known || self.cell_known.get(iy * (self.grid.nx() - 1) + ix)
+                    }) {
+                        Some(cell) => cell,
+                        None => match self.locate_general(p) {
+                            Ok(cell) => cell,
+                            Err(_) => return false,
+                        },
+                    },
+                };
+            }
+            for (&(ix, iy, u, v), h) in cells.iter().zip(hs.iter_mut()) {
+                *h = self.eval_height(ix, iy, u, v);
+            }
+        }
+        true
     }
 
     /// ∇h(p), or `None` outside the known area.
@@ -767,7 +840,7 @@ impl Heightfield {
 
     /// The value of [`Heightfield::eval`] alone, without the gradient: the same expressions in
     /// the same order, so the same bits as `eval(..).height`.
-    #[inline]
+    #[inline(always)]
     fn eval_height(&self, ix: usize, iy: usize, u: f64, v: f64) -> f64 {
         let g = &self.grid;
         let nx = g.nx();
@@ -784,10 +857,20 @@ impl Heightfield {
             Interpolation::Bicubic => {
                 let bu = hermite_values(u);
                 let bv = hermite_values(v);
-                let corners = [(k00, 0, 0), (k10, 1, 0), (k01, 0, 1), (k11, 1, 1)];
+                // The cell's two rows of nodes as slices: two range checks per array instead
+                // of one per corner. The corners' values are `hermite_node`'s.
+                let (h0, h1) = (&h[k00..k10 + 1], &h[k01..k11 + 1]);
+                let d = &self.derivatives;
+                let (d0, d1) = (&d[k00..k10 + 1], &d[k01..k11 + 1]);
+                let corners = [
+                    (h0[0], &d0[0], 0, 0),
+                    (h0[1], &d0[1], 1, 0),
+                    (h1[0], &d1[0], 0, 1),
+                    (h1[1], &d1[1], 1, 1),
+                ];
                 let mut f = 0.0;
-                for (k, a, b) in corners {
-                    let [val, ddx, ddy, ddxy] = self.hermite_node(k);
+                for (val, node, a, b) in corners {
+                    let [ddx, ddy, ddxy] = node.0;
                     let (au, bu_) = (bu[a], bu[2 + a]);
                     let (av, bv_) = (bv[b], bv[2 + b]);
                     f += val * au * av + ddx * bu_ * av + ddy * au * bv_ + ddxy * bu_ * bv_;
@@ -941,6 +1024,79 @@ mod tests {
         let bilinear = Heightfield::new(g, Interpolation::Bilinear).memory();
         assert_eq!(bilinear.derivatives, 0);
         assert_eq!(bilinear.heights, m.heights);
+    }
+
+    /// `heights_at` gives `height`'s bits at every point: inside cells, on grid lines and
+    /// nodes (exactly and within the snapping band), beside unknown nodes, on the border and
+    /// out of bounds; a batch with a point without height is refused.
+    #[test]
+    fn heights_at_gives_the_bits_of_height() {
+        let (nx, ny, r, o) = (23, 17, 0.3000000000000001, [-2.5, 1.25]);
+        let unknown = [(5, 5), (6, 5), (12, 9), (0, 16), (22, 3)];
+        let h = (0..nx * ny)
+            .map(|k| {
+                let (ix, iy) = (k % nx, k / nx);
+                let (x, y) = (o[0] + ix as f64 * r, o[1] + iy as f64 * r);
+                if unknown.contains(&(ix, iy)) {
+                    f64::NAN
+                } else {
+                    (1.3 * x).sin() * (0.7 * y).cos() + 0.05 * x * y
+                }
+            })
+            .collect();
+        let g = ElevationGrid::from_heights(h, nx, ny, r, o).unwrap();
+        let mut state = 99u64;
+        let mut unit = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for interp in [Interpolation::Bicubic, Interpolation::Bilinear] {
+            let hf = Heightfield::new(g.clone(), interp);
+            let mut points = Vec::new();
+            for _ in 0..4000 {
+                // Grid coordinates: in cells, on lines, on nodes, near them, and beyond.
+                let coord = |u: f64, w: f64, n: usize| match (w * 6.0) as u32 {
+                    0 => (u * n as f64).round(),
+                    1 => (u * n as f64).round() + (w - 0.25) * 4e-9,
+                    2 => (u * n as f64).round() + (w - 0.25) * 1e-7,
+                    _ => u * (n as f64 + 1.0) - 0.5,
+                };
+                let (fx, fy) = (coord(unit(), unit(), nx - 1), coord(unit(), unit(), ny - 1));
+                points.push(Point2::new(o[0] + fx * r, o[1] + fy * r));
+            }
+            let mut out = vec![0.0; points.len()];
+            // One point at a time, and in batches of every length up to a few chunks.
+            let mut missing = 0;
+            for (p, h) in points.iter().zip(out.iter_mut()) {
+                let want = hf.height(*p);
+                assert_eq!(
+                    hf.heights_at(&[*p], std::slice::from_mut(h)),
+                    want.is_some()
+                );
+                match want {
+                    Some(w) => assert_eq!(h.to_bits(), w.to_bits(), "{p}"),
+                    None => missing += 1,
+                }
+            }
+            assert!(missing > 100 && missing < 3000, "{missing}");
+            let known: Vec<Point2<f64>> =
+                points.iter().copied().filter(|&p| hf.contains(p)).collect();
+            for len in [1, 7, 8, 9, 16, 17, 40] {
+                for batch in known.chunks(len) {
+                    let mut hs = vec![0.0; batch.len()];
+                    assert!(hf.heights_at(batch, &mut hs));
+                    for (p, h) in batch.iter().zip(&hs) {
+                        assert_eq!(h.to_bits(), hf.height(*p).unwrap().to_bits(), "{p}");
+                    }
+                }
+            }
+            let off = Point2::new(o[0] - 1.0, o[1]);
+            let mut hs = vec![0.0; 3];
+            assert!(!hf.heights_at(&[known[0], off, known[1]], &mut hs));
+            assert!(!hf.heights_at(&known[..2], &mut hs), "lengths differ");
+        }
     }
 
     fn probe_points() -> Vec<Point2<f64>> {

@@ -4,6 +4,10 @@
 //! slope limit of 25°, Dijkstra on 256² and 1024²: each run on a freshly built heightfield, so
 //! the per-cell slope bounds it builds on the way are in the timing, as for a one-off query.
 //!
+//! With the robot's limits (the EspeleoRobô's defaults), Dijkstra on 1024² beside the same
+//! query without limits, both on a freshly built heightfield per run (group
+//! `grid_robot_hills`): the target is at most 3x.
+//!
 //! Short settings: `cargo bench --bench grid_planners -- --warm-up-time 1 --measurement-time 3`.
 
 use std::hint::black_box;
@@ -13,7 +17,7 @@ use criterion::{
 };
 use roughplan::planners::{Distance, Limits, astar, cost_to_come, dijkstra, theta_star};
 use roughplan::terrain::nalgebra::Point2;
-use roughplan::terrain::{Heightfield, Interpolation, SyntheticKind, synthetic};
+use roughplan::terrain::{Heightfield, Interpolation, Robot, SyntheticKind, synthetic};
 
 const RESOLUTION: f64 = 0.1;
 
@@ -126,5 +130,40 @@ fn grid_planners_slope_limit(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, grid_planners, grid_planners_slope_limit);
+fn grid_planners_robot(c: &mut Criterion) {
+    let none = Limits::none();
+    let robot = Limits::none()
+        .with_robot(Robot::default())
+        .expect("valid robot");
+    let mut group = c.benchmark_group("grid_robot_hills");
+    let nodes = 1024usize;
+    let field = hills(nodes);
+    let (start, goal) = corners(&field);
+    let grid = field.grid().clone();
+    group.throughput(Throughput::Elements((nodes * nodes) as u64));
+    group.sample_size(10).sampling_mode(SamplingMode::Flat);
+    for (name, limits) in [("dijkstra_no_limits", &none), ("dijkstra_robot", &robot)] {
+        group.bench_with_input(BenchmarkId::new(name, nodes), &grid, |b, g| {
+            b.iter_batched(
+                || Heightfield::new(g.clone(), Interpolation::Bicubic),
+                |f| {
+                    black_box(
+                        dijkstra(&f, (start, goal), &Distance, limits)
+                            .expect("valid query")
+                            .cost,
+                    )
+                },
+                BatchSize::LargeInput,
+            )
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    grid_planners,
+    grid_planners_slope_limit,
+    grid_planners_robot
+);
 criterion_main!(benches);

@@ -8,6 +8,10 @@
 //! one, so the time ratio lands near 12, on either side depending on the machine's other load.
 //! The README's benchmark section has the figures.
 //!
+//! Group `rrt_star_robot/hills_10k`: the same Hills query at 10k iterations with the 25° slope
+//! limit and with the robot's limits (the EspeleoRobô's defaults) instead; the target
+//! is at most 3x.
+//!
 //! Short settings: `cargo bench --bench rrt_star -- --warm-up-time 1 --measurement-time 3`.
 
 use std::hint::black_box;
@@ -17,7 +21,7 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use roughplan::planners::{Batch, Distance, Limits, RrtStarConfig, rrt_star, rrt_star_batch};
 use roughplan::terrain::nalgebra::Point2;
 use roughplan::terrain::{
-    ElevationGrid, Heightfield, Interpolation, SyntheticKind, Threads, synthetic,
+    ElevationGrid, Heightfield, Interpolation, Robot, SyntheticKind, Threads, synthetic,
 };
 
 struct Problem {
@@ -121,6 +125,23 @@ fn bench_batch(c: &mut Criterion) {
     group.finish();
 }
 
+fn bench_robot(c: &mut Criterion) {
+    let slope = hills();
+    let robot = Problem {
+        limits: Limits::none()
+            .with_robot(Robot::default())
+            .expect("valid robot"),
+        ..hills()
+    };
+    let mut group = c.benchmark_group("rrt_star_robot/hills_10k");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(10_000));
+    for (name, p) in [("slope_25", &slope), ("robot", &robot)] {
+        group.bench_function(name, |b| b.iter(|| black_box(run(p, 10_000, 1))));
+    }
+    group.finish();
+}
+
 /// Median of 3 timed runs at 10k and at 100k iterations; prints the ratio and whether it stays
 /// within the bound of 12.
 fn growth_check() {
@@ -149,7 +170,7 @@ fn growth_check() {
     }
 }
 
-criterion_group!(benches, bench_single, bench_batch);
+criterion_group!(benches, bench_single, bench_batch, bench_robot);
 
 /// The growth check runs unless a criterion filter is given that does not match
 /// `growth_check` (or the benchmarks are only listed).

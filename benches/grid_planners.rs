@@ -5,7 +5,7 @@
 //! the per-cell slope bounds it builds on the way are in the timing, as for a one-off query.
 //!
 //! With the robot's limits (the EspeleoRobô's defaults), Dijkstra on 1024² beside the same
-//! query without limits, both on a freshly built heightfield per run (group
+//! query without limits, both on a freshly built heightfield per run, 1 m inside the corners (group
 //! `grid_robot_hills`): the target is at most 3x.
 //!
 //! Short settings: `cargo bench --bench grid_planners -- --warm-up-time 1 --measurement-time 3`.
@@ -16,7 +16,7 @@ use criterion::{
     BatchSize, BenchmarkId, Criterion, SamplingMode, Throughput, criterion_group, criterion_main,
 };
 use roughplan::planners::{Distance, Limits, astar, cost_to_come, dijkstra, theta_star};
-use roughplan::terrain::nalgebra::Point2;
+use roughplan::terrain::nalgebra::{Point2, Vector2};
 use roughplan::terrain::{Heightfield, Interpolation, Robot, SyntheticKind, synthetic};
 
 const RESOLUTION: f64 = 0.1;
@@ -138,7 +138,9 @@ fn grid_planners_robot(c: &mut Criterion) {
     let mut group = c.benchmark_group("grid_robot_hills");
     let nodes = 1024usize;
     let field = hills(nodes);
+    // 1 m inside the corners: the robot's footprint must fit on the terrain.
     let (start, goal) = corners(&field);
+    let (start, goal) = (start + Vector2::new(1.0, 1.0), goal - Vector2::new(1.0, 1.0));
     let grid = field.grid().clone();
     group.throughput(Throughput::Elements((nodes * nodes) as u64));
     group.sample_size(10).sampling_mode(SamplingMode::Flat);

@@ -547,7 +547,8 @@ impl PreparedLimits {
 
     /// The first pose along `a → b` (see [`Limits::robot_poses`]) that breaks the robot's
     /// limits or lacks terrain under its footprint; `None` when all keep them or there is no
-    /// robot.
+    /// robot. Poses centred where the field's [`Heightfield::robot_certificate`] certifies the
+    /// robot are not computed (they keep the limits: the same answer).
     pub fn robot_violation(
         &self,
         field: &Heightfield,
@@ -555,8 +556,15 @@ impl PreparedLimits {
         b: Point2<f64>,
     ) -> Option<Violation> {
         let robot = self.robot.as_deref()?;
-        Limits::robot_poses(robot, a, b)
-            .find_map(|(p, yaw)| robot_pose_violation(robot, field, p, yaw))
+        // Poses centred in a tile that certifies the robot keep its limits: not computed.
+        let certificate = field.robot_certificate(robot);
+        Limits::robot_poses(robot, a, b).find_map(|(p, yaw)| {
+            if certificate.certifies(field, p) {
+                None
+            } else {
+                robot_pose_violation(robot, field, p, yaw)
+            }
+        })
     }
 
     /// The index of a no-go zone containing `p` (border included), if any.

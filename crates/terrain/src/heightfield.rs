@@ -90,6 +90,9 @@ pub struct Heightfield {
     /// summed-area table, 4 bytes per cell), built on the first
     /// [`Heightfield::unknown_cells_in`] on a field with unknown cells.
     unknown_sums: OnceLock<Box<[u32]>>,
+    /// The robots' region certificates built on this field (see
+    /// [`Heightfield::robot_certificate`]), and whether they may certify.
+    pub(crate) certificates: crate::robot::CertificateCache,
 }
 
 /// A node's `[∂h/∂i, ∂h/∂j, ∂²h/∂i∂j]` (index units): 24 bytes.
@@ -377,6 +380,7 @@ impl Heightfield {
             derivatives,
             gradient_bounds: GradientBounds::new(nx - 1, ny - 1),
             unknown_sums: OnceLock::new(),
+            certificates: crate::robot::CertificateCache::default(),
         }
     }
 
@@ -842,6 +846,122 @@ impl Heightfield {
                 }
             }
         }
+    }
+}
+
+/// An affine function close to the heightfield over a rectangle of cells (see
+/// [`Heightfield::affine_fit`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct AffineFit {
+    /// The affine function's gradient, `[∂/∂x, ∂/∂y]`.
+    pub gradient: [f64; 2],
+    /// Every height the field evaluates in the rectangle lies within `delta` of the affine
+    /// function (for one choice of its offset), metres; rounding of the evaluation included.
+    pub delta: f64,
+    /// An upper bound of `|h|` over the rectangle, metres.
+    pub max_abs_height: f64,
+}
+
+impl Heightfield {
+    /// An affine function `A` and a bound `delta` with `|h(q) − A(q)| ≤ delta` at every point
+    /// `q` of the cells `(ix, iy)`, `ix0 <= ix < ix1`, `iy0 <= iy < iy1`, as
+    /// [`Heightfield::height`] evaluates `h` there; `None` unless all those cells exist and are
+    /// known, or (to give up early) when `delta` would exceed `cap`.
+    ///
+    /// The gradient of `A` is the least-squares slope of the nodes' heights. The bound is
+    /// rigorous: on a cell, `h − A` is a polynomial patch (bilinear, or bicubic) whose
+    /// coefficients in Bernstein form are those of `h` minus the values of `A` at their
+    /// control points (`A` is affine), and the patch lies within the range of its coefficients.
+    /// Bilinear: the coefficients are the corner heights. Bicubic: each node contributes the 9
+    /// coefficients `h ± ∂h/∂i / 3 ± ∂h/∂j / 3 ± ∂²h/∂i∂j / 9` (index units) at a third of a
+    /// cell around it to its four cells, and their range over the four sign choices holds the
+    /// others. `delta` is half the range over every node of the rectangle (its offset the
+    /// middle), plus a margin for the rounding of the evaluation.
+    pub(crate) fn affine_fit(
+        &self,
+        ix0: usize,
+        iy0: usize,
+        ix1: usize,
+        iy1: usize,
+        cap: f64,
+    ) -> Option<AffineFit> {
+        let g = &self.grid;
+        let (nx, ny) = (g.nx(), g.ny());
+        if ix0 >= ix1 || iy0 >= iy1 || ix1 > nx - 1 || iy1 > ny - 1 {
+            return None;
+        }
+        if self.unknown_cells_in(ix0, iy0, ix1, iy1) != 0 {
+            return None;
+        }
+        let h = g.heights();
+        // Local index coordinates centred on the rectangle: the least-squares slopes of a
+        // regular lattice decouple.
+        let (ci, cj) = (0.5 * (ix0 + ix1) as f64, 0.5 * (iy0 + iy1) as f64);
+        let (mut shi, mut shj, mut sii, mut sjj) = (0.0, 0.0, 0.0, 0.0);
+        for iy in iy0..=iy1 {
+            let j = iy as f64 - cj;
+            for ix in ix0..=ix1 {
+                let i = ix as f64 - ci;
+                let z = h[iy * nx + ix];
+                shi += z * i;
+                shj += z * j;
+                sii += i * i;
+                sjj += j * j;
+            }
+        }
+        let (si, sj) = (shi / sii, shj / sjj);
+        if !(si.is_finite() && sj.is_finite()) {
+            return None;
+        }
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        // Largest |h| bound, and the largest magnitude the evaluation sums (its rounding).
+        let (mut habs, mut scale) = (0.0f64, 0.0f64);
+        let (ei, ej) = (0.5 * (ix1 - ix0) as f64, 0.5 * (iy1 - iy0) as f64);
+        let bicubic = self.interpolation == Interpolation::Bicubic;
+        for iy in iy0..=iy1 {
+            let j = iy as f64 - cj;
+            for ix in ix0..=ix1 {
+                let i = ix as f64 - ci;
+                let k = iy * nx + ix;
+                let z = h[k];
+                let d0 = z - si * i - sj * j;
+                if bicubic {
+                    let [du, dv, duv] = self.derivatives[k].0;
+                    let (x, y, w) = ((du - si) / 3.0, (dv - sj) / 3.0, duv / 9.0);
+                    for (a, b) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                        let c = d0 + a * x + b * y + a * b * w;
+                        lo = lo.min(c);
+                        hi = hi.max(c);
+                    }
+                    habs = habs.max(z.abs() + (du.abs() + dv.abs()) / 3.0 + duv.abs() / 9.0);
+                    scale = scale.max(z.abs() + du.abs() + dv.abs() + duv.abs());
+                } else {
+                    lo = lo.min(d0);
+                    hi = hi.max(d0);
+                    habs = habs.max(z.abs());
+                    scale = scale.max(z.abs());
+                }
+            }
+            // `delta` is at least half the spread so far.
+            if 0.5 * (hi - lo) > cap {
+                return None;
+            }
+        }
+        // The evaluation sums at most 16 terms of at most 1.5 `scale` each (the Hermite basis
+        // is at most 1 in magnitude, its derivative-weights at most 0.15); the coefficients'
+        // own rounding involves terms of at most `scale` + the slopes times the half-extent.
+        let terms = scale + (si.abs() * ei + sj.abs() * ej);
+        let margin = 256.0 * f64::EPSILON * (6.0 * scale + 4.0 * terms);
+        let delta = 0.5 * (hi - lo) * (1.0 + 1e-12) + margin;
+        if !delta.is_finite() {
+            return None;
+        }
+        let inv_r = 1.0 / g.resolution();
+        Some(AffineFit {
+            gradient: [si * inv_r, sj * inv_r],
+            delta,
+            max_abs_height: habs + margin,
+        })
     }
 }
 

@@ -43,6 +43,8 @@ pub use process::{
     AutoResolution, BinningReport, GridOptions, HoleFill, IirFilter, OutlierRemoval, Resolution,
     Smoothing,
 };
-pub use robot::{Robot, RobotLimit, RobotPose, RobotViolation, WHEEL_COUNT};
+pub use robot::{
+    PoseBounds, Robot, RobotCertificate, RobotLimit, RobotPose, RobotViolation, WHEEL_COUNT,
+};
 pub use synthetic::{SyntheticKind, synthetic};
 pub use threads::{MAX_THREADS, Threads};

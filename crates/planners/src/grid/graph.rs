@@ -3,7 +3,9 @@
 use std::sync::atomic::{AtomicU16, Ordering};
 
 use nalgebra::Point2;
-use roughplan_terrain::{Heightfield, Robot};
+use std::sync::Arc;
+
+use roughplan_terrain::{Heightfield, Robot, RobotCertificate};
 
 use crate::limits::{PreparedLimits, robot_pose_violation};
 use crate::{Limits, PlanError};
@@ -51,6 +53,9 @@ pub(crate) struct Graph<'a> {
     /// 0, 45, 90 and 135 degrees) is known, bit `heading` (0..8, `axis + 4` for the opposite
     /// heading) set when the pose at that heading keeps the limits.
     poses: Vec<AtomicU16>,
+    /// With a robot: the field's certificate of it (poses centred in a certified tile keep
+    /// its limits at every heading and are not computed).
+    certificate: Option<Arc<RobotCertificate>>,
 }
 
 /// The heading index (0..8) of the grid step `(dx, dy)`: `axis + 4 * flip`.
@@ -112,6 +117,7 @@ impl<'a> Graph<'a> {
         } else {
             Vec::new()
         };
+        let certificate = limits.robot().map(|r| field.robot_certificate(r));
         Ok(Graph {
             field,
             nx,
@@ -120,6 +126,7 @@ impl<'a> Graph<'a> {
             flags,
             trivial,
             poses,
+            certificate,
         })
     }
 
@@ -140,6 +147,15 @@ impl<'a> Graph<'a> {
         }
         let [x, y] = self.field.grid().node_position(ix, iy);
         let p = Point2::new(x, y);
+        if self
+            .certificate
+            .as_ref()
+            .is_some_and(|c| c.certifies(self.field, p))
+        {
+            // Every heading keeps the limits: all four axes known, all eight headings allowed.
+            cell.fetch_or(0x0fff, Ordering::Relaxed);
+            return true;
+        }
         let yaw = std::f64::consts::FRAC_PI_4 * axis as f64;
         let mut new = 1u16 << (8 + axis);
         if let Ok(pose) = robot.pose_unchecked(self.field, p, yaw) {
@@ -188,7 +204,12 @@ impl<'a> Graph<'a> {
         poses.next();
         poses
             .take(n.saturating_sub(2))
-            .all(|(p, yaw)| robot_pose_violation(robot, self.field, p, yaw).is_none())
+            .all(|(p, yaw)| {
+                self.certificate
+                    .as_ref()
+                    .is_some_and(|c| c.certifies(self.field, p))
+                    || robot_pose_violation(robot, self.field, p, yaw).is_none()
+            })
     }
 
     /// Columns.

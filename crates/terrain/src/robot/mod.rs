@@ -21,7 +21,11 @@
 //! assert!((across.roll_deg.abs() - 20.0).abs() < 1e-6);
 //! ```
 
+mod certify;
 mod pose;
+
+pub(crate) use certify::CertificateCache;
+pub use certify::{PoseBounds, RobotCertificate};
 
 pub use pose::{RobotPose, WHEEL_COUNT};
 
@@ -333,33 +337,7 @@ impl Robot {
     /// Pitch is judged in the direction the pose heads: nose up against
     /// `max_pitch_up_deg`, nose down against `max_pitch_down_deg`.
     pub fn violation(&self, pose: &RobotPose) -> Option<RobotViolation> {
-        let v = |limit, value, bound| {
-            Some(RobotViolation {
-                limit,
-                value,
-                bound,
-            })
-        };
-        if pose.roll_deg.abs() > self.max_roll_deg {
-            return v(RobotLimit::Roll, pose.roll_deg.abs(), self.max_roll_deg);
-        }
-        if pose.pitch_deg > self.max_pitch_up_deg {
-            return v(RobotLimit::PitchUp, pose.pitch_deg, self.max_pitch_up_deg);
-        }
-        if -pose.pitch_deg > self.max_pitch_down_deg {
-            return v(
-                RobotLimit::PitchDown,
-                -pose.pitch_deg,
-                self.max_pitch_down_deg,
-            );
-        }
-        if pose.step > self.max_step {
-            return v(RobotLimit::Step, pose.step, self.max_step);
-        }
-        if pose.clearance < self.min_clearance {
-            return v(RobotLimit::Clearance, pose.clearance, self.min_clearance);
-        }
-        None
+        self.bounds_violation(&PoseBounds::of(pose))
     }
 }
 

@@ -14,10 +14,10 @@ pub const WHEEL_COUNT: usize = 6;
 const NEIGHBOURS: [(usize, usize); 4] = [(0, 1), (1, 2), (3, 4), (4, 5)];
 
 /// Along-track offsets of the contact-patch samples, as fractions of the wheel radius.
-const PATCH_ALONG: [f64; 7] = [-0.9, -0.6, -0.3, 0.0, 0.3, 0.6, 0.9];
+pub(crate) const PATCH_ALONG: [f64; 7] = [-0.9, -0.6, -0.3, 0.0, 0.3, 0.6, 0.9];
 /// Belly samples: a grid of this many points along and across the chassis' bottom.
-const BELLY_ALONG: usize = 7;
-const BELLY_ACROSS: usize = 5;
+pub(crate) const BELLY_ALONG: usize = 7;
+pub(crate) const BELLY_ACROSS: usize = 5;
 
 /// The robot placed on the terrain at `(x, y)` heading `yaw`.
 ///

@@ -34,14 +34,20 @@ fn terrain(res: f64, interpolation: Interpolation) -> Heightfield {
 fn planners_give_the_same_results_with_and_without_certification() {
     let robot = Robot::default();
     let limits = Limits::none().with_robot(robot).unwrap();
-    for (res, interpolation) in [(0.1, Interpolation::Bicubic), (0.15, Interpolation::Bilinear)] {
+    for (res, interpolation) in [
+        (0.1, Interpolation::Bicubic),
+        (0.15, Interpolation::Bilinear),
+    ] {
         let with = terrain(res, interpolation);
         let without = terrain(res, interpolation).with_robot_certification(None);
         let query = (Point2::new(1.0, 1.0), Point2::new(8.0, 8.0));
         let d1 = dijkstra(&with, query, &Distance, &limits).unwrap();
         let d0 = dijkstra(&without, query, &Distance, &limits).unwrap();
         assert!(d1.found);
-        assert_eq!((d1.path.clone(), d1.cost.to_bits()), (d0.path, d0.cost.to_bits()));
+        assert_eq!(
+            (d1.path.clone(), d1.cost.to_bits()),
+            (d0.path, d0.cost.to_bits())
+        );
         let a1 = astar(&with, query, &Distance, &limits).unwrap();
         let a0 = astar(&without, query, &Distance, &limits).unwrap();
         assert_eq!((a1.path, a1.cost.to_bits()), (a0.path, a0.cost.to_bits()));

@@ -202,14 +202,12 @@ impl<'a> Graph<'a> {
         let n = poses.size_hint().0;
         // The first and the last pose are the nodes'.
         poses.next();
-        poses
-            .take(n.saturating_sub(2))
-            .all(|(p, yaw)| {
-                self.certificate
-                    .as_ref()
-                    .is_some_and(|c| c.certifies(self.field, p))
-                    || robot_pose_violation(robot, self.field, p, yaw).is_none()
-            })
+        poses.take(n.saturating_sub(2)).all(|(p, yaw)| {
+            self.certificate
+                .as_ref()
+                .is_some_and(|c| c.certifies(self.field, p))
+                || robot_pose_violation(robot, self.field, p, yaw).is_none()
+        })
     }
 
     /// Columns.

@@ -122,7 +122,8 @@ impl Robot {
             .wheel_xy()
             .iter()
             .fold(0.0f64, |m, [u, v]| m.max((u.abs() + reach).hypot(v.abs())));
-        debug_assert!(BELLY_ALONG >= 2 && BELLY_ACROSS >= 2);
+        // The belly's samples reach its corners (±length / 2, ±width / 2).
+        const { assert!(BELLY_ALONG >= 2 && BELLY_ACROSS >= 2) };
         wheels.max((0.5 * self.chassis_length).hypot(0.5 * self.chassis_width))
     }
 
@@ -140,7 +141,7 @@ impl Robot {
         let (hx, hy) = (0.5 * self.wheelbase, 0.5 * self.track_width);
         let r = self.wheel_radius;
         // The resting plane's facets are well conditioned only for a sane wheel rectangle.
-        if !(hx.min(hy) >= 1e-3 * hx.max(hy)) || !(gradient.is_finite() && delta >= 0.0) {
+        if !(hx.min(hy) >= 1e-3 * hx.max(hy) && gradient.is_finite() && delta >= 0.0) {
             return None;
         }
         let reach = self.sample_radius();
@@ -206,7 +207,9 @@ impl RobotCertificate {
         let tiles_x = (g.nx() - 1).div_ceil(CERT_TILE).max(1);
         let tiles_y = (g.ny() - 1).div_ceil(CERT_TILE).max(1);
         let states = if enabled {
-            (0..tiles_x * tiles_y).map(|_| AtomicU8::new(UNBUILT)).collect()
+            (0..tiles_x * tiles_y)
+                .map(|_| AtomicU8::new(UNBUILT))
+                .collect()
         } else {
             Box::default()
         };
@@ -249,7 +252,10 @@ impl RobotCertificate {
             NOT_CERTIFIED => false,
             _ => {
                 let ok = self.certify_tile(field, tx, ty);
-                state.store(if ok { CERTIFIED } else { NOT_CERTIFIED }, Ordering::Relaxed);
+                state.store(
+                    if ok { CERTIFIED } else { NOT_CERTIFIED },
+                    Ordering::Relaxed,
+                );
                 ok
             }
         }
@@ -392,7 +398,12 @@ mod tests {
             .map(|_| {
                 let k = 0.3 + 1.2 * rnd();
                 let th = std::f64::consts::TAU * rnd();
-                [k * th.cos(), k * th.sin(), std::f64::consts::TAU * rnd(), amplitude * rnd()]
+                [
+                    k * th.cos(),
+                    k * th.sin(),
+                    std::f64::consts::TAU * rnd(),
+                    amplitude * rnd(),
+                ]
             })
             .collect();
         let mut h = Vec::with_capacity(n * n);
@@ -582,7 +593,12 @@ mod tests {
                         assert!(h.abs() <= fit.max_abs_height);
                     }
                 }
-                assert!(hi - lo <= 2.0 * fit.delta, "{} > 2 x {}", hi - lo, fit.delta);
+                assert!(
+                    hi - lo <= 2.0 * fit.delta,
+                    "{} > 2 x {}",
+                    hi - lo,
+                    fit.delta
+                );
                 tight = tight.max((hi - lo) / (2.0 * fit.delta));
             }
         }
@@ -596,17 +612,27 @@ mod tests {
     fn planes_certify_when_their_slope_is_within_the_limits() {
         let robot = Robot::default();
         for (angle, expect) in [(0.0, true), (15.0, true), (40.0, false)] {
-            let grid = synthetic(SyntheticKind::Incline { angle_deg: angle }, [10.0, 10.0], 0.1, 0)
-                .unwrap();
+            let grid = synthetic(
+                SyntheticKind::Incline { angle_deg: angle },
+                [10.0, 10.0],
+                0.1,
+                0,
+            )
+            .unwrap();
             let field = Heightfield::new(grid, Interpolation::Bicubic);
             let cert = field.robot_certificate(&robot);
-            assert_eq!(cert.certifies(&field, Point2::new(5.0, 5.0)), expect, "{angle}");
+            assert_eq!(
+                cert.certifies(&field, Point2::new(5.0, 5.0)),
+                expect,
+                "{angle}"
+            );
             // The footprint does not fit at the border.
             assert!(!cert.certifies(&field, Point2::new(0.1, 5.0)));
         }
     }
 
-
+    /// Report (`--ignored --nocapture`): certified tiles and counterexamples found as `delta`
+    /// is scaled down.
     #[test]
     #[ignore]
     fn breakage_scales() {
@@ -615,6 +641,9 @@ mod tests {
         }
     }
 
+    /// Report (`--ignored --nocapture`): on Hills (40 m, seed 7) at 0.1 m and 0.25 m, the
+    /// fraction of node poses certified, of nodes whose exact poses keep the limits at the four
+    /// grid axes, and quantiles of `(delta, gradient)` over the tiles' regions.
     #[test]
     #[ignore]
     fn hills_stats() {
@@ -652,10 +681,20 @@ mod tests {
                     let hi = ((tx + 1) * CERT_TILE) as f64 + grow;
                     let loy = (ty * CERT_TILE) as f64 - grow;
                     let hiy = ((ty + 1) * CERT_TILE) as f64 + grow;
-                    if lo < 0.0 || loy < 0.0 || hi > (g.nx() - 1) as f64 || hiy > (g.ny() - 1) as f64 {
+                    if lo < 0.0
+                        || loy < 0.0
+                        || hi > (g.nx() - 1) as f64
+                        || hiy > (g.ny() - 1) as f64
+                    {
                         continue;
                     }
-                    if let Some(f) = field.affine_fit(lo.floor() as usize, loy.floor() as usize, hi.ceil() as usize, hiy.ceil() as usize, f64::INFINITY) {
+                    if let Some(f) = field.affine_fit(
+                        lo.floor() as usize,
+                        loy.floor() as usize,
+                        hi.ceil() as usize,
+                        hiy.ceil() as usize,
+                        f64::INFINITY,
+                    ) {
                         deltas.push((f.delta, f.gradient[0].hypot(f.gradient[1])));
                     }
                 }

@@ -140,7 +140,10 @@ fn grid_planners_robot(c: &mut Criterion) {
     let field = hills(nodes);
     // 1 m inside the corners: the robot's footprint must fit on the terrain.
     let (start, goal) = corners(&field);
-    let (start, goal) = (start + Vector2::new(1.0, 1.0), goal - Vector2::new(1.0, 1.0));
+    let (start, goal) = (
+        start + Vector2::new(1.0, 1.0),
+        goal - Vector2::new(1.0, 1.0),
+    );
     let grid = field.grid().clone();
     group.throughput(Throughput::Elements((nodes * nodes) as u64));
     group.sample_size(10).sampling_mode(SamplingMode::Flat);

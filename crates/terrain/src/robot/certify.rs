@@ -641,14 +641,15 @@ mod tests {
         }
     }
 
-    /// Report (`--ignored --nocapture`): on Hills (40 m, seed 7) at 0.1 m and 0.25 m, the
+    /// Report (`--ignored --nocapture`): on Hills (the benchmarks' terrains), the
     /// fraction of node poses certified, of nodes whose exact poses keep the limits at the four
     /// grid axes, and quantiles of `(delta, gradient)` over the tiles' regions.
     #[test]
     #[ignore]
     fn hills_stats() {
-        for res in [0.1, 0.25] {
-            let grid = synthetic(SyntheticKind::Hills, [40.0, 40.0], res, 7).unwrap();
+        // The RRT* benchmark's terrain at 0.1 m and 0.25 m, and the Dijkstra benchmark's.
+        for (side, res, seed) in [(40.0, 0.1, 7), (40.0, 0.25, 7), (102.3, 0.1, 1)] {
+            let grid = synthetic(SyntheticKind::Hills, [side, side], res, seed).unwrap();
             let field = Heightfield::new(grid, Interpolation::Bicubic);
             let robot = Robot::default();
             let cert = field.robot_certificate(&robot);
@@ -702,7 +703,7 @@ mod tests {
             deltas.sort_by(|a, b| a.0.total_cmp(&b.0));
             let q = |f: f64| deltas[((deltas.len() - 1) as f64 * f) as usize];
             println!(
-                "res {res}: nodes {n}, certified {:.3}, exact all-4-axes ok {:.3}; tiles {:?}; delta q10 {:?} q50 {:?} q90 {:?}",
+                "{side} m, seed {seed}, res {res}: nodes {n}, certified {:.3}, exact all-4-axes ok {:.3}; tiles {:?}; delta q10 {:?} q50 {:?} q90 {:?}",
                 c as f64 / n as f64,
                 exact_ok as f64 / (n as f64 / 7.0),
                 cert.tile_counts(),

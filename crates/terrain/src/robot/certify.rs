@@ -129,7 +129,7 @@ impl Robot {
 
     /// Worst-case bounds of every pose, at any heading, whose samples all lie where
     /// `|h − A| ≤ delta` for an affine `A` of gradient norm `gradient`, with `|h| ≤ max_abs_height`
-    /// there and coordinates of at most `coord_abs`; `None` when no bound follows (a degenerate
+    /// there, and coordinates and the grid's resolution at most `coord_abs`; `None` when no bound follows (a degenerate
     /// wheel layout, or numbers too large to bound the rounding). See the module's argument.
     pub(crate) fn affine_pose_bounds(
         &self,
@@ -149,9 +149,10 @@ impl Robot {
         // tolerance is 1e-9 of that, and a choice among up to 20 facets can move it 20 times.
         let zabs = 1.0 + max_abs_height + delta + 2.0 * r + reach;
         let tol = 1e-9 * zabs;
-        // Rounding of positions (a sample moved by snapping or by the rotation moves A by
-        // gradient times the shift), of sums and of the plane's arithmetic.
-        let slack = 21.0 * tol + 1e-12 * zabs + gradient * (1e-9 * reach + 1e-12 * coord_abs);
+        // Rounding of positions (a sample moved by the rotation's rounding, or by snapping
+        // onto a grid line, by at most a billionth of a cell, which is less than `coord_abs`,
+        // moves A by the gradient times the shift), of sums and of the plane's arithmetic.
+        let slack = 21.0 * tol + 1e-12 * zabs + gradient * 1e-9 * (reach + coord_abs);
         let d = delta + slack;
         let (bu, bv) = (2.0 * d / hx, 2.0 * d / hy);
         let angle = |t: f64| t.atan().to_degrees() + 1e-9;
@@ -636,7 +637,7 @@ mod tests {
     #[test]
     #[ignore]
     fn breakage_scales() {
-        for scale in [0.5, 0.25, 0.1, 0.05, 0.0] {
+        for scale in [1.0, 0.5, 0.25, 0.1, 0.05, 0.0] {
             println!("scale {scale}: {:?}", check_certified_tiles(scale, 24));
         }
     }

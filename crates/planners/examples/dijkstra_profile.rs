@@ -1,5 +1,5 @@
-//! Profiling driver (not part of the library): full cost-to-come on a 1000² grid.
-//! `dijkstra_profile [uniform|hills] [repeats]`
+//! Profiling driver (not part of the library): full cost-to-come from a corner.
+//! `dijkstra_profile [uniform|hills] [repeats] [side, default 1000] [resolution, default 1]`
 use nalgebra::Point2;
 use roughplan_planners::{Distance, Limits, cost_to_come};
 use roughplan_terrain::{ElevationGrid, Heightfield, Interpolation, SyntheticKind, synthetic};
@@ -8,7 +8,8 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let kind = args.get(1).map(String::as_str).unwrap_or("uniform");
     let reps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1);
-    let n = 1000usize;
+    let n: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1000);
+    let res: f64 = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(1.0);
     let grid = if kind == "uniform" {
         let mut s = 7u64;
         let h: Vec<f64> = (0..n * n)
@@ -19,12 +20,12 @@ fn main() {
                 (s >> 11) as f64 / (1u64 << 53) as f64
             })
             .collect();
-        ElevationGrid::from_heights(h, n, n, 1.0, [0.0, 0.0]).unwrap()
+        ElevationGrid::from_heights(h, n, n, res, [0.0, 0.0]).unwrap()
     } else {
         synthetic(
             SyntheticKind::Hills,
-            [(n - 1) as f64, (n - 1) as f64],
-            1.0,
+            [(n - 1) as f64 * res, (n - 1) as f64 * res],
+            res,
             1,
         )
         .unwrap()
@@ -33,7 +34,7 @@ fn main() {
     let mut times = Vec::new();
     for _ in 0..reps {
         let t = std::time::Instant::now();
-        let cf = cost_to_come(&field, Point2::new(0.0, 0.0), &Distance, &Limits::none()).unwrap();
+        let cf = cost_to_come(&field, Point2::new(res, res), &Distance, &Limits::none()).unwrap();
         times.push(t.elapsed().as_secs_f64());
         if times.len() == 1 {
             let mut h = 0xcbf29ce484222325u64;
@@ -41,13 +42,19 @@ fn main() {
                 h = (h ^ c.to_bits()).wrapping_mul(0x100000001b3);
                 h = (h ^ *p as u64).wrapping_mul(0x100000001b3);
             }
-            println!("{kind}: expanded {} checksum {h:016x}", cf.nodes_expanded);
+            println!(
+                "{kind} {n}^2: expanded {} checksum {h:016x}",
+                cf.nodes_expanded
+            );
         }
     }
     times.sort_by(f64::total_cmp);
+    let per_s = |t: f64| (n * n) as f64 / t / 1e6;
     println!(
-        "median {:.4} s, best {:.4} s over {reps}",
+        "median {:.4} s ({:.2} M nodes/s), best {:.4} s ({:.2} M nodes/s) over {reps}",
         times[reps / 2],
-        times[0]
+        per_s(times[reps / 2]),
+        times[0],
+        per_s(times[0])
     );
 }

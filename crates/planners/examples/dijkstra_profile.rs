@@ -32,10 +32,13 @@ fn main() {
     };
     let field = Heightfield::new(grid, Interpolation::Bicubic);
     let mut times = Vec::new();
+    let mut cpu = Vec::new();
     for _ in 0..reps {
+        let c = cpu_seconds();
         let t = std::time::Instant::now();
         let cf = cost_to_come(&field, Point2::new(res, res), &Distance, &Limits::none()).unwrap();
         times.push(t.elapsed().as_secs_f64());
+        cpu.push(cpu_seconds() - c);
         if times.len() == 1 {
             let mut h = 0xcbf29ce484222325u64;
             for (c, p) in cf.costs().iter().zip(cf.parents()) {
@@ -48,6 +51,7 @@ fn main() {
             );
         }
     }
+    println!("cpu s per search: {cpu:.3?}, wall s: {times:.3?}");
     times.sort_by(f64::total_cmp);
     let per_s = |t: f64| (n * n) as f64 / t / 1e6;
     println!(
@@ -57,4 +61,22 @@ fn main() {
         times[0],
         per_s(times[0])
     );
+}
+
+/// The process's user plus system time (Linux: /proc/self/stat, in clock ticks of 10 ms; 0
+/// elsewhere): under load, the wall time is mostly waiting for a core.
+fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    // The fields after the command's closing parenthesis; utime and stime are the 12th and
+    // 13th of them.
+    let rest = &stat[stat.rfind(')').map_or(0, |i| i + 2)..];
+    let f: Vec<f64> = rest
+        .split_whitespace()
+        .skip(11)
+        .take(2)
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    f.iter().sum::<f64>() / 100.0
 }

@@ -553,8 +553,8 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: 
         }
     }
     if AHEAD {
-        s.tiles.to_rows(&mut s.costs);
-        s.tiles.to_rows(&mut s.parents);
+        s.tiles.into_rows(&mut s.costs);
+        s.tiles.into_rows(&mut s.parents);
     }
     Ok(Search {
         costs: s.costs,

@@ -12,7 +12,7 @@
 //!
 //! The tiles are stored by rows of tiles, and the grid is padded to whole tiles. A strip of
 //! [`TILE_Y`] grid rows thus occupies one contiguous range in either layout, which lets
-//! [`Tiles::to_rows`] put a tiled array back into row order in place, a strip at a time,
+//! [`Tiles::into_rows`] put a tiled array back into row order in place, a strip at a time,
 //! with one strip of scratch.
 
 /// Tile width in nodes (a power of two).
@@ -76,7 +76,7 @@ impl Tiles {
     /// Puts an array of [`Tiles::len`] entries in this layout back into row order
     /// (`v[iy * nx + ix]`), in place, and cuts it to `nx * ny` entries. Peak memory: the
     /// array and one strip of [`TILE_Y`] rows.
-    pub(crate) fn to_rows<T: Copy>(&self, v: &mut Vec<T>) {
+    pub(crate) fn into_rows<T: Copy>(self, v: &mut Vec<T>) {
         assert_eq!(v.len(), self.len, "a tiled array of {} entries", self.len);
         let mut scratch: Vec<T> = Vec::with_capacity(self.strip);
         let (nx, ny) = (self.nx, self.ny);
@@ -161,7 +161,7 @@ mod tests {
     }
 
     #[test]
-    fn to_rows_restores_row_order() {
+    fn into_rows_restores_row_order() {
         for (nx, ny) in SIZES {
             let t = Tiles::new(nx, ny);
             // Each node's row-major index, at its tiled position; padding holds a marker.
@@ -171,7 +171,7 @@ mod tests {
                     v[t.index(ix, iy)] = iy * nx + ix;
                 }
             }
-            t.to_rows(&mut v);
+            t.into_rows(&mut v);
             let want: Vec<usize> = (0..nx * ny).collect();
             assert_eq!(v, want, "{nx}x{ny}");
         }

@@ -1,5 +1,6 @@
 //! Profiling driver (not part of the library): full cost-to-come from a corner.
-//! `dijkstra_profile [uniform|hills] [repeats] [side, default 1000] [resolution, default 1]`
+//! `dijkstra_profile [uniform|hills] [repeats] [side resolution]`: by default 1000² at 1 m from
+//! node (0, 0); with a side and resolution given, from node (1, 1), as `benches/big_map.py`.
 use nalgebra::Point2;
 use roughplan_planners::{Distance, Limits, cost_to_come};
 use roughplan_terrain::{ElevationGrid, Heightfield, Interpolation, SyntheticKind, synthetic};
@@ -8,6 +9,7 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let kind = args.get(1).map(String::as_str).unwrap_or("uniform");
     let reps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1);
+    let sized = args.len() > 3;
     let n: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1000);
     let res: f64 = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(1.0);
     let grid = if kind == "uniform" {
@@ -31,12 +33,17 @@ fn main() {
         .unwrap()
     };
     let field = Heightfield::new(grid, Interpolation::Bicubic);
+    let start = if sized {
+        Point2::new(res, res)
+    } else {
+        Point2::new(0.0, 0.0)
+    };
     let mut times = Vec::new();
     let mut cpu = Vec::new();
     for _ in 0..reps {
         let c = cpu_seconds();
         let t = std::time::Instant::now();
-        let cf = cost_to_come(&field, Point2::new(res, res), &Distance, &Limits::none()).unwrap();
+        let cf = cost_to_come(&field, start, &Distance, &Limits::none()).unwrap();
         times.push(t.elapsed().as_secs_f64());
         cpu.push(cpu_seconds() - c);
         if times.len() == 1 {

@@ -33,7 +33,6 @@ mod queue;
 mod search;
 mod shortcut;
 mod theta;
-mod tiles;
 
 pub use shortcut::{SHORTCUT_PASSES, SHORTCUT_WINDOW, shortcut};
 pub use theta::theta_star;

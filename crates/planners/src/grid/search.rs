@@ -5,7 +5,6 @@ use roughplan_terrain::{Cancel, Heightfield, mem};
 
 use super::graph::{Graph, NEIGHBOURS};
 use super::queue::{Entry, Queue};
-use super::tiles::Tiles;
 use crate::{Metric, PlanError};
 
 /// "No parent".
@@ -101,8 +100,8 @@ pub(crate) fn search<M: Metric + ?Sized>(
 }
 
 /// Grids of at least this many nodes (512²) are searched with Dijkstra's look-ahead (see
-/// [`Window`]) and their costs and parents kept in tiles (see [`Tiles`]): their search state
-/// and heights (20 bytes per node, 5 MiB here) outgrow the L2 cache. Measured on the 2-core VM (docs/benchmarks.md, "Big maps"): 5 % slower at 256²,
+/// [`Window`]): their search state and heights (20 bytes per node, 5 MiB here) outgrow the
+/// L2 cache. Measured on the 2-core VM (docs/benchmarks.md, "Big maps"): 5 % slower at 256²,
 /// 5 % faster at 512², 12 % at 1024², and at 4096² 1.5× (with huge pages).
 pub(crate) const LOOK_AHEAD_MIN_NODES: usize = 1 << 18;
 
@@ -125,17 +124,13 @@ fn node_point(field: &Heightfield, nx: usize, k: usize) -> Point3<f64> {
 /// The state of a search, and the relaxation of one edge.
 ///
 /// `AHEAD`: Dijkstra with look-ahead (see [`Window`]); `next` then holds the queue's first
-/// entry, taken out so that the loop can see its key before committing to it, and `costs` and
-/// `parents` are in the tiled layout of `tiles` (put back into row order at the end). The
-/// queue and `parents`' values are node indices (row-major) either way.
+/// entry, taken out so that the loop can see its key before committing to it.
 struct State<'a, M: ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bool> {
     graph: &'a Graph<'a>,
     field: &'a Heightfield,
     metric: &'a M,
     costs: Vec<f64>,
     parents: Vec<u32>,
-    /// The layout of `costs` and `parents` with `AHEAD`.
-    tiles: Tiles,
     /// A*'s settled nodes (empty for Dijkstra, which needs no closed set: see `live`).
     closed: Bitmap,
     queue: Queue,
@@ -166,26 +161,18 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
         }
     }
 
-    /// Where node `k = (ix, iy)` is in `costs` and `parents`.
-    #[inline(always)]
-    fn at(tiles: &Tiles, (k, ix, iy): (usize, usize, usize)) -> usize {
-        if AHEAD { tiles.index(ix, iy) } else { k }
-    }
-
-    /// True unless the entry, whose node is at `at` in `costs`, is stale (Dijkstra only; A*
-    /// checks `closed`).
+    /// True unless the entry is stale (Dijkstra only; A* checks `closed`).
     ///
     /// A Dijkstra entry is live exactly when its key is still its node's cost: a node's cost
     /// only drops, each drop pushes one entry, and a settled node cannot drop again (edge
     /// costs are >= 0). The queue also uses this to drop stale entries in bulk.
     #[inline(always)]
-    fn live(costs: &[f64], e: Entry, at: usize) -> bool {
-        ASTAR || e == Entry::new(costs[at], e.node())
+    fn live(costs: &[f64], e: Entry) -> bool {
+        ASTAR || e == Entry::new(costs[e.node() as usize], e.node())
     }
 
     /// Relaxes the edge from node `k = (ix, iy)`, of cost-to-come `gk`, to its neighbour
-    /// `m = (jx, jy)` (in the grid), at `mt` in `costs` and `parents`; `floor` is a lower
-    /// bound of the edge's cost.
+    /// `m = (jx, jy)` (in the grid); `floor` is a lower bound of the edge's cost.
     ///
     /// `field` and `metric` are `self`'s, passed as the search's own arguments: the compiler
     /// then knows that the search's stores leave them alone, keeps the grid's dimensions and
@@ -197,7 +184,7 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
         field: &Heightfield,
         metric: &M,
         (k, ix, iy, gk): (usize, usize, usize, f64),
-        (m, mt, jx, jy): (usize, usize, usize, usize),
+        (m, jx, jy): (usize, usize, usize),
         floor: f64,
     ) -> Result<(), PlanError> {
         if !TRIVIAL && !self.graph.node_allowed(m) {
@@ -206,7 +193,7 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
         // No way through `k` can improve a node that is already as cheap as `k` plus the
         // edge's least possible cost (so Dijkstra never improves a settled node); this also
         // saves computing most edge costs that would not improve anything.
-        let cm = self.costs[mt];
+        let cm = self.costs[m];
         if cm <= gk + floor {
             return Ok(());
         }
@@ -221,8 +208,8 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
         }
         let gm = gk + c;
         if gm < cm {
-            self.costs[mt] = gm;
-            self.parents[mt] = k as u32;
+            self.costs[m] = gm;
+            self.parents[m] = k as u32;
             if ASTAR {
                 // Reopen a settled node (only for a bound that is not consistent).
                 self.closed.clear(m);
@@ -259,13 +246,8 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
     /// Takes the first entry from the queue (and `next`, with `AHEAD`), in order.
     #[inline(always)]
     fn pop(&mut self) -> Option<Entry> {
-        let (costs, tiles) = (&self.costs, &self.tiles);
-        let nx = self.graph.nx() as u32;
-        let popped = self.queue.pop(|e| {
-            let k = e.node();
-            let at = Self::at(tiles, (k as usize, (k % nx) as usize, (k / nx) as usize));
-            Self::live(costs, e, at)
-        });
+        let costs = &self.costs;
+        let popped = self.queue.pop(|e| Self::live(costs, e));
         if AHEAD {
             std::mem::replace(&mut self.next, popped)
         } else {
@@ -274,16 +256,16 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
     }
 
     /// Prefetches the three rows around node `k = (ix, iy)` of the costs and the heights,
-    /// which its expansion is going to read (with `AHEAD`, the costs' tiled rows).
+    /// which its expansion is going to read.
     #[inline(always)]
-    fn prefetch(&self, nx: usize, (k, ix, iy): (usize, usize, usize)) {
-        if ix == 0 || iy == 0 {
+    fn prefetch(&self, nx: usize, (k, ix): (usize, usize)) {
+        if ix == 0 || k < nx + 1 {
             return;
         }
         let heights = self.field.grid().heights();
-        for (row, y) in [(k - nx - 1, iy - 1), (k - 1, iy), (k + nx - 1, iy + 1)] {
-            mem::prefetch(&self.costs, Self::at(&self.tiles, (row, ix - 1, y)));
-            mem::prefetch(&self.costs, Self::at(&self.tiles, (row + 2, ix + 1, y)));
+        for row in [k - nx - 1, k - 1, k + nx - 1] {
+            mem::prefetch(&self.costs, row);
+            mem::prefetch(&self.costs, row + 2);
             mem::prefetch(heights, row);
             mem::prefetch(heights, row + 2);
         }
@@ -308,9 +290,7 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
                 return Ok(false);
             }
             self.closed.set(k);
-        }
-        let kt = Self::at(&self.tiles, (k, ix, iy));
-        if !ASTAR && !Self::live(&self.costs, entry, kt) {
+        } else if !Self::live(&self.costs, entry) {
             return Ok(false);
         }
         self.expanded += 1;
@@ -321,38 +301,20 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
             return Ok(true);
         }
         let (nx, ny) = (field.grid().nx(), field.grid().ny());
-        let from = (k, ix, iy, self.costs[kt]);
+        let from = (k, ix, iy, self.costs[k]);
         if ix > 0 && iy > 0 && ix + 1 < nx && iy + 1 < ny {
             // Interior node (nearly all of them): the 8 neighbours in the order of
             // `NEIGHBOURS`, unrolled, with no range tests.
             let (up, down) = (k + nx, k - nx);
-            // Their positions in `costs`: at fixed offsets, unless tiled and on a tile's edge.
-            let t = if AHEAD && !Tiles::inside(ix, iy) {
-                let at = |jx, jy| self.tiles.index(jx, jy);
-                [
-                    at(ix + 1, iy),
-                    at(ix - 1, iy),
-                    at(ix, iy + 1),
-                    at(ix, iy - 1),
-                    at(ix + 1, iy + 1),
-                    at(ix - 1, iy + 1),
-                    at(ix + 1, iy - 1),
-                    at(ix - 1, iy - 1),
-                ]
-            } else {
-                let row = if AHEAD { Tiles::ROW } else { nx };
-                let (u, d) = (kt + row, kt - row);
-                [kt + 1, kt - 1, u, d, u + 1, u - 1, d + 1, d - 1]
-            };
             let (f, me, straight, diagonal) = (field, metric, floor_straight, floor_diagonal);
-            self.relax(f, me, from, (k + 1, t[0], ix + 1, iy), straight)?;
-            self.relax(f, me, from, (k - 1, t[1], ix - 1, iy), straight)?;
-            self.relax(f, me, from, (up, t[2], ix, iy + 1), straight)?;
-            self.relax(f, me, from, (down, t[3], ix, iy - 1), straight)?;
-            self.relax(f, me, from, (up + 1, t[4], ix + 1, iy + 1), diagonal)?;
-            self.relax(f, me, from, (up - 1, t[5], ix - 1, iy + 1), diagonal)?;
-            self.relax(f, me, from, (down + 1, t[6], ix + 1, iy - 1), diagonal)?;
-            self.relax(f, me, from, (down - 1, t[7], ix - 1, iy - 1), diagonal)?;
+            self.relax(f, me, from, (k + 1, ix + 1, iy), straight)?;
+            self.relax(f, me, from, (k - 1, ix - 1, iy), straight)?;
+            self.relax(f, me, from, (up, ix, iy + 1), straight)?;
+            self.relax(f, me, from, (down, ix, iy - 1), straight)?;
+            self.relax(f, me, from, (up + 1, ix + 1, iy + 1), diagonal)?;
+            self.relax(f, me, from, (up - 1, ix - 1, iy + 1), diagonal)?;
+            self.relax(f, me, from, (down + 1, ix + 1, iy - 1), diagonal)?;
+            self.relax(f, me, from, (down - 1, ix - 1, iy - 1), diagonal)?;
         } else {
             for (dx, dy) in NEIGHBOURS {
                 let jx = ix.wrapping_add_signed(dx);
@@ -363,9 +325,7 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
                     } else {
                         floor_straight
                     };
-                    let m = jy * nx + jx;
-                    let mt = Self::at(&self.tiles, (m, jx, jy));
-                    self.relax(field, metric, from, (m, mt, jx, jy), floor)?;
+                    self.relax(field, metric, from, (jy * nx + jx, jx, jy), floor)?;
                 }
             }
         }
@@ -464,9 +424,6 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: 
     let (nx, ny) = (field.grid().nx(), field.grid().ny());
     debug_assert_eq!((nx, ny), (graph.nx(), graph.ny()));
     let n = nx * ny;
-    let tiles = Tiles::new(nx, ny);
-    // Tiled arrays are padded to whole tiles (none at 1024² or 8192²).
-    let len = if AHEAD { tiles.len() } else { n };
     let mut s = State::<M, TRIVIAL, ASTAR, AHEAD> {
         graph,
         field,
@@ -478,24 +435,22 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: 
         costs: if ASTAR {
             vec![f64::INFINITY; n]
         } else {
-            mem::filled_vec(len, f64::INFINITY)
+            mem::filled_vec(n, f64::INFINITY)
         },
         parents: if ASTAR {
             vec![NO_PARENT; n]
         } else {
-            mem::filled_vec(len, NO_PARENT)
+            mem::filled_vec(n, NO_PARENT)
         },
-        tiles,
         closed: Bitmap::new(if ASTAR { n } else { 0 }),
         queue: Queue::new(),
         goal_point: goal.map(|k| node_point(field, nx, k as usize)),
         next: None,
         expanded: 0,
     };
+    s.costs[start as usize] = start_cost;
     let su = start as usize;
-    let start_node = (su, su % nx, su / nx);
-    s.costs[State::<M, TRIVIAL, ASTAR, AHEAD>::at(&s.tiles, start_node)] = start_cost;
-    let key = s.key(start_node, start_cost);
+    let key = s.key((su, su % nx, su / nx), start_cost);
     s.push(key, start);
     let mut reached = false;
     // A lower bound of each edge's cost: `planar_rate` times its planar length (0 when the
@@ -528,7 +483,7 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: 
                 }
                 s.pop();
                 let (ix, iy) = coords(e.node());
-                s.prefetch(nx, (e.node() as usize, ix as usize, iy as usize));
+                s.prefetch(nx, (e.node() as usize, ix as usize));
                 window.push((e, ix, iy));
                 #[cfg(test)]
                 tests::LONGEST_WINDOW.with(|w| w.set(w.get().max(window.len)));
@@ -551,10 +506,6 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: 
                 break;
             }
         }
-    }
-    if AHEAD {
-        s.tiles.into_rows(&mut s.costs);
-        s.tiles.into_rows(&mut s.parents);
     }
     Ok(Search {
         costs: s.costs,

@@ -178,14 +178,25 @@ impl Queue {
     /// is dropped, so it must only reject entries the caller would skip anyway. Not every
     /// entry passes through it: the caller must still check what it pops.
     #[inline(always)]
-    pub(crate) fn pop(&mut self, mut keep: impl FnMut(Entry) -> bool) -> Option<Entry> {
+    pub(crate) fn pop(&mut self, keep: impl FnMut(Entry) -> bool) -> Option<Entry> {
+        self.pop_touching(keep, |_| ())
+    }
+
+    /// [`Queue::pop`], calling `touch(e)` on each entry of a bucket as it becomes current,
+    /// before `keep` is asked about any of them (e.g. to prefetch what `keep` reads).
+    #[inline(always)]
+    pub(crate) fn pop_touching(
+        &mut self,
+        mut keep: impl FnMut(Entry) -> bool,
+        touch: impl Fn(Entry),
+    ) -> Option<Entry> {
         loop {
             let e = match (self.sorted.last(), self.near.peek()) {
                 (Some(a), Some(b)) if b > a => self.near.pop(),
                 (Some(_), _) => self.sorted.pop(),
                 (None, Some(_)) => self.near.pop(),
                 (None, None) => {
-                    if self.advance(&mut keep) {
+                    if self.advance(&mut keep, &touch) {
                         continue;
                     }
                     return None;
@@ -202,7 +213,7 @@ impl Queue {
     /// Makes the next non-empty bucket current (`sorted` and `near` are empty); false when
     /// the queue is empty.
     #[inline(never)]
-    fn advance(&mut self, keep: &mut impl FnMut(Entry) -> bool) -> bool {
+    fn advance(&mut self, keep: &mut impl FnMut(Entry) -> bool, touch: &impl Fn(Entry)) -> bool {
         loop {
             if self.in_ring == 0 {
                 if self.overflow.is_empty() {
@@ -230,6 +241,9 @@ impl Queue {
             let slot = &mut self.ring[(self.cur & self.mask) as usize];
             if !slot.is_empty() {
                 self.in_ring -= slot.len();
+                for &e in slot.iter() {
+                    touch(e);
+                }
                 self.sorted
                     .extend(slot.iter().copied().filter(|&e| keep(e)));
                 // A handful of entries: an insertion sort, in practice.

@@ -247,7 +247,17 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
     #[inline(always)]
     fn pop(&mut self) -> Option<Entry> {
         let costs = &self.costs;
-        let popped = self.queue.pop(|e| Self::live(costs, e));
+        let live = |e| Self::live(costs, e);
+        let popped = if AHEAD {
+            // The entries of a bucket lie all along the front: on a big grid their costs have
+            // left the L2 cache by the time the bucket is due, and the stale filter would wait
+            // for them one by one. Prefetched together, their misses overlap (at 8192², about
+            // a fifth less time in `Queue::advance`; docs/benchmarks.md, "Big maps").
+            self.queue
+                .pop_touching(live, |e| mem::prefetch(costs, e.node() as usize))
+        } else {
+            self.queue.pop(live)
+        };
         if AHEAD {
             std::mem::replace(&mut self.next, popped)
         } else {

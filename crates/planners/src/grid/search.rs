@@ -251,8 +251,9 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
         let popped = if AHEAD {
             // The entries of a bucket lie all along the front: on a big grid their costs have
             // left the L2 cache by the time the bucket is due, and the stale filter would wait
-            // for them one by one. Prefetched together, their misses overlap (at 8192², about
-            // a fifth less time in `Queue::advance`; docs/benchmarks.md, "Big maps").
+            // for them one by one. Prefetched together, their misses overlap (at 8192² on a
+            // loaded machine, about a fifth less time in `Queue::advance`; no measurable
+            // change when idle: docs/benchmarks.md, "Big maps").
             self.queue
                 .pop_touching(live, |e| mem::prefetch(costs, e.node() as usize))
         } else {

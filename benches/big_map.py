@@ -10,9 +10,11 @@ the search's own float64 cost array to Python as its field (no copy), so its 8 b
 are both search state and the answer. The terrain's bytes are also broken down as the terrain
 itself counts them (`Terrain.memory`: heights, derivatives, known-cell bits, slope bounds), and
 the search state is the peak above the terrain's resident set. Throughput is reached nodes per
-second of the search.
+second of the search, the median of `--repeats` searches from the same corner (each on fresh
+arrays, as every call is; the first one's peak memory is the one reported): a single 0.1 s
+search at 1024^2 moves by a quarter from run to run on this kind of machine.
 
-    python3 benches/big_map.py [--sizes 1024 4096 8192] [--res 0.1]
+    python3 benches/big_map.py [--sizes 1024 4096 8192] [--res 0.1] [--repeats 3]
     python3 benches/big_map.py --sizes 10000     # 10^8 nodes: about 5 GB at about 50 bytes per node
 
 Linux only (reads /proc). Run on an otherwise idle machine; quote `uptime` with the figures.
@@ -42,7 +44,7 @@ def reset_peak() -> None:
         f.write("5")
 
 
-def child(n: int, res: float) -> dict:
+def child(n: int, res: float, repeats: int = 1) -> dict:
     import numpy as np
 
     import roughplan
@@ -78,6 +80,14 @@ def child(n: int, res: float) -> dict:
     ctc_s = time.perf_counter() - t0
     ctc_peak_kib = status_kib("VmHWM") - base
     reached = int(np.isfinite(field).sum())
+    del field
+    times = [ctc_s]
+    for _ in range(repeats - 1):
+        t0 = time.perf_counter()
+        again = roughplan.cost_to_come(terrain, start, metric=metric)
+        times.append(time.perf_counter() - t0)
+        del again
+    ctc_s = sorted(times)[len(times) // 2]
     return {
         "n": n, "nodes": nodes, "res_m": res,
         "build_s": build_s, "terrain_bytes_per_node": terrain_kib * 1024 / nodes,
@@ -87,7 +97,7 @@ def child(n: int, res: float) -> dict:
         "build_peak_bytes_per_node": build_peak_kib * 1024 / nodes,
         "astar_s": astar_s, "astar_expanded": a.nodes_expanded,
         "astar_peak_bytes_per_node": astar_peak_kib * 1024 / nodes,
-        "cost_to_come_s": ctc_s, "reached": reached,
+        "cost_to_come_s": ctc_s, "cost_to_come_all_s": times, "reached": reached,
         "cost_to_come_nodes_per_s": reached / ctc_s,
         "cost_to_come_peak_bytes_per_node": ctc_peak_kib * 1024 / nodes,
     }
@@ -97,22 +107,29 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[1024, 4096, 8192], help="grid sides in nodes")
     ap.add_argument("--res", type=float, default=0.1, help="node spacing in metres (default 0.1)")
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="cost-to-come searches per size; throughput is their median (default 3)")
     ap.add_argument("--child", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.repeats < 1:
+        ap.error(f"--repeats must be >= 1, got {args.repeats}")
     if args.child:
-        print(json.dumps(child(args.child, args.res)))
+        print(json.dumps(child(args.child, args.res, args.repeats)))
         return
     print(f"# {platform.processor() or platform.machine()}, {os.cpu_count()} cores, load {os.getloadavg()}")
     rows = []
     for n in args.sizes:
-        out = subprocess.run([sys.executable, __file__, "--child", str(n), "--res", str(args.res)],
+        out = subprocess.run([sys.executable, __file__, "--child", str(n), "--res", str(args.res),
+                              "--repeats", str(args.repeats)],
                              capture_output=True, text=True, check=True)
         row = json.loads(out.stdout.strip().splitlines()[-1])
         rows.append(row)
         print(f"{n:>6}^2 = {row['nodes']:>11,} nodes: terrain {row['terrain_bytes_per_node']:.1f} B/node "
               f"(build peak {row['build_peak_bytes_per_node']:.1f}), A* peak {row['astar_peak_bytes_per_node']:.1f} "
               f"B/node in {row['astar_s']:.2f} s, cost-to-come peak {row['cost_to_come_peak_bytes_per_node']:.1f} "
-              f"B/node (its returned field included) in {row['cost_to_come_s']:.2f} s = {row['cost_to_come_nodes_per_s'] / 1e6:.2f} M nodes/s", flush=True)
+              f"B/node (its returned field included) in {row['cost_to_come_s']:.2f} s = {row['cost_to_come_nodes_per_s'] / 1e6:.2f} M nodes/s"
+              f" (median of {len(row['cost_to_come_all_s'])}: {', '.join(f'{t:.3f}' for t in row['cost_to_come_all_s'])} s)",
+              flush=True)
         p = row["terrain_parts_bytes_per_node"]
         print(f"        breakdown, B/node: heights {p['heights']:.2f} + derivatives {p['derivatives']:.2f} + known cells "
               f"{p['known_cells']:.3f} + slope bounds {p['slope_bounds']:.2f} = {p['total']:.2f} held by the terrain "

@@ -18,6 +18,9 @@ pub(crate) const PATCH_ALONG: [f64; 7] = [-0.9, -0.6, -0.3, 0.0, 0.3, 0.6, 0.9];
 /// Belly samples: a grid of this many points along and across the chassis' bottom.
 pub(crate) const BELLY_ALONG: usize = 7;
 pub(crate) const BELLY_ACROSS: usize = 5;
+/// The contact patches' samples (all wheels), then the belly's: every height a pose reads.
+const PATCH_SAMPLES: usize = WHEEL_COUNT * PATCH_ALONG.len();
+const SAMPLES: usize = PATCH_SAMPLES + BELLY_ALONG * BELLY_ACROSS;
 
 /// The robot placed on the terrain at `(x, y)` heading `yaw`.
 ///
@@ -230,13 +233,40 @@ impl Robot {
             }
         };
         let r = self.wheel_radius;
+        let wheels = self.wheel_xy();
+        // Every sample's height, looked up as one batch (the same bits as `field.height` of
+        // each: `Heightfield::heights_at`); where one has none, the samples are looked up one
+        // by one below, for the error of the first.
+        let mut points = [Point2::origin(); SAMPLES];
+        let belly_uv = |k: usize| {
+            let (i, j) = (k / BELLY_ACROSS, k % BELLY_ACROSS);
+            (
+                self.chassis_length * (i as f64 / (BELLY_ALONG - 1) as f64 - 0.5),
+                self.chassis_width * (j as f64 / (BELLY_ACROSS - 1) as f64 - 0.5),
+            )
+        };
+        for (w, [u, v]) in wheels.iter().enumerate() {
+            for (k, fa) in PATCH_ALONG.iter().enumerate() {
+                points[w * PATCH_ALONG.len() + k] = at(u + fa * r, *v);
+            }
+        }
+        for k in 0..BELLY_ALONG * BELLY_ACROSS {
+            let (u, v) = belly_uv(k);
+            points[PATCH_SAMPLES + k] = at(u, v);
+        }
+        let mut heights = [0.0; SAMPLES];
+        if !field.heights_at(&points, &mut heights) {
+            for (q, h) in points.iter().zip(heights.iter_mut()) {
+                *h = height(*q)?;
+            }
+        }
         let mut centres = [[0.0; 3]; WHEEL_COUNT];
-        for (i, [u, v]) in self.wheel_xy().into_iter().enumerate() {
+        for (i, [u, v]) in wheels.into_iter().enumerate() {
             let mut top = f64::NEG_INFINITY;
-            for fa in PATCH_ALONG {
+            for (k, fa) in PATCH_ALONG.iter().enumerate() {
                 let ds = fa * r;
                 let lift = (r * r - ds * ds).sqrt();
-                top = top.max(height(at(u + ds, v))? + lift);
+                top = top.max(heights[i * PATCH_ALONG.len() + k] + lift);
             }
             centres[i] = [u, v, top];
         }
@@ -253,13 +283,10 @@ impl Robot {
         // normal.
         let bottom_offset = (self.ground_clearance - r) / tilt_cos;
         let mut clearance = f64::INFINITY;
-        for i in 0..BELLY_ALONG {
-            let u = self.chassis_length * (i as f64 / (BELLY_ALONG - 1) as f64 - 0.5);
-            for j in 0..BELLY_ACROSS {
-                let v = self.chassis_width * (j as f64 / (BELLY_ACROSS - 1) as f64 - 0.5);
-                let h = height(at(u, v))?;
-                clearance = clearance.min((plane.at(u, v) + bottom_offset - h) * tilt_cos);
-            }
+        for k in 0..BELLY_ALONG * BELLY_ACROSS {
+            let (u, v) = belly_uv(k);
+            let h = heights[PATCH_SAMPLES + k];
+            clearance = clearance.min((plane.at(u, v) + bottom_offset - h) * tilt_cos);
         }
         Ok(RobotPose {
             x: p.x,

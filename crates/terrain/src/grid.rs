@@ -722,13 +722,7 @@ mod tests {
 
     #[test]
     fn add_all_bins_exactly_as_one_add_per_point() {
-        let mut x = 12345u64;
-        let mut next = || {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::test_rng::unit(12345);
         let pts: Vec<[f64; 3]> = (0..5000)
             .map(|_| [next() * 37.0, next() * 23.0, next() * 4.0 - 2.0])
             .collect();
@@ -752,13 +746,7 @@ mod tests {
 
     #[test]
     fn a_crop_of_a_larger_grid_at_the_same_corner_is_the_smaller_grid() {
-        let mut x = 777u64;
-        let mut next = || {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::test_rng::unit(777);
         // Points inside [0, 37] x [0, 23], with the box's corners among them, and repeated
         // nodes so that the robust aggregations see several heights per node.
         let mut pts: Vec<[f64; 3]> = (0..6000)

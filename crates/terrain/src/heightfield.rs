@@ -1165,13 +1165,7 @@ mod tests {
             })
             .collect();
         let g = ElevationGrid::from_heights(h, nx, ny, r, o).unwrap();
-        let mut state = 99u64;
-        let mut unit = move || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut unit = crate::test_rng::unit(99);
         for interp in [Interpolation::Bicubic, Interpolation::Bilinear] {
             let hf = Heightfield::new(g.clone(), interp);
             let mut points = Vec::new();

@@ -24,6 +24,8 @@ mod points;
 pub mod process;
 mod robot;
 mod synthetic;
+#[cfg(test)]
+mod test_rng;
 mod threads;
 
 pub use cancel::Cancel;

@@ -500,15 +500,8 @@ mod tests {
     #[test]
     fn filtfilt_of_random_signal_matches_reference_for_paper_filter() {
         let f = IirFilter::butterworth_lowpass(3, 0.8).unwrap();
-        let mut state = 0x1234_5678_u64;
-        let x: Vec<f64> = (0..500)
-            .map(|_| {
-                state = state
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            })
-            .collect();
+        let mut unit = crate::test_rng::unit(0x1234_5678);
+        let x: Vec<f64> = (0..500).map(|_| unit() - 0.5).collect();
         let got = f.filtfilt(&x);
         let want = reference_filtfilt(f.b(), f.a(), &x);
         for (g, w) in got.iter().zip(&want) {

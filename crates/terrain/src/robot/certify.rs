@@ -376,14 +376,7 @@ mod tests {
     use super::*;
     use crate::{ElevationGrid, Interpolation, SyntheticKind, synthetic};
 
-    fn rng(mut state: u64) -> impl FnMut() -> f64 {
-        move || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
+    use crate::test_rng::unit as rng;
 
     /// A random smooth terrain: a tilt plus three long waves, `n` x `n` nodes, some unknown.
     fn smooth_field(

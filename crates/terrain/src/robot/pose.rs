@@ -323,14 +323,7 @@ mod tests {
         )
     }
 
-    fn rng(mut state: u64) -> impl FnMut() -> f64 {
-        move || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
+    use crate::test_rng::unit as rng;
 
     /// On any plane `z = gx x + gy y`, roll and pitch are the plane's exact Euler angles at the
     /// heading, every wheel touches, and the clearance is the ground clearance.

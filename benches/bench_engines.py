@@ -9,13 +9,15 @@ in a fresh SQLite database per run, on:
   `--dask local:N` starts), started before the clock (a cluster's start-up is paid once per
   sweep, not per job).
 
-The engines run interleaved, round after round, so a busy machine slows them alike; the
-table gives the median of the rounds. "In a job": the mean time an RRT* job takes inside its
+The engines run interleaved, round after round, in an order that flips every round (the runs
+of each comparison next to each other), so a busy or drifting machine slows them alike; the
+table gives the median of the rounds, and each ratio is also given as the median of the
+rounds' paired ratios. "In a job": the mean time an RRT* job takes inside its
 worker (thread or process), so that a slower engine shows whether its jobs ran slower or it
 lost time between them. Per-job overhead: 256 trivial jobs (Dijkstra on a 4 x 4 m flat
 square), wall time per job times workers minus the mean time a job takes in the worker.
 
-    python benches/bench_engines.py [--jobs 256] [--iterations 10000] [--rounds 3]
+    python benches/bench_engines.py [--jobs 256] [--iterations 10000] [--rounds 6]
 """
 
 from __future__ import annotations
@@ -78,7 +80,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--jobs", type=int, default=256)
     ap.add_argument("--iterations", type=int, default=10_000)
-    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--rounds", type=int, default=6)
     args = ap.parse_args()
 
     from distributed import Client
@@ -104,8 +106,14 @@ def main() -> int:
     in_job = {k: [] for k in engines}
     overhead = {k: [] for k in engines}
     reference = None
+    # The two comparisons (Dask 2 workers against 1, and against the in-process engine on 2
+    # threads) are each made of runs next to each other, in an order that flips every round
+    # (A B C D, then D C B A), so that a machine that drifts slows both sides of a ratio alike.
+    order = ["in-process, 1 thread", "Dask LocalCluster, 1 worker", "Dask LocalCluster, 2 workers",
+             "in-process, 2 threads"]
     for rnd in range(args.rounds):
-        for name, (kw, workers) in engines.items():
+        for name in (order if rnd % 2 == 0 else order[::-1]):
+            kw, _ = engines[name]
             wall, recs = timed(hills, **kw)
             walls[name].append(wall)
             in_job[name].append(statistics.mean(r["wall_time"] for r in recs))
@@ -113,11 +121,13 @@ def main() -> int:
             if reference is None:
                 reference = costs
             assert costs == reference, f"{name}: results differ from the first engine's"
+            print(f"round {rnd + 1} {name}: {wall:.2f} s for {len(recs)} jobs", file=sys.stderr, flush=True)
+    # Per-job overhead, apart from the rounds so that it does not separate the pairs above.
+    for rnd in range(max(1, min(args.rounds, 3))):
+        for name, (kw, workers) in engines.items():
             twall, trecs = timed(tiny, **kw)
             inside = statistics.mean(r["wall_time"] for r in trecs)
             overhead[name].append(twall * workers / len(trecs) - inside)
-            print(f"round {rnd + 1} {name}: {wall:.2f} s for {len(recs)} jobs; tiny jobs {twall:.3f} s",
-                  file=sys.stderr, flush=True)
     for c in clients.values():
         c.close()
     for c in clusters.values():
@@ -135,10 +145,14 @@ def main() -> int:
               f"| {1000 * statistics.median(overhead[k]):.2f} |")
     d1, d2 = thr["Dask LocalCluster, 1 worker"], thr["Dask LocalCluster, 2 workers"]
     t2 = thr["in-process, 2 threads"]
-    print(f"\nDask 2 workers / 1 worker: {d2 / d1:.2f}x (target >= 1.7)")
-    print(f"Dask 2 workers / in-process 2 threads: {d2 / t2:.2f} (target within 10 %: >= 0.90); per round: "
-          + ", ".join(f"{t / d:.2f}" for t, d in zip(walls["in-process, 2 threads"],
-                                                     walls["Dask LocalCluster, 2 workers"])))
+    # Paired: the ratio of the two runs next to each other in each round.
+    scale = [a / b for a, b in zip(walls["Dask LocalCluster, 1 worker"], walls["Dask LocalCluster, 2 workers"])]
+    versus = [a / b for a, b in zip(walls["in-process, 2 threads"], walls["Dask LocalCluster, 2 workers"])]
+    print(f"\nDask 2 workers / 1 worker: {d2 / d1:.2f}x on the medians, {statistics.median(scale):.2f}x the "
+          f"median of the rounds' ratios (target >= 1.7); per round: " + ", ".join(f"{r:.2f}" for r in scale))
+    print(f"Dask 2 workers / in-process 2 threads: {d2 / t2:.2f} on the medians, {statistics.median(versus):.2f} "
+          f"the median of the rounds' ratios (target within 10 %: >= 0.90); per round: "
+          + ", ".join(f"{r:.2f}" for r in versus))
     print(f"in-process 2 threads / 1 thread: {t2 / thr['in-process, 1 thread']:.2f}x")
     print("results identical (costs and paths, bit for bit) across all engines and rounds: yes")
     return 0

@@ -1121,27 +1121,62 @@ def run_jobs(jobs: Sequence[Job], data: TerrainData) -> List[Dict[str, Any]]:
     return [run_job(j, data) for j in jobs]
 
 
-def _chunks(jobs: Sequence[Job], workers: int, chunk: Optional[int]) -> List[List[Job]]:
-    """The jobs cut into Dask tasks, each of one terrain, in submission order.
+# How long a Dask task (a chunk of jobs) should take, once the jobs' times are known: long
+# enough that the scheduling cost of a task (milliseconds of CPU) is a small part of it, short
+# enough that a finished job is stored soon after it finishes.
+CHUNK_SECONDS = 0.5
 
-    ``chunk`` fixes the size. By default the sizes shrink as the sweep goes (guided
-    self-scheduling): each chunk takes a quarter of the remaining jobs' fair share per worker,
-    at most 16 and at least 1, so the first tasks amortise the scheduling cost and the last
-    ones are single jobs, and no worker idles at the end while another still has a long chunk.
+
+class _Chunker:
+    """Cuts the jobs into Dask tasks, each of one terrain, in submission order, as workers ask.
+
+    ``chunk`` fixes the size. By default a chunk is the smaller of half the remaining jobs'
+    fair share per worker (guided self-scheduling: chunks shrink to single jobs as the sweep
+    ends, so no worker idles while another runs a long chunk) and as many jobs as take about
+    :data:`CHUNK_SECONDS` at the mean time of the jobs finished so far (one job while none has
+    finished), so that short jobs share a task's scheduling cost and long ones go one per task
+    and are stored as each finishes.
     """
-    by_terrain: Dict[str, List[Job]] = {}
-    for j in jobs:
-        by_terrain.setdefault(j.terrain.key, []).append(j)
-    out: List[List[Job]] = []
-    remaining = len(jobs)
-    for group in by_terrain.values():
-        i = 0
-        while i < len(group):
-            size = chunk or max(1, min(16, remaining // (4 * workers)))
-            out.append(list(group[i: i + size]))
-            i += size
-            remaining -= len(out[-1])
-    return out
+
+    def __init__(self, jobs: Sequence[Job], workers: int, chunk: Optional[int],
+                 seconds: float = CHUNK_SECONDS) -> None:
+        by_terrain: Dict[str, List[Job]] = {}
+        for j in jobs:
+            by_terrain.setdefault(j.terrain.key, []).append(j)
+        self.groups = [g for g in by_terrain.values()]
+        self.workers = max(1, workers)
+        self.chunk = chunk
+        self.seconds = seconds
+        self.remaining = len(jobs)
+        self.times = 0.0
+        self.timed = 0
+
+    def finished(self, seconds: float) -> None:
+        """Records the time a finished job took inside its worker."""
+        if math.isfinite(seconds) and seconds >= 0.0:
+            self.times += seconds
+            self.timed += 1
+
+    def size(self) -> int:
+        if self.chunk:
+            return self.chunk
+        fair = self.remaining // (2 * self.workers)
+        if not self.timed:
+            return 1
+        mean = self.times / self.timed
+        by_time = int(self.seconds / mean) if mean > 0.0 else fair
+        return max(1, min(fair, by_time))
+
+    def next(self) -> Optional[List[Job]]:
+        while self.groups and not self.groups[0]:
+            self.groups.pop(0)
+        if not self.groups:
+            return None
+        g = self.groups[0]
+        n = min(self.size(), len(g))
+        out, self.groups[0] = g[:n], g[n:]
+        self.remaining -= n
+        return out
 
 
 # How long the Dask engine waits without a chunk coming back before it asks the scheduler
@@ -1215,7 +1250,10 @@ def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any, c
         # chunks of one terrain. A chunk's jobs are stored, each in its own transaction, when
         # the chunk comes back.
         workers = max(1, len(client.scheduler_info().get("workers", {})))
-        chunks = _chunks(jobs, workers, chunk)
+        chunker = _Chunker(jobs, workers, chunk)
+        # Two chunks in flight per worker: one running, one waiting, so that no worker idles
+        # while the next chunk is cut and sent.
+        in_flight = 2 * workers
         # Task keys unique to this run and attempt, so that no key is ever submitted twice.
         run_id = uuid.uuid4().hex[:12]
         # Finished futures are handed over by the futures' own done-callbacks, which run on
@@ -1244,12 +1282,23 @@ def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any, c
             client.cancel([f])
             submit([c], attempt + 1)
 
+        def top_up() -> None:
+            group = []
+            while len(pending) + len(group) < in_flight:
+                c = chunker.next()
+                if c is None:
+                    break
+                group.append(c)
+            if group:
+                submit(group, 0)
+
         def store(batch: List[Any]) -> None:
             ok = [f for f in batch if f.status == "finished"]
             for f, results in zip(ok, client.gather(ok)):  # one round trip per batch
                 _, c, _ = pending.pop(f.key)
                 suspects.pop(f.key, None)
                 for job, result in zip(c, results):
+                    chunker.finished(float(result["values"].get("wall_time") or 0.0))
                     on_done(job, result)
             for f in batch:
                 if f.status == "error":
@@ -1257,7 +1306,7 @@ def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any, c
                 elif f.status == "cancelled":
                     resubmit(f.key, "cancelled")
 
-        submit(chunks, 0)
+        top_up()
         try:
             while pending:
                 try:
@@ -1269,6 +1318,7 @@ def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any, c
                     done = [f for f, _, _ in pending.values() if f.done()]
                     if done:
                         store(done)
+                        top_up()
                         continue
                     lost = _lost_chunks(client, [f for f, _, _ in pending.values()])
                     for k, why in lost.items():
@@ -1288,6 +1338,7 @@ def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any, c
                     if f.key in pending and pending[f.key][0] is f:
                         fresh[f.key] = f
                 store(list(fresh.values()))
+                top_up()
         except KeyboardInterrupt:
             futures = [f for f, _, _ in pending.values()]
             client.cancel([f for f in futures if not f.done()])
@@ -1317,8 +1368,8 @@ def run(spec: Union[Spec, str, "os.PathLike[str]"], out: Optional[Union[str, "os
     database are not run again. Without ``out`` the results are kept in memory only.
     ``threads``: the in-process engine's pool size (default: all cores); ``dask``: ``"local:N"``,
     a scheduler address or a ``distributed.Client``; ``chunk``: jobs per Dask task (default:
-    sizes that shrink from at most 16 to single jobs as the sweep goes). ``progress``: a bar on a terminal, plain
-    lines otherwise (default on); False for none.
+    about half a second of jobs each, shrinking to single jobs as the sweep ends).
+    ``progress``: a bar on a terminal, plain lines otherwise (default on); False for none.
     A Ctrl-C stops the run after storing the jobs that finished, then raises KeyboardInterrupt.
     """
     if not isinstance(spec, Spec):

@@ -642,7 +642,7 @@ def test_results_are_identical_across_thread_counts():
     assert comparable(one) == comparable(two)
 
 
-def test_dask_chunks_shrink_to_single_jobs_and_never_mix_terrains():
+def test_dask_chunks_take_about_half_a_second_shrink_to_single_jobs_and_never_mix_terrains():
     two_terrains = SMALL.replace("[queries]", """[[terrains]]
 name = "hills2"
 synthetic = "hills"
@@ -653,21 +653,36 @@ seed = 4
 [queries]""")
     jobs = bench.expand(bench.parse_spec(two_terrains))
     assert len({j.terrain.key for j in jobs}) == 2
+    def cut(workers, chunk, job_seconds):
+        chunker = bench._Chunker(jobs, workers, chunk)
+        chunks = []
+        while (c := chunker.next()) is not None:
+            chunks.append(c)
+            for _ in c:
+                chunker.finished(job_seconds)
+        return chunks
+
     for workers in (1, 2, 5):
-        chunks = bench._chunks(jobs, workers, None)
-        # Every job once, in submission order; each chunk of one terrain.
-        assert [j.key for c in chunks for j in c] == [j.key for j in jobs]
-        assert all(len({j.terrain.key for j in c}) == 1 for c in chunks)
-        sizes = [len(c) for c in chunks]
-        assert max(sizes) <= 16 and min(sizes) >= 1
-        # Guided: a chunk is at most a quarter of the fair share of what remains.
-        remaining = len(jobs)
-        for n in sizes:
-            assert n <= max(1, remaining // (4 * workers))
-            remaining -= n
-        assert sizes[-1] == 1
+        for job_seconds in (0.001, 0.02, 0.3, 5.0):
+            chunks = cut(workers, None, job_seconds)
+            # Every job once, in submission order; each chunk of one terrain.
+            assert [j.key for c in chunks for j in c] == [j.key for j in jobs]
+            assert all(len({j.terrain.key for j in c}) == 1 for c in chunks)
+            sizes = [len(c) for c in chunks]
+            # One job until a job's time is known; then about CHUNK_SECONDS of jobs, and at
+            # most half the fair share of what remains (guided), so the sweep ends on single jobs.
+            assert sizes[0] == 1 and sizes[-1] == 1 and min(sizes) >= 1
+            by_time = max(1, int(bench.CHUNK_SECONDS / job_seconds))
+            remaining = len(jobs) - 1
+            for n in sizes[1:]:
+                assert n <= max(1, min(by_time, remaining // (2 * workers)))
+                remaining -= n
+            if job_seconds >= bench.CHUNK_SECONDS:
+                assert max(sizes) == 1  # long jobs go one per task: each stored as it finishes
+            elif workers == 1 and job_seconds <= 0.02:
+                assert max(sizes) > 1  # short ones share a task's cost
     # A fixed size is kept (except where a terrain's jobs run out).
-    fixed = bench._chunks(jobs, 2, 3)
+    fixed = cut(2, 3, 0.01)
     for key in {j.terrain.key for j in jobs}:
         sizes = [len(c) for c in fixed if c[0].terrain.key == key]
         n = sum(j.terrain.key == key for j in jobs)

@@ -1283,7 +1283,7 @@ def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any, c
             submit([c], attempt + 1)
 
         def top_up() -> None:
-            group = []
+            group: List[List[Job]] = []
             while len(pending) + len(group) < in_flight:
                 c = chunker.next()
                 if c is None:

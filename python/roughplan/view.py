@@ -63,7 +63,7 @@ PathsArg = Union[Mapping[str, Any], Iterable[Union[ViewPath, Tuple[str, Any], An
 
 def _plotly() -> Any:
     try:
-        import plotly.graph_objects as go
+        import plotly.graph_objects as go  # type: ignore[import-untyped]
     except ImportError:
         raise ImportError("the 3D view needs plotly: pip install 'roughplan[view]' (or pip install plotly)") from None
     return go
@@ -204,13 +204,13 @@ def figure(
     for name, p, symbol, fill in (("start", start_xy, "circle", "#FFFFFF"), ("goal", goal_xy, "diamond", "#FFD700")):
         if p is None:
             continue
-        h = float(terrain.height([p[0], p[1]], strict=False))
-        s = float(terrain.slope([p[0], p[1]], strict=False))
-        zz = (h if math.isfinite(h) else hi) + 3 * lift
+        hp = float(terrain.height([p[0], p[1]], strict=False))
+        sp = float(terrain.slope([p[0], p[1]], strict=False))
+        zz = (hp if math.isfinite(hp) else hi) + 3 * lift
         traces.append(go.Scatter3d(
             x=[p[0]], y=[p[1]], z=[zz], mode="markers+text", name=name, text=[name], textposition="top center",
             marker=dict(size=9, symbol=symbol, color=fill, line=dict(color="#000000", width=3)),
-            customdata=[[h, s]],
+            customdata=[[hp, sp]],
             hovertemplate=("x %{x:.2f} m<br>y %{y:.2f} m<br>z %{customdata[0]:.2f} m<br>"
                            "slope %{customdata[1]:.1f}°<extra>" + name + "</extra>"),
         ))

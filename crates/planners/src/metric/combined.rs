@@ -290,6 +290,16 @@ impl Metric for Combined {
         }
     }
 
+    /// The same sum, with the distance part from `planar_sq`.
+    #[inline]
+    fn lower_bound_planar_sq(&self, a: Point3<f64>, b: Point3<f64>, planar_sq: f64) -> f64 {
+        let d = self.k[0] * Distance.lower_bound_planar_sq(a, b, planar_sq);
+        match &self.traversability {
+            None => d,
+            Some((t, w)) => d + w * t.lower_bound(a, b),
+        }
+    }
+
     /// `β1/s1` times the distance part's grid bound, plus β4 times the traversability part's.
     #[inline]
     fn grid_lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {

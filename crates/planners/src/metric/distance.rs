@@ -43,6 +43,14 @@ impl Metric for Distance {
         (b - a).norm()
     }
 
+    /// `(b - a).norm()` is `√((dx² + dy²) + dz²)`, summed in that order, and the square of a
+    /// difference does not depend on its sign.
+    #[inline]
+    fn lower_bound_planar_sq(&self, a: Point3<f64>, b: Point3<f64>, planar_sq: f64) -> f64 {
+        let dz = b.z - a.z;
+        (planar_sq + dz * dz).sqrt()
+    }
+
     /// `√(octile(Δx, Δy)² + Δz²)`. It is a norm of the displacement (the Euclidean norm of
     /// the pair of norms (octile, |Δz|)), so it obeys the triangle inequality, and on a grid
     /// edge it equals the edge's cost (the octile length of an edge is its planar length).

@@ -88,6 +88,13 @@ impl Metric for Energy {
         self.weight() * ((b.z - a.z).max(0.0) + self.rolling_resistance * planar)
     }
 
+    /// The same expression, with the planar distance the square root of `planar_sq`.
+    #[inline]
+    fn lower_bound_planar_sq(&self, a: Point3<f64>, b: Point3<f64>, planar_sq: f64) -> f64 {
+        let planar = planar_sq.sqrt();
+        self.weight() * ((b.z - a.z).max(0.0) + self.rolling_resistance * planar)
+    }
+
     /// `m·g·(max(Δz, 0) + C_rr · octile(Δx, Δy))`: the argument of
     /// [`Energy::lower_bound`] with the planar distance replaced by the octile distance, which
     /// a grid path's planar length cannot beat (each edge's planar length is its octile

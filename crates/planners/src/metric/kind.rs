@@ -96,6 +96,10 @@ impl Metric for MetricKind {
         delegate!(self, m => m.lower_bound(a, b))
     }
     #[inline]
+    fn lower_bound_planar_sq(&self, a: Point3<f64>, b: Point3<f64>, planar_sq: f64) -> f64 {
+        delegate!(self, m => m.lower_bound_planar_sq(a, b, planar_sq))
+    }
+    #[inline]
     fn grid_lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
         delegate!(self, m => m.grid_lower_bound(a, b))
     }
@@ -120,7 +124,32 @@ impl Metric for MetricKind {
     fn validate(&self) -> Result<(), PlanError> {
         delegate!(self, m => m.validate())
     }
+    fn as_kind(&self) -> Option<&MetricKind> {
+        Some(self)
+    }
 }
+
+/// Evaluates `$body` with `$m` bound to the metric inside `$metric` (a `&M` with
+/// `M: Metric + ?Sized`) when that is a [`MetricKind`] ([`Metric::as_kind`]), else to
+/// `$metric` itself: one monomorphised copy of `$body` per built-in metric, whose calls of the
+/// metric need no `match` on the kind.
+macro_rules! on_concrete {
+    ($metric:expr, $m:ident => $body:expr) => {
+        match $crate::Metric::as_kind($metric) {
+            Some($crate::MetricKind::Distance($m)) => $body,
+            Some($crate::MetricKind::Height($m)) => $body,
+            Some($crate::MetricKind::Slope($m)) => $body,
+            Some($crate::MetricKind::Combined($m)) => $body,
+            Some($crate::MetricKind::Energy($m)) => $body,
+            Some($crate::MetricKind::Traversability($m)) => $body,
+            None => {
+                let $m = $metric;
+                $body
+            }
+        }
+    };
+}
+pub(crate) use on_concrete;
 
 impl From<Distance> for MetricKind {
     fn from(m: Distance) -> Self {
@@ -228,5 +257,56 @@ mod tests {
                 assert!(asymmetric > 1000, "energy's bound looked symmetric");
             }
         }
+    }
+
+    /// `lower_bound_planar_sq` gives `lower_bound`'s bits for every metric, from the planar
+    /// square summed from either direction's differences, also far from the origin (where the
+    /// differences round) and through a box; the kind hands RRT* the metric it holds.
+    #[test]
+    fn planar_square_bounds_equal_the_bounds_to_the_bit() {
+        use rand::{RngExt, SeedableRng};
+        let field = field_of(bumpy, 10, 0.3, [0.0, 0.0], Interpolation::Bicubic);
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(12);
+        let mut metrics: Vec<MetricKind> = MetricKind::NAMES
+            .iter()
+            .map(|name| MetricKind::from_name(name, &field, &Limits::none()).unwrap())
+            .collect();
+        let with_t = Combined::with_scales([0.4, 0.3, 0.3], [1.0, 0.1, 20.0])
+            .unwrap()
+            .with_traversability([0.4, 0.2, 0.2, 0.2], Traversability::default())
+            .unwrap();
+        metrics.push(MetricKind::Combined(with_t));
+        let mut differ = 0;
+        for m in metrics {
+            assert!(std::ptr::eq(m.as_kind().unwrap(), &m));
+            assert!(std::ptr::eq((&m).as_kind().unwrap(), &m));
+            let boxed: Box<dyn Metric> = Box::new(m);
+            for i in 0..20_000 {
+                let offset = if i % 2 == 0 { 0.0 } else { 4.0e5 };
+                let mut p = || {
+                    Point3::new(
+                        offset + rng.random_range(-3.0..3.0),
+                        -offset + rng.random_range(-3.0..3.0),
+                        rng.random_range(-2.0..2.0),
+                    )
+                };
+                let (a, b) = (p(), p());
+                let expected = m.lower_bound(a, b).to_bits();
+                for (dx, dy) in [(b.x - a.x, b.y - a.y), (a.x - b.x, a.y - b.y)] {
+                    let sq = dx * dx + dy * dy;
+                    assert_eq!(
+                        m.lower_bound_planar_sq(a, b, sq).to_bits(),
+                        expected,
+                        "{m:?}"
+                    );
+                    assert_eq!(boxed.lower_bound_planar_sq(a, b, sq).to_bits(), expected);
+                }
+                // The shortcut really is handed the square: a different one changes the bound.
+                let other = m.lower_bound_planar_sq(a, b, 4.0 * (b.xy() - a.xy()).norm_squared());
+                differ += usize::from(other != m.lower_bound(a, b));
+            }
+        }
+        assert!(differ > 50_000, "{differ}");
+        assert!(Distance.as_kind().is_none());
     }
 }

@@ -27,6 +27,7 @@ pub use distance::Distance;
 pub use energy::Energy;
 pub use height::{HeightRule, HeightVariation};
 pub use kind::MetricKind;
+pub(crate) use kind::on_concrete;
 pub use slope::{Slope, SlopeRule};
 pub use traversability::Traversability;
 
@@ -98,6 +99,17 @@ pub trait Metric: Send + Sync {
         0.0
     }
 
+    /// [`Metric::lower_bound`]`(a, b)`, to the bit, given `planar_sq`, the squared planar
+    /// distance computed as `dx * dx + dy * dy` from `(dx, dy) = (b.x - a.x, b.y - a.y)` or
+    /// from its negation (the same bits). RRT* has it for every near vertex from its near-set
+    /// query; a metric whose bound starts from that sum (distance, energy, combined) reuses it
+    /// instead of computing it again. The default ignores it.
+    #[inline]
+    fn lower_bound_planar_sq(&self, a: Point3<f64>, b: Point3<f64>, planar_sq: f64) -> f64 {
+        let _ = planar_sq;
+        self.lower_bound(a, b)
+    }
+
     /// A lower bound of the cost of any *8-connected grid path* from node `a` to node `b`
     /// (points on the terrain at grid nodes): the path's segments are grid edges (axis steps
     /// of one resolution, diagonals of √2 resolutions) costed by [`Metric::grid_edge_cost`].
@@ -149,6 +161,14 @@ pub trait Metric: Send + Sync {
     fn validate(&self) -> Result<(), PlanError> {
         Ok(())
     }
+
+    /// This metric as a [`MetricKind`], when it is one; `None` (the default) for every other
+    /// metric. RRT* then runs on the metric inside the kind, so that its inner loops call
+    /// that metric directly instead of matching on the kind at every call (the results are
+    /// the same bits: [`MetricKind`] delegates every method to the metric it holds).
+    fn as_kind(&self) -> Option<&MetricKind> {
+        None
+    }
 }
 
 /// Forwards every method of [`Metric`] through a pointer type, so `&M` and `Box<M>` are
@@ -177,6 +197,10 @@ macro_rules! forward_metric {
                 (**self).lower_bound(a, b)
             }
             #[inline]
+            fn lower_bound_planar_sq(&self, a: Point3<f64>, b: Point3<f64>, planar_sq: f64) -> f64 {
+                (**self).lower_bound_planar_sq(a, b, planar_sq)
+            }
+            #[inline]
             fn grid_lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
                 (**self).grid_lower_bound(a, b)
             }
@@ -197,6 +221,9 @@ macro_rules! forward_metric {
             }
             fn validate(&self) -> Result<(), PlanError> {
                 (**self).validate()
+            }
+            fn as_kind(&self) -> Option<&MetricKind> {
+                (**self).as_kind()
             }
         }
     )*};

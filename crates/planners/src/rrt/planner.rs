@@ -452,18 +452,21 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
     /// or NaN bound counts as 0, which is always valid for costs >= 0) into `candidates`, the
     /// keys computed as the near-set index reports them, each bound from the squared planar
     /// distance the index computed ([`Metric::lower_bound_planar_sq`]).
-    /// Returns the closest of them and its squared distance; `top` gets the two smallest keys.
+    /// Returns the least squared planar distance among them (`None` for an empty near set; the
+    /// vertex at that distance, when needed, is [`closest`]'s); `top` gets the two smallest
+    /// keys.
     fn gather_near(
         &mut self,
         p_new: Point3<f64>,
         r: f64,
         candidates: &mut NearSet,
         top: &mut Top2,
-    ) -> Option<(u32, f64)> {
+    ) -> Option<f64> {
         self.near.within(p_new.x, p_new.y, r, candidates);
         let (metric, cost) = (self.metric, &self.cost);
         let mut t = Top2::default();
-        let (mut closest, mut closest_d2) = (NONE, f64::INFINITY);
+        // The least distance without a branch (a select the compiler makes one `minsd`).
+        let mut closest_d2 = f64::INFINITY;
         for (j, c) in candidates.as_mut_slice().iter_mut().enumerate() {
             let e = &c.e;
             c.cost = cost[e.id as usize];
@@ -473,12 +476,11 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                 .max(0.0);
             c.key = c.cost + c.lb;
             t.offer(c.key, e.id, j);
-            if c.d2 < closest_d2 || (c.d2 == closest_d2 && e.id < closest) {
-                (closest, closest_d2) = (e.id, c.d2);
-            }
+            closest_d2 = if c.d2 < closest_d2 { c.d2 } else { closest_d2 };
         }
         *top = t;
-        (closest != NONE).then_some((closest, closest_d2))
+        // The near set lies within `r`, so its distances are finite.
+        (!candidates.as_slice().is_empty()).then_some(closest_d2)
     }
 
     fn extend_with(
@@ -498,17 +500,23 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
         let mut top = Top2::default();
         if let Some(z) = self.field.height(target) {
             let p = Point3::new(target.x, target.y, z);
-            if let Some((i, d2)) = self.gather_near(p, r, candidates, &mut top)
+            if let Some(d2) = self.gather_near(p, r, candidates, &mut top)
                 && d2 <= eta * eta
             {
-                found = Some((i, d2, target, p));
+                found = Some((d2, target, p));
             }
         }
+        // `nearest` is [`NONE`] when segments need no check: then nothing asks which it is.
         let (nearest, x_new, p_new) = match found {
-            Some((i, d2, x, p)) => {
+            Some((d2, x, p)) => {
                 if d2.is_nan() || d2 <= 0.0 {
                     return Ok(None);
                 }
+                let i = if self.problem.check_segments {
+                    closest(candidates.as_slice())
+                } else {
+                    NONE
+                };
                 (i, x, p)
             }
             None => {
@@ -551,9 +559,15 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
                 (nearest, x_new, p_new)
             }
         };
-        let x_near = self.v[nearest as usize].xy();
-        if !self.segment_allowed(x_near, x_new) {
-            return Ok(None);
+        if self.problem.check_segments {
+            let x_near = self.v[nearest as usize].xy();
+            if !self
+                .problem
+                .limits
+                .segment_allowed(self.field, x_near, x_new)
+            {
+                return Ok(None);
+            }
         }
 
         // Choose parent: candidates by increasing key (ties by index), evaluated with the
@@ -776,6 +790,18 @@ impl<'a, M: Metric + ?Sized> Planner<'a, M> {
             costs: self.cost.clone(),
         }
     }
+}
+
+/// The vertex of a near set nearest to its centre: the least squared distance, ties to the
+/// lower index.
+fn closest(candidates: &[Near]) -> u32 {
+    let (mut closest, mut closest_d2) = (NONE, f64::INFINITY);
+    for c in candidates {
+        if c.d2 < closest_d2 || (c.d2 == closest_d2 && c.e.id < closest) {
+            (closest, closest_d2) = (c.e.id, c.d2);
+        }
+    }
+    closest
 }
 
 /// Runs one RRT* query of a prepared problem with the given seed. A [`crate::MetricKind`]

@@ -3,7 +3,7 @@
 //! The heights are `nx * ny` little-endian f64 values, row by row (NaN for unknown nodes),
 //! e.g. a terrain's `heights` array written with numpy's `tofile`.
 use nalgebra::Point2;
-use roughplan_planners::{Distance, Limits, astar, theta_star};
+use roughplan_planners::{Distance, Limits, MetricKind, astar, theta_star};
 use roughplan_terrain::{ElevationGrid, Heightfield, Interpolation};
 
 fn main() {
@@ -27,6 +27,8 @@ fn main() {
     let reps: usize = args.get(11).and_then(|s| s.parse().ok()).unwrap_or(1);
     let which = args.get(12).map(String::as_str).unwrap_or("both");
     let limits = Limits::none();
+    // The distance metric as the Python bindings pass it.
+    let metric = MetricKind::Distance(Distance);
     for name in ["astar", "theta"] {
         if which != "both" && which != name {
             continue;
@@ -35,9 +37,9 @@ fn main() {
         for _ in 0..reps {
             let t = std::time::Instant::now();
             let r = if name == "theta" {
-                theta_star(&field, (s, g), &Distance, &limits).unwrap()
+                theta_star(&field, (s, g), &metric, &limits).unwrap()
             } else {
-                astar(&field, (s, g), &Distance, &limits).unwrap()
+                astar(&field, (s, g), &metric, &limits).unwrap()
             };
             times.push(t.elapsed().as_secs_f64());
             if times.len() == 1 {

@@ -504,9 +504,13 @@ impl Heightfield {
         const INSIDE: f64 = 1e-8;
         let g = &self.grid;
         // NaN fails the comparisons; a huge coordinate saturates the cast and fails the bound.
+        // Through `i64` (the same integers for 0 <= f < 2^63, a saturated one beyond, which
+        // fails the bound as `usize`'s would): one instruction each way on x86-64, where
+        // `usize` needs a dozen.
         if fx >= 0.0 && fy >= 0.0 {
-            let (ix, iy) = (fx as usize, fy as usize);
-            let (u, v) = (fx - ix as f64, fy - iy as f64);
+            let (jx, jy) = (fx as i64, fy as i64);
+            let (u, v) = (fx - jx as f64, fy - jy as f64);
+            let (ix, iy) = (jx as usize, jy as usize);
             let nx = g.nx();
             if ix < nx - 1
                 && iy < g.ny() - 1
@@ -587,10 +591,10 @@ impl Heightfield {
         }
         let fx = fx.clamp(0.0, (nx - 1) as f64);
         let fy = fy.clamp(0.0, (ny - 1) as f64);
-        // Truncation is floor here (fx, fy >= 0).
-        let ix = (fx as usize).min(nx - 2);
-        let iy = (fy as usize).min(ny - 2);
-        Some((ix, iy, fx - ix as f64, fy - iy as f64))
+        // Truncation is floor here (fx, fy >= 0); through `i64`, as in `locate_inside`.
+        let jx = (fx as i64).min(nx as i64 - 2);
+        let jy = (fy as i64).min(ny as i64 - 2);
+        Some((jx as usize, jy as usize, fx - jx as f64, fy - jy as f64))
     }
 
     /// True when `p` has a height.

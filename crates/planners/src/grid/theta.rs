@@ -143,6 +143,19 @@ pub fn theta_star<M: Metric + ?Sized>(
 ) -> Result<PlanResult, PlanError> {
     let clock = Instant::now();
     let query = query.into();
+    // A `MetricKind` runs as the metric it holds: the piece costs and bounds of the search
+    // then call it without a `match` on the kind each time (the same bits).
+    crate::metric::on_concrete!(metric, m => theta_star_on(field, query, m, limits, clock))
+}
+
+/// [`theta_star`] on the metric itself; `clock` started with the call.
+fn theta_star_on<M: Metric + ?Sized>(
+    field: &Heightfield,
+    query: Query,
+    metric: &M,
+    limits: &Limits,
+    clock: Instant,
+) -> Result<PlanResult, PlanError> {
     let Query { start, goal } = query;
     let (graph, s, t) = match endpoints(field, query, metric, limits, clock)? {
         Endpoints::Same(result) => return Ok(result),

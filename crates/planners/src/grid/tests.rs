@@ -339,3 +339,49 @@ fn octile_distance_is_the_grid_path_length_on_flat_ground() {
         assert_relative_eq!(d.cost, octile(x, y), max_relative = 1e-12);
     }
 }
+
+/// Lazy Theta* on a `MetricKind` runs as the metric it holds: the same path, cost bits and
+/// expansion count as the kind behind `Opaque` (matched at every call), for every built-in
+/// metric, on a bumpy field with a hole and with the slope limit.
+#[test]
+fn theta_star_on_a_kind_equals_theta_star_without_the_shortcut() {
+    use crate::MetricKind;
+    use crate::metric::test_support::Opaque;
+    let mut field = field_of(bumpy, 40, 0.25, [0.0, 0.0], Interpolation::Bicubic);
+    let mut h = field.grid().heights().to_vec();
+    for iy in 15..22 {
+        for ix in 12..19 {
+            h[iy * 40 + ix] = f64::NAN;
+        }
+    }
+    field = Heightfield::new(
+        ElevationGrid::from_heights(h, 40, 40, 0.25, [0.0, 0.0]).unwrap(),
+        Interpolation::Bicubic,
+    );
+    let sloped = Limits {
+        max_slope_deg: Some(35.0),
+        ..Limits::none()
+    };
+    let q = (Point2::new(0.3, 0.4), Point2::new(9.1, 8.7));
+    let mut found = 0;
+    for limits in [Limits::none(), sloped] {
+        for name in MetricKind::NAMES {
+            let kind = MetricKind::from_name(name, &field, &limits).unwrap();
+            match (
+                theta_star(&field, q, &kind, &limits),
+                theta_star(&field, q, &Opaque(&kind), &limits),
+            ) {
+                (Ok(a), Ok(b)) => {
+                    found += usize::from(a.found && a.path.len() >= 2);
+                    assert_eq!(a.path, b.path, "{name}");
+                    assert_eq!(a.cost.to_bits(), b.cost.to_bits(), "{name}");
+                    assert_eq!(a.nodes_expanded, b.nodes_expanded, "{name}");
+                }
+                // The robot's traversability refuses this bumpy start: the same error.
+                (Err(a), Err(b)) => assert_eq!(format!("{a:?}"), format!("{b:?}"), "{name}"),
+                (a, b) => panic!("{name}: {a:?} against {b:?}"),
+            }
+        }
+    }
+    assert!(found >= 5, "{found} paths found");
+}

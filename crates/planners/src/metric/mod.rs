@@ -269,6 +269,55 @@ pub(crate) fn lerp(a: Point2<f64>, b: Point2<f64>, i: usize, n: usize) -> Point2
 pub(crate) mod test_support {
     use roughplan_terrain::{ElevationGrid, Heightfield, Interpolation};
 
+    /// A metric behind a reference, forwarding every method but the planners' two shortcuts
+    /// (`as_kind`, `lower_bound_planar_sq`): they then run exactly as before the shortcuts
+    /// existed, matching on a kind at every call and computing every bound from the points.
+    pub struct Opaque<'a>(pub &'a dyn super::Metric);
+    impl super::Metric for Opaque<'_> {
+        fn name(&self) -> &str {
+            self.0.name()
+        }
+        fn segment_cost(
+            &self,
+            field: &Heightfield,
+            a: nalgebra::Point2<f64>,
+            b: nalgebra::Point2<f64>,
+        ) -> Option<f64> {
+            self.0.segment_cost(field, a, b)
+        }
+        fn segment_cost_on_terrain(
+            &self,
+            field: &Heightfield,
+            a: nalgebra::Point3<f64>,
+            b: nalgebra::Point3<f64>,
+        ) -> Option<f64> {
+            self.0.segment_cost_on_terrain(field, a, b)
+        }
+        fn lower_bound(&self, a: nalgebra::Point3<f64>, b: nalgebra::Point3<f64>) -> f64 {
+            self.0.lower_bound(a, b)
+        }
+        fn grid_lower_bound(&self, a: nalgebra::Point3<f64>, b: nalgebra::Point3<f64>) -> f64 {
+            self.0.grid_lower_bound(a, b)
+        }
+        fn lower_bound_is_symmetric(&self) -> bool {
+            self.0.lower_bound_is_symmetric()
+        }
+        fn planar_rate(&self) -> f64 {
+            self.0.planar_rate()
+        }
+        fn grid_edge_cost(
+            &self,
+            field: &Heightfield,
+            a: (usize, usize),
+            b: (usize, usize),
+        ) -> Option<f64> {
+            self.0.grid_edge_cost(field, a, b)
+        }
+        fn validate(&self) -> Result<(), crate::PlanError> {
+            self.0.validate()
+        }
+    }
+
     /// A heightfield sampled from `f` on an `n × n` grid of resolution `r` from `origin`.
     pub fn field_of(
         f: impl Fn(f64, f64) -> f64,

@@ -9,6 +9,7 @@ use roughplan_terrain::{ElevationGrid, Heightfield, Interpolation, Threads};
 use super::planner::Problem;
 use super::sampler::{Ellipse, Sampler};
 use super::*;
+use crate::metric::test_support::Opaque;
 use crate::{Combined, Distance, Energy, HeightVariation, Limits, Metric, PlanError, Query, Slope};
 
 /// A rough synthetic terrain, 20 m x 14 m at 0.25 m: hills and a ridge, optionally with a block
@@ -1025,4 +1026,68 @@ fn a_nan_or_negative_lower_bound_counts_as_zero() {
     )
     .unwrap();
     assert_eq!(exact.tree, trivial.tree);
+}
+
+/// A `MetricKind` runs as the metric it holds, with each near vertex's bound from the near-set
+/// query's squared distance: every built-in kind grows the naive reference's tree, with segment
+/// checks (limits, a hole) and without (the nearest vertex is then never looked for), and the
+/// same tree, to the bit, as the kind behind [`Opaque`] (no shortcuts).
+#[test]
+fn metric_kinds_match_the_reference_and_the_planner_without_shortcuts() {
+    let (s, g) = (Point2::new(1.0, 1.0), Point2::new(18.5, 12.0));
+    for (field, limits) in [
+        (rough(true, Interpolation::Bicubic), sloped()),
+        (rough(false, Interpolation::Bicubic), Limits::none()),
+    ] {
+        for name in crate::MetricKind::NAMES {
+            let kind = crate::MetricKind::from_name(name, &field, &limits).unwrap();
+            assert!(kind.as_kind().is_some() && Opaque(&kind).as_kind().is_none());
+            let config = RrtStarConfig {
+                goal_bias: 0.1,
+                ..cfg(400, 41)
+            };
+            compare_with_naive(&field, &kind, &limits, &config);
+            let config = RrtStarConfig {
+                keep_tree: true,
+                ..cfg(1500, 42)
+            };
+            let a = rrt_star(&field, (s, g), &kind, &limits, &config).unwrap();
+            let b = rrt_star(&field, (s, g), &Opaque(&kind), &limits, &config).unwrap();
+            let (ta, tb) = (a.tree.unwrap(), b.tree.unwrap());
+            assert!(ta.len() > 1000, "{name}: {} vertices", ta.len());
+            assert_eq!(ta.vertices, tb.vertices, "{name}");
+            assert_eq!(ta.parents, tb.parents, "{name}");
+            let bits = |c: &[f64]| c.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&ta.costs), bits(&tb.costs), "{name}");
+            assert_eq!(a.cost.to_bits(), b.cost.to_bits(), "{name}");
+            assert_eq!(a.path, b.path, "{name}");
+        }
+    }
+}
+
+/// The OMPL benchmark's problem (the flat unit square at 0.01 m, 2000 iterations) gives the
+/// costs, to the bit, and the node counts it gave before RRT*'s shortcuts.
+#[test]
+fn the_flat_square_gives_the_costs_it_gave_before_the_shortcuts() {
+    let n = 101;
+    let grid = ElevationGrid::from_heights(vec![0.0; n * n], n, n, 0.01, [0.0, 0.0]).unwrap();
+    let field = Heightfield::new(grid, Interpolation::Bicubic);
+    let kind = crate::MetricKind::Distance(Distance);
+    for (seed, cost, nodes) in [
+        (1, 1.125_700_842_925_295_5, 1921),
+        (2, 1.134_457_106_431_303_2, 1897),
+        (3, 1.129_391_357_681_538_6, 1909),
+    ] {
+        let config = RrtStarConfig {
+            iterations: 2000,
+            seed,
+            steer_length: Some(0.05),
+            goal_radius: 0.05,
+            goal_bias: 0.05,
+            ..Default::default()
+        };
+        let q = (Point2::new(0.1, 0.1), Point2::new(0.9, 0.9));
+        let r = rrt_star(&field, q, &kind, &Limits::none(), &config).unwrap();
+        assert_eq!((r.cost, r.nodes), (cost, nodes), "seed {seed}");
+    }
 }

@@ -72,8 +72,16 @@ impl Vertices<'_> {
 
     /// Calls `f(w)` for every neighbour `w` of `v` joined to it by a traversable grid edge
     /// or join: the edge `v → w`, or `w → v` when `incoming` (with a robot's pitch limits an
-    /// edge can be traversable one way only).
-    fn for_each_neighbour(&self, graph: &Graph, v: u32, incoming: bool, mut f: impl FnMut(u32)) {
+    /// edge can be traversable one way only), in a fixed order, passing over the neighbours
+    /// `skip` names before their edge is checked.
+    fn for_each_neighbour(
+        &self,
+        graph: &Graph,
+        v: u32,
+        incoming: bool,
+        skip: impl Fn(u32) -> bool,
+        mut f: impl FnMut(u32),
+    ) {
         let n = self.n() as u32;
         if v < n {
             let k = v as usize;
@@ -82,7 +90,8 @@ impl Vertices<'_> {
                 let (jx, jy) = (ix.wrapping_add_signed(dx), iy.wrapping_add_signed(dy));
                 if jx < self.nx && jy < self.ny {
                     let m = jy * self.nx + jx;
-                    if graph.node_allowed(m)
+                    if !skip(m as u32)
+                        && graph.node_allowed(m)
                         && if incoming {
                             graph.edge_allowed(m, k, (jx, jy), (ix, iy))
                         } else {
@@ -93,16 +102,21 @@ impl Vertices<'_> {
                     }
                 }
             }
-            if self.start_join == Some(v) {
+            if self.start_join == Some(v) && !skip(self.start) {
                 f(self.start);
             }
-            if self.goal_join == Some(v) {
+            if self.goal_join == Some(v) && !skip(self.goal) {
                 f(self.goal);
             }
-        } else if v == self.start {
-            f(self.start_join.expect("an off-grid start has a join"));
         } else {
-            f(self.goal_join.expect("an off-grid goal has a join"));
+            let w = if v == self.start {
+                self.start_join.expect("an off-grid start has a join")
+            } else {
+                self.goal_join.expect("an off-grid goal has a join")
+            };
+            if !skip(w) {
+                f(w);
+            }
         }
     }
 }
@@ -463,21 +477,30 @@ impl<M: Metric + ?Sized> Search<'_, M> {
         }
         let mut best: Option<(f64, u32)> = None;
         let mut err = None;
-        self.verts.for_each_neighbour(self.graph, v, true, |w| {
-            if !self.closed[w as usize] || err.is_some() {
-                return;
-            }
-            match self.edge_cost(w, v) {
-                Ok(Some(c)) => {
-                    let total = self.cost[w as usize] + c;
-                    if best.is_none_or(|(b, _)| total < b) {
-                        best = Some((total, w));
-                    }
+        // Only expanded neighbours can be parents: the others are passed over before their
+        // edge is checked.
+        let closed = &self.closed;
+        self.verts.for_each_neighbour(
+            self.graph,
+            v,
+            true,
+            |w| !closed[w as usize],
+            |w| {
+                if err.is_some() {
+                    return;
                 }
-                Ok(None) => {}
-                Err(e) => err = Some(e),
-            }
-        });
+                match self.edge_cost(w, v) {
+                    Ok(Some(c)) => {
+                        let total = self.cost[w as usize] + c;
+                        if best.is_none_or(|(b, _)| total < b) {
+                            best = Some((total, w));
+                        }
+                    }
+                    Ok(None) => {}
+                    Err(e) => err = Some(e),
+                }
+            },
+        );
         if let Some(e) = err {
             return Err(e);
         }
@@ -540,8 +563,15 @@ impl<M: Metric + ?Sized> Search<'_, M> {
                 (self.verts.point(p), self.cost[p as usize])
             };
             neighbours.clear();
-            self.verts
-                .for_each_neighbour(self.graph, u, false, |w| neighbours.push(w));
+            // Expanded neighbours are passed over (before their edge is checked).
+            let closed = &self.closed;
+            self.verts.for_each_neighbour(
+                self.graph,
+                u,
+                false,
+                |w| closed[w as usize],
+                |w| neighbours.push(w),
+            );
             for &v in &neighbours {
                 let vi = v as usize;
                 if self.closed[vi] {

@@ -807,7 +807,7 @@ fn closest(candidates: &[Near]) -> u32 {
 /// Runs one RRT* query of a prepared problem with the given seed. A [`crate::MetricKind`]
 /// runs as the metric it holds, so that the planner's inner loops (a lower bound for every
 /// near vertex) call that metric without matching on the kind each time: the same results,
-/// about 8 % fewer instructions on the flat square.
+/// 5.5 % fewer instructions on the flat square at 10k iterations.
 pub(crate) fn run<M: Metric + ?Sized>(
     problem: &Problem,
     field: &Heightfield,

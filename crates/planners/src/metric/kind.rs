@@ -279,7 +279,12 @@ mod tests {
         let mut differ = 0;
         for m in metrics {
             assert!(std::ptr::eq(m.as_kind().unwrap(), &m));
-            assert!(std::ptr::eq((&m).as_kind().unwrap(), &m));
+            // Through the forwarding impl for references too.
+            let by_ref: &MetricKind = &m;
+            assert!(std::ptr::eq(
+                <&MetricKind as Metric>::as_kind(&by_ref).unwrap(),
+                &m
+            ));
             let boxed: Box<dyn Metric> = Box::new(m);
             for i in 0..20_000 {
                 let offset = if i % 2 == 0 { 0.0 } else { 4.0e5 };

@@ -27,6 +27,7 @@ pub use distance::Distance;
 pub use energy::Energy;
 pub use height::{HeightRule, HeightVariation};
 pub use kind::MetricKind;
+pub(crate) use kind::on_concrete;
 pub use slope::{Slope, SlopeRule};
 pub use traversability::Traversability;
 
@@ -98,6 +99,17 @@ pub trait Metric: Send + Sync {
         0.0
     }
 
+    /// [`Metric::lower_bound`]`(a, b)`, to the bit, given `planar_sq`, the squared planar
+    /// distance computed as `dx * dx + dy * dy` from `(dx, dy) = (b.x - a.x, b.y - a.y)` or
+    /// from its negation (the same bits). RRT* has it for every near vertex from its near-set
+    /// query; a metric whose bound starts from that sum (distance, energy, combined) reuses it
+    /// instead of computing it again. The default ignores it.
+    #[inline]
+    fn lower_bound_planar_sq(&self, a: Point3<f64>, b: Point3<f64>, planar_sq: f64) -> f64 {
+        let _ = planar_sq;
+        self.lower_bound(a, b)
+    }
+
     /// A lower bound of the cost of any *8-connected grid path* from node `a` to node `b`
     /// (points on the terrain at grid nodes): the path's segments are grid edges (axis steps
     /// of one resolution, diagonals of √2 resolutions) costed by [`Metric::grid_edge_cost`].
@@ -149,6 +161,14 @@ pub trait Metric: Send + Sync {
     fn validate(&self) -> Result<(), PlanError> {
         Ok(())
     }
+
+    /// This metric as a [`MetricKind`], when it is one; `None` (the default) for every other
+    /// metric. RRT* then runs on the metric inside the kind, so that its inner loops call
+    /// that metric directly instead of matching on the kind at every call (the results are
+    /// the same bits: [`MetricKind`] delegates every method to the metric it holds).
+    fn as_kind(&self) -> Option<&MetricKind> {
+        None
+    }
 }
 
 /// Forwards every method of [`Metric`] through a pointer type, so `&M` and `Box<M>` are
@@ -177,6 +197,10 @@ macro_rules! forward_metric {
                 (**self).lower_bound(a, b)
             }
             #[inline]
+            fn lower_bound_planar_sq(&self, a: Point3<f64>, b: Point3<f64>, planar_sq: f64) -> f64 {
+                (**self).lower_bound_planar_sq(a, b, planar_sq)
+            }
+            #[inline]
             fn grid_lower_bound(&self, a: Point3<f64>, b: Point3<f64>) -> f64 {
                 (**self).grid_lower_bound(a, b)
             }
@@ -197,6 +221,9 @@ macro_rules! forward_metric {
             }
             fn validate(&self) -> Result<(), PlanError> {
                 (**self).validate()
+            }
+            fn as_kind(&self) -> Option<&MetricKind> {
+                (**self).as_kind()
             }
         }
     )*};
@@ -241,6 +268,55 @@ pub(crate) fn lerp(a: Point2<f64>, b: Point2<f64>, i: usize, n: usize) -> Point2
 #[cfg(test)]
 pub(crate) mod test_support {
     use roughplan_terrain::{ElevationGrid, Heightfield, Interpolation};
+
+    /// A metric behind a reference, forwarding every method but the planners' two shortcuts
+    /// (`as_kind`, `lower_bound_planar_sq`): they then run exactly as before the shortcuts
+    /// existed, matching on a kind at every call and computing every bound from the points.
+    pub struct Opaque<'a>(pub &'a dyn super::Metric);
+    impl super::Metric for Opaque<'_> {
+        fn name(&self) -> &str {
+            self.0.name()
+        }
+        fn segment_cost(
+            &self,
+            field: &Heightfield,
+            a: nalgebra::Point2<f64>,
+            b: nalgebra::Point2<f64>,
+        ) -> Option<f64> {
+            self.0.segment_cost(field, a, b)
+        }
+        fn segment_cost_on_terrain(
+            &self,
+            field: &Heightfield,
+            a: nalgebra::Point3<f64>,
+            b: nalgebra::Point3<f64>,
+        ) -> Option<f64> {
+            self.0.segment_cost_on_terrain(field, a, b)
+        }
+        fn lower_bound(&self, a: nalgebra::Point3<f64>, b: nalgebra::Point3<f64>) -> f64 {
+            self.0.lower_bound(a, b)
+        }
+        fn grid_lower_bound(&self, a: nalgebra::Point3<f64>, b: nalgebra::Point3<f64>) -> f64 {
+            self.0.grid_lower_bound(a, b)
+        }
+        fn lower_bound_is_symmetric(&self) -> bool {
+            self.0.lower_bound_is_symmetric()
+        }
+        fn planar_rate(&self) -> f64 {
+            self.0.planar_rate()
+        }
+        fn grid_edge_cost(
+            &self,
+            field: &Heightfield,
+            a: (usize, usize),
+            b: (usize, usize),
+        ) -> Option<f64> {
+            self.0.grid_edge_cost(field, a, b)
+        }
+        fn validate(&self) -> Result<(), crate::PlanError> {
+            self.0.validate()
+        }
+    }
 
     /// A heightfield sampled from `f` on an `n × n` grid of resolution `r` from `origin`.
     pub fn field_of(

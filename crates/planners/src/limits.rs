@@ -408,6 +408,11 @@ pub(crate) fn robot_pose_violation(
     p: Point2<f64>,
     yaw: f64,
 ) -> Option<Violation> {
+    // The decision alone first (most poses keep the limits); the pose's values only to say
+    // how one breaks them.
+    if let Ok([true, _]) = robot.pose_keeps_limits(field, p, yaw) {
+        return None;
+    }
     match robot.pose_unchecked(field, p, yaw) {
         Ok(pose) => robot.violation(&pose).map(|violation| Violation::Robot {
             x: p.x,

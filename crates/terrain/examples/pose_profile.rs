@@ -1,5 +1,7 @@
 //! Times the robot's pose on synthetic Hills: every node of a 256² grid at 0.1 m at four
-//! headings, several rounds; prints the median time per pose and a checksum of the poses.
+//! headings, several rounds; prints the median time per pose and a checksum of the poses, then
+//! the same for the decision alone (`Robot::pose_keeps_limits`, both ways) and how many poses
+//! keep the limits.
 //!
 //!     cargo run --release -p roughplan-terrain --example pose_profile [ROUNDS]
 
@@ -17,34 +19,43 @@ fn main() {
     let field = Heightfield::new(grid, Interpolation::Bicubic);
     let robot = Robot::default();
     let g = field.grid();
-    let mut times = Vec::new();
-    let mut checksum = 0.0f64;
-    for _ in 0..rounds {
-        let t0 = Instant::now();
-        let (mut n, mut sum) = (0usize, 0.0f64);
-        for iy in 0..g.ny() {
-            for ix in 0..g.nx() {
-                let [x, y] = g.node_position(ix, iy);
-                for a in 0..4 {
-                    if let Ok(p) = robot.pose_unchecked(
-                        &field,
-                        Point2::new(x, y),
-                        a as f64 * std::f64::consts::FRAC_PI_4,
-                    ) {
-                        sum += p.roll_deg + p.pitch_deg + p.step + p.clearance + p.roughness;
-                        n += 1;
+    // Every node at four headings: `each(p, yaw)` for each, the sum of what it returns.
+    let sweep = |each: &dyn Fn(Point2<f64>, f64) -> Option<f64>| {
+        let mut times = Vec::new();
+        let mut checksum = 0.0f64;
+        for _ in 0..rounds {
+            let t0 = Instant::now();
+            let (mut n, mut sum) = (0usize, 0.0f64);
+            for iy in 0..g.ny() {
+                for ix in 0..g.nx() {
+                    let [x, y] = g.node_position(ix, iy);
+                    for a in 0..4 {
+                        let yaw = a as f64 * std::f64::consts::FRAC_PI_4;
+                        if let Some(v) = each(Point2::new(x, y), yaw) {
+                            sum += v;
+                            n += 1;
+                        }
                     }
                 }
             }
+            times.push(t0.elapsed().as_secs_f64() / n as f64);
+            checksum = sum;
         }
-        times.push(t0.elapsed().as_secs_f64() / n as f64);
-        checksum = sum;
-    }
-    times.sort_by(f64::total_cmp);
+        times.sort_by(f64::total_cmp);
+        (1e9 * times[times.len() / 2], 1e9 * times[0], checksum)
+    };
+    let (median, min, checksum) = sweep(&|p, yaw| {
+        let q = robot.pose_unchecked(&field, p, yaw).ok()?;
+        Some(q.roll_deg + q.pitch_deg + q.step + q.clearance + q.roughness)
+    });
     println!(
-        "median {:.1} ns per pose over {} rounds (min {:.1}); checksum {checksum:.17e}",
-        1e9 * times[times.len() / 2],
-        rounds,
-        1e9 * times[0]
+        "pose: median {median:.1} ns per pose over {rounds} rounds (min {min:.1}); checksum {checksum:.17e}"
+    );
+    let (median, min, kept) = sweep(&|p, yaw| {
+        let [f, b] = robot.pose_keeps_limits(&field, p, yaw).ok()?;
+        Some(f64::from(u8::from(f) + 2 * u8::from(b)))
+    });
+    println!(
+        "decision: median {median:.1} ns per pose over {rounds} rounds (min {min:.1}); checksum {kept}"
     );
 }

@@ -72,6 +72,16 @@ impl Sample {
 /// The paper's default step of the three-point slope stencil, in metres.
 pub const THREE_POINT_DELTA: f64 = 1e-3;
 
+/// A point located in the grid: the known cell `(ix, iy)` in which its height is evaluated and
+/// its local coordinates `(u, v)` there, both in `[0, 1]`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct Located {
+    pub ix: usize,
+    pub iy: usize,
+    pub u: f64,
+    pub v: f64,
+}
+
 /// A continuous heightfield over an [`ElevationGrid`].
 #[derive(Debug, Clone)]
 pub struct Heightfield {
@@ -85,7 +95,10 @@ pub struct Heightfield {
     /// would cost 8 more bytes per node.
     derivatives: Vec<NodeDerivatives>,
     /// Per cell, an upper bound of the gradient norm anywhere in it, built by tiles on demand.
-    gradient_bounds: GradientBounds,
+    gradient_bounds: CellBounds,
+    /// Per cell, an upper bound of the height anywhere in it (the robot's poses), built by
+    /// tiles on demand.
+    height_bounds: CellBounds,
     /// Counts of unknown cells over the rectangles of cells from the grid's corner (a
     /// summed-area table, 4 bytes per cell), built on the first
     /// [`Heightfield::unknown_cells_in`] on a field with unknown cells.
@@ -150,11 +163,11 @@ const TILE: usize = 16;
 /// Marks a cell whose gradient bound is not built yet (a NaN: built bounds never are).
 const UNBUILT: u32 = 0x7fc0_0001;
 
-/// Per cell (row-major), an upper bound (rounded up) of the gradient norm anywhere in the cell,
-/// as evaluated; +inf for unknown cells. Built a tile of [`TILE`] x [`TILE`] cells at a time
+/// Per cell (row-major), an upper bound (rounded up) of a quantity anywhere in the cell, as
+/// evaluated (the gradient norm; the height); +inf for unknown cells. Built a tile of [`TILE`] x [`TILE`] cells at a time
 /// when first needed, so a query over a small part of a large terrain pays only for that part;
 /// a cell holds [`UNBUILT`] until then.
-struct GradientBounds {
+struct CellBounds {
     cx: usize,
     cy: usize,
     /// Allocated on first use, so a heightfield that never checks a slope limit pays nothing.
@@ -167,9 +180,9 @@ struct BoundStore {
     tiles: Box<[OnceLock<()>]>,
 }
 
-impl GradientBounds {
+impl CellBounds {
     fn new(cx: usize, cy: usize) -> Self {
-        GradientBounds {
+        CellBounds {
             cx,
             cy,
             store: OnceLock::new(),
@@ -189,7 +202,7 @@ impl GradientBounds {
     }
 }
 
-impl Clone for GradientBounds {
+impl Clone for CellBounds {
     /// Copies the tiles' flags first, then the cells: a tile flagged in the copy has all its
     /// cells stored (a tile being built meanwhile is just built again, to the same values).
     fn clone(&self) -> Self {
@@ -203,7 +216,7 @@ impl Clone for GradientBounds {
                 .collect();
             let _ = store.set(BoundStore { cells, tiles });
         }
-        GradientBounds {
+        CellBounds {
             cx: self.cx,
             cy: self.cy,
             store,
@@ -211,7 +224,7 @@ impl Clone for GradientBounds {
     }
 }
 
-impl std::fmt::Debug for GradientBounds {
+impl std::fmt::Debug for CellBounds {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let (built, tiles) = match self.store.get() {
             Some(st) => (
@@ -222,7 +235,7 @@ impl std::fmt::Debug for GradientBounds {
         };
         write!(
             f,
-            "GradientBounds {{ {} x {} cells, {built}/{tiles} tiles built }}",
+            "CellBounds {{ {} x {} cells, {built}/{tiles} tiles built }}",
             self.cx, self.cy
         )
     }
@@ -243,12 +256,15 @@ pub struct HeightfieldMemory {
     /// The per-cell gradient bounds of the slope-limit checks (4 bytes, an f32 rounded up,
     /// per cell) and their tiles' flags: 0 until a slope limit is first checked.
     pub slope_bounds: usize,
+    /// The per-cell height bounds of the robot's poses (4 bytes, an f32 rounded up, per cell)
+    /// and their tiles' flags: 0 until a robot's pose is first computed.
+    pub height_bounds: usize,
 }
 
 impl HeightfieldMemory {
     /// The sum of the parts.
     pub fn total(&self) -> usize {
-        self.heights + self.derivatives + self.known_cells + self.slope_bounds
+        self.heights + self.derivatives + self.known_cells + self.slope_bounds + self.height_bounds
     }
 }
 
@@ -378,7 +394,8 @@ impl Heightfield {
             cell_known,
             all_known,
             derivatives,
-            gradient_bounds: GradientBounds::new(nx - 1, ny - 1),
+            gradient_bounds: CellBounds::new(nx - 1, ny - 1),
+            height_bounds: CellBounds::new(nx - 1, ny - 1),
             unknown_sums: OnceLock::new(),
             certificates: crate::robot::CertificateCache::default(),
         }
@@ -418,15 +435,19 @@ impl Heightfield {
     /// and the stored derivatives at each query.
     pub fn memory(&self) -> HeightfieldMemory {
         use std::mem::size_of;
-        let slope_bounds = self.gradient_bounds.store.get().map_or(0, |st| {
-            st.cells.len() * size_of::<AtomicU32>() + st.tiles.len() * size_of::<OnceLock<()>>()
-        });
+        let bytes = |b: &CellBounds| {
+            b.store.get().map_or(0, |st| {
+                st.cells.len() * size_of::<AtomicU32>()
+                    + st.tiles.len() * size_of::<OnceLock<()>>()
+            })
+        };
         HeightfieldMemory {
             heights: size_of_val(self.grid.heights()),
             derivatives: self.derivatives.capacity() * size_of::<NodeDerivatives>(),
             known_cells: self.cell_known.0.capacity() * size_of::<u64>()
                 + self.unknown_sums.get().map_or(0, |t| size_of_val(&**t)),
-            slope_bounds,
+            slope_bounds: bytes(&self.gradient_bounds),
+            height_bounds: bytes(&self.height_bounds),
         }
     }
 
@@ -631,13 +652,34 @@ impl Heightfield {
             return false;
         }
         for (ps, hs) in points.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
+            let mut cells = [Located::default(); CHUNK];
+            if !self.locate_batch(ps, &mut cells[..ps.len()]) {
+                return false;
+            }
+            for (&cell, h) in cells.iter().zip(hs.iter_mut()) {
+                *h = self.height_located(cell);
+            }
+        }
+        true
+    }
+
+    /// Locates each of `points` as [`Heightfield::height`] does (the cell it evaluates in and
+    /// the local coordinates there), into `cells`; false when a point has no height (then
+    /// `cells` is partly written) or the lengths differ. The grid coordinates are computed
+    /// first, a few at a time, so that their divisions do not wait on one another.
+    #[inline]
+    pub(crate) fn locate_batch(&self, points: &[Point2<f64>], cells: &mut [Located]) -> bool {
+        const CHUNK: usize = 8;
+        if cells.len() != points.len() {
+            return false;
+        }
+        for (ps, cs) in points.chunks(CHUNK).zip(cells.chunks_mut(CHUNK)) {
             let mut coords = [[0.0; 2]; CHUNK];
             for (c, &p) in coords.iter_mut().zip(ps) {
                 *c = self.grid_coordinates(p);
             }
-            let mut cells = [(0, 0, 0.0, 0.0); CHUNK];
-            for ((&[fx, fy], &p), cell) in coords.iter().zip(ps).zip(&mut cells) {
-                *cell = match self.locate_inside(fx, fy) {
+            for ((&[fx, fy], &p), cell) in coords.iter().zip(ps).zip(cs.iter_mut()) {
+                let (ix, iy, u, v) = match self.locate_inside(fx, fy) {
                     Some(cell) => cell,
                     // On a grid line (a segment between nodes often runs along one or through
                     // nodes): `locate_general`'s common case inline, its answer when the cell
@@ -652,12 +694,17 @@ impl Heightfield {
                         },
                     },
                 };
-            }
-            for (&(ix, iy, u, v), h) in cells.iter().zip(hs.iter_mut()) {
-                *h = self.eval_height(ix, iy, u, v);
+                *cell = Located { ix, iy, u, v };
             }
         }
         true
+    }
+
+    /// The height at a point located by [`Heightfield::locate_batch`]: bit for bit
+    /// [`Heightfield::height`] of the point.
+    #[inline(always)]
+    pub(crate) fn height_located(&self, c: Located) -> f64 {
+        self.eval_height(c.ix, c.iy, c.u, c.v)
     }
 
     /// ∇h(p), or `None` outside the known area.
@@ -730,14 +777,38 @@ impl Heightfield {
     /// The gradient bound of a cell (its tile built now if needed).
     #[inline]
     fn gradient_bound(&self, ix: usize, iy: usize) -> f32 {
-        let gb = &self.gradient_bounds;
-        let st = gb.store();
-        let k = iy * gb.cx + ix;
+        self.cell_bound(&self.gradient_bounds, ix, iy, Self::compute_gradient_bound)
+    }
+
+    /// An upper bound of every height [`Heightfield::height`] (or
+    /// [`Heightfield::height_located`]) evaluates in cell `(ix, iy)`, rounding included; +inf
+    /// for an unknown cell. Built a tile at a time on first use (4 bytes per cell, counted in
+    /// [`HeightfieldMemory::height_bounds`]).
+    ///
+    /// Bilinear: the largest corner. Bicubic: the largest coefficient of the patch in
+    /// Bernstein form (the 4 x 4 control net [`Heightfield::cell_slope_bound`] uses), which the
+    /// patch does not exceed over the cell. Both plus a margin for the evaluation's rounding.
+    #[inline]
+    pub(crate) fn cell_height_bound(&self, ix: usize, iy: usize) -> f64 {
+        f64::from(self.cell_bound(&self.height_bounds, ix, iy, Self::compute_height_bound))
+    }
+
+    /// Cell `(ix, iy)`'s entry in `bounds` (its tile built now by `compute` if needed).
+    #[inline(always)]
+    fn cell_bound(
+        &self,
+        bounds: &CellBounds,
+        ix: usize,
+        iy: usize,
+        compute: fn(&Self, usize, usize) -> f64,
+    ) -> f32 {
+        let st = bounds.store();
+        let k = iy * bounds.cx + ix;
         let bits = st.cells[k].load(Ordering::Relaxed);
         if bits != UNBUILT {
             return f32::from_bits(bits);
         }
-        self.build_tile(ix / TILE, iy / TILE);
+        self.build_tile(bounds, ix / TILE, iy / TILE, compute);
         match st.cells[k].load(Ordering::Relaxed) {
             UNBUILT => f32::INFINITY,
             bits => f32::from_bits(bits),
@@ -746,21 +817,81 @@ impl Heightfield {
 
     /// Computes the bounds of tile `(tx, ty)` once (other threads wait for it).
     #[cold]
-    fn build_tile(&self, tx: usize, ty: usize) {
-        let gb = &self.gradient_bounds;
-        let st = gb.store();
-        st.tiles[ty * gb.cx.div_ceil(TILE) + tx].get_or_init(|| {
-            for jy in ty * TILE..((ty + 1) * TILE).min(gb.cy) {
-                for jx in tx * TILE..((tx + 1) * TILE).min(gb.cx) {
-                    let b = if self.cell_known.get(jy * gb.cx + jx) {
-                        round_up_f32(self.compute_gradient_bound(jx, jy))
+    #[inline(never)]
+    fn build_tile(
+        &self,
+        bounds: &CellBounds,
+        tx: usize,
+        ty: usize,
+        compute: fn(&Self, usize, usize) -> f64,
+    ) {
+        let st = bounds.store();
+        st.tiles[ty * bounds.cx.div_ceil(TILE) + tx].get_or_init(|| {
+            for jy in ty * TILE..((ty + 1) * TILE).min(bounds.cy) {
+                for jx in tx * TILE..((tx + 1) * TILE).min(bounds.cx) {
+                    let b = if self.cell_known.get(jy * bounds.cx + jx) {
+                        round_up_f32(compute(self, jx, jy))
                     } else {
                         f32::INFINITY
                     };
-                    st.cells[jy * gb.cx + jx].store(b.to_bits(), Ordering::Relaxed);
+                    st.cells[jy * bounds.cx + jx].store(b.to_bits(), Ordering::Relaxed);
                 }
             }
         });
+    }
+
+    /// The bicubic patch of a known cell in Bernstein form: control point `(i, j)`, `i` along
+    /// the cell's x, is the value of corner `(i >= 2, j >= 2)` plus or minus a third of its
+    /// derivatives (index units) and a ninth of its cross derivative (Hermite to Bernstein).
+    fn bernstein_net(&self, ix: usize, iy: usize) -> [[f64; 4]; 4] {
+        let nx = self.grid.nx();
+        let k00 = iy * nx + ix;
+        let corners = [k00, k00 + 1, k00 + nx, k00 + nx + 1];
+        let node = |a: usize, b: usize| self.hermite_node(corners[a + 2 * b]);
+        const SIGN: [f64; 4] = [0.0, 1.0, -1.0, 0.0];
+        let mut c = [[0.0; 4]; 4];
+        for (i, row) in c.iter_mut().enumerate() {
+            for (j, cij) in row.iter_mut().enumerate() {
+                let [val, du, dv, duv] = node(usize::from(i >= 2), usize::from(j >= 2));
+                let (su, sv) = (SIGN[i], SIGN[j]);
+                *cij = val + su * du / 3.0 + sv * dv / 3.0 + su * sv * duv / 9.0;
+            }
+        }
+        c
+    }
+
+    /// An upper bound of the evaluated height over a known cell (see
+    /// [`Heightfield::cell_height_bound`]); NaN or +inf when none is finite.
+    fn compute_height_bound(&self, ix: usize, iy: usize) -> f64 {
+        let nx = self.grid.nx();
+        let k00 = iy * nx + ix;
+        let corners = [k00, k00 + 1, k00 + nx, k00 + nx + 1];
+        let (top, scale) = match self.interpolation {
+            Interpolation::Bilinear => {
+                let h = self.grid.heights();
+                let vals = corners.map(|k| h[k]);
+                (
+                    vals.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                    vals.iter().map(|x| x.abs()).sum::<f64>(),
+                )
+            }
+            Interpolation::Bicubic => {
+                let c = self.bernstein_net(ix, iy);
+                let top = c.iter().flatten().copied().fold(f64::NEG_INFINITY, f64::max);
+                let scale: f64 = corners
+                    .iter()
+                    .map(|&k| self.hermite_node(k).iter().map(|x| x.abs()).sum::<f64>())
+                    .sum();
+                (top, 1.5 * scale)
+            }
+        };
+        // The evaluation sums 16 products (bilinear: 3 blends) of the nodes' values and
+        // derivatives with basis values of magnitude at most 1, each basis value and product
+        // within a few ulps: its rounding is at most a few dozen ulps of `scale`, and that of
+        // the control net's own arithmetic less; the margin is larger than both.
+        // (The sum's own rounding takes at most an ulp of it, far less than the margin.)
+        let b = top + 64.0 * f64::EPSILON * scale;
+        if b.is_nan() { f64::INFINITY } else { b }
     }
 
     /// An upper bound of the evaluated gradient norm over a known cell.
@@ -779,18 +910,7 @@ impl Heightfield {
                 (mu, mv, h00.abs() + h10.abs() + h01.abs() + h11.abs())
             }
             Interpolation::Bicubic => {
-                // Control point (i, j), i along u: the value of corner (i >= 2, j >= 2), plus
-                // or minus a third of its derivatives (Hermite to Bernstein).
-                let node = |a: usize, b: usize| self.hermite_node(corners[a + 2 * b]);
-                const SIGN: [f64; 4] = [0.0, 1.0, -1.0, 0.0];
-                let mut c = [[0.0; 4]; 4];
-                for (i, row) in c.iter_mut().enumerate() {
-                    for (j, cij) in row.iter_mut().enumerate() {
-                        let [val, du, dv, duv] = node(usize::from(i >= 2), usize::from(j >= 2));
-                        let (su, sv) = (SIGN[i], SIGN[j]);
-                        *cij = val + su * du / 3.0 + sv * dv / 3.0 + su * sv * duv / 9.0;
-                    }
-                }
+                let c = self.bernstein_net(ix, iy);
                 let (mut mu, mut mv) = (0.0f64, 0.0f64);
                 for i in 0..4 {
                     for j in 0..4 {
@@ -1549,6 +1669,65 @@ mod properties {
                         proptest::prop_assert!(g <= f64::from(field.gradient_bound(ix, iy)));
                             proptest::prop_assert!(d <= bound, "{:?} cell ({}, {}) at ({}, {}): slope {} > bound {}", interpolation, ix, iy, u, v, d, bound);
                         }
+                    }
+                }
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+
+        /// The cell's height bound is at least the evaluated height at every point of the cell
+        /// (random interior points, corners, edges, and points that rounding puts within an
+        /// ulp of them), and no more than the f32 rounding above the largest of the patch's
+        /// Bernstein coefficients (which the evaluated heights approach).
+        #[test]
+        fn cell_height_bound_bounds_every_point_brute_force(
+            seed in proptest::prelude::any::<u64>(),
+            offset in proptest::prop_oneof![proptest::strategy::Just(0.0), -3000.0..3000.0f64],
+        ) {
+            use rand::{RngExt, SeedableRng};
+            let grid = slope_test_grid(seed, offset, true);
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(seed ^ 0xb0b);
+            for interpolation in [Interpolation::Bilinear, Interpolation::Bicubic] {
+                let field = Heightfield::new(grid.clone(), interpolation);
+                for iy in 0..grid.ny() - 1 {
+                    for ix in 0..grid.nx() - 1 {
+                        let bound = field.cell_height_bound(ix, iy);
+                        if !field.cell_is_known(ix, iy) {
+                            proptest::prop_assert_eq!(bound, f64::INFINITY);
+                            continue;
+                        }
+                        let mut uv: Vec<(f64, f64)> = (0..200)
+                            .map(|_| (rng.random_range(0.0..=1.0), rng.random_range(0.0..=1.0)))
+                            .collect();
+                        for a in [0.0, 1e-300, 0.5, 1.0f64.next_down(), 1.0] {
+                            for b in [0.0, 0.25, 1.0f64.next_down(), 1.0] {
+                                uv.extend([(a, b), (b, a)]);
+                            }
+                        }
+                        let mut top = f64::NEG_INFINITY;
+                        for (u, v) in uv {
+                            let h = field.eval_height(ix, iy, u, v);
+                            top = top.max(h);
+                            proptest::prop_assert!(h <= bound, "{:?} cell ({}, {}) at ({}, {}): height {} > bound {}", interpolation, ix, iy, u, v, h, bound);
+                        }
+                        let net = match interpolation {
+                            Interpolation::Bicubic => field.bernstein_net(ix, iy).concat(),
+                            Interpolation::Bilinear => {
+                                let nx = grid.nx();
+                                let k = iy * nx + ix;
+                                [k, k + 1, k + nx, k + nx + 1].map(|k| grid.heights()[k]).to_vec()
+                            }
+                        };
+                        let lo = net.iter().copied().fold(f64::INFINITY, f64::min);
+                        let hi = net.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                        // The net's top, rounded up to an f32 (a relative 2^-24), with the
+                        // rounding margin.
+                        let slack = 1.2e-7 * hi.abs() + 1e-9 * (1.0 + hi - lo);
+                        proptest::prop_assert!(top <= hi + slack && lo <= top);
+                        proptest::prop_assert!(bound <= hi + slack, "{:?} cell ({}, {}): bound {} above the net's top {}", interpolation, ix, iy, bound, hi);
                     }
                 }
             }

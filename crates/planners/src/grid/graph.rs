@@ -158,20 +158,9 @@ impl<'a> Graph<'a> {
         }
         let yaw = std::f64::consts::FRAC_PI_4 * axis as f64;
         let mut new = 1u16 << (8 + axis);
-        if let Ok(pose) = robot.pose_unchecked(self.field, p, yaw) {
-            if robot.violation(&pose).is_none() {
-                new |= 1 << axis;
-            }
-            // The opposite heading: the same footprint, roll and pitch change sign.
-            let back = roughplan_terrain::RobotPose {
-                yaw: yaw + std::f64::consts::PI,
-                roll_deg: -pose.roll_deg,
-                pitch_deg: -pose.pitch_deg,
-                ..pose
-            };
-            if robot.violation(&back).is_none() {
-                new |= 1 << (axis + 4);
-            }
+        // The heading and the opposite one (the same footprint, roll and pitch change sign).
+        if let Ok([forward, back]) = robot.pose_keeps_limits(self.field, p, yaw) {
+            new |= u16::from(forward) << axis | u16::from(back) << (axis + 4);
         }
         let bits = cell.fetch_or(new, Ordering::Relaxed) | new;
         bits & (1 << heading) != 0

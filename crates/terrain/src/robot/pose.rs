@@ -4,6 +4,7 @@
 use nalgebra::Point2;
 
 use super::Robot;
+use crate::heightfield::Located;
 use crate::{Heightfield, TerrainError};
 
 /// The robot has six wheels: left front, left middle, left rear, right front, right middle,
@@ -20,7 +21,8 @@ pub(crate) const BELLY_ALONG: usize = 7;
 pub(crate) const BELLY_ACROSS: usize = 5;
 /// The contact patches' samples (all wheels), then the belly's: every height a pose reads.
 const PATCH_SAMPLES: usize = WHEEL_COUNT * PATCH_ALONG.len();
-const SAMPLES: usize = PATCH_SAMPLES + BELLY_ALONG * BELLY_ACROSS;
+const BELLY: usize = BELLY_ALONG * BELLY_ACROSS;
+const SAMPLES: usize = PATCH_SAMPLES + BELLY;
 
 /// The robot placed on the terrain at `(x, y)` heading `yaw`.
 ///
@@ -183,6 +185,89 @@ fn least_squares_plane(points: &[[f64; 3]; WHEEL_COUNT]) -> Plane {
     }
 }
 
+/// The wheels placed and the chassis plane of a pose, and where its belly samples lie.
+struct Placed {
+    centres: [[f64; 3]; WHEEL_COUNT],
+    plane: Plane,
+    tilt_cos: f64,
+    belly: [Located; BELLY],
+}
+
+impl Placed {
+    /// The pose, with `clearance` for its clearance.
+    #[inline(always)]
+    fn pose(&self, robot: &Robot, p: Point2<f64>, yaw: f64, clearance: f64) -> RobotPose {
+        let (plane, centres, r) = (self.plane, &self.centres, robot.wheel_radius);
+        let gaps: [f64; WHEEL_COUNT] =
+            std::array::from_fn(|i| plane.at(centres[i][0], centres[i][1]) - centres[i][2]);
+        let step = NEIGHBOURS
+            .iter()
+            .map(|&(i, j)| (gaps[i] - gaps[j]).abs())
+            .fold(0.0, f64::max);
+        let roughness = (gaps.iter().map(|g| g * g).sum::<f64>() / WHEEL_COUNT as f64).sqrt();
+        RobotPose {
+            x: p.x,
+            y: p.y,
+            yaw,
+            height: plane.a - r,
+            wheel_support: std::array::from_fn(|i| centres[i][2] - r),
+            roll_deg: (plane.c / (1.0 + plane.b * plane.b).sqrt())
+                .atan()
+                .to_degrees(),
+            pitch_deg: plane.b.atan().to_degrees(),
+            step,
+            clearance,
+            roughness,
+        }
+    }
+
+    /// The belly's clearance; with `enough`, a lower bound of it instead where that bound is
+    /// at least `enough` (the cells' height bounds alone show it).
+    ///
+    /// The chassis' bottom lies (ground_clearance − r) from the wheel-centre plane along its
+    /// normal; a belly sample's clearance is `(bottom − h) · tilt_cos`, `bottom` the bottom's
+    /// height above the sample. The least: the sample whose bound leaves the least first, then
+    /// only those whose bound leaves less than what is found.
+    #[inline(always)]
+    fn clearance(&self, robot: &Robot, field: &Heightfield, enough: Option<f64>) -> f64 {
+        let (plane, tilt_cos) = (self.plane, self.tilt_cos);
+        let bottom_offset = (robot.ground_clearance - robot.wheel_radius) / tilt_cos;
+        let bottoms: [f64; BELLY] = std::array::from_fn(|k| {
+            let (u, v) = robot.belly_uv(k);
+            plane.at(u, v) + bottom_offset
+        });
+        let least: [f64; BELLY] = std::array::from_fn(|k| {
+            let c = self.belly[k];
+            (bottoms[k] - field.cell_height_bound(c.ix, c.iy)) * tilt_cos
+        });
+        let first = (1..BELLY).fold(0, |m, k| if least[k] < least[m] { k } else { m });
+        if enough.is_some_and(|e| least[first] >= e) {
+            return least[first];
+        }
+        let exact = |k: usize| (bottoms[k] - field.height_located(self.belly[k])) * tilt_cos;
+        let mut clearance = exact(first);
+        for k in 0..BELLY {
+            if k != first && least[k] < clearance {
+                clearance = clearance.min(exact(k));
+            }
+        }
+        clearance
+    }
+}
+
+impl RobotPose {
+    /// The pose heading the other way on the same footprint: yaw + π, roll and pitch of
+    /// opposite sign, the rest the same.
+    pub fn reversed(&self) -> RobotPose {
+        RobotPose {
+            yaw: self.yaw + std::f64::consts::PI,
+            roll_deg: -self.roll_deg,
+            pitch_deg: -self.pitch_deg,
+            ..*self
+        }
+    }
+}
+
 impl Robot {
     /// The robot at `p` heading `yaw` (radians) on `field` (see [`RobotPose`] for the model).
     ///
@@ -215,53 +300,129 @@ impl Robot {
 
     /// [`Robot::pose`] without validating the robot or the pose (the planners' hot path: both
     /// are checked once per query).
+    ///
+    /// Of the 77 heights the pose samples, only those that can decide a wheel's support or
+    /// the clearance are evaluated: every sample's cell has an upper bound of the terrain
+    /// ([`Heightfield::cell_height_bound`]); a contact-patch sample whose bound plus its lift
+    /// does not exceed the highest found so far cannot raise the wheel, and a belly sample
+    /// whose bound leaves at least the least clearance found so far cannot lower it (the
+    /// rounded operations are monotone, so the bound's expression is at most the exact one's
+    /// bit for bit). The result is the same, bit for bit, as evaluating every sample.
     pub fn pose_unchecked(
         &self,
         field: &Heightfield,
         p: Point2<f64>,
         yaw: f64,
     ) -> Result<RobotPose, TerrainError> {
-        let (s, c) = yaw.sin_cos();
-        let at = |u: f64, v: f64| Point2::new(p.x + u * c - v * s, p.y + u * s + v * c);
-        let height = |q: Point2<f64>| -> Result<f64, TerrainError> {
-            match field.height(q) {
-                Some(h) => Ok(h),
-                None => Err(field
-                    .try_sample(q)
-                    .err()
-                    .unwrap_or(TerrainError::UnknownCell { x: q.x, y: q.y })),
-            }
+        let Some(placed) = self.place(field, p, yaw) else {
+            return self.pose_every_sample(field, p, yaw);
         };
+        let clearance = placed.clearance(self, field, None);
+        Ok(placed.pose(self, p, yaw, clearance))
+    }
+
+    /// Whether the robot's pose at `p` heading `yaw` keeps its limits, and whether the pose
+    /// heading the other way (`yaw + π`: the same footprint, roll and pitch of opposite sign)
+    /// does: `[forward, backward]`, exactly `self.violation(&pose).is_none()` for the pose
+    /// [`Robot::pose_unchecked`] gives and for that pose reversed; its error where the
+    /// footprint lacks terrain.
+    ///
+    /// Cheaper than the pose: the clearance is not computed when neither pose can keep the
+    /// other limits, nor when the cells' height bounds alone leave the belly at least
+    /// `min_clearance` everywhere (a lower bound of the clearance that keeps the limit proves
+    /// the exact one does).
+    pub fn pose_keeps_limits(
+        &self,
+        field: &Heightfield,
+        p: Point2<f64>,
+        yaw: f64,
+    ) -> Result<[bool; 2], TerrainError> {
+        let Some(placed) = self.place(field, p, yaw) else {
+            let pose = self.pose_every_sample(field, p, yaw)?;
+            return Ok([
+                self.violation(&pose).is_none(),
+                self.violation(&pose.reversed()).is_none(),
+            ]);
+        };
+        // The other limits first, with no clearance limit in the way.
+        let pose = placed.pose(self, p, yaw, f64::INFINITY);
+        let keeps = [
+            self.violation(&pose).is_none(),
+            self.violation(&pose.reversed()).is_none(),
+        ];
+        if keeps == [false, false] {
+            return Ok(keeps);
+        }
+        let clearance = placed.clearance(self, field, Some(self.min_clearance));
+        let pose = RobotPose { clearance, ..pose };
+        Ok([
+            keeps[0] && self.violation(&pose).is_none(),
+            keeps[1] && self.violation(&pose.reversed()).is_none(),
+        ])
+    }
+
+    /// The wheels placed on the terrain and the chassis plane, every sample located; `None`
+    /// when a sample has no height.
+    #[inline(always)]
+    fn place(&self, field: &Heightfield, p: Point2<f64>, yaw: f64) -> Option<Placed> {
         let r = self.wheel_radius;
         let wheels = self.wheel_xy();
-        // Every sample's height, looked up as one batch (the same bits as `field.height` of
-        // each: `Heightfield::heights_at`); where one has none, the samples are looked up one
-        // by one below, for the error of the first.
-        let mut points = [Point2::origin(); SAMPLES];
-        let belly_uv = |k: usize| {
-            let (i, j) = (k / BELLY_ACROSS, k % BELLY_ACROSS);
-            (
-                self.chassis_length * (i as f64 / (BELLY_ALONG - 1) as f64 - 0.5),
-                self.chassis_width * (j as f64 / (BELLY_ACROSS - 1) as f64 - 0.5),
-            )
-        };
-        for (w, [u, v]) in wheels.iter().enumerate() {
-            for (k, fa) in PATCH_ALONG.iter().enumerate() {
-                points[w * PATCH_ALONG.len() + k] = at(u + fa * r, *v);
-            }
+        let points = self.sample_points(p, yaw);
+        let mut cells = [Located::default(); SAMPLES];
+        if !field.locate_batch(&points, &mut cells) {
+            return None;
         }
-        for k in 0..BELLY_ALONG * BELLY_ACROSS {
-            let (u, v) = belly_uv(k);
-            points[PATCH_SAMPLES + k] = at(u, v);
-        }
-        let mut heights = [0.0; SAMPLES];
-        if !field.heights_at(&points, &mut heights) {
-            for (q, h) in points.iter().zip(heights.iter_mut()) {
-                *h = height(*q)?;
-            }
-        }
+        let lifts: [f64; PATCH_ALONG.len()] = std::array::from_fn(|k| {
+            let ds = PATCH_ALONG[k] * r;
+            (r * r - ds * ds).sqrt()
+        });
         let mut centres = [[0.0; 3]; WHEEL_COUNT];
         for (i, [u, v]) in wheels.into_iter().enumerate() {
+            let cells = &cells[i * PATCH_ALONG.len()..(i + 1) * PATCH_ALONG.len()];
+            // The wheel's centre is the highest of `height + lift`: the sample with the
+            // highest bound first, then only those whose bound exceeds what is found.
+            let tops: [f64; PATCH_ALONG.len()] =
+                std::array::from_fn(|k| field.cell_height_bound(cells[k].ix, cells[k].iy) + lifts[k]);
+            let first = (1..tops.len()).fold(0, |m, k| if tops[k] > tops[m] { k } else { m });
+            let mut top = field.height_located(cells[first]) + lifts[first];
+            for k in 0..PATCH_ALONG.len() {
+                if k != first && tops[k] > top {
+                    top = top.max(field.height_located(cells[k]) + lifts[k]);
+                }
+            }
+            centres[i] = [u, v, top];
+        }
+        let plane = resting_plane(&centres);
+        let tilt_cos = 1.0 / (1.0 + plane.b * plane.b + plane.c * plane.c).sqrt();
+        let mut belly = [Located::default(); BELLY];
+        belly.copy_from_slice(&cells[PATCH_SAMPLES..]);
+        Some(Placed {
+            centres,
+            plane,
+            tilt_cos,
+            belly,
+        })
+    }
+
+    /// The pose computed the plain way, as it is defined: every one of the 77 samples
+    /// evaluated with [`Heightfield::height`], the error of the first sample without one. The
+    /// path where a sample has no height (for its error), and the tests' reference.
+    #[cold]
+    #[inline(never)]
+    fn pose_every_sample(
+        &self,
+        field: &Heightfield,
+        p: Point2<f64>,
+        yaw: f64,
+    ) -> Result<RobotPose, TerrainError> {
+        let r = self.wheel_radius;
+        let points = self.sample_points(p, yaw);
+        let mut heights = [0.0; SAMPLES];
+        for (q, h) in points.iter().zip(heights.iter_mut()) {
+            *h = sample_height(field, *q)?;
+        }
+        let mut centres = [[0.0; 3]; WHEEL_COUNT];
+        for (i, [u, v]) in self.wheel_xy().into_iter().enumerate() {
             let mut top = f64::NEG_INFINITY;
             for (k, fa) in PATCH_ALONG.iter().enumerate() {
                 let ds = fa * r;
@@ -279,12 +440,10 @@ impl Robot {
             .map(|&(i, j)| (gaps[i] - gaps[j]).abs())
             .fold(0.0, f64::max);
         let roughness = (gaps.iter().map(|g| g * g).sum::<f64>() / WHEEL_COUNT as f64).sqrt();
-        // The chassis' bottom lies (ground_clearance − r) from the wheel-centre plane along its
-        // normal.
         let bottom_offset = (self.ground_clearance - r) / tilt_cos;
         let mut clearance = f64::INFINITY;
-        for k in 0..BELLY_ALONG * BELLY_ACROSS {
-            let (u, v) = belly_uv(k);
+        for k in 0..BELLY {
+            let (u, v) = self.belly_uv(k);
             let h = heights[PATCH_SAMPLES + k];
             clearance = clearance.min((plane.at(u, v) + bottom_offset - h) * tilt_cos);
         }
@@ -302,6 +461,47 @@ impl Robot {
             clearance,
             roughness,
         })
+    }
+
+    /// The belly sample `k`'s position in the chassis' frame (u forward, v left).
+    #[inline]
+    fn belly_uv(&self, k: usize) -> (f64, f64) {
+        let (i, j) = (k / BELLY_ACROSS, k % BELLY_ACROSS);
+        (
+            self.chassis_length * (i as f64 / (BELLY_ALONG - 1) as f64 - 0.5),
+            self.chassis_width * (j as f64 / (BELLY_ACROSS - 1) as f64 - 0.5),
+        )
+    }
+
+    /// Every point a pose at `p` heading `yaw` samples: the wheels' contact patches (wheel by
+    /// wheel, rear to front along each), then the belly's grid.
+    #[inline]
+    fn sample_points(&self, p: Point2<f64>, yaw: f64) -> [Point2<f64>; SAMPLES] {
+        let (s, c) = yaw.sin_cos();
+        let at = |u: f64, v: f64| Point2::new(p.x + u * c - v * s, p.y + u * s + v * c);
+        let r = self.wheel_radius;
+        let mut points = [Point2::origin(); SAMPLES];
+        for (w, [u, v]) in self.wheel_xy().iter().enumerate() {
+            for (k, fa) in PATCH_ALONG.iter().enumerate() {
+                points[w * PATCH_ALONG.len() + k] = at(u + fa * r, *v);
+            }
+        }
+        for k in 0..BELLY {
+            let (u, v) = self.belly_uv(k);
+            points[PATCH_SAMPLES + k] = at(u, v);
+        }
+        points
+    }
+}
+
+/// The height at `q`, or why there is none.
+fn sample_height(field: &Heightfield, q: Point2<f64>) -> Result<f64, TerrainError> {
+    match field.height(q) {
+        Some(h) => Ok(h),
+        None => Err(field
+            .try_sample(q)
+            .err()
+            .unwrap_or(TerrainError::UnknownCell { x: q.x, y: q.y })),
     }
 }
 
@@ -324,6 +524,119 @@ mod tests {
     }
 
     use crate::test_rng::unit as rng;
+
+    /// Bit for bit (`{:?}` of the pose or the error) the same as [`Robot::pose_every_sample`].
+    fn same_as_every_sample(robot: &Robot, field: &Heightfield, p: Point2<f64>, yaw: f64) -> bool {
+        let fast = robot.pose_unchecked(field, p, yaw);
+        let plain = robot.pose_every_sample(field, p, yaw);
+        let same = match (&fast, &plain) {
+            (Ok(a), Ok(b)) => {
+                let bits = |q: &RobotPose| {
+                    let mut v = vec![q.x, q.y, q.yaw, q.height, q.roll_deg, q.pitch_deg];
+                    v.extend([q.step, q.clearance, q.roughness]);
+                    v.extend(q.wheel_support);
+                    v.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+                };
+                bits(a) == bits(b)
+            }
+            _ => format!("{fast:?}") == format!("{plain:?}"),
+        };
+        if !same {
+            eprintln!("at {p:?} yaw {yaw}: {fast:?} vs {plain:?}");
+        }
+        same
+    }
+
+    /// Skipping the samples that cannot decide (by the cells' height bounds) gives the same
+    /// pose, bit for bit, as evaluating all 77: random rough terrains (bicubic and bilinear,
+    /// unknown nodes, offsets up to 3 km), random robots, centres anywhere (on grid lines and
+    /// nodes too, near and past the border) at random and grid headings; and the decision of
+    /// `pose_keeps_limits` is the limits' on that pose, both ways, for random limits. With the
+    /// bounds lowered by a millimetre (a deliberate breakage) this test fails.
+    #[test]
+    fn skipping_samples_gives_the_pose_of_every_sample() {
+        let mut rnd = rng(1313);
+        let (mut poses, mut errors, mut kept) = (0, 0, [0, 0]);
+        for case in 0..60 {
+            let n = 30 + (rnd() * 30.0) as usize;
+            let res = [0.02, 0.05, 0.1, 0.25][case % 4];
+            let offset = if case % 3 == 0 { 3000.0 * (rnd() - 0.5) } else { 0.0 };
+            let amp = [0.005, 0.03, 0.1, 0.3][(case / 4) % 4];
+            let (f1, f2, ph) = (1.0 + 6.0 * rnd(), 1.0 + 6.0 * rnd(), 6.0 * rnd());
+            let mut h = Vec::with_capacity(n * n);
+            for iy in 0..n {
+                for ix in 0..n {
+                    let (x, y) = (ix as f64 * res, iy as f64 * res);
+                    let z = amp * ((f1 * x + ph).sin() * (f2 * y).cos() + 0.5 * (rnd() - 0.5));
+                    h.push(offset + z);
+                }
+            }
+            if case % 5 == 1 {
+                for _ in 0..4 {
+                    let k = (rnd() * (n * n) as f64) as usize;
+                    h[k] = f64::NAN;
+                }
+            }
+            let interpolation = if case % 2 == 0 {
+                Interpolation::Bicubic
+            } else {
+                Interpolation::Bilinear
+            };
+            let grid = ElevationGrid::from_heights(h, n, n, res, [0.0, 0.0]).unwrap();
+            let field = Heightfield::new(grid, interpolation);
+            let scale = (n as f64 * res / 3.0).min(2.0);
+            let mut robot = Robot::default();
+            let s = scale * (0.3 + 0.7 * rnd());
+            robot.chassis_length *= s;
+            robot.chassis_width *= s;
+            robot.wheelbase *= s;
+            robot.track_width *= s;
+            robot.wheel_radius *= s * (0.5 + rnd());
+            robot.ground_clearance = robot.wheel_radius * (0.2 + rnd());
+            robot.max_roll_deg = 5.0 + 40.0 * rnd();
+            robot.max_pitch_up_deg = 5.0 + 40.0 * rnd();
+            robot.max_pitch_down_deg = 5.0 + 40.0 * rnd();
+            robot.max_step = amp * 2.0 * rnd();
+            robot.min_clearance = robot.ground_clearance * (1.2 * rnd() - 0.1);
+            let side = n as f64 * res;
+            for k in 0..200 {
+                let (mut x, mut y) = (side * (rnd() * 1.2 - 0.1), side * (rnd() * 1.2 - 0.1));
+                if k % 4 == 0 {
+                    x = (x / res).round() * res;
+                }
+                if k % 6 == 0 {
+                    y = (y / res).round() * res;
+                }
+                let yaw = if k % 2 == 0 {
+                    std::f64::consts::FRAC_PI_4 * (k % 8) as f64
+                } else {
+                    (rnd() - 0.5) * 8.0
+                };
+                let p = Point2::new(x, y);
+                assert!(same_as_every_sample(&robot, &field, p, yaw), "case {case}");
+                // The decision is the limits' on the plain pose, both ways.
+                let plain = robot.pose_every_sample(&field, p, yaw).map(|q| {
+                    [q, q.reversed()].map(|q| robot.violation(&q).is_none())
+                });
+                let decided = robot.pose_keeps_limits(&field, p, yaw);
+                assert_eq!(format!("{decided:?}"), format!("{plain:?}"), "case {case} at {p:?}, yaw {yaw}");
+                match plain {
+                    Ok(keeps) => {
+                        poses += 1;
+                        for (n, k) in kept.iter_mut().zip(keeps) {
+                            *n += usize::from(k);
+                        }
+                    }
+                    Err(_) => errors += 1,
+                }
+            }
+        }
+        // Poses and errors, poses that keep the limits and that break them, were all tried.
+        assert!(poses > 3000 && errors > 1000, "{poses} poses, {errors} errors");
+        for k in kept {
+            assert!(k > poses / 10 && k < poses * 9 / 10, "{kept:?} of {poses} kept");
+        }
+    }
 
     /// On any plane `z = gx x + gy y`, roll and pitch are the plane's exact Euler angles at the
     /// heading, every wheel touches, and the clearance is the ground clearance.

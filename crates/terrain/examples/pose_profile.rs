@@ -3,7 +3,9 @@
 //! the same for the decision alone (`Robot::pose_keeps_limits`, both ways) and how many poses
 //! keep the limits.
 //!
-//!     cargo run --release -p roughplan-terrain --example pose_profile [ROUNDS]
+//!     cargo run --release -p roughplan-terrain --example pose_profile [ROUNDS] [pose|decision]
+//!
+//! (The second argument runs only that sweep, e.g. for instruction counts.)
 
 use std::time::Instant;
 
@@ -15,6 +17,8 @@ fn main() {
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(5);
+    let only = std::env::args().nth(2);
+    let run = |name: &str| only.as_deref().is_none_or(|o| o == name);
     let grid = synthetic(SyntheticKind::Hills, [25.5, 25.5], 0.1, 1).expect("a valid size");
     let field = Heightfield::new(grid, Interpolation::Bicubic);
     let robot = Robot::default();
@@ -44,18 +48,22 @@ fn main() {
         times.sort_by(f64::total_cmp);
         (1e9 * times[times.len() / 2], 1e9 * times[0], checksum)
     };
-    let (median, min, checksum) = sweep(&|p, yaw| {
-        let q = robot.pose_unchecked(&field, p, yaw).ok()?;
-        Some(q.roll_deg + q.pitch_deg + q.step + q.clearance + q.roughness)
-    });
-    println!(
-        "pose: median {median:.1} ns per pose over {rounds} rounds (min {min:.1}); checksum {checksum:.17e}"
-    );
-    let (median, min, kept) = sweep(&|p, yaw| {
-        let [f, b] = robot.pose_keeps_limits(&field, p, yaw).ok()?;
-        Some(f64::from(u8::from(f) + 2 * u8::from(b)))
-    });
-    println!(
-        "decision: median {median:.1} ns per pose over {rounds} rounds (min {min:.1}); checksum {kept}"
-    );
+    if run("pose") {
+        let (median, min, checksum) = sweep(&|p, yaw| {
+            let q = robot.pose_unchecked(&field, p, yaw).ok()?;
+            Some(q.roll_deg + q.pitch_deg + q.step + q.clearance + q.roughness)
+        });
+        println!(
+            "pose: median {median:.1} ns per pose over {rounds} rounds (min {min:.1}); checksum {checksum:.17e}"
+        );
+    }
+    if run("decision") {
+        let (median, min, kept) = sweep(&|p, yaw| {
+            let [f, b] = robot.pose_keeps_limits(&field, p, yaw).ok()?;
+            Some(f64::from(u8::from(f) + 2 * u8::from(b)))
+        });
+        println!(
+            "decision: median {median:.1} ns per pose over {rounds} rounds (min {min:.1}); checksum {kept}"
+        );
+    }
 }

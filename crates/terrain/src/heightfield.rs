@@ -437,8 +437,7 @@ impl Heightfield {
         use std::mem::size_of;
         let bytes = |b: &CellBounds| {
             b.store.get().map_or(0, |st| {
-                st.cells.len() * size_of::<AtomicU32>()
-                    + st.tiles.len() * size_of::<OnceLock<()>>()
+                st.cells.len() * size_of::<AtomicU32>() + st.tiles.len() * size_of::<OnceLock<()>>()
             })
         };
         HeightfieldMemory {
@@ -525,8 +524,10 @@ impl Heightfield {
         const INSIDE: f64 = 1e-8;
         let g = &self.grid;
         // NaN fails the comparisons; a huge coordinate saturates the cast and fails the bound.
+        // (Through i64: the same truncation for coordinates up to 2^63, at most 2^63 - 1 for
+        // larger ones, which fail the bound as well; cheaper than the cast to usize.)
         if fx >= 0.0 && fy >= 0.0 {
-            let (ix, iy) = (fx as usize, fy as usize);
+            let (ix, iy) = (fx as i64 as usize, fy as i64 as usize);
             let (u, v) = (fx - ix as f64, fy - iy as f64);
             let nx = g.nx();
             if ix < nx - 1
@@ -609,8 +610,8 @@ impl Heightfield {
         let fx = fx.clamp(0.0, (nx - 1) as f64);
         let fy = fy.clamp(0.0, (ny - 1) as f64);
         // Truncation is floor here (fx, fy >= 0).
-        let ix = (fx as usize).min(nx - 2);
-        let iy = (fy as usize).min(ny - 2);
+        let ix = (fx as i64 as usize).min(nx - 2);
+        let iy = (fy as i64 as usize).min(ny - 2);
         Some((ix, iy, fx - ix as f64, fy - iy as f64))
     }
 
@@ -877,7 +878,11 @@ impl Heightfield {
             }
             Interpolation::Bicubic => {
                 let c = self.bernstein_net(ix, iy);
-                let top = c.iter().flatten().copied().fold(f64::NEG_INFINITY, f64::max);
+                let top = c
+                    .iter()
+                    .flatten()
+                    .copied()
+                    .fold(f64::NEG_INFINITY, f64::max);
                 let scale: f64 = corners
                     .iter()
                     .map(|&k| self.hermite_node(k).iter().map(|x| x.abs()).sum::<f64>())

@@ -185,12 +185,18 @@ fn least_squares_plane(points: &[[f64; 3]; WHEEL_COUNT]) -> Plane {
     }
 }
 
-/// The wheels placed and the chassis plane of a pose, and where its belly samples lie.
+/// The wheels placed and the chassis plane of a pose, and its belly's samples.
 struct Placed {
     centres: [[f64; 3]; WHEEL_COUNT],
     plane: Plane,
     tilt_cos: f64,
-    belly: [Located; BELLY],
+    belly: Belly,
+}
+
+/// The belly's samples: their heights, or where they lie (to bound them first).
+enum Belly {
+    Heights([f64; BELLY]),
+    Located([Located; BELLY]),
 }
 
 impl Placed {
@@ -226,29 +232,38 @@ impl Placed {
     ///
     /// The chassis' bottom lies (ground_clearance − r) from the wheel-centre plane along its
     /// normal; a belly sample's clearance is `(bottom − h) · tilt_cos`, `bottom` the bottom's
-    /// height above the sample. The least: the sample whose bound leaves the least first, then
-    /// only those whose bound leaves less than what is found.
+    /// height above the sample, and the clearance the least of them. With `h` replaced by an
+    /// upper bound of it the same rounded operations give at most that bit for bit (each is
+    /// monotone), so a lower bound.
     #[inline(always)]
     fn clearance(&self, robot: &Robot, field: &Heightfield, enough: Option<f64>) -> f64 {
         let (plane, tilt_cos) = (self.plane, self.tilt_cos);
         let bottom_offset = (robot.ground_clearance - robot.wheel_radius) / tilt_cos;
-        let bottoms: [f64; BELLY] = std::array::from_fn(|k| {
+        let bottom = |k: usize| {
             let (u, v) = robot.belly_uv(k);
             plane.at(u, v) + bottom_offset
-        });
-        let least: [f64; BELLY] = std::array::from_fn(|k| {
-            let c = self.belly[k];
-            (bottoms[k] - field.cell_height_bound(c.ix, c.iy)) * tilt_cos
-        });
-        let first = (1..BELLY).fold(0, |m, k| if least[k] < least[m] { k } else { m });
-        if enough.is_some_and(|e| least[first] >= e) {
-            return least[first];
-        }
-        let exact = |k: usize| (bottoms[k] - field.height_located(self.belly[k])) * tilt_cos;
-        let mut clearance = exact(first);
-        for k in 0..BELLY {
-            if k != first && least[k] < clearance {
-                clearance = clearance.min(exact(k));
+        };
+        let mut clearance = f64::INFINITY;
+        match &self.belly {
+            Belly::Heights(heights) => {
+                for (k, h) in heights.iter().enumerate() {
+                    clearance = clearance.min((bottom(k) - h) * tilt_cos);
+                }
+            }
+            Belly::Located(cells) => {
+                if let Some(enough) = enough {
+                    let mut least = f64::INFINITY;
+                    for (k, c) in cells.iter().enumerate() {
+                        let h = field.cell_height_bound(c.ix, c.iy);
+                        least = least.min((bottom(k) - h) * tilt_cos);
+                    }
+                    if least >= enough {
+                        return least;
+                    }
+                }
+                for (k, &c) in cells.iter().enumerate() {
+                    clearance = clearance.min((bottom(k) - field.height_located(c)) * tilt_cos);
+                }
             }
         }
         clearance
@@ -300,21 +315,13 @@ impl Robot {
 
     /// [`Robot::pose`] without validating the robot or the pose (the planners' hot path: both
     /// are checked once per query).
-    ///
-    /// Of the 77 heights the pose samples, only those that can decide a wheel's support or
-    /// the clearance are evaluated: every sample's cell has an upper bound of the terrain
-    /// ([`Heightfield::cell_height_bound`]); a contact-patch sample whose bound plus its lift
-    /// does not exceed the highest found so far cannot raise the wheel, and a belly sample
-    /// whose bound leaves at least the least clearance found so far cannot lower it (the
-    /// rounded operations are monotone, so the bound's expression is at most the exact one's
-    /// bit for bit). The result is the same, bit for bit, as evaluating every sample.
     pub fn pose_unchecked(
         &self,
         field: &Heightfield,
         p: Point2<f64>,
         yaw: f64,
     ) -> Result<RobotPose, TerrainError> {
-        let Some(placed) = self.place(field, p, yaw) else {
+        let Some(placed) = self.place(field, p, yaw, false) else {
             return self.pose_every_sample(field, p, yaw);
         };
         let clearance = placed.clearance(self, field, None);
@@ -327,17 +334,18 @@ impl Robot {
     /// [`Robot::pose_unchecked`] gives and for that pose reversed; its error where the
     /// footprint lacks terrain.
     ///
-    /// Cheaper than the pose: the clearance is not computed when neither pose can keep the
-    /// other limits, nor when the cells' height bounds alone leave the belly at least
-    /// `min_clearance` everywhere (a lower bound of the clearance that keeps the limit proves
-    /// the exact one does).
+    /// Cheaper than the pose: the belly's 35 heights are not evaluated when neither pose can
+    /// keep the other limits, nor when the cells' height bounds
+    /// ([`Heightfield::cell_height_bound`]) alone leave the belly at least `min_clearance`
+    /// above the terrain everywhere (a lower bound of the clearance that keeps the limit
+    /// proves the exact one does).
     pub fn pose_keeps_limits(
         &self,
         field: &Heightfield,
         p: Point2<f64>,
         yaw: f64,
     ) -> Result<[bool; 2], TerrainError> {
-        let Some(placed) = self.place(field, p, yaw) else {
+        let Some(placed) = self.place(field, p, yaw, true) else {
             let pose = self.pose_every_sample(field, p, yaw)?;
             return Ok([
                 self.violation(&pose).is_none(),
@@ -361,41 +369,50 @@ impl Robot {
         ])
     }
 
-    /// The wheels placed on the terrain and the chassis plane, every sample located; `None`
-    /// when a sample has no height.
+    /// The wheels placed on the terrain and the chassis plane, the belly's samples evaluated
+    /// or, with `bound_belly`, only located (for their bounds); `None` when a sample has no
+    /// height.
     #[inline(always)]
-    fn place(&self, field: &Heightfield, p: Point2<f64>, yaw: f64) -> Option<Placed> {
+    fn place(
+        &self,
+        field: &Heightfield,
+        p: Point2<f64>,
+        yaw: f64,
+        bound_belly: bool,
+    ) -> Option<Placed> {
         let r = self.wheel_radius;
-        let wheels = self.wheel_xy();
         let points = self.sample_points(p, yaw);
-        let mut cells = [Located::default(); SAMPLES];
-        if !field.locate_batch(&points, &mut cells) {
-            return None;
-        }
-        let lifts: [f64; PATCH_ALONG.len()] = std::array::from_fn(|k| {
-            let ds = PATCH_ALONG[k] * r;
-            (r * r - ds * ds).sqrt()
-        });
+        // The samples evaluated as one batch (`Heightfield::heights_at`: the bits of `height`
+        // of each).
+        let mut heights = [0.0; SAMPLES];
+        let belly = if bound_belly {
+            let mut cells = [Located::default(); BELLY];
+            if !field.heights_at(&points[..PATCH_SAMPLES], &mut heights[..PATCH_SAMPLES])
+                || !field.locate_batch(&points[PATCH_SAMPLES..], &mut cells)
+            {
+                return None;
+            }
+            Belly::Located(cells)
+        } else {
+            if !field.heights_at(&points, &mut heights) {
+                return None;
+            }
+            let mut belly = [0.0; BELLY];
+            belly.copy_from_slice(&heights[PATCH_SAMPLES..]);
+            Belly::Heights(belly)
+        };
         let mut centres = [[0.0; 3]; WHEEL_COUNT];
-        for (i, [u, v]) in wheels.into_iter().enumerate() {
-            let cells = &cells[i * PATCH_ALONG.len()..(i + 1) * PATCH_ALONG.len()];
-            // The wheel's centre is the highest of `height + lift`: the sample with the
-            // highest bound first, then only those whose bound exceeds what is found.
-            let tops: [f64; PATCH_ALONG.len()] =
-                std::array::from_fn(|k| field.cell_height_bound(cells[k].ix, cells[k].iy) + lifts[k]);
-            let first = (1..tops.len()).fold(0, |m, k| if tops[k] > tops[m] { k } else { m });
-            let mut top = field.height_located(cells[first]) + lifts[first];
-            for k in 0..PATCH_ALONG.len() {
-                if k != first && tops[k] > top {
-                    top = top.max(field.height_located(cells[k]) + lifts[k]);
-                }
+        for (i, [u, v]) in self.wheel_xy().into_iter().enumerate() {
+            let mut top = f64::NEG_INFINITY;
+            for (k, fa) in PATCH_ALONG.iter().enumerate() {
+                let ds = fa * r;
+                let lift = (r * r - ds * ds).sqrt();
+                top = top.max(heights[i * PATCH_ALONG.len() + k] + lift);
             }
             centres[i] = [u, v, top];
         }
         let plane = resting_plane(&centres);
         let tilt_cos = 1.0 / (1.0 + plane.b * plane.b + plane.c * plane.c).sqrt();
-        let mut belly = [Located::default(); BELLY];
-        belly.copy_from_slice(&cells[PATCH_SAMPLES..]);
         Some(Placed {
             centres,
             plane,
@@ -560,7 +577,11 @@ mod tests {
         for case in 0..60 {
             let n = 30 + (rnd() * 30.0) as usize;
             let res = [0.02, 0.05, 0.1, 0.25][case % 4];
-            let offset = if case % 3 == 0 { 3000.0 * (rnd() - 0.5) } else { 0.0 };
+            let offset = if case % 3 == 0 {
+                3000.0 * (rnd() - 0.5)
+            } else {
+                0.0
+            };
             let amp = [0.005, 0.03, 0.1, 0.3][(case / 4) % 4];
             let (f1, f2, ph) = (1.0 + 6.0 * rnd(), 1.0 + 6.0 * rnd(), 6.0 * rnd());
             let mut h = Vec::with_capacity(n * n);
@@ -615,11 +636,15 @@ mod tests {
                 let p = Point2::new(x, y);
                 assert!(same_as_every_sample(&robot, &field, p, yaw), "case {case}");
                 // The decision is the limits' on the plain pose, both ways.
-                let plain = robot.pose_every_sample(&field, p, yaw).map(|q| {
-                    [q, q.reversed()].map(|q| robot.violation(&q).is_none())
-                });
+                let plain = robot
+                    .pose_every_sample(&field, p, yaw)
+                    .map(|q| [q, q.reversed()].map(|q| robot.violation(&q).is_none()));
                 let decided = robot.pose_keeps_limits(&field, p, yaw);
-                assert_eq!(format!("{decided:?}"), format!("{plain:?}"), "case {case} at {p:?}, yaw {yaw}");
+                assert_eq!(
+                    format!("{decided:?}"),
+                    format!("{plain:?}"),
+                    "case {case} at {p:?}, yaw {yaw}"
+                );
                 match plain {
                     Ok(keeps) => {
                         poses += 1;
@@ -632,9 +657,15 @@ mod tests {
             }
         }
         // Poses and errors, poses that keep the limits and that break them, were all tried.
-        assert!(poses > 3000 && errors > 1000, "{poses} poses, {errors} errors");
+        assert!(
+            poses > 3000 && errors > 1000,
+            "{poses} poses, {errors} errors"
+        );
         for k in kept {
-            assert!(k > poses / 10 && k < poses * 9 / 10, "{kept:?} of {poses} kept");
+            assert!(
+                k > poses / 10 && k < poses * 9 / 10,
+                "{kept:?} of {poses} kept"
+            );
         }
     }
 

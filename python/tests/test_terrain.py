@@ -159,16 +159,30 @@ def test_memory_counts_heights_once_derivatives_and_bits():
     h = np.fromfunction(lambda i, j: np.sin(0.2 * j) + 0.01 * i * i, (ny, nx))
     t = Terrain.from_heights(h, resolution=0.5, interpolation="bicubic")
     m = t.memory
-    assert set(m) == {"heights", "derivatives", "known_cells", "slope_bounds", "total"}
+    assert set(m) == {
+        "heights",
+        "derivatives",
+        "known_cells",
+        "slope_bounds",
+        "height_bounds",
+        "total",
+    }
     cells = (nx - 1) * (ny - 1)
     assert m["heights"] == 8 * nx * ny
     assert m["derivatives"] == 24 * nx * ny
     assert m["known_cells"] == 8 * math.ceil(cells / 64)
     assert m["slope_bounds"] == 0
+    assert m["height_bounds"] == 0
     assert m["total"] == m["heights"] + m["derivatives"] + m["known_cells"]
     # A slope-limited plan builds the per-cell bounds (an f32 each): 4 bytes a cell and flags.
     roughplan.astar(t, (1.0, 1.0), (40.0, 30.0), limits=roughplan.Limits(max_slope=85.0))
     after = t.memory
     assert 4 * cells <= after["slope_bounds"] < 5 * cells
     assert after["total"] == m["total"] + after["slope_bounds"]
+    # Checking a drive with the robot's limits builds the per-cell height bounds where its
+    # poses stand (a tile of cells at a time).
+    roughplan.Limits(robot=roughplan.Robot()).check(t, (10.0, 2.0), (10.0, 4.0))
+    robot = t.memory
+    assert 0 < robot["height_bounds"] < 5 * cells
+    assert robot["total"] == after["total"] + robot["height_bounds"]
     assert Terrain.from_heights(h, resolution=0.5, interpolation="bilinear").memory["derivatives"] == 0

@@ -632,7 +632,8 @@ impl PyTerrain {
     /// Bytes held by the terrain's arrays, part by part: {"heights": 8 per node, "derivatives":
     /// 24 per node (bicubic; 0 for bilinear), "known_cells": a bit per cell (plus 4 per node once
     /// Lazy Theta* ran on a terrain with unknown cells), "slope_bounds": 4
-    /// per cell once a slope limit was checked (else 0), "total": their sum}.
+    /// per cell once a slope limit was checked (else 0), "height_bounds": 4 per cell once a
+    /// robot's limits were checked (else 0), "total": their sum}.
     #[getter]
     fn memory(&self) -> std::collections::HashMap<&'static str, usize> {
         let m = self.field.memory();
@@ -641,6 +642,7 @@ impl PyTerrain {
             ("derivatives", m.derivatives),
             ("known_cells", m.known_cells),
             ("slope_bounds", m.slope_bounds),
+            ("height_bounds", m.height_bounds),
             ("total", m.total()),
         ])
     }

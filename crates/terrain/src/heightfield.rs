@@ -1252,6 +1252,7 @@ mod tests {
         assert_eq!(m.derivatives, 24 * nx * ny);
         assert_eq!(m.known_cells, 8 * cells.div_ceil(64));
         assert_eq!(m.slope_bounds, 0, "no slope limit checked yet");
+        assert_eq!(m.height_bounds, 0, "no robot's pose decided yet");
         assert_eq!(m.total(), m.heights + m.derivatives + m.known_cells);
         // About 32 bytes a node: heights once, three derivatives, a bit per cell.
         assert!((m.total() as f64 / (nx * ny) as f64) < 32.2, "{m:?}");
@@ -1266,6 +1267,19 @@ mod tests {
             after.slope_bounds >= 4 * cells && after.slope_bounds < 5 * cells,
             "{after:?}"
         );
+        // The first bounded pose allocates the height bounds: 4 bytes per cell and the flags.
+        let robot = crate::Robot::default();
+        assert!(
+            robot
+                .pose_keeps_limits(&bicubic, Point2::new(20.0, 0.0), 0.0)
+                .is_ok()
+        );
+        let posed = bicubic.memory();
+        assert!(
+            posed.height_bounds >= 4 * cells && posed.height_bounds < 5 * cells,
+            "{posed:?}"
+        );
+        assert_eq!(posed.total(), after.total() + posed.height_bounds);
         let bilinear = Heightfield::new(g, Interpolation::Bilinear).memory();
         assert_eq!(bilinear.derivatives, 0);
         assert_eq!(bilinear.heights, m.heights);

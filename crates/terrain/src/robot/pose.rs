@@ -194,6 +194,8 @@ struct Placed {
 }
 
 /// The belly's samples: their heights, or where they lie (to bound them first).
+// On the stack of one pose computation; boxing the larger variant would allocate per pose.
+#[allow(clippy::large_enum_variant)]
 enum Belly {
     Heights([f64; BELLY]),
     Located([Located; BELLY]),
@@ -665,6 +667,52 @@ mod tests {
             assert!(
                 k > poses / 10 && k < poses * 9 / 10,
                 "{kept:?} of {poses} kept"
+            );
+        }
+    }
+
+    /// How often the decision needs the belly's heights on Hills (the benchmarks' terrains:
+    /// 0.1 m and 0.25 m): the share of poses whose clearance the cells' height bounds alone
+    /// prove, at the four grid axes. `cargo test -p roughplan-terrain --lib belly_bound_stats
+    /// -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "statistics for the docs, not a check"]
+    fn belly_bound_stats() {
+        use crate::{SyntheticKind, synthetic};
+        let robot = Robot::default();
+        for (res, side, seed) in [(0.1, 51.1, 1), (0.25, 40.0, 7)] {
+            let grid = synthetic(SyntheticKind::Hills, [side, side], res, seed).unwrap();
+            let field = Heightfield::new(grid, Interpolation::Bicubic);
+            let g = field.grid();
+            let (mut poses, mut bounded, mut others_fail) = (0, 0, 0);
+            for iy in (0..g.ny()).step_by(3) {
+                for ix in (0..g.nx()).step_by(3) {
+                    let [x, y] = g.node_position(ix, iy);
+                    for a in 0..4 {
+                        let yaw = a as f64 * std::f64::consts::FRAC_PI_4;
+                        let Some(placed) = robot.place(&field, Point2::new(x, y), yaw, true) else {
+                            continue;
+                        };
+                        poses += 1;
+                        let pose = placed.pose(&robot, Point2::new(x, y), yaw, f64::INFINITY);
+                        if robot.violation(&pose).is_some()
+                            && robot.violation(&pose.reversed()).is_some()
+                        {
+                            others_fail += 1;
+                            continue;
+                        }
+                        let c = placed.clearance(&robot, &field, Some(robot.min_clearance));
+                        let exact = placed.clearance(&robot, &field, None);
+                        if c != exact {
+                            bounded += 1;
+                        }
+                    }
+                }
+            }
+            eprintln!(
+                "Hills at {res} m: {poses} poses, {:.1} % fail the other limits both ways, {:.1} % have the clearance proven by the bounds",
+                100.0 * others_fail as f64 / poses as f64,
+                100.0 * bounded as f64 / poses as f64
             );
         }
     }

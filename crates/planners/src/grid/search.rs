@@ -56,7 +56,7 @@ pub(crate) struct Task<'c> {
     pub astar: bool,
     /// Polled every [`CANCEL_POLL`] expanded nodes.
     pub cancel: Option<&'c Cancel>,
-    /// Forces Dijkstra's look-ahead on or off (`None`: by the grid's size). The results are
+    /// Forces Dijkstra's look-ahead (its batches) on or off (`None`: by the grid's size). The results are
     /// the same either way; tests compare the two.
     pub lookahead: Option<bool>,
 }
@@ -99,8 +99,8 @@ pub(crate) fn search<M: Metric + ?Sized>(
     }
 }
 
-/// Grids of at least this many nodes (512²) are searched with Dijkstra's look-ahead (see
-/// [`Window`]): their search state and heights (20 bytes per node, 5 MiB here) outgrow the
+/// Grids of at least this many nodes (512²) are searched with Dijkstra's look-ahead, now its
+/// batches in node order with prefetches ahead (see [`run_batches`]): their search state and heights (20 bytes per node, 5 MiB here) outgrow the
 /// L2 cache. Measured on the 2-core VM (docs/benchmarks.md, "Big maps"): 5 % slower at 256²,
 /// 5 % faster at 512², 12 % at 1024², and at 4096² 1.5× (with huge pages).
 pub(crate) const LOOK_AHEAD_MIN_NODES: usize = 1 << 18;
@@ -123,7 +123,7 @@ fn node_point(field: &Heightfield, nx: usize, k: usize) -> Point3<f64> {
 
 /// The state of a search, and the relaxation of one edge.
 ///
-/// `AHEAD`: Dijkstra with look-ahead (see [`Window`]); `next` then holds the queue's first
+/// `AHEAD`: Dijkstra with look-ahead (see [`run_batches`]); `next` then holds the queue's first
 /// entry, taken out so that the loop can see its key before committing to it.
 struct State<'a, M: ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bool> {
     graph: &'a Graph<'a>,
@@ -178,8 +178,13 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
     /// then knows that the search's stores leave them alone, keeps the grid's dimensions and
     /// buffers in registers, and drops the metric's range checks of interior nodes (a tenth
     /// fewer instructions than reading them through `self`).
+    ///
+    /// `BATCH`: `k` is expanded as part of a batch in node order (see [`run_batches`]), so
+    /// an edge that reaches `m` at exactly its cost makes `k` its parent when `k` comes
+    /// before `m`'s parent in the queue's order (what the plain loop does by expanding it
+    /// first), and an edge that may tie is not skipped.
     #[inline(always)]
-    fn relax(
+    fn relax<const BATCH: bool>(
         &mut self,
         field: &Heightfield,
         metric: &M,
@@ -192,9 +197,15 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
         }
         // No way through `k` can improve a node that is already as cheap as `k` plus the
         // edge's least possible cost (so Dijkstra never improves a settled node); this also
-        // saves computing most edge costs that would not improve anything.
+        // saves computing most edge costs that would not improve anything. In a batch, a way
+        // as cheap as the node's cost can still change its parent: only cheaper nodes are
+        // skipped.
         let cm = self.costs[m];
-        if cm <= gk + floor {
+        if if BATCH {
+            cm < gk + floor
+        } else {
+            cm <= gk + floor
+        } {
             return Ok(());
         }
         if !TRIVIAL && !self.graph.edge_allowed(k, m, (ix, iy), (jx, jy)) {
@@ -216,8 +227,23 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
             }
             let key = self.key((m, jx, jy), gm);
             self.push(key, m as u32);
+        } else if BATCH && gm == cm {
+            self.tie(m, k, gk);
         }
         Ok(())
+    }
+
+    /// In a batch, `k` (of cost `gk`) reaches `m` at exactly `m`'s cost: `k` becomes `m`'s
+    /// parent if the plain loop would have expanded it before `m`'s parent, i.e. if it comes
+    /// first in the queue's order (key, then node). Every parent has been expanded, so its
+    /// cost is its key.
+    #[cold]
+    #[inline(never)]
+    fn tie(&mut self, m: usize, k: usize, gk: f64) {
+        let p = self.parents[m];
+        if p != NO_PARENT && Entry::new(gk, k as u32) > Entry::new(self.costs[p as usize], p) {
+            self.parents[m] = k as u32;
+        }
     }
 
     /// Queues node `m` at `key`; with `AHEAD`, an entry before `next` takes its place.
@@ -284,8 +310,11 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
 
     /// Expands node `entry.node() = (ix, iy)` unless its entry is stale (or, for A*, it is
     /// settled already). True when it is the goal (then it is not expanded).
+    ///
+    /// `BATCH`: the entry is known to be live, and it is expanded as part of a batch (see
+    /// [`State::relax`]).
     #[inline(always)]
-    fn expand(
+    fn expand<const BATCH: bool>(
         &mut self,
         field: &Heightfield,
         metric: &M,
@@ -301,7 +330,7 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
                 return Ok(false);
             }
             self.closed.set(k);
-        } else if !Self::live(&self.costs, entry) {
+        } else if !BATCH && !Self::live(&self.costs, entry) {
             return Ok(false);
         }
         self.expanded += 1;
@@ -318,14 +347,14 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
             // `NEIGHBOURS`, unrolled, with no range tests.
             let (up, down) = (k + nx, k - nx);
             let (f, me, straight, diagonal) = (field, metric, floor_straight, floor_diagonal);
-            self.relax(f, me, from, (k + 1, ix + 1, iy), straight)?;
-            self.relax(f, me, from, (k - 1, ix - 1, iy), straight)?;
-            self.relax(f, me, from, (up, ix, iy + 1), straight)?;
-            self.relax(f, me, from, (down, ix, iy - 1), straight)?;
-            self.relax(f, me, from, (up + 1, ix + 1, iy + 1), diagonal)?;
-            self.relax(f, me, from, (up - 1, ix - 1, iy + 1), diagonal)?;
-            self.relax(f, me, from, (down + 1, ix + 1, iy - 1), diagonal)?;
-            self.relax(f, me, from, (down - 1, ix - 1, iy - 1), diagonal)?;
+            self.relax::<BATCH>(f, me, from, (k + 1, ix + 1, iy), straight)?;
+            self.relax::<BATCH>(f, me, from, (k - 1, ix - 1, iy), straight)?;
+            self.relax::<BATCH>(f, me, from, (up, ix, iy + 1), straight)?;
+            self.relax::<BATCH>(f, me, from, (down, ix, iy - 1), straight)?;
+            self.relax::<BATCH>(f, me, from, (up + 1, ix + 1, iy + 1), diagonal)?;
+            self.relax::<BATCH>(f, me, from, (up - 1, ix - 1, iy + 1), diagonal)?;
+            self.relax::<BATCH>(f, me, from, (down + 1, ix + 1, iy - 1), diagonal)?;
+            self.relax::<BATCH>(f, me, from, (down - 1, ix - 1, iy - 1), diagonal)?;
         } else {
             for (dx, dy) in NEIGHBOURS {
                 let jx = ix.wrapping_add_signed(dx);
@@ -336,7 +365,7 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
                     } else {
                         floor_straight
                     };
-                    self.relax(field, metric, from, (jy * nx + jx, jx, jy), floor)?;
+                    self.relax::<BATCH>(field, metric, from, (jy * nx + jx, jx, jy), floor)?;
                 }
             }
         }
@@ -344,59 +373,163 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
     }
 }
 
-/// Dijkstra's look-ahead: the next few entries to expand, taken from the queue early so that
-/// the rows they will read can be prefetched while the ones before them are expanded.
+/// Dijkstra's batches: the entries of the queue whose keys lie below the first one's key
+/// plus `floor`, a lower bound of every edge's cost (`floor > 0`), taken out together and
+/// expanded in the order of their nodes (row-major), the rows each will read prefetched a few
+/// expansions ahead.
 ///
-/// Taking entries early changes nothing when every entry in the window has a key below the
-/// first one's key plus `floor`, a lower bound of every edge's cost (`floor > 0`): expanding
-/// an entry of key `g` only pushes keys `>= g + floor` (rounding is monotone), which come
-/// after every entry behind it in the window, and cannot lower the cost of any of their nodes
-/// (a node's cost is at most its entry's key), so an entry that was live when taken is still
-/// live, and a stale one still stale, when its turn comes. The nodes are expanded in exactly
-/// the order, and with exactly the results, of the loop without look-ahead. A metric with no
-/// positive `floor` gets a window of one: no look-ahead. The same lower bound already lets
-/// `relax` skip edges (see `Metric::planar_rate`).
-struct Window {
-    /// Entries with their node's `(ix, iy)`, a ring from `head`.
-    ring: [(Entry, u32, u32); WINDOW],
-    head: usize,
-    len: usize,
+/// On a big grid consecutive entries in the queue's order lie all along the front, rows
+/// apart, and each expansion reads three rows of costs and heights that have left the caches
+/// since the front last passed; in node order, one expansion's rows are mostly the previous
+/// one's. A batch is about one layer of the front (the keys of queued nodes span an edge's
+/// cost or so).
+///
+/// The order within a batch changes no cost, parent or count. Expanding a node of key `g`
+/// only reaches nodes at `>= g + floor` (rounding is monotone), which is above every key in
+/// the batch: it cannot lower the cost of any node of the batch (a node's cost is at most its
+/// entry's key), so an entry live when the batch is taken stays live, and what each
+/// expansion pushes comes after the whole batch, as in the plain loop, which expands exactly
+/// the batch's live entries next, in the queue's order. Each node outside the batch ends up
+/// with the least of the ways offered to it, whatever their order; of equally cheap ways the
+/// plain loop keeps the first one expanded, and [`State::relax`] keeps the one whose node
+/// comes first in the queue's order (which is the same node: nodes are expanded in that
+/// order, each at a key equal to its final cost). The goal, when the batch holds it, is
+/// expanded last, after exactly the entries before it in the queue's order. The queue may
+/// hold other stale entries than the plain loop's; it pops the live ones in the same order
+/// whatever else it holds. A unit test compares the two loops bit for bit.
+fn run_batches<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bool>(
+    s: &mut State<'_, M, TRIVIAL, ASTAR, AHEAD>,
+    (field, metric): (&Heightfield, &M),
+    (goal, cancel): (Option<u32>, Option<&Cancel>),
+    floors: (f64, f64),
+) -> Result<bool, PlanError> {
+    let nx = field.grid().nx();
+    let nx32 = nx as u32;
+    let coords = |node: u32| ((node % nx32) as usize, (node / nx32) as usize);
+    // `s.next` holds the queue's first entry only with `AHEAD`.
+    debug_assert!(AHEAD && !ASTAR);
+    let mut batch: Vec<u32> = Vec::new();
+    let mut order = NodeOrder::new(field.grid().nx() * field.grid().ny());
+    while let Some(first) = s.next {
+        let limit = first.key() + floors.0;
+        let mut goal_entry = None;
+        batch.clear();
+        s.pop();
+        let mut e = first;
+        loop {
+            if State::<M, TRIVIAL, ASTAR, AHEAD>::live(&s.costs, e) {
+                if goal == Some(e.node()) {
+                    goal_entry = Some(e);
+                    break;
+                }
+                batch.push(e.node());
+            }
+            match s.next {
+                Some(n) if n.key() < limit => {
+                    s.pop();
+                    e = n;
+                }
+                _ => break,
+            }
+        }
+        #[cfg(test)]
+        tests::LONGEST_BATCH.with(|w| w.set(w.get().max(batch.len())));
+        order.sort(&mut batch);
+        let prefetch = |s: &State<'_, M, TRIVIAL, ASTAR, AHEAD>, node: u32| {
+            let (ix, _) = coords(node);
+            s.prefetch(nx, (node as usize, ix));
+        };
+        for &node in batch.iter().take(PREFETCH_AHEAD) {
+            prefetch(s, node);
+        }
+        for i in 0..batch.len() {
+            if let Some(&ahead) = batch.get(i + PREFETCH_AHEAD) {
+                prefetch(s, ahead);
+            }
+            let node = batch[i];
+            let entry = Entry::new(s.costs[node as usize], node);
+            s.expand::<true>(field, metric, entry, coords(node), (goal, cancel), floors)?;
+        }
+        if let Some(e) = goal_entry {
+            return s.expand::<true>(field, metric, e, coords(e.node()), (goal, cancel), floors);
+        }
+    }
+    Ok(false)
 }
 
-/// Entries in the look-ahead window: the rows of the first are prefetched that many
-/// expansions before it is expanded.
-const WINDOW: usize = 8;
+/// Puts a batch's nodes in ascending order of `node >> shift`, the group of `2^shift >= 8`
+/// consecutive nodes (a cache line of costs or more) they lie in; the order within a group
+/// does not matter for the caches, and no order matters for the results.
+///
+/// A least-significant-digit radix sort in two passes of `digit` bits (at most
+/// [`MAX_DIGIT_BITS`], so that both digits' counts sit in the L1 cache): a batch holds up to
+/// a front's length of nodes (about 1400 on average at 1024², 8000 at 4096²), and a
+/// comparison sort took 112 instructions per node at 4096², a quarter of an expansion's.
+struct NodeOrder {
+    shift: u32,
+    digit: u32,
+    scratch: Vec<u32>,
+    counts: [Vec<u32>; 2],
+}
 
-impl Window {
-    fn new() -> Self {
-        Window {
-            ring: [(Entry::new(0.0, 0), 0, 0); WINDOW],
-            head: 0,
-            len: 0,
+/// Most bits per digit of [`NodeOrder`]'s radix sort.
+const MAX_DIGIT_BITS: u32 = 10;
+
+/// Batches shorter than this are sorted by comparisons.
+const MIN_RADIX: usize = 256;
+
+impl NodeOrder {
+    /// For batches of nodes below `n`.
+    fn new(n: usize) -> Self {
+        let bits = usize::BITS - n.saturating_sub(1).leading_zeros();
+        let shift = bits.saturating_sub(2 * MAX_DIGIT_BITS).max(3);
+        let digit = (bits.saturating_sub(shift)).div_ceil(2).max(1);
+        NodeOrder {
+            shift,
+            digit,
+            scratch: Vec::new(),
+            counts: [vec![0; 1 << digit], vec![0; 1 << digit]],
         }
     }
 
-    #[inline(always)]
-    fn first_key(&self) -> Option<f64> {
-        (self.len > 0).then(|| self.ring[self.head].0.key())
-    }
-
-    #[inline(always)]
-    fn push(&mut self, item: (Entry, u32, u32)) {
-        self.ring[(self.head + self.len) % WINDOW] = item;
-        self.len += 1;
-    }
-
-    #[inline(always)]
-    fn pop(&mut self) -> Option<(Entry, u32, u32)> {
-        (self.len > 0).then(|| {
-            let item = self.ring[self.head];
-            self.head = (self.head + 1) % WINDOW;
-            self.len -= 1;
-            item
-        })
+    fn sort(&mut self, batch: &mut [u32]) {
+        let (shift, digit) = (self.shift, self.digit);
+        if batch.len() < MIN_RADIX {
+            batch.sort_unstable_by_key(|&node| node >> shift);
+            return;
+        }
+        let mask = (1 << digit) - 1;
+        let [low, high] = &mut self.counts;
+        low.fill(0);
+        high.fill(0);
+        for &node in batch.iter() {
+            let key = node >> shift;
+            low[(key & mask) as usize] += 1;
+            high[(key >> digit & mask) as usize] += 1;
+        }
+        // Each digit's first place.
+        for counts in [&mut *low, &mut *high] {
+            let mut at = 0;
+            for c in counts.iter_mut() {
+                (*c, at) = (at, at + *c);
+            }
+        }
+        self.scratch.resize(batch.len(), 0);
+        for &node in batch.iter() {
+            let slot = &mut low[(node >> shift & mask) as usize];
+            self.scratch[*slot as usize] = node;
+            *slot += 1;
+        }
+        for &node in self.scratch.iter() {
+            let slot = &mut high[(node >> shift >> digit & mask) as usize];
+            batch[*slot as usize] = node;
+            *slot += 1;
+        }
     }
 }
+
+/// How many expansions ahead a batch prefetches the rows of a node.
+const PREFETCH_AHEAD: usize = 8;
 
 #[cold]
 #[inline(never)]
@@ -479,40 +612,13 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: 
     let nx32 = nx as u32;
     // 32-bit division: the grid has fewer than 2^32 nodes.
     let coords = |node: u32| (node % nx32, node / nx32);
-    if AHEAD {
-        let mut window = Window::new();
-        loop {
-            // Fill the window with entries that come before anything their predecessors'
-            // expansions can push (see `Window`).
-            while window.len < WINDOW {
-                let Some(e) = s.next else { break };
-                if window
-                    .first_key()
-                    .is_some_and(|g| !(e.key() < g + floor_straight))
-                {
-                    break;
-                }
-                s.pop();
-                let (ix, iy) = coords(e.node());
-                s.prefetch(nx, (e.node() as usize, ix as usize));
-                window.push((e, ix, iy));
-                #[cfg(test)]
-                tests::LONGEST_WINDOW.with(|w| w.set(w.get().max(window.len)));
-            }
-            let Some((entry, ix, iy)) = window.pop() else {
-                break;
-            };
-            let at = (ix as usize, iy as usize);
-            if s.expand(field, metric, entry, at, (goal, cancel), floors)? {
-                reached = true;
-                break;
-            }
-        }
+    if AHEAD && floor_straight > 0.0 {
+        reached = run_batches(&mut s, (field, metric), (goal, cancel), floors)?;
     } else {
         while let Some(entry) = s.pop() {
             let (ix, iy) = coords(entry.node());
             let at = (ix as usize, iy as usize);
-            if s.expand(field, metric, entry, at, (goal, cancel), floors)? {
+            if s.expand::<false>(field, metric, entry, at, (goal, cancel), floors)? {
                 reached = true;
                 break;
             }
@@ -535,11 +641,11 @@ mod tests {
     use std::cell::Cell;
 
     thread_local! {
-        /// The most entries the look-ahead window has held (on this thread).
-        pub(super) static LONGEST_WINDOW: Cell<usize> = const { Cell::new(0) };
+        /// The most live entries a batch has held (on this thread).
+        pub(super) static LONGEST_BATCH: Cell<usize> = const { Cell::new(0) };
     }
 
-    /// Searches with and without look-ahead; returns the longest window seen.
+    /// Searches with and without look-ahead; returns the longest batch seen.
     fn same_with_and_without_look_ahead<M: Metric + ?Sized>(
         field: &Heightfield,
         metric: &M,
@@ -560,7 +666,7 @@ mod tests {
             search(&graph, field, metric, task).unwrap()
         };
         let plain = run(false);
-        LONGEST_WINDOW.with(|w| w.set(0));
+        LONGEST_BATCH.with(|w| w.set(0));
         let ahead = run(true);
         let what = format!("{} from {start} to {goal:?}, {limits:?}", metric.name());
         let bits = |c: &[f64]| c.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
@@ -573,7 +679,7 @@ mod tests {
             reached > if goal.is_some() { 4 } else { 1000 },
             "{what}: {reached}"
         );
-        LONGEST_WINDOW.with(|w| w.get())
+        LONGEST_BATCH.with(|w| w.get())
     }
 
     fn field(nx: usize, ny: usize, r: f64, h: impl Fn(f64, f64) -> f64) -> Heightfield {
@@ -607,12 +713,13 @@ mod tests {
                     let w = same_with_and_without_look_ahead(f, metric, limits, start, goal);
                     longest = longest.max(w);
                 }
-                // No planar rate: no look-ahead, and still the same.
+                // No planar rate: no batches, and still the same.
                 let w = same_with_and_without_look_ahead(f, &Slope::default(), limits, start, goal);
-                assert_eq!(w, 1, "a window without a floor");
+                assert_eq!(w, 0, "a batch without a floor");
             }
         }
-        assert_eq!(longest, WINDOW, "the window fills");
+        // Batches of more than the prefetch distance, so the prefetches ahead are exercised.
+        assert!(longest > 4 * PREFETCH_AHEAD, "the longest batch: {longest}");
     }
 
     #[test]
@@ -620,6 +727,43 @@ mod tests {
         assert!(!look_ahead(LOOK_AHEAD_MIN_NODES - 1, None));
         assert!(look_ahead(LOOK_AHEAD_MIN_NODES, None));
         assert!(look_ahead(4, Some(true)) && !look_ahead(1 << 30, Some(false)));
+    }
+
+    #[test]
+    fn node_order_sorts_by_group_and_keeps_the_nodes() {
+        let mut state = 12345u64;
+        let mut next = |n: u64| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            ((state >> 33) % n) as u32
+        };
+        for (n, len) in [
+            (100usize, 50),
+            (1 << 20, 5000),
+            (1 << 26, 3000),
+            (u32::MAX as usize, 999),
+        ] {
+            let mut order = NodeOrder::new(n);
+            assert!(order.shift >= 3 && order.digit <= MAX_DIGIT_BITS);
+            assert!(
+                (n as u64 - 1) >> order.shift < 1 << (2 * order.digit),
+                "{n}"
+            );
+            for round in 0..3 {
+                let mut batch: Vec<u32> = (0..len + round).map(|_| next(n as u64)).collect();
+                let mut want = batch.clone();
+                order.sort(&mut batch);
+                let shift = order.shift;
+                assert!(
+                    batch.windows(2).all(|w| w[0] >> shift <= w[1] >> shift),
+                    "{n} {len}"
+                );
+                batch.sort_unstable();
+                want.sort_unstable();
+                assert_eq!(batch, want, "{n} {len}: the same nodes");
+            }
+        }
     }
 
     #[test]

@@ -457,74 +457,60 @@ fn run_batches<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const
     Ok(false)
 }
 
-/// Puts a batch's nodes in ascending order of `node >> shift`, the group of `2^shift >= 8`
-/// consecutive nodes (a cache line of costs or more) they lie in; the order within a group
-/// does not matter for the caches, and no order matters for the results.
+/// Puts a batch's nodes in ascending order of `node >> shift`, the band of `2^shift`
+/// consecutive nodes (at most [`BUCKETS`] bands over the grid: a row or a few rows on a big
+/// grid) they lie in. The order within a band does not matter for the caches (a band's
+/// nodes, with the rows above and below, fit in them), and no order matters for the results.
 ///
-/// A least-significant-digit radix sort in two passes of `digit` bits (at most
-/// [`MAX_DIGIT_BITS`], so that both digits' counts sit in the L1 cache): a batch holds up to
-/// a front's length of nodes (about 1400 on average at 1024², 8000 at 4096²), and a
-/// comparison sort took 112 instructions per node at 4096², a quarter of an expansion's.
+/// A counting sort, one pass: a batch holds up to a front's length of nodes (about 1400 on
+/// average at 1024², 8000 at 4096²), and a comparison sort took 112 instructions per node at
+/// 4096², a quarter of an expansion's.
 struct NodeOrder {
     shift: u32,
-    digit: u32,
     scratch: Vec<u32>,
-    counts: [Vec<u32>; 2],
+    counts: Vec<u32>,
 }
 
-/// Most bits per digit of [`NodeOrder`]'s radix sort.
-const MAX_DIGIT_BITS: u32 = 10;
+/// The most bands [`NodeOrder`] sorts into (their counts fill 8 KiB).
+const BUCKETS: usize = 1 << 11;
 
 /// Batches shorter than this are sorted by comparisons.
-const MIN_RADIX: usize = 256;
+const MIN_COUNTING: usize = 128;
 
 impl NodeOrder {
     /// For batches of nodes below `n`.
     fn new(n: usize) -> Self {
         let bits = usize::BITS - n.saturating_sub(1).leading_zeros();
-        let shift = bits.saturating_sub(2 * MAX_DIGIT_BITS).max(3);
-        let digit = (bits.saturating_sub(shift)).div_ceil(2).max(1);
         NodeOrder {
-            shift,
-            digit,
+            shift: bits.saturating_sub(BUCKETS.trailing_zeros()),
             scratch: Vec::new(),
-            counts: [vec![0; 1 << digit], vec![0; 1 << digit]],
+            counts: vec![0; BUCKETS],
         }
     }
 
-    fn sort(&mut self, batch: &mut [u32]) {
-        let (shift, digit) = (self.shift, self.digit);
-        if batch.len() < MIN_RADIX {
+    fn sort(&mut self, batch: &mut Vec<u32>) {
+        let shift = self.shift;
+        if batch.len() < MIN_COUNTING {
             batch.sort_unstable_by_key(|&node| node >> shift);
             return;
         }
-        let mask = (1 << digit) - 1;
-        let [low, high] = &mut self.counts;
-        low.fill(0);
-        high.fill(0);
+        let counts = &mut self.counts;
+        counts.fill(0);
         for &node in batch.iter() {
-            let key = node >> shift;
-            low[(key & mask) as usize] += 1;
-            high[(key >> digit & mask) as usize] += 1;
+            counts[(node >> shift) as usize % BUCKETS] += 1;
         }
-        // Each digit's first place.
-        for counts in [&mut *low, &mut *high] {
-            let mut at = 0;
-            for c in counts.iter_mut() {
-                (*c, at) = (at, at + *c);
-            }
+        // Each band's first place.
+        let mut at = 0;
+        for c in counts.iter_mut() {
+            (*c, at) = (at, at + *c);
         }
         self.scratch.resize(batch.len(), 0);
         for &node in batch.iter() {
-            let slot = &mut low[(node >> shift & mask) as usize];
+            let slot = &mut counts[(node >> shift) as usize % BUCKETS];
             self.scratch[*slot as usize] = node;
             *slot += 1;
         }
-        for &node in self.scratch.iter() {
-            let slot = &mut high[(node >> shift >> digit & mask) as usize];
-            batch[*slot as usize] = node;
-            *slot += 1;
-        }
+        std::mem::swap(batch, &mut self.scratch);
     }
 }
 
@@ -730,7 +716,7 @@ mod tests {
     }
 
     #[test]
-    fn node_order_sorts_by_group_and_keeps_the_nodes() {
+    fn node_order_sorts_by_band_and_keeps_the_nodes() {
         let mut state = 12345u64;
         let mut next = |n: u64| {
             state = state
@@ -740,16 +726,13 @@ mod tests {
         };
         for (n, len) in [
             (100usize, 50),
+            (5000, 300),
             (1 << 20, 5000),
             (1 << 26, 3000),
             (u32::MAX as usize, 999),
         ] {
             let mut order = NodeOrder::new(n);
-            assert!(order.shift >= 3 && order.digit <= MAX_DIGIT_BITS);
-            assert!(
-                (n as u64 - 1) >> order.shift < 1 << (2 * order.digit),
-                "{n}"
-            );
+            assert!((n as u64 - 1) >> order.shift < BUCKETS as u64, "{n}");
             for round in 0..3 {
                 let mut batch: Vec<u32> = (0..len + round).map(|_| next(n as u64)).collect();
                 let mut want = batch.clone();

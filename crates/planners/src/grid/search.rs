@@ -99,10 +99,11 @@ pub(crate) fn search<M: Metric + ?Sized>(
     }
 }
 
-/// Grids of at least this many nodes (512²) are searched with Dijkstra's look-ahead, now its
-/// batches in node order with prefetches ahead (see [`run_batches`]): their search state and heights (20 bytes per node, 5 MiB here) outgrow the
-/// L2 cache. Measured on the 2-core VM (docs/benchmarks.md, "Big maps"): 5 % slower at 256²,
-/// 5 % faster at 512², 12 % at 1024², and at 4096² 1.5× (with huge pages).
+/// Grids of at least this many nodes (512²) are searched with Dijkstra's look-ahead, its
+/// batches in node order (see [`run_batches`]): their search state and heights (20 bytes per
+/// node, 5 MiB here) outgrow the L2 cache. The threshold was measured for the look-ahead's
+/// first form, a window of the next 8 entries (docs/benchmarks.md, "Big maps": 5 % slower at
+/// 256², 5 % faster at 512², 12 % at 1024²), and kept for the batches.
 pub(crate) const LOOK_AHEAD_MIN_NODES: usize = 1 << 18;
 
 /// Whether a Dijkstra search of `n` nodes looks ahead: by size, unless the task says.

@@ -464,8 +464,8 @@ fn run_batches<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const
 /// nodes, with the rows above and below, fit in them), and no order matters for the results.
 ///
 /// A counting sort, one pass: a batch holds up to a front's length of nodes (about 1400 on
-/// average at 1024², 8000 at 4096²), and a comparison sort took 112 instructions per node at
-/// 4096², a quarter of an expansion's.
+/// average at 1024², 5700 at 4096²), and a comparison sort took 122 instructions per node at
+/// 4096² (cachegrind), a quarter of an expansion's; this pass takes 26–30.
 struct NodeOrder {
     shift: u32,
     scratch: Vec<u32>,

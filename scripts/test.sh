@@ -13,6 +13,9 @@ cargo test --workspace --exclude roughplan-py
 echo "== stub check of the native module"
 python3 -m mypy.stubtest roughplan._native --ignore-missing-stub --ignore-disjoint-bases
 
+echo "== type check of the Python package"
+python3 -m mypy python/roughplan
+
 echo "== a headless browser for the 3D view's test (Debian's chromium)"
 if command -v chromium >/dev/null 2>&1; then
     echo "chromium is installed"

@@ -449,7 +449,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         return EXIT_NO_PATH
 
     os.makedirs(args.out, exist_ok=True)
-    eval_metrics = [roughplan.Distance(), roughplan.HeightVariation(), roughplan.Slope(),
+    eval_metrics: List[Any] = [roughplan.Distance(), roughplan.HeightVariation(), roughplan.Slope(),
                     make_metric("combined", args.planner, terrain, weights, limits, robot=robot), roughplan.Energy()]
     eval_names = ["distance", "height", "slope", "combined", "energy"]
     if robot is not None or args.metric == "traversability" or (weights is not None and len(weights) == 4):
@@ -597,7 +597,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 def check_html_target(out: str) -> None:
     """Fails early (before any planning) when the 3D view cannot be written to ``out``."""
     try:
-        import plotly  # noqa: F401
+        import plotly  # type: ignore[import-untyped]  # noqa: F401
     except ImportError:
         raise UsageError("--html needs plotly: pip install 'roughplan[view]' (or pip install plotly)") from None
     if os.path.isdir(out):

@@ -489,7 +489,7 @@ def run(config: Config) -> Dict[str, Any]:
     for res in config.resolutions:
         bar.stage(f"Fig. 7/8: Dijkstra {res:g} m x {config.runs}")
         tl = time.perf_counter()
-        t_r = terrain if abs(res - config.resolution) < 1e-12 else problem.load_terrain(spec, res, config.preprocess, config.source)
+        t_r = terrain if abs(res - float(config.resolution)) < 1e-12 else problem.load_terrain(spec, res, config.preprocess, config.source)
         load_s = time.perf_counter() - tl if t_r is not terrain else timings["terrain"]
         entry: Dict[str, Any] = {"resolution_m": res, "shape": list(t_r.shape), "terrain_seconds": load_s,
                                  "seconds": [], "found": False, "distance_m": float("nan"),
@@ -516,13 +516,13 @@ def run(config: Config) -> Dict[str, Any]:
     paths: Dict[Tuple[str, str], np.ndarray] = {}
     for m in TABLE_METRICS:
         bar.stage(f"Table 1: Dijkstra {m}")
-        d = roughplan.dijkstra(terrain, start, goal, metric=plan_metrics["dijkstra"][m], limits=limits)
-        row = Table1Row("dijkstra", m, d.found, config.step, planning_s=d.seconds,
-                        planner_cost=d.cost if d.found else None)
-        if d.found:
-            paths[("dijkstra", m)] = d.path
-            row.measures = measure(d.path, terrain, config.step, fixed)
-            row.own_costs = own_costs(d.path, terrain, plan_metrics["dijkstra"])
+        dj = roughplan.dijkstra(terrain, start, goal, metric=plan_metrics["dijkstra"][m], limits=limits)
+        row = Table1Row("dijkstra", m, dj.found, config.step, planning_s=dj.seconds,
+                        planner_cost=dj.cost if dj.found else None)
+        if dj.found:
+            paths[("dijkstra", m)] = dj.path
+            row.measures = measure(dj.path, terrain, config.step, fixed)
+            row.own_costs = own_costs(dj.path, terrain, plan_metrics["dijkstra"])
         table.append(row)
         bar.advance(1)
 
@@ -594,7 +594,7 @@ def run(config: Config) -> Dict[str, Any]:
         "rrt_sweep": rrt_sweep,
         "dijkstra_sweep": dijkstra_sweep,
         "table1": rows,
-        "combined_scales": list(fixed[0].scales or ()),
+        "combined_scales": list(getattr(fixed[0], "scales", None) or ()),
         "no_path": [[r["planner"], r["metric"]] for r in rows if not r.get("found")],
     }
     figures = write_figures(config, terrain, start, goal, results, paths, driven, bar)
@@ -694,10 +694,10 @@ def write_figures(
     bar.stage("Fig. 8")
 
     note8 = (f"Distance = the evaluator's 3D length at a {config.step:g} m step, heights re-read from the terrain the "
-             f"path was planned on (RRT*: the {config.resolution:g} m heightfield; Dijkstra: each grid's own).")
+             f"path was planned on (RRT*: the {float(config.resolution):g} m heightfield; Dijkstra: each grid's own).")
     rrt_d = [_finite([r["distance_m"] for r in e["runs"]]) for e in results["rrt_sweep"]]
     fig = plot.distance_figure(its, rrt_d, res, [e["distance_m"] for e in results["dijkstra_sweep"]], config.runs,
-                               reference_resolution=config.resolution, note=note8)
+                               reference_resolution=float(config.resolution), note=note8)
     f8 = plot.save(fig, os.path.join(config.out, "fig8_distance.png"))
     bar.advance(1)
     bar.stage("Fig. 9")
@@ -721,7 +721,7 @@ def write_figures(
     for p in PLANNERS:
         name = PLANNER_NAMES[p]
         iters = f", median of {config.runs} runs at {config.table_iterations} iterations" if p == "rrtstar" else \
-            f" on the {config.resolution:g} m grid"
+            f" on the {float(config.resolution):g} m grid"
         title = f"{name} planned{iters}"
         panels.append((title, labelled(p, paths, "distance_m")))
         missing[title] = absent(p, paths, f"no path from {fmt_xy(start)} to {fmt_xy(goal)}")

@@ -26,16 +26,17 @@ conservative limits among equals) and reported on the other half.
 from __future__ import annotations
 
 import datetime
+import functools
 import math
 import os
 import platform
 from dataclasses import dataclass, field
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from roughplan import _native
-from roughplan._native import Limits, Robot, Terrain
+from roughplan._native import Limits, PlanResult, Robot, RrtStarResult, Terrain
 from roughplan.progress import simulate_batch
 
 #: The blanket point-slope limits compared, degrees.
@@ -343,6 +344,7 @@ def path_pieces(terrain: Terrain, robot: Robot, count: int, rng: np.random.Gener
         if math.dist(a, b) < min_query:
             continue
         try:
+            r: Union[PlanResult, RrtStarResult]
             if planned % 2 == 0:
                 r = dijkstra(terrain, a, b, metric=Distance(), limits=limits)
             else:
@@ -613,8 +615,8 @@ def traversability_check(
                         conf(held, lambda d: keeps_limits(d.features, robot))))
     for s in SLOPE_LIMITS:
         rows.append(Row(f"blanket point slope <= {s:g} deg",
-                        conf(train, lambda d, s=s: d.within_slope[s]),
-                        conf(held, lambda d, s=s: d.within_slope[s])))
+                        conf(train, functools.partial(_within, s)),
+                        conf(held, functools.partial(_within, s))))
     meta = {
         "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()}",
@@ -622,6 +624,10 @@ def traversability_check(
     }
     return CheckReport(all_drives, chosen, robot, rows, [s for s, _ in plan], skipped, seed,
                        mismatches, time.perf_counter() - t0, meta, history)
+
+
+def _within(limit: float, d: "Drive") -> bool:
+    return bool(d.within_slope[limit])
 
 
 def _describe(r: Robot) -> str:
@@ -636,7 +642,7 @@ def load_robot_config(path: str) -> Robot:
     try:
         import tomllib  # Python 3.11+
     except ImportError:  # pragma: no cover - older Pythons
-        import tomli as tomllib  # type: ignore[no-redef]
+        import tomli as tomllib  # type: ignore[no-redef,import-not-found]
     with open(path, "rb") as fh:
         try:
             data = tomllib.load(fh)

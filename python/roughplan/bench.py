@@ -1292,9 +1292,24 @@ def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any, c
             if group:
                 submit(group, 0)
 
+        def gather(ok: List[Any]) -> List[Tuple[Any, Any]]:
+            # One round trip per batch. A chunk that finished can still be cancelled before it
+            # is gathered (the scheduler lost it meanwhile): it is submitted again, the rest kept.
+            while ok:
+                try:
+                    return list(zip(ok, client.gather(ok)))
+                except Exception:
+                    cancelled = [f for f in ok if f.status == "cancelled"]
+                    if not cancelled:
+                        raise
+                    for f in cancelled:
+                        resubmit(f.key, "cancelled before its results were gathered")
+                    ok = [f for f in ok if f.status == "finished"]
+            return []
+
         def store(batch: List[Any]) -> None:
             ok = [f for f in batch if f.status == "finished"]
-            for f, results in zip(ok, client.gather(ok)):  # one round trip per batch
+            for f, results in gather(ok):
                 _, c, _ = pending.pop(f.key)
                 suspects.pop(f.key, None)
                 for job, result in zip(c, results):
@@ -1303,7 +1318,7 @@ def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any, c
             for f in batch:
                 if f.status == "error":
                     f.result()  # raises the job's exception, as the in-process engine does
-                elif f.status == "cancelled":
+                elif f.status == "cancelled" and f.key in pending and pending[f.key][0] is f:
                     resubmit(f.key, "cancelled")
 
         top_up()

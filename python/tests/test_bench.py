@@ -822,6 +822,44 @@ def test_the_dask_engine_resubmits_a_chunk_the_scheduler_lost(tmp_path, monkeypa
     assert sorted(keys) == sorted(j.key for j in bench.expand(spec))
 
 
+def test_the_dask_engine_resubmits_a_finished_chunk_cancelled_before_it_is_gathered(tmp_path, monkeypatch, caplog):
+    # A chunk can finish and then be lost (released on the scheduler) before the client gathers
+    # its results: the batch's gather raises (the chunk's future is then cancelled). The engine then submits that chunk again and keeps
+    # the others; every job is stored exactly once, with the same results.
+    pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    spec = small_spec()
+    local = bench.run(spec, threads=2, progress=False)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
+            Client(cluster) as client:
+        gather = client.gather
+        lost: List[str] = []
+
+        def forget(dask_scheduler: Any, key: str, client_id: str) -> None:
+            dask_scheduler.client_releases_keys(keys=[key], client=client_id)
+
+        def lose_one_then_gather(futures: Any, *args: Any, **kwargs: Any) -> Any:
+            if not lost and futures:
+                f = futures[0]
+                lost.append(f.key)
+                # The scheduler forgets the finished chunk; the gather finds it gone.
+                client.run_on_scheduler(forget, key=f.key, client_id=client.id)
+            return gather(futures, *args, **kwargs)
+
+        monkeypatch.setattr(client, "gather", lose_one_then_gather)
+        with caplog.at_level(logging.WARNING, logger="roughplan.bench"):
+            on_dask = bench.run(spec, tmp_path / "dask", dask=client, progress=False)
+    assert lost and any(lost[0] in r.getMessage() and "submitting it again" in r.getMessage()
+                        for r in caplog.records)
+    assert comparable(on_dask) == comparable(local)
+    with sqlite3.connect(tmp_path / "dask" / "results.db") as db:
+        keys = [k for (k,) in db.execute("SELECT job_key FROM runs")]
+    assert sorted(keys) == sorted(j.key for j in bench.expand(spec))
+
+
 # --------------------------------------------------------------------------- command line
 
 

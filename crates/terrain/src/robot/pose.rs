@@ -202,6 +202,31 @@ enum Belly {
 }
 
 impl Placed {
+    /// Each wheel's centre on its patch's samples (the first `PATCH_SAMPLES` of `heights`, as
+    /// a disc of radius r resting on the highest), and the chassis plane resting on them.
+    #[inline(always)]
+    fn new(robot: &Robot, heights: &[f64; SAMPLES], belly: Belly) -> Placed {
+        let r = robot.wheel_radius;
+        let mut centres = [[0.0; 3]; WHEEL_COUNT];
+        for (i, [u, v]) in robot.wheel_xy().into_iter().enumerate() {
+            let mut top = f64::NEG_INFINITY;
+            for (k, fa) in PATCH_ALONG.iter().enumerate() {
+                let ds = fa * r;
+                let lift = (r * r - ds * ds).sqrt();
+                top = top.max(heights[i * PATCH_ALONG.len() + k] + lift);
+            }
+            centres[i] = [u, v, top];
+        }
+        let plane = resting_plane(&centres);
+        let tilt_cos = 1.0 / (1.0 + plane.b * plane.b + plane.c * plane.c).sqrt();
+        Placed {
+            centres,
+            plane,
+            tilt_cos,
+            belly,
+        }
+    }
+
     /// The pose, with `clearance` for its clearance.
     #[inline(always)]
     fn pose(&self, robot: &Robot, p: Point2<f64>, yaw: f64, clearance: f64) -> RobotPose {
@@ -382,7 +407,6 @@ impl Robot {
         yaw: f64,
         bound_belly: bool,
     ) -> Option<Placed> {
-        let r = self.wheel_radius;
         let points = self.sample_points(p, yaw);
         // The samples evaluated as one batch (`Heightfield::heights_at`: the bits of `height`
         // of each).
@@ -403,24 +427,7 @@ impl Robot {
             belly.copy_from_slice(&heights[PATCH_SAMPLES..]);
             Belly::Heights(belly)
         };
-        let mut centres = [[0.0; 3]; WHEEL_COUNT];
-        for (i, [u, v]) in self.wheel_xy().into_iter().enumerate() {
-            let mut top = f64::NEG_INFINITY;
-            for (k, fa) in PATCH_ALONG.iter().enumerate() {
-                let ds = fa * r;
-                let lift = (r * r - ds * ds).sqrt();
-                top = top.max(heights[i * PATCH_ALONG.len() + k] + lift);
-            }
-            centres[i] = [u, v, top];
-        }
-        let plane = resting_plane(&centres);
-        let tilt_cos = 1.0 / (1.0 + plane.b * plane.b + plane.c * plane.c).sqrt();
-        Some(Placed {
-            centres,
-            plane,
-            tilt_cos,
-            belly,
-        })
+        Some(Placed::new(self, &heights, belly))
     }
 
     /// The pose computed the plain way, as it is defined: every one of the 77 samples
@@ -434,52 +441,16 @@ impl Robot {
         p: Point2<f64>,
         yaw: f64,
     ) -> Result<RobotPose, TerrainError> {
-        let r = self.wheel_radius;
         let points = self.sample_points(p, yaw);
         let mut heights = [0.0; SAMPLES];
         for (q, h) in points.iter().zip(heights.iter_mut()) {
             *h = sample_height(field, *q)?;
         }
-        let mut centres = [[0.0; 3]; WHEEL_COUNT];
-        for (i, [u, v]) in self.wheel_xy().into_iter().enumerate() {
-            let mut top = f64::NEG_INFINITY;
-            for (k, fa) in PATCH_ALONG.iter().enumerate() {
-                let ds = fa * r;
-                let lift = (r * r - ds * ds).sqrt();
-                top = top.max(heights[i * PATCH_ALONG.len() + k] + lift);
-            }
-            centres[i] = [u, v, top];
-        }
-        let plane = resting_plane(&centres);
-        let tilt_cos = 1.0 / (1.0 + plane.b * plane.b + plane.c * plane.c).sqrt();
-        let gaps: [f64; WHEEL_COUNT] =
-            std::array::from_fn(|i| plane.at(centres[i][0], centres[i][1]) - centres[i][2]);
-        let step = NEIGHBOURS
-            .iter()
-            .map(|&(i, j)| (gaps[i] - gaps[j]).abs())
-            .fold(0.0, f64::max);
-        let roughness = (gaps.iter().map(|g| g * g).sum::<f64>() / WHEEL_COUNT as f64).sqrt();
-        let bottom_offset = (self.ground_clearance - r) / tilt_cos;
-        let mut clearance = f64::INFINITY;
-        for k in 0..BELLY {
-            let (u, v) = self.belly_uv(k);
-            let h = heights[PATCH_SAMPLES + k];
-            clearance = clearance.min((plane.at(u, v) + bottom_offset - h) * tilt_cos);
-        }
-        Ok(RobotPose {
-            x: p.x,
-            y: p.y,
-            yaw,
-            height: plane.a - r,
-            wheel_support: std::array::from_fn(|i| centres[i][2] - r),
-            roll_deg: (plane.c / (1.0 + plane.b * plane.b).sqrt())
-                .atan()
-                .to_degrees(),
-            pitch_deg: plane.b.atan().to_degrees(),
-            step,
-            clearance,
-            roughness,
-        })
+        let mut belly = [0.0; BELLY];
+        belly.copy_from_slice(&heights[PATCH_SAMPLES..]);
+        let placed = Placed::new(self, &heights, Belly::Heights(belly));
+        let clearance = placed.clearance(self, field, None);
+        Ok(placed.pose(self, p, yaw, clearance))
     }
 
     /// The belly sample `k`'s position in the chassis' frame (u forward, v left).

@@ -461,7 +461,8 @@ proptest! {
 
     /// Lazy Theta* on random terrains with unknown cells, no-go zones and slope limits, for
     /// every metric: it finds a path exactly when the grid planners do, every segment passes
-    /// the limits, the cost is the evaluator's; for distance it is never longer than A*'s.
+    /// the limits, the cost is the evaluator's; for distance it is never longer than A*'s path measured
+    /// the same way.
     #[test]
     fn theta_star_respects_limits_and_beats_the_grid_on_distance(seed in any::<u64>()) {
         let Case { field, limits } = random_case(seed);
@@ -485,7 +486,11 @@ proptest! {
                 let diagonal = std::f64::consts::SQRT_2 * field.grid().resolution();
                 check_path_sampled(&field, &limits, metric, s, g, &t, Some(diagonal));
                 if metric.name() == "distance" {
-                    prop_assert!(t.cost <= a.cost * (1.0 + 1e-12), "theta* {} > A* {}", t.cost, a.cost);
+                    // A* costs a start or goal join as one segment, Theta* over pieces no
+                    // longer than a diagonal (a join is longer when the limits refuse nearer
+                    // nodes): compare both paths measured Theta*'s way.
+                    let grid = path_cost(&a.path, &field, Some(diagonal), metric).unwrap();
+                    prop_assert!(t.cost <= grid * (1.0 + 1e-12), "theta* {} > A*'s path {} (A* reports {})", t.cost, grid, a.cost);
                 }
             }
         }

@@ -4,6 +4,14 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# The property tests (proptest in Rust, Hypothesis in Python) draw their cases from a fixed seed
+# here, so that this command gives the same verdict on every run of the same code; set
+# PROPTEST_RNG_SEED to another number, or ROUGHPLAN_HYPOTHESIS_PROFILE=random, to explore other
+# cases (plain `cargo test` and `pytest` draw fresh cases each run). Failures found either way
+# are kept in the *.proptest-regressions files and replayed first.
+export PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261225}"
+export ROUGHPLAN_HYPOTHESIS_PROFILE="${ROUGHPLAN_HYPOTHESIS_PROFILE:-fixed}"
+
 echo "== pip install .[test] (builds the native extension in release mode)"
 python3 -m pip install --quiet --disable-pip-version-check ".[test]"
 

@@ -1,0 +1,264 @@
+"""Where the CPU of a sweep goes, per engine: the jobs' own CPU and everything else.
+
+The sweep of benches/bench_engines.py (256 jobs of 10k-iteration RRT* on Hills, one seed per
+job) runs on the in-process engine (1 and 2 threads) and on the Dask LocalCluster that
+`--dask local:N` starts (`bench.local_cluster`, 1 and 2 workers), round after round. Around
+each run the script reads the CPU time (user + system) of this process and of every process
+it started (the Dask worker processes), and each job's own CPU time in the thread that ran
+it (`time.thread_time()` around `bench.run_job`, in this process or, installed with
+`client.run`, in each worker). "Other" is the difference: storing the results, the engine's
+Python, and for Dask the client, the scheduler, the nannies (all three in this process), the
+workers' event loops, heartbeats and (de)serialisation. CPU time does not depend on how busy
+the machine is the way wall time does, so these figures can be compared across loads (not
+perfectly: a loaded machine's caches make every instruction a little dearer).
+
+It also reads the CPU an idle cluster burns per second (its housekeeping), and the CPU of
+this process's threads by name (client, scheduler and nanny event loops, the main thread).
+
+    python benches/engine_cpu.py [--jobs 256] [--iterations 10000] [--rounds 3] [--idle 5]
+        [--variant NAME=KEY:VALUE,KEY:VALUE ...]
+
+A variant is a LocalCluster made under extra Dask configuration (for instance
+`--variant amm-off=distributed.scheduler.active-memory-manager.start:False`), or the special
+key `nanny:False`; the variants run alongside the default `local_cluster` in each round.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import threading
+import time
+from typing import Any, Dict, List, Tuple
+
+import psutil
+
+from roughplan import bench
+
+HILLS = """
+name = "engines"
+runs = {jobs}
+metrics = ["distance"]
+[limits]
+max_slope = 25.0
+[[terrains]]
+name = "hills"
+synthetic = "hills"
+size = [40.0, 40.0]
+resolution = 0.25
+seed = 7
+[queries]
+pairs = [[[-17.0, -17.0], [17.0, 17.0]]]
+[[planners]]
+type = "rrt_star"
+iterations = {iterations}
+"""
+
+
+def install_timer() -> int:
+    """Wraps bench.run_job (and run_jobs, to count tasks) in this process so that each job's
+    thread CPU time is recorded. Shipped by value to Dask workers with client.run."""
+    import time as _time
+
+    import roughplan.bench as b
+
+    if not hasattr(b, "_cpu_log"):
+        b._cpu_log = []  # type: ignore[attr-defined]
+        b._cpu_tasks = [0]  # type: ignore[attr-defined]
+        job, jobs = b.run_job, b.run_jobs
+
+        def run_job(j: Any, data: Any) -> Any:
+            t = _time.thread_time()
+            r = job(j, data)
+            b._cpu_log.append(_time.thread_time() - t)  # type: ignore[attr-defined]
+            return r
+
+        def run_jobs(js: Any, data: Any) -> Any:
+            b._cpu_tasks[0] += 1  # type: ignore[attr-defined]
+            return jobs(js, data)
+
+        b.run_job = run_job  # type: ignore[assignment]
+        b.run_jobs = run_jobs  # type: ignore[assignment]
+    return os.getpid()
+
+
+def take_timer() -> Tuple[float, int, int]:
+    """The jobs' CPU seconds, jobs and tasks recorded since the last call."""
+    import roughplan.bench as b
+
+    log, tasks = b._cpu_log, b._cpu_tasks[0]  # type: ignore[attr-defined]
+    out = (sum(log), len(log), tasks)
+    log.clear()
+    b._cpu_tasks[0] = 0  # type: ignore[attr-defined]
+    return out
+
+
+def cpu(p: psutil.Process) -> float:
+    t = p.cpu_times()
+    return t.user + t.system
+
+
+def tree_cpu() -> Dict[int, float]:
+    me = psutil.Process()
+    out = {me.pid: cpu(me)}
+    for c in me.children(recursive=True):
+        try:
+            out[c.pid] = cpu(c)
+        except psutil.Error:
+            pass
+    return out
+
+
+def thread_cpu() -> Dict[str, float]:
+    names = {t.native_id: t.name for t in threading.enumerate()}
+    out: Dict[str, float] = {}
+    for t in psutil.Process().threads():
+        name = names.get(t.id, "other")
+        out[name] = out.get(name, 0.0) + t.user_time + t.system_time
+    return out
+
+
+def make_cluster(n: int, settings: Dict[str, Any]) -> Tuple[Any, Any]:
+    import dask.config
+    from distributed import Client
+
+    cfg = {k: v for k, v in settings.items() if k != "nanny"}
+    kwargs: Dict[str, Any] = {}
+    if settings.get("nanny") is False:
+        kwargs["nanny"] = False
+    with dask.config.set(cfg):
+        cluster = bench.local_cluster(n, **kwargs)
+        client = Client(cluster)
+    return cluster, client
+
+
+def parse_value(v: str) -> Any:
+    low = v.lower()
+    if low in ("true", "false"):
+        return low == "true"
+    if low in ("none", "null"):
+        return None
+    return v
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--jobs", type=int, default=256)
+    ap.add_argument("--iterations", type=int, default=10_000)
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--idle", type=float, default=5.0, help="seconds of idle cluster to measure (0: none)")
+    ap.add_argument("--variant", action="append", default=[])
+    ap.add_argument("--no-inprocess", action="store_true")
+    ap.add_argument("--workers", default="1,2")
+    args = ap.parse_args()
+
+    variants: Dict[str, Dict[str, Any]] = {"local_cluster": {}}
+    for v in args.variant:
+        name, _, body = v.partition("=")
+        variants[name] = {k: parse_value(val) for k, _, val in (kv.partition(":") for kv in body.split(","))}
+
+    load_before = os.getloadavg()
+    spec = bench.parse_spec(HILLS.format(jobs=args.jobs, iterations=args.iterations))
+    warm = bench.parse_spec(HILLS.format(jobs=2, iterations=10))
+    install_timer()
+
+    def run_once(kw: Dict[str, Any], client: Any, s: bench.Spec) -> Dict[str, Any]:
+        take_timer()
+        if client is not None:
+            client.run(take_timer)
+        before, threads_before = tree_cpu(), thread_cpu()
+        with tempfile.TemporaryDirectory() as d:
+            t0 = time.perf_counter()
+            recs = bench.run(s, d, progress=False, logs=False, **kw)
+            wall = time.perf_counter() - t0
+        after, threads_after = tree_cpu(), thread_cpu()
+        assert len(recs) == len(bench.expand(s))
+        jobs_cpu, njobs, tasks = take_timer()
+        worker_jobs: Dict[int, float] = {}
+        if client is not None:
+            pids = client.run(os.getpid)
+            for addr, (c, nj, nt) in client.run(take_timer).items():
+                worker_jobs[pids[addr]] = c
+                jobs_cpu += c
+                njobs += nj
+                tasks += nt
+        assert njobs == len(recs), (njobs, len(recs))
+        me = os.getpid()
+        procs = {pid: after[pid] - before.get(pid, 0.0) for pid in after}
+        main_other = procs.get(me, 0.0) - (jobs_cpu if client is None else 0.0)
+        workers_other = sum(procs.get(pid, 0.0) - c for pid, c in worker_jobs.items())
+        thr = {k: threads_after.get(k, 0.0) - threads_before.get(k, 0.0) for k in threads_after}
+        return {"wall": wall, "jobs_cpu": jobs_cpu, "jobs": njobs, "tasks": tasks, "total": sum(procs.values()),
+                "main_other": main_other, "workers_other": workers_other, "threads": thr,
+                "costs": [(r["job_key"], r["cost"], r["path"].tobytes()) for r in recs]}
+
+    # One engine alive at a time: a cluster is started for its run (and its idle reading) and
+    # closed before the next engine, so that no other cluster's housekeeping is counted.
+    engines: List[Tuple[str, Any]] = []
+    if not args.no_inprocess:
+        engines += [("in-process, 1 thread", 1), ("in-process, 2 threads", 2)]
+    for vname in variants:
+        for n in (int(x) for x in args.workers.split(",")):
+            engines.append((f"Dask {vname}, {n} worker{'s' if n > 1 else ''}", (vname, n)))
+    results: Dict[str, List[Dict[str, Any]]] = {k: [] for k, _ in engines}
+    idle: Dict[str, List[float]] = {}
+    reference = None
+    for rnd in range(args.rounds):
+        for name, what in (engines if rnd % 2 == 0 else engines[::-1]):
+            if isinstance(what, int):
+                run_once({"threads": what}, None, warm)
+                r = run_once({"threads": what}, None, spec)
+            else:
+                cluster, client = make_cluster(what[1], variants[what[0]])
+                try:
+                    client.run(install_timer)
+                    run_once({"dask": client}, client, warm)
+                    r = run_once({"dask": client}, client, spec)
+                    if args.idle > 0:
+                        before = tree_cpu()
+                        time.sleep(args.idle)
+                        after = tree_cpu()
+                        idle.setdefault(name, []).append(
+                            sum(after[p] - before.get(p, 0.0) for p in after) / args.idle)
+                finally:
+                    client.close()
+                    cluster.close()
+            if reference is None:
+                reference = r["costs"]
+            assert r["costs"] == reference, f"{name}: results differ from the first engine's"
+            results[name].append(r)
+            print(f"round {rnd + 1} {name}: wall {r['wall']:.2f} s, jobs {r['jobs_cpu']:.2f} s CPU, other "
+                  f"{r['total'] - r['jobs_cpu']:.3f} s CPU ({r['tasks']} tasks)", file=sys.stderr, flush=True)
+
+    m = statistics.median
+    print(f"\n{args.jobs} jobs of {args.iterations}-iteration RRT* on Hills; medians of {args.rounds} rounds; "
+          f"{os.cpu_count()} cores; load average (1, 5, 15 min) before: "
+          + ", ".join(f"{x:.1f}" for x in load_before) + "; after: "
+          + ", ".join(f"{x:.1f}" for x in os.getloadavg()) + "\n")
+    print("| engine | wall (s) | CPU in all (s) | in the jobs (s) | other (s) | other per job (ms) "
+          "| of which this process (ms) | in the workers (ms) | tasks |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for name, rs in results.items():
+        other = [r["total"] - r["jobs_cpu"] for r in rs]
+        n = rs[0]["jobs"]
+        print(f"| {name} | {m(r['wall'] for r in rs):.2f} | {m(r['total'] for r in rs):.2f} "
+              f"| {m(r['jobs_cpu'] for r in rs):.2f} | {m(other):.3f} | {1000 * m(other) / n:.2f} "
+              f"| {1000 * m(r['main_other'] for r in rs) / n:.2f} | {1000 * m(r['workers_other'] for r in rs) / n:.2f} "
+              f"| {m(r['tasks'] for r in rs):.0f} |")
+    print("\nThis process's threads, CPU per run (s, medians):")
+    for name, rs in results.items():
+        keys = sorted({k for r in rs for k in r["threads"]})
+        parts = [f"{k} {m(r['threads'].get(k, 0.0) for r in rs):.3f}" for k in keys]
+        print(f"  {name}: " + ", ".join(p for p in parts if not p.endswith(" 0.000")))
+    if idle:
+        print("\nIdle cluster, CPU of all its processes (median): "
+              + ", ".join(f"{k} {1000 * m(v):.1f} ms/s" for k, v in idle.items()))
+    print("results identical (costs and paths, bit for bit) across all engines and rounds: yes")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -714,8 +714,11 @@ def _metric_object(ms: MetricSpec, planner: str, terrain: Terrain, limits: Any) 
 
 
 def run_job(job: Job, data: TerrainData) -> Dict[str, Any]:
-    """Runs one job (in any process) and returns its stored values, path and progress."""
+    """Runs one job (in any process) and returns its stored values, path and progress, and the
+    CPU time the job took in its thread (``cpu_time``, not stored: the Dask engine sizes its
+    chunks by it)."""
     t0 = time.perf_counter()
+    c0 = time.thread_time()
     terrain = _terrain(data)
     limits = _limits(job.max_slope, job.no_go, job.robot)
     metric = _metric_object(job.metric, job.planner.type, terrain, limits)
@@ -759,7 +762,10 @@ def run_job(job: Job, data: TerrainData) -> Dict[str, Any]:
                       height_variation=float(ev.height_variation), inclination_deg=float(ev.inclination_deg),
                       max_slope_deg=float(ev.max_slope_deg), energy_j=float(ev.energy_j), samples=int(ev.samples))
     values["wall_time"] = time.perf_counter() - t0
-    return {"key": job.key, "values": values, "path": path, "progress": progress}
+    # The planners run in the calling thread (a single run uses no thread pool), so this is
+    # the job's whole CPU time.
+    cpu_time = time.thread_time() - c0
+    return {"key": job.key, "values": values, "path": path, "progress": progress, "cpu_time": cpu_time}
 
 
 # --------------------------------------------------------------------------- storage
@@ -1070,9 +1076,14 @@ def local_cluster(n: int, **kwargs: Any) -> Any:
         "distributed.admin.tick.interval": "1s",
         "distributed.worker.memory.monitor-interval": "1s",
         "distributed.admin.system-monitor.interval": "2s",
+        "distributed.admin.system-monitor.disk": False,
+        # The active memory manager's one policy drops "superfluous" replicas: the terrains
+        # are broadcast to every worker on purpose.
+        "distributed.scheduler.active-memory-manager.start": False,
         "distributed.nanny.pre-spawn-environ": environ,
     }
-    options: Dict[str, Any] = {"threads_per_worker": 1, "processes": True, "dashboard_address": ":0"}
+    # No dashboard: nothing shows its address, and the cluster lives for one sweep.
+    options: Dict[str, Any] = {"threads_per_worker": 1, "processes": True, "dashboard_address": None}
     options.update(kwargs)
     # A nanny writes its variables into this process's environment for good, and the workers
     # it spawns inherit them: the trim variable an earlier cluster of Dask's left there (its
@@ -1238,6 +1249,15 @@ def _lost_chunks(client: Any, futures: Sequence[Any]) -> Dict[str, str]:
     return lost
 
 
+def _job_seconds(result: Mapping[str, Any]) -> float:
+    """What a finished job cost its worker, for sizing chunks: its CPU time (a worker of an
+    older roughplan, on a cluster of one's own, reports only its wall time)."""
+    cpu = result.get("cpu_time")
+    if cpu is None:
+        cpu = result["values"].get("wall_time")
+    return float(cpu or 0.0)
+
+
 def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any, chunk: Optional[int],
               on_done: Callable[[Job, Dict[str, Any]], None]) -> None:
     import queue
@@ -1313,7 +1333,7 @@ def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any, c
                 _, c, _ = pending.pop(f.key)
                 suspects.pop(f.key, None)
                 for job, result in zip(c, results):
-                    chunker.finished(float(result["values"].get("wall_time") or 0.0))
+                    chunker.finished(_job_seconds(result))
                     on_done(job, result)
             for f in batch:
                 if f.status == "error":

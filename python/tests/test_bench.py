@@ -689,6 +689,24 @@ seed = 4
         assert sizes == [3] * (n // 3) + ([n % 3] if n % 3 else [])
 
 
+def test_dask_chunks_are_sized_by_the_jobs_cpu_time():
+    # A loaded machine stretches a job's wall time, not the CPU it needs, nor the CPU a Dask
+    # task costs: chunks sized by wall time would shrink under load into more tasks.
+    spec = small_spec()
+    jobs = bench.expand(spec)
+    data = bench.terrain_data(spec.terrains[0])
+    rrt = next(j for j in jobs if j.planner.type == "rrt_star")
+    r = bench.run_job(rrt, data)
+    assert 0.0 < r["cpu_time"] <= r["values"]["wall_time"] + 1e-3
+    assert "cpu_time" not in bench.RUN_COLUMNS  # not stored: the database keeps OMPL's columns
+    assert bench._job_seconds({"cpu_time": 0.02, "values": {"wall_time": 0.5}}) == 0.02
+    # A worker of a roughplan without the field reports its wall time only.
+    assert bench._job_seconds({"values": {"wall_time": 0.5}}) == 0.5
+    busy = bench._Chunker(jobs, 2, None)
+    busy.finished(bench._job_seconds({"cpu_time": 0.01, "values": {"wall_time": 0.2}}))
+    assert busy.size() == min(int(bench.CHUNK_SECONDS / 0.01), len(jobs) // 4)
+
+
 def test_results_are_identical_on_a_two_worker_dask_cluster(tmp_path):
     pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
     from distributed import Client, LocalCluster
@@ -720,7 +738,8 @@ def test_results_are_identical_on_a_two_worker_dask_cluster(tmp_path):
 
 def test_the_local_cluster_is_set_up_for_planner_jobs(monkeypatch):
     # What dask="local:N" starts: single-thread workers without Dask's profiler or its
-    # MALLOC_TRIM_THRESHOLD_, with Dask's other worker variables kept.
+    # MALLOC_TRIM_THRESHOLD_, with Dask's other worker variables kept; no active memory
+    # manager, no dashboard.
     pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
     import dask.config
     from distributed import Client
@@ -737,6 +756,10 @@ def test_the_local_cluster_is_set_up_for_planner_jobs(monkeypatch):
         info = client.scheduler_info()["workers"]
         assert len(info) == 2 and all(w["nthreads"] == 1 for w in info.values())
         assert set(client.run(settings).values()) == {(None, "1", False)}
+        # No active memory manager (it would drop the replicas of the broadcast terrains) and
+        # no dashboard.
+        assert client.run_on_scheduler(lambda dask_scheduler: dask_scheduler.extensions["amm"].running) is False
+        assert cluster.dashboard_link == ""
         spec = bench.parse_spec(SMALL.replace("seeds = [0, 1]", "seeds = [0]"))
         assert comparable(bench.run(spec, dask=client, progress=False)) == comparable(
             bench.run(spec, threads=1, progress=False))

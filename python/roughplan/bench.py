@@ -1062,8 +1062,10 @@ def local_cluster(n: int, **kwargs: Any) -> Any:
     memory every 100 ms, and workers run with ``MALLOC_TRIM_THRESHOLD_=65536``, which also
     stops glibc from adapting its mmap threshold. Here the profiler is off, the checks run
     every second or two, and the allocator keeps its defaults (the other variables Dask sets,
-    such as ``OMP_NUM_THREADS=1``, are kept). A worker's memory limit still holds. Measured in
-    docs/bench.md."""
+    such as ``OMP_NUM_THREADS=1``, are kept). A worker's memory limit still holds. The
+    scheduler runs without the active memory manager (its one policy drops replicas, and the
+    terrains are broadcast to every worker on purpose), the dashboard and the system monitor's
+    disk reads. Measured in docs/bench.md."""
     try:
         import dask.config
         from distributed import LocalCluster
@@ -1082,9 +1084,12 @@ def local_cluster(n: int, **kwargs: Any) -> Any:
         "distributed.scheduler.active-memory-manager.start": False,
         "distributed.nanny.pre-spawn-environ": environ,
     }
-    # No dashboard: nothing shows its address, and the cluster lives for one sweep.
-    options: Dict[str, Any] = {"threads_per_worker": 1, "processes": True, "dashboard_address": None}
+    # No Bokeh dashboard (nothing shows its address). Its HTTP server (health, metrics) still
+    # listens, on a free port: without an address it would take 8787, which a second cluster
+    # would find in use.
+    options: Dict[str, Any] = {"threads_per_worker": 1, "processes": True, "dashboard_address": ":0"}
     options.update(kwargs)
+    options["scheduler_kwargs"] = {"dashboard": False, **(options.get("scheduler_kwargs") or {})}
     # A nanny writes its variables into this process's environment for good, and the workers
     # it spawns inherit them: the trim variable an earlier cluster of Dask's left there (its
     # value as Dask sets it) is taken out while the workers start, then put back.
@@ -1132,9 +1137,10 @@ def run_jobs(jobs: Sequence[Job], data: TerrainData) -> List[Dict[str, Any]]:
     return [run_job(j, data) for j in jobs]
 
 
-# How long a Dask task (a chunk of jobs) should take, once the jobs' times are known: long
-# enough that the scheduling cost of a task (milliseconds of CPU) is a small part of it, short
-# enough that a finished job is stored soon after it finishes.
+# How much CPU time a Dask task (a chunk of jobs) should take, once the jobs' times are known:
+# enough that the scheduling cost of a task (milliseconds of CPU) is a small part of it, little
+# enough that a finished job is stored soon after it finishes. CPU, not wall time: a loaded
+# machine stretches a job's wall time, not its CPU, nor the CPU a task costs.
 CHUNK_SECONDS = 0.5
 
 
@@ -1144,7 +1150,7 @@ class _Chunker:
     ``chunk`` fixes the size. By default a chunk is the smaller of half the remaining jobs'
     fair share per worker (guided self-scheduling: chunks shrink to single jobs as the sweep
     ends, so no worker idles while another runs a long chunk) and as many jobs as take about
-    :data:`CHUNK_SECONDS` at the mean time of the jobs finished so far (one job while none has
+    :data:`CHUNK_SECONDS` at the mean CPU time of the jobs finished so far (one job while none has
     finished), so that short jobs share a task's scheduling cost and long ones go one per task
     and are stored as each finishes.
     """
@@ -1163,7 +1169,7 @@ class _Chunker:
         self.timed = 0
 
     def finished(self, seconds: float) -> None:
-        """Records the time a finished job took inside its worker."""
+        """Records the (CPU) time a finished job took inside its worker."""
         if math.isfinite(seconds) and seconds >= 0.0:
             self.times += seconds
             self.timed += 1

@@ -759,7 +759,7 @@ def test_the_local_cluster_is_set_up_for_planner_jobs(monkeypatch):
         # No active memory manager (it would drop the replicas of the broadcast terrains) and
         # no dashboard.
         assert client.run_on_scheduler(lambda dask_scheduler: dask_scheduler.extensions["amm"].running) is False
-        assert cluster.dashboard_link == ""
+        assert cluster.scheduler_spec["options"]["dashboard"] is False
         spec = bench.parse_spec(SMALL.replace("seeds = [0, 1]", "seeds = [0]"))
         assert comparable(bench.run(spec, dask=client, progress=False)) == comparable(
             bench.run(spec, threads=1, progress=False))

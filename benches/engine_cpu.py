@@ -34,7 +34,7 @@ import threading
 import time
 from typing import Any, Dict, List, Tuple
 
-import psutil
+import psutil  # type: ignore[import-untyped]  # installed with distributed (the dask extra)
 
 from roughplan import bench
 

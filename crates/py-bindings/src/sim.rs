@@ -110,6 +110,12 @@ fn controller_config(d: Option<&Bound<'_, PyDict>>) -> PyResult<ControllerConfig
             goal_tolerance => c.goal_tolerance,
             slow_down_distance => c.slow_down_distance,
             min_speed => c.min_speed,
+            stall_time => c.stall_time,
+            stall_distance => c.stall_distance,
+            stall_yaw_deg => c.stall_yaw_deg,
+            stall_heading_deg => c.stall_heading_deg,
+            recovery_yaw_rate => c.recovery_yaw_rate,
+            recovery_exit_deg => c.recovery_exit_deg,
         ]
     );
     Ok(c)
@@ -278,6 +284,12 @@ impl PySimResult {
     fn distance_driven(&self) -> f64 {
         self.inner.distance_driven
     }
+    /// How many times the path follower turned on the spot to recover from a stall (0: driven
+    /// exactly as without the recovery).
+    #[getter]
+    fn recoveries(&self) -> usize {
+        self.inner.recoveries
+    }
     /// Wall-clock seconds the simulation took.
     #[getter]
     fn wall_seconds(&self) -> f64 {
@@ -290,14 +302,15 @@ impl PySimResult {
     }
     fn __repr__(&self) -> String {
         format!(
-            "SimResult(outcome={:?}, model={:?}, duration={:.2}, progress={:.2} of {:.2} m, max_cross_track_error={:.4}, max_tilt={:.2})",
+            "SimResult(outcome={:?}, model={:?}, duration={:.2}, progress={:.2} of {:.2} m, max_cross_track_error={:.4}, max_tilt={:.2}, recoveries={})",
             self.outcome(),
             self.model(),
             self.inner.duration,
             self.inner.progress,
             self.inner.path_length,
             self.inner.cross_track.max,
-            self.inner.max_tilt_deg
+            self.inner.max_tilt_deg,
+            self.inner.recoveries
         )
     }
 }

@@ -186,6 +186,27 @@ pub struct ControllerConfig {
     pub slow_down_distance: f64,
     /// The speed never falls below this while driving, m/s (so the goal is reached).
     pub min_speed: f64,
+    /// **Stall recovery.** When for this long the progress along the path has not grown by
+    /// `stall_distance` nor the heading turned by `stall_yaw_deg`, while the heading error (the
+    /// angle from the heading to the field's direction at the controlled point) is at least
+    /// `stall_heading_deg`, the follower stops asking for the turn it cannot make and turns on
+    /// the spot towards the field's direction (`v = 0`, yaw rate `recovery_yaw_rate`: the two
+    /// sides' wheels turn at equal speeds in opposite directions), until the heading error is
+    /// at most `recovery_exit_deg`; then it follows the path again. Seconds; 0 turns the
+    /// recovery off. A run that never stalls so is driven exactly as without the recovery.
+    pub stall_time: f64,
+    /// Progress along the path, metres, that resets the stall timer.
+    pub stall_distance: f64,
+    /// A change of heading, degrees, that resets the stall timer (a robot that turns is not
+    /// stalled).
+    pub stall_yaw_deg: f64,
+    /// The recovery starts only at a heading error of at least this, degrees: a robot stalled
+    /// facing along the path (a climb too steep) keeps its command.
+    pub stall_heading_deg: f64,
+    /// Yaw rate commanded while turning on the spot, rad/s (within `max_yaw_rate`).
+    pub recovery_yaw_rate: f64,
+    /// The turn on the spot ends at a heading error of at most this, degrees.
+    pub recovery_exit_deg: f64,
 }
 
 impl Default for ControllerConfig {
@@ -201,6 +222,12 @@ impl Default for ControllerConfig {
             goal_tolerance: 0.25,
             slow_down_distance: 1.0,
             min_speed: 0.1,
+            stall_time: 1.0,
+            stall_distance: 0.05,
+            stall_yaw_deg: 5.0,
+            stall_heading_deg: 20.0,
+            recovery_yaw_rate: 0.8,
+            recovery_exit_deg: 5.0,
         }
     }
 }
@@ -226,6 +253,48 @@ impl ControllerConfig {
                 "controller.skid_factor",
                 self.skid_factor,
                 "a finite number >= 1",
+            ));
+        }
+        if !(self.stall_time.is_finite() && self.stall_time >= 0.0) {
+            return Err(SimError::invalid(
+                "controller.stall_time",
+                self.stall_time,
+                "a finite number of seconds >= 0 (0 = no stall recovery)",
+            ));
+        }
+        positive("controller.stall_distance", self.stall_distance, "metres")?;
+        for (name, v) in [
+            ("controller.stall_yaw_deg", self.stall_yaw_deg),
+            ("controller.stall_heading_deg", self.stall_heading_deg),
+            ("controller.recovery_exit_deg", self.recovery_exit_deg),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v < 180.0) {
+                return Err(SimError::invalid(name, v, "degrees in (0, 180)"));
+            }
+        }
+        if self.recovery_exit_deg >= self.stall_heading_deg {
+            return Err(SimError::invalid(
+                "controller.recovery_exit_deg",
+                self.recovery_exit_deg,
+                format!(
+                    "less than controller.stall_heading_deg = {} degrees",
+                    self.stall_heading_deg
+                ),
+            ));
+        }
+        positive(
+            "controller.recovery_yaw_rate",
+            self.recovery_yaw_rate,
+            "rad/s",
+        )?;
+        if self.recovery_yaw_rate > self.max_yaw_rate {
+            return Err(SimError::invalid(
+                "controller.recovery_yaw_rate",
+                self.recovery_yaw_rate,
+                format!(
+                    "at most controller.max_yaw_rate = {} rad/s",
+                    self.max_yaw_rate
+                ),
             ));
         }
         if self.min_speed > self.speed {

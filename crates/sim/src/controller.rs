@@ -59,6 +59,20 @@ pub struct Command {
 /// **Limits.** When `|v| > v_max`, `|ω| > ω_max` or a wheel speed exceeds its limit, `v` and `ω`
 /// are divided by the same factor (the largest of the ratios), so the commanded curvature
 /// `ω / v` is kept.
+///
+/// **Stall recovery** ([`PathFollower::command_at`]; the settings `stall_*` and `recovery_*` of
+/// [`ControllerConfig`]). With a heading error `θ` (from the heading to `u(P)`) the law above
+/// asks for `v = v_ref' cos θ`, `ω = v_ref' sin θ / d_fl`, and the inner side's wheels stand
+/// still where `tan |θ| = 2 d_fl / (χ B)` (24.4° for the defaults): the robot must pivot about
+/// that side's braked wheels. Where the ground does not let it (a side slope, bumps under the
+/// wheels) it stands, `θ` stays where it is, and so does the command. When for `stall_time`
+/// the progress has not grown by `stall_distance` nor the heading turned by `stall_yaw_deg`
+/// while `|θ| ≥ stall_heading_deg`, the follower turns the robot on the spot instead
+/// (`v = 0`, `ω = ±recovery_yaw_rate` towards `u(P)`: both sides' wheels at the same speed in
+/// opposite directions, a turn that needs no braked side), until `|θ| ≤ recovery_exit_deg`,
+/// and then follows the field again. The stall timer restarts then and whenever the robot
+/// progresses or turns, so until a stall first lasts `stall_time` the commands are exactly
+/// those of [`PathFollower::command`].
 #[derive(Debug, Clone)]
 pub struct PathFollower {
     cfg: ControllerConfig,
@@ -69,6 +83,23 @@ pub struct PathFollower {
     centre: Tracker,
     point: Tracker,
     progress: f64,
+    heading_error: f64,
+    stall: Option<StallClock>,
+    recovering: bool,
+    recoveries: usize,
+}
+
+/// Where the stall timer last restarted.
+#[derive(Debug, Clone, Copy)]
+struct StallClock {
+    t: f64,
+    progress: f64,
+    yaw: f64,
+}
+
+/// Wraps an angle into [−π, π].
+fn wrapped(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
 }
 
 impl PathFollower {
@@ -100,6 +131,10 @@ impl PathFollower {
             centre: Tracker::new(),
             point: Tracker::monotone(),
             progress: 0.0,
+            heading_error: 0.0,
+            stall: None,
+            recovering: false,
+            recoveries: 0,
         })
     }
 
@@ -122,6 +157,23 @@ impl PathFollower {
     /// [`PathFollower::command`].
     pub fn progress(&self) -> f64 {
         self.progress
+    }
+
+    /// The heading error `θ` of the last command: the angle from the heading to the field's
+    /// direction at the controlled point, radians in [−π, π] (counter-clockwise positive).
+    pub fn heading_error(&self) -> f64 {
+        self.heading_error
+    }
+
+    /// How many times [`PathFollower::command_at`] has started a stall recovery.
+    pub fn recoveries(&self) -> usize {
+        self.recoveries
+    }
+
+    /// True while [`PathFollower::command_at`] turns the robot on the spot to recover from a
+    /// stall.
+    pub fn recovering(&self) -> bool {
+        self.recovering
     }
 
     /// True when `(x, y)` is within the goal tolerance of the goal and the progress (as of the
@@ -181,7 +233,57 @@ impl PathFollower {
         let (xp, yp) = (speed * u.x, speed * u.y);
         let v = co * xp + s * yp;
         let omega = (-s * xp + co * yp) / self.cfg.lookahead;
+        self.heading_error = (-s * u.x + co * u.y).atan2(co * u.x + s * u.y);
         self.limit(v, omega)
+    }
+
+    /// The command at time `t` (seconds, increasing from call to call) for a robot at `(x, y)`
+    /// with heading `yaw`: [`PathFollower::command`] with the stall recovery (see
+    /// [`PathFollower`]). With `stall_time` 0 it is [`PathFollower::command`].
+    pub fn command_at(&mut self, t: f64, x: f64, y: f64, yaw: f64) -> Command {
+        let follow = self.command(x, y, yaw);
+        if self.cfg.stall_time == 0.0 {
+            return follow;
+        }
+        let theta = self.heading_error;
+        let restart = StallClock {
+            t,
+            progress: self.progress,
+            yaw,
+        };
+        if self.recovering {
+            if theta.abs() > self.cfg.recovery_exit_deg.to_radians() {
+                return self.spin(theta);
+            }
+            self.recovering = false;
+            self.stall = Some(restart);
+            return follow;
+        }
+        let clock = match self.stall {
+            Some(c)
+                if self.progress < c.progress + self.cfg.stall_distance
+                    && wrapped(yaw - c.yaw).abs() < self.cfg.stall_yaw_deg.to_radians() =>
+            {
+                c
+            }
+            _ => {
+                self.stall = Some(restart);
+                return follow;
+            }
+        };
+        if t - clock.t >= self.cfg.stall_time
+            && theta.abs() >= self.cfg.stall_heading_deg.to_radians()
+        {
+            self.recovering = true;
+            self.recoveries += 1;
+            return self.spin(theta);
+        }
+        follow
+    }
+
+    /// Turning on the spot towards a heading error `theta`.
+    fn spin(&self, theta: f64) -> Command {
+        self.limit(0.0, self.cfg.recovery_yaw_rate.copysign(theta))
     }
 
     /// Wheel speeds of `(v, ω)` after the curvature-preserving saturation.

@@ -168,6 +168,10 @@ pub struct SimResult {
     pub distance_driven: f64,
     /// Wall-clock seconds the run took (settling included).
     pub wall_seconds: f64,
+    /// How many times the path follower turned on the spot to recover from a stall (see
+    /// [`PathFollower`](crate::PathFollower)); 0 for a run driven exactly as without the
+    /// recovery.
+    pub recoveries: usize,
 }
 
 impl SimResult {
@@ -286,6 +290,7 @@ mod tests {
             final_goal_distance: 0.0,
             distance_driven: 0.0,
             wall_seconds: 0.0,
+            recoveries: 0,
         }
     }
 

@@ -25,7 +25,8 @@ const INITIAL_HEADING_DISTANCE: f64 = 1.0;
 /// the tip limit ([`Outcome::TippedOver`]), the centre is within the goal tolerance of the last
 /// point ([`Outcome::GoalReached`]), for `stuck_time` neither the progress along the path has
 /// grown by `stuck_distance` nor the heading turned by `stuck_yaw_deg` ([`Outcome::Stuck`]),
-/// or `max_time` has passed ([`Outcome::Timeout`]).
+/// or `max_time` has passed ([`Outcome::Timeout`]). The follower's commands are
+/// [`PathFollower::command_at`]'s, with its stall recovery.
 ///
 /// The run is deterministic: the same inputs give a bit-identical trajectory (rapier runs
 /// single-threaded here).
@@ -293,7 +294,7 @@ fn run<P: Plant>(
         let cmd = if ended.is_some() {
             Command::default()
         } else {
-            follower.command(xy.x, xy.y, yaw)
+            follower.command_at(t, xy.x, xy.y, yaw)
         };
         let turned = ref_yaw.is_some_and(|r| wrap_angle(yaw - r).abs() >= stuck_yaw);
         if follower.progress() >= best_progress + sim.stuck_distance || turned || ref_yaw.is_none()
@@ -355,6 +356,7 @@ fn run<P: Plant>(
         final_goal_distance,
         distance_driven: driven,
         wall_seconds: 0.0,
+        recoveries: follower.recoveries(),
     })
 }
 

@@ -1,9 +1,13 @@
 """Driving paths from Python: roughplan.simulate and simulate_batch."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 import roughplan as rp
+
+PAPER_FIELD = Path(__file__).resolve().parents[3] / "shared" / "data" / "campinhoremaster3.pcd"
 
 
 @pytest.fixture(scope="module")
@@ -72,3 +76,66 @@ def test_bad_paths_are_value_errors(flat):
             rp.simulate(flat, path)
     with pytest.raises(ValueError, match="threads"):
         rp.simulate_batch(flat, [[[1.0, 1.0], [5.0, 1.0]]], threads=0)
+
+
+STALL_KEYS = ("stall_time", "stall_distance", "stall_yaw_deg", "stall_heading_deg", "recovery_yaw_rate",
+              "recovery_exit_deg")
+
+
+def test_a_run_without_a_stall_is_the_same_with_the_stall_recovery_off(flat):
+    path = np.array([[2.0, 2.0], [12.0, 2.0], [12.0, 12.0]])
+    on = rp.simulate(flat, path, max_time=90.0)
+    off = rp.simulate(flat, path, max_time=90.0, controller={"stall_time": 0.0})
+    assert on.outcome == "goal_reached" and on.recoveries == 0 and off.recoveries == 0
+    np.testing.assert_array_equal(on.trajectory, off.trajectory)
+    # Every setting of the recovery is a controller key; settings that cannot fire change nothing.
+    late = rp.simulate(flat, path, max_time=90.0, controller={"stall_time": 50.0, "stall_distance": 0.01,
+                                                              "stall_yaw_deg": 3.0, "stall_heading_deg": 30.0,
+                                                              "recovery_yaw_rate": 1.0, "recovery_exit_deg": 2.0})
+    np.testing.assert_array_equal(late.trajectory, on.trajectory)
+    assert "recoveries=0" in repr(on)
+
+
+@pytest.mark.parametrize(
+    "key, value, match",
+    [
+        ("stall_time", -1.0, r"controller.stall_time = -1\b"),
+        ("stall_distance", 0.0, r"controller.stall_distance = 0\b"),
+        ("stall_yaw_deg", float("nan"), "controller.stall_yaw_deg = NaN"),
+        ("stall_heading_deg", 200.0, r"controller.stall_heading_deg = 200\b"),
+        ("recovery_exit_deg", 30.0, "controller.recovery_exit_deg = 30.*less than controller.stall_heading_deg"),
+        ("recovery_yaw_rate", 5.0, "controller.recovery_yaw_rate = 5.*max_yaw_rate"),
+    ],
+)
+def test_bad_stall_recovery_settings_name_the_value(flat, key, value, match):
+    assert key in STALL_KEYS
+    with pytest.raises(ValueError, match=match):
+        rp.simulate(flat, [[1.0, 1.0], [5.0, 1.0]], controller={key: value})
+
+
+@pytest.mark.skipif(not PAPER_FIELD.is_file(), reason=f"the paper's field is not at {PAPER_FIELD} (../shared/data)")
+def test_a_stall_at_a_corner_on_the_paper_field_is_recovered():
+    """A piece of the Dijkstra distance path under the defaults with max_step 0.22 m, through the
+    corner at (11.15, -4.95) on a side slope of about 14 degrees: the follower's braked pivot
+    stands there for good, the turn on the spot gets through."""
+    terrain = rp.Terrain.from_file(str(PAPER_FIELD), **rp.PAPER)
+    piece = np.array([[13.25, -4.35], [12.95, -4.65], [12.65, -4.95], [12.35, -4.95], [12.05, -4.95],
+                      [11.75, -4.95], [11.45, -4.95], [11.15, -4.95], [10.85, -4.65], [10.55, -4.65],
+                      [10.25, -4.65], [9.95, -4.65], [9.65, -4.65], [9.35, -4.65], [9.05, -4.65],
+                      [8.75, -4.65]])
+    robot = rp.Robot()
+    off = rp.simulate(terrain, piece, robot=robot, controller={"stall_time": 0.0}, max_time=60.0)
+    on = rp.simulate(terrain, piece, robot=robot, max_time=60.0)
+    assert off.outcome == "stuck" and off.recoveries == 0
+    # it stood at the corner, the inner (right) side's wheels commanded still
+    tr, cols = off.trajectory, off.columns
+    last = tr[-1]
+    assert np.hypot(last[cols.index("x")] - 11.15, last[cols.index("y")] + 4.95) < 0.5
+    standing = tr[tr[:, 0] >= tr[-1, 0] - 4.0][:-1]
+    assert np.all(np.abs(standing[:, cols.index("cmd_right")]) < 0.2)
+    assert np.all(standing[:, cols.index("cmd_left")] > 3.0)
+    assert on.outcome == "goal_reached" and on.recoveries >= 1
+    # the recovery turned on the spot: v = 0, the two sides in opposite directions
+    spin = on.trajectory[np.abs(on.trajectory[:, cols.index("cmd_v")]) < 1e-12][:-1]
+    assert len(spin) > 0
+    assert np.all(spin[:, cols.index("cmd_left")] * spin[:, cols.index("cmd_right")] < 0)

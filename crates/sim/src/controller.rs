@@ -427,6 +427,103 @@ mod tests {
         assert!(loop_.progress() < 1e-12 && !loop_.goal_reached(0.0, 0.0));
     }
 
+    /// A robot that stands at the corner of an L-shaped path, heading along the first leg:
+    /// the heading error is about 45° and nothing moves.
+    fn standing_at_a_corner(cfg: &ControllerConfig) -> PathFollower {
+        follower(&[(0.0, 0.0), (5.0, 0.0), (5.0, 5.0)], cfg)
+    }
+
+    #[test]
+    fn a_stall_at_a_large_heading_error_turns_the_robot_on_the_spot() {
+        let cfg = ControllerConfig::default();
+        let mut f = standing_at_a_corner(&cfg);
+        let dt = 0.01;
+        let (x, y) = (4.9, 0.0);
+        let mut plain = standing_at_a_corner(&cfg);
+        let mut first_spin = None;
+        for i in 0..300 {
+            let t = i as f64 * dt;
+            let c = f.command_at(t, x, y, 0.0);
+            let p = plain.command(x, y, 0.0);
+            assert!(f.heading_error() > 20f64.to_radians(), "{}", f.heading_error());
+            if t < cfg.stall_time - 1e-9 {
+                // Until the stall has lasted stall_time: the plain follower's command, bit for bit.
+                assert_eq!(c, p, "t = {t}");
+                assert!(!f.recovering() && f.recoveries() == 0);
+            } else {
+                // Then a turn on the spot towards the path (counter-clockwise), both sides at
+                // the same speed in opposite directions.
+                first_spin.get_or_insert(t);
+                assert_eq!(c.v, 0.0);
+                assert_relative_eq!(c.omega, cfg.recovery_yaw_rate, epsilon = 1e-12);
+                assert_relative_eq!(c.left, -c.right, epsilon = 1e-12);
+                assert!(c.right > 0.0);
+                assert!(f.recovering() && f.recoveries() == 1);
+            }
+        }
+        assert_relative_eq!(first_spin.unwrap(), cfg.stall_time, epsilon = 1e-9);
+        // The robot turns as commanded (on the spot): once it faces the field's direction the
+        // recovery ends and the follower drives again, with the plain follower's command.
+        let (mut t, mut yaw) = (3.0, 0.0);
+        loop {
+            let c = f.command_at(t, x, y, yaw);
+            let p = plain.command(x, y, yaw);
+            if !f.recovering() {
+                assert_eq!(c, p);
+                break;
+            }
+            yaw += c.omega * dt;
+            t += dt;
+            assert!(t < 6.0, "still recovering at a heading error of {}", f.heading_error());
+        }
+        assert!(f.heading_error().abs() <= cfg.recovery_exit_deg.to_radians());
+        assert!(yaw > 30f64.to_radians(), "{yaw}");
+        assert_eq!(f.recoveries(), 1);
+        // A clockwise heading error spins the other way.
+        let mut f = follower(&[(0.0, 0.0), (5.0, 0.0), (5.0, -5.0)], &cfg);
+        let c = (0..200)
+            .map(|i| f.command_at(i as f64 * dt, x, y, 0.0))
+            .last()
+            .unwrap();
+        assert!(f.recovering() && c.omega < 0.0 && c.left > 0.0, "{c:?}");
+    }
+
+    #[test]
+    fn no_recovery_without_a_stall_at_a_large_heading_error() {
+        let cfg = ControllerConfig::default();
+        let dt = 0.01;
+        // Standing still but facing along the path (a climb too steep): no recovery.
+        let mut f = follower(&[(0.0, 0.0), (10.0, 0.0)], &cfg);
+        for i in 0..1000 {
+            f.command_at(i as f64 * dt, 2.0, 0.0, 0.0);
+        }
+        assert!(f.heading_error().abs() < 1e-12 && f.recoveries() == 0);
+        // At the corner but turning (the heading changes by more than stall_yaw_deg a second).
+        let mut f = standing_at_a_corner(&cfg);
+        for i in 0..300 {
+            let yaw = (i as f64 * dt * 10.0f64).to_radians();
+            f.command_at(i as f64 * dt, 4.9, 0.0, yaw);
+        }
+        assert_eq!(f.recoveries(), 0);
+        // At the corner, progressing slowly (more than stall_distance a second).
+        let mut f = standing_at_a_corner(&cfg);
+        for i in 0..300 {
+            f.command_at(i as f64 * dt, 4.0 + 0.06 * i as f64 * dt, 0.0, 0.0);
+        }
+        assert_eq!(f.recoveries(), 0);
+        // With stall_time 0 the recovery is off.
+        let off = ControllerConfig {
+            stall_time: 0.0,
+            ..cfg.clone()
+        };
+        let (mut f, mut plain) = (standing_at_a_corner(&off), standing_at_a_corner(&off));
+        for i in 0..1000 {
+            let c = f.command_at(i as f64 * dt, 4.9, 0.0, 0.0);
+            assert_eq!(c, plain.command(4.9, 0.0, 0.0));
+        }
+        assert_eq!(f.recoveries(), 0);
+    }
+
     #[test]
     fn invalid_settings_are_rejected_with_their_name() {
         let p = [Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0)];
@@ -446,5 +543,78 @@ mod tests {
         };
         assert!(PathFollower::new(&p, &bad, 0.44, 0.15).is_err());
         assert!(PathFollower::new(&p, &ControllerConfig::default(), f64::NAN, 0.15).is_err());
+        // The stall recovery's settings, each with its name and value.
+        let cases: [(ControllerConfig, &str, &str); 7] = [
+            (
+                ControllerConfig {
+                    stall_time: -1.0,
+                    ..Default::default()
+                },
+                "controller.stall_time",
+                "-1",
+            ),
+            (
+                ControllerConfig {
+                    stall_distance: 0.0,
+                    ..Default::default()
+                },
+                "controller.stall_distance",
+                "0",
+            ),
+            (
+                ControllerConfig {
+                    stall_yaw_deg: f64::NAN,
+                    ..Default::default()
+                },
+                "controller.stall_yaw_deg",
+                "NaN",
+            ),
+            (
+                ControllerConfig {
+                    stall_heading_deg: 180.0,
+                    ..Default::default()
+                },
+                "controller.stall_heading_deg",
+                "180",
+            ),
+            (
+                ControllerConfig {
+                    recovery_exit_deg: 25.0,
+                    ..Default::default()
+                },
+                "controller.recovery_exit_deg",
+                "25",
+            ),
+            (
+                ControllerConfig {
+                    recovery_yaw_rate: 0.0,
+                    ..Default::default()
+                },
+                "controller.recovery_yaw_rate",
+                "0",
+            ),
+            (
+                ControllerConfig {
+                    recovery_yaw_rate: 2.0,
+                    ..Default::default()
+                },
+                "controller.recovery_yaw_rate",
+                "2",
+            ),
+        ];
+        for (bad, field, value) in cases {
+            let e = PathFollower::new(&p, &bad, 0.44, 0.15).unwrap_err();
+            let text = e.to_string();
+            assert!(
+                matches!(&e, SimError::InvalidParameter { name, .. } if *name == field)
+                    && text.contains(&format!("{field} = {value}")),
+                "{text}"
+            );
+        }
+        let off = ControllerConfig {
+            stall_time: 0.0,
+            ..Default::default()
+        };
+        assert!(PathFollower::new(&p, &off, 0.44, 0.15).is_ok());
     }
 }

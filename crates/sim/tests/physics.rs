@@ -241,6 +241,53 @@ fn physics_climbs_a_moderate_ramp_but_not_a_steep_one() {
         steep.outcome
     );
     assert!(steep.progress < 5.0, "{}", steep.progress);
+    // It stalls facing up the ramp, a heading error of almost nothing: no stall recovery.
+    assert_eq!(steep.recoveries, 0);
+}
+
+/// The stall recovery changes nothing in a run that never stalls at a large heading error:
+/// the trajectory is bit for bit the one without the recovery (`stall_time` 0), both models.
+#[test]
+fn runs_without_a_stall_are_unchanged_by_the_stall_recovery() {
+    let off = |c: &SimConfig| SimConfig {
+        controller: ControllerConfig {
+            stall_time: 0.0,
+            ..c.controller.clone()
+        },
+        ..c.clone()
+    };
+    let cases = [
+        (
+            flat(16.0, 16.0),
+            pts(&[(2.0, 2.0), (12.0, 2.0), (12.0, 12.0)]),
+            SimConfig::new(1.0 / 120.0, 90.0),
+        ),
+        (
+            rough(8.0),
+            pts(&[(1.0, 1.0), (6.0, 2.0), (6.5, 6.0)]),
+            SimConfig::new(1.0 / 120.0, 40.0),
+        ),
+        (
+            flat(16.0, 16.0),
+            pts(&[(2.0, 2.0), (12.0, 2.0), (12.0, 12.0), (2.0, 12.0)]),
+            SimConfig::kinematic(0.01, 90.0),
+        ),
+    ];
+    for (field, path, with) in cases {
+        let a = simulate(&field, &path, &with).unwrap();
+        let b = simulate(&field, &path, &off(&with)).unwrap();
+        report("with the stall recovery", &a);
+        assert_eq!(a.outcome, Outcome::GoalReached);
+        assert_eq!((a.recoveries, b.recoveries), (0, 0));
+        assert_eq!(a.trajectory.len(), b.trajectory.len());
+        for (s, t) in a.trajectory.iter().zip(&b.trajectory) {
+            let (s, t) = (s.to_array(), t.to_array());
+            assert!(
+                s.iter().zip(&t).all(|(u, v)| u.to_bits() == v.to_bits()),
+                "{s:?} vs {t:?}"
+            );
+        }
+    }
 }
 
 #[test]

@@ -10,11 +10,14 @@
    simulation did, and for a run that stops: where, the path vertex nearest to the stop and its
    turn, the wheel speeds the follower commanded while the robot stood, and the static pose at
    the stop.
-2. The same report for the paths of ``reproduce --robot`` that stop: RRT* height (2000
-   iterations, seeds 0-1, the median run: the quick run's Table 1), RRT* combined (10000
-   iterations, seeds 0-4: the full run's; skipped with ``--quick``) and Lazy Theta* height.
-3. How each of those stops depends on the simulation's settings (controller skid factor and
-   look-ahead, wheel friction, motor torque, collider subdivision, time step).
+2. The same report for the paths of ``reproduce --robot`` that stopped before the path
+   follower's stall recovery: RRT* height (2000 iterations, seeds 0-1, the median run: the
+   quick run's Table 1), RRT* combined (10000 iterations, seeds 0-4: the full run's; skipped
+   with ``--quick``) and Lazy Theta* height; each run says how often the follower recovered
+   from a stall by turning on the spot.
+3. How each of those runs depends on the simulation's settings (the stall recovery off or
+   slower to start, controller skid factor and look-ahead, wheel friction, motor torque,
+   collider subdivision, time step).
 4. With ``--check`` (the ``check.json`` of ``roughplan traversability-check``): a directed step
    (the largest step up and the largest step down in the direction of travel, from the same
    wheel gaps as the pose's step) chosen with limits of its own on the training half, against
@@ -93,7 +96,8 @@ def drive(terrain: rp.Terrain, robot: rp.Robot, name: str, path: np.ndarray, cos
     sim = rp.simulate(terrain, path, robot=robot)
     length = rp.evaluate(path, terrain, step=0.1).distance
     head = f"{name}: " + (f"Dijkstra cost {cost:.4f} m, " if cost is not None else "") + \
-        f"evaluator {length:.4f} m; {sim.outcome} after {sim.progress:.2f} of {sim.path_length:.2f} m"
+        f"evaluator {length:.4f} m; {sim.outcome} after {sim.progress:.2f} of {sim.path_length:.2f} m" + \
+        (f", {sim.recoveries} stall recoveries" if sim.recoveries else "")
     print(head if sim.outcome == "goal_reached" else f"{head}\n    {stop_report(terrain, robot, path, sim)}", flush=True)
     return sim
 
@@ -102,6 +106,8 @@ def sensitivity(terrain: rp.Terrain, robot: rp.Robot, paths: Dict[str, np.ndarra
     geo = {k: v for k, v in robot.to_dict().items() if k in GEOMETRY}
     variants: List[Tuple[str, Dict[str, Any]]] = [
         ("defaults", {}),
+        ("stall recovery off", {"controller": {"stall_time": 0.0}}),
+        ("stall time 2 s", {"controller": {"stall_time": 2.0}}),
         ("skid factor 1.5", {"controller": {"skid_factor": 1.5}}),
         ("skid factor 1.8", {"controller": {"skid_factor": 1.8}}),
         ("skid factor 2.2", {"controller": {"skid_factor": 2.2}}),
@@ -123,7 +129,8 @@ def sensitivity(terrain: rp.Terrain, robot: rp.Robot, paths: Dict[str, np.ndarra
             opts = dict(kw)
             opts.setdefault("robot", robot)
             s = rp.simulate(terrain, paths[n], **opts)
-            cells.append("goal" if s.outcome == "goal_reached" else f"{s.outcome} at {s.progress:.1f} m")
+            cell = "goal" if s.outcome == "goal_reached" else f"{s.outcome} at {s.progress:.1f} m"
+            cells.append(cell + (f" ({s.recoveries} rec.)" if s.recoveries else ""))
         print(f"| {vname} | " + " | ".join(cells) + " |", flush=True)
 
 
@@ -251,7 +258,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         drive(terrain, robot, name, path, res.cost)
         if name.startswith(("slope", "the defaults with max_step 0.22")):
             stopped[f"Dijkstra distance, {name}"] = path
-    print("\n2. The paths of reproduce --robot that stop\n")
+    print("\n2. The paths of reproduce --robot that stopped before the stall recovery\n")
     limits = rp.Limits(robot=robot)
     runs = [("RRT* height, 2000 iterations x 2", "height", 2000, 2)]
     if not args.quick:

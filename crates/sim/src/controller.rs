@@ -445,7 +445,11 @@ mod tests {
             let t = i as f64 * dt;
             let c = f.command_at(t, x, y, 0.0);
             let p = plain.command(x, y, 0.0);
-            assert!(f.heading_error() > 20f64.to_radians(), "{}", f.heading_error());
+            assert!(
+                f.heading_error() > 20f64.to_radians(),
+                "{}",
+                f.heading_error()
+            );
             if t < cfg.stall_time - 1e-9 {
                 // Until the stall has lasted stall_time: the plain follower's command, bit for bit.
                 assert_eq!(c, p, "t = {t}");
@@ -474,7 +478,11 @@ mod tests {
             }
             yaw += c.omega * dt;
             t += dt;
-            assert!(t < 6.0, "still recovering at a heading error of {}", f.heading_error());
+            assert!(
+                t < 6.0,
+                "still recovering at a heading error of {}",
+                f.heading_error()
+            );
         }
         assert!(f.heading_error().abs() <= cfg.recovery_exit_deg.to_radians());
         assert!(yaw > 30f64.to_radians(), "{yaw}");

@@ -113,6 +113,34 @@ def test_bad_stall_recovery_settings_name_the_value(flat, key, value, match):
         rp.simulate(flat, [[1.0, 1.0], [5.0, 1.0]], controller={key: value})
 
 
+def test_a_stall_at_a_corner_on_a_bumpy_side_slope_is_recovered():
+    """An 11.6 degree side slope with bumps of up to 13 cm (found by a seeded search for a corner
+    where the plain follower stands for good): turning left by 48 degrees, the robot stands with
+    the left side's wheels commanded still until the run is stuck; the stall recovery turns it on
+    the spot and it reaches the goal. Smooth side slopes (8-31 degrees, corners of 45 and 90
+    degrees) never stall the plain follower."""
+    res, n = 0.1, 101
+    x = np.arange(n) * res
+    X, Y = np.meshgrid(x, x)
+    deg, amp, wl = 11.641364268321125, 0.0871905216825127, 0.7585462933693583
+    ph = (3.218599972139158, 4.74409030852372, 0.9319088254452262, 5.163648330451445)
+    h = (np.tan(np.radians(deg)) * Y + amp * np.sin(2 * np.pi * X / wl + ph[0]) * np.sin(2 * np.pi * Y / wl + ph[1])
+         + 0.5 * amp * np.sin(2 * np.pi * X / (0.6 * wl) + ph[2]) * np.cos(2 * np.pi * Y / (0.7 * wl) + ph[3]))
+    terrain = rp.Terrain.from_heights(h, resolution=res, origin=(0.0, 0.0))
+    path = np.array([[7.78095626124929, 3.2852608497776052], [5.160355380520524, 4.745552267243178],
+                     [2.3264472372255707, 3.7611922541552048]])
+    off = rp.simulate(terrain, path, controller={"stall_time": 0.0}, max_time=40.0)
+    on = rp.simulate(terrain, path, max_time=40.0)
+    corner = np.hypot(*(path[1] - path[0]))
+    assert off.outcome == "stuck" and off.recoveries == 0
+    assert corner - 1.0 < off.progress < corner + 0.2, off.progress
+    cols = off.columns
+    standing = off.trajectory[off.trajectory[:, 0] >= off.duration - 4.0][:-1]
+    inner, outer = standing[:, cols.index("cmd_left")], standing[:, cols.index("cmd_right")]
+    assert np.all(np.abs(inner) < 0.1 * outer), (inner, outer)
+    assert on.outcome == "goal_reached" and on.recoveries >= 1
+
+
 @pytest.mark.skipif(not PAPER_FIELD.is_file(), reason=f"the paper's field is not at {PAPER_FIELD} (../shared/data)")
 def test_a_stall_at_a_corner_on_the_paper_field_is_recovered():
     """A piece of the Dijkstra distance path under the defaults with max_step 0.22 m, through the

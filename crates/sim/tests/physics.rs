@@ -487,3 +487,77 @@ fn kinematic_outcomes_left_terrain_and_tipped_over() {
     assert!((t.max_tilt_deg - 65.0).abs() < 1e-9);
     assert_eq!(Outcome::TippedOver.as_str(), "tipped_over");
 }
+
+/// An 11.6° side slope with bumps of up to 13 cm, and a path turning left by 48° on it (found by
+/// a seeded search for a corner where the plain follower stands for good; smooth side slopes of
+/// 8–31° never stall it). Without the stall recovery the robot stands at the corner, the left
+/// side's wheels commanded still, until the run is stuck; with it, it turns on the spot and
+/// reaches the goal.
+#[test]
+fn a_stall_at_a_corner_on_a_bumpy_side_slope_is_recovered() {
+    let (n, r) = (101usize, 0.1);
+    let (deg, amp, wl) = (
+        11.641364268321125f64,
+        0.0871905216825127,
+        0.7585462933693583,
+    );
+    let ph = [
+        3.218599972139158,
+        4.74409030852372,
+        0.9319088254452262,
+        5.163648330451445,
+    ];
+    let tau = 2.0 * std::f64::consts::PI;
+    let mut h = Vec::with_capacity(n * n);
+    for iy in 0..n {
+        for ix in 0..n {
+            let (x, y) = (ix as f64 * r, iy as f64 * r);
+            h.push(
+                deg.to_radians().tan() * y
+                    + amp * (tau * x / wl + ph[0]).sin() * (tau * y / wl + ph[1]).sin()
+                    + 0.5
+                        * amp
+                        * (tau * x / (0.6 * wl) + ph[2]).sin()
+                        * (tau * y / (0.7 * wl) + ph[3]).cos(),
+            );
+        }
+    }
+    let field = Heightfield::new(
+        ElevationGrid::from_heights(h, n, n, r, [0.0, 0.0]).unwrap(),
+        Interpolation::Bicubic,
+    );
+    let path = pts(&[
+        (7.78095626124929, 3.2852608497776052),
+        (5.160355380520524, 4.745552267243178),
+        (2.3264472372255707, 3.7611922541552048),
+    ]);
+    let with = SimConfig::new(1.0 / 120.0, 40.0);
+    let without = SimConfig {
+        controller: ControllerConfig {
+            stall_time: 0.0,
+            ..Default::default()
+        },
+        ..with.clone()
+    };
+    let off = simulate(&field, &path, &without).unwrap();
+    let on = simulate(&field, &path, &with).unwrap();
+    report("bumpy side slope, no recovery", &off);
+    report("bumpy side slope, stall recovery", &on);
+    let corner = (path[1] - path[0]).xy().norm();
+    assert_eq!((off.outcome, off.recoveries), (Outcome::Stuck, 0));
+    assert!(
+        off.progress > corner - 1.0 && off.progress < corner + 0.2,
+        "{}",
+        off.progress
+    );
+    let standing: Vec<_> = off
+        .trajectory
+        .iter()
+        .filter(|s| s.t >= off.duration - 4.0)
+        .collect();
+    for s in &standing[..standing.len() - 1] {
+        assert!(s.cmd_left.abs() < 0.1 * s.cmd_right, "{s:?}");
+    }
+    assert_eq!(on.outcome, Outcome::GoalReached);
+    assert!(on.recoveries >= 1);
+}

@@ -59,6 +59,20 @@ pub struct Command {
 /// **Limits.** When `|v| > v_max`, `|ω| > ω_max` or a wheel speed exceeds its limit, `v` and `ω`
 /// are divided by the same factor (the largest of the ratios), so the commanded curvature
 /// `ω / v` is kept.
+///
+/// **Stall recovery** ([`PathFollower::command_at`]; the settings `stall_*` and `recovery_*` of
+/// [`ControllerConfig`]). With a heading error `θ` (from the heading to `u(P)`) the law above
+/// asks for `v = v_ref' cos θ`, `ω = v_ref' sin θ / d_fl`, and the inner side's wheels stand
+/// still where `tan |θ| = 2 d_fl / (χ B)` (24.4° for the defaults): the robot must pivot about
+/// that side's braked wheels. Where the ground does not let it (a side slope, bumps under the
+/// wheels) it stands, `θ` stays where it is, and so does the command. When for `stall_time`
+/// the progress has not grown by `stall_distance` nor the heading turned by `stall_yaw_deg`
+/// while `|θ| ≥ stall_heading_deg`, the follower turns the robot on the spot instead
+/// (`v = 0`, `ω = ±recovery_yaw_rate` towards `u(P)`: both sides' wheels at the same speed in
+/// opposite directions, a turn that needs no braked side), until `|θ| ≤ recovery_exit_deg`,
+/// and then follows the field again. The stall timer restarts then and whenever the robot
+/// progresses or turns, so until a stall first lasts `stall_time` the commands are exactly
+/// those of [`PathFollower::command`].
 #[derive(Debug, Clone)]
 pub struct PathFollower {
     cfg: ControllerConfig,
@@ -69,6 +83,23 @@ pub struct PathFollower {
     centre: Tracker,
     point: Tracker,
     progress: f64,
+    heading_error: f64,
+    stall: Option<StallClock>,
+    recovering: bool,
+    recoveries: usize,
+}
+
+/// Where the stall timer last restarted.
+#[derive(Debug, Clone, Copy)]
+struct StallClock {
+    t: f64,
+    progress: f64,
+    yaw: f64,
+}
+
+/// Wraps an angle into [−π, π].
+fn wrapped(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
 }
 
 impl PathFollower {
@@ -100,6 +131,10 @@ impl PathFollower {
             centre: Tracker::new(),
             point: Tracker::monotone(),
             progress: 0.0,
+            heading_error: 0.0,
+            stall: None,
+            recovering: false,
+            recoveries: 0,
         })
     }
 
@@ -122,6 +157,23 @@ impl PathFollower {
     /// [`PathFollower::command`].
     pub fn progress(&self) -> f64 {
         self.progress
+    }
+
+    /// The heading error `θ` of the last command: the angle from the heading to the field's
+    /// direction at the controlled point, radians in [−π, π] (counter-clockwise positive).
+    pub fn heading_error(&self) -> f64 {
+        self.heading_error
+    }
+
+    /// How many times [`PathFollower::command_at`] has started a stall recovery.
+    pub fn recoveries(&self) -> usize {
+        self.recoveries
+    }
+
+    /// True while [`PathFollower::command_at`] turns the robot on the spot to recover from a
+    /// stall.
+    pub fn recovering(&self) -> bool {
+        self.recovering
     }
 
     /// True when `(x, y)` is within the goal tolerance of the goal and the progress (as of the
@@ -181,7 +233,57 @@ impl PathFollower {
         let (xp, yp) = (speed * u.x, speed * u.y);
         let v = co * xp + s * yp;
         let omega = (-s * xp + co * yp) / self.cfg.lookahead;
+        self.heading_error = (-s * u.x + co * u.y).atan2(co * u.x + s * u.y);
         self.limit(v, omega)
+    }
+
+    /// The command at time `t` (seconds, increasing from call to call) for a robot at `(x, y)`
+    /// with heading `yaw`: [`PathFollower::command`] with the stall recovery (see
+    /// [`PathFollower`]). With `stall_time` 0 it is [`PathFollower::command`].
+    pub fn command_at(&mut self, t: f64, x: f64, y: f64, yaw: f64) -> Command {
+        let follow = self.command(x, y, yaw);
+        if self.cfg.stall_time == 0.0 {
+            return follow;
+        }
+        let theta = self.heading_error;
+        let restart = StallClock {
+            t,
+            progress: self.progress,
+            yaw,
+        };
+        if self.recovering {
+            if theta.abs() > self.cfg.recovery_exit_deg.to_radians() {
+                return self.spin(theta);
+            }
+            self.recovering = false;
+            self.stall = Some(restart);
+            return follow;
+        }
+        let clock = match self.stall {
+            Some(c)
+                if self.progress < c.progress + self.cfg.stall_distance
+                    && wrapped(yaw - c.yaw).abs() < self.cfg.stall_yaw_deg.to_radians() =>
+            {
+                c
+            }
+            _ => {
+                self.stall = Some(restart);
+                return follow;
+            }
+        };
+        if t - clock.t >= self.cfg.stall_time
+            && theta.abs() >= self.cfg.stall_heading_deg.to_radians()
+        {
+            self.recovering = true;
+            self.recoveries += 1;
+            return self.spin(theta);
+        }
+        follow
+    }
+
+    /// Turning on the spot towards a heading error `theta`.
+    fn spin(&self, theta: f64) -> Command {
+        self.limit(0.0, self.cfg.recovery_yaw_rate.copysign(theta))
     }
 
     /// Wheel speeds of `(v, ω)` after the curvature-preserving saturation.
@@ -325,6 +427,111 @@ mod tests {
         assert!(loop_.progress() < 1e-12 && !loop_.goal_reached(0.0, 0.0));
     }
 
+    /// A robot that stands at the corner of an L-shaped path, heading along the first leg:
+    /// the heading error is about 45° and nothing moves.
+    fn standing_at_a_corner(cfg: &ControllerConfig) -> PathFollower {
+        follower(&[(0.0, 0.0), (5.0, 0.0), (5.0, 5.0)], cfg)
+    }
+
+    #[test]
+    fn a_stall_at_a_large_heading_error_turns_the_robot_on_the_spot() {
+        let cfg = ControllerConfig::default();
+        let mut f = standing_at_a_corner(&cfg);
+        let dt = 0.01;
+        let (x, y) = (4.9, 0.0);
+        let mut plain = standing_at_a_corner(&cfg);
+        let mut first_spin = None;
+        for i in 0..300 {
+            let t = i as f64 * dt;
+            let c = f.command_at(t, x, y, 0.0);
+            let p = plain.command(x, y, 0.0);
+            assert!(
+                f.heading_error() > 20f64.to_radians(),
+                "{}",
+                f.heading_error()
+            );
+            if t < cfg.stall_time - 1e-9 {
+                // Until the stall has lasted stall_time: the plain follower's command, bit for bit.
+                assert_eq!(c, p, "t = {t}");
+                assert!(!f.recovering() && f.recoveries() == 0);
+            } else {
+                // Then a turn on the spot towards the path (counter-clockwise), both sides at
+                // the same speed in opposite directions.
+                first_spin.get_or_insert(t);
+                assert_eq!(c.v, 0.0);
+                assert_relative_eq!(c.omega, cfg.recovery_yaw_rate, epsilon = 1e-12);
+                assert_relative_eq!(c.left, -c.right, epsilon = 1e-12);
+                assert!(c.right > 0.0);
+                assert!(f.recovering() && f.recoveries() == 1);
+            }
+        }
+        assert_relative_eq!(first_spin.unwrap(), cfg.stall_time, epsilon = 1e-9);
+        // The robot turns as commanded (on the spot): once it faces the field's direction the
+        // recovery ends and the follower drives again, with the plain follower's command.
+        let (mut t, mut yaw) = (3.0, 0.0);
+        loop {
+            let c = f.command_at(t, x, y, yaw);
+            let p = plain.command(x, y, yaw);
+            if !f.recovering() {
+                assert_eq!(c, p);
+                break;
+            }
+            yaw += c.omega * dt;
+            t += dt;
+            assert!(
+                t < 6.0,
+                "still recovering at a heading error of {}",
+                f.heading_error()
+            );
+        }
+        assert!(f.heading_error().abs() <= cfg.recovery_exit_deg.to_radians());
+        assert!(yaw > 30f64.to_radians(), "{yaw}");
+        assert_eq!(f.recoveries(), 1);
+        // A clockwise heading error spins the other way.
+        let mut f = follower(&[(0.0, 0.0), (5.0, 0.0), (5.0, -5.0)], &cfg);
+        let c = (0..200)
+            .map(|i| f.command_at(i as f64 * dt, x, y, 0.0))
+            .last()
+            .unwrap();
+        assert!(f.recovering() && c.omega < 0.0 && c.left > 0.0, "{c:?}");
+    }
+
+    #[test]
+    fn no_recovery_without_a_stall_at_a_large_heading_error() {
+        let cfg = ControllerConfig::default();
+        let dt = 0.01;
+        // Standing still but facing along the path (a climb too steep): no recovery.
+        let mut f = follower(&[(0.0, 0.0), (10.0, 0.0)], &cfg);
+        for i in 0..1000 {
+            f.command_at(i as f64 * dt, 2.0, 0.0, 0.0);
+        }
+        assert!(f.heading_error().abs() < 1e-12 && f.recoveries() == 0);
+        // At the corner but turning (the heading changes by more than stall_yaw_deg a second).
+        let mut f = standing_at_a_corner(&cfg);
+        for i in 0..300 {
+            let yaw = (i as f64 * dt * 10.0f64).to_radians();
+            f.command_at(i as f64 * dt, 4.9, 0.0, yaw);
+        }
+        assert_eq!(f.recoveries(), 0);
+        // At the corner, progressing slowly (more than stall_distance a second).
+        let mut f = standing_at_a_corner(&cfg);
+        for i in 0..300 {
+            f.command_at(i as f64 * dt, 4.0 + 0.06 * i as f64 * dt, 0.0, 0.0);
+        }
+        assert_eq!(f.recoveries(), 0);
+        // With stall_time 0 the recovery is off.
+        let off = ControllerConfig {
+            stall_time: 0.0,
+            ..cfg.clone()
+        };
+        let (mut f, mut plain) = (standing_at_a_corner(&off), standing_at_a_corner(&off));
+        for i in 0..1000 {
+            let c = f.command_at(i as f64 * dt, 4.9, 0.0, 0.0);
+            assert_eq!(c, plain.command(4.9, 0.0, 0.0));
+        }
+        assert_eq!(f.recoveries(), 0);
+    }
+
     #[test]
     fn invalid_settings_are_rejected_with_their_name() {
         let p = [Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0)];
@@ -344,5 +551,78 @@ mod tests {
         };
         assert!(PathFollower::new(&p, &bad, 0.44, 0.15).is_err());
         assert!(PathFollower::new(&p, &ControllerConfig::default(), f64::NAN, 0.15).is_err());
+        // The stall recovery's settings, each with its name and value.
+        let cases: [(ControllerConfig, &str, &str); 7] = [
+            (
+                ControllerConfig {
+                    stall_time: -1.0,
+                    ..Default::default()
+                },
+                "controller.stall_time",
+                "-1",
+            ),
+            (
+                ControllerConfig {
+                    stall_distance: 0.0,
+                    ..Default::default()
+                },
+                "controller.stall_distance",
+                "0",
+            ),
+            (
+                ControllerConfig {
+                    stall_yaw_deg: f64::NAN,
+                    ..Default::default()
+                },
+                "controller.stall_yaw_deg",
+                "NaN",
+            ),
+            (
+                ControllerConfig {
+                    stall_heading_deg: 180.0,
+                    ..Default::default()
+                },
+                "controller.stall_heading_deg",
+                "180",
+            ),
+            (
+                ControllerConfig {
+                    recovery_exit_deg: 25.0,
+                    ..Default::default()
+                },
+                "controller.recovery_exit_deg",
+                "25",
+            ),
+            (
+                ControllerConfig {
+                    recovery_yaw_rate: 0.0,
+                    ..Default::default()
+                },
+                "controller.recovery_yaw_rate",
+                "0",
+            ),
+            (
+                ControllerConfig {
+                    recovery_yaw_rate: 2.0,
+                    ..Default::default()
+                },
+                "controller.recovery_yaw_rate",
+                "2",
+            ),
+        ];
+        for (bad, field, value) in cases {
+            let e = PathFollower::new(&p, &bad, 0.44, 0.15).unwrap_err();
+            let text = e.to_string();
+            assert!(
+                matches!(&e, SimError::InvalidParameter { name, .. } if *name == field)
+                    && text.contains(&format!("{field} = {value}")),
+                "{text}"
+            );
+        }
+        let off = ControllerConfig {
+            stall_time: 0.0,
+            ..Default::default()
+        };
+        assert!(PathFollower::new(&p, &off, 0.44, 0.15).is_ok());
     }
 }

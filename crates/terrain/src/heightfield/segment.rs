@@ -25,14 +25,19 @@
 //! * otherwise the interval is halved (de Casteljau) and both halves are decided the same way.
 //!
 //! The coefficients of a half converge to the polynomial quadratically in the interval's width,
-//! so the subdivision ends unless the polynomial touches the limit (a tangency); it stops at
-//! [`MAX_DEPTH`] halvings, where the interval is narrower than 2⁻⁴⁰ of the piece and the
-//! coefficients equal the polynomial to rounding: such a point is within the limit up to the
-//! comparison's tolerance (a relative `4e-12` of `tan² θ`, far below `1e-9` degrees).
+//! so the subdivision ends unless the polynomial touches the limit (a tangency). An interval
+//! whose coefficients lie within a relative `4e-12` of `tan² θ` of each other (the polynomial
+//! is flat there to the comparison's tolerance) and whose midpoint is within the limit is
+//! accepted: no point of it exceeds the limit by more than twice that tolerance, far below
+//! `1e-9` degrees. That ends the subdivision near a tangency after a few dozen halvings per
+//! crossing of the limit, even where rounding of the coefficients exceeds the tolerance
+//! (heights far from 0 with gentle slopes, the limit equal to the segment's largest slope), which
+//! would otherwise leave every interval along the limit undecided down to [`MAX_DEPTH`] (40)
+//! halvings: about 2⁴⁰ intervals. `MAX_DEPTH` stays as a backstop.
 //!
-//! No sampling decides anything: every accepted piece is certified by coefficients, every
-//! rejection names a point whose slope, as [`Heightfield::sample`] evaluates it, exceeds the
-//! limit. The per-cell gradient bounds decide most cells without building the polynomial.
+//! Apart from those flat intervals no sampling decides anything: every accepted piece is
+//! certified by coefficients, every rejection names a point whose slope, as
+//! [`Heightfield::sample`] evaluates it, exceeds the limit. The per-cell gradient bounds decide most cells without building the polynomial.
 //! Before any cutting, the cells in which `sample` can evaluate a point of the segment (the
 //! segment grown by 1e-8 of a cell, slab by slab) are looked up: when all are certified by
 //! their bounds the segment is accepted as it stands, and otherwise the pieces are decided only
@@ -40,8 +45,9 @@
 //!
 //! The maximum slope is found by the same bounds as a branch and bound: an interval whose
 //! largest coefficient does not exceed the best value found so far (by a relative `4e-12`) is
-//! dropped, the others are halved; the result is the largest value of `G` at an examined
-//! point, and no point of the segment exceeds it by more than that tolerance.
+//! dropped, the others are halved (unless flat to that tolerance); the result is the largest
+//! value of `G` at an examined point, and no point of the segment exceeds it by more than twice
+//! that tolerance.
 //!
 //! Bilinear gradients jump across cell borders, and inside a band `sample` may pick a cell the
 //! segment never enters (beside a node it passes close to, or across a line it runs along
@@ -166,6 +172,40 @@ fn split(c: &[f64; N + 1]) -> ([f64; N + 1], [f64; N + 1]) {
 #[inline]
 fn max_coefficient(c: &[f64; N + 1]) -> f64 {
     c.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Halvings done by this thread's decisions and maxima (tests bound the work with it).
+    static HALVINGS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+    /// A test's budget of halvings: past it, `count_halving` panics (so a regression fails
+    /// at once instead of running for hours).
+    static BUDGET: std::cell::Cell<u64> = const { std::cell::Cell::new(u64::MAX) };
+}
+
+#[inline]
+fn count_halving() {
+    #[cfg(test)]
+    HALVINGS.with(|h| {
+        h.set(h.get() + 1);
+        assert!(
+            h.get() <= BUDGET.with(|b| b.get()),
+            "more than {} halvings",
+            h.get() - 1
+        );
+    });
+}
+
+/// The spread of the coefficients, `max - min`: the polynomial varies by at most this much on
+/// the interval.
+#[inline]
+fn coefficient_spread(c: &[f64; N + 1]) -> f64 {
+    let (lo, hi) = c
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+    hi - lo
 }
 
 /// `(x0 + dx s)^k` for k = 0..3, as power-basis coefficients in `s`.
@@ -654,11 +694,21 @@ impl Heightfield {
                 continue;
             }
             let (left, right) = split(&c);
+            count_halving();
             let sm = 0.5 * (s0 + s1);
             if left[N] > tol
                 && let Some(w) = self.exceeding(Self::piece_point(a, b, p, sm), max_deg)
             {
                 return Some(w);
+            }
+            // Flat to the tolerance: the polynomial varies by at most `tol · REL_TOL` here and
+            // its midpoint is within the limit (by the polynomial or by `sample`), so the whole
+            // interval is, to the tolerance. Without this, a piece that runs along the limit
+            // (the limit equal to the segment's largest slope, on heights whose rounding
+            // exceeds the tolerance) would be halved down to `MAX_DEPTH` everywhere: 2^40
+            // intervals.
+            if coefficient_spread(&c) <= tol * REL_TOL {
+                continue;
             }
             stack.push((right, sm, s1, depth + 1));
             stack.push((left, s0, sm, depth + 1));
@@ -712,8 +762,14 @@ impl Heightfield {
                     continue;
                 }
                 let (left, right) = split(&c);
+                count_halving();
                 let sm = 0.5 * (s0 + s1);
                 consider(left[N], p, sm, &mut best, &mut at);
+                // Flat to the tolerance: nothing here exceeds the midpoint's value (now at
+                // most `best`) by more than `best · REL_TOL` (see `decide_piece`).
+                if coefficient_spread(&c) <= best * REL_TOL {
+                    continue;
+                }
                 // The half with the larger coefficients first: it raises `best` sooner.
                 if max_coefficient(&left) > max_coefficient(&right) {
                     stack.push((right, sm, s1, depth + 1));
@@ -1025,6 +1081,65 @@ mod tests {
             }
         }
         Ok(())
+    }
+
+    /// A case the property test below found (2026-12-25) that ran for over half an hour: rough
+    /// heights 188 m below 0, slopes under half a degree, so the coefficients' rounding (about
+    /// 2e-11 of `tan² θ`) exceeds the comparison's tolerance, and the limit set to a segment's
+    /// own largest slope. Every interval along the limit stayed undecided down to `MAX_DEPTH`.
+    /// Now flat intervals end the halving: the whole check (every segment, both interpolants,
+    /// nine limits each) takes a bounded number of halvings.
+    #[test]
+    fn a_limit_equal_to_the_largest_slope_on_offset_heights_ends_quickly() {
+        let seed = 129268964703244634;
+        HALVINGS.with(|h| h.set(0));
+        BUDGET.with(|b| b.set(200_000));
+        check_terrain(
+            terrain(seed, false, -188.5082260023342, false),
+            seed ^ 0xabcd,
+        )
+        .unwrap();
+    }
+
+    /// The same on a plane: a bilinear incline at 800 m whose slope is exactly the limit along
+    /// whole segments (every interval touches the limit).
+    #[test]
+    fn a_plane_at_the_limit_is_accepted_without_halving_to_the_end() {
+        let (nx, ny, r) = (9, 7, 0.1);
+        let grad = 0.004;
+        let h: Vec<f64> = (0..nx * ny)
+            .map(|k| 800.0 + grad * ((k % nx) as f64 * r) + 0.5 * grad * ((k / nx) as f64 * r))
+            .collect();
+        let grid = ElevationGrid::from_heights(h, nx, ny, r, [0.0, 0.0]).unwrap();
+        for interpolation in [Interpolation::Bilinear, Interpolation::Bicubic] {
+            let field = Heightfield::new(grid.clone(), interpolation);
+            let (a, b) = (Point2::new(0.05, 0.07), Point2::new(0.73, 0.52));
+            let max = field.max_slope_along(a, b).unwrap();
+            HALVINGS.with(|h| h.set(0));
+            BUDGET.with(|b| b.set(10_000));
+            for limit in [
+                max.slope_deg,
+                max.slope_deg * (1.0 + 1e-13),
+                max.slope_deg * (1.0 - 1e-13),
+            ] {
+                let _ = field
+                    .slope_violation(a, b, &SlopeLimit::new(limit))
+                    .unwrap();
+            }
+            // Well inside or well outside, the answer is certain.
+            assert!(
+                field
+                    .slope_violation(a, b, &SlopeLimit::new(max.slope_deg + 1e-6))
+                    .unwrap()
+                    .is_none()
+            );
+            assert!(
+                field
+                    .slope_violation(a, b, &SlopeLimit::new(max.slope_deg - 1e-6))
+                    .unwrap()
+                    .is_some()
+            );
+        }
     }
 
     proptest! {

@@ -60,6 +60,12 @@ fn main() {
     }
     println!("cpu s per search: {cpu:.3?}, wall s: {times:.3?}");
     times.sort_by(f64::total_cmp);
+    cpu.sort_by(f64::total_cmp);
+    println!(
+        "median cpu {:.4} s, least cpu {:.4} s",
+        cpu[reps / 2],
+        cpu[0]
+    );
     let per_s = |t: f64| (n * n) as f64 / t / 1e6;
     println!(
         "median {:.4} s ({:.2} M nodes/s), best {:.4} s ({:.2} M nodes/s) over {reps}",
@@ -70,20 +76,11 @@ fn main() {
     );
 }
 
-/// The process's user plus system time (Linux: /proc/self/stat, in clock ticks of 10 ms; 0
-/// elsewhere): under load, the wall time is mostly waiting for a core.
+/// The calling thread's time on a CPU (Linux: the first field of /proc/thread-self/schedstat,
+/// in nanoseconds; 0 elsewhere): under load, the wall time is mostly waiting for a core.
 fn cpu_seconds() -> f64 {
-    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
-        return 0.0;
-    };
-    // The fields after the command's closing parenthesis; utime and stime are the 12th and
-    // 13th of them.
-    let rest = &stat[stat.rfind(')').map_or(0, |i| i + 2)..];
-    let f: Vec<f64> = rest
-        .split_whitespace()
-        .skip(11)
-        .take(2)
-        .filter_map(|x| x.parse().ok())
-        .collect();
-    f.iter().sum::<f64>() / 100.0
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or(0.0, |ns| ns * 1e-9)
 }

@@ -25,6 +25,10 @@
 //! sizes the ring to span twice that spread. It never needs the metric's scale, and keys
 //! that do not fit the scheme (negative, infinite or NaN keys from a custom A* bound) still
 //! come out in order.
+//!
+//! Dijkstra's look-ahead (big grids, a metric with a least edge cost) needs no order within
+//! a batch of final entries, and takes its keys first from [`Dial`], a plain ring of buckets
+//! of nodes, leaving this queue the keys too far for the ring.
 
 use std::collections::BinaryHeap;
 
@@ -302,6 +306,232 @@ impl Queue {
         for e in all {
             self.insert(e.key(), e);
         }
+    }
+}
+
+/// Dijkstra's ring of buckets (Dial's queue) for searches whose edges all cost at least a
+/// known `floor > 0`: buckets of width `floor / (1 + 2^-20)` holding bare nodes, no keys, no
+/// order within a bucket.
+///
+/// Key `x >= 0` lies in bucket `⌊fl(x · s)⌋` with `s = (1 + 2^-20) / floor`. For `x` whose
+/// `fl(x · s)` is below [`Dial::LIMIT`] (2^30) and any edge of cost `c >= floor`,
+/// `fl(fl(x + c) · s) >= fl(x · s) + 1`: the relative rounding of the sum and the two products
+/// is at most about `3 · 2^-53 · 2^30 = 3 · 2^-23`, below the widening `2^-20 = 8 · 2^-23`. So
+/// expanding a node of bucket `b` only pushes into buckets `> b`, and when bucket `b` becomes
+/// current every entry whose node's cost still lies in it is final, whatever their order (the
+/// search expands them as one batch; see `search::run_batches`). Keys at or above the limit
+/// (or not finite) are "far": the caller keeps them in its exact [`Queue`], all of them after
+/// every key here.
+///
+/// Each node waits in at most one place where its cost says it is: the ring slot of its
+/// bucket when that lies in the ring's window of [`DIAL_RING`] buckets from `base`, else
+/// `overflow`. A push that would land where the node's previous cost already waits is
+/// skipped (the entry there now reads the new cost); any other entry of the node is stale,
+/// told by its cost no longer being in the entry's bucket (ring) or being below the window
+/// (overflow), and dropped when met.
+#[derive(Debug)]
+pub(crate) struct Dial {
+    /// `(1 + 2^-20) / floor`; meaningless while inactive.
+    scale: f64,
+    active: bool,
+    /// `ring[i]` holds the nodes of bucket `base + i`.
+    ring: Vec<Vec<u32>>,
+    base: u64,
+    /// The first slot that may hold entries (every slot before it is empty).
+    cur: usize,
+    /// Nodes of buckets at or past `base + DIAL_RING` (when pushed), unordered.
+    overflow: Vec<u32>,
+    /// Emptied slot vectors, kept for their allocations (only a few slots are busy at a time).
+    spare: Vec<Vec<u32>>,
+}
+
+#[cfg(test)]
+thread_local! {
+    /// How often a [`Dial`] moved its window over its overflow (on this thread).
+    pub(crate) static RESPREADS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// Buckets in [`Dial`]'s window.
+pub(crate) const DIAL_RING: usize = 1024;
+
+/// The place of a far key (or of an unreached node's infinite cost).
+const FAR: u64 = u64::MAX;
+
+impl Dial {
+    /// Bucket numbers from this on are far (see the type's documentation).
+    pub(crate) const LIMIT: f64 = (1u64 << 30) as f64;
+
+    /// The width's widening over the floor, `1 + 2^-20`.
+    const WIDEN: f64 = 1.0 + 1.0 / (1u64 << 20) as f64;
+
+    /// An inactive ring (every key is far).
+    pub(crate) fn inactive() -> Self {
+        Dial {
+            scale: 0.0,
+            active: false,
+            ring: Vec::new(),
+            base: 0,
+            cur: 0,
+            overflow: Vec::new(),
+            spare: Vec::new(),
+        }
+    }
+
+    /// Activates the ring for edges of cost `>= floor`, `first_key` being the key of the first
+    /// entry to come (its bucket starts the window). False (and inactive) when `floor` or the
+    /// key does not fit: a floor that is not positive and finite, or a first key that is
+    /// negative or far.
+    ///
+    /// `widen` is the bucket width's factor below the floor: [`Dial::WIDEN`] except in the
+    /// test that shows a broken margin is caught.
+    pub(crate) fn activate(&mut self, floor: f64, first_key: f64, widen: f64) -> bool {
+        self.active = false;
+        let scale = widen / floor;
+        if !(floor > 0.0 && scale.is_finite() && scale > 0.0) {
+            return false;
+        }
+        let q = first_key * scale;
+        if !(q >= 0.0 && q < Self::LIMIT) {
+            return false;
+        }
+        self.scale = scale;
+        self.base = q as u64;
+        self.cur = 0;
+        if self.ring.len() != DIAL_RING {
+            self.ring.resize_with(DIAL_RING, Vec::new);
+        }
+        self.active = true;
+        true
+    }
+
+    #[inline(always)]
+    pub(crate) fn is_active(&self) -> bool {
+        self.active
+    }
+
+    /// The default widening.
+    pub(crate) fn widen() -> f64 {
+        Self::WIDEN
+    }
+
+    /// The absolute bucket of `key`, or [`FAR`].
+    #[inline(always)]
+    fn bucket(&self, key: f64) -> u64 {
+        let q = key * self.scale;
+        // Also false for NaN and infinity.
+        if q < Self::LIMIT { q as u64 } else { FAR }
+    }
+
+    /// The place of `key` relative to the window: `< DIAL_RING` a ring slot, `FAR`, or
+    /// anything between: the overflow.
+    #[inline(always)]
+    fn place(&self, key: f64) -> u64 {
+        match self.bucket(key) {
+            FAR => FAR,
+            // A queued node's cost is never below the window (it is at least the current
+            // bucket's); wrapping only matters to a broken margin, which the tests show.
+            b => b.wrapping_sub(self.base).min(FAR - 1),
+        }
+    }
+
+    /// Queues node `m`, whose cost drops from `old` (infinite: not reached before) to `key`.
+    /// False when `key` is far: the caller must queue it itself.
+    #[inline(always)]
+    pub(crate) fn push(&mut self, key: f64, old: f64, m: u32) -> bool {
+        let new = self.place(key);
+        if new == FAR {
+            return false;
+        }
+        let old = self.place(old);
+        if new < DIAL_RING as u64 {
+            if old != new {
+                let slot = new as usize;
+                if self.ring[slot].capacity() == 0 {
+                    self.refill(slot);
+                }
+                self.ring[slot].push(m);
+            }
+        } else if old == FAR || old < DIAL_RING as u64 {
+            self.overflow.push(m);
+        }
+        true
+    }
+
+    /// Gives an empty slot a spare allocation.
+    #[cold]
+    #[inline(never)]
+    fn refill(&mut self, slot: usize) {
+        if let Some(v) = self.spare.pop() {
+            self.ring[slot] = v;
+        }
+    }
+
+    /// Appends to `out` the live nodes of the next bucket that has any (their costs all lie
+    /// in that bucket and are final), and returns its bucket number; `None` (and inactive)
+    /// when the ring and the overflow are empty.
+    pub(crate) fn next_bucket(&mut self, costs: &[f64], out: &mut Vec<u32>) -> Option<u64> {
+        debug_assert!(self.active);
+        loop {
+            while self.cur < DIAL_RING {
+                if self.ring[self.cur].is_empty() {
+                    self.cur += 1;
+                    continue;
+                }
+                let b = self.base + self.cur as u64;
+                let mut list = std::mem::take(&mut self.ring[self.cur]);
+                out.extend(
+                    list.iter()
+                        .copied()
+                        .filter(|&n| self.bucket(costs[n as usize]) == b),
+                );
+                list.clear();
+                self.spare.push(list);
+                if !out.is_empty() {
+                    // `cur` stays: with a sound margin nothing more comes into this bucket.
+                    return Some(b);
+                }
+            }
+            if !self.respread(costs) {
+                self.active = false;
+                return None;
+            }
+        }
+    }
+
+    /// Moves the window to the least bucket of the overflow's live entries and spreads them
+    /// over it; false when none is live.
+    #[cold]
+    #[inline(never)]
+    fn respread(&mut self, costs: &[f64]) -> bool {
+        let end = self.base + DIAL_RING as u64;
+        let mut overflow = std::mem::take(&mut self.overflow);
+        // Stale: the node's cost moved into the window that is done.
+        overflow.retain(|&n| self.bucket(costs[n as usize]) >= end);
+        let Some(least) = overflow
+            .iter()
+            .map(|&n| self.bucket(costs[n as usize]))
+            .min()
+        else {
+            self.overflow = overflow;
+            return false;
+        };
+        self.base = least;
+        self.cur = 0;
+        #[cfg(test)]
+        RESPREADS.with(|r| r.set(r.get() + 1));
+        for &n in &overflow {
+            let rel = self.bucket(costs[n as usize]) - least;
+            if rel < DIAL_RING as u64 {
+                let slot = rel as usize;
+                if self.ring[slot].capacity() == 0 {
+                    self.refill(slot);
+                }
+                self.ring[slot].push(n);
+            } else {
+                self.overflow.push(n);
+            }
+        }
+        true
     }
 }
 

@@ -4,7 +4,7 @@ use nalgebra::Point3;
 use roughplan_terrain::{Cancel, Heightfield, mem};
 
 use super::graph::{Graph, NEIGHBOURS};
-use super::queue::{Entry, Queue};
+use super::queue::{Dial, Entry, Queue};
 use crate::{Metric, PlanError};
 
 /// "No parent".
@@ -135,6 +135,9 @@ struct State<'a, M: ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD:
     /// A*'s settled nodes (empty for Dijkstra, which needs no closed set: see `live`).
     closed: Bitmap,
     queue: Queue,
+    /// With `AHEAD` and a positive floor: Dijkstra's ring of buckets, which takes every key it
+    /// can before `queue` (see [`run_batches`]).
+    dial: Dial,
     /// A*'s goal.
     goal_point: Option<Point3<f64>>,
     /// With `AHEAD`: the least entry of the queue and `next` together, held out of the queue
@@ -227,7 +230,7 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
                 self.closed.clear(m);
             }
             let key = self.key((m, jx, jy), gm);
-            self.push(key, m as u32);
+            self.push_from(key, m as u32, cm);
         } else if BATCH && gm == cm {
             self.tie(m, k, gk);
         }
@@ -245,6 +248,16 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
         if p != NO_PARENT && Entry::new(gk, k as u32) > Entry::new(self.costs[p as usize], p) {
             self.parents[m] = k as u32;
         }
+    }
+
+    /// Queues node `m`, whose cost was `old`, at `key`: in the ring of buckets while it is
+    /// active and the key fits it, else as [`State::push`] does.
+    #[inline(always)]
+    fn push_from(&mut self, key: f64, m: u32, old: f64) {
+        if AHEAD && self.dial.is_active() && self.dial.push(key, old, m) {
+            return;
+        }
+        self.push(key, m);
     }
 
     /// Queues node `m` at `key`; with `AHEAD`, an entry before `next` takes its place.
@@ -398,6 +411,17 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
 /// expanded last, after exactly the entries before it in the queue's order. The queue may
 /// hold other stale entries than the plain loop's; it pops the live ones in the same order
 /// whatever else it holds. A unit test compares the two loops bit for bit.
+///
+/// Where the batches come from: first from the ring of buckets ([`Dial`]), a bucket (of width
+/// just under `floor`) per batch, while the keys fit it; the argument above holds for any set
+/// of entries whose keys differ by less than `floor` and that holds every live entry below
+/// its greatest key, which a bucket is once the buckets before it are done (its width's
+/// margin for rounding is in [`Dial`]). A bucket needs no order, no keys and no stale filter
+/// beyond reading each node's cost, so the search's queue work is a vector push per
+/// improvement and a pass over each bucket. Keys past the ring (a cost of 2^30 least edge
+/// costs or more) wait in the exact queue, after every key of the ring, and are taken out as
+/// above, the first entry's key plus `floor` bounding each batch. A unit test compares the
+/// ring with a binary-heap Dijkstra bit for bit and shows that too wide a bucket is caught.
 fn run_batches<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bool>(
     s: &mut State<'_, M, TRIVIAL, ASTAR, AHEAD>,
     (field, metric): (&Heightfield, &M),
@@ -411,6 +435,62 @@ fn run_batches<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const
     debug_assert!(AHEAD && !ASTAR);
     let mut batch: Vec<u32> = Vec::new();
     let mut order = NodeOrder::new(field.grid().nx() * field.grid().ny());
+    // Expands a batch in node order, prefetching the rows of the node `PREFETCH_AHEAD` ahead.
+    let mut expand_batch = |s: &mut State<'_, M, TRIVIAL, ASTAR, AHEAD>,
+                            batch: &mut Vec<u32>|
+     -> Result<(), PlanError> {
+        #[cfg(test)]
+        tests::LONGEST_BATCH.with(|w| w.set(w.get().max(batch.len())));
+        order.sort(batch);
+        let prefetch = |s: &State<'_, M, TRIVIAL, ASTAR, AHEAD>, node: u32| {
+            let (ix, _) = coords(node);
+            s.prefetch(nx, (node as usize, ix));
+        };
+        for &node in batch.iter().take(PREFETCH_AHEAD) {
+            prefetch(s, node);
+        }
+        for i in 0..batch.len() {
+            if let Some(&ahead) = batch.get(i + PREFETCH_AHEAD) {
+                prefetch(s, ahead);
+            }
+            let node = batch[i];
+            let entry = Entry::new(s.costs[node as usize], node);
+            s.expand::<true>(field, metric, entry, coords(node), (goal, cancel), floors)?;
+        }
+        Ok(())
+    };
+    // First the ring of buckets (`Dial`), while the keys fit it: each bucket is a batch, all
+    // of its live entries final. The search has only pushed its start, held in `next`.
+    if let Some(first) = s.next {
+        debug_assert!(s.queue.pop(|_| true).is_none());
+        if s.dial.activate(floors.0, first.key(), dial_widen()) {
+            s.next = None;
+            let taken = s.dial.push(first.key(), f64::INFINITY, first.node());
+            debug_assert!(taken);
+        }
+    }
+    while s.dial.is_active() {
+        batch.clear();
+        if s.dial.next_bucket(&s.costs, &mut batch).is_none() {
+            break;
+        }
+        // The goal, when this bucket holds it, after exactly the entries before it in the
+        // queue's order (key, then node).
+        let mut goal_entry = None;
+        if let Some(g) = goal {
+            if batch.contains(&g) {
+                let ge = Entry::new(s.costs[g as usize], g);
+                batch.retain(|&n| Entry::new(s.costs[n as usize], n) > ge);
+                goal_entry = Some(ge);
+            }
+        }
+        expand_batch(s, &mut batch)?;
+        if let Some(e) = goal_entry {
+            return s.expand::<true>(field, metric, e, coords(e.node()), (goal, cancel), floors);
+        }
+    }
+    // Then the far keys (if any), from the exact queue: batches of the entries below the
+    // first one's key plus the floor.
     while let Some(first) = s.next {
         let limit = first.key() + floors.0;
         let mut goal_entry = None;
@@ -434,23 +514,8 @@ fn run_batches<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const
             }
         }
         #[cfg(test)]
-        tests::LONGEST_BATCH.with(|w| w.set(w.get().max(batch.len())));
-        order.sort(&mut batch);
-        let prefetch = |s: &State<'_, M, TRIVIAL, ASTAR, AHEAD>, node: u32| {
-            let (ix, _) = coords(node);
-            s.prefetch(nx, (node as usize, ix));
-        };
-        for &node in batch.iter().take(PREFETCH_AHEAD) {
-            prefetch(s, node);
-        }
-        for i in 0..batch.len() {
-            if let Some(&ahead) = batch.get(i + PREFETCH_AHEAD) {
-                prefetch(s, ahead);
-            }
-            let node = batch[i];
-            let entry = Entry::new(s.costs[node as usize], node);
-            s.expand::<true>(field, metric, entry, coords(node), (goal, cancel), floors)?;
-        }
+        tests::FAR_BATCHES.with(|w| w.set(w.get() + 1));
+        expand_batch(s, &mut batch)?;
         if let Some(e) = goal_entry {
             return s.expand::<true>(field, metric, e, coords(e.node()), (goal, cancel), floors);
         }
@@ -515,6 +580,15 @@ impl NodeOrder {
     }
 }
 
+/// The ring of buckets' width factor: its sound value, or what a test sets.
+fn dial_widen() -> f64 {
+    #[cfg(test)]
+    if let Some(w) = tests::DIAL_WIDEN.with(|w| w.get()) {
+        return w;
+    }
+    Dial::widen()
+}
+
 /// How many expansions ahead a batch prefetches the rows of a node.
 const PREFETCH_AHEAD: usize = 8;
 
@@ -575,6 +649,7 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: 
         },
         closed: Bitmap::new(if ASTAR { n } else { 0 }),
         queue: Queue::new(),
+        dial: Dial::inactive(),
         goal_point: goal.map(|k| node_point(field, nx, k as usize)),
         next: None,
         expanded: 0,
@@ -630,6 +705,10 @@ mod tests {
     thread_local! {
         /// The most live entries a batch has held (on this thread).
         pub(super) static LONGEST_BATCH: Cell<usize> = const { Cell::new(0) };
+        /// Batches taken from the exact queue by Dijkstra's look-ahead (on this thread).
+        pub(super) static FAR_BATCHES: Cell<usize> = const { Cell::new(0) };
+        /// Overrides the ring of buckets' width factor (a broken margin, to show it is caught).
+        pub(super) static DIAL_WIDEN: Cell<Option<f64>> = const { Cell::new(None) };
     }
 
     /// Searches with and without look-ahead; returns the longest batch seen.
@@ -707,6 +786,163 @@ mod tests {
         }
         // Batches of more than the prefetch distance, so the prefetches ahead are exercised.
         assert!(longest > 4 * PREFETCH_AHEAD, "the longest batch: {longest}");
+    }
+
+    /// Textbook Dijkstra on a binary heap of [`Entry`] values (lazy deletion, the first of
+    /// equally cheap ways kept): the oracle of the ring of buckets.
+    fn heap_dijkstra<M: Metric + ?Sized>(
+        graph: &Graph,
+        field: &Heightfield,
+        metric: &M,
+        (start, start_cost, goal): (u32, f64, Option<u32>),
+    ) -> Search {
+        let (nx, ny) = (field.grid().nx(), field.grid().ny());
+        let mut costs = vec![f64::INFINITY; nx * ny];
+        let mut parents = vec![NO_PARENT; nx * ny];
+        let mut heap = std::collections::BinaryHeap::new();
+        costs[start as usize] = start_cost;
+        heap.push(Entry::new(start_cost, start));
+        let (mut expanded, mut reached) = (0, false);
+        while let Some(e) = heap.pop() {
+            let k = e.node() as usize;
+            if e.key().to_bits() != costs[k].to_bits() {
+                continue;
+            }
+            expanded += 1;
+            if goal == Some(e.node()) {
+                reached = true;
+                break;
+            }
+            let (ix, iy) = (k % nx, k / nx);
+            for (dx, dy) in NEIGHBOURS {
+                let (jx, jy) = (ix.wrapping_add_signed(dx), iy.wrapping_add_signed(dy));
+                if jx >= nx || jy >= ny {
+                    continue;
+                }
+                let m = jy * nx + jx;
+                if !graph.node_allowed(m) || !graph.edge_allowed(k, m, (ix, iy), (jx, jy)) {
+                    continue;
+                }
+                let Some(c) = metric.grid_edge_cost(field, (ix, iy), (jx, jy)) else {
+                    continue;
+                };
+                let g = costs[k] + c;
+                if g < costs[m] {
+                    costs[m] = g;
+                    parents[m] = k as u32;
+                    heap.push(Entry::new(g, m as u32));
+                }
+            }
+        }
+        Search {
+            costs,
+            parents,
+            expanded,
+            reached,
+        }
+    }
+
+    /// Whether the searches with Dijkstra's ring of buckets (look-ahead forced on) give the
+    /// heap's costs, parents and counts bit for bit on random terrains, flat ties among them.
+    fn ring_matches_the_heap(widen: Option<f64>) -> Result<(usize, usize), String> {
+        let mut state = 99u64;
+        let mut unit = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (nx, ny) = (53, 41);
+        let mut fields = vec![field(nx, ny, 0.5, |_, _| 0.0), field(nx, ny, 0.3, bumpy)];
+        for r in [1.0, 0.25] {
+            // Uniform random heights, and heights on a few levels (many exact ties).
+            let h: Vec<f64> = (0..nx * ny).map(|_| unit()).collect();
+            let levels: Vec<f64> = (0..nx * ny).map(|_| (unit() * 3.0).floor() * r).collect();
+            for hs in [h, levels] {
+                let grid = ElevationGrid::from_heights(hs, nx, ny, r, [0.0, 0.0]).unwrap();
+                fields.push(Heightfield::new(grid, Interpolation::Bicubic));
+            }
+        }
+        let slope_limit = Limits::new(Some(30.0), vec![]).unwrap();
+        let none = Limits::none();
+        let centre = (ny / 2 * nx + nx / 2) as u32;
+        DIAL_WIDEN.with(|w| w.set(widen));
+        let (mut cases, mut nontrivial) = (0, 0);
+        let mut outcome = Ok(());
+        'all: for f in &fields {
+            for limits in [&none, &slope_limit] {
+                let graph = Graph::new(f, limits).unwrap();
+                for (start, start_cost, goal) in [
+                    (0, 0.0, None),
+                    (centre, 0.25, None),
+                    (centre, 1e3, Some((nx * ny - 2) as u32)),
+                    (7, 0.0, Some(3 + 2 * nx as u32)),
+                    // Keys that start in the ring and leave it for the exact queue.
+                    (centre, -1.0, None),
+                ] {
+                    // Default energy: climbs of up to about 40 least edge costs; a slight
+                    // rolling resistance: thousands, past the ring's window (its overflow).
+                    let slight = Energy::new(50.0, 9.81, 1e-4).unwrap();
+                    for metric in [&Distance as &dyn Metric, &Energy::default(), &slight] {
+                        let start_cost = if start_cost < 0.0 {
+                            let floor = metric.planar_rate() * f.resolution();
+                            (Dial::LIMIT - 1100.0) * floor
+                        } else {
+                            start_cost
+                        };
+                        let want = heap_dijkstra(&graph, f, metric, (start, start_cost, goal));
+                        let task = Task {
+                            start,
+                            start_cost,
+                            goal,
+                            astar: false,
+                            cancel: None,
+                            lookahead: Some(true),
+                        };
+                        let got = search(&graph, f, metric, task).unwrap();
+                        let what = format!("{} from {start} to {goal:?}", metric.name());
+                        let bits = |c: &[f64]| c.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                        if bits(&got.costs) != bits(&want.costs) {
+                            outcome = Err(format!("costs, {what}"));
+                        } else if got.parents != want.parents {
+                            outcome = Err(format!("parents, {what}"));
+                        } else if (got.expanded, got.reached) != (want.expanded, want.reached) {
+                            outcome = Err(format!("count, {what}"));
+                        }
+                        if outcome.is_err() {
+                            break 'all;
+                        }
+                        // Steep levels under the slope limit wall some starts in.
+                        cases += 1;
+                        if want.expanded > 100 {
+                            nontrivial += 1;
+                        }
+                    }
+                }
+            }
+        }
+        DIAL_WIDEN.with(|w| w.set(None));
+        outcome.map(|()| (cases, nontrivial))
+    }
+
+    #[test]
+    fn ring_of_buckets_gives_the_heaps_costs_parents_and_counts() {
+        let respreads = super::super::queue::RESPREADS.with(|r| r.get());
+        let far = FAR_BATCHES.with(|w| w.get());
+        let (cases, nontrivial) = ring_matches_the_heap(None).unwrap();
+        // The ring's overflow and the exact queue after it were both used.
+        assert!(super::super::queue::RESPREADS.with(|r| r.get()) > respreads + 10);
+        assert!(FAR_BATCHES.with(|w| w.get()) > far + 100);
+        assert_eq!(cases, 6 * 2 * 5 * 3);
+        assert!(nontrivial > cases / 2, "{nontrivial} of {cases}");
+    }
+
+    #[test]
+    fn a_ring_of_buckets_wider_than_the_least_edge_cost_is_caught() {
+        // Buckets 1.25 and 2 times the least edge cost hold entries that are not final yet.
+        for widen in [0.8, 0.5] {
+            assert!(ring_matches_the_heap(Some(widen)).is_err(), "{widen}");
+        }
     }
 
     #[test]

@@ -391,7 +391,7 @@ impl Dial {
             return false;
         }
         let q = first_key * scale;
-        if !(q >= 0.0 && q < Self::LIMIT) {
+        if !(0.0..Self::LIMIT).contains(&q) {
             return false;
         }
         self.scale = scale;

@@ -477,12 +477,12 @@ fn run_batches<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const
         // The goal, when this bucket holds it, after exactly the entries before it in the
         // queue's order (key, then node).
         let mut goal_entry = None;
-        if let Some(g) = goal {
-            if batch.contains(&g) {
-                let ge = Entry::new(s.costs[g as usize], g);
-                batch.retain(|&n| Entry::new(s.costs[n as usize], n) > ge);
-                goal_entry = Some(ge);
-            }
+        if let Some(g) = goal
+            && batch.contains(&g)
+        {
+            let ge = Entry::new(s.costs[g as usize], g);
+            batch.retain(|&n| Entry::new(s.costs[n as usize], n) > ge);
+            goal_entry = Some(ge);
         }
         expand_batch(s, &mut batch)?;
         if let Some(e) = goal_entry {

@@ -419,7 +419,8 @@ impl Dial {
     fn bucket(&self, key: f64) -> u64 {
         let q = key * self.scale;
         // Also false for NaN and infinity.
-        if q < Self::LIMIT { q as u64 } else { FAR }
+        // Below 2^30, `as u32` is the floor, and a cheaper conversion than `as u64`.
+        if q < Self::LIMIT { (q as u32) as u64 } else { FAR }
     }
 
     /// The place of `key` relative to the window: `< DIAL_RING` a ring slot, `FAR`, or

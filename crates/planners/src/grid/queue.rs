@@ -420,7 +420,11 @@ impl Dial {
         let q = key * self.scale;
         // Also false for NaN and infinity.
         // Below 2^30, `as u32` is the floor, and a cheaper conversion than `as u64`.
-        if q < Self::LIMIT { (q as u32) as u64 } else { FAR }
+        if q < Self::LIMIT {
+            (q as u32) as u64
+        } else {
+            FAR
+        }
     }
 
     /// The place of `key` relative to the window: `< DIAL_RING` a ring slot, `FAR`, or

@@ -38,24 +38,8 @@ import psutil  # type: ignore[import-untyped]  # installed with distributed (the
 
 from roughplan import bench
 
-HILLS = """
-name = "engines"
-runs = {jobs}
-metrics = ["distance"]
-[limits]
-max_slope = 25.0
-[[terrains]]
-name = "hills"
-synthetic = "hills"
-size = [40.0, 40.0]
-resolution = 0.25
-seed = 7
-[queries]
-pairs = [[[-17.0, -17.0], [17.0, 17.0]]]
-[[planners]]
-type = "rrt_star"
-iterations = {iterations}
-"""
+# The sweep of bench_engines.py (this script is run from benches/, beside it).
+from bench_engines import HILLS  # noqa: E402
 
 
 def install_timer() -> int:

@@ -313,11 +313,17 @@ impl Queue {
 /// known `floor > 0`: buckets of width `floor / (1 + 2^-20)` holding bare nodes, no keys, no
 /// order within a bucket.
 ///
-/// Key `x >= 0` lies in bucket `⌊fl(x · s)⌋` with `s = (1 + 2^-20) / floor`. For `x` whose
-/// `fl(x · s)` is below [`Dial::LIMIT`] (2^30) and any edge of cost `c >= floor`,
-/// `fl(fl(x + c) · s) >= fl(x · s) + 1`: the relative rounding of the sum and the two products
-/// is at most about `3 · 2^-53 · 2^30 = 3 · 2^-23`, below the widening `2^-20 = 8 · 2^-23`. So
-/// expanding a node of bucket `b` only pushes into buckets `> b`, and when bucket `b` becomes
+/// Key `x >= 0` lies in bucket `rint(fl(x · s))` with `s = (1 + 2^-20) / floor`, `rint` the
+/// rounding to the nearest integer, ties to even (what adding 2^52 does to `0 <= q < 2^52`:
+/// two instructions, where a saturating float-to-int conversion takes six). For `x` whose
+/// `q1 = fl(x · s)` is below [`Dial::LIMIT`] (2^30) and any edge of cost `c >= floor`,
+/// `q2 = fl(fl(x + c) · s) > q1 + 1`, strictly: `(x + c) · s >= x · s + 1 + 2^-20` exactly, and
+/// the relative rounding of the sum and the two products moves that by at most about
+/// `3 · 2^-53 · 2^30 = 3 · 2^-23`, below the widening `2^-20 = 8 · 2^-23`. And `q2 > q1 + 1`
+/// gives `rint(q2) >= rint(q1) + 1`: write `q1 = n + f` (`0 <= f < 1`); if `q2 > n + 1.5`,
+/// `rint(q2) >= n + 2 >= rint(q1) + 1`; otherwise `f < 0.5`, so `rint(q1) = n` and `rint(q2) >=
+/// n + 1` since `q2 > n + 1` (a tie of `q1 + 1` at a half, where rounding to even could lose
+/// the step, needs `q2 = q1 + 1` exactly, which the strict margin rules out). So expanding a node of bucket `b` only pushes into buckets `> b`, and when bucket `b` becomes
 /// current every entry whose node's cost still lies in it is final, whatever their order (the
 /// search expands them as one batch; see `search::run_batches`). Keys at or above the limit
 /// (or not finite) are "far": the caller keeps them in its exact [`Queue`], all of them after
@@ -336,6 +342,7 @@ pub(crate) struct Dial {
     active: bool,
     /// `ring[i]` holds the nodes of bucket `base + i`.
     ring: Vec<Vec<u32>>,
+    /// The window's first bucket, as [`Dial::bucket`] numbers them.
     base: u64,
     /// The first slot that may hold entries (every slot before it is empty).
     cur: usize,
@@ -395,7 +402,7 @@ impl Dial {
             return false;
         }
         self.scale = scale;
-        self.base = q as u64;
+        self.base = self.bucket(first_key);
         self.cur = 0;
         if self.ring.len() != DIAL_RING {
             self.ring.resize_with(DIAL_RING, Vec::new);
@@ -414,14 +421,15 @@ impl Dial {
         Self::WIDEN
     }
 
-    /// The absolute bucket of `key`, or [`FAR`].
+    /// The absolute bucket of `key`, or [`FAR`]: `rint(key · scale)` offset by the bits of
+    /// 2^52 (the bits of `q + 2^52` are those of 2^52 plus `rint(q)` for `0 <= q < 2^52`; only
+    /// differences of bucket numbers and their order matter).
     #[inline(always)]
     fn bucket(&self, key: f64) -> u64 {
         let q = key * self.scale;
         // Also false for NaN and infinity.
-        // Below 2^30, `as u32` is the floor, and a cheaper conversion than `as u64`.
         if q < Self::LIMIT {
-            (q as u32) as u64
+            (q + TWO_52).to_bits()
         } else {
             FAR
         }
@@ -431,11 +439,15 @@ impl Dial {
     /// anything between: the overflow.
     #[inline(always)]
     fn place(&self, key: f64) -> u64 {
-        match self.bucket(key) {
-            FAR => FAR,
+        // `Dial::bucket` inlined, so that the compiler sees which keys are far from the test
+        // of `q` alone.
+        let q = key * self.scale;
+        if q < Self::LIMIT {
             // A queued node's cost is never below the window (it is at least the current
             // bucket's); wrapping only matters to a broken margin, which the tests show.
-            b => b.wrapping_sub(self.base).min(FAR - 1),
+            (q + TWO_52).to_bits().wrapping_sub(self.base).min(FAR - 1)
+        } else {
+            FAR
         }
     }
 

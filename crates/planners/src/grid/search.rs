@@ -237,6 +237,81 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
         Ok(())
     }
 
+    /// [`State::relax`] of the 8 edges of the interior node `k = (ix, iy)` of cost `gk`, in a
+    /// Dijkstra batch (`BATCH`, not A*), in the order of `NEIGHBOURS`; the same tests, costs,
+    /// parents and pushes, in the same order.
+    ///
+    /// What differs is how the memory is reached: the 3 × 3 block of costs around `k` is read
+    /// first, by rows (three range checks instead of eight; each relaxation writes only its
+    /// own neighbour, so a value read before the others' relaxations is still that node's
+    /// cost when its turn comes), and the arrays are borrowed as slices for the whole node
+    /// rather than read through `self` after every store (the compiler cannot tell that a
+    /// store into the costs leaves the vector's own pointer and length alone, and reloads
+    /// them: a fifth of the instructions of an expansion on a 1000² grid).
+    #[inline(always)]
+    fn relax_around(
+        &mut self,
+        field: &Heightfield,
+        metric: &M,
+        (k, ix, iy, gk): (usize, usize, usize, f64),
+        (fs, fd): (f64, f64),
+    ) -> Result<(), PlanError> {
+        debug_assert!(!ASTAR);
+        let nx = field.grid().nx();
+        let State {
+            graph,
+            costs,
+            parents,
+            queue,
+            dial,
+            next,
+            ..
+        } = self;
+        let (costs, parents): (&mut [f64], &mut [u32]) = (costs, parents);
+        let row = |costs: &[f64], r: usize| -> [f64; 3] {
+            let mut out = [0.0; 3];
+            out.copy_from_slice(&costs[r - 1..r + 2]);
+            out
+        };
+        let (below, at, above) = (row(costs, k - nx), row(costs, k), row(costs, k + nx));
+        let (up, down) = (k + nx, k - nx);
+        // A macro rather than a closure: the compiler would not inline the closure's 8 calls.
+        macro_rules! relax_one {
+            (($m:expr, $jx:expr, $jy:expr), $cm:expr, $floor:expr) => {{
+                let (m, jx, jy, cm): (usize, usize, usize, f64) = ($m, $jx, $jy, $cm);
+                // As in `relax` (the floor test before the node's own: both only skip).
+                if cm >= gk + $floor
+                    && (TRIVIAL
+                        || graph.node_allowed(m) && graph.edge_allowed(k, m, (ix, iy), (jx, jy)))
+                    && let Some(c) = metric.grid_edge_cost(field, (ix, iy), (jx, jy))
+                {
+                    if c.is_nan() || c < 0.0 {
+                        return Err(bad_cost(metric, c, (ix, iy), (jx, jy)));
+                    }
+                    let gm = gk + c;
+                    if gm < cm {
+                        costs[m] = gm;
+                        parents[m] = k as u32;
+                        if !(AHEAD && dial.is_active() && dial.push(gm, cm, m as u32)) {
+                            push_entry::<AHEAD>(queue, next, gm, m as u32);
+                        }
+                    } else if gm == cm {
+                        tie_in(costs, parents, m, k, gk);
+                    }
+                }
+            }};
+        }
+        relax_one!((k + 1, ix + 1, iy), at[2], fs);
+        relax_one!((k - 1, ix - 1, iy), at[0], fs);
+        relax_one!((up, ix, iy + 1), above[1], fs);
+        relax_one!((down, ix, iy - 1), below[1], fs);
+        relax_one!((up + 1, ix + 1, iy + 1), above[2], fd);
+        relax_one!((up - 1, ix - 1, iy + 1), above[0], fd);
+        relax_one!((down + 1, ix + 1, iy - 1), below[2], fd);
+        relax_one!((down - 1, ix - 1, iy - 1), below[0], fd);
+        Ok(())
+    }
+
     /// In a batch, `k` (of cost `gk`) reaches `m` at exactly `m`'s cost: `k` becomes `m`'s
     /// parent if the plain loop would have expanded it before `m`'s parent, i.e. if it comes
     /// first in the queue's order (key, then node). Every parent has been expanded, so its
@@ -244,10 +319,7 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
     #[cold]
     #[inline(never)]
     fn tie(&mut self, m: usize, k: usize, gk: f64) {
-        let p = self.parents[m];
-        if p != NO_PARENT && Entry::new(gk, k as u32) > Entry::new(self.costs[p as usize], p) {
-            self.parents[m] = k as u32;
-        }
+        tie_in(&self.costs, &mut self.parents, m, k, gk);
     }
 
     /// Queues node `m`, whose cost was `old`, at `key`: in the ring of buckets while it is
@@ -263,24 +335,7 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
     /// Queues node `m` at `key`; with `AHEAD`, an entry before `next` takes its place.
     #[inline(always)]
     fn push(&mut self, key: f64, m: u32) {
-        if AHEAD {
-            let e = Entry::new(key, m);
-            // `BinaryHeap` order: the greater entry is the first to pop. No `next` means an
-            // empty queue.
-            match self.next {
-                None => {
-                    self.next = Some(e);
-                    return;
-                }
-                Some(n) if e > n => {
-                    self.next = Some(e);
-                    self.queue.push(n.key(), n.node());
-                    return;
-                }
-                Some(_) => {}
-            }
-        }
-        self.queue.push(key, m);
+        push_entry::<AHEAD>(&mut self.queue, &mut self.next, key, m);
     }
 
     /// Takes the first entry from the queue (and `next`, with `AHEAD`), in order.
@@ -315,10 +370,13 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
         }
         let heights = self.field.grid().heights();
         for row in [k - nx - 1, k - 1, k + nx - 1] {
-            mem::prefetch(&self.costs, row);
-            mem::prefetch(&self.costs, row + 2);
-            mem::prefetch(heights, row);
-            mem::prefetch(heights, row + 2);
+            // One range check per row and array (the prefetches inside a row need none).
+            if let (Some(c), Some(h)) = (self.costs.get(row..row + 3), heights.get(row..row + 3)) {
+                mem::prefetch(c, 0);
+                mem::prefetch(c, 2);
+                mem::prefetch(h, 0);
+                mem::prefetch(h, 2);
+            }
         }
     }
 
@@ -357,6 +415,10 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
         let (nx, ny) = (field.grid().nx(), field.grid().ny());
         let from = (k, ix, iy, self.costs[k]);
         if ix > 0 && iy > 0 && ix + 1 < nx && iy + 1 < ny {
+            if BATCH && !ASTAR {
+                self.relax_around(field, metric, from, (floor_straight, floor_diagonal))?;
+                return Ok(false);
+            }
             // Interior node (nearly all of them): the 8 neighbours in the order of
             // `NEIGHBOURS`, unrolled, with no range tests.
             let (up, down) = (k + nx, k - nx);
@@ -385,6 +447,39 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
         }
         Ok(false)
     }
+}
+
+/// [`State::tie`] on the arrays themselves.
+#[cold]
+#[inline(never)]
+fn tie_in(costs: &[f64], parents: &mut [u32], m: usize, k: usize, gk: f64) {
+    let p = parents[m];
+    if p != NO_PARENT && Entry::new(gk, k as u32) > Entry::new(costs[p as usize], p) {
+        parents[m] = k as u32;
+    }
+}
+
+/// [`State::push`] on the queue and `next` themselves.
+#[inline(always)]
+fn push_entry<const AHEAD: bool>(queue: &mut Queue, next: &mut Option<Entry>, key: f64, m: u32) {
+    if AHEAD {
+        let e = Entry::new(key, m);
+        // `BinaryHeap` order: the greater entry is the first to pop. No `next` means an
+        // empty queue.
+        match *next {
+            None => {
+                *next = Some(e);
+                return;
+            }
+            Some(n) if e > n => {
+                *next = Some(e);
+                queue.push(n.key(), n.node());
+                return;
+            }
+            Some(_) => {}
+        }
+    }
+    queue.push(key, m);
 }
 
 /// Dijkstra's batches: the entries of the queue whose keys lie below the first one's key
@@ -429,35 +524,21 @@ fn run_batches<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const
     floors: (f64, f64),
 ) -> Result<bool, PlanError> {
     let nx = field.grid().nx();
-    let nx32 = nx as u32;
-    let coords = |node: u32| ((node % nx32) as usize, (node / nx32) as usize);
+    let by_row = RowDivider::new(nx);
+    let coords = |node: u32| by_row.coords(node);
     // `s.next` holds the queue's first entry only with `AHEAD`.
     debug_assert!(AHEAD && !ASTAR);
     let mut batch: Vec<u32> = Vec::new();
     let mut order = NodeOrder::new(field.grid().nx() * field.grid().ny());
-    // Expands a batch in node order, prefetching the rows of the node `PREFETCH_AHEAD` ahead.
-    let mut expand_batch = |s: &mut State<'_, M, TRIVIAL, ASTAR, AHEAD>,
-                            batch: &mut Vec<u32>|
-     -> Result<(), PlanError> {
-        #[cfg(test)]
-        tests::LONGEST_BATCH.with(|w| w.set(w.get().max(batch.len())));
-        order.sort(batch);
-        let prefetch = |s: &State<'_, M, TRIVIAL, ASTAR, AHEAD>, node: u32| {
-            let (ix, _) = coords(node);
-            s.prefetch(nx, (node as usize, ix));
-        };
-        for &node in batch.iter().take(PREFETCH_AHEAD) {
-            prefetch(s, node);
-        }
-        for i in 0..batch.len() {
-            if let Some(&ahead) = batch.get(i + PREFETCH_AHEAD) {
-                prefetch(s, ahead);
-            }
-            let node = batch[i];
-            let entry = Entry::new(s.costs[node as usize], node);
-            s.expand::<true>(field, metric, entry, coords(node), (goal, cancel), floors)?;
-        }
-        Ok(())
+    let mut expand_batch = |s: &mut State<'_, M, TRIVIAL, ASTAR, AHEAD>, batch: &mut Vec<u32>| {
+        expand_batch(
+            s,
+            field,
+            metric,
+            (batch, &mut order, by_row),
+            (goal, cancel),
+            floors,
+        )
     };
     // First the ring of buckets (`Dial`), while the keys fit it: each bucket is a batch, all
     // of its live entries final. The search has only pushed its start, held in `next`.
@@ -521,6 +602,80 @@ fn run_batches<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const
         }
     }
     Ok(false)
+}
+
+/// Expands a batch (see [`run_batches`]) in node order, prefetching the rows of the node
+/// [`PREFETCH_AHEAD`] places ahead.
+///
+/// A function rather than a closure of `run_batches`: the field and the metric come in as its
+/// own reference arguments, so the compiler knows that the search's stores leave them alone
+/// (see [`State::relax`]) and keeps the grid's dimensions and buffers out of memory, and the
+/// metric's range checks of interior nodes go. Not inlined, for the same reason (once per
+/// batch).
+#[inline(never)]
+fn expand_batch<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bool>(
+    s: &mut State<'_, M, TRIVIAL, ASTAR, AHEAD>,
+    field: &Heightfield,
+    metric: &M,
+    (batch, order, by_row): (&mut Vec<u32>, &mut NodeOrder, RowDivider),
+    (goal, cancel): (Option<u32>, Option<&Cancel>),
+    floors: (f64, f64),
+) -> Result<(), PlanError> {
+    #[cfg(test)]
+    tests::LONGEST_BATCH.with(|w| w.set(w.get().max(batch.len())));
+    order.sort(batch);
+    let nx = field.grid().nx();
+    let prefetch = |s: &State<'_, M, TRIVIAL, ASTAR, AHEAD>, node: u32| {
+        let (ix, _) = by_row.coords(node);
+        s.prefetch(nx, (node as usize, ix));
+    };
+    for &node in batch.iter().take(PREFETCH_AHEAD) {
+        prefetch(s, node);
+    }
+    for i in 0..batch.len() {
+        if let Some(&ahead) = batch.get(i + PREFETCH_AHEAD) {
+            prefetch(s, ahead);
+        }
+        let node = batch[i];
+        let entry = Entry::new(s.costs[node as usize], node);
+        let at = by_row.coords(node);
+        s.expand::<true>(field, metric, entry, at, (goal, cancel), floors)?;
+    }
+    Ok(())
+}
+
+/// Node index to grid coordinates `(node % nx, node / nx)` by a multiplication instead of a
+/// division (a 32-bit division takes tens of cycles, and a batch's expansion needs two per
+/// node: its own coordinates and those of the node it prefetches for).
+///
+/// With `c = ⌊(2^64 - 1) / nx⌋`, `q = ⌊c · node / 2^64⌋` is `⌊node / nx⌋` or one less: `c · node
+/// / 2^64` lies in `(node / nx - 2^-31, node / nx]` for `node < 2^32`. The remainder
+/// `node - q · nx` tells which (it is `>= nx` exactly when `q` is one short).
+#[derive(Debug, Clone, Copy)]
+struct RowDivider {
+    nx: u32,
+    c: u64,
+}
+
+impl RowDivider {
+    /// For a grid of `nx >= 1` nodes a row (and fewer than 2^32 nodes).
+    fn new(nx: usize) -> Self {
+        let nx = u32::try_from(nx.max(1)).unwrap_or(u32::MAX);
+        RowDivider {
+            nx,
+            c: u64::MAX / u64::from(nx),
+        }
+    }
+
+    /// `(node % nx, node / nx)`.
+    #[inline(always)]
+    fn coords(self, node: u32) -> (usize, usize) {
+        let q = ((u128::from(self.c) * u128::from(node)) >> 64) as u32;
+        let r = node - q * self.nx;
+        let short = r >= self.nx;
+        let (ix, iy) = if short { (r - self.nx, q + 1) } else { (r, q) };
+        (ix as usize, iy as usize)
+    }
 }
 
 /// Puts a batch's nodes in ascending order of `node >> shift`, the band of `2^shift`
@@ -671,15 +826,13 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: 
     let floor_straight = rate * r * (1.0 - 1e-12);
     let floor_diagonal = rate * (r * std::f64::consts::SQRT_2) * (1.0 - 1e-12);
     let floors = (floor_straight, floor_diagonal);
-    let nx32 = nx as u32;
-    // 32-bit division: the grid has fewer than 2^32 nodes.
-    let coords = |node: u32| (node % nx32, node / nx32);
+    // The grid has fewer than 2^32 nodes.
+    let by_row = RowDivider::new(nx);
     if AHEAD && floor_straight > 0.0 {
         reached = run_batches(&mut s, (field, metric), (goal, cancel), floors)?;
     } else {
         while let Some(entry) = s.pop() {
-            let (ix, iy) = coords(entry.node());
-            let at = (ix as usize, iy as usize);
+            let at = by_row.coords(entry.node());
             if s.expand::<false>(field, metric, entry, at, (goal, cancel), floors)? {
                 reached = true;
                 break;
@@ -982,6 +1135,45 @@ mod tests {
                 batch.sort_unstable();
                 want.sort_unstable();
                 assert_eq!(batch, want, "{n} {len}: the same nodes");
+            }
+        }
+    }
+
+    #[test]
+    fn row_divider_divides_exactly() {
+        let mut state = 777u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 32) as u32
+        };
+        let widths = [
+            1u32,
+            2,
+            3,
+            7,
+            64,
+            999,
+            1000,
+            1024,
+            4097,
+            65_535,
+            65_536,
+            1 << 31,
+        ];
+        let random: Vec<u32> = (0..200).map(|_| next() % 100_000 + 1).collect();
+        for nx in widths.into_iter().chain(random) {
+            let d = RowDivider::new(nx as usize);
+            let mut nodes = vec![0, 1, nx - 1, nx, u32::MAX, u32::MAX - 1];
+            // Around multiples of nx (where the estimate is one short), and random nodes.
+            for _ in 0..300 {
+                let m = (next() / nx.max(1)).saturating_mul(nx);
+                nodes.extend([m, m.saturating_sub(1), m.saturating_add(1), next()]);
+            }
+            for node in nodes {
+                let want = ((node % nx) as usize, (node / nx) as usize);
+                assert_eq!(d.coords(node), want, "{node} by {nx}");
             }
         }
     }

@@ -361,15 +361,18 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
         }
     }
 
-    /// Prefetches the three rows around node `k = (ix, iy)` of the costs and the heights,
-    /// which its expansion is going to read.
+    /// Prefetches the three rows around node `k` of the costs and the heights, which its
+    /// expansion is going to read. At the grid's left edge the rows start at the end of the
+    /// rows before (a prefetch is a hint: a line too many is harmless), so no coordinates are
+    /// needed.
     #[inline(always)]
-    fn prefetch(&self, nx: usize, (k, ix): (usize, usize)) {
-        if ix == 0 || k < nx + 1 {
+    fn prefetch(&self, field: &Heightfield, k: usize) {
+        let nx = field.grid().nx();
+        let Some(first) = k.checked_sub(nx + 1) else {
             return;
-        }
-        let heights = self.field.grid().heights();
-        for row in [k - nx - 1, k - 1, k + nx - 1] {
+        };
+        let heights = field.grid().heights();
+        for row in [first, k - 1, k + nx - 1] {
             // One range check per row and array (the prefetches inside a row need none).
             if let (Some(c), Some(h)) = (self.costs.get(row..row + 3), heights.get(row..row + 3)) {
                 mem::prefetch(c, 0);
@@ -624,10 +627,8 @@ fn expand_batch<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, cons
     #[cfg(test)]
     tests::LONGEST_BATCH.with(|w| w.set(w.get().max(batch.len())));
     order.sort(batch);
-    let nx = field.grid().nx();
     let prefetch = |s: &State<'_, M, TRIVIAL, ASTAR, AHEAD>, node: u32| {
-        let (ix, _) = by_row.coords(node);
-        s.prefetch(nx, (node as usize, ix));
+        s.prefetch(field, node as usize);
     };
     for &node in batch.iter().take(PREFETCH_AHEAD) {
         prefetch(s, node);

@@ -247,7 +247,8 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
     /// cost when its turn comes), and the arrays are borrowed as slices for the whole node
     /// rather than read through `self` after every store (the compiler cannot tell that a
     /// store into the costs leaves the vector's own pointer and length alone, and reloads
-    /// them: a fifth of the instructions of an expansion on a 1000² grid).
+    /// them; this and the rows took 8 % of the instructions off a batch's expansions at
+    /// 1000², docs/grid-planners.md).
     #[inline(always)]
     fn relax_around(
         &mut self,

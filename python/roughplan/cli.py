@@ -129,6 +129,18 @@ def nonnegative_int(text: str) -> int:
     return v
 
 
+def confidence_arg(text: str) -> Optional[float]:
+    if text.strip().lower() == "none":
+        return None
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected 'none' or a number between 0 and 1, got {text!r}") from None
+    if not 0.0 < v < 1.0:
+        raise argparse.ArgumentTypeError(f"expected 'none' or a number between 0 and 1 (exclusive), got {text!r}")
+    return v
+
+
 def slope_degrees(text: str) -> float:
     v = positive_float(text)
     if v >= 90:
@@ -745,7 +757,7 @@ def cmd_traversability_check(args: argparse.Namespace) -> int:
         paper_field=args.paper_field, paper_share=0.0 if args.no_paper else 0.4,
         threads=args.threads, progress=True, choose=not args.no_choose,
         log=lambda m: print(m, file=sys.stderr), path_drives=args.path_drives, rounds=args.rounds,
-        path_precision=args.path_precision)
+        path_precision=args.path_precision, confidence=args.confidence)
     os.makedirs(args.out, exist_ok=True)
     outcomes = ", ".join(f"{k} {v}" for k, v in sorted(report.outcomes().items()))
     md = "\n".join([
@@ -757,6 +769,8 @@ def cmd_traversability_check(args: argparse.Namespace) -> int:
         "", report.markdown(), "",
         "Held-out half, per terrain:", "", report.per_terrain_markdown(), "",
         "Held-out half, random drives and path pieces apart:", "", report.per_kind_markdown(), "",
+        f"Choice rule: {report.meta['choice rule']}. The choice on the training half: "
+        f"{report.meta['chosen on training']}.", "",
         "Chosen after each round: " + "; ".join(f"({traversability._describe(r)})" for r in report.history),
         "", f"Chosen: `{report.chosen!r}`", "",
         f"Consistency: {report.check_mismatches} drive(s) where the pose features and "
@@ -978,6 +992,10 @@ def build_parser() -> argparse.ArgumentParser:
     tc.add_argument("--path-precision", type=float, default=0.99,
                     help="the precision the chosen limits must reach on the training path pieces on their "
                          "own (default 0.99)")
+    tc.add_argument("--confidence", type=confidence_arg, default=0.95,
+                    help="the limits are chosen on the one-sided lower confidence bound (Clopper-Pearson) "
+                         "of their training precision at this confidence (default 0.95); 'none': on the "
+                         "precision itself")
     tc.add_argument("--no-choose", action="store_true",
                     help="report the given robot's limits without choosing new ones")
     add_robot_options(tc, "report (and start from)")

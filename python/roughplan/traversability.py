@@ -13,9 +13,11 @@ drive, two verdicts:
 
 "Traversable" is the positive class: precision is the share of the drives called traversable
 that the robot drove, recall the share of the drives it drove that were called traversable.
-The robot's limits are chosen on one half of the drives (the largest recall at a precision of
-at least 99 %, and optionally a precision of its own on the path pieces; the most
-conservative limits among equals) and reported on the other half.
+The robot's limits are chosen on one half of the drives and reported on the other half: the
+largest recall among the limits whose precision is *shown* to be at least 99 % on the training
+half, i.e. whose one-sided 95 % Clopper-Pearson lower confidence bound is at least 99 %, there
+and on the training path pieces on their own (:func:`choose_limits`; the most conservative
+limits among equals).
 
 >>> from roughplan import traversability as tv
 >>> c = tv.Confusion(tp=9, fp=1, fn=3, tn=7)
@@ -238,8 +240,8 @@ class CheckReport:
         }
 
 
-def _pct(v: float) -> str:
-    return "n/a" if math.isnan(v) else f"{100.0 * v:.1f} %"
+def _pct(v: float, digits: int = 1) -> str:
+    return "n/a" if math.isnan(v) else f"{100.0 * v:.{digits}f} %"
 
 
 def pose_points(robot: Robot, a: np.ndarray, b: np.ndarray) -> Tuple[np.ndarray, float]:
@@ -400,6 +402,77 @@ def random_drives(terrain: Terrain, robot: Robot, count: int, rng: np.random.Gen
     return out
 
 
+def _binom_cdf(f: int, n: int, q: float) -> float:
+    """P(F <= f) for F ~ Binomial(n, q), summed in log space (no underflow at large n)."""
+    if f < 0:
+        return 0.0
+    if f >= n or q <= 0.0:
+        return 1.0
+    if q >= 1.0:
+        return 0.0
+    lq, lp = math.log(q), math.log1p(-q)
+    terms = [math.lgamma(n + 1) - math.lgamma(i + 1) - math.lgamma(n - i + 1) + i * lq + (n - i) * lp
+             for i in range(f + 1)]
+    top = max(terms)
+    return min(1.0, math.exp(top) * sum(math.exp(t - top) for t in terms))
+
+
+def _check_confidence(confidence: float) -> None:
+    if not (isinstance(confidence, (int, float)) and 0.0 < confidence < 1.0):
+        raise ValueError(f"confidence must be between 0 and 1 (exclusive), got {confidence!r}")
+
+
+def precision_lower_bound(tp: int, called: int, confidence: float = 0.95) -> float:
+    """The one-sided Clopper-Pearson lower confidence bound of a precision: the smallest
+    precision ``p`` at which ``tp`` or more of ``called`` drives called traversable would be
+    driven with probability at least ``1 - confidence`` (the ``1 - confidence`` quantile of
+    Beta(tp, called - tp + 1)); 0 when ``tp`` is 0, NaN when nothing was called.
+
+    >>> round(precision_lower_bound(299, 299), 4)   # 299 of 299: 0.05 ** (1 / 299)
+    0.99
+    """
+    _check_confidence(confidence)
+    if called < 0 or tp < 0 or tp > called:
+        raise ValueError(f"expected 0 <= tp <= called, got tp={tp}, called={called}")
+    if called == 0:
+        return math.nan
+    if tp == 0:
+        return 0.0
+    alpha = 1.0 - confidence
+    if tp == called:
+        return alpha ** (1.0 / called)
+    # P_p(X >= tp) = P_{1-p}(F <= called - tp) grows with p: bisect for where it is alpha
+    lo, hi = 0.0, 1.0
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        if _binom_cdf(called - tp, called, 1.0 - mid) > alpha:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
+def max_false_positives(n: int, min_precision: float, confidence: float = 0.95) -> np.ndarray:
+    """For ``m`` = 0 .. ``n`` drives called traversable, the most false positives among them
+    at which the precision's lower bound (:func:`precision_lower_bound`) is still at least
+    ``min_precision``; -1 where none is (always at ``m`` = 0). The bound is at least
+    ``p0`` exactly when ``P(F <= fp) <= 1 - confidence`` for ``F ~ Binomial(m, 1 - p0)``
+    (the exact one-sided binomial test of "precision < p0"), which this counts."""
+    _check_confidence(confidence)
+    out = np.full(n + 1, -1, dtype=np.int64)
+    if min_precision <= 0.0:
+        out[1:] = np.arange(1, n + 1)
+        return out
+    alpha, q = 1.0 - confidence, 1.0 - min_precision
+    f = -1
+    for m in range(1, n + 1):
+        # the largest f only grows with m (F's distribution moves up with m)
+        while f + 1 <= m and _binom_cdf(f + 1, m, q) <= alpha:
+            f += 1
+        out[m] = f
+    return out
+
+
 def _counts(drives: Sequence[Drive], grids: List[np.ndarray]) -> Tuple[np.ndarray, np.ndarray]:
     """(TP, FP) of every combination of the candidate ``grids``, exactly: each drive is binned
     at the first candidate of each limit that lets it pass, and cumulative sums give every
@@ -426,13 +499,23 @@ def _counts(drives: Sequence[Drive], grids: List[np.ndarray]) -> Tuple[np.ndarra
 
 
 def choose_limits(drives: Sequence[Drive], base: Robot, min_precision: float = 0.99,
-                  path_precision: Optional[float] = None) -> Robot:
-    """The limits with the largest recall at precision >= ``min_precision`` on ``drives``
-    (ties: the larger precision, then the most conservative limits), on the candidate grids
+                  path_precision: Optional[float] = None,
+                  confidence: Optional[float] = 0.95) -> Robot:
+    """The limits with the largest recall among those whose precision on ``drives`` is shown
+    to be at least ``min_precision``: its one-sided ``confidence`` lower bound
+    (:func:`precision_lower_bound`) is at least ``min_precision`` (ties: the larger
+    precision, then the most conservative limits), on the candidate grids
     :data:`ROLL_CANDIDATES` ... :data:`CLEARANCE_CANDIDATES`. With ``path_precision``, the
     drives cut from planned paths (``kind == "path"``) must also reach that precision on their
-    own: a path of 30 m is some 15 such pieces, so whole paths need a per-piece precision far
-    above the per-drive one. The counting is exact (see :func:`_counts`)."""
+    own, by the same bound: a path of 30 m is some 15 such pieces, so whole paths need a
+    per-piece precision far above the per-drive one. ``confidence=None`` compares the
+    precision itself (the point estimate) instead of its bound: the earlier rule, which among
+    the grid's 1.7 million combinations picks the one that the training half's few false
+    positives happen to spare (see docs/traversability.md). When no combination qualifies,
+    the one with the largest precision (then recall) is taken. The counting is exact (see
+    :func:`_counts`)."""
+    if confidence is not None:
+        _check_confidence(confidence)
     grids = [np.array(ROLL_CANDIDATES), np.array(PITCH_CANDIDATES), np.array(PITCH_CANDIDATES),
              np.array(STEP_CANDIDATES), np.array(CLEARANCE_CANDIDATES)[::-1]]
     tp, fp = _counts(drives, grids)
@@ -440,21 +523,30 @@ def choose_limits(drives: Sequence[Drive], base: Robot, min_precision: float = 0
     called = tp + fp
     precision = np.where(called > 0, tp / np.maximum(called, 1), 0.0)
     recall = tp / max(positives, 1)
-    ok = (precision >= min_precision) & (called > 0)
+
+    def shown(tp_: np.ndarray, fp_: np.ndarray, n: int, p0: float) -> np.ndarray:
+        c = tp_ + fp_
+        if confidence is None:
+            return np.asarray((c > 0) & (tp_ / np.maximum(c, 1) >= p0))
+        return np.asarray((c > 0) & (fp_ <= max_false_positives(n, p0, confidence)[c]))
+
+    ok = shown(tp, fp, len(drives), min_precision)
     pieces = [d for d in drives if d.kind == "path"]
     if path_precision is not None and pieces:
         ptp, pfp = _counts(pieces, grids)
-        pcalled = ptp + pfp
         # no piece called traversable: no false positive either
-        pprec = np.where(pcalled > 0, ptp / np.maximum(pcalled, 1), 1.0)
-        ok &= pprec >= path_precision
-    if not ok.any():
-        ok = called > 0
-    score = np.where(ok, recall, -1.0)
-    best = score.max()
-    tied = ok & (score >= best - 1e-12)
-    prec_best = np.where(tied, precision, -1.0).max()
-    tied &= precision >= prec_best - 1e-12
+        ok &= ((ptp + pfp) == 0) | shown(ptp, pfp, len(pieces), path_precision)
+    if ok.any():
+        score = np.where(ok, recall, -1.0)
+        tied = ok & (score >= score.max() - 1e-12)
+        prec_best = np.where(tied, precision, -1.0).max()
+        tied &= precision >= prec_best - 1e-12
+    else:
+        cand = called > 0
+        prec_best = np.where(cand, precision, -1.0).max()
+        tied = cand & (precision >= prec_best - 1e-12)
+        rec_best = np.where(tied, recall, -1.0).max()
+        tied &= recall >= rec_best - 1e-12
     # the most conservative: the smallest sum of candidate indices
     idx = np.indices(tp.shape).sum(axis=0)
     pick = np.unravel_index(np.argmin(np.where(tied, idx, np.iinfo(np.int64).max)), tp.shape)
@@ -489,6 +581,7 @@ def traversability_check(
     path_drives: int = 0,
     rounds: int = 1,
     path_precision: Optional[float] = None,
+    confidence: Optional[float] = 0.95,
 ) -> CheckReport:
     """Runs the calibration experiment (see the module's text) and returns its report.
 
@@ -502,7 +595,8 @@ def traversability_check(
     planned under the limits chosen so far (:func:`path_pieces`, shared by the terrains like
     the random drives; the pieces of half of the paths train, of the other half are held
     out), and chooses again on the whole training half, with ``path_precision`` for the
-    pieces (see :func:`choose_limits`)."""
+    pieces; ``confidence`` is that of the precision's lower bound in the choice (None: the
+    precision itself; see :func:`choose_limits`)."""
     import time
 
     if drives < 2:
@@ -513,6 +607,8 @@ def traversability_check(
         raise ValueError(f"path_drives and rounds must be >= 0, got {path_drives} and {rounds}")
     if path_precision is not None and not (0.0 <= path_precision <= 1.0):
         raise ValueError(f"path_precision must be from 0 to 1, got {path_precision}")
+    if confidence is not None:
+        _check_confidence(confidence)
     t0 = time.perf_counter()
     robot = robot if robot is not None else Robot()
     say = log or (lambda _m: None)
@@ -564,7 +660,8 @@ def traversability_check(
 
     def choose_now() -> Robot:
         train = [d for d in all_drives if d.train]
-        return choose_limits(train, robot, path_precision=path_precision) if choose else robot
+        return (choose_limits(train, robot, path_precision=path_precision, confidence=confidence)
+                if choose else robot)
 
     chosen = choose_now()
     history = [chosen]
@@ -617,7 +714,26 @@ def traversability_check(
         rows.append(Row(f"blanket point slope <= {s:g} deg",
                         conf(train, functools.partial(_within, s)),
                         conf(held, functools.partial(_within, s))))
+    tc = conf(train, lambda d: keeps_limits(d.features, chosen))
+    tpc = conf([d for d in train if d.kind == "path"], lambda d: keeps_limits(d.features, chosen))
+    if not choose:
+        rule = "none (the given limits)"
+    elif confidence is None:
+        rule = "the largest recall at a training precision of at least 99 %"
+    else:
+        rule = (f"the largest recall whose training precision's one-sided {100 * confidence:g} % "
+                "lower confidence bound (Clopper-Pearson) is at least 99 %")
+    if choose and path_precision is not None:
+        rule += f", and at least {100 * path_precision:g} % on the training path pieces alone"
+    bound = (lambda c: precision_lower_bound(c.tp, c.tp + c.fp, confidence or 0.95)
+             if c.tp + c.fp else math.nan)
     meta = {
+        "choice rule": rule,
+        "chosen on training": (
+            f"precision {_pct(tc.precision)} ({tc.tp} of {tc.tp + tc.fp}; "
+            f"{100 * (confidence or 0.95):g} % lower bound {_pct(bound(tc), 2)}), recall {_pct(tc.recall)}; "
+            f"path pieces {_pct(tpc.precision)} ({tpc.tp} of {tpc.tp + tpc.fp}; lower bound "
+            f"{_pct(bound(tpc), 2)})"),
         "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()}",
         "roughplan": _native.__version__,

@@ -156,9 +156,91 @@ def test_choose_limits_path_precision_counts_the_path_pieces_apart():
     drives = [drive(s, s < 0.15, "random") for s in np.linspace(0.0, 0.2, 200)]
     drives += [drive(s, True, "path") for s in np.linspace(0.0, 0.1, 20)] + [drive(0.105, False, "path")]
     # 1 false positive in 170 called: within 99 %, so the step limit stays at 0.15 m ...
-    assert tv.choose_limits(drives, rp.Robot()).max_step == pytest.approx(0.15)
+    assert tv.choose_limits(drives, rp.Robot(), confidence=None).max_step == pytest.approx(0.15)
     # ... unless the path pieces must be called without a false positive
-    assert tv.choose_limits(drives, rp.Robot(), path_precision=1.0).max_step == pytest.approx(0.10)
+    assert tv.choose_limits(drives, rp.Robot(), path_precision=1.0,
+                            confidence=None).max_step == pytest.approx(0.10)
+
+
+def test_precision_lower_bound_is_clopper_pearson():
+    stats = pytest.importorskip("scipy.stats")
+    for tp, called in [(1, 1), (5, 10), (299, 299), (299, 300), (661, 662), (705, 707), (990, 1000),
+                       (3, 700), (1500, 1600)]:
+        for conf in (0.8, 0.95, 0.99):
+            want = float(stats.beta.ppf(1 - conf, tp, called - tp + 1))
+            assert tv.precision_lower_bound(tp, called, conf) == pytest.approx(want, abs=1e-9), (tp, called)
+            ci = stats.binomtest(tp, called, alternative="greater").proportion_ci(conf, method="exact")
+            assert tv.precision_lower_bound(tp, called, conf) == pytest.approx(ci.low, abs=1e-9)
+    assert tv.precision_lower_bound(0, 5) == 0.0 and math.isnan(tv.precision_lower_bound(0, 0))
+    for bad in (0.0, 1.0, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="confidence must be between 0 and 1"):
+            tv.precision_lower_bound(1, 2, bad)
+    with pytest.raises(ValueError, match="tp=3, called=2"):
+        tv.precision_lower_bound(3, 2)
+
+
+def test_max_false_positives_against_the_bound():
+    stats = pytest.importorskip("scipy.stats")
+    for p0, conf in [(0.99, 0.95), (0.9, 0.95), (0.99, 0.8), (0.5, 0.95)]:
+        table = tv.max_false_positives(700, p0, conf)
+        assert table[0] == -1
+        for m in range(1, 701, 7):
+            ok = [f for f in range(m + 1)
+                  if (stats.beta.ppf(1 - conf, m - f, f + 1) if m > f else 0.0) >= p0]
+            assert table[m] == (max(ok) if ok else -1), (p0, conf, m)
+    # 299 clean drives are the fewest that show 99 % at 95 % (0.95 ** ... 0.05 ** (1/299) >= 0.99)
+    t = tv.max_false_positives(800, 0.99, 0.95)
+    assert t[298] == -1 and t[299] == 0 and t[473] == 1 and t[800] == 3
+
+
+def _drives_from_a_known_model(seed, n=800):
+    # only the roll matters: every drive with a roll up to 25 deg is driven, 2.5 % of those
+    # from 25 to 45 deg fail and half of those above. With rolls uniform on 0-50 deg the true
+    # precision of a roll limit L is 1 - 0.025 (L - 25) / L up to 45 deg: at least 99 % up
+    # to L = 41.7 deg
+    rng = np.random.default_rng(seed)
+    roll = rng.uniform(0.0, 50.0, n)
+    fail = np.where(roll <= 25.0, 0.0, np.where(roll <= 45.0, 0.025, 0.5))
+    driven = rng.uniform(size=n) >= fail
+    f = {"max_pitch_up_deg": 5.0, "max_pitch_down_deg": 5.0, "max_step": 0.0, "min_clearance": 0.08}
+    return [tv.Drive("x", (0, 0), (1, 0), "goal_reached" if d else "stuck", {"max_roll_deg": float(r), **f},
+                     {}, True) for r, d in zip(roll, driven)]
+
+
+def _true_precision(limit):
+    if limit <= 25.0:
+        return 1.0
+    bad = 0.025 * (min(limit, 45.0) - 25.0) + 0.5 * max(0.0, limit - 45.0)
+    return 1.0 - bad / limit
+
+
+def test_the_bound_does_not_overfit_where_the_precision_itself_does():
+    naive, bound = [], []
+    for seed in range(12):
+        drives = _drives_from_a_known_model(seed)
+        naive.append(tv.choose_limits(drives, rp.Robot(), confidence=None).max_roll_deg)
+        bound.append(tv.choose_limits(drives, rp.Robot()).max_roll_deg)
+    # the precision itself: the largest roll whose sample precision happens to reach 99 %; in
+    # a third of the samples (4 of these 12) one whose true precision is below it (45 deg)
+    assert sum(_true_precision(r) < 0.99 for r in naive) >= 3, naive
+    # the bound: a limit whose true precision is at least 99 % in every sample, and not the
+    # most timid one in every sample
+    assert all(_true_precision(r) >= 0.99 for r in bound), bound
+    assert all(25.0 <= r for r in bound) and max(bound) >= 30.0, bound
+    assert all(b <= a for a, b in zip(naive, bound))
+
+
+def test_choose_limits_without_a_qualifying_combination_takes_the_most_precise():
+    def drive(roll, driven):
+        f = {"max_roll_deg": roll, "max_pitch_up_deg": 5.0, "max_pitch_down_deg": 5.0, "max_step": 0.0,
+             "min_clearance": 0.08}
+        return tv.Drive("x", (0, 0), (1, 0), "goal_reached" if driven else "tipped_over", f, {}, True)
+    # 20 drives cannot show 99 % at 95 % (that takes 299 without a failure): the choice is then
+    # the largest recall without a false positive, not the loosest limits
+    drives = [drive(r, r < 20.0) for r in np.arange(1.0, 41.0, 1.0)]
+    assert tv.choose_limits(drives, rp.Robot()).max_roll_deg == 17.5
+    with pytest.raises(ValueError, match="confidence must be between 0 and 1.*got 1.5"):
+        tv.choose_limits(drives, rp.Robot(), confidence=1.5)
 
 
 def test_cut_path_pieces_are_consecutive_and_1_to_3_m():
@@ -214,6 +296,8 @@ def test_cli_traversability_check_with_path_pieces(tmp_path, capsys):
     assert main(["traversability-check", "--drives", "4", "--path-precision", "1.5", "--no-paper",
                  "--out", str(out)]) == 1
     assert "path_precision must be from 0 to 1, got 1.5" in capsys.readouterr().err
+    assert main(["traversability-check", "--confidence", "2", "--out", str(out)]) != 0
+    assert "expected 'none' or a number between 0 and 1 (exclusive), got '2'" in capsys.readouterr().err
 
 
 def test_simulate_accepts_a_robot():

@@ -990,8 +990,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="rounds of planning under the limits chosen so far, driving the paths' pieces and "
                          "choosing again (default 3)")
     tc.add_argument("--path-precision", type=float, default=0.99,
-                    help="the precision the chosen limits must reach on the training path pieces on their "
-                         "own (default 0.99)")
+                    help="the precision the chosen limits must be shown to reach (see --confidence) on the "
+                         "training path pieces on their own (default 0.99)")
     tc.add_argument("--confidence", type=confidence_arg, default=0.95,
                     help="the limits are chosen on the one-sided lower confidence bound (Clopper-Pearson) "
                          "of their training precision at this confidence (default 0.95); 'none': on the "

@@ -16,7 +16,15 @@ It also reads the CPU an idle cluster burns per second (its housekeeping), and t
 this process's threads by name (client, scheduler and nanny event loops, the main thread).
 
     python benches/engine_cpu.py [--jobs 256] [--iterations 10000] [--rounds 3] [--idle 5]
-        [--variant NAME=KEY:VALUE,KEY:VALUE ...]
+        [--variant NAME=KEY:VALUE,KEY:VALUE ...] [--workers 1,2] [--chunk K] [--no-inprocess]
+
+On Linux it also reads, for each job, how long its thread was runnable but waiting for a core
+(the scheduler's run-queue time, /proc/thread-self/schedstat): a job's wall time is its CPU
+time plus that wait (plus anything it blocked on), so the last column tells whether an
+engine's jobs ran slower because they needed more CPU or because other threads held the
+cores. (The kernel books a wait when the thread gets a core back, so a wait that began just
+before a job can be booked to it: good for sums over many jobs of milliseconds or more, not
+for one short job.)
 
 A variant is a LocalCluster made under extra Dask configuration (for instance
 `--variant amm-off=distributed.scheduler.active-memory-manager.start:False`), or the special
@@ -54,10 +62,19 @@ def install_timer() -> int:
         b._cpu_tasks = [0]  # type: ignore[attr-defined]
         job, jobs = b.run_job, b.run_jobs
 
+        def waited() -> float:
+            # Linux: the seconds this thread has been runnable but waiting for a core.
+            try:
+                with open("/proc/thread-self/schedstat") as f:
+                    return int(f.read().split()[1]) / 1e9
+            except (OSError, ValueError, IndexError):
+                return 0.0
+
         def run_job(j: Any, data: Any) -> Any:
-            t = _time.thread_time()
+            t, w, q = _time.thread_time(), _time.perf_counter(), waited()
             r = job(j, data)
-            b._cpu_log.append(_time.thread_time() - t)  # type: ignore[attr-defined]
+            b._cpu_log.append((_time.thread_time() - t, _time.perf_counter() - w,  # type: ignore[attr-defined]
+                               waited() - q))
             return r
 
         def run_jobs(js: Any, data: Any) -> Any:
@@ -69,12 +86,13 @@ def install_timer() -> int:
     return os.getpid()
 
 
-def take_timer() -> Tuple[float, int, int]:
-    """The jobs' CPU seconds, jobs and tasks recorded since the last call."""
+def take_timer() -> Tuple[float, int, int, float, float]:
+    """The jobs' CPU seconds, jobs and tasks recorded since the last call, and the jobs' wall
+    seconds and the seconds of it they waited for a core (runnable, not running)."""
     import roughplan.bench as b
 
     log, tasks = b._cpu_log, b._cpu_tasks[0]  # type: ignore[attr-defined]
-    out = (sum(log), len(log), tasks)
+    out = (sum(x[0] for x in log), len(log), tasks, sum(x[1] for x in log), sum(x[2] for x in log))
     log.clear()
     b._cpu_tasks[0] = 0  # type: ignore[attr-defined]
     return out
@@ -137,6 +155,9 @@ def main() -> int:
     ap.add_argument("--variant", action="append", default=[])
     ap.add_argument("--no-inprocess", action="store_true")
     ap.add_argument("--workers", default="1,2")
+    ap.add_argument("--chunk", type=int, default=None,
+                    help="jobs per Dask task (default: the engine's sizing); against a large one, "
+                         "a small one shows what a task costs")
     args = ap.parse_args()
 
     variants: Dict[str, Dict[str, Any]] = {"local_cluster": {}}
@@ -160,15 +181,17 @@ def main() -> int:
             wall = time.perf_counter() - t0
         after, threads_after = tree_cpu(), thread_cpu()
         assert len(recs) == len(bench.expand(s))
-        jobs_cpu, njobs, tasks = take_timer()
+        jobs_cpu, njobs, tasks, jobs_wall, jobs_wait = take_timer()
         worker_jobs: Dict[int, float] = {}
         if client is not None:
             pids = client.run(os.getpid)
-            for addr, (c, nj, nt) in client.run(take_timer).items():
+            for addr, (c, nj, nt, jw, jq) in client.run(take_timer).items():
                 worker_jobs[pids[addr]] = c
                 jobs_cpu += c
                 njobs += nj
                 tasks += nt
+                jobs_wall += jw
+                jobs_wait += jq
         assert njobs == len(recs), (njobs, len(recs))
         me = os.getpid()
         procs = {pid: after[pid] - before.get(pid, 0.0) for pid in after}
@@ -176,6 +199,7 @@ def main() -> int:
         workers_other = sum(procs.get(pid, 0.0) - c for pid, c in worker_jobs.items())
         thr = {k: threads_after.get(k, 0.0) - threads_before.get(k, 0.0) for k in threads_after}
         return {"wall": wall, "jobs_cpu": jobs_cpu, "jobs": njobs, "tasks": tasks, "total": sum(procs.values()),
+                "jobs_wall": jobs_wall, "jobs_wait": jobs_wait,
                 "main_other": main_other, "workers_other": workers_other, "threads": thr,
                 "costs": [(r["job_key"], r["cost"], r["path"].tobytes()) for r in recs]}
 
@@ -200,7 +224,7 @@ def main() -> int:
                 try:
                     client.run(install_timer)
                     run_once({"dask": client}, client, warm)
-                    r = run_once({"dask": client}, client, spec)
+                    r = run_once({"dask": client, "chunk": args.chunk}, client, spec)
                     if args.idle > 0:
                         before = tree_cpu()
                         time.sleep(args.idle)
@@ -223,15 +247,16 @@ def main() -> int:
           + ", ".join(f"{x:.1f}" for x in load_before) + "; after: "
           + ", ".join(f"{x:.1f}" for x in os.getloadavg()) + "\n")
     print("| engine | wall (s) | CPU in all (s) | in the jobs (s) | other (s) | other per job (ms) "
-          "| of which this process (ms) | in the workers (ms) | tasks |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+          "| of which this process (ms) | in the workers (ms) | tasks | a job: CPU, waiting for a core, wall (ms) |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name, rs in results.items():
         other = [r["total"] - r["jobs_cpu"] for r in rs]
         n = rs[0]["jobs"]
         print(f"| {name} | {m(r['wall'] for r in rs):.2f} | {m(r['total'] for r in rs):.2f} "
               f"| {m(r['jobs_cpu'] for r in rs):.2f} | {m(other):.3f} | {1000 * m(other) / n:.2f} "
               f"| {1000 * m(r['main_other'] for r in rs) / n:.2f} | {1000 * m(r['workers_other'] for r in rs) / n:.2f} "
-              f"| {m(r['tasks'] for r in rs):.0f} |")
+              f"| {m(r['tasks'] for r in rs):.0f} | {1000 * m(r['jobs_cpu'] for r in rs) / n:.1f}, "
+              f"{1000 * m(r['jobs_wait'] for r in rs) / n:.1f}, {1000 * m(r['jobs_wall'] for r in rs) / n:.1f} |")
     print("\nThis process's threads, CPU per run (s, medians):")
     for name, rs in results.items():
         keys = sorted({k for r in rs for k in r["threads"]})

@@ -1138,32 +1138,38 @@ def run_jobs(jobs: Sequence[Job], data: TerrainData) -> List[Dict[str, Any]]:
 
 
 # How much CPU time a Dask task (a chunk of jobs) should take, once the jobs' times are known:
-# enough that the scheduling cost of a task (milliseconds of CPU) is a small part of it, little
-# enough that a finished job is stored soon after it finishes. CPU, not wall time: a loaded
-# machine stretches a job's wall time, not its CPU, nor the CPU a task costs.
-CHUNK_SECONDS = 0.5
+# enough that the cost of a task (on the 2-core machine 5-15 ms of CPU in the client, the
+# scheduler and the worker, plus the worker's pause between two tasks) is a small part of it,
+# little enough that a finished job is stored soon after it finishes. CPU, not wall time: a
+# loaded machine stretches a job's wall time, not its CPU, nor the CPU a task costs.
+CHUNK_SECONDS = 1.0
+# The smallest chunk at the end of a sweep, in CPU time: jobs shorter than this go a few per
+# task, which costs the last workers to finish at most this much waiting for each other.
+TAIL_SECONDS = 0.05
 
 
 class _Chunker:
     """Cuts the jobs into Dask tasks, each of one terrain, in submission order, as workers ask.
 
     ``chunk`` fixes the size. By default a chunk is the smaller of half the remaining jobs'
-    fair share per worker (guided self-scheduling: chunks shrink to single jobs as the sweep
-    ends, so no worker idles while another runs a long chunk) and as many jobs as take about
+    fair share per worker (guided self-scheduling: chunks shrink as the sweep ends, so no
+    worker idles while another runs a long chunk) and as many jobs as take about
     :data:`CHUNK_SECONDS` at the mean CPU time of the jobs finished so far (one job while none has
-    finished), so that short jobs share a task's scheduling cost and long ones go one per task
-    and are stored as each finishes.
+    finished), so that short jobs share a task's cost and long ones go one per task and are
+    stored as each finishes; but never fewer jobs than take :data:`TAIL_SECONDS` (so short jobs
+    do not end the sweep one per task).
     """
 
     def __init__(self, jobs: Sequence[Job], workers: int, chunk: Optional[int],
-                 seconds: float = CHUNK_SECONDS) -> None:
+                 seconds: Optional[float] = None, tail: Optional[float] = None) -> None:
         by_terrain: Dict[str, List[Job]] = {}
         for j in jobs:
             by_terrain.setdefault(j.terrain.key, []).append(j)
         self.groups = [g for g in by_terrain.values()]
         self.workers = max(1, workers)
         self.chunk = chunk
-        self.seconds = seconds
+        self.seconds = CHUNK_SECONDS if seconds is None else seconds
+        self.tail = TAIL_SECONDS if tail is None else tail
         self.remaining = len(jobs)
         self.times = 0.0
         self.timed = 0
@@ -1181,8 +1187,9 @@ class _Chunker:
         if not self.timed:
             return 1
         mean = self.times / self.timed
-        by_time = int(self.seconds / mean) if mean > 0.0 else fair
-        return max(1, min(fair, by_time))
+        if mean <= 0.0:
+            return max(1, fair)
+        return max(1, int(self.tail / mean), min(fair, int(self.seconds / mean)))
 
     def next(self) -> Optional[List[Job]]:
         while self.groups and not self.groups[0]:
@@ -1409,7 +1416,7 @@ def run(spec: Union[Spec, str, "os.PathLike[str]"], out: Optional[Union[str, "os
     database are not run again. Without ``out`` the results are kept in memory only.
     ``threads``: the in-process engine's pool size (default: all cores); ``dask``: ``"local:N"``,
     a scheduler address or a ``distributed.Client``; ``chunk``: jobs per Dask task (default:
-    about half a second of jobs each, shrinking to single jobs as the sweep ends).
+    about a second of jobs each, shrinking as the sweep ends).
     ``progress``: a bar on a terminal, plain lines otherwise (default on); False for none.
     A Ctrl-C stops the run after storing the jobs that finished, then raises KeyboardInterrupt.
     """

@@ -642,7 +642,7 @@ def test_results_are_identical_across_thread_counts():
     assert comparable(one) == comparable(two)
 
 
-def test_dask_chunks_take_about_half_a_second_shrink_to_single_jobs_and_never_mix_terrains():
+def test_dask_chunks_take_about_a_second_shrink_as_the_sweep_ends_and_never_mix_terrains():
     two_terrains = SMALL.replace("[queries]", """[[terrains]]
 name = "hills2"
 synthetic = "hills"
@@ -670,17 +670,30 @@ seed = 4
             assert all(len({j.terrain.key for j in c}) == 1 for c in chunks)
             sizes = [len(c) for c in chunks]
             # One job until a job's time is known; then about CHUNK_SECONDS of jobs, and at
-            # most half the fair share of what remains (guided), so the sweep ends on single jobs.
-            assert sizes[0] == 1 and sizes[-1] == 1 and min(sizes) >= 1
+            # most half the fair share of what remains (guided), but never fewer than take
+            # TAIL_SECONDS, except where a terrain's jobs run out.
+            assert sizes[0] == 1 and min(sizes) >= 1
             by_time = max(1, int(bench.CHUNK_SECONDS / job_seconds))
+            floor = max(1, int(bench.TAIL_SECONDS / job_seconds))
             remaining = len(jobs) - 1
-            for n in sizes[1:]:
-                assert n <= max(1, min(by_time, remaining // (2 * workers)))
+            left = {k: sum(j.terrain.key == k for j in jobs) for k in {j.terrain.key for j in jobs}}
+            left[chunks[0][0].terrain.key] -= 1
+            for c in chunks[1:]:
+                n, k = len(c), c[0].terrain.key
+                assert n <= max(floor, min(by_time, remaining // (2 * workers)))
+                # The smallest chunk (give or take the rounding of a mean), or a terrain's last jobs.
+                assert n >= floor - 1 or n == left[k]
                 remaining -= n
+                left[k] -= n
+            if job_seconds >= bench.TAIL_SECONDS:
+                assert sizes[-1] == 1  # the sweep ends on single jobs
             if job_seconds >= bench.CHUNK_SECONDS:
                 assert max(sizes) == 1  # long jobs go one per task: each stored as it finishes
             elif workers == 1 and job_seconds <= 0.02:
                 assert max(sizes) > 1  # short ones share a task's cost
+            if job_seconds <= bench.TAIL_SECONDS / 4:
+                # Short jobs do not end the sweep one per task.
+                assert sum(n < floor - 1 for n in sizes[1:]) <= len(left)
     # A fixed size is kept (except where a terrain's jobs run out).
     fixed = cut(2, 3, 0.01)
     for key in {j.terrain.key for j in jobs}:

@@ -135,12 +135,18 @@ def test_traversability_check_with_path_pieces():
         tv.traversability_check(drives=4, path_precision=2.0)
 
 
+# A drive whose worst pose breaks nothing but (perhaps) the roll: gentle pitch, no step, the
+# full clearance.
+_FLAT = {"max_pitch_up_deg": 5.0, "max_pitch_down_deg": 5.0, "max_step": 0.0, "min_clearance": 0.08}
+
+
+def _roll_drive(roll, driven, failure="tipped_over"):
+    return tv.Drive("x", (0, 0), (1, 0), "goal_reached" if driven else failure,
+                    {"max_roll_deg": float(roll), **_FLAT}, {}, True)
+
+
 def test_choose_limits_is_exact_on_a_constructed_set():
-    def drive(roll, driven):
-        f = {"max_roll_deg": roll, "max_pitch_up_deg": 5.0, "max_pitch_down_deg": 5.0, "max_step": 0.0,
-             "min_clearance": 0.08}
-        return tv.Drive("x", (0, 0), (1, 0), "goal_reached" if driven else "tipped_over", f, {}, True)
-    drives = [drive(r, r < 30.0) for r in np.arange(5.0, 50.0, 1.0)]
+    drives = [_roll_drive(r, r < 30.0) for r in np.arange(5.0, 50.0, 1.0)]
     chosen = tv.choose_limits(drives, rp.Robot())
     # every roll below 30 drove: the limit is the largest candidate below 30
     assert chosen.max_roll_deg == 27.5
@@ -202,9 +208,7 @@ def _drives_from_a_known_model(seed, n=800):
     roll = rng.uniform(0.0, 50.0, n)
     fail = np.where(roll <= 25.0, 0.0, np.where(roll <= 45.0, 0.025, 0.5))
     driven = rng.uniform(size=n) >= fail
-    f = {"max_pitch_up_deg": 5.0, "max_pitch_down_deg": 5.0, "max_step": 0.0, "min_clearance": 0.08}
-    return [tv.Drive("x", (0, 0), (1, 0), "goal_reached" if d else "stuck", {"max_roll_deg": float(r), **f},
-                     {}, True) for r, d in zip(roll, driven)]
+    return [_roll_drive(r, d, "stuck") for r, d in zip(roll, driven)]
 
 
 def _true_precision(limit):
@@ -231,13 +235,9 @@ def test_the_bound_does_not_overfit_where_the_precision_itself_does():
 
 
 def test_choose_limits_without_a_qualifying_combination_takes_the_most_precise():
-    def drive(roll, driven):
-        f = {"max_roll_deg": roll, "max_pitch_up_deg": 5.0, "max_pitch_down_deg": 5.0, "max_step": 0.0,
-             "min_clearance": 0.08}
-        return tv.Drive("x", (0, 0), (1, 0), "goal_reached" if driven else "tipped_over", f, {}, True)
     # 20 drives cannot show 99 % at 95 % (that takes 299 without a failure): the choice is then
     # the largest recall without a false positive, not the loosest limits
-    drives = [drive(r, r < 20.0) for r in np.arange(1.0, 41.0, 1.0)]
+    drives = [_roll_drive(r, r < 20.0) for r in np.arange(1.0, 41.0, 1.0)]
     assert tv.choose_limits(drives, rp.Robot()).max_roll_deg == 17.5
     with pytest.raises(ValueError, match="confidence must be between 0 and 1.*got 1.5"):
         tv.choose_limits(drives, rp.Robot(), confidence=1.5)

@@ -710,6 +710,50 @@ impl Heightfield {
         self.eval_height(c.ix, c.iy, c.u, c.v)
     }
 
+    /// The bilinear interpolant of the cell's four node heights at a located point, whatever
+    /// the field's interpolation: the surface a robot's pose rests on (see
+    /// [`crate::RobotPose`]). Bit for bit [`Heightfield::height_located`] on a bilinear field;
+    /// on a bicubic one it never exceeds the cell's largest node, which the Hermite patch
+    /// between nodes can. At most [`Heightfield::cell_height_bound`] (the bound is at least the
+    /// largest corner either way, with a margin above this sum's rounding).
+    #[inline(always)]
+    pub(crate) fn node_bilinear_located(&self, c: Located) -> f64 {
+        let nx = self.grid.nx();
+        let h = self.grid.heights();
+        let k00 = c.iy * nx + c.ix;
+        let (h00, h10, h01, h11) = (h[k00], h[k00 + 1], h[k00 + nx], h[k00 + nx + 1]);
+        let a = (1.0 - c.u) * h00 + c.u * h10;
+        let b = (1.0 - c.u) * h01 + c.u * h11;
+        (1.0 - c.v) * a + c.v * b
+    }
+
+    /// [`Heightfield::node_bilinear_located`] of each of `points` (located as
+    /// [`Heightfield::height`] locates them) written to `out`; false when a point has no
+    /// height (then `out` is partly written) or the lengths differ.
+    pub(crate) fn node_bilinear_heights_at(&self, points: &[Point2<f64>], out: &mut [f64]) -> bool {
+        const CHUNK: usize = 8;
+        if out.len() != points.len() {
+            return false;
+        }
+        for (ps, hs) in points.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
+            let mut cells = [Located::default(); CHUNK];
+            if !self.locate_batch(ps, &mut cells[..ps.len()]) {
+                return false;
+            }
+            for (&cell, h) in cells.iter().zip(hs.iter_mut()) {
+                *h = self.node_bilinear_located(cell);
+            }
+        }
+        true
+    }
+
+    /// [`Heightfield::node_bilinear_located`] at `p`, or why there is no height there (the
+    /// same error as [`Heightfield::try_sample`]).
+    pub(crate) fn try_node_bilinear(&self, p: Point2<f64>) -> Result<f64, TerrainError> {
+        let (ix, iy, u, v) = self.locate(p)?;
+        Ok(self.node_bilinear_located(Located { ix, iy, u, v }))
+    }
+
     /// ∇h(p), or `None` outside the known area.
     pub fn gradient(&self, p: Point2<f64>) -> Option<Vector2<f64>> {
         self.sample(p).map(|s| s.gradient)

@@ -28,6 +28,15 @@ const SAMPLES: usize = PATCH_SAMPLES + BELLY;
 ///
 /// The model (rigid chassis, no suspension, static):
 ///
+/// * **The ground** the pose rests on is the bilinear interpolant of the grid's node heights,
+///   whatever the field's own interpolation: a surface through the nodes that never rises
+///   above a cell's highest node nor sinks below its lowest. The bicubic patches between nodes
+///   overshoot them on rough ground (a ridge or a hollow of centimetres that no node shows),
+///   which a 0.3 m wheel and a 0.55 m belly over a 0.3 m grid do not meet; judged against the
+///   physics simulation (which drives on a surface linear between the nodes) the poses on the
+///   bilinear surface separate driven drives from failed ones better (see the repository's
+///   `docs/traversability.md`, "The ground under the pose"). On a bilinear field it is the
+///   field's own surface.
 /// * **Wheel support.** A wheel of radius `r` at horizontal position `p` rests on the highest
 ///   point of the terrain under it, as a vertical disc would: its centre is at
 ///   `max h(q) + √(r² − s²)` over points `q` under its centre line, `s` being `q`'s offset
@@ -289,7 +298,8 @@ impl Placed {
                     }
                 }
                 for (k, &c) in cells.iter().enumerate() {
-                    clearance = clearance.min((bottom(k) - field.height_located(c)) * tilt_cos);
+                    clearance =
+                        clearance.min((bottom(k) - field.node_bilinear_located(c)) * tilt_cos);
                 }
             }
         }
@@ -413,14 +423,14 @@ impl Robot {
         let mut heights = [0.0; SAMPLES];
         let belly = if bound_belly {
             let mut cells = [Located::default(); BELLY];
-            if !field.heights_at(&points[..PATCH_SAMPLES], &mut heights[..PATCH_SAMPLES])
+            if !field.node_bilinear_heights_at(&points[..PATCH_SAMPLES], &mut heights[..PATCH_SAMPLES])
                 || !field.locate_batch(&points[PATCH_SAMPLES..], &mut cells)
             {
                 return None;
             }
             Belly::Located(cells)
         } else {
-            if !field.heights_at(&points, &mut heights) {
+            if !field.node_bilinear_heights_at(&points, &mut heights) {
                 return None;
             }
             let mut belly = [0.0; BELLY];
@@ -484,15 +494,10 @@ impl Robot {
     }
 }
 
-/// The height at `q`, or why there is none.
+/// The height of the surface the pose rests on (the nodes' bilinear interpolant) at `q`, or
+/// why there is none.
 fn sample_height(field: &Heightfield, q: Point2<f64>) -> Result<f64, TerrainError> {
-    match field.height(q) {
-        Some(h) => Ok(h),
-        None => Err(field
-            .try_sample(q)
-            .err()
-            .unwrap_or(TerrainError::UnknownCell { x: q.x, y: q.y })),
-    }
+    field.try_node_bilinear(q)
 }
 
 #[cfg(test)]

@@ -89,11 +89,11 @@ impl Default for Robot {
             wheelbase: 0.54,
             track_width: 0.44,
             ground_clearance: 0.08,
-            max_roll_deg: 37.5,
-            max_pitch_up_deg: 25.0,
-            max_pitch_down_deg: 30.0,
+            max_roll_deg: 30.0,
+            max_pitch_up_deg: 32.5,
+            max_pitch_down_deg: 50.0,
             max_step: 0.19,
-            min_clearance: 0.04,
+            min_clearance: 0.02,
         }
     }
 }

@@ -781,8 +781,8 @@ mod tests {
         // A kerb of 6 cm (a steep smooth rise at x = 2.2) under the front wheels only.
         let kerb = field_of(|x, _| 0.06 / (1.0 + (-(x - 2.2) / 0.01).exp()), 81, 0.05);
         let pose = robot.pose(&kerb, Point2::new(2.0, 2.0), 0.0).unwrap();
-        // Front wheels on the kerb (6 cm, plus the bicubic interpolant's overshoot at so sharp
-        // a rise), the others on the ground.
+        // Front wheels on the kerb (6 cm: the nodes' bilinear surface does not overshoot it),
+        // the others on the ground.
         let w = pose.wheel_support;
         assert!((w[0] - 0.06).abs() < 3e-3 && w[0] == w[3], "{pose:?}");
         assert!(w[1].abs() < 1e-6 && w[2].abs() < 1e-6, "{pose:?}");
@@ -797,6 +797,44 @@ mod tests {
             .pose(&kerb, Point2::new(2.0, 2.0), std::f64::consts::PI)
             .unwrap();
         assert!((back.pitch_deg + pitch).abs() < 1e-6, "{back:?}");
+    }
+
+    #[test]
+    fn the_pose_rests_on_the_nodes_bilinear_surface_whatever_the_interpolation() {
+        // Rough ground at 0.3 m (node noise of ±10 cm on a tilted wave), bicubic and bilinear
+        // over the same nodes: every pose is bit for bit the same, and so is its decision,
+        // while the two interpolants differ by centimetres under the footprints.
+        let mut r = rng(42);
+        let n = 40;
+        let res = 0.3;
+        let heights: Vec<f64> = (0..n * n)
+            .map(|k| {
+                let (x, y) = ((k % n) as f64 * res, (k / n) as f64 * res);
+                0.15 * x + 0.3 * (0.7 * y).sin() + 0.2 * (r() - 0.5)
+            })
+            .collect();
+        let grid = ElevationGrid::from_heights(heights, n, n, res, [0.0, 0.0]).unwrap();
+        let cubic = Heightfield::new(grid.clone(), Interpolation::Bicubic);
+        let linear = Heightfield::new(grid, Interpolation::Bilinear);
+        let robot = Robot {
+            min_clearance: 0.05,
+            max_step: 0.1,
+            ..Robot::default()
+        };
+        let mut apart = 0.0f64;
+        for _ in 0..500 {
+            let p = Point2::new(1.0 + 9.7 * r(), 1.0 + 9.7 * r());
+            let yaw = 6.3 * r() - 3.15;
+            let a = robot.pose(&cubic, p, yaw).unwrap();
+            let b = robot.pose(&linear, p, yaw).unwrap();
+            assert_eq!(format!("{a:?}"), format!("{b:?}"));
+            assert_eq!(
+                robot.pose_keeps_limits(&cubic, p, yaw).unwrap(),
+                robot.pose_keeps_limits(&linear, p, yaw).unwrap()
+            );
+            apart = apart.max((cubic.height(p).unwrap() - linear.height(p).unwrap()).abs());
+        }
+        assert!(apart > 0.01, "{apart}");
     }
 
     #[test]

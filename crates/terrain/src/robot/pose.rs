@@ -423,7 +423,8 @@ impl Robot {
         let mut heights = [0.0; SAMPLES];
         let belly = if bound_belly {
             let mut cells = [Located::default(); BELLY];
-            if !field.node_bilinear_heights_at(&points[..PATCH_SAMPLES], &mut heights[..PATCH_SAMPLES])
+            if !field
+                .node_bilinear_heights_at(&points[..PATCH_SAMPLES], &mut heights[..PATCH_SAMPLES])
                 || !field.locate_batch(&points[PATCH_SAMPLES..], &mut cells)
             {
                 return None;

@@ -28,6 +28,15 @@ const SAMPLES: usize = PATCH_SAMPLES + BELLY;
 ///
 /// The model (rigid chassis, no suspension, static):
 ///
+/// * **The ground** the pose rests on is the bilinear interpolant of the grid's node heights,
+///   whatever the field's own interpolation: a surface through the nodes that never rises
+///   above a cell's highest node nor sinks below its lowest. The bicubic patches between nodes
+///   overshoot them on rough ground (a ridge or a hollow of centimetres that no node shows),
+///   which a 0.3 m wheel and a 0.55 m belly over a 0.3 m grid do not meet; judged against the
+///   physics simulation (which drives on a surface linear between the nodes) the poses on the
+///   bilinear surface separate driven drives from failed ones better (see the repository's
+///   `docs/traversability.md`, "The ground under the pose"). On a bilinear field it is the
+///   field's own surface.
 /// * **Wheel support.** A wheel of radius `r` at horizontal position `p` rests on the highest
 ///   point of the terrain under it, as a vertical disc would: its centre is at
 ///   `max h(q) + √(r² − s²)` over points `q` under its centre line, `s` being `q`'s offset
@@ -289,7 +298,8 @@ impl Placed {
                     }
                 }
                 for (k, &c) in cells.iter().enumerate() {
-                    clearance = clearance.min((bottom(k) - field.height_located(c)) * tilt_cos);
+                    clearance =
+                        clearance.min((bottom(k) - field.node_bilinear_located(c)) * tilt_cos);
                 }
             }
         }
@@ -413,14 +423,15 @@ impl Robot {
         let mut heights = [0.0; SAMPLES];
         let belly = if bound_belly {
             let mut cells = [Located::default(); BELLY];
-            if !field.heights_at(&points[..PATCH_SAMPLES], &mut heights[..PATCH_SAMPLES])
+            if !field
+                .node_bilinear_heights_at(&points[..PATCH_SAMPLES], &mut heights[..PATCH_SAMPLES])
                 || !field.locate_batch(&points[PATCH_SAMPLES..], &mut cells)
             {
                 return None;
             }
             Belly::Located(cells)
         } else {
-            if !field.heights_at(&points, &mut heights) {
+            if !field.node_bilinear_heights_at(&points, &mut heights) {
                 return None;
             }
             let mut belly = [0.0; BELLY];
@@ -484,15 +495,10 @@ impl Robot {
     }
 }
 
-/// The height at `q`, or why there is none.
+/// The height of the surface the pose rests on (the nodes' bilinear interpolant) at `q`, or
+/// why there is none.
 fn sample_height(field: &Heightfield, q: Point2<f64>) -> Result<f64, TerrainError> {
-    match field.height(q) {
-        Some(h) => Ok(h),
-        None => Err(field
-            .try_sample(q)
-            .err()
-            .unwrap_or(TerrainError::UnknownCell { x: q.x, y: q.y })),
-    }
+    field.try_node_bilinear(q)
 }
 
 #[cfg(test)]
@@ -776,8 +782,8 @@ mod tests {
         // A kerb of 6 cm (a steep smooth rise at x = 2.2) under the front wheels only.
         let kerb = field_of(|x, _| 0.06 / (1.0 + (-(x - 2.2) / 0.01).exp()), 81, 0.05);
         let pose = robot.pose(&kerb, Point2::new(2.0, 2.0), 0.0).unwrap();
-        // Front wheels on the kerb (6 cm, plus the bicubic interpolant's overshoot at so sharp
-        // a rise), the others on the ground.
+        // Front wheels on the kerb (6 cm: the nodes' bilinear surface does not overshoot it),
+        // the others on the ground.
         let w = pose.wheel_support;
         assert!((w[0] - 0.06).abs() < 3e-3 && w[0] == w[3], "{pose:?}");
         assert!(w[1].abs() < 1e-6 && w[2].abs() < 1e-6, "{pose:?}");
@@ -792,6 +798,44 @@ mod tests {
             .pose(&kerb, Point2::new(2.0, 2.0), std::f64::consts::PI)
             .unwrap();
         assert!((back.pitch_deg + pitch).abs() < 1e-6, "{back:?}");
+    }
+
+    #[test]
+    fn the_pose_rests_on_the_nodes_bilinear_surface_whatever_the_interpolation() {
+        // Rough ground at 0.3 m (node noise of ±10 cm on a tilted wave), bicubic and bilinear
+        // over the same nodes: every pose is bit for bit the same, and so is its decision,
+        // while the two interpolants differ by centimetres under the footprints.
+        let mut r = rng(42);
+        let n = 40;
+        let res = 0.3;
+        let heights: Vec<f64> = (0..n * n)
+            .map(|k| {
+                let (x, y) = ((k % n) as f64 * res, (k / n) as f64 * res);
+                0.15 * x + 0.3 * (0.7 * y).sin() + 0.2 * (r() - 0.5)
+            })
+            .collect();
+        let grid = ElevationGrid::from_heights(heights, n, n, res, [0.0, 0.0]).unwrap();
+        let cubic = Heightfield::new(grid.clone(), Interpolation::Bicubic);
+        let linear = Heightfield::new(grid, Interpolation::Bilinear);
+        let robot = Robot {
+            min_clearance: 0.05,
+            max_step: 0.1,
+            ..Robot::default()
+        };
+        let mut apart = 0.0f64;
+        for _ in 0..500 {
+            let p = Point2::new(1.0 + 9.7 * r(), 1.0 + 9.7 * r());
+            let yaw = 6.3 * r() - 3.15;
+            let a = robot.pose(&cubic, p, yaw).unwrap();
+            let b = robot.pose(&linear, p, yaw).unwrap();
+            assert_eq!(format!("{a:?}"), format!("{b:?}"));
+            assert_eq!(
+                robot.pose_keeps_limits(&cubic, p, yaw).unwrap(),
+                robot.pose_keeps_limits(&linear, p, yaw).unwrap()
+            );
+            apart = apart.max((cubic.height(p).unwrap() - linear.height(p).unwrap()).abs());
+        }
+        assert!(apart > 0.01, "{apart}");
     }
 
     #[test]

@@ -17,6 +17,11 @@ search at 1024^2 moves by a quarter from run to run on this kind of machine.
     python3 benches/big_map.py [--sizes 1024 4096 8192] [--res 0.1] [--repeats 3]
     python3 benches/big_map.py --sizes 10000     # 10^8 nodes: about 5 GB at about 50 bytes per node
 
+Each larger size's process also searches the first size's grid before, between and after its
+own searches (`--pair-each`, 5 each time) and prints the ratio of the two medians: both sizes
+then run in the same minutes, which on a shared VM matters more than anything in the search
+(the small grid's speed flips between two levels for seconds at a time).
+
 Linux only (reads /proc). Run on an otherwise idle machine; quote `uptime` with the figures.
 """
 
@@ -44,7 +49,30 @@ def reset_peak() -> None:
         f.write("5")
 
 
-def child(n: int, res: float, repeats: int = 1) -> dict:
+def hills(n: int, res: float):
+    import roughplan
+
+    side = (n - 1) * res
+    return roughplan.Terrain.synthetic("hills", size=(side, side), resolution=res, seed=1,
+                                       interpolation="bicubic")
+
+
+def search_s(terrain, res: float) -> tuple[float, float, int]:
+    """One full cost-to-come search from the corner: wall and CPU seconds (the process's, so
+    the search's worker thread is counted) and the reached nodes."""
+    import numpy as np
+
+    import roughplan
+
+    ox, oy = terrain.origin
+    c0, t0 = time.process_time(), time.perf_counter()
+    field = roughplan.cost_to_come(terrain, (ox + res, oy + res), metric=roughplan.Distance())
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    reached = int(np.isfinite(field).sum())
+    return wall, cpu, reached
+
+
+def child(n: int, res: float, repeats: int = 1, pair: int = 0, pair_each: int = 5) -> dict:
     import numpy as np
 
     import roughplan
@@ -88,6 +116,30 @@ def child(n: int, res: float, repeats: int = 1) -> dict:
         times.append(time.perf_counter() - t0)
         del again
     ctc_s = sorted(times)[len(times) // 2]
+    paired = {}
+    if pair:
+        # The smaller grid's searches interleaved with this one's, in this process: both
+        # sizes then see the same minutes of the machine (on a shared VM the smaller grid's
+        # speed flips between two levels for seconds at a time; docs/benchmarks.md, "Big maps").
+        small = hills(pair, res)
+        small_walls, small_cpus, big_walls, big_cpus = [], [], [], []
+        for i in range(repeats + 1):
+            for _ in range(pair_each):
+                w, c, _ = search_s(small, res)
+                small_walls.append(w)
+                small_cpus.append(c)
+            if i < repeats:
+                w, c, got = search_s(terrain, res)
+                assert got == reached
+                big_walls.append(w)
+                big_cpus.append(c)
+        med = lambda v: sorted(v)[len(v) // 2]  # noqa: E731
+        paired = {
+            "pair_n": pair, "pair_small_wall_s": small_walls, "pair_small_cpu_s": small_cpus,
+            "pair_big_wall_s": big_walls, "pair_big_cpu_s": big_cpus,
+            "pair_ratio_wall": (reached / med(big_walls)) / (pair * pair / med(small_walls)),
+            "pair_ratio_cpu": (reached / med(big_cpus)) / (pair * pair / med(small_cpus)),
+        }
     return {
         "n": n, "nodes": nodes, "res_m": res,
         "build_s": build_s, "terrain_bytes_per_node": terrain_kib * 1024 / nodes,
@@ -100,6 +152,7 @@ def child(n: int, res: float, repeats: int = 1) -> dict:
         "cost_to_come_s": ctc_s, "cost_to_come_all_s": times, "reached": reached,
         "cost_to_come_nodes_per_s": reached / ctc_s,
         "cost_to_come_peak_bytes_per_node": ctc_peak_kib * 1024 / nodes,
+        **paired,
     }
 
 
@@ -109,18 +162,26 @@ def main() -> None:
     ap.add_argument("--res", type=float, default=0.1, help="node spacing in metres (default 0.1)")
     ap.add_argument("--repeats", type=int, default=3,
                     help="cost-to-come searches per size; throughput is their median (default 3)")
+    ap.add_argument("--pair-each", type=int, default=5,
+                    help="in each larger size's process, searches of the first size before, between "
+                         "and after its own cost-to-come searches (default 5; 0: none)")
     ap.add_argument("--child", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--pair", type=int, default=0, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.repeats < 1:
         ap.error(f"--repeats must be >= 1, got {args.repeats}")
     if args.child:
-        print(json.dumps(child(args.child, args.res, args.repeats)))
+        print(json.dumps(child(args.child, args.res, args.repeats, args.pair, args.pair_each)))
         return
+    if args.pair_each < 0:
+        ap.error(f"--pair-each must be >= 0, got {args.pair_each}")
     print(f"# {platform.processor() or platform.machine()}, {os.cpu_count()} cores, load {os.getloadavg()}")
     rows = []
-    for n in args.sizes:
+    for i, n in enumerate(args.sizes):
+        pair = args.sizes[0] if i > 0 and args.pair_each > 0 else 0
         out = subprocess.run([sys.executable, __file__, "--child", str(n), "--res", str(args.res),
-                              "--repeats", str(args.repeats)],
+                              "--repeats", str(args.repeats), "--pair", str(pair),
+                              "--pair-each", str(args.pair_each)],
                              capture_output=True, text=True, check=True)
         row = json.loads(out.stdout.strip().splitlines()[-1])
         rows.append(row)
@@ -140,6 +201,13 @@ def main() -> None:
     for row in rows[1:]:
         print(f"cost-to-come throughput at {row['n']}^2: {100 * row['cost_to_come_nodes_per_s'] / base:.0f}% "
               f"of {rows[0]['n']}^2")
+        if "pair_n" in row:
+            sw, sc = row["pair_small_wall_s"], row["pair_small_cpu_s"]
+            print(f"  interleaved in one process ({len(sw)} searches at {row['pair_n']}^2 around "
+                  f"{len(row['pair_big_wall_s'])} at {row['n']}^2): {100 * row['pair_ratio_wall']:.0f}% in wall time, "
+                  f"{100 * row['pair_ratio_cpu']:.0f}% in CPU time; {row['pair_n']}^2 searches "
+                  f"{min(sw):.3f}-{max(sw):.3f} s wall, {min(sc):.3f}-{max(sc):.3f} s CPU; {row['n']}^2 "
+                  f"{', '.join(f'{t:.2f}' for t in row['pair_big_wall_s'])} s wall", flush=True)
     print(f"# load after: {os.getloadavg()}")
 
 

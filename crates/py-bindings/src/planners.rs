@@ -6,7 +6,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use roughplan_planners::{
     Batch, BatchSummary, Metric, MetricKind, PlanResult, Query, RrtStarConfig, RrtStarResult,
-    SearchConfig, astar_with, cost_to_come_with, dijkstra_with, evaluate_with, rrt_star,
+    SearchConfig, astar_with, cost_to_come_costs_with, dijkstra_with, evaluate_with, rrt_star,
     rrt_star_batch, shortcut, theta_star,
 };
 
@@ -388,15 +388,16 @@ pub fn py_cost_to_come<'py>(
     let metric = metric_kind(py, metric, &terrain.field, &limits)?;
     let field = terrain.field.clone();
     let long = field.grid().nx() * field.grid().ny() >= LONG_GRID_NODES;
-    let cf = interruptible(py, long, |cancel| {
+    // Only the costs are returned, so the search keeps no parents (4 bytes per node less).
+    let costs = interruptible(py, long, |cancel| {
         let config = SearchConfig {
             cancel: Some(cancel),
         };
-        cost_to_come_with(&field, s, &metric, &limits, &config)
+        cost_to_come_costs_with(&field, s, &metric, &limits, &config)
     })?
     .map_err(plan_err)?;
-    let (ny, nx) = cf.shape();
-    Ok(Array2::from_shape_vec((ny, nx), cf.into_costs())
+    let (ny, nx) = (field.grid().ny(), field.grid().nx());
+    Ok(Array2::from_shape_vec((ny, nx), costs)
         .expect("ny * nx costs")
         .into_pyarray(py))
 }

@@ -260,6 +260,7 @@ fn plan<M: Metric + ?Sized>(
         astar,
         cancel: config.cancel.as_ref(),
         lookahead: None,
+        parents: true,
     };
     let out = search(&graph, field, metric, task)?;
     if !out.reached {
@@ -431,6 +432,48 @@ pub fn cost_to_come_with<M: Metric + ?Sized>(
 ) -> Result<CostField, PlanError> {
     let clock = Instant::now();
     let start = start.into();
+    let (out, s) = full_search(field, start, metric, limits, config, true)?;
+    let g = field.grid();
+    Ok(CostField {
+        nx: g.nx(),
+        ny: g.ny(),
+        costs: out.costs,
+        parents: out.parents,
+        start: on_terrain(field, start),
+        start_node: (s.node as usize % g.nx(), s.node as usize / g.nx()),
+        start_exact: s.exact,
+        nodes_expanded: out.expanded,
+        seconds: clock.elapsed().as_secs_f64(),
+    })
+}
+
+/// The costs of [`cost_to_come_with`] alone, row-major (`costs[iy * nx + ix]`, infinite where
+/// unreachable), bit for bit the same: the search keeps no parents, so it holds 4 bytes per
+/// node less and writes none (for callers that only read the field, such as Python's
+/// `cost_to_come`).
+pub fn cost_to_come_costs_with<M: Metric + ?Sized>(
+    field: &Heightfield,
+    start: impl Into<Point2<f64>>,
+    metric: &M,
+    limits: &Limits,
+    config: &SearchConfig,
+) -> Result<Vec<f64>, PlanError> {
+    Ok(
+        full_search(field, start.into(), metric, limits, config, false)?
+            .0
+            .costs,
+    )
+}
+
+/// Dijkstra from `start` to the end (and where the start was snapped to).
+fn full_search<M: Metric + ?Sized>(
+    field: &Heightfield,
+    start: Point2<f64>,
+    metric: &M,
+    limits: &Limits,
+    config: &SearchConfig,
+    parents: bool,
+) -> Result<(search::Search, Snap), PlanError> {
     metric.validate()?;
     limits.check_endpoint(field, "start", start)?;
     let graph = Graph::new(field, limits)?;
@@ -447,20 +490,9 @@ pub fn cost_to_come_with<M: Metric + ?Sized>(
         astar: false,
         cancel: config.cancel.as_ref(),
         lookahead: None,
+        parents,
     };
-    let out = search(&graph, field, metric, task)?;
-    let g = field.grid();
-    Ok(CostField {
-        nx: g.nx(),
-        ny: g.ny(),
-        costs: out.costs,
-        parents: out.parents,
-        start: on_terrain(field, start),
-        start_node: (s.node as usize % g.nx(), s.node as usize / g.nx()),
-        start_exact: s.exact,
-        nodes_expanded: out.expanded,
-        seconds: clock.elapsed().as_secs_f64(),
-    })
+    Ok((search(&graph, field, metric, task)?, s))
 }
 
 /// The cost-to-come of every grid node from one start, with the tree of optimal paths.

@@ -35,7 +35,8 @@ impl Bitmap {
 pub(crate) struct Search {
     /// Cost-to-come per node, infinite where not reached.
     pub costs: Vec<f64>,
-    /// Parent per node, [`NO_PARENT`] for the start and unreached nodes.
+    /// Parent per node, [`NO_PARENT`] for the start and unreached nodes; empty when the task
+    /// wanted none.
     pub parents: Vec<u32>,
     /// Nodes taken from the queue and expanded.
     pub expanded: usize,
@@ -59,6 +60,10 @@ pub(crate) struct Task<'c> {
     /// Forces Dijkstra's look-ahead (its batches) on or off (`None`: by the grid's size). The results are
     /// the same either way; tests compare the two.
     pub lookahead: Option<bool>,
+    /// Keep the parents. Without them (a cost field whose parents nobody reads) the search
+    /// holds 4 bytes per node less, writes none and settles no ties; the costs and counts are
+    /// the same.
+    pub parents: bool,
 }
 
 /// Best-first search from `task.start` (whose cost-to-come is `task.start_cost`) over the
@@ -86,8 +91,11 @@ pub(crate) fn search<M: Metric + ?Sized>(
         astar,
         cancel,
         lookahead,
+        parents,
     } = task;
-    let args = (graph, field, metric, start, start_cost, goal, cancel);
+    let args = (
+        graph, field, metric, start, start_cost, goal, cancel, parents,
+    );
     let ahead = look_ahead(graph.nx() * graph.ny(), lookahead);
     match (graph.is_trivial(), astar && goal.is_some(), ahead) {
         (true, true, _) => run::<M, true, true, false>(args),
@@ -224,14 +232,16 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
         let gm = gk + c;
         if gm < cm {
             self.costs[m] = gm;
-            self.parents[m] = k as u32;
+            if let Some(p) = self.parents.get_mut(m) {
+                *p = k as u32;
+            }
             if ASTAR {
                 // Reopen a settled node (only for a bound that is not consistent).
                 self.closed.clear(m);
             }
             let key = self.key((m, jx, jy), gm);
             self.push_from(key, m as u32, cm);
-        } else if BATCH && gm == cm {
+        } else if BATCH && gm == cm && !self.parents.is_empty() {
             self.tie(m, k, gk);
         }
         Ok(())
@@ -269,6 +279,7 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
             ..
         } = self;
         let (costs, parents): (&mut [f64], &mut [u32]) = (costs, parents);
+        let keep_parents = !parents.is_empty();
         let row = |costs: &[f64], r: usize| -> [f64; 3] {
             let mut out = [0.0; 3];
             out.copy_from_slice(&costs[r - 1..r + 2]);
@@ -292,11 +303,13 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
                     let gm = gk + c;
                     if gm < cm {
                         costs[m] = gm;
-                        parents[m] = k as u32;
+                        if keep_parents {
+                            parents[m] = k as u32;
+                        }
                         if !(AHEAD && dial.is_active() && dial.push(gm, cm, m as u32)) {
                             push_entry::<AHEAD>(queue, next, gm, m as u32);
                         }
-                    } else if gm == cm {
+                    } else if gm == cm && keep_parents {
                         tie_in(costs, parents, m, k, gk);
                     }
                 }
@@ -767,7 +780,8 @@ fn bad_cost<M: Metric + ?Sized>(
     )
 }
 
-/// The arguments of [`run`]: graph, field, metric, start node, its cost, goal node, cancel.
+/// The arguments of [`run`]: graph, field, metric, start node, its cost, goal node, cancel,
+/// whether to keep the parents.
 type RunArgs<'a, M> = (
     &'a Graph<'a>,
     &'a Heightfield,
@@ -776,10 +790,11 @@ type RunArgs<'a, M> = (
     f64,
     Option<u32>,
     Option<&'a Cancel>,
+    bool,
 );
 
 fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bool>(
-    (graph, field, metric, start, start_cost, goal, cancel): RunArgs<'_, M>,
+    (graph, field, metric, start, start_cost, goal, cancel, keep_parents): RunArgs<'_, M>,
 ) -> Result<Search, PlanError> {
     // The grid's dimensions as the field has them (the same as the graph's), so that the
     // compiler can prove the metric's range checks of interior nodes true.
@@ -799,7 +814,9 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: 
         } else {
             mem::filled_vec(n, f64::INFINITY)
         },
-        parents: if ASTAR {
+        parents: if !keep_parents {
+            Vec::new()
+        } else if ASTAR {
             vec![NO_PARENT; n]
         } else {
             mem::filled_vec(n, NO_PARENT)
@@ -875,7 +892,7 @@ mod tests {
         goal: Option<u32>,
     ) -> usize {
         let graph = Graph::new(field, limits).unwrap();
-        let run = |lookahead| {
+        let run = |lookahead, parents| {
             let task = Task {
                 start,
                 start_cost: 0.25,
@@ -883,14 +900,23 @@ mod tests {
                 astar: false,
                 cancel: None,
                 lookahead: Some(lookahead),
+                parents,
             };
             search(&graph, field, metric, task).unwrap()
         };
-        let plain = run(false);
-        LONGEST_BATCH.with(|w| w.set(0));
-        let ahead = run(true);
         let what = format!("{} from {start} to {goal:?}, {limits:?}", metric.name());
         let bits = |c: &[f64]| c.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        // Without parents: the same costs and counts, no parents held.
+        for lookahead in [false, true] {
+            let (with, without) = (run(lookahead, true), run(lookahead, false));
+            assert_eq!(bits(&with.costs), bits(&without.costs), "costs, {what}");
+            assert_eq!(with.expanded, without.expanded, "expanded, {what}");
+            assert_eq!(with.reached, without.reached, "reached, {what}");
+            assert!(without.parents.is_empty() && with.parents.len() == with.costs.len());
+        }
+        let plain = run(false, true);
+        LONGEST_BATCH.with(|w| w.set(0));
+        let ahead = run(true, true);
         assert_eq!(bits(&plain.costs), bits(&ahead.costs), "costs, {what}");
         assert_eq!(plain.parents, ahead.parents, "parents, {what}");
         assert_eq!(plain.expanded, ahead.expanded, "expanded, {what}");
@@ -1053,6 +1079,7 @@ mod tests {
                             astar: false,
                             cancel: None,
                             lookahead: Some(true),
+                            parents: true,
                         };
                         let got = search(&graph, f, metric, task).unwrap();
                         let what = format!("{} from {start} to {goal:?}", metric.name());

@@ -385,3 +385,41 @@ fn theta_star_on_a_kind_equals_theta_star_without_the_shortcut() {
     }
     assert!(found >= 5, "{found} paths found");
 }
+
+#[test]
+fn cost_to_come_costs_alone_are_the_fields_costs() {
+    // Off-node and on-node starts, a slope limit, and 600² nodes (Dijkstra's batches).
+    let small = field_of(bumpy, 12, 0.4, [1.0, -1.0], Interpolation::Bicubic);
+    let big = field_of(bumpy, 600, 0.05, [0.0, 0.0], Interpolation::Bicubic);
+    let limits = Limits::new(Some(28.0), vec![]).unwrap();
+    let cases = [
+        (&small, Point2::new(1.9, -0.3), &limits),
+        (&small, Point2::new(1.0, -1.0), &limits),
+        (&big, Point2::new(0.05, 0.05), &Limits::none()),
+        (&big, Point2::new(14.98, 3.01), &limits),
+    ];
+    let config = SearchConfig::default();
+    for (field, start, limits) in cases {
+        for metric in [&Distance as &dyn Metric, &Energy::default()] {
+            let whole = cost_to_come(field, start, metric, limits).unwrap();
+            let alone = cost_to_come_costs_with(field, start, metric, limits, &config).unwrap();
+            let bits = |c: &[f64]| c.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(
+                bits(whole.costs()),
+                bits(&alone),
+                "{start:?}, {}",
+                metric.name()
+            );
+            assert!(alone.iter().filter(|c| c.is_finite()).count() > 100);
+        }
+    }
+    // Bad input is refused as by the whole field.
+    let err = cost_to_come_costs_with(
+        &small,
+        Point2::new(f64::NAN, 0.0),
+        &Distance,
+        &limits,
+        &config,
+    );
+    assert!(err.is_err());
+}

@@ -1203,63 +1203,20 @@ class _Chunker:
         return out
 
 
-# How long the Dask engine waits without a chunk coming back before it asks the scheduler
-# (and the workers) where its outstanding chunks are; a chunk found lost on two checks in a
-# row is submitted again, at most _DASK_RESUBMITS times.
+# How long the Dask engine waits for news before it checks the cluster: whether each worker it
+# runs chunks on is still there (a worker that vanished without its connections closing sends
+# no error), and whether new workers joined (they are put to work). It also checks every
+# _DASK_SCAN_SECONDS while chunks come back, for new workers. A chunk is sent again at most
+# _DASK_RESUBMITS times after the workers running it were lost; with no worker at all for
+# _DASK_NO_WORKER_SECONDS the run stops with an error.
 _DASK_WATCH_SECONDS = 10.0
+_DASK_SCAN_SECONDS = 5.0
 _DASK_RESUBMITS = 3
+_DASK_NO_WORKER_SECONDS = 120.0
+# How long to wait for a worker to answer through the scheduler (after a direct call failed).
+_DASK_PING_SECONDS = 10.0
 
 _log = logging.getLogger("roughplan.bench")
-
-
-def _lost_chunks(client: Any, futures: Sequence[Any]) -> Dict[str, str]:
-    """Which of ``futures`` (all pending on the client) can never come back, with why: the
-    scheduler has forgotten or released the task, holds its result or error without having
-    told the client, or says it is processing on a worker that is gone or does not know it.
-    Queued, waiting and consistently processing tasks are not lost."""
-    # Local functions, which cloudpickle ships by value: the scheduler need not have
-    # roughplan installed.
-    def scheduler_states(dask_scheduler: Any, keys: Sequence[str]) -> Dict[str, Tuple[str, Optional[str]]]:
-        out: Dict[str, Tuple[str, Optional[str]]] = {}
-        for k in keys:
-            ts = dask_scheduler.tasks.get(k)
-            if ts is None:
-                out[k] = ("forgotten", None)
-            else:
-                out[k] = (str(ts.state), ts.processing_on.address if ts.processing_on is not None else None)
-        return out
-
-    def worker_states(dask_worker: Any, keys: Sequence[str]) -> Dict[str, Optional[str]]:
-        tasks = dask_worker.state.tasks
-        return {k: (str(tasks[k].state) if k in tasks else None) for k in keys}
-
-    keys = [f.key for f in futures]
-    try:
-        states = client.run_on_scheduler(scheduler_states, keys=keys)
-    except Exception as e:  # the scheduler is unreachable: the client's own timeouts report that
-        _log.warning("Dask engine: cannot ask the scheduler for the state of %d chunks: %s", len(keys), e)
-        return {}
-    lost: Dict[str, str] = {}
-    on_worker: Dict[str, List[str]] = {}
-    for k, (state, worker) in states.items():
-        if state in ("forgotten", "released", "memory", "erred"):
-            lost[k] = f"the scheduler says {state!r} while the client waits"
-        elif state == "processing" and worker is not None:
-            on_worker.setdefault(worker, []).append(k)
-    if on_worker:
-        try:
-            alive = set(client.scheduler_info().get("workers", {}))
-            for worker, ks in on_worker.items():
-                if worker not in alive:
-                    lost.update({k: f"processing on {worker}, which is gone" for k in ks})
-                    continue
-                there = client.run(worker_states, keys=ks, workers=[worker]).get(worker, {})
-                for k in ks:
-                    if there.get(k) in (None, "memory", "released", "forgotten", "error"):
-                        lost[k] = f"processing on {worker} by the scheduler, {there.get(k)!r} on that worker"
-        except Exception as e:
-            _log.warning("Dask engine: cannot ask the workers about %d chunks: %s", len(on_worker), e)
-    return lost
 
 
 def _job_seconds(result: Mapping[str, Any]) -> float:
@@ -1271,133 +1228,318 @@ def _job_seconds(result: Mapping[str, Any]) -> float:
     return float(cpu or 0.0)
 
 
+class _Runner:
+    """What the Dask engine keeps on each worker for a run (a Dask actor): the run's terrains,
+    received once when it is made, and :meth:`run_chunk`, which the client calls on the worker
+    directly. A call costs a fifth of the CPU of a Dask task (no task on the scheduler, no
+    scheduling, two messages), which is why chunks are not tasks (docs/bench.md)."""
+
+    def __init__(self, *data: TerrainData) -> None:
+        from distributed import get_worker
+
+        self.data = {d.key: d for d in data}
+        # The worker's own threads (--nthreads), the ones its tasks would run on. (A plain
+        # method of an actor would run on the worker's one actor thread.)
+        self.pool = get_worker().executors["default"]
+
+    async def run_chunk(self, jobs: List[Job]) -> List[Dict[str, Any]]:
+        import asyncio
+
+        return await asyncio.get_running_loop().run_in_executor(self.pool, run_jobs, jobs,
+                                                                self.data[jobs[0].terrain.key])
+
+
+@dataclasses.dataclass(eq=False)
+class _Actor:
+    """A worker's :class:`_Runner`, as the client sees it."""
+
+    address: str
+    future: Any  # the actor's task: its key names the actor on the worker
+    slots: int  # chunks in flight at most: two per thread of the worker (one running, one waiting)
+    direct: bool  # calls go straight to the worker (else through the scheduler)
+    ready: bool = False
+    calls: int = 0
+    reached: bool = False  # a direct call has come back
+
+
+@dataclasses.dataclass(eq=False)
+class _Pending:
+    """A chunk sent and not yet back."""
+
+    jobs: List[Job]
+    resent: int = 0
+
+
+class _DaskRun:
+    """The Dask engine: one :class:`_Runner` actor per worker, and the chunks of jobs sent to
+    them as they need them (two per worker thread in flight), each chunk's results stored as
+    soon as it comes back.
+
+    The calls run as coroutines on this client's event loop and put what happens on a queue
+    that the calling thread reads (the callbacks never touch another client's loop: the hang of
+    docs/bench.md). A call that fails for want of its worker (a closed connection, an actor
+    the worker no longer has) loses that worker: its chunks go to the other workers (at most
+    :data:`_DASK_RESUBMITS` times each), and a worker that is still there, or a new one, gets a
+    new actor. A chunk is stored once, whichever call brings it back first. An error inside a
+    job is raised here, as the in-process engine raises it."""
+
+    def __init__(self, client: Any, jobs: Sequence[Job], data: Mapping[str, TerrainData], chunk: Optional[int],
+                 on_done: Callable[[Job, Dict[str, Any]], None]) -> None:
+        import queue
+
+        self.client = client
+        self.on_done = on_done
+        self.run_id = uuid.uuid4().hex[:12]
+        # Each terrain goes to every worker once; a worker that joins later gets it as the
+        # argument of its actor.
+        self.scattered = [client.scatter(d, broadcast=True, hash=False) for d in data.values()]
+        self.events: "queue.Queue[Tuple[Any, ...]]" = queue.Queue()
+        self.ids = itertools.count()
+        self.actors: Dict[str, _Actor] = {}
+        self.pending: Dict[int, _Pending] = {}
+        self.calls: Dict[int, Tuple[int, _Actor, bool]] = {}
+        self.resend: List[int] = []
+        self.cut_all = False
+        # Straight to the workers unless the client was told not to (the first failed call
+        # of a worker that still answers the scheduler turns it off for that worker).
+        self.direct = client.direct_to_workers is not False
+        workers = self._workers()
+        self.chunker = _Chunker(jobs, sum(workers.values()), chunk)
+        for address, threads in workers.items():
+            self._add_actor(address, threads)
+
+    # ----------------------------------------------------------------- the cluster
+
+    def _workers(self) -> Dict[str, int]:
+        """The workers the scheduler lists, with their threads."""
+        info = self.client.scheduler_info().get("workers", {})
+        return {a: max(1, int(w.get("nthreads") or 1)) for a, w in info.items()}
+
+    def _add_actor(self, address: str, threads: int) -> None:
+        key = f"roughplan-runner-{self.run_id}-{next(self.ids)}"
+        f = self.client.submit(_Runner, *self.scattered, key=key, actor=True, workers=[address],
+                               allow_other_workers=False, pure=False)
+        actor = _Actor(address, f, 2 * threads, self.direct)
+        self.actors[address] = actor
+        # Runs on this client's event loop.
+        f.add_done_callback(lambda f: self.events.put(("actor", actor)))
+
+    def _drop(self, actor: _Actor, why: str, failed: Optional[int] = None) -> None:
+        """Gives up an actor: its chunks (``failed``, the chunk of the call that failed, and those
+        of its calls still out) go to the other workers."""
+        if self.actors.get(actor.address) is not actor:
+            return
+        del self.actors[actor.address]
+        try:
+            self.client.cancel([actor.future])
+        except Exception as e:  # the scheduler is gone too: the next call says so
+            _log.debug("Dask engine: cannot release the actor on %s: %s", actor.address, e)
+        out = ([] if failed is None else [failed]) + [cid for cid, a, _ in self.calls.values() if a is actor]
+        lost = [cid for cid in dict.fromkeys(out) if cid in self.pending]
+        _log.warning("Dask engine: the worker %s is lost to this run (%s); %d chunk(s) of it go to other workers",
+                     actor.address, why, len(lost))
+        for cid in lost:
+            p = self.pending[cid]
+            p.resent += 1
+            if p.resent > _DASK_RESUBMITS:
+                raise RuntimeError(f"the Dask engine lost the workers running the chunk of {len(p.jobs)} jobs "
+                                   f"starting at job {p.jobs[0].key} {p.resent} times (last: {why}); the jobs "
+                                   f"stored so far are kept")
+            if cid not in self.resend:
+                self.resend.append(cid)
+
+    def _scan(self) -> None:
+        """Drops the actors of workers the scheduler no longer lists, and puts new workers to work."""
+        workers = self._workers()
+        for actor in list(self.actors.values()):
+            if actor.address not in workers:
+                self._drop(actor, "the scheduler no longer lists it")
+        for address, threads in workers.items():
+            if address not in self.actors:
+                self._add_actor(address, threads)
+
+    def _answers_via_scheduler(self, address: str) -> bool:
+        import asyncio
+
+        async def ping() -> Any:
+            return await asyncio.wait_for(self.client.scheduler.proxy(msg={"op": "identity"}, worker=address),
+                                          _DASK_PING_SECONDS)
+
+        try:
+            self.client.sync(ping)
+            return True
+        except Exception:
+            return False
+
+    # ----------------------------------------------------------------- chunks
+
+    def _next_chunk(self) -> Optional[int]:
+        while self.resend:
+            cid = self.resend.pop(0)
+            if cid in self.pending:
+                return cid
+        if self.cut_all:
+            return None
+        jobs = self.chunker.next()
+        if jobs is None:
+            self.cut_all = True
+            return None
+        cid = next(self.ids)
+        self.pending[cid] = _Pending(jobs)
+        return cid
+
+    def _top_up(self) -> None:
+        for actor in list(self.actors.values()):
+            while actor.ready and actor.calls < actor.slots:
+                cid = self._next_chunk()
+                if cid is None:
+                    return
+                self._send(actor, cid)
+
+    def _send(self, actor: _Actor, cid: int) -> None:
+        from distributed.protocol import to_serialize
+
+        call = next(self.ids)
+        address, direct = actor.address, actor.direct
+        self.calls[call] = (cid, actor, direct)
+        actor.calls += 1
+        client, events = self.client, self.events
+        msg = {"actor": actor.future.key, "function": "run_chunk", "args": [to_serialize(self.pending[cid].jobs)],
+               "kwargs": {}}
+
+        async def go() -> None:
+            try:
+                if direct:
+                    r = await client.rpc(address).actor_execute(**msg)
+                else:
+                    r = await client.scheduler.proxy(msg={"op": "actor_execute", **msg}, worker=address)
+            except BaseException as e:  # the call failed, not the jobs: the worker is lost
+                events.put(("lost", call, e))
+                if not isinstance(e, Exception):
+                    raise
+                return
+            if r.get("status") == "OK":
+                events.put(("done", call, r["result"]))
+            else:
+                events.put(("error", call, r.get("exception")))
+
+        client.loop.add_callback(go)
+
+    # ----------------------------------------------------------------- what comes back
+
+    def _handle(self, event: Tuple[Any, ...], interrupted: bool = False) -> None:
+        what = event[0]
+        if what == "actor":
+            made: _Actor = event[1]
+            if self.actors.get(made.address) is not made:
+                return
+            status = made.future.status
+            if status == "finished":
+                made.ready = True
+            elif status == "error" and not interrupted:
+                made.future.result()  # raises why the actor could not be made on the worker
+            else:
+                self._drop(made, f"its actor is {status}")
+            return
+        cid, actor, direct = self.calls.pop(event[1])
+        current = self.actors.get(actor.address) is actor
+        if current:
+            actor.calls -= 1
+        if what == "done":
+            actor.reached = actor.reached or direct
+            # Whichever call brings a chunk back first stores it; a later one is stale.
+            p = self.pending.pop(cid, None)
+            if p is None:
+                return
+            results = event[2]
+            if len(results) != len(p.jobs) or any(r["key"] != j.key for r, j in zip(results, p.jobs)):
+                raise RuntimeError(f"a Dask worker sent back other results than the chunk's {len(p.jobs)} jobs "
+                                   f"starting at job {p.jobs[0].key}")
+            for job, result in zip(p.jobs, results):
+                self.chunker.finished(_job_seconds(result))
+                self.on_done(job, result)
+        elif interrupted:
+            return
+        elif what == "error":
+            e = event[2]
+            raise e if isinstance(e, BaseException) else RuntimeError(f"a Dask worker's chunk failed: {e!r}")
+        elif current:
+            e = event[2]
+            why = f"{type(e).__name__}: {e}"
+            if direct and not actor.direct:
+                # Sent straight to the worker before another call found that it cannot be reached so.
+                if cid in self.pending:
+                    self.resend.insert(0, cid)
+            elif (direct and not actor.reached and isinstance(e, OSError)
+                  and self._answers_via_scheduler(actor.address)):
+                # The worker is there but this process cannot reach it: through the scheduler.
+                _log.warning("Dask engine: cannot reach the worker %s directly (%s); its chunks go through "
+                             "the scheduler", actor.address, why)
+                actor.direct = False
+                if cid in self.pending:
+                    self.resend.insert(0, cid)
+            else:
+                # A worker that is still there (an actor it lost) gets a new actor.
+                self._drop(actor, why, cid)
+                self._scan()
+
+    # ----------------------------------------------------------------- the run
+
+    def run(self) -> None:
+        import queue
+
+        try:
+            last_scan = time.monotonic()
+            no_worker_since: Optional[float] = None
+            self._top_up()
+            while self.pending or not self.cut_all:
+                try:
+                    event = self.events.get(timeout=_DASK_WATCH_SECONDS)
+                except queue.Empty:
+                    event = None
+                now = time.monotonic()
+                if event is not None:
+                    self._handle(event)
+                    while True:
+                        try:
+                            self._handle(self.events.get_nowait())
+                        except queue.Empty:
+                            break
+                if event is None or now - last_scan >= _DASK_SCAN_SECONDS:
+                    self._scan()
+                    last_scan = now
+                if self.actors:
+                    no_worker_since = None
+                elif no_worker_since is None:
+                    no_worker_since = now
+                elif now - no_worker_since >= _DASK_NO_WORKER_SECONDS:
+                    raise RuntimeError(f"the Dask engine has had no worker for {now - no_worker_since:.0f} s; "
+                                       f"{sum(len(p.jobs) for p in self.pending.values())} jobs sent and "
+                                       f"{self.chunker.remaining} not sent are left; the jobs stored so far "
+                                       f"are kept")
+                self._top_up()
+        except KeyboardInterrupt:
+            # Store the chunks that came back, then stop.
+            while True:
+                try:
+                    self._handle(self.events.get_nowait(), interrupted=True)
+                except queue.Empty:
+                    break
+                except Exception:
+                    pass
+            raise
+        finally:
+            try:
+                self.client.cancel([a.future for a in self.actors.values()] + self.scattered)
+            except Exception as e:
+                _log.debug("Dask engine: cannot release the run's actors and terrains: %s", e)
+
+
 def _run_dask(jobs: Sequence[Job], data: Mapping[str, TerrainData], dask: Any, chunk: Optional[int],
               on_done: Callable[[Job, Dict[str, Any]], None]) -> None:
-    import queue
-
     client, cluster, close = _dask_client(dask)
     try:
-        # Each terrain goes to every worker once; jobs refer to it by its future.
-        scattered = {k: client.scatter(d, broadcast=True, hash=False) for k, d in data.items()}
-        # A Dask task costs milliseconds of scheduling (tens on a busy machine), so jobs go in
-        # chunks of one terrain. A chunk's jobs are stored, each in its own transaction, when
-        # the chunk comes back.
-        workers = max(1, len(client.scheduler_info().get("workers", {})))
-        chunker = _Chunker(jobs, workers, chunk)
-        # Two chunks in flight per worker: one running, one waiting, so that no worker idles
-        # while the next chunk is cut and sent.
-        in_flight = 2 * workers
-        # Task keys unique to this run and attempt, so that no key is ever submitted twice.
-        run_id = uuid.uuid4().hex[:12]
-        # Finished futures are handed over by the futures' own done-callbacks, which run on
-        # this client's event loop. (distributed's as_completed, used before, tracks futures
-        # on the *default* client's loop, the last client made: with a second client alive,
-        # as in the engines benchmark, it called this client's gather from another client's
-        # event-loop thread, a race that now and then killed the tracking of a chunk, and
-        # the run waited for it forever.)
-        finished: "queue.Queue[Any]" = queue.Queue()
-        pending: Dict[str, Tuple[Any, List[Job], int]] = {}
-        suspects: Dict[str, str] = {}
-
-        def submit(group: Sequence[List[Job]], attempt: int) -> None:
-            keys = [f"roughplan-jobs-{run_id}-{attempt}-{c[0].key}-{len(c)}" for c in group]
-            fs = client.map(run_jobs, group, [scattered[c[0].terrain.key] for c in group], key=keys, pure=False)
-            for f, c in zip(fs, group):
-                pending[f.key] = (f, c, attempt)
-                f.add_done_callback(finished.put)
-
-        def resubmit(key: str, why: str) -> None:
-            f, c, attempt = pending.pop(key)
-            if attempt >= _DASK_RESUBMITS:
-                raise RuntimeError(f"the Dask engine lost the chunk of {len(c)} jobs starting at job {c[0].key} "
-                                   f"{attempt + 1} times (last: {why}); the jobs stored so far are kept")
-            _log.warning("Dask engine: chunk %s lost (%s); submitting it again", key, why)
-            client.cancel([f])
-            submit([c], attempt + 1)
-
-        def top_up() -> None:
-            group: List[List[Job]] = []
-            while len(pending) + len(group) < in_flight:
-                c = chunker.next()
-                if c is None:
-                    break
-                group.append(c)
-            if group:
-                submit(group, 0)
-
-        def gather(ok: List[Any]) -> List[Tuple[Any, Any]]:
-            # One round trip per batch. A chunk that finished can still be cancelled before it
-            # is gathered (the scheduler lost it meanwhile): it is submitted again, the rest kept.
-            while ok:
-                try:
-                    return list(zip(ok, client.gather(ok)))
-                except Exception:
-                    cancelled = [f for f in ok if f.status == "cancelled"]
-                    if not cancelled:
-                        raise
-                    for f in cancelled:
-                        resubmit(f.key, "cancelled before its results were gathered")
-                    ok = [f for f in ok if f.status == "finished"]
-            return []
-
-        def store(batch: List[Any]) -> None:
-            ok = [f for f in batch if f.status == "finished"]
-            for f, results in gather(ok):
-                _, c, _ = pending.pop(f.key)
-                suspects.pop(f.key, None)
-                for job, result in zip(c, results):
-                    chunker.finished(_job_seconds(result))
-                    on_done(job, result)
-            for f in batch:
-                if f.status == "error":
-                    f.result()  # raises the job's exception, as the in-process engine does
-                elif f.status == "cancelled" and f.key in pending and pending[f.key][0] is f:
-                    resubmit(f.key, "cancelled")
-
-        top_up()
-        try:
-            while pending:
-                try:
-                    batch = [finished.get(timeout=_DASK_WATCH_SECONDS)]
-                except queue.Empty:
-                    # Nothing came back for a while: a done future whose notice went astray
-                    # is taken as it is; a chunk the scheduler lost is submitted again once it
-                    # is seen lost twice in a row (not a message still in flight).
-                    done = [f for f, _, _ in pending.values() if f.done()]
-                    if done:
-                        store(done)
-                        top_up()
-                        continue
-                    lost = _lost_chunks(client, [f for f, _, _ in pending.values()])
-                    for k, why in lost.items():
-                        if suspects.get(k) is not None and k in pending:
-                            resubmit(k, why)
-                    suspects.clear()
-                    suspects.update(lost)
-                    continue
-                while True:
-                    try:
-                        batch.append(finished.get_nowait())
-                    except queue.Empty:
-                        break
-                # A future of a chunk already stored or submitted again is stale.
-                fresh: Dict[str, Any] = {}
-                for f in batch:
-                    if f.key in pending and pending[f.key][0] is f:
-                        fresh[f.key] = f
-                store(list(fresh.values()))
-                top_up()
-        except KeyboardInterrupt:
-            futures = [f for f, _, _ in pending.values()]
-            client.cancel([f for f in futures if not f.done()])
-            for f in futures:
-                if f.status == "finished":
-                    try:
-                        for job, result in zip(pending[f.key][1], f.result(timeout=30)):
-                            on_done(job, result)
-                    except Exception:
-                        pass
-            raise
+        _DaskRun(client, jobs, data, chunk, on_done).run()
     finally:
         if close:
             client.close()

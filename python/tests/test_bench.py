@@ -813,55 +813,32 @@ def test_the_dask_engine_waits_on_its_own_client_not_the_default_one():
     assert comparable(out["records"]) == comparable(local)
 
 
-def test_the_dask_engine_resubmits_a_chunk_the_scheduler_lost(tmp_path, monkeypatch, caplog):
-    # A chunk the scheduler forgets without telling the client (here: released behind its
-    # back just after submission) would leave the client waiting forever; the watchdog finds
-    # it (on two checks in a row), submits it again, and every job is stored exactly once
-    # with the same results.
-    pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
-    import logging
-
-    from distributed import Client, LocalCluster
-
-    monkeypatch.setattr(bench, "_DASK_WATCH_SECONDS", 0.3)
-    spec = small_spec()
-    local = bench.run(spec, threads=2, progress=False)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
-            Client(cluster) as client:
-        submit = client.map
-        lost: List[str] = []
-
-        def forget(dask_scheduler: Any, key: str, client_id: str) -> bool:
-            if key not in dask_scheduler.tasks:
-                return False
-            dask_scheduler.client_releases_keys(keys=[key], client=client_id)
-            return True
-
-        def map_and_lose_the_first(*args: Any, **kwargs: Any) -> Any:
-            fs = submit(*args, **kwargs)
-            if not lost:
-                lost.append(fs[0].key)
-                deadline = time.monotonic() + 30
-                while not client.run_on_scheduler(forget, key=fs[0].key, client_id=client.id):
-                    assert time.monotonic() < deadline, "the scheduler never saw the chunk"
-                    time.sleep(0.01)
-            return fs
-
-        monkeypatch.setattr(client, "map", map_and_lose_the_first)
-        with caplog.at_level(logging.WARNING, logger="roughplan.bench"):
-            on_dask = bench.run(spec, tmp_path / "dask", dask=client, progress=False)
-    assert lost and any(lost[0] in r.getMessage() and "submitting it again" in r.getMessage()
-                        for r in caplog.records)
-    assert comparable(on_dask) == comparable(local)
-    with sqlite3.connect(tmp_path / "dask" / "results.db") as db:
-        keys = [k for (k,) in db.execute("SELECT job_key FROM runs")]
-    assert sorted(keys) == sorted(j.key for j in bench.expand(spec))
+def _stored_once(db: Path, spec: bench.Spec) -> None:
+    with sqlite3.connect(db) as conn:
+        keys = [k for (k,) in conn.execute("SELECT job_key FROM runs")]
+    assert sorted(keys) == sorted(j.key for j in bench.expand(spec))  # every job once: none lost, none twice
 
 
-def test_the_dask_engine_resubmits_a_finished_chunk_cancelled_before_it_is_gathered(tmp_path, monkeypatch, caplog):
-    # A chunk can finish and then be lost (released on the scheduler) before the client gathers
-    # its results: the batch's gather raises (the chunk's future is then cancelled). The engine then submits that chunk again and keeps
-    # the others; every job is stored exactly once, with the same results.
+def _on_store(monkeypatch: Any, n: int, action: Any) -> List[str]:
+    """Calls ``action()`` once, in the engine's thread, right after the n-th job is stored."""
+    add = bench.Store.add
+    stored: List[str] = []
+
+    def add_then_act(self: Any, job: Any, result: Any, runcount: int) -> bool:
+        out = add(self, job, result, runcount)
+        stored.append(job.key)
+        if len(stored) == n:
+            action()
+        return out
+
+    monkeypatch.setattr(bench.Store, "add", add_then_act)
+    return stored
+
+
+def test_the_dask_engine_runs_the_chunks_of_a_killed_worker_elsewhere(tmp_path, monkeypatch, caplog):
+    # A worker killed mid-run (SIGKILL: its connections close) takes its chunks in flight with
+    # it; they run on the other worker, and every job is stored exactly once with the results
+    # of the in-process engine.
     pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
     import logging
 
@@ -871,29 +848,161 @@ def test_the_dask_engine_resubmits_a_finished_chunk_cancelled_before_it_is_gathe
     local = bench.run(spec, threads=2, progress=False)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
             Client(cluster) as client:
-        gather = client.gather
-        lost: List[str] = []
-
-        def forget(dask_scheduler: Any, key: str, client_id: str) -> None:
-            dask_scheduler.client_releases_keys(keys=[key], client=client_id)
-
-        def lose_one_then_gather(futures: Any, *args: Any, **kwargs: Any) -> Any:
-            if not lost and futures:
-                f = futures[0]
-                lost.append(f.key)
-                # The scheduler forgets the finished chunk; the gather finds it gone.
-                client.run_on_scheduler(forget, key=f.key, client_id=client.id)
-            return gather(futures, *args, **kwargs)
-
-        monkeypatch.setattr(client, "gather", lose_one_then_gather)
+        pids = client.run(os.getpid)
+        victim = sorted(pids)[0]
+        _on_store(monkeypatch, 3, lambda: os.kill(pids[victim], signal.SIGKILL))
         with caplog.at_level(logging.WARNING, logger="roughplan.bench"):
-            on_dask = bench.run(spec, tmp_path / "dask", dask=client, progress=False)
-    assert lost and any(lost[0] in r.getMessage() and "submitting it again" in r.getMessage()
-                        for r in caplog.records)
+            on_dask = bench.run(spec, tmp_path / "dask", dask=client, chunk=1, progress=False)
+    assert any(f"worker {victim} is lost" in r.getMessage() for r in caplog.records)
     assert comparable(on_dask) == comparable(local)
-    with sqlite3.connect(tmp_path / "dask" / "results.db") as db:
-        keys = [k for (k,) in db.execute("SELECT job_key FROM runs")]
-    assert sorted(keys) == sorted(j.key for j in bench.expand(spec))
+    _stored_once(tmp_path / "dask" / "results.db", spec)
+
+
+def test_the_dask_engine_makes_a_new_actor_when_a_worker_loses_its_own(tmp_path, monkeypatch, caplog):
+    # A worker that still runs but no longer has the run's actor (a restart at the same
+    # address, say) fails the calls to it: it gets a new actor and the chunks run again.
+    pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    spec = small_spec()
+    local = bench.run(spec, threads=2, progress=False)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
+            Client(cluster) as client:
+        victim = sorted(client.scheduler_info()["workers"])[0]
+
+        def forget(dask_worker: Any) -> int:
+            n = len(dask_worker.state.actors)
+            dask_worker.state.actors.clear()
+            return n
+
+        forgot: List[int] = []
+        _on_store(monkeypatch, 3, lambda: forgot.append(client.run(forget, workers=[victim])[victim]))
+        with caplog.at_level(logging.WARNING, logger="roughplan.bench"):
+            on_dask = bench.run(spec, tmp_path / "dask", dask=client, chunk=1, progress=False)
+        # Both workers ran jobs after that: the victim through its new actor.
+        assert forgot == [1]
+    lost = [r.getMessage() for r in caplog.records if f"worker {victim} is lost" in r.getMessage()]
+    assert lost and "KeyError" in lost[0]
+    assert comparable(on_dask) == comparable(local)
+    _stored_once(tmp_path / "dask" / "results.db", spec)
+
+
+def test_the_dask_engine_goes_through_the_scheduler_to_workers_it_cannot_reach(tmp_path, monkeypatch, caplog):
+    # Calls go straight to the workers; a worker this process cannot reach (a firewall, a
+    # private network) but the scheduler can is called through the scheduler instead.
+    pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    spec = small_spec()
+    local = bench.run(spec, threads=2, progress=False)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
+            Client(cluster) as client:
+        workers = set(client.scheduler_info()["workers"])
+        pool = client.rpc
+        refused: List[str] = []
+
+        class Unreachable:
+            """This client's connection pool, except that it cannot call the workers' actors."""
+
+            def __call__(self, address: str, **kwargs: Any) -> Any:
+                rpc = pool(address, **kwargs)
+                if address not in workers:
+                    return rpc
+
+                class Call:
+                    def __getattr__(self, op: str) -> Any:
+                        if op != "actor_execute":
+                            return getattr(rpc, op)
+
+                        async def refuse(**msg: Any) -> Any:
+                            refused.append(address)
+                            raise OSError(f"no route to {address}")
+                        return refuse
+                return Call()
+
+            def __getattr__(self, name: str) -> Any:
+                return getattr(pool, name)
+
+        monkeypatch.setattr(client, "rpc", Unreachable())
+        with caplog.at_level(logging.WARNING, logger="roughplan.bench"):
+            on_dask = bench.run(spec, tmp_path / "dask", dask=client, chunk=1, progress=False)
+        monkeypatch.undo()
+        # A client told not to go to the workers goes through the scheduler from the start.
+        client.direct_to_workers = False
+        via_scheduler = bench.run(spec, dask=client, progress=False)
+    # Each worker refused the calls that were in flight when the first one failed, no more.
+    assert set(refused) == workers and all(refused.count(w) <= 2 for w in workers)
+    assert sum("directly" in r.getMessage() for r in caplog.records) == 2
+    assert not any("is lost" in r.getMessage() for r in caplog.records)
+    assert comparable(on_dask) == comparable(local)
+    assert comparable(via_scheduler) == comparable(local)
+    _stored_once(tmp_path / "dask" / "results.db", spec)
+
+
+def test_the_dask_engine_raises_a_jobs_error_and_stops_without_workers(tmp_path, monkeypatch):
+    pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
+    from distributed import Client, LocalCluster
+
+    spec = small_spec()
+    jobs = bench.expand(spec)
+    bad = jobs[5].key
+
+    def plant(key: str) -> None:
+        import roughplan.bench as b
+
+        run_job = b.__dict__.setdefault("_run_job_unplanted", b.run_job)
+
+        def failing(job: Any, data: Any) -> Any:
+            if job.key == key:
+                raise ValueError(f"planted failure in job {key}")
+            return run_job(job, data)
+
+        b.run_job = failing  # type: ignore[assignment]
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
+            Client(cluster) as client:
+        client.run(plant, bad)
+        # An error inside a job is raised, as the in-process engine raises it; the jobs of the
+        # chunks that came back before it are kept.
+        with pytest.raises(ValueError, match=f"planted failure in job {bad}"):
+            bench.run(spec, tmp_path / "err", dask=client, chunk=1, progress=False)
+        assert 1 <= _stored(tmp_path / "err" / "results.db") < len(jobs)
+        # A cluster left without workers mid-run ends the run with an error, not a wait.
+        monkeypatch.setattr(bench, "_DASK_WATCH_SECONDS", 0.2)
+        monkeypatch.setattr(bench, "_DASK_NO_WORKER_SECONDS", 1.0)
+        client.run(plant, "none")
+        _on_store(monkeypatch, 2, lambda: cluster.scale(0))
+        t0 = time.monotonic()
+        with pytest.raises(RuntimeError, match="no worker"):
+            bench.run(spec, tmp_path / "gone", dask=client, chunk=1, progress=False)
+        assert time.monotonic() - t0 < 60
+
+
+def test_ctrl_c_stops_a_dask_run_after_storing_what_came_back(tmp_path):
+    pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
+    spec = tmp_path / "kill.toml"
+    spec.write_text(KILL_SPEC.replace("runs = 24", "runs = 160"))
+    jobs = bench.expand(bench.load_spec(spec))
+    out = tmp_path / "out"
+    db = out / "results.db"
+    proc = subprocess.Popen(_bench_cmd(spec, out, "--dask", "local:2"), cwd=tmp_path, stderr=subprocess.PIPE,
+                            text=True)
+    _wait_for_runs(proc, db, 4)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=90)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "resume" in err
+    n = _stored(db)
+    assert 4 <= n < len(jobs)
+    r = subprocess.run(_bench_cmd(spec, out, "--quiet", "--dask", "local:2"), cwd=tmp_path, capture_output=True,
+                       text=True)
+    assert r.returncode == 0, r.stderr
+    with sqlite3.connect(db) as conn:
+        assert sorted(k for (k,) in conn.execute("SELECT job_key FROM runs")) == sorted(j.key for j in jobs)
 
 
 # --------------------------------------------------------------------------- command line

@@ -51,7 +51,7 @@ from bench_engines import HILLS  # noqa: E402
 
 
 def install_timer() -> int:
-    """Wraps bench.run_job (and run_jobs, to count tasks) in this process so that each job's
+    """Wraps bench.run_job (and run_jobs, to count chunks) in this process so that each job's
     thread CPU time is recorded. Shipped by value to Dask workers with client.run."""
     import time as _time
 
@@ -87,7 +87,7 @@ def install_timer() -> int:
 
 
 def take_timer() -> Tuple[float, int, int, float, float]:
-    """The jobs' CPU seconds, jobs and tasks recorded since the last call, and the jobs' wall
+    """The jobs' CPU seconds, jobs and chunks recorded since the last call, and the jobs' wall
     seconds and the seconds of it they waited for a core (runnable, not running)."""
     import roughplan.bench as b
 
@@ -156,8 +156,8 @@ def main() -> int:
     ap.add_argument("--no-inprocess", action="store_true")
     ap.add_argument("--workers", default="1,2")
     ap.add_argument("--chunk", type=int, default=None,
-                    help="jobs per Dask task (default: the engine's sizing); against a large one, "
-                         "a small one shows what a task costs")
+                    help="jobs per Dask chunk (default: the engine's sizing); against a large one, "
+                         "a small one shows what a chunk costs")
     args = ap.parse_args()
 
     variants: Dict[str, Dict[str, Any]] = {"local_cluster": {}}
@@ -239,7 +239,7 @@ def main() -> int:
             assert r["costs"] == reference, f"{name}: results differ from the first engine's"
             results[name].append(r)
             print(f"round {rnd + 1} {name}: wall {r['wall']:.2f} s, jobs {r['jobs_cpu']:.2f} s CPU, other "
-                  f"{r['total'] - r['jobs_cpu']:.3f} s CPU ({r['tasks']} tasks)", file=sys.stderr, flush=True)
+                  f"{r['total'] - r['jobs_cpu']:.3f} s CPU ({r['tasks']} chunks)", file=sys.stderr, flush=True)
 
     m = statistics.median
     print(f"\n{args.jobs} jobs of {args.iterations}-iteration RRT* on Hills; medians of {args.rounds} rounds; "
@@ -247,7 +247,7 @@ def main() -> int:
           + ", ".join(f"{x:.1f}" for x in load_before) + "; after: "
           + ", ".join(f"{x:.1f}" for x in os.getloadavg()) + "\n")
     print("| engine | wall (s) | CPU in all (s) | in the jobs (s) | other (s) | other per job (ms) "
-          "| of which this process (ms) | in the workers (ms) | tasks | a job: CPU, waiting for a core, wall (ms) |")
+          "| of which this process (ms) | in the workers (ms) | chunks | a job: CPU, waiting for a core, wall (ms) |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name, rs in results.items():
         other = [r["total"] - r["jobs_cpu"] for r in rs]

@@ -1133,31 +1133,31 @@ def _dask_client(dask: Any) -> Tuple[Any, Any, bool]:
 
 
 def run_jobs(jobs: Sequence[Job], data: TerrainData) -> List[Dict[str, Any]]:
-    """Runs jobs of one terrain one after the other (a Dask task)."""
+    """Runs jobs of one terrain one after the other (a chunk, on a Dask worker)."""
     return [run_job(j, data) for j in jobs]
 
 
-# How much CPU time a Dask task (a chunk of jobs) should take, once the jobs' times are known:
-# enough that the cost of a task (on the 2-core machine 5-15 ms of CPU in the client, the
-# scheduler and the worker, plus the worker's pause between two tasks) is a small part of it,
-# little enough that a finished job is stored soon after it finishes. CPU, not wall time: a
-# loaded machine stretches a job's wall time, not its CPU, nor the CPU a task costs.
+# How much CPU time a chunk of jobs on Dask should take, once the jobs' times are known: enough
+# that the cost of sending it and its results (on the 2-core machine about 2-3 ms of CPU in the
+# client and the worker; 12-14 ms when chunks were Dask tasks) is a small part of it, little
+# enough that a finished job is stored soon after it finishes. CPU, not wall time: a loaded
+# machine stretches a job's wall time, not its CPU, nor the CPU a chunk costs.
 CHUNK_SECONDS = 1.0
 # The smallest chunk at the end of a sweep, in CPU time: jobs shorter than this go a few per
-# task, which costs the last workers to finish at most this much waiting for each other.
+# chunk, which costs the last workers to finish at most this much waiting for each other.
 TAIL_SECONDS = 0.05
 
 
 class _Chunker:
-    """Cuts the jobs into Dask tasks, each of one terrain, in submission order, as workers ask.
+    """Cuts the jobs into chunks for Dask workers, each of one terrain, in submission order, as workers ask.
 
     ``chunk`` fixes the size. By default a chunk is the smaller of half the remaining jobs'
     fair share per worker (guided self-scheduling: chunks shrink as the sweep ends, so no
     worker idles while another runs a long chunk) and as many jobs as take about
     :data:`CHUNK_SECONDS` at the mean CPU time of the jobs finished so far (one job while none has
-    finished), so that short jobs share a task's cost and long ones go one per task and are
+    finished), so that short jobs share a chunk's cost and long ones go one per chunk and are
     stored as each finishes; but never fewer jobs than take :data:`TAIL_SECONDS` (so short jobs
-    do not end the sweep one per task).
+    do not end the sweep one per chunk).
     """
 
     def __init__(self, jobs: Sequence[Job], workers: int, chunk: Optional[int],
@@ -1557,7 +1557,7 @@ def run(spec: Union[Spec, str, "os.PathLike[str]"], out: Optional[Union[str, "os
     format, one per experiment) and, with ``plots=True``, ``plots/*.png``. Jobs already in its
     database are not run again. Without ``out`` the results are kept in memory only.
     ``threads``: the in-process engine's pool size (default: all cores); ``dask``: ``"local:N"``,
-    a scheduler address or a ``distributed.Client``; ``chunk``: jobs per Dask task (default:
+    a scheduler address or a ``distributed.Client``; ``chunk``: jobs per Dask chunk (default:
     about a second of jobs each, shrinking as the sweep ends).
     ``progress``: a bar on a terminal, plain lines otherwise (default on); False for none.
     A Ctrl-C stops the run after storing the jobs that finished, then raises KeyboardInterrupt.
@@ -1567,7 +1567,7 @@ def run(spec: Union[Spec, str, "os.PathLike[str]"], out: Optional[Union[str, "os
     if threads is not None and (not _is_count(threads) or threads < 1):
         raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
     if chunk is not None and (not _is_count(chunk) or chunk < 1):
-        raise ValueError(f"chunk must be an integer >= 1 (jobs per Dask task), got {chunk!r}")
+        raise ValueError(f"chunk must be an integer >= 1 (jobs per Dask chunk), got {chunk!r}")
     if out is not None:
         out = os.fspath(out)
         if os.path.exists(out) and not os.path.isdir(out):

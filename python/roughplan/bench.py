@@ -1336,8 +1336,10 @@ class _DaskRun:
             _log.debug("Dask engine: cannot release the actor on %s: %s", actor.address, e)
         out = ([] if failed is None else [failed]) + [cid for cid, a, _ in self.calls.values() if a is actor]
         lost = [cid for cid in dict.fromkeys(out) if cid in self.pending]
-        _log.warning("Dask engine: the worker %s is lost to this run (%s); %d chunk(s) of it go to other workers",
-                     actor.address, why, len(lost))
+        # (An actor never made, on a worker that was going away when it was asked for, is no news.)
+        _log.log(logging.WARNING if actor.ready or lost else logging.INFO,
+                 "Dask engine: the worker %s is lost to this run (%s); %d chunk(s) of it go to other workers",
+                 actor.address, why, len(lost))
         for cid in lost:
             p = self.pending[cid]
             p.resent += 1

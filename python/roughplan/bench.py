@@ -1228,6 +1228,11 @@ def _job_seconds(result: Mapping[str, Any]) -> float:
     return float(cpu or 0.0)
 
 
+class _WorkerGone(RuntimeError):
+    """A worker that is closing refused a chunk (its threads take no more work): the worker is
+    lost to the run, the jobs did not fail."""
+
+
 class _Runner:
     """What the Dask engine keeps on each worker for a run (a Dask actor): the run's terrains,
     received once when it is made, and :meth:`run_chunk`, which the client calls on the worker
@@ -1245,8 +1250,12 @@ class _Runner:
     async def run_chunk(self, jobs: List[Job]) -> List[Dict[str, Any]]:
         import asyncio
 
-        return await asyncio.get_running_loop().run_in_executor(self.pool, run_jobs, jobs,
-                                                                self.data[jobs[0].terrain.key])
+        try:
+            running = asyncio.get_running_loop().run_in_executor(self.pool, run_jobs, jobs,
+                                                                 self.data[jobs[0].terrain.key])
+        except RuntimeError as e:  # "cannot schedule new futures after shutdown"
+            raise _WorkerGone(f"the worker is closing: {e}") from None
+        return await running
 
 
 @dataclasses.dataclass(eq=False)
@@ -1300,6 +1309,8 @@ class _DaskRun:
         self.calls: Dict[int, Tuple[int, _Actor, bool]] = {}
         self.resend: List[int] = []
         self.cut_all = False
+        # Workers not to make an actor on again in this run (closing, or it failed there), and why.
+        self.unfit: Dict[str, BaseException] = {}
         # Straight to the workers unless the client was told not to (the first failed call
         # of a worker that still answers the scheduler turns it off for that worker).
         self.direct = client.direct_to_workers is not False
@@ -1357,7 +1368,7 @@ class _DaskRun:
             if actor.address not in workers:
                 self._drop(actor, "the scheduler no longer lists it")
         for address, threads in workers.items():
-            if address not in self.actors:
+            if address not in self.actors and address not in self.unfit:
                 self._add_actor(address, threads)
 
     def _answers_via_scheduler(self, address: str) -> bool:
@@ -1439,7 +1450,11 @@ class _DaskRun:
             if status == "finished":
                 made.ready = True
             elif status == "error" and not interrupted:
-                made.future.result()  # raises why the actor could not be made on the worker
+                e = made.future.exception()
+                self.unfit[made.address] = e
+                self._drop(made, f"its actor could not be made: {type(e).__name__}: {e}")
+                if not self.actors and set(self._workers()) <= set(self.unfit):
+                    raise e  # no worker can run the jobs (roughplan missing there, say)
             else:
                 self._drop(made, f"its actor is {status}")
             return
@@ -1462,7 +1477,7 @@ class _DaskRun:
                 self.on_done(job, result)
         elif interrupted:
             return
-        elif what == "error":
+        elif what == "error" and not isinstance(event[2], _WorkerGone):
             e = event[2]
             raise e if isinstance(e, BaseException) else RuntimeError(f"a Dask worker's chunk failed: {e!r}")
         elif current:
@@ -1481,7 +1496,10 @@ class _DaskRun:
                 if cid in self.pending:
                     self.resend.insert(0, cid)
             else:
-                # A worker that is still there (an actor it lost) gets a new actor.
+                # A worker that is still there (an actor it lost) gets a new actor; not one
+                # that is closing.
+                if isinstance(e, _WorkerGone):
+                    self.unfit[actor.address] = e
                 self._drop(actor, why, cid)
                 self._scan()
 
@@ -1518,7 +1536,7 @@ class _DaskRun:
                     raise RuntimeError(f"the Dask engine has had no worker for {now - no_worker_since:.0f} s; "
                                        f"{sum(len(p.jobs) for p in self.pending.values())} jobs sent and "
                                        f"{self.chunker.remaining} not sent are left; the jobs stored so far "
-                                       f"are kept")
+                                       f"are kept" + "".join(f"; {a}: {e}" for a, e in self.unfit.items()))
                 self._top_up()
         except KeyboardInterrupt:
             # Store the chunks that came back, then stop.

@@ -650,6 +650,19 @@ impl Heightfield {
     /// few at a time, so that their divisions do not wait on one another, and then each point
     /// is located and evaluated.
     pub fn heights_at(&self, points: &[Point2<f64>], out: &mut [f64]) -> bool {
+        self.located_map(points, out, Self::height_located)
+    }
+
+    /// `eval` of each of `points`, located a few at a time by [`Heightfield::locate_batch`],
+    /// written to `out`; false when a point has no height (then `out` is partly written) or
+    /// the lengths differ.
+    #[inline(always)]
+    fn located_map(
+        &self,
+        points: &[Point2<f64>],
+        out: &mut [f64],
+        eval: impl Fn(&Self, Located) -> f64,
+    ) -> bool {
         const CHUNK: usize = 8;
         if out.len() != points.len() {
             return false;
@@ -660,7 +673,7 @@ impl Heightfield {
                 return false;
             }
             for (&cell, h) in cells.iter().zip(hs.iter_mut()) {
-                *h = self.height_located(cell);
+                *h = eval(self, cell);
             }
         }
         true
@@ -731,20 +744,7 @@ impl Heightfield {
     /// [`Heightfield::height`] locates them) written to `out`; false when a point has no
     /// height (then `out` is partly written) or the lengths differ.
     pub(crate) fn node_bilinear_heights_at(&self, points: &[Point2<f64>], out: &mut [f64]) -> bool {
-        const CHUNK: usize = 8;
-        if out.len() != points.len() {
-            return false;
-        }
-        for (ps, hs) in points.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
-            let mut cells = [Located::default(); CHUNK];
-            if !self.locate_batch(ps, &mut cells[..ps.len()]) {
-                return false;
-            }
-            for (&cell, h) in cells.iter().zip(hs.iter_mut()) {
-                *h = self.node_bilinear_located(cell);
-            }
-        }
-        true
+        self.located_map(points, out, Self::node_bilinear_located)
     }
 
     /// [`Heightfield::node_bilinear_located`] at `p`, or why there is no height there (the

@@ -4,6 +4,7 @@ equality (threads and a real 2-worker Dask LocalCluster), plots."""
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import signal
@@ -12,7 +13,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Any, Dict, List
+from typing import Any, Dict, Iterator, List, Tuple
 
 import numpy as np
 import pytest
@@ -720,14 +721,22 @@ def test_dask_chunks_are_sized_by_the_jobs_cpu_time():
     assert busy.size() == min(int(bench.CHUNK_SECONDS / 0.01), len(jobs) // 4)
 
 
+@contextlib.contextmanager
+def _dask_cluster(n_workers: int) -> Iterator[Tuple[Any, Any]]:
+    """A Dask LocalCluster of ``n_workers`` single-thread worker processes and a client of it."""
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
+            Client(cluster) as client:
+        yield cluster, client
+
+
 def test_results_are_identical_on_a_two_worker_dask_cluster(tmp_path):
     pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
-    from distributed import Client, LocalCluster
 
     spec = small_spec()
     local = bench.run(spec, threads=2, progress=False)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
-            Client(cluster) as client:
+    with _dask_cluster(2) as (cluster, client):
         on_dask = bench.run(spec, tmp_path / "dask", dask=client, progress=False)
         # Both workers did jobs, and each built each terrain once from the scattered heights.
         built = client.run(lambda: sorted(bench._TERRAIN_CACHE))
@@ -842,12 +851,10 @@ def test_the_dask_engine_runs_the_chunks_of_a_killed_worker_elsewhere(tmp_path, 
     pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
     import logging
 
-    from distributed import Client, LocalCluster
 
     spec = small_spec()
     local = bench.run(spec, threads=2, progress=False)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
-            Client(cluster) as client:
+    with _dask_cluster(2) as (cluster, client):
         pids = client.run(os.getpid)
         victim = sorted(pids)[0]
         _on_store(monkeypatch, 3, lambda: os.kill(pids[victim], signal.SIGKILL))
@@ -864,12 +871,10 @@ def test_the_dask_engine_makes_a_new_actor_when_a_worker_loses_its_own(tmp_path,
     pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
     import logging
 
-    from distributed import Client, LocalCluster
 
     spec = small_spec()
     local = bench.run(spec, threads=2, progress=False)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
-            Client(cluster) as client:
+    with _dask_cluster(2) as (cluster, client):
         victim = sorted(client.scheduler_info()["workers"])[0]
 
         def forget(dask_worker: Any) -> int:
@@ -895,12 +900,10 @@ def test_the_dask_engine_goes_through_the_scheduler_to_workers_it_cannot_reach(t
     pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
     import logging
 
-    from distributed import Client, LocalCluster
 
     spec = small_spec()
     local = bench.run(spec, threads=2, progress=False)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
-            Client(cluster) as client:
+    with _dask_cluster(2) as (cluster, client):
         workers = set(client.scheduler_info()["workers"])
         pool = client.rpc
         refused: List[str] = []
@@ -945,7 +948,6 @@ def test_the_dask_engine_goes_through_the_scheduler_to_workers_it_cannot_reach(t
 
 def test_the_dask_engine_raises_a_jobs_error_and_stops_without_workers(tmp_path, monkeypatch):
     pytest.importorskip("distributed", reason="the Dask engine needs the dask extra (pip install '.[dask]')")
-    from distributed import Client, LocalCluster
 
     spec = small_spec()
     jobs = bench.expand(spec)
@@ -963,8 +965,7 @@ def test_the_dask_engine_raises_a_jobs_error_and_stops_without_workers(tmp_path,
 
         b.run_job = failing  # type: ignore[assignment]
 
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
-            Client(cluster) as client:
+    with _dask_cluster(1) as (cluster, client):
         client.run(plant, bad)
         # An error inside a job is raised, as the in-process engine raises it; the jobs of the
         # chunks that came back before it are kept.

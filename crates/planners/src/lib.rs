@@ -43,7 +43,8 @@ pub use error::PlanError;
 pub use evaluate::{Evaluation, PathPoint, evaluate, evaluate_with, path_cost};
 pub use grid::{
     CostField, SHORTCUT_PASSES, SHORTCUT_WINDOW, SearchConfig, astar, astar_with, cost_to_come,
-    cost_to_come_costs_with, cost_to_come_with, dijkstra, dijkstra_with, shortcut, theta_star,
+    cost_to_come_costs_into, cost_to_come_costs_with, cost_to_come_with, dijkstra, dijkstra_with,
+    shortcut, theta_star,
 };
 pub use limits::{Limits, PreparedLimits, Violation};
 pub use metric::{

@@ -44,7 +44,7 @@ use roughplan_terrain::Heightfield;
 
 use crate::{Limits, Metric, PlanError, PlanResult, Query};
 use graph::Graph;
-use search::{NO_PARENT, Task, search};
+use search::{NO_PARENT, Task, search, search_into};
 
 /// Where an endpoint joins the grid.
 #[derive(Debug, Clone, Copy)]
@@ -432,7 +432,7 @@ pub fn cost_to_come_with<M: Metric + ?Sized>(
 ) -> Result<CostField, PlanError> {
     let clock = Instant::now();
     let start = start.into();
-    let (out, s) = full_search(field, start, metric, limits, config, true)?;
+    let (out, s) = full_search(field, start, metric, limits, config, true, None)?;
     let g = field.grid();
     Ok(CostField {
         nx: g.nx(),
@@ -459,13 +459,51 @@ pub fn cost_to_come_costs_with<M: Metric + ?Sized>(
     config: &SearchConfig,
 ) -> Result<Vec<f64>, PlanError> {
     Ok(
-        full_search(field, start.into(), metric, limits, config, false)?
+        full_search(field, start.into(), metric, limits, config, false, None)?
             .0
             .costs,
     )
 }
 
-/// Dijkstra from `start` to the end (and where the start was snapped to).
+/// [`cost_to_come_costs_with`] written into `costs` (`nx * ny` values, row-major, whatever
+/// they held before), bit for bit the same. A caller that computes many fields of one grid
+/// reuses its buffer instead of touching fresh memory on every call: at 8192² that is 512 MiB,
+/// which on a VM that hands freed memory back to its host can cost seconds
+/// (docs/benchmarks.md, "Big maps").
+///
+/// Errors as [`cost_to_come_costs_with`], and [`PlanError::InvalidParameter`] when `costs` does
+/// not hold one value per node. On an error the buffer's contents are unspecified.
+pub fn cost_to_come_costs_into<M: Metric + ?Sized>(
+    field: &Heightfield,
+    start: impl Into<Point2<f64>>,
+    metric: &M,
+    limits: &Limits,
+    config: &SearchConfig,
+    costs: &mut [f64],
+) -> Result<(), PlanError> {
+    let g = field.grid();
+    let (nx, ny) = (g.nx(), g.ny());
+    if costs.len() != nx * ny {
+        return Err(PlanError::invalid(
+            "costs buffer",
+            format!("{} values", costs.len()),
+            format!("{} values, one per node of the {nx} x {ny} grid", nx * ny),
+        ));
+    }
+    full_search(
+        field,
+        start.into(),
+        metric,
+        limits,
+        config,
+        false,
+        Some(costs),
+    )?;
+    Ok(())
+}
+
+/// Dijkstra from `start` to the end (and where the start was snapped to); the costs in `into`
+/// when given (one per node; the result's costs are then empty).
 fn full_search<M: Metric + ?Sized>(
     field: &Heightfield,
     start: Point2<f64>,
@@ -473,6 +511,7 @@ fn full_search<M: Metric + ?Sized>(
     limits: &Limits,
     config: &SearchConfig,
     parents: bool,
+    into: Option<&mut [f64]>,
 ) -> Result<(search::Search, Snap), PlanError> {
     metric.validate()?;
     limits.check_endpoint(field, "start", start)?;
@@ -492,7 +531,11 @@ fn full_search<M: Metric + ?Sized>(
         lookahead: None,
         parents,
     };
-    Ok((search(&graph, field, metric, task)?, s))
+    let out = match into {
+        Some(costs) => search_into(&graph, field, metric, task, costs)?,
+        None => search(&graph, field, metric, task)?,
+    };
+    Ok((out, s))
 }
 
 /// The cost-to-come of every grid node from one start, with the tree of optimal paths.

@@ -84,6 +84,47 @@ pub(crate) fn search<M: Metric + ?Sized>(
     metric: &M,
     task: Task<'_>,
 ) -> Result<Search, PlanError> {
+    let n = graph.nx() * graph.ny();
+    // Dijkstra's on 2 MiB pages where the system allows (see `mem`): it touches every row,
+    // and the walks of small pages cost it more than the slower first touch of huge ones. A*
+    // touches few nodes, and on the 2-core VM writing its arrays on huge pages took it twice
+    // as long (docs/benchmarks.md, "Big maps").
+    let mut costs = if task.astar && task.goal.is_some() {
+        vec![f64::INFINITY; n]
+    } else {
+        mem::filled_vec(n, f64::INFINITY)
+    };
+    let mut out = search_in(graph, field, metric, task, &mut costs)?;
+    out.costs = costs;
+    Ok(out)
+}
+
+/// [`search`] with the costs written into `costs` (one per node, row-major), which it first
+/// fills with infinity: a caller that searches the same grid again and again reuses its
+/// memory instead of touching fresh pages on every call (on a VM that hands freed memory back
+/// to its host, a fresh page costs microseconds; docs/benchmarks.md, "Big maps"). The costs,
+/// parents and counts are those of [`search`], bit for bit; the returned `costs` is empty.
+pub(crate) fn search_into<M: Metric + ?Sized>(
+    graph: &Graph,
+    field: &Heightfield,
+    metric: &M,
+    task: Task<'_>,
+    costs: &mut [f64],
+) -> Result<Search, PlanError> {
+    assert_eq!(costs.len(), graph.nx() * graph.ny(), "one cost per node");
+    costs.fill(f64::INFINITY);
+    search_in(graph, field, metric, task, costs)
+}
+
+/// [`search`] on `costs`, all infinite, one per node.
+fn search_in<M: Metric + ?Sized>(
+    graph: &Graph,
+    field: &Heightfield,
+    metric: &M,
+    task: Task<'_>,
+    costs: &mut [f64],
+) -> Result<Search, PlanError> {
+    debug_assert_eq!(costs.len(), graph.nx() * graph.ny());
     let Task {
         start,
         start_cost,
@@ -94,7 +135,7 @@ pub(crate) fn search<M: Metric + ?Sized>(
         parents,
     } = task;
     let args = (
-        graph, field, metric, start, start_cost, goal, cancel, parents,
+        graph, field, metric, start, start_cost, goal, cancel, parents, costs,
     );
     let ahead = look_ahead(graph.nx() * graph.ny(), lookahead);
     match (graph.is_trivial(), astar && goal.is_some(), ahead) {
@@ -138,7 +179,8 @@ struct State<'a, M: ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD:
     graph: &'a Graph<'a>,
     field: &'a Heightfield,
     metric: &'a M,
-    costs: Vec<f64>,
+    /// The caller's, one per node, all infinite at the start.
+    costs: &'a mut [f64],
     parents: Vec<u32>,
     /// A*'s settled nodes (empty for Dijkstra, which needs no closed set: see `live`).
     closed: Bitmap,
@@ -781,7 +823,7 @@ fn bad_cost<M: Metric + ?Sized>(
 }
 
 /// The arguments of [`run`]: graph, field, metric, start node, its cost, goal node, cancel,
-/// whether to keep the parents.
+/// whether to keep the parents, the costs (all infinite).
 type RunArgs<'a, M> = (
     &'a Graph<'a>,
     &'a Heightfield,
@@ -791,10 +833,11 @@ type RunArgs<'a, M> = (
     Option<u32>,
     Option<&'a Cancel>,
     bool,
+    &'a mut [f64],
 );
 
 fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bool>(
-    (graph, field, metric, start, start_cost, goal, cancel, keep_parents): RunArgs<'_, M>,
+    (graph, field, metric, start, start_cost, goal, cancel, keep_parents, costs): RunArgs<'_, M>,
 ) -> Result<Search, PlanError> {
     // The grid's dimensions as the field has them (the same as the graph's), so that the
     // compiler can prove the metric's range checks of interior nodes true.
@@ -805,15 +848,8 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: 
         graph,
         field,
         metric,
-        // Dijkstra's on 2 MiB pages where the system allows (see `mem`): it touches every
-        // row, and the walks of small pages cost it more than the slower first touch of huge
-        // ones. A* touches few nodes, and on the 2-core VM writing its arrays on huge pages
-        // took it twice as long (docs/benchmarks.md, "Big maps").
-        costs: if ASTAR {
-            vec![f64::INFINITY; n]
-        } else {
-            mem::filled_vec(n, f64::INFINITY)
-        },
+        costs,
+        // On 2 MiB pages for Dijkstra, as its costs (see `search`).
         parents: if !keep_parents {
             Vec::new()
         } else if ASTAR {
@@ -859,7 +895,7 @@ fn run<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: 
         }
     }
     Ok(Search {
-        costs: s.costs,
+        costs: Vec::new(),
         parents: s.parents,
         expanded: s.expanded,
         reached,

@@ -411,7 +411,54 @@ fn cost_to_come_costs_alone_are_the_fields_costs() {
                 metric.name()
             );
             assert!(alone.iter().filter(|c| c.is_finite()).count() > 100);
+            // Into a buffer that holds another search's field, or garbage: the same bits.
+            let n = field.grid().nx() * field.grid().ny();
+            let mut into = (0..n).map(|i| -(i as f64) - 0.5).collect::<Vec<_>>();
+            into[0] = f64::NAN;
+            for round in 0..2 {
+                cost_to_come_costs_into(field, start, metric, limits, &config, &mut into).unwrap();
+                assert_eq!(
+                    bits(&into),
+                    bits(&alone),
+                    "into, round {round}, {start:?}, {}",
+                    metric.name()
+                );
+                // The next round's buffer holds a field from elsewhere.
+                let elsewhere =
+                    Point2::new(0.6 * field.grid().nx() as f64 * field.resolution(), 0.0);
+                cost_to_come_costs_into(
+                    field,
+                    elsewhere,
+                    metric,
+                    &Limits::none(),
+                    &config,
+                    &mut into,
+                )
+                .unwrap();
+                assert_ne!(bits(&into), bits(&alone));
+            }
         }
+    }
+    // A buffer of the wrong length is refused, naming both lengths.
+    for len in [0, 143, 145] {
+        let mut wrong = vec![0.0; len];
+        let err = cost_to_come_costs_into(
+            &small,
+            Point2::new(1.9, -0.3),
+            &Distance,
+            &limits,
+            &config,
+            &mut wrong,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains(&format!("{len} values"))
+                && err.contains("144 values")
+                && err.contains("12 x 12"),
+            "{err}"
+        );
+        assert!(wrong.iter().all(|&c| c == 0.0), "untouched on a refusal");
     }
     // Bad input is refused as by the whole field.
     let err = cost_to_come_costs_with(

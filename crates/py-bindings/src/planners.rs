@@ -2,12 +2,15 @@
 
 use nalgebra::{Point2, Point3};
 use numpy::ndarray::{Array1, Array2};
-use numpy::{IntoPyArray, PyArray1, PyArray2};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayMethods, PyUntypedArray,
+    PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 use roughplan_planners::{
     Batch, BatchSummary, Metric, MetricKind, PlanResult, Query, RrtStarConfig, RrtStarResult,
-    SearchConfig, astar_with, cost_to_come_costs_with, dijkstra_with, evaluate_with, rrt_star,
-    rrt_star_batch, shortcut, theta_star,
+    SearchConfig, astar_with, cost_to_come_costs_into, cost_to_come_costs_with, dijkstra_with,
+    evaluate_with, rrt_star, rrt_star_batch, shortcut, theta_star,
 };
 
 use crate::errors::{count, plan_err, unsigned64, value_err};
@@ -373,22 +376,47 @@ pub fn py_shortcut(
 }
 
 /// The whole cost-to-come field from `start`: a (ny, nx) array of each node's least cost
-/// (inf where unreachable).
+/// (inf where unreachable). With `out` (a writeable, C-contiguous float64 array of shape
+/// (ny, nx)) the field is written into it and `out` is returned: the same values bit for bit,
+/// whatever `out` held, without fresh memory for each call.
 #[pyfunction(name = "cost_to_come")]
-#[pyo3(signature = (terrain, start, *, metric = None, limits = None))]
+#[pyo3(signature = (terrain, start, *, metric = None, limits = None, out = None))]
 pub fn py_cost_to_come<'py>(
     py: Python<'py>,
     terrain: &PyTerrain,
     start: &Bound<'py, PyAny>,
     metric: Option<&Bound<'py, PyAny>>,
     limits: Option<&PyLimits>,
+    out: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let s = extract_xy(start, "start")?;
+    let (ny, nx) = (terrain.field.grid().ny(), terrain.field.grid().nx());
+    // Checked before the metric, which may take a while to prepare (Combined's scales).
+    let out = out.map(|o| out_array(o, (ny, nx))).transpose()?;
     let limits = limits_of(limits);
     let metric = metric_kind(py, metric, &terrain.field, &limits)?;
     let field = terrain.field.clone();
-    let long = field.grid().nx() * field.grid().ny() >= LONG_GRID_NODES;
+    let long = nx * ny >= LONG_GRID_NODES;
     // Only the costs are returned, so the search keeps no parents (4 bytes per node less).
+    if let Some(out) = out {
+        let mut guard = out.try_readwrite().map_err(|e| {
+            value_err(format!(
+                "out cannot be written: {e} (is it being written elsewhere?)"
+            ))
+        })?;
+        let costs = guard
+            .as_slice_mut()
+            .map_err(|e| value_err(format!("out: {e}")))?;
+        interruptible(py, long, |cancel| {
+            let config = SearchConfig {
+                cancel: Some(cancel),
+            };
+            cost_to_come_costs_into(&field, s, &metric, &limits, &config, costs)
+        })?
+        .map_err(plan_err)?;
+        drop(guard);
+        return Ok(out);
+    }
     let costs = interruptible(py, long, |cancel| {
         let config = SearchConfig {
             cancel: Some(cancel),
@@ -396,10 +424,69 @@ pub fn py_cost_to_come<'py>(
         cost_to_come_costs_with(&field, s, &metric, &limits, &config)
     })?
     .map_err(plan_err)?;
-    let (ny, nx) = (field.grid().ny(), field.grid().nx());
     Ok(Array2::from_shape_vec((ny, nx), costs)
         .expect("ny * nx costs")
         .into_pyarray(py))
+}
+
+/// `out` of `cost_to_come` as the float64 array of shape `(ny, nx)` it must be: a numpy
+/// array (not a masked one: its mask would not follow the values), of that dtype and shape,
+/// C-contiguous, aligned and writeable. Each refusal says what was given and what is expected.
+fn out_array<'py>(
+    out: &Bound<'py, PyAny>,
+    (ny, nx): (usize, usize),
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let expected = format!(
+        "expected a writeable C-contiguous numpy array of dtype float64 and shape ({ny}, {nx}), \
+         the terrain's (ny, nx)"
+    );
+    let py = out.py();
+    let Ok(array) = out.cast::<PyUntypedArray>() else {
+        let kind = out.get_type().name()?;
+        return Err(value_err(format!("out is a {kind}; {expected}")));
+    };
+    if py
+        .import("numpy.ma")?
+        .call_method1("isMaskedArray", (out,))?
+        .is_truthy()?
+    {
+        return Err(value_err(format!(
+            "out is a masked array (its mask would not follow the values); {expected}"
+        )));
+    }
+    let dtype = array.dtype();
+    if !dtype.is_equiv_to(&numpy::dtype::<f64>(py)) {
+        let given = dtype.str()?;
+        return Err(value_err(format!(
+            "out has dtype {given}; {expected} (native byte order)"
+        )));
+    }
+    if array.shape() != [ny, nx] {
+        let given = array
+            .shape()
+            .iter()
+            .map(|d| d.to_string())
+            .collect::<Vec<_>>();
+        let given = match given.len() {
+            1 => format!("({},)", given[0]),
+            _ => format!("({})", given.join(", ")),
+        };
+        return Err(value_err(format!("out has shape {given}; {expected}")));
+    }
+    let flags = out.getattr("flags")?;
+    for (flag, what) in [
+        (
+            "c_contiguous",
+            "is not C-contiguous (a view with strides, or Fortran order)",
+        ),
+        ("aligned", "is not aligned to 8 bytes"),
+        ("writeable", "is read-only"),
+    ] {
+        if !flags.getattr(flag)?.is_truthy()? {
+            return Err(value_err(format!("out {what}; {expected}")));
+        }
+    }
+    Ok(array.cast::<PyArray2<f64>>()?.clone())
 }
 
 /// RRT* (Karaman & Frazzoli) on the continuous heightfield, optionally informed (Gammell et

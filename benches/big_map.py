@@ -22,6 +22,13 @@ own searches (`--pair-each`, 5 each time) and prints the ratio of the two median
 then run in the same minutes, which on a shared VM matters more than anything in the search
 (the small grid's speed flips between two levels for seconds at a time).
 
+Then (`--reuse-rounds`, 3) it times both sizes again, interleaved, each with a fresh field as
+a plain call makes and into a reused `out=` array, and apart from them the first touch of a
+fresh float64 array of each size, right after the searches and after 3 s idle: a fresh field's
+pages are new memory, which on a VM that hands freed memory back to its host costs about 4 us
+per 4 KiB page (seconds at 8192^2). The out= line is the search's own throughput ratio; the
+difference to the fresh line is the first touch.
+
 Linux only (reads /proc). Run on an otherwise idle machine; quote `uptime` with the figures.
 """
 
@@ -57,22 +64,85 @@ def hills(n: int, res: float):
                                        interpolation="bicubic")
 
 
-def search_s(terrain, res: float) -> tuple[float, float, int]:
+def search_s(terrain, res: float, out=None) -> tuple[float, float, int]:
     """One full cost-to-come search from the corner: wall and CPU seconds (the process's, so
-    the search's worker thread is counted) and the reached nodes."""
+    the search's worker thread is counted) and the reached nodes; into `out` if given."""
     import numpy as np
 
     import roughplan
 
     ox, oy = terrain.origin
     c0, t0 = time.process_time(), time.perf_counter()
-    field = roughplan.cost_to_come(terrain, (ox + res, oy + res), metric=roughplan.Distance())
+    field = roughplan.cost_to_come(terrain, (ox + res, oy + res), metric=roughplan.Distance(), out=out)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     reached = int(np.isfinite(field).sum())
     return wall, cpu, reached
 
 
-def child(n: int, res: float, repeats: int = 1, pair: int = 0, pair_each: int = 5) -> dict:
+def usage() -> tuple[float, float, float, int]:
+    """Wall, user and system seconds and minor page faults so far (all threads)."""
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return time.perf_counter(), r.ru_utime, r.ru_stime, r.ru_minflt
+
+
+def since(u0: tuple[float, float, float, int]) -> dict:
+    u1 = usage()
+    return {"wall": u1[0] - u0[0], "user": u1[1] - u0[1], "sys": u1[2] - u0[2], "minflt": u1[3] - u0[3]}
+
+
+def touch(n: int) -> dict:
+    """The first touch of fresh memory as a fresh cost-to-come field pays it: a new (n, n)
+    float64 array filled with infinity (what the search does first), then freed."""
+    import numpy as np
+
+    u0 = usage()
+    a = np.full((n, n), np.inf)
+    got = since(u0)
+    del a
+    return got
+
+
+def fresh_vs_out(terrain, small, n: int, pair: int, res: float, rounds: int, reached: int) -> dict:
+    """Both sizes' searches interleaved in one process, each with a fresh field (as a plain
+    call) and into a reused `out=` array (touched once before), and the first touch of a
+    fresh array of each size measured apart, right after the searches and after an idle
+    pause (on a VM whose freed memory goes back to its host, the pause is what makes fresh
+    memory cost; docs/benchmarks.md, "Big maps")."""
+    import numpy as np
+
+    outs = {pair: np.zeros((pair, pair)), n: np.zeros((n, n))}
+    runs: dict = {f"{k}_{m}": [] for k in ("small", "big") for m in ("fresh", "out")}
+    touches: dict = {f"{k}_{w}": [] for k in ("small", "big") for w in ("hot", "idle")}
+    for i in range(rounds):
+        # Alternate which kind goes first, so that neither always follows the other.
+        modes = ("fresh", "out") if i % 2 == 0 else ("out", "fresh")
+        for key, t, side in (("small", small, pair), ("big", terrain, n)):
+            for mode in modes:
+                u0 = usage()
+                _, _, got = search_s(t, res, outs[side] if mode == "out" else None)
+                d = since(u0)
+                d["cpu"] = d["user"] + d["sys"]
+                runs[f"{key}_{mode}"].append(d)
+                if key == "big":
+                    assert got == reached, (got, reached)
+        touches["small_hot"].append(touch(pair))
+        touches["big_hot"].append(touch(n))
+        time.sleep(3.0)
+        touches["big_idle"].append(touch(n))
+        time.sleep(3.0)
+        touches["small_idle"].append(touch(pair))
+    med = lambda v: sorted(v)[len(v) // 2]  # noqa: E731
+    rates = {}
+    for k, nodes in (("small", pair * pair), ("big", reached)):
+        for m in ("fresh", "out"):
+            for clock in ("wall", "cpu"):
+                rates[f"{k}_{m}_{clock}"] = nodes / med([d[clock] for d in runs[f"{k}_{m}"]])
+    return {"reuse_rounds": rounds, "reuse_runs": runs, "reuse_touch": touches, "reuse_rates": rates}
+
+
+def child(n: int, res: float, repeats: int = 1, pair: int = 0, pair_each: int = 5, reuse: int = 0) -> dict:
     import numpy as np
 
     import roughplan
@@ -140,6 +210,8 @@ def child(n: int, res: float, repeats: int = 1, pair: int = 0, pair_each: int = 
             "pair_ratio_wall": (reached / med(big_walls)) / (pair * pair / med(small_walls)),
             "pair_ratio_cpu": (reached / med(big_cpus)) / (pair * pair / med(small_cpus)),
         }
+        if reuse:
+            paired.update(fresh_vs_out(terrain, small, n, pair, res, reuse, reached))
     return {
         "n": n, "nodes": nodes, "res_m": res,
         "build_s": build_s, "terrain_bytes_per_node": terrain_kib * 1024 / nodes,
@@ -156,6 +228,10 @@ def child(n: int, res: float, repeats: int = 1, pair: int = 0, pair_each: int = 
     }
 
 
+def joined(rows: list, key: str, fmt: str) -> str:
+    return ", ".join(format(d[key], fmt) for d in rows)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[1024, 4096, 8192], help="grid sides in nodes")
@@ -165,23 +241,28 @@ def main() -> None:
     ap.add_argument("--pair-each", type=int, default=5,
                     help="in each larger size's process, searches of the first size before, between "
                          "and after its own cost-to-come searches (default 5; 0: none)")
+    ap.add_argument("--reuse-rounds", type=int, default=3,
+                    help="in each larger size's process, rounds of fresh-array and out= searches of "
+                         "both sizes, interleaved, and of first touches of fresh arrays (default 3; 0: none)")
     ap.add_argument("--child", type=int, help=argparse.SUPPRESS)
     ap.add_argument("--pair", type=int, default=0, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.repeats < 1:
         ap.error(f"--repeats must be >= 1, got {args.repeats}")
     if args.child:
-        print(json.dumps(child(args.child, args.res, args.repeats, args.pair, args.pair_each)))
+        print(json.dumps(child(args.child, args.res, args.repeats, args.pair, args.pair_each, args.reuse_rounds)))
         return
     if args.pair_each < 0:
         ap.error(f"--pair-each must be >= 0, got {args.pair_each}")
+    if args.reuse_rounds < 0:
+        ap.error(f"--reuse-rounds must be >= 0, got {args.reuse_rounds}")
     print(f"# {platform.processor() or platform.machine()}, {os.cpu_count()} cores, load {os.getloadavg()}")
     rows = []
     for i, n in enumerate(args.sizes):
         pair = args.sizes[0] if i > 0 and args.pair_each > 0 else 0
         out = subprocess.run([sys.executable, __file__, "--child", str(n), "--res", str(args.res),
                               "--repeats", str(args.repeats), "--pair", str(pair),
-                              "--pair-each", str(args.pair_each)],
+                              "--pair-each", str(args.pair_each), "--reuse-rounds", str(args.reuse_rounds)],
                              capture_output=True, text=True, check=True)
         row = json.loads(out.stdout.strip().splitlines()[-1])
         rows.append(row)
@@ -208,6 +289,25 @@ def main() -> None:
                   f"{100 * row['pair_ratio_cpu']:.0f}% in CPU time; {row['pair_n']}^2 searches "
                   f"{min(sw):.3f}-{max(sw):.3f} s wall, {min(sc):.3f}-{max(sc):.3f} s CPU; {row['n']}^2 "
                   f"{', '.join(f'{t:.2f}' for t in row['pair_big_wall_s'])} s wall", flush=True)
+        if "reuse_rates" in row:
+            r, runs, touches = row["reuse_rates"], row["reuse_runs"], row["reuse_touch"]
+            s_n, b_n = row["pair_n"], row["n"]
+            print(f"  fresh field vs out= (reused array), interleaved in one process, {row['reuse_rounds']} "
+                  f"rounds, M nodes/s wall (CPU):", flush=True)
+            for m in ("fresh", "out"):
+                sw, bw = r[f"small_{m}_wall"], r[f"big_{m}_wall"]
+                sc, bc = r[f"small_{m}_cpu"], r[f"big_{m}_cpu"]
+                big = runs[f"big_{m}"]
+                print(f"    {m:>5}: {s_n}^2 {sw / 1e6:.2f} ({sc / 1e6:.2f}), {b_n}^2 {bw / 1e6:.2f} ({bc / 1e6:.2f}): "
+                      f"{100 * bw / sw:.0f}% in wall time, {100 * bc / sc:.0f}% in CPU time; {b_n}^2 searches "
+                      f"{joined(big, 'wall', '.2f')} s wall, {joined(big, 'sys', '.2f')} s system, "
+                      f"{joined(big, 'minflt', 'd')} minor faults", flush=True)
+            for side, key in ((s_n, "small"), (b_n, "big")):
+                for when, what in (("hot", "right after the searches"), ("idle", "after 3 s idle")):
+                    t = touches[f"{key}_{when}"]
+                    print(f"    first touch of a fresh {side}^2 float64 array, {what}: "
+                          f"{joined(t, 'wall', '.3f')} s wall ({joined(t, 'sys', '.3f')} s system, "
+                          f"{joined(t, 'minflt', 'd')} minor faults)", flush=True)
     print(f"# load after: {os.getloadavg()}")
 
 

@@ -352,7 +352,13 @@ def cost_to_come(
     *,
     metric: Optional[_Metric] = None,
     limits: Optional[Limits] = None,
-) -> npt.NDArray[np.float64]: ...
+    out: Optional[npt.NDArray[np.float64]] = None,
+) -> npt.NDArray[np.float64]:
+    """The whole cost-to-come field from `start`: a (ny, nx) array of each node's least cost
+    (inf where unreachable). With `out` (a writeable, C-contiguous float64 array of shape
+    (ny, nx)) the field is written into it and `out` is returned: the same values bit for bit,
+    whatever `out` held, without fresh memory for each call."""
+    ...
 def rrt_star(
     terrain: Terrain,
     start: _ArrayLike,

@@ -458,7 +458,7 @@ fn out_array<'py>(
     if !dtype.is_equiv_to(&numpy::dtype::<f64>(py)) {
         let given = dtype.str()?;
         return Err(value_err(format!(
-            "out has dtype {given}; {expected} (native byte order)"
+            "out has dtype {given}, not float64 in native byte order; {expected}"
         )));
     }
     if array.shape() != [ny, nx] {

@@ -112,7 +112,8 @@ def fresh_vs_out(terrain, small, n: int, pair: int, res: float, rounds: int, rea
     memory cost; docs/benchmarks.md, "Big maps")."""
     import numpy as np
 
-    outs = {pair: np.zeros((pair, pair)), n: np.zeros((n, n))}
+    # Touched here (np.zeros would leave the pages to the first search to fault in).
+    outs = {pair: np.full((pair, pair), np.inf), n: np.full((n, n), np.inf)}
     runs: dict = {f"{k}_{m}": [] for k in ("small", "big") for m in ("fresh", "out")}
     touches: dict = {f"{k}_{w}": [] for k in ("small", "big") for w in ("hot", "idle")}
     for i in range(rounds):

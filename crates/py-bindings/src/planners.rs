@@ -378,7 +378,8 @@ pub fn py_shortcut(
 /// The whole cost-to-come field from `start`: a (ny, nx) array of each node's least cost
 /// (inf where unreachable). With `out` (a writeable, C-contiguous float64 array of shape
 /// (ny, nx)) the field is written into it and `out` is returned: the same values bit for bit,
-/// whatever `out` held, without fresh memory for each call.
+/// whatever `out` held, without fresh memory for each call. The GIL is released while the
+/// search runs: other threads must not use `out` until the call returns.
 #[pyfunction(name = "cost_to_come")]
 #[pyo3(signature = (terrain, start, *, metric = None, limits = None, out = None))]
 pub fn py_cost_to_come<'py>(

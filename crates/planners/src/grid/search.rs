@@ -375,7 +375,7 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
     #[cold]
     #[inline(never)]
     fn tie(&mut self, m: usize, k: usize, gk: f64) {
-        tie_in(&self.costs, &mut self.parents, m, k, gk);
+        tie_in(self.costs, &mut self.parents, m, k, gk);
     }
 
     /// Queues node `m`, whose cost was `old`, at `key`: in the ring of buckets while it is
@@ -461,7 +461,7 @@ impl<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const AHEAD: bo
                 return Ok(false);
             }
             self.closed.set(k);
-        } else if !BATCH && !Self::live(&self.costs, entry) {
+        } else if !BATCH && !Self::live(self.costs, entry) {
             return Ok(false);
         }
         self.expanded += 1;
@@ -611,7 +611,7 @@ fn run_batches<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const
     }
     while s.dial.is_active() {
         batch.clear();
-        if s.dial.next_bucket(&s.costs, &mut batch).is_none() {
+        if s.dial.next_bucket(s.costs, &mut batch).is_none() {
             break;
         }
         // The goal, when this bucket holds it, after exactly the entries before it in the
@@ -638,7 +638,7 @@ fn run_batches<M: Metric + ?Sized, const TRIVIAL: bool, const ASTAR: bool, const
         s.pop();
         let mut e = first;
         loop {
-            if State::<M, TRIVIAL, ASTAR, AHEAD>::live(&s.costs, e) {
+            if State::<M, TRIVIAL, ASTAR, AHEAD>::live(s.costs, e) {
                 if goal == Some(e.node()) {
                     goal_entry = Some(e);
                     break;

@@ -633,12 +633,14 @@ def random_queries(terrain: Terrain, n: int, min_distance: float, seed: int, lim
         raise SpecError(f"{where}: the terrain has no known ground to draw queries on")
     gy, gx = np.meshgrid(ys, xs, indexing="ij")
     out = []
+    # One field for every draw, written over by each call (no fresh memory per draw).
+    field = np.empty((ny, nx))
     for _ in range(n):
         for _attempt in range(200):
             i = int(known[rng.integers(known.size)])
             start = (float(xs[i % nx]), float(ys[i // nx]))
             try:
-                ctc = np.asarray(roughplan.cost_to_come(terrain, start, metric=roughplan.Distance(), limits=limits))
+                ctc = roughplan.cost_to_come(terrain, start, metric=roughplan.Distance(), limits=limits, out=field)
             except ValueError:  # a start the limits exclude (too steep, in a no-go zone): draw again
                 continue
             ok = np.isfinite(ctc) & (np.hypot(gx - start[0], gy - start[1]) >= min_distance)

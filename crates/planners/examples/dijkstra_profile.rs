@@ -1,8 +1,14 @@
 //! Profiling driver (not part of the library): full cost-to-come from a corner.
-//! `dijkstra_profile [uniform|hills] [repeats] [side resolution]`: by default 1000² at 1 m from
-//! node (0, 0); with a side and resolution given, from node (1, 1), as `benches/big_map.py`.
+//! `dijkstra_profile [uniform|hills] [repeats] [side resolution] [field|both]`: by default
+//! 1000² at 1 m from node (0, 0); with a side and resolution given, from node (1, 1), as
+//! `benches/big_map.py`. `both` alternates the cost field alone on fresh memory
+//! (`cost_to_come_costs_with`) and written into one reused buffer (`cost_to_come_costs_into`),
+//! with each search's system time and minor faults: the difference is the first touch of the
+//! fresh field's memory.
 use nalgebra::Point2;
-use roughplan_planners::{Distance, Limits, cost_to_come};
+use roughplan_planners::{
+    Distance, Limits, SearchConfig, cost_to_come, cost_to_come_costs_into, cost_to_come_costs_with,
+};
 use roughplan_terrain::{ElevationGrid, Heightfield, Interpolation, SyntheticKind, synthetic};
 
 fn main() {
@@ -38,6 +44,10 @@ fn main() {
     } else {
         Point2::new(0.0, 0.0)
     };
+    if args.get(5).map(String::as_str) == Some("both") {
+        fresh_against_into(&field, start, reps, n);
+        return;
+    }
     let mut times = Vec::new();
     let mut cpu = Vec::new();
     for _ in 0..reps {
@@ -83,4 +93,73 @@ fn cpu_seconds() -> f64 {
         .ok()
         .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
         .map_or(0.0, |ns| ns * 1e-9)
+}
+
+/// Alternates fresh fields and one reused buffer, `reps` of each; prints wall, CPU and system
+/// seconds and minor faults per search, then the medians.
+fn fresh_against_into(field: &Heightfield, start: Point2<f64>, reps: usize, n: usize) {
+    let config = SearchConfig::default();
+    let limits = Limits::none();
+    // On 2 MiB pages as the search's own fresh costs, and touched before the first search.
+    let mut buf = roughplan_terrain::mem::filled_vec(n * n, 0.0);
+    let (mut fresh, mut into) = (Vec::new(), Vec::new());
+    for i in 0..2 * reps {
+        let reuse = i % 2 == 1;
+        let (c, s0, f0, t) = (
+            cpu_seconds(),
+            sys_seconds(),
+            minor_faults(),
+            std::time::Instant::now(),
+        );
+        if reuse {
+            cost_to_come_costs_into(field, start, &Distance, &limits, &config, &mut buf).unwrap();
+        } else {
+            let costs = cost_to_come_costs_with(field, start, &Distance, &limits, &config).unwrap();
+            std::hint::black_box(&costs);
+        }
+        let wall = t.elapsed().as_secs_f64();
+        let (cpu, sys, faults) = (cpu_seconds() - c, sys_seconds() - s0, minor_faults() - f0);
+        let kind = if reuse { "into" } else { "fresh" };
+        println!(
+            "{kind:>5}: {wall:.3} s wall, {cpu:.3} s CPU ({sys:.3} s system), {faults} minor faults"
+        );
+        if reuse { &mut into } else { &mut fresh }.push((wall, cpu));
+    }
+    let med = |v: &mut Vec<(f64, f64)>, pick: fn(&(f64, f64)) -> f64| {
+        let mut x: Vec<f64> = v.iter().map(pick).collect();
+        x.sort_by(f64::total_cmp);
+        x[x.len() / 2]
+    };
+    for (kind, v) in [("fresh", &mut fresh), ("into", &mut into)] {
+        let (w, c) = (med(v, |p| p.0), med(v, |p| p.1));
+        let per_s = (n * n) as f64 / 1e6;
+        println!(
+            "{kind:>5} median: {w:.3} s wall ({:.2} M nodes/s), {c:.3} s CPU ({:.2} M nodes/s)",
+            per_s / w,
+            per_s / c
+        );
+    }
+}
+
+/// The calling thread's system time (Linux: field 15 of /proc/thread-self/stat, in clock
+/// ticks, taken as 100 per second; 0 elsewhere).
+fn sys_seconds() -> f64 {
+    thread_stat(12).map_or(0.0, |t| t as f64 / 100.0)
+}
+
+/// The calling thread's minor page faults (field 10 of /proc/thread-self/stat; 0 elsewhere).
+fn minor_faults() -> u64 {
+    thread_stat(7).unwrap_or(0)
+}
+
+/// Field `i` after the command name's closing parenthesis of /proc/thread-self/stat (0: the
+/// state, field 3).
+fn thread_stat(i: usize) -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+    s.rsplit_once(')')?
+        .1
+        .split_whitespace()
+        .nth(i)?
+        .parse()
+        .ok()
 }

@@ -142,3 +142,5 @@ def test_a_bad_query_with_out_is_the_usual_error(hills):
         rp.cost_to_come(hills, (float("nan"), 0.0), out=out)
     with pytest.raises(ValueError, match="start"):
         rp.cost_to_come(hills, (-100.0, 0.0), out=out)
+    # The query is refused before the search writes anything: what `out` held is kept.
+    np.testing.assert_array_equal(out, np.zeros(hills.shape))

@@ -472,7 +472,8 @@ pub fn cost_to_come_costs_with<M: Metric + ?Sized>(
 /// (docs/benchmarks.md, "Big maps").
 ///
 /// Errors as [`cost_to_come_costs_with`], and [`PlanError::InvalidParameter`] when `costs` does
-/// not hold one value per node. On an error the buffer's contents are unspecified.
+/// not hold one value per node. A query refused (a bad start, metric or limits) leaves the
+/// buffer as it was; a cancelled search leaves it partly written.
 pub fn cost_to_come_costs_into<M: Metric + ?Sized>(
     field: &Heightfield,
     start: impl Into<Point2<f64>>,

@@ -82,6 +82,14 @@ pub(crate) struct Located {
     pub v: f64,
 }
 
+/// `floor(x)` as an integer, for `|x| < 2^62` (a cast and a compare: `f64::floor` is a library
+/// call on baseline x86-64).
+#[inline(always)]
+pub(crate) fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t - i64::from((t as f64) > x)
+}
+
 /// A continuous heightfield over an [`ElevationGrid`].
 #[derive(Debug, Clone)]
 pub struct Heightfield {
@@ -554,15 +562,7 @@ impl Heightfield {
         let (nx, ny) = (g.nx(), g.ny());
         const TOL: f64 = SNAP_TOL;
         let Some((ix, iy, u, v)) = self.snapped(self.grid_coordinates(p)) else {
-            let b = g.bounds();
-            return Err(TerrainError::OutOfBounds {
-                x: p.x,
-                y: p.y,
-                min_x: b.min_x,
-                max_x: b.max_x,
-                min_y: b.min_y,
-                max_y: b.max_y,
-            });
+            return Err(self.out_of_bounds(p));
         };
         if self.all_known || self.cell_known.get(iy * (nx - 1) + ix) {
             return Ok((ix, iy, u, v));
@@ -584,6 +584,20 @@ impl Heightfield {
             }
         }
         Err(TerrainError::UnknownCell { x: p.x, y: p.y })
+    }
+
+    /// The error for `p` outside the grid.
+    #[cold]
+    pub(crate) fn out_of_bounds(&self, p: Point2<f64>) -> TerrainError {
+        let b = self.grid.bounds();
+        TerrainError::OutOfBounds {
+            x: p.x,
+            y: p.y,
+            min_x: b.min_x,
+            max_x: b.max_x,
+            min_y: b.min_y,
+            max_y: b.max_y,
+        }
     }
 
     /// The first step of [`Heightfield::locate_general`], from the grid coordinates `[fx, fy]`
@@ -740,18 +754,84 @@ impl Heightfield {
         (1.0 - c.v) * a + c.v * b
     }
 
-    /// [`Heightfield::node_bilinear_located`] of each of `points` (located as
-    /// [`Heightfield::height`] locates them) written to `out`; false when a point has no
-    /// height (then `out` is partly written) or the lengths differ.
-    pub(crate) fn node_bilinear_heights_at(&self, points: &[Point2<f64>], out: &mut [f64]) -> bool {
-        self.located_map(points, out, Self::node_bilinear_located)
+    /// The grid coordinates of a pose's centre `p`, snapped to a grid line within
+    /// [`SNAP_TOL`] as every lookup snaps them, split into the integer part and the remainder
+    /// in `[0, 1)`: `([ix, iy], [rx, ry])`. At a node (its position as
+    /// [`ElevationGrid::node_position`] gives it) the remainder is exactly zero. `None` for a
+    /// non-finite or absurdly distant point.
+    #[inline(always)]
+    pub(crate) fn centre_split(&self, p: Point2<f64>) -> Option<([i64; 2], [f64; 2])> {
+        let [fx, fy] = self.grid_coordinates(p);
+        // Beyond 2^52 node steps no sample can be on the grid; this also rejects NaN.
+        const FAR: f64 = 4.0e15;
+        if !(fx.abs() < FAR && fy.abs() < FAR) {
+            return None;
+        }
+        let snap = |f: f64| {
+            let k = floor_i64(f + 0.5) as f64;
+            if (f - k).abs() < SNAP_TOL { k } else { f }
+        };
+        let (fx, fy) = (snap(fx), snap(fy));
+        let (ix, iy) = (floor_i64(fx), floor_i64(fy));
+        Some(([ix, iy], [fx - ix as f64, fy - iy as f64]))
     }
 
-    /// [`Heightfield::node_bilinear_located`] at `p`, or why there is no height there (the
-    /// same error as [`Heightfield::try_sample`]).
-    pub(crate) fn try_node_bilinear(&self, p: Point2<f64>) -> Result<f64, TerrainError> {
-        let (ix, iy, u, v) = self.locate(p)?;
-        Ok(self.node_bilinear_located(Located { ix, iy, u, v }))
+    /// Locates a pose's sample at the offset `d` (grid steps) from the centre split by
+    /// [`Heightfield::centre_split`] into `(base, r)`: the sample's coordinate `x = r + d`
+    /// (per axis), its cell `base + floor(x)` and fraction `x − floor(x)`, the sample
+    /// convention of every pose. When that cell is outside the grid or unknown, a cell beside
+    /// it within [`SNAP_TOL`] of the point (the point on their common border, as
+    /// `locate_general` finds one), its fraction clamped to the border. `Err(true)` when the
+    /// point is outside the grid, `Err(false)` when it lies on unknown cells only.
+    #[inline(always)]
+    pub(crate) fn locate_offset(
+        &self,
+        base: [i64; 2],
+        r: [f64; 2],
+        d: [f64; 2],
+    ) -> Result<Located, bool> {
+        let (x, y) = (r[0] + d[0], r[1] + d[1]);
+        let (jx, jy) = (floor_i64(x), floor_i64(y));
+        let (u, v) = (x - jx as f64, y - jy as f64);
+        let (cx, cy) = (base[0].wrapping_add(jx), base[1].wrapping_add(jy));
+        let (nx, ny) = (self.grid.nx(), self.grid.ny());
+        // Negative indices wrap to huge ones and fail the bounds.
+        let (ix, iy) = (cx as usize, cy as usize);
+        if ix < nx - 1 && iy < ny - 1 && (self.all_known || self.cell_known.get(iy * (nx - 1) + ix))
+        {
+            return Ok(Located { ix, iy, u, v });
+        }
+        self.locate_offset_general(cx, u, cy, v)
+    }
+
+    /// [`Heightfield::locate_offset`] where its cell is outside the grid or unknown.
+    #[inline(never)]
+    fn locate_offset_general(&self, cx: i64, u: f64, cy: i64, v: f64) -> Result<Located, bool> {
+        let (nx, ny) = (self.grid.nx() as i64, self.grid.ny() as i64);
+        // The cell and those beside it whose border the point is within `SNAP_TOL` of.
+        let candidates = |c: i64, f: f64, n: i64| {
+            let all = [
+                (c, f, true),
+                (c.wrapping_sub(1), 1.0, f < SNAP_TOL),
+                (c.wrapping_add(1), 0.0, f > 1.0 - SNAP_TOL),
+            ];
+            all.map(|(c, f, ok)| (c, f, ok && c >= 0 && c < n - 1))
+        };
+        let (xs, ys) = (candidates(cx, u, nx), candidates(cy, v, ny));
+        if !xs.iter().any(|c| c.2) || !ys.iter().any(|c| c.2) {
+            return Err(true);
+        }
+        for &(ix, u, okx) in &xs {
+            for &(iy, v, oky) in &ys {
+                if okx && oky {
+                    let (ix, iy) = (ix as usize, iy as usize);
+                    if self.all_known || self.cell_known.get(iy * (self.grid.nx() - 1) + ix) {
+                        return Ok(Located { ix, iy, u, v });
+                    }
+                }
+            }
+        }
+        Err(false)
     }
 
     /// ∇h(p), or `None` outside the known area.

@@ -20,9 +20,9 @@ pub(crate) const PATCH_ALONG: [f64; 7] = [-0.9, -0.6, -0.3, 0.0, 0.3, 0.6, 0.9];
 pub(crate) const BELLY_ALONG: usize = 7;
 pub(crate) const BELLY_ACROSS: usize = 5;
 /// The contact patches' samples (all wheels), then the belly's: every height a pose reads.
-const PATCH_SAMPLES: usize = WHEEL_COUNT * PATCH_ALONG.len();
-const BELLY: usize = BELLY_ALONG * BELLY_ACROSS;
-const SAMPLES: usize = PATCH_SAMPLES + BELLY;
+pub(super) const PATCH_SAMPLES: usize = WHEEL_COUNT * PATCH_ALONG.len();
+pub(super) const BELLY: usize = BELLY_ALONG * BELLY_ACROSS;
+pub(super) const SAMPLES: usize = PATCH_SAMPLES + BELLY;
 
 /// The robot placed on the terrain at `(x, y)` heading `yaw`.
 ///
@@ -195,7 +195,7 @@ fn least_squares_plane(points: &[[f64; 3]; WHEEL_COUNT]) -> Plane {
 }
 
 /// The wheels placed and the chassis plane of a pose, and its belly's samples.
-struct Placed {
+pub(super) struct Placed {
     centres: [[f64; 3]; WHEEL_COUNT],
     plane: Plane,
     tilt_cos: f64,
@@ -205,7 +205,7 @@ struct Placed {
 /// The belly's samples: their heights, or where they lie (to bound them first).
 // On the stack of one pose computation; boxing the larger variant would allocate per pose.
 #[allow(clippy::large_enum_variant)]
-enum Belly {
+pub(super) enum Belly {
     Heights([f64; BELLY]),
     Located([Located; BELLY]),
 }
@@ -214,7 +214,7 @@ impl Placed {
     /// Each wheel's centre on its patch's samples (the first `PATCH_SAMPLES` of `heights`, as
     /// a disc of radius r resting on the highest), and the chassis plane resting on them.
     #[inline(always)]
-    fn new(robot: &Robot, heights: &[f64; SAMPLES], belly: Belly) -> Placed {
+    pub(super) fn new(robot: &Robot, heights: &[f64; SAMPLES], belly: Belly) -> Placed {
         let r = robot.wheel_radius;
         let mut centres = [[0.0; 3]; WHEEL_COUNT];
         for (i, [u, v]) in robot.wheel_xy().into_iter().enumerate() {
@@ -238,7 +238,13 @@ impl Placed {
 
     /// The pose, with `clearance` for its clearance.
     #[inline(always)]
-    fn pose(&self, robot: &Robot, p: Point2<f64>, yaw: f64, clearance: f64) -> RobotPose {
+    pub(super) fn pose(
+        &self,
+        robot: &Robot,
+        p: Point2<f64>,
+        yaw: f64,
+        clearance: f64,
+    ) -> RobotPose {
         let (plane, centres, r) = (self.plane, &self.centres, robot.wheel_radius);
         let gaps: [f64; WHEEL_COUNT] =
             std::array::from_fn(|i| plane.at(centres[i][0], centres[i][1]) - centres[i][2]);
@@ -272,7 +278,7 @@ impl Placed {
     /// upper bound of it the same rounded operations give at most that bit for bit (each is
     /// monotone), so a lower bound.
     #[inline(always)]
-    fn clearance(&self, robot: &Robot, field: &Heightfield, enough: Option<f64>) -> f64 {
+    pub(super) fn clearance(&self, robot: &Robot, field: &Heightfield, enough: Option<f64>) -> f64 {
         let (plane, tilt_cos) = (self.plane, self.tilt_cos);
         let bottom_offset = (robot.ground_clearance - robot.wheel_radius) / tilt_cos;
         let bottom = |k: usize| {
@@ -358,8 +364,27 @@ impl Robot {
         p: Point2<f64>,
         yaw: f64,
     ) -> Result<RobotPose, TerrainError> {
-        let Some(placed) = self.place(field, p, yaw, false) else {
-            return self.pose_every_sample(field, p, yaw);
+        self.pose_unchecked_in(field, p, &self.pose_frame(field, yaw))
+    }
+
+    /// [`Robot::pose_unchecked`] at the heading of `frame` (built by [`Robot::pose_frame`] for
+    /// this robot; a frame built for another grid resolution is rebuilt).
+    pub fn pose_unchecked_in(
+        &self,
+        field: &Heightfield,
+        p: Point2<f64>,
+        frame: &PoseFrame,
+    ) -> Result<RobotPose, TerrainError> {
+        let rebuilt;
+        let frame = if frame.fits(field) {
+            frame
+        } else {
+            rebuilt = self.pose_frame(field, frame.yaw);
+            &rebuilt
+        };
+        let yaw = frame.yaw;
+        let Some(placed) = self.place(field, p, frame, false) else {
+            return self.pose_every_sample(field, p, frame);
         };
         let clearance = placed.clearance(self, field, None);
         Ok(placed.pose(self, p, yaw, clearance))
@@ -382,13 +407,45 @@ impl Robot {
         p: Point2<f64>,
         yaw: f64,
     ) -> Result<[bool; 2], TerrainError> {
-        let Some(placed) = self.place(field, p, yaw, true) else {
-            let pose = self.pose_every_sample(field, p, yaw)?;
+        self.pose_keeps_limits_in(field, p, &self.pose_frame(field, yaw))
+    }
+
+    /// [`Robot::pose_keeps_limits`] at the heading of `frame` (built by [`Robot::pose_frame`]
+    /// for this robot; a frame built for another grid resolution is rebuilt): the poses of a
+    /// segment share one heading, so one frame serves them all.
+    pub fn pose_keeps_limits_in(
+        &self,
+        field: &Heightfield,
+        p: Point2<f64>,
+        frame: &PoseFrame,
+    ) -> Result<[bool; 2], TerrainError> {
+        let rebuilt;
+        let frame = if frame.fits(field) {
+            frame
+        } else {
+            rebuilt = self.pose_frame(field, frame.yaw);
+            &rebuilt
+        };
+        let Some(placed) = self.place(field, p, frame, true) else {
+            let pose = self.pose_every_sample(field, p, frame)?;
             return Ok([
                 self.violation(&pose).is_none(),
                 self.violation(&pose.reversed()).is_none(),
             ]);
         };
+        Ok(self.placed_keeps_limits(field, &placed, p, frame.yaw))
+    }
+
+    /// The decision of [`Robot::pose_keeps_limits`] on the placed wheels (belly heights or
+    /// their cells).
+    #[inline(always)]
+    pub(super) fn placed_keeps_limits(
+        &self,
+        field: &Heightfield,
+        placed: &Placed,
+        p: Point2<f64>,
+        yaw: f64,
+    ) -> [bool; 2] {
         // The other limits first, with no clearance limit in the way.
         let pose = placed.pose(self, p, yaw, f64::INFINITY);
         let keeps = [
@@ -396,72 +453,70 @@ impl Robot {
             self.violation(&pose.reversed()).is_none(),
         ];
         if keeps == [false, false] {
-            return Ok(keeps);
+            return keeps;
         }
         let clearance = placed.clearance(self, field, Some(self.min_clearance));
         let pose = RobotPose { clearance, ..pose };
-        Ok([
+        [
             keeps[0] && self.violation(&pose).is_none(),
             keeps[1] && self.violation(&pose.reversed()).is_none(),
-        ])
+        ]
     }
 
     /// The wheels placed on the terrain and the chassis plane, the belly's samples evaluated
     /// or, with `bound_belly`, only located (for their bounds); `None` when a sample has no
-    /// height.
+    /// height. `frame` fits `field`.
     #[inline(always)]
     fn place(
         &self,
         field: &Heightfield,
         p: Point2<f64>,
-        yaw: f64,
+        frame: &PoseFrame,
         bound_belly: bool,
     ) -> Option<Placed> {
-        let points = self.sample_points(p, yaw);
-        // The samples evaluated as one batch (`Heightfield::heights_at`: the bits of `height`
-        // of each).
+        let (base, r) = field.centre_split(p)?;
         let mut heights = [0.0; SAMPLES];
+        for (d, h) in frame.steps[..PATCH_SAMPLES].iter().zip(&mut heights) {
+            *h = field.node_bilinear_located(field.locate_offset(base, r, *d).ok()?);
+        }
         let belly = if bound_belly {
             let mut cells = [Located::default(); BELLY];
-            if !field
-                .node_bilinear_heights_at(&points[..PATCH_SAMPLES], &mut heights[..PATCH_SAMPLES])
-                || !field.locate_batch(&points[PATCH_SAMPLES..], &mut cells)
-            {
-                return None;
+            for (d, c) in frame.steps[PATCH_SAMPLES..].iter().zip(&mut cells) {
+                *c = field.locate_offset(base, r, *d).ok()?;
             }
             Belly::Located(cells)
         } else {
-            if !field.node_bilinear_heights_at(&points, &mut heights) {
-                return None;
-            }
             let mut belly = [0.0; BELLY];
-            belly.copy_from_slice(&heights[PATCH_SAMPLES..]);
+            for (d, h) in frame.steps[PATCH_SAMPLES..].iter().zip(&mut belly) {
+                *h = field.node_bilinear_located(field.locate_offset(base, r, *d).ok()?);
+            }
+            heights[PATCH_SAMPLES..].copy_from_slice(&belly);
             Belly::Heights(belly)
         };
         Some(Placed::new(self, &heights, belly))
     }
 
-    /// The pose computed the plain way, as it is defined: every one of the 77 samples
-    /// evaluated with [`Heightfield::height`], the error of the first sample without one. The
-    /// path where a sample has no height (for its error), and the tests' reference.
+    /// The pose computed the plain way, as it is defined: every one of the 77 samples located
+    /// ([`Heightfield::locate_offset`], the samples' convention) and evaluated one at a time,
+    /// the error of the first sample without a height. The path where a sample has no height
+    /// (for its error), and the tests' reference. `frame` fits `field`.
     #[cold]
     #[inline(never)]
     fn pose_every_sample(
         &self,
         field: &Heightfield,
         p: Point2<f64>,
-        yaw: f64,
+        frame: &PoseFrame,
     ) -> Result<RobotPose, TerrainError> {
-        let points = self.sample_points(p, yaw);
         let mut heights = [0.0; SAMPLES];
-        for (q, h) in points.iter().zip(heights.iter_mut()) {
-            *h = sample_height(field, *q)?;
+        for (k, h) in heights.iter_mut().enumerate() {
+            *h = sample_height(field, p, frame, k)?;
         }
         let mut belly = [0.0; BELLY];
         belly.copy_from_slice(&heights[PATCH_SAMPLES..]);
         let placed = Placed::new(self, &heights, Belly::Heights(belly));
         let clearance = placed.clearance(self, field, None);
-        Ok(placed.pose(self, p, yaw, clearance))
+        Ok(placed.pose(self, p, frame.yaw, clearance))
     }
 
     /// The belly sample `k`'s position in the chassis' frame (u forward, v left).
@@ -474,31 +529,85 @@ impl Robot {
         )
     }
 
-    /// Every point a pose at `p` heading `yaw` samples: the wheels' contact patches (wheel by
-    /// wheel, rear to front along each), then the belly's grid.
-    #[inline]
-    fn sample_points(&self, p: Point2<f64>, yaw: f64) -> [Point2<f64>; SAMPLES] {
+    /// The frame of this robot's poses heading `yaw` on `field`'s grid: every sample's offset
+    /// from the pose's centre (see [`PoseFrame`]). The poses of one segment share it.
+    pub fn pose_frame(&self, field: &Heightfield, yaw: f64) -> PoseFrame {
         let (s, c) = yaw.sin_cos();
-        let at = |u: f64, v: f64| Point2::new(p.x + u * c - v * s, p.y + u * s + v * c);
+        let res = field.resolution();
         let r = self.wheel_radius;
-        let mut points = [Point2::origin(); SAMPLES];
+        let mut uv = [[0.0; 2]; SAMPLES];
         for (w, [u, v]) in self.wheel_xy().iter().enumerate() {
             for (k, fa) in PATCH_ALONG.iter().enumerate() {
-                points[w * PATCH_ALONG.len() + k] = at(u + fa * r, *v);
+                uv[w * PATCH_ALONG.len() + k] = [u + fa * r, *v];
             }
         }
-        for k in 0..BELLY {
+        for (k, q) in uv[PATCH_SAMPLES..].iter_mut().enumerate() {
             let (u, v) = self.belly_uv(k);
-            points[PATCH_SAMPLES + k] = at(u, v);
+            *q = [u, v];
         }
-        points
+        let offsets = uv.map(|[u, v]| [u * c - v * s, u * s + v * c]);
+        PoseFrame {
+            yaw,
+            resolution: res,
+            offsets,
+            steps: offsets.map(|[x, y]| [x / res, y / res]),
+        }
     }
 }
 
-/// The height of the surface the pose rests on (the nodes' bilinear interpolant) at `q`, or
-/// why there is none.
-fn sample_height(field: &Heightfield, q: Point2<f64>) -> Result<f64, TerrainError> {
-    field.try_node_bilinear(q)
+/// The offsets of a robot's pose samples at one heading on one grid (the wheels' contact
+/// patches, wheel by wheel, rear to front along each, then the belly's grid), built by
+/// [`Robot::pose_frame`].
+///
+/// Where a pose samples the terrain: with `(s, c) = yaw.sin_cos()`, a sample at `(u, v)` in
+/// the chassis' frame (u forward, v left) lies `(u c − v s, u s + v c)` from the centre,
+/// `d = (u c − v s, u s + v c) / resolution` grid steps. The centre's grid coordinates,
+/// snapped to a grid line within a billionth of a step, are split into an integer part `i`
+/// and a remainder `ρ`; the sample's cell is `i + floor(ρ + d)` and its fraction there
+/// `ρ + d − floor(ρ + d)` (per axis). So at a node (`ρ = 0`) every sample has the same cell
+/// offset and fractions at every node, which the grid planners' batched poses use.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoseFrame {
+    yaw: f64,
+    resolution: f64,
+    /// Per sample, its offset from the centre, metres.
+    offsets: [[f64; 2]; SAMPLES],
+    /// The same in grid steps.
+    pub(super) steps: [[f64; 2]; SAMPLES],
+}
+
+impl PoseFrame {
+    /// The heading, radians.
+    pub fn yaw(&self) -> f64 {
+        self.yaw
+    }
+
+    /// True when the frame was built for `field`'s grid resolution.
+    #[inline]
+    pub(super) fn fits(&self, field: &Heightfield) -> bool {
+        self.resolution == field.resolution()
+    }
+}
+
+/// The height of the surface the pose rests on (the nodes' bilinear interpolant) at the
+/// pose's sample `k`, or why there is none (the error names the sample's position).
+fn sample_height(
+    field: &Heightfield,
+    p: Point2<f64>,
+    frame: &PoseFrame,
+    k: usize,
+) -> Result<f64, TerrainError> {
+    let [ox, oy] = frame.offsets[k];
+    let q = Point2::new(p.x + ox, p.y + oy);
+    let located = match field.centre_split(p) {
+        Some((base, r)) => field.locate_offset(base, r, frame.steps[k]),
+        None => Err(true),
+    };
+    match located {
+        Ok(c) => Ok(field.node_bilinear_located(c)),
+        Err(true) => Err(field.out_of_bounds(q)),
+        Err(false) => Err(TerrainError::UnknownCell { x: q.x, y: q.y }),
+    }
 }
 
 #[cfg(test)]
@@ -524,7 +633,7 @@ mod tests {
     /// Bit for bit (`{:?}` of the pose or the error) the same as [`Robot::pose_every_sample`].
     fn same_as_every_sample(robot: &Robot, field: &Heightfield, p: Point2<f64>, yaw: f64) -> bool {
         let fast = robot.pose_unchecked(field, p, yaw);
-        let plain = robot.pose_every_sample(field, p, yaw);
+        let plain = robot.pose_every_sample(field, p, &robot.pose_frame(field, yaw));
         let same = match (&fast, &plain) {
             (Ok(a), Ok(b)) => {
                 let bits = |q: &RobotPose| {
@@ -616,7 +725,7 @@ mod tests {
                 assert!(same_as_every_sample(&robot, &field, p, yaw), "case {case}");
                 // The decision is the limits' on the plain pose, both ways.
                 let plain = robot
-                    .pose_every_sample(&field, p, yaw)
+                    .pose_every_sample(&field, p, &robot.pose_frame(&field, yaw))
                     .map(|q| [q, q.reversed()].map(|q| robot.violation(&q).is_none()));
                 let decided = robot.pose_keeps_limits(&field, p, yaw);
                 assert_eq!(
@@ -667,7 +776,9 @@ mod tests {
                     let [x, y] = g.node_position(ix, iy);
                     for a in 0..4 {
                         let yaw = a as f64 * std::f64::consts::FRAC_PI_4;
-                        let Some(placed) = robot.place(&field, Point2::new(x, y), yaw, true) else {
+                        let frame = robot.pose_frame(&field, yaw);
+                        let Some(placed) = robot.place(&field, Point2::new(x, y), &frame, true)
+                        else {
                             continue;
                         };
                         poses += 1;

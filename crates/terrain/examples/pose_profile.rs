@@ -1,9 +1,10 @@
 //! Times the robot's pose on synthetic Hills: every node of a 256² grid at 0.1 m at four
 //! headings, several rounds; prints the median time per pose and a checksum of the poses, then
 //! the same for the decision alone (`Robot::pose_keeps_limits`, both ways) and how many poses
-//! keep the limits.
+//! keep the limits, and the same decisions for the grid's nodes in blocks of 16 × 16
+//! (`Robot::node_poses_keep_limits`, the grid planners' batched poses: the same checksum).
 //!
-//!     cargo run --release -p roughplan-terrain --example pose_profile [ROUNDS] [pose|decision]
+//!     cargo run --release -p roughplan-terrain --example pose_profile [ROUNDS] [pose|decision|nodes]
 //!
 //! (The second argument runs only that sweep, e.g. for instruction counts.)
 
@@ -64,6 +65,38 @@ fn main() {
         });
         println!(
             "decision: median {median:.1} ns per pose over {rounds} rounds (min {min:.1}); checksum {kept}"
+        );
+    }
+    if run("nodes") {
+        const B: usize = 16;
+        let frames: Vec<_> = (0..4)
+            .map(|a| robot.pose_frame(&field, a as f64 * std::f64::consts::FRAC_PI_4))
+            .collect();
+        let mut times = Vec::new();
+        let mut checksum = 0.0f64;
+        for _ in 0..rounds {
+            let t0 = Instant::now();
+            let (mut n, mut sum) = (0usize, 0.0f64);
+            let mut out = [None; B * B];
+            for by in (0..g.ny()).step_by(B) {
+                for bx in (0..g.nx()).step_by(B) {
+                    for frame in &frames {
+                        out.fill(None);
+                        robot.node_poses_keep_limits(&field, frame, [bx, by], [B, B], &mut out);
+                        for [f, b] in out.iter().flatten() {
+                            sum += f64::from(u8::from(*f) + 2 * u8::from(*b));
+                            n += 1;
+                        }
+                    }
+                }
+            }
+            times.push(t0.elapsed().as_secs_f64() / n as f64);
+            checksum = sum;
+        }
+        times.sort_by(f64::total_cmp);
+        let (median, min) = (1e9 * times[times.len() / 2], 1e9 * times[0]);
+        println!(
+            "nodes: median {median:.1} ns per pose over {rounds} rounds (min {min:.1}); checksum {checksum}"
         );
     }
 }

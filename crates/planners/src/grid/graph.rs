@@ -5,12 +5,14 @@ use std::sync::atomic::{AtomicU16, Ordering};
 use nalgebra::Point2;
 use std::sync::Arc;
 
-use roughplan_terrain::{Heightfield, Robot, RobotCertificate};
+use roughplan_terrain::{Heightfield, PoseFrame, Robot, RobotCertificate};
 
 use crate::limits::{PreparedLimits, robot_pose_violation};
 use crate::{Limits, PlanError};
 
 const ALLOWED: u8 = 1;
+/// Side of the square blocks of nodes whose poses along one axis are computed together.
+const POSE_TILE: usize = 16;
 const NEAR_NO_GO: u8 = 2;
 
 /// The 8 neighbour offsets `(dx, dy)`.
@@ -53,9 +55,11 @@ pub(crate) struct Graph<'a> {
     /// 0, 45, 90 and 135 degrees) is known, bit `heading` (0..8, `axis + 4` for the opposite
     /// heading) set when the pose at that heading keeps the limits.
     poses: Vec<AtomicU16>,
-    /// With a robot: the field's certificate of it (poses centred in a certified tile keep
-    /// its limits at every heading and are not computed).
+    /// With a robot: the field's certificate of it (poses between nodes centred in a certified
+    /// tile keep its limits at every heading and are not computed).
     certificate: Option<Arc<RobotCertificate>>,
+    /// With a robot: the pose frames of the four axes.
+    frames: Option<Box<[PoseFrame; 4]>>,
 }
 
 /// The heading index (0..8) of the grid step `(dx, dy)`: `axis + 4 * flip`.
@@ -118,6 +122,11 @@ impl<'a> Graph<'a> {
             Vec::new()
         };
         let certificate = limits.robot().map(|r| field.robot_certificate(r));
+        let frames = limits.robot().map(|r| {
+            Box::new(std::array::from_fn(|axis| {
+                r.pose_frame(field, std::f64::consts::FRAC_PI_4 * axis as f64)
+            }))
+        });
         Ok(Graph {
             field,
             nx,
@@ -127,11 +136,15 @@ impl<'a> Graph<'a> {
             trivial,
             poses,
             certificate,
+            frames,
         })
     }
 
     /// True when the robot's pose at node `k` = `(ix, iy)`, heading `heading` (0..8, in steps
-    /// of 45 degrees from +x), keeps its limits (cached).
+    /// of 45 degrees from +x), keeps its limits (cached). The poses along one axis are computed
+    /// for the node's whole block of `POSE_TILE`² nodes at once
+    /// ([`Robot::node_poses_keep_limits`]: the decisions of `Robot::pose_keeps_limits` at the
+    /// nodes, bit for bit).
     fn node_pose_allowed(
         &self,
         robot: &Robot,
@@ -139,31 +152,34 @@ impl<'a> Graph<'a> {
         (ix, iy): (usize, usize),
         heading: usize,
     ) -> bool {
-        let cell = &self.poses[k];
         let axis = heading % 4;
-        let bits = cell.load(Ordering::Relaxed);
+        let bits = self.poses[k].load(Ordering::Relaxed);
         if bits & (1 << (8 + axis)) != 0 {
             return bits & (1 << heading) != 0;
         }
-        let [x, y] = self.field.grid().node_position(ix, iy);
-        let p = Point2::new(x, y);
-        if self
-            .certificate
-            .as_ref()
-            .is_some_and(|c| c.certifies(self.field, p))
-        {
-            // Every heading keeps the limits: all four axes known, all eight headings allowed.
-            cell.fetch_or(0x0fff, Ordering::Relaxed);
-            return true;
+        let frames = self.frames.as_ref().expect("frames are built with a robot");
+        let (x0, y0) = (ix - ix % POSE_TILE, iy - iy % POSE_TILE);
+        let mut out = [None; POSE_TILE * POSE_TILE];
+        robot.node_poses_keep_limits(
+            self.field,
+            &frames[axis],
+            [x0, y0],
+            [POSE_TILE, POSE_TILE],
+            &mut out,
+        );
+        let (x1, y1) = ((x0 + POSE_TILE).min(self.nx), (y0 + POSE_TILE).min(self.ny));
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let mut new = 1u16 << (8 + axis);
+                // The heading and the opposite one (the same footprint, roll and pitch change
+                // sign); none where the footprint lacks terrain.
+                if let Some([forward, back]) = out[(y - y0) * POSE_TILE + x - x0] {
+                    new |= u16::from(forward) << axis | u16::from(back) << (axis + 4);
+                }
+                self.poses[y * self.nx + x].fetch_or(new, Ordering::Relaxed);
+            }
         }
-        let yaw = std::f64::consts::FRAC_PI_4 * axis as f64;
-        let mut new = 1u16 << (8 + axis);
-        // The heading and the opposite one (the same footprint, roll and pitch change sign).
-        if let Ok([forward, back]) = robot.pose_keeps_limits(self.field, p, yaw) {
-            new |= u16::from(forward) << axis | u16::from(back) << (axis + 4);
-        }
-        let bits = cell.fetch_or(new, Ordering::Relaxed) | new;
-        bits & (1 << heading) != 0
+        self.poses[k].load(Ordering::Relaxed) & (1 << heading) != 0
     }
 
     /// The robot's poses along the edge `a → b` keep its limits: the two nodes' (cached) at

@@ -15,7 +15,11 @@ fn main() {
     let reps: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(3);
     let only = args.get(2).map(String::as_str);
     let side = 102.3;
-    let (start, goal) = (Point2::new(1.0, 1.0), Point2::new(side - 1.0, side - 1.0));
+    // The synthetic terrain is centred on the origin.
+    let (start, goal) = (
+        Point2::new(1.0 - side / 2.0, 1.0 - side / 2.0),
+        Point2::new(side / 2.0 - 1.0, side / 2.0 - 1.0),
+    );
     let robot = Limits::none()
         .with_robot(Robot::default())
         .expect("the default robot is valid");

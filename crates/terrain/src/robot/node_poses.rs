@@ -24,9 +24,9 @@ impl Robot {
     /// footprint lacks terrain (the pose's error); entries of nodes outside the grid are left
     /// as they are. `out` must hold `w * h` entries.
     ///
-    /// Where every sample of every node of the block lies in known cells inside the grid, the
-    /// heights come from the batched rows (and true is returned); elsewhere each node's pose
-    /// is computed alone.
+    /// For the nodes of the block whose samples all lie inside the grid the heights come from
+    /// the batched rows when those samples read known cells only (then true is returned);
+    /// every other node's pose is computed alone.
     pub fn node_poses_keep_limits(
         &self,
         field: &Heightfield,
@@ -53,7 +53,7 @@ impl Robot {
 
     /// For each node of the block (clipped to the grid), `each([x, y], p, placed)` with its
     /// place in the block, its position and its wheels placed from the batched rows, or `None`
-    /// where the node's pose must be computed alone. True when the block was batched.
+    /// where the node's pose must be computed alone. True when some nodes were batched.
     #[inline(always)]
     fn each_node_placed(
         &self,
@@ -90,34 +90,40 @@ impl Robot {
         let lo = |a: usize| cells.iter().map(|c| c[a]).min().unwrap_or(0);
         let hi = |a: usize| cells.iter().map(|c| c[a]).max().unwrap_or(0);
         let (x_lo, x_hi, y_lo, y_hi) = (lo(0), hi(0), lo(1), hi(1));
-        // The cells the block's samples read: inside the grid's cells and all known.
-        let inside = w1 > 0
-            && h1 > 0
-            && ix0 as i64 + x_lo >= 0
-            && iy0 as i64 + y_lo >= 0
-            && (ix0 + w1 - 1) as i64 + x_hi <= nx as i64 - 2
-            && (iy0 + h1 - 1) as i64 + y_hi <= ny as i64 - 2;
-        let batched = inside
+        // The nodes of the block whose samples all lie in the grid's cells: `xs` × `ys`.
+        let span = |i0: usize, n: usize, lo: i64, hi: i64, count: usize| {
+            let first = (-lo).max(i0 as i64).min((i0 + n) as i64);
+            let last = (count as i64 - 2 - hi).min((i0 + n) as i64 - 1);
+            (first as usize - i0, (last + 1).max(first) as usize - i0)
+        };
+        let (xs, ys) = (span(ix0, w1, x_lo, x_hi, nx), span(iy0, h1, y_lo, y_hi, ny));
+        // Batched where those nodes' samples read known cells only.
+        let batched = xs.0 < xs.1
+            && ys.0 < ys.1
             && field.unknown_cells_in(
-                (ix0 as i64 + x_lo) as usize,
-                (iy0 as i64 + y_lo) as usize,
-                ((ix0 + w1) as i64 + x_hi) as usize,
-                ((iy0 + h1) as i64 + y_hi) as usize,
+                ((ix0 + xs.0) as i64 + x_lo) as usize,
+                ((iy0 + ys.0) as i64 + y_lo) as usize,
+                ((ix0 + xs.1) as i64 + x_hi) as usize,
+                ((iy0 + ys.1) as i64 + y_hi) as usize,
             ) == 0;
-        if !batched {
-            for y in 0..h1 {
-                for x in 0..w1 {
+        let (xs, ys) = if batched { (xs, ys) } else { ((0, 0), (0, 0)) };
+        // The others alone.
+        for y in 0..h1 {
+            for x in 0..w1 {
+                if !(ys.0 <= y && y < ys.1 && xs.0 <= x && x < xs.1) {
                     each([x, y], node(ix0 + x, iy0 + y), None);
                 }
             }
+        }
+        if !batched {
             return false;
         }
         let heights = g.heights();
         let mut rows = [[0.0f64; ROW]; SAMPLES];
-        for y in 0..h1 {
+        for y in ys.0..ys.1 {
             let iy = iy0 + y;
-            for x0 in (0..w1).step_by(ROW) {
-                let n = ROW.min(w1 - x0);
+            for x0 in (xs.0..xs.1).step_by(ROW) {
+                let n = ROW.min(xs.1 - x0);
                 let ix = ix0 + x0;
                 for ((c, f), row) in cells.iter().zip(&fracs).zip(&mut rows) {
                     let k = (iy as i64 + c[1]) as usize * nx + (ix as i64 + c[0]) as usize;
@@ -249,7 +255,7 @@ mod tests {
                 } else {
                     (ix0, iy0)
                 };
-                let mut seen = 0;
+                let (mut seen, mut in_rows) = (0, 0);
                 let was_batched = robot.each_node_placed(
                     &field,
                     &frame,
@@ -260,6 +266,7 @@ mod tests {
                         let [gx, gy] = field.grid().node_position(ix0 + x, iy0 + y);
                         assert_eq!((p.x, p.y), (gx, gy));
                         if let Some(placed) = placed {
+                            in_rows += 1;
                             let c = placed.clearance(&robot, &field, None);
                             let fast = placed.pose(&robot, p, frame.yaw(), c);
                             let plain = robot.pose_unchecked(&field, p, yaw).unwrap();
@@ -269,11 +276,9 @@ mod tests {
                 );
                 let (w1, h1) = (bw.min(n.saturating_sub(ix0)), bh.min(n.saturating_sub(iy0)));
                 assert_eq!(seen, w1 * h1);
-                if was_batched {
-                    batched += seen;
-                } else {
-                    alone += seen;
-                }
+                assert_eq!(was_batched, in_rows > 0);
+                batched += in_rows;
+                alone += seen - in_rows;
                 let mut out = vec![Some([false, true]); bw * bh];
                 robot.node_poses_keep_limits(&field, &frame, [ix0, iy0], [bw, bh], &mut out);
                 for y in 0..h1 {

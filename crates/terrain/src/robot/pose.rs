@@ -535,23 +535,27 @@ impl Robot {
         let (s, c) = yaw.sin_cos();
         let res = field.resolution();
         let r = self.wheel_radius;
-        let mut uv = [[0.0; 2]; SAMPLES];
-        for (w, [u, v]) in self.wheel_xy().iter().enumerate() {
-            for (k, fa) in PATCH_ALONG.iter().enumerate() {
-                uv[w * PATCH_ALONG.len() + k] = [u + fa * r, *v];
-            }
-        }
-        for (k, q) in uv[PATCH_SAMPLES..].iter_mut().enumerate() {
-            let (u, v) = self.belly_uv(k);
-            *q = [u, v];
-        }
-        let offsets = uv.map(|[u, v]| [u * c - v * s, u * s + v * c]);
-        PoseFrame {
+        let mut frame = PoseFrame {
             yaw,
             resolution: res,
-            offsets,
-            steps: offsets.map(|[x, y]| [x / res, y / res]),
+            offsets: [[0.0; 2]; SAMPLES],
+            steps: [[0.0; 2]; SAMPLES],
+        };
+        let mut put = |k: usize, u: f64, v: f64| {
+            let (x, y) = (u * c - v * s, u * s + v * c);
+            frame.offsets[k] = [x, y];
+            frame.steps[k] = [x / res, y / res];
+        };
+        for (w, [u, v]) in self.wheel_xy().iter().enumerate() {
+            for (k, fa) in PATCH_ALONG.iter().enumerate() {
+                put(w * PATCH_ALONG.len() + k, u + fa * r, *v);
+            }
         }
+        for k in 0..BELLY {
+            let (u, v) = self.belly_uv(k);
+            put(PATCH_SAMPLES + k, u, v);
+        }
+        frame
     }
 }
 

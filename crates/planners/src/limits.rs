@@ -7,7 +7,7 @@
 use nalgebra::Point2;
 use parry2d_f64::math::Vector2;
 use parry2d_f64::utils::{point_in_poly2d, segments_intersection2d};
-use roughplan_terrain::{Heightfield, Robot, RobotViolation, SlopeLimit, TerrainError};
+use roughplan_terrain::{Heightfield, PoseFrame, Robot, RobotViolation, SlopeLimit, TerrainError};
 
 use crate::PlanError;
 
@@ -400,20 +400,22 @@ impl std::fmt::Display for Violation {
     }
 }
 
-/// The robot's pose at `p` heading `yaw`, as a violation if it breaks a limit or lacks terrain.
+/// The robot's pose at `p` heading as `frame` (the robot's [`Robot::pose_frame`] on `field`:
+/// one per segment), as a violation if it breaks a limit or lacks terrain.
 #[inline]
 pub(crate) fn robot_pose_violation(
     robot: &Robot,
     field: &Heightfield,
     p: Point2<f64>,
-    yaw: f64,
+    frame: &PoseFrame,
 ) -> Option<Violation> {
+    let yaw = frame.yaw();
     // The decision alone first (most poses keep the limits); the pose's values only to say
     // how one breaks them.
-    if let Ok([true, _]) = robot.pose_keeps_limits(field, p, yaw) {
+    if let Ok([true, _]) = robot.pose_keeps_limits_in(field, p, frame) {
         return None;
     }
-    match robot.pose_unchecked(field, p, yaw) {
+    match robot.pose_unchecked_in(field, p, frame) {
         Ok(pose) => robot.violation(&pose).map(|violation| Violation::Robot {
             x: p.x,
             y: p.y,
@@ -563,11 +565,14 @@ impl PreparedLimits {
         let robot = self.robot.as_deref()?;
         // Poses centred in a tile that certifies the robot keep its limits: not computed.
         let certificate = field.robot_certificate(robot);
+        // Every pose of the segment has its heading: one frame for them all.
+        let mut frame = None;
         Limits::robot_poses(robot, a, b).find_map(|(p, yaw)| {
             if certificate.certifies(field, p) {
                 None
             } else {
-                robot_pose_violation(robot, field, p, yaw)
+                let frame = frame.get_or_insert_with(|| robot.pose_frame(field, yaw));
+                robot_pose_violation(robot, field, p, frame)
             }
         })
     }

@@ -209,11 +209,19 @@ impl<'a> Graph<'a> {
         let n = poses.size_hint().0;
         // The first and the last pose are the nodes'.
         poses.next();
+        // Every pose of the edge has its heading: one frame for them all.
+        let mut frame = None;
         poses.take(n.saturating_sub(2)).all(|(p, yaw)| {
             self.certificate
                 .as_ref()
                 .is_some_and(|c| c.certifies(self.field, p))
-                || robot_pose_violation(robot, self.field, p, yaw).is_none()
+                || robot_pose_violation(
+                    robot,
+                    self.field,
+                    p,
+                    frame.get_or_insert_with(|| robot.pose_frame(self.field, yaw)),
+                )
+                .is_none()
         })
     }
 

@@ -538,12 +538,10 @@ impl Robot {
         let mut frame = PoseFrame {
             yaw,
             resolution: res,
-            offsets: [[0.0; 2]; SAMPLES],
             steps: [[0.0; 2]; SAMPLES],
         };
         let mut put = |k: usize, u: f64, v: f64| {
             let (x, y) = (u * c - v * s, u * s + v * c);
-            frame.offsets[k] = [x, y];
             frame.steps[k] = [x / res, y / res];
         };
         for (w, [u, v]) in self.wheel_xy().iter().enumerate() {
@@ -574,9 +572,7 @@ impl Robot {
 pub struct PoseFrame {
     yaw: f64,
     resolution: f64,
-    /// Per sample, its offset from the centre, metres.
-    offsets: [[f64; 2]; SAMPLES],
-    /// The same in grid steps.
+    /// Per sample, its offset from the centre in grid steps.
     pub(super) steps: [[f64; 2]; SAMPLES],
 }
 
@@ -594,15 +590,16 @@ impl PoseFrame {
 }
 
 /// The height of the surface the pose rests on (the nodes' bilinear interpolant) at the
-/// pose's sample `k`, or why there is none (the error names the sample's position).
+/// pose's sample `k`, or why there is none (the error names the sample's position, to the
+/// rounding of its offset times the resolution).
 fn sample_height(
     field: &Heightfield,
     p: Point2<f64>,
     frame: &PoseFrame,
     k: usize,
 ) -> Result<f64, TerrainError> {
-    let [ox, oy] = frame.offsets[k];
-    let q = Point2::new(p.x + ox, p.y + oy);
+    let [dx, dy] = frame.steps[k];
+    let q = Point2::new(p.x + dx * frame.resolution, p.y + dy * frame.resolution);
     let located = match field.centre_split(p) {
         Some((base, r)) => field.locate_offset(base, r, frame.steps[k]),
         None => Err(true),

@@ -1,7 +1,7 @@
 //! Profiling driver (not part of the library): Dijkstra corner to corner on 1024² Hills at
 //! 0.1 m (seed 1; start and goal 1 m inside the corners), without limits and with the default
-//! robot's limits, on a fresh field each run; prints the CPU time per search and a checksum of
-//! each path.
+//! robot's limits, on a fresh field each run; prints the process's CPU time (all threads) and
+//! the wall time per search and a checksum of each path.
 //!
 //!     cargo run --release -p roughplan-planners --example robot_dijkstra_profile [REPEATS] [robot|none]
 //!
@@ -27,12 +27,13 @@ fn main() {
         if only.is_some_and(|o| o != name) {
             continue;
         }
-        let mut cpu = Vec::new();
+        let (mut cpu, mut wall) = (Vec::new(), Vec::new());
         for rep in 0..reps {
             let grid = synthetic(SyntheticKind::Hills, [side, side], 0.1, 1).expect("a valid size");
             let field = Heightfield::new(grid, Interpolation::Bicubic);
-            let c = cpu_seconds();
+            let (c, t) = (cpu_seconds(), std::time::Instant::now());
             let r = dijkstra(&field, (start, goal), &Distance, &limits).expect("a valid query");
+            wall.push(t.elapsed().as_secs_f64());
             cpu.push(cpu_seconds() - c);
             if rep == 0 {
                 let mut h = 0xcbf29ce484222325u64;
@@ -53,7 +54,7 @@ fn main() {
         let mut sorted = cpu.clone();
         sorted.sort_by(f64::total_cmp);
         println!(
-            "{name}: cpu s per search {cpu:.3?}, median {:.3}, least {:.3}",
+            "{name}: cpu s per search {cpu:.3?} (median {:.3}, least {:.3}), wall s {wall:.3?}",
             sorted[reps / 2],
             sorted[0]
         );

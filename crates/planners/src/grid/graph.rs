@@ -160,15 +160,13 @@ impl<'a> Graph<'a> {
         let frames = self.frames.as_ref().expect("frames are built with a robot");
         let (x0, y0) = (ix - ix % POSE_TILE, iy - iy % POSE_TILE);
         let mut out = [None; POSE_TILE * POSE_TILE];
-        // The block's two halves on two threads when the pool has them (the search waits for
-        // both; its results are the same either way).
-        const HALF: usize = POSE_TILE / 2;
-        let (top, bottom) = out.split_at_mut(HALF * POSE_TILE);
-        let frame = &frames[axis];
-        let half = |y: usize, out: &mut [Option<[bool; 2]>]| {
-            robot.node_poses_keep_limits(self.field, frame, [x0, y], [POSE_TILE, HALF], out)
-        };
-        rayon::join(|| half(y0, top), || half(y0 + HALF, bottom));
+        robot.node_poses_keep_limits(
+            self.field,
+            &frames[axis],
+            [x0, y0],
+            [POSE_TILE, POSE_TILE],
+            &mut out,
+        );
         let (x1, y1) = ((x0 + POSE_TILE).min(self.nx), (y0 + POSE_TILE).min(self.ny));
         for y in y0..y1 {
             for x in x0..x1 {

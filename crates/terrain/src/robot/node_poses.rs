@@ -96,7 +96,16 @@ impl Robot {
             let last = (count as i64 - 2 - hi).min((i0 + n) as i64 - 1);
             (first as usize - i0, (last + 1).max(first) as usize - i0)
         };
-        let (xs, ys) = (span(ix0, w1, x_lo, x_hi, nx), span(iy0, h1, y_lo, y_hi, ny));
+        // (A footprint of more than 2^40 cells, absurd as it is, is computed alone.)
+        const FAR: u64 = 1 << 40;
+        let near = [x_lo, x_hi, y_lo, y_hi]
+            .iter()
+            .all(|c| c.unsigned_abs() < FAR);
+        let (xs, ys) = if near {
+            (span(ix0, w1, x_lo, x_hi, nx), span(iy0, h1, y_lo, y_hi, ny))
+        } else {
+            ((0, 0), (0, 0))
+        };
         // Batched where those nodes' samples read known cells only.
         let batched = xs.0 < xs.1
             && ys.0 < ys.1

@@ -7,7 +7,9 @@
 use nalgebra::Point2;
 use parry2d_f64::math::Vector2;
 use parry2d_f64::utils::{point_in_poly2d, segments_intersection2d};
-use roughplan_terrain::{Heightfield, Robot, RobotViolation, SlopeLimit, TerrainError};
+use roughplan_terrain::{
+    Heightfield, PreparedRobot, Robot, RobotViolation, SlopeLimit, TerrainError,
+};
 
 use crate::PlanError;
 
@@ -157,7 +159,7 @@ impl Limits {
         PreparedLimits {
             slope: self.max_slope_deg.map(SlopeLimit::new),
             zones: self.no_go.iter().map(|z| Zone::new(z)).collect(),
-            robot: self.robot.map(Box::new),
+            robot: self.robot.map(|r| Box::new(r.prepare())),
         }
     }
 
@@ -400,10 +402,23 @@ impl std::fmt::Display for Violation {
     }
 }
 
-/// The robot's pose at `p` heading `yaw`, as a violation if it breaks a limit or lacks terrain.
+/// The robot's pose at `p` heading `yaw`, as a violation if it breaks a limit or lacks terrain
+/// (the robot prepared for this one pose: see [`prepared_pose_violation`]).
 #[inline]
 pub(crate) fn robot_pose_violation(
     robot: &Robot,
+    field: &Heightfield,
+    p: Point2<f64>,
+    yaw: f64,
+) -> Option<Violation> {
+    prepared_pose_violation(&robot.prepare(), field, p, yaw)
+}
+
+/// The prepared robot's pose at `p` heading `yaw`, as a violation if it breaks a limit or lacks
+/// terrain.
+#[inline]
+pub(crate) fn prepared_pose_violation(
+    robot: &PreparedRobot,
     field: &Heightfield,
     p: Point2<f64>,
     yaw: f64,
@@ -521,7 +536,7 @@ pub struct PreparedLimits {
     slope: Option<SlopeLimit>,
     zones: Vec<Zone>,
     /// Boxed: a robot is 14 numbers, and the prepared limits travel by value.
-    robot: Option<Box<Robot>>,
+    robot: Option<Box<PreparedRobot>>,
 }
 
 impl PreparedLimits {
@@ -545,8 +560,8 @@ impl PreparedLimits {
         self.slope.is_none() && self.zones.is_empty() && self.robot.is_none()
     }
 
-    /// The robot, if its limits apply.
-    pub fn robot(&self) -> Option<&Robot> {
+    /// The robot, if its limits apply, prepared for its poses (it reads as the [`Robot`]).
+    pub fn robot(&self) -> Option<&PreparedRobot> {
         self.robot.as_deref()
     }
 
@@ -567,7 +582,7 @@ impl PreparedLimits {
             if certificate.certifies(field, p) {
                 None
             } else {
-                robot_pose_violation(robot, field, p, yaw)
+                prepared_pose_violation(robot, field, p, yaw)
             }
         })
     }

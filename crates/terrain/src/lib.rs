@@ -46,7 +46,8 @@ pub use process::{
     Smoothing,
 };
 pub use robot::{
-    PoseBounds, Robot, RobotCertificate, RobotLimit, RobotPose, RobotViolation, WHEEL_COUNT,
+    PoseBounds, PreparedRobot, Robot, RobotCertificate, RobotLimit, RobotPose, RobotViolation,
+    WHEEL_COUNT,
 };
 pub use synthetic::{SyntheticKind, synthetic};
 pub use threads::{MAX_THREADS, Threads};

@@ -22,12 +22,13 @@
 //! ```
 
 mod certify;
+mod plane;
 mod pose;
 
 pub(crate) use certify::CertificateCache;
 pub use certify::{PoseBounds, RobotCertificate};
 
-pub use pose::{RobotPose, WHEEL_COUNT};
+pub use pose::{PreparedRobot, RobotPose, WHEEL_COUNT};
 
 use crate::TerrainError;
 

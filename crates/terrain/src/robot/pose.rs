@@ -4,6 +4,7 @@
 use nalgebra::Point2;
 
 use super::Robot;
+use super::plane::{Facets, Plane, resting_plane};
 use crate::heightfield::Located;
 use crate::{Heightfield, TerrainError};
 
@@ -86,114 +87,6 @@ pub struct RobotPose {
     pub roughness: f64,
 }
 
-/// The plane `z = a + b u + c v`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Plane {
-    pub a: f64,
-    pub b: f64,
-    pub c: f64,
-}
-
-impl Plane {
-    fn at(&self, u: f64, v: f64) -> f64 {
-        self.a + self.b * u + self.c * v
-    }
-
-    /// The plane through three points, `None` when their projections are collinear.
-    fn through(p: [f64; 3], q: [f64; 3], r: [f64; 3]) -> Option<Plane> {
-        let (du1, dv1, dz1) = (q[0] - p[0], q[1] - p[1], q[2] - p[2]);
-        let (du2, dv2, dz2) = (r[0] - p[0], r[1] - p[1], r[2] - p[2]);
-        let det = du1 * dv2 - du2 * dv1;
-        let scale = (du1.abs() + dv1.abs()) * (du2.abs() + dv2.abs());
-        if det.abs() <= 1e-9 * scale || scale == 0.0 {
-            return None;
-        }
-        let b = (dz1 * dv2 - dz2 * dv1) / det;
-        let c = (du1 * dz2 - du2 * dz1) / det;
-        Some(Plane {
-            a: p[2] - b * p[0] - c * p[1],
-            b,
-            c,
-        })
-    }
-}
-
-/// True when the origin's projection lies in the triangle (border included, with a relative
-/// tolerance).
-fn triangle_holds_origin(p: [f64; 3], q: [f64; 3], r: [f64; 3]) -> bool {
-    let cross = |a: [f64; 3], b: [f64; 3]| a[0] * b[1] - a[1] * b[0];
-    let (d1, d2, d3) = (cross(p, q), cross(q, r), cross(r, p));
-    let tol = 1e-12 * (d1.abs() + d2.abs() + d3.abs());
-    (d1 >= -tol && d2 >= -tol && d3 >= -tol) || (d1 <= tol && d2 <= tol && d3 <= tol)
-}
-
-/// The lowest plane at the origin that no point lies above: the facet of the points' upper
-/// convex hull over the origin (which must lie inside the points' projected hull). Among
-/// facets of equal height there (the origin on a hull edge) the least tilted one.
-pub(crate) fn resting_plane(points: &[[f64; 3]; WHEEL_COUNT]) -> Plane {
-    let scale = points.iter().fold(1.0f64, |m, p| {
-        m.max(p[0].abs()).max(p[1].abs()).max(p[2].abs())
-    });
-    let tol = 1e-9 * scale;
-    let mut best: Option<Plane> = None;
-    for i in 0..WHEEL_COUNT {
-        for j in i + 1..WHEEL_COUNT {
-            for k in j + 1..WHEEL_COUNT {
-                let (p, q, r) = (points[i], points[j], points[k]);
-                if !triangle_holds_origin(p, q, r) {
-                    continue;
-                }
-                let Some(plane) = Plane::through(p, q, r) else {
-                    continue;
-                };
-                if points.iter().any(|s| s[2] > plane.at(s[0], s[1]) + tol) {
-                    continue;
-                }
-                let better = match best {
-                    None => true,
-                    Some(b) => {
-                        plane.a < b.a - tol
-                            || (plane.a <= b.a + tol && plane.b.hypot(plane.c) < b.b.hypot(b.c))
-                    }
-                };
-                if better {
-                    best = Some(plane);
-                }
-            }
-        }
-    }
-    // The origin lies inside the wheels' rectangle, so some facet holds it; should rounding
-    // reject them all, fall back to the least-squares plane.
-    best.unwrap_or_else(|| least_squares_plane(points))
-}
-
-fn least_squares_plane(points: &[[f64; 3]; WHEEL_COUNT]) -> Plane {
-    let n = WHEEL_COUNT as f64;
-    let (mu, mv, mz) = points.iter().fold((0.0, 0.0, 0.0), |(a, b, c), p| {
-        (a + p[0] / n, b + p[1] / n, c + p[2] / n)
-    });
-    let (mut suu, mut svv, mut suv, mut suz, mut svz) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for p in points {
-        let (u, v, z) = (p[0] - mu, p[1] - mv, p[2] - mz);
-        suu += u * u;
-        svv += v * v;
-        suv += u * v;
-        suz += u * z;
-        svz += v * z;
-    }
-    let det = suu * svv - suv * suv;
-    let (b, c) = if det.abs() > 0.0 {
-        ((suz * svv - svz * suv) / det, (svz * suu - suz * suv) / det)
-    } else {
-        (0.0, 0.0)
-    };
-    Plane {
-        a: mz - b * mu - c * mv,
-        b,
-        c,
-    }
-}
-
 /// The wheels placed and the chassis plane of a pose, and its belly's samples.
 struct Placed {
     centres: [[f64; 3]; WHEEL_COUNT],
@@ -210,23 +103,77 @@ enum Belly {
     Located([Located; BELLY]),
 }
 
+/// A robot with what every pose of it needs worked out once: the lift of each contact-patch
+/// sample (a disc of radius r over a point at `s` along it rests `√(r² − s²)` above it), the
+/// triangles of wheels that can carry the chassis ([`Facets`]), the belly samples' places in
+/// the chassis' frame. Its poses and decisions are bit for bit the [`Robot`]'s (which prepares
+/// one per call); planners prepare it once per query. It reads as the robot it was made of.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreparedRobot {
+    robot: Robot,
+    lifts: [f64; PATCH_ALONG.len()],
+    facets: Facets,
+    belly_uv: [(f64, f64); BELLY],
+}
+
+impl std::ops::Deref for PreparedRobot {
+    type Target = Robot;
+
+    fn deref(&self) -> &Robot {
+        &self.robot
+    }
+}
+
+/// The lifts of the contact-patch samples for wheels of radius `r`.
+fn patch_lifts(r: f64) -> [f64; PATCH_ALONG.len()] {
+    PATCH_ALONG.map(|fa| {
+        let ds = fa * r;
+        (r * r - ds * ds).sqrt()
+    })
+}
+
 impl Placed {
     /// Each wheel's centre on its patch's samples (the first `PATCH_SAMPLES` of `heights`, as
     /// a disc of radius r resting on the highest), and the chassis plane resting on them.
     #[inline(always)]
-    fn new(robot: &Robot, heights: &[f64; SAMPLES], belly: Belly) -> Placed {
-        let r = robot.wheel_radius;
+    fn new(model: &PreparedRobot, heights: &[f64; SAMPLES], belly: Belly) -> Placed {
+        Placed::new_with(
+            &model.robot,
+            &model.lifts,
+            heights,
+            belly,
+            |_, z: &[f64; WHEEL_COUNT]| model.facets.resting_plane(z),
+        )
+    }
+
+    /// [`Placed::new`] by the definitions alone: the lifts computed for the pose, the chassis
+    /// plane by [`resting_plane`] from the six centres (the tests' reference).
+    fn new_reference(robot: &Robot, heights: &[f64; SAMPLES], belly: Belly) -> Placed {
+        let lifts = patch_lifts(robot.wheel_radius);
+        Placed::new_with(robot, &lifts, heights, belly, |centres, _| {
+            resting_plane(centres)
+        })
+    }
+
+    #[inline(always)]
+    fn new_with(
+        robot: &Robot,
+        lifts: &[f64; PATCH_ALONG.len()],
+        heights: &[f64; SAMPLES],
+        belly: Belly,
+        plane_of: impl FnOnce(&[[f64; 3]; WHEEL_COUNT], &[f64; WHEEL_COUNT]) -> Plane,
+    ) -> Placed {
         let mut centres = [[0.0; 3]; WHEEL_COUNT];
+        let mut z = [0.0; WHEEL_COUNT];
         for (i, [u, v]) in robot.wheel_xy().into_iter().enumerate() {
             let mut top = f64::NEG_INFINITY;
-            for (k, fa) in PATCH_ALONG.iter().enumerate() {
-                let ds = fa * r;
-                let lift = (r * r - ds * ds).sqrt();
+            for (k, lift) in lifts.iter().enumerate() {
                 top = top.max(heights[i * PATCH_ALONG.len() + k] + lift);
             }
             centres[i] = [u, v, top];
+            z[i] = top;
         }
-        let plane = resting_plane(&centres);
+        let plane = plane_of(&centres, &z);
         let tilt_cos = 1.0 / (1.0 + plane.b * plane.b + plane.c * plane.c).sqrt();
         Placed {
             centres,
@@ -272,11 +219,17 @@ impl Placed {
     /// upper bound of it the same rounded operations give at most that bit for bit (each is
     /// monotone), so a lower bound.
     #[inline(always)]
-    fn clearance(&self, robot: &Robot, field: &Heightfield, enough: Option<f64>) -> f64 {
+    fn clearance(
+        &self,
+        robot: &Robot,
+        belly_uv: &[(f64, f64); BELLY],
+        field: &Heightfield,
+        enough: Option<f64>,
+    ) -> f64 {
         let (plane, tilt_cos) = (self.plane, self.tilt_cos);
         let bottom_offset = (robot.ground_clearance - robot.wheel_radius) / tilt_cos;
         let bottom = |k: usize| {
-            let (u, v) = robot.belly_uv(k);
+            let (u, v) = belly_uv[k];
             plane.at(u, v) + bottom_offset
         };
         let mut clearance = f64::INFINITY;
@@ -351,7 +304,47 @@ impl Robot {
     }
 
     /// [`Robot::pose`] without validating the robot or the pose (the planners' hot path: both
-    /// are checked once per query).
+    /// are checked once per query). For many poses, [`Robot::prepare`] the robot once.
+    pub fn pose_unchecked(
+        &self,
+        field: &Heightfield,
+        p: Point2<f64>,
+        yaw: f64,
+    ) -> Result<RobotPose, TerrainError> {
+        self.prepare().pose_unchecked(field, p, yaw)
+    }
+
+    /// See [`PreparedRobot::pose_keeps_limits`] (which this prepares the robot for, each call:
+    /// for many poses, [`Robot::prepare`] it once).
+    pub fn pose_keeps_limits(
+        &self,
+        field: &Heightfield,
+        p: Point2<f64>,
+        yaw: f64,
+    ) -> Result<[bool; 2], TerrainError> {
+        self.prepare().pose_keeps_limits(field, p, yaw)
+    }
+
+    /// The robot with what each of its poses needs worked out once (see [`PreparedRobot`]);
+    /// not validated.
+    pub fn prepare(&self) -> PreparedRobot {
+        let uv = self.wheel_xy();
+        PreparedRobot {
+            robot: *self,
+            lifts: patch_lifts(self.wheel_radius),
+            facets: Facets::new(uv),
+            belly_uv: std::array::from_fn(|k| self.belly_uv(k)),
+        }
+    }
+}
+
+impl PreparedRobot {
+    /// The robot it was prepared from.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// [`Robot::pose_unchecked`], bit for bit.
     pub fn pose_unchecked(
         &self,
         field: &Heightfield,
@@ -361,13 +354,13 @@ impl Robot {
         let Some(placed) = self.place(field, p, yaw, false) else {
             return self.pose_every_sample(field, p, yaw);
         };
-        let clearance = placed.clearance(self, field, None);
+        let clearance = placed.clearance(self, &self.belly_uv, field, None);
         Ok(placed.pose(self, p, yaw, clearance))
     }
 
     /// Whether the robot's pose at `p` heading `yaw` keeps its limits, and whether the pose
     /// heading the other way (`yaw + π`: the same footprint, roll and pitch of opposite sign)
-    /// does: `[forward, backward]`, exactly `self.violation(&pose).is_none()` for the pose
+    /// does: `[forward, backward]`, exactly `robot.violation(&pose).is_none()` for the pose
     /// [`Robot::pose_unchecked`] gives and for that pose reversed; its error where the
     /// footprint lacks terrain.
     ///
@@ -398,7 +391,7 @@ impl Robot {
         if keeps == [false, false] {
             return Ok(keeps);
         }
-        let clearance = placed.clearance(self, field, Some(self.min_clearance));
+        let clearance = placed.clearance(self, &self.belly_uv, field, Some(self.min_clearance));
         let pose = RobotPose { clearance, ..pose };
         Ok([
             keeps[0] && self.violation(&pose).is_none(),
@@ -440,7 +433,9 @@ impl Robot {
         };
         Some(Placed::new(self, &heights, belly))
     }
+}
 
+impl Robot {
     /// The pose computed the plain way, as it is defined: every one of the 77 samples
     /// evaluated with [`Heightfield::height`], the error of the first sample without one. The
     /// path where a sample has no height (for its error), and the tests' reference.
@@ -459,8 +454,9 @@ impl Robot {
         }
         let mut belly = [0.0; BELLY];
         belly.copy_from_slice(&heights[PATCH_SAMPLES..]);
-        let placed = Placed::new(self, &heights, Belly::Heights(belly));
-        let clearance = placed.clearance(self, field, None);
+        let placed = Placed::new_reference(self, &heights, Belly::Heights(belly));
+        let belly_uv = std::array::from_fn(|k| self.belly_uv(k));
+        let clearance = placed.clearance(self, &belly_uv, field, None);
         Ok(placed.pose(self, p, yaw, clearance))
     }
 
@@ -656,7 +652,7 @@ mod tests {
     #[ignore = "statistics for the docs, not a check"]
     fn belly_bound_stats() {
         use crate::{SyntheticKind, synthetic};
-        let robot = Robot::default();
+        let robot = Robot::default().prepare();
         for (res, side, seed) in [(0.1, 51.1, 1), (0.25, 40.0, 7)] {
             let grid = synthetic(SyntheticKind::Hills, [side, side], res, seed).unwrap();
             let field = Heightfield::new(grid, Interpolation::Bicubic);
@@ -678,8 +674,9 @@ mod tests {
                             others_fail += 1;
                             continue;
                         }
-                        let c = placed.clearance(&robot, &field, Some(robot.min_clearance));
-                        let exact = placed.clearance(&robot, &field, None);
+                        let uv = &robot.belly_uv;
+                        let c = placed.clearance(&robot, uv, &field, Some(robot.min_clearance));
+                        let exact = placed.clearance(&robot, uv, &field, None);
                         if c != exact {
                             bounded += 1;
                         }

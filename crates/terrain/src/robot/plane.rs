@@ -208,7 +208,8 @@ impl Facets {
     pub(crate) fn resting_plane(&self, z: &[f64; WHEEL_COUNT]) -> Plane {
         let scale = z.iter().fold(self.uv_scale, |m, z| m.max(z.abs()));
         let tol = 1e-9 * scale;
-        let mut best: Option<(Plane, f64)> = None;
+        // The best plane so far, its b² + c² and (once asked for) its tilt `hypot(b, c)`.
+        let mut best: Option<(Plane, f64, Option<f64>)> = None;
         for t in &self.facets[..self.len] {
             let [i, j, k] = t.wheels;
             let (dz1, dz2) = (z[j] - z[i], z[k] - z[i]);
@@ -219,30 +220,49 @@ impl Facets {
                 b,
                 c,
             };
-            let tilt = match best {
-                None => None,
-                Some((best, best_tilt)) => {
-                    if plane.a < best.a - tol {
-                        None
-                    } else if plane.a <= best.a + tol {
-                        let tilt = plane.b.hypot(plane.c);
-                        if tilt < best_tilt {
-                            Some(tilt)
+            let square = b * b + c * c;
+            let mut tilt = None;
+            if let Some((best, best_square, best_tilt)) = &mut best {
+                // Better when lower beyond the tolerance, or as high and less tilted.
+                if plane.a < best.a - tol {
+                } else if plane.a <= best.a + tol {
+                    // As high over the centre: the better is the less tilted by `hypot`. That
+                    // is within an ulp of √(b² + c²), and the rounded sum of squares, when a
+                    // normal number, within a few ulps of b² + c²: squares 1e-12 apart
+                    // (relative) order the hypots the same way.
+                    let by_squares = if square.is_normal() && best_square.is_normal() {
+                        if square < *best_square * (1.0 - 1e-12) {
+                            Some(true)
+                        } else if square > *best_square * (1.0 + 1e-12) {
+                            Some(false)
                         } else {
-                            continue;
+                            None
                         }
                     } else {
+                        None
+                    };
+                    let less = match by_squares {
+                        Some(less) => less,
+                        None => {
+                            let own = plane.b.hypot(plane.c);
+                            tilt = Some(own);
+                            own < *best_tilt.get_or_insert_with(|| best.b.hypot(best.c))
+                        }
+                    };
+                    if !less {
                         continue;
                     }
+                } else {
+                    continue;
                 }
-            };
+            }
             if (0..WHEEL_COUNT).any(|s| z[s] > plane.at(self.uv[s][0], self.uv[s][1]) + tol) {
                 continue;
             }
-            best = Some((plane, tilt.unwrap_or_else(|| plane.b.hypot(plane.c))));
+            best = Some((plane, square, tilt));
         }
         match best {
-            Some((plane, _)) => plane,
+            Some((plane, _, _)) => plane,
             None => least_squares_plane(&std::array::from_fn(|i| {
                 [self.uv[i][0], self.uv[i][1], z[i]]
             })),

@@ -287,6 +287,7 @@ fn check_robot_endpoint(robot: &Robot, field: &Heightfield, p: Point2<f64>) -> R
     }
     let mut best: Option<(f64, f64, RobotViolation)> = None;
     let mut unknown = None;
+    let robot = robot.prepare();
     for k in 0..ENDPOINT_HEADINGS {
         let yaw = std::f64::consts::TAU * k as f64 / ENDPOINT_HEADINGS as f64;
         match robot.pose_unchecked(field, p, yaw) {
@@ -402,22 +403,10 @@ impl std::fmt::Display for Violation {
     }
 }
 
-/// The robot's pose at `p` heading `yaw`, as a violation if it breaks a limit or lacks terrain
-/// (the robot prepared for this one pose: see [`prepared_pose_violation`]).
-#[inline]
-pub(crate) fn robot_pose_violation(
-    robot: &Robot,
-    field: &Heightfield,
-    p: Point2<f64>,
-    yaw: f64,
-) -> Option<Violation> {
-    prepared_pose_violation(&robot.prepare(), field, p, yaw)
-}
-
 /// The prepared robot's pose at `p` heading `yaw`, as a violation if it breaks a limit or lacks
 /// terrain.
 #[inline]
-pub(crate) fn prepared_pose_violation(
+pub(crate) fn robot_pose_violation(
     robot: &PreparedRobot,
     field: &Heightfield,
     p: Point2<f64>,
@@ -582,7 +571,7 @@ impl PreparedLimits {
             if certificate.certifies(field, p) {
                 None
             } else {
-                prepared_pose_violation(robot, field, p, yaw)
+                robot_pose_violation(robot, field, p, yaw)
             }
         })
     }

@@ -1,6 +1,6 @@
 //! Times the robot's pose on synthetic Hills: every node of a 256² grid at 0.1 m at four
 //! headings, several rounds; prints the median time per pose and a checksum of the poses, then
-//! the same for the decision alone (`Robot::pose_keeps_limits`, both ways) and how many poses
+//! the same for the decision alone (`PreparedRobot::pose_keeps_limits`, both ways) and how many poses
 //! keep the limits.
 //!
 //!     cargo run --release -p roughplan-terrain --example pose_profile [ROUNDS] [pose|decision]
@@ -21,7 +21,8 @@ fn main() {
     let run = |name: &str| only.as_deref().is_none_or(|o| o == name);
     let grid = synthetic(SyntheticKind::Hills, [25.5, 25.5], 0.1, 1).expect("a valid size");
     let field = Heightfield::new(grid, Interpolation::Bicubic);
-    let robot = Robot::default();
+    // Prepared once, as the planners do (`Robot::pose_unchecked` prepares it for each call).
+    let robot = Robot::default().prepare();
     let g = field.grid();
     // Every node at four headings: `each(p, yaw)` for each, the sum of what it returns.
     let sweep = |each: &dyn Fn(Point2<f64>, f64) -> Option<f64>| {

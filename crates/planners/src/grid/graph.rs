@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicU16, Ordering};
 use nalgebra::Point2;
 use std::sync::Arc;
 
-use roughplan_terrain::{Heightfield, Robot, RobotCertificate};
+use roughplan_terrain::{Heightfield, PreparedRobot, RobotCertificate};
 
 use crate::limits::{PreparedLimits, robot_pose_violation};
 use crate::{Limits, PlanError};
@@ -134,7 +134,7 @@ impl<'a> Graph<'a> {
     /// of 45 degrees from +x), keeps its limits (cached).
     fn node_pose_allowed(
         &self,
-        robot: &Robot,
+        robot: &PreparedRobot,
         k: usize,
         (ix, iy): (usize, usize),
         heading: usize,
@@ -170,7 +170,7 @@ impl<'a> Graph<'a> {
     /// the edge's heading, and any in between when the edge is longer than the pose spacing.
     fn edge_poses_allowed(
         &self,
-        robot: &Robot,
+        robot: &PreparedRobot,
         ka: usize,
         kb: usize,
         a: (usize, usize),

@@ -77,8 +77,9 @@ impl Metric for Traversability {
         let length = (b - a).norm();
         let mut total = 0.0;
         let mut count = 0usize;
-        for (p, yaw) in Limits::robot_poses(&self.robot, a, b) {
-            let pose = self.robot.pose_unchecked(field, p, yaw).ok()?;
+        let robot = self.robot.prepare();
+        for (p, yaw) in Limits::robot_poses(&robot, a, b) {
+            let pose = robot.pose_unchecked(field, p, yaw).ok()?;
             total += self.risk(&pose);
             count += 1;
         }

@@ -358,7 +358,7 @@ impl<'a> Graph<'a> {
 mod tests {
     use super::*;
     use crate::metric::test_support::field_of;
-    use roughplan_terrain::{ElevationGrid, Interpolation};
+    use roughplan_terrain::{ElevationGrid, Interpolation, Robot};
 
     /// With a robot, the cached per-node, per-heading poses give every edge the same answer as
     /// the public segment check, direction by direction (uphill and downhill differ).

@@ -7,7 +7,9 @@
 use nalgebra::Point2;
 use parry2d_f64::math::Vector2;
 use parry2d_f64::utils::{point_in_poly2d, segments_intersection2d};
-use roughplan_terrain::{Heightfield, PoseFrame, Robot, RobotViolation, SlopeLimit, TerrainError};
+use roughplan_terrain::{
+    Heightfield, PoseFrame, PreparedRobot, Robot, RobotViolation, SlopeLimit, TerrainError,
+};
 
 use crate::PlanError;
 
@@ -157,7 +159,7 @@ impl Limits {
         PreparedLimits {
             slope: self.max_slope_deg.map(SlopeLimit::new),
             zones: self.no_go.iter().map(|z| Zone::new(z)).collect(),
-            robot: self.robot.map(Box::new),
+            robot: self.robot.map(|r| Box::new(r.prepare())),
         }
     }
 
@@ -285,6 +287,7 @@ fn check_robot_endpoint(robot: &Robot, field: &Heightfield, p: Point2<f64>) -> R
     }
     let mut best: Option<(f64, f64, RobotViolation)> = None;
     let mut unknown = None;
+    let robot = robot.prepare();
     for k in 0..ENDPOINT_HEADINGS {
         let yaw = std::f64::consts::TAU * k as f64 / ENDPOINT_HEADINGS as f64;
         match robot.pose_unchecked(field, p, yaw) {
@@ -400,11 +403,11 @@ impl std::fmt::Display for Violation {
     }
 }
 
-/// The robot's pose at `p` heading as `frame` (the robot's [`Robot::pose_frame`] on `field`:
-/// one per segment), as a violation if it breaks a limit or lacks terrain.
+/// The prepared robot's pose at `p` heading as `frame` (the robot's [`Robot::pose_frame`] on
+/// `field`: one per segment), as a violation if it breaks a limit or lacks terrain.
 #[inline]
 pub(crate) fn robot_pose_violation(
-    robot: &Robot,
+    robot: &PreparedRobot,
     field: &Heightfield,
     p: Point2<f64>,
     frame: &PoseFrame,
@@ -523,7 +526,7 @@ pub struct PreparedLimits {
     slope: Option<SlopeLimit>,
     zones: Vec<Zone>,
     /// Boxed: a robot is 14 numbers, and the prepared limits travel by value.
-    robot: Option<Box<Robot>>,
+    robot: Option<Box<PreparedRobot>>,
 }
 
 impl PreparedLimits {
@@ -547,8 +550,8 @@ impl PreparedLimits {
         self.slope.is_none() && self.zones.is_empty() && self.robot.is_none()
     }
 
-    /// The robot, if its limits apply.
-    pub fn robot(&self) -> Option<&Robot> {
+    /// The robot, if its limits apply, prepared for its poses (it reads as the [`Robot`]).
+    pub fn robot(&self) -> Option<&PreparedRobot> {
         self.robot.as_deref()
     }
 

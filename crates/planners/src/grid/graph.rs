@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicU16, Ordering};
 use nalgebra::Point2;
 use std::sync::Arc;
 
-use roughplan_terrain::{Heightfield, PoseFrame, Robot, RobotCertificate};
+use roughplan_terrain::{Heightfield, PoseFrame, PreparedRobot, RobotCertificate};
 
 use crate::limits::{PreparedLimits, robot_pose_violation};
 use crate::{Limits, PlanError};
@@ -143,11 +143,11 @@ impl<'a> Graph<'a> {
     /// True when the robot's pose at node `k` = `(ix, iy)`, heading `heading` (0..8, in steps
     /// of 45 degrees from +x), keeps its limits (cached). The poses along one axis are computed
     /// for the node's whole block of `POSE_TILE`² nodes at once
-    /// ([`Robot::node_poses_keep_limits`]: the decisions of `Robot::pose_keeps_limits` at the
+    /// ([`PreparedRobot::node_poses_keep_limits`]: the decisions of `Robot::pose_keeps_limits` at the
     /// nodes, bit for bit).
     fn node_pose_allowed(
         &self,
-        robot: &Robot,
+        robot: &PreparedRobot,
         k: usize,
         (ix, iy): (usize, usize),
         heading: usize,
@@ -186,7 +186,7 @@ impl<'a> Graph<'a> {
     /// the edge's heading, and any in between when the edge is longer than the pose spacing.
     fn edge_poses_allowed(
         &self,
-        robot: &Robot,
+        robot: &PreparedRobot,
         ka: usize,
         kb: usize,
         a: (usize, usize),
@@ -382,7 +382,7 @@ impl<'a> Graph<'a> {
 mod tests {
     use super::*;
     use crate::metric::test_support::field_of;
-    use roughplan_terrain::{ElevationGrid, Interpolation};
+    use roughplan_terrain::{ElevationGrid, Interpolation, Robot};
 
     /// With a robot, the cached per-node, per-heading poses give every edge the same answer as
     /// the public segment check, direction by direction (uphill and downhill differ).

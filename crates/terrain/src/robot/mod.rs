@@ -23,12 +23,13 @@
 
 mod certify;
 mod node_poses;
+mod plane;
 mod pose;
 
 pub(crate) use certify::CertificateCache;
 pub use certify::{PoseBounds, RobotCertificate};
 
-pub use pose::{PoseFrame, RobotPose, WHEEL_COUNT};
+pub use pose::{PoseFrame, PreparedRobot, RobotPose, WHEEL_COUNT};
 
 use crate::TerrainError;
 

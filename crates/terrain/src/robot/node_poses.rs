@@ -9,7 +9,7 @@
 
 use nalgebra::Point2;
 
-use super::Robot;
+use super::pose::PreparedRobot;
 use super::pose::{BELLY, Belly, PATCH_SAMPLES, Placed, PoseFrame, SAMPLES};
 use crate::Heightfield;
 use crate::heightfield::floor_i64;
@@ -17,7 +17,7 @@ use crate::heightfield::floor_i64;
 /// Nodes per row of a block computed in one pass.
 const ROW: usize = 16;
 
-impl Robot {
+impl PreparedRobot {
     /// The decisions of [`Robot::pose_keeps_limits_in`] at the nodes `(ix, iy)`,
     /// `ix0 <= ix < ix0 + w`, `iy0 <= iy < iy0 + h` (clipped to the grid), heading as `frame`:
     /// `out[(iy - iy0) * w + ix - ix0]` is `Some([forward, backward])`, or `None` where the
@@ -184,7 +184,7 @@ fn bilinear_row(h: &[f64], k: usize, nx: usize, [fu, fv]: [f64; 2], out: &mut [f
 mod tests {
     use super::*;
     use crate::test_rng::unit as rng;
-    use crate::{ElevationGrid, Interpolation, RobotPose};
+    use crate::{ElevationGrid, Interpolation, Robot, RobotPose};
 
     fn bits(q: &RobotPose) -> Vec<u64> {
         let mut v = vec![q.x, q.y, q.yaw, q.height, q.roll_deg, q.pitch_deg];
@@ -249,6 +249,7 @@ mod tests {
             robot.max_pitch_down_deg = 2.0 + 20.0 * rnd();
             robot.max_step = amp * rnd();
             robot.min_clearance = robot.ground_clearance * (1.2 * rnd() - 0.1);
+            let robot = robot.prepare();
             for k in 0..6 {
                 let yaw = if k < 4 {
                     std::f64::consts::FRAC_PI_4 * k as f64
@@ -276,7 +277,7 @@ mod tests {
                         assert_eq!((p.x, p.y), (gx, gy));
                         if let Some(placed) = placed {
                             in_rows += 1;
-                            let c = placed.clearance(&robot, &field, None);
+                            let c = placed.clearance(&robot, &robot.belly_uv, &field, None);
                             let fast = placed.pose(&robot, p, frame.yaw(), c);
                             let plain = robot.pose_unchecked(&field, p, yaw).unwrap();
                             assert_eq!(bits(&fast), bits(&plain), "case {case} yaw {yaw} at {p:?}");

@@ -9,8 +9,12 @@
 
 use nalgebra::Point2;
 
+use super::PoseBounds;
+use super::plane::Plane;
 use super::pose::PreparedRobot;
-use super::pose::{BELLY, Belly, PATCH_SAMPLES, Placed, PoseFrame, SAMPLES};
+#[cfg(test)]
+use super::pose::{BELLY, Belly, Placed};
+use super::pose::{NEIGHBOURS, PATCH_ALONG, PATCH_SAMPLES, PoseFrame, SAMPLES, WHEEL_COUNT};
 use crate::Heightfield;
 use crate::heightfield::floor_i64;
 
@@ -43,25 +47,141 @@ impl PreparedRobot {
             size[0],
             size[1]
         );
-        self.each_node_placed(field, frame, origin, size, |[x, y], p, placed| {
-            out[y * w + x] = match placed {
-                Some(placed) => Some(self.placed_keeps_limits(field, placed, p, frame.yaw())),
-                None => self.pose_keeps_limits_in(field, p, frame).ok(),
-            };
+        let mut keeps = [[false; 2]; ROW];
+        let mut scratch = RowScratch {
+            tops: [[0.0; ROW]; WHEEL_COUNT],
+            planes: [[[0.0; ROW]; 3]; 20],
+            gaps: [[0.0; ROW]; WHEEL_COUNT],
+        };
+        self.each_block_row(field, frame, origin, size, |visit| match visit {
+            Visit::Alone([x, y], p) => {
+                out[y * w + x] = self.pose_keeps_limits_in(field, p, frame).ok();
+            }
+            Visit::Row([x0, y], rows, n, batched) => {
+                self.row_keeps_limits(rows, n, &mut scratch, &mut keeps);
+                for (i, (&keeps, &batched)) in keeps.iter().zip(batched).enumerate() {
+                    if batched {
+                        out[y * w + x0 + i] = Some(keeps);
+                    }
+                }
+            }
         })
     }
 
-    /// For each node of the block (clipped to the grid), `each([x, y], p, placed)` with its
-    /// place in the block, its position and its wheels placed from the batched rows, or `None`
-    /// where the node's pose must be computed alone. True when some nodes were batched.
+    /// The decisions of [`PreparedRobot::placed_keeps_limits`] for the nodes of a row from
+    /// their samples' heights (`rows[s][i]`: sample `s` of node `i`), computed in loops over
+    /// the row's nodes: the wheel centres on their patches, each candidate plane of the
+    /// resting plane ([`Facets::row_planes`]), the choice among them per node (the very code
+    /// of [`Facets::resting_plane`]), then the gaps, step, tilt and the belly's clearance, by
+    /// the rounded operations of [`Placed::new`], [`Placed::pose`] and [`Placed::clearance`];
+    /// the limits are judged by [`Robot::bounds_violation`] on the bounds
+    /// [`PoseBounds::of`] gives for the pose and its reverse, so each decision is exactly
+    /// `violation(&pose).is_none()`. The roughness, which no limit reads, and the rest of the
+    /// pose are not computed.
     #[inline(always)]
-    fn each_node_placed(
+    fn row_keeps_limits(
+        &self,
+        rows: &[[f64; ROW]; SAMPLES],
+        n: usize,
+        scratch: &mut RowScratch,
+        keeps: &mut [[bool; 2]; ROW],
+    ) {
+        let RowScratch { tops, planes, gaps } = scratch;
+        const ALONG: usize = PATCH_ALONG.len();
+        // Each wheel's centre: the highest of its patch's samples lifted (`Placed::new`).
+        for (w, top) in tops.iter_mut().enumerate() {
+            *top = [f64::NEG_INFINITY; ROW];
+            for (row, lift) in rows[w * ALONG..(w + 1) * ALONG].iter().zip(&self.lifts) {
+                for (t, h) in top.iter_mut().zip(row) {
+                    *t = t.max(h + lift);
+                }
+            }
+        }
+        // The resting plane: every candidate for the row, then the choice per node.
+        self.facets.row_planes(tops, planes);
+        let (mut pa, mut pb, mut pc) = ([0.0; ROW], [0.0; ROW], [0.0; ROW]);
+        for m in 0..n {
+            let z = std::array::from_fn(|w| tops[w][m]);
+            let plane = self.facets.choose(&z, |t| Plane {
+                a: planes[t][0][m],
+                b: planes[t][1][m],
+                c: planes[t][2][m],
+            });
+            (pa[m], pb[m], pc[m]) = (plane.a, plane.b, plane.c);
+        }
+        // The gaps below the plane and the largest step between neighbours (`Placed::pose`).
+        let uv = self.wheel_xy();
+        for ((g, top), [u, v]) in gaps.iter_mut().zip(tops.iter()).zip(uv) {
+            for m in 0..ROW {
+                g[m] = pa[m] + pb[m] * u + pc[m] * v - top[m];
+            }
+        }
+        let mut step = [0.0f64; ROW];
+        for &(i, j) in &NEIGHBOURS {
+            for m in 0..ROW {
+                step[m] = step[m].max((gaps[i][m] - gaps[j][m]).abs());
+            }
+        }
+        // The belly's clearance (`Placed::clearance` on the heights).
+        let mut tilt_cos = [0.0; ROW];
+        let mut bottom_offset = [0.0; ROW];
+        let lowered = self.ground_clearance - self.wheel_radius;
+        for m in 0..ROW {
+            tilt_cos[m] = 1.0 / (1.0 + pb[m] * pb[m] + pc[m] * pc[m]).sqrt();
+            bottom_offset[m] = lowered / tilt_cos[m];
+        }
+        let mut clearance = [f64::INFINITY; ROW];
+        for (&(u, v), row) in self.belly_uv.iter().zip(&rows[PATCH_SAMPLES..]) {
+            for m in 0..ROW {
+                let bottom = pa[m] + pb[m] * u + pc[m] * v + bottom_offset[m];
+                clearance[m] = clearance[m].min((bottom - row[m]) * tilt_cos[m]);
+            }
+        }
+        // The limits (`PreparedRobot::placed_keeps_limits`).
+        for m in 0..n {
+            let (b, c) = (pb[m], pc[m]);
+            let roll_deg = (c / (1.0 + b * b).sqrt()).atan().to_degrees();
+            let pitch_deg = b.atan().to_degrees();
+            let bounds = |clearance: f64| {
+                let forward = PoseBounds {
+                    roll_deg: roll_deg.abs(),
+                    pitch_up_deg: pitch_deg,
+                    pitch_down_deg: -pitch_deg,
+                    step: step[m],
+                    roughness: 0.0,
+                    clearance,
+                };
+                // `PoseBounds::of` the reversed pose: roll and pitch of opposite sign.
+                let backward = PoseBounds {
+                    roll_deg: (-roll_deg).abs(),
+                    pitch_up_deg: -pitch_deg,
+                    pitch_down_deg: -(-pitch_deg),
+                    ..forward
+                };
+                [forward, backward]
+            };
+            let other = bounds(f64::INFINITY).map(|b| self.bounds_violation(&b).is_none());
+            keeps[m] = if other == [false, false] {
+                other
+            } else {
+                let [f, r] = bounds(clearance[m]).map(|b| self.bounds_violation(&b).is_none());
+                [other[0] && f, other[1] && r]
+            };
+        }
+    }
+
+    /// The block's nodes (clipped to the grid), visited once each: a row of up to [`ROW`]
+    /// nodes with the heights of their samples (`Visit::Row`, its nodes marked where they
+    /// are batched) or a node to be computed alone (`Visit::Alone`). True when some nodes
+    /// were batched.
+    #[inline(always)]
+    fn each_block_row(
         &self,
         field: &Heightfield,
         frame: &PoseFrame,
         [ix0, iy0]: [usize; 2],
         [w, h]: [usize; 2],
-        mut each: impl FnMut([usize; 2], Point2<f64>, Option<&Placed>),
+        mut each: impl FnMut(Visit<'_>),
     ) -> bool {
         let g = field.grid();
         let (nx, ny) = (g.nx(), g.ny());
@@ -120,7 +240,7 @@ impl PreparedRobot {
         for y in 0..h1 {
             for x in 0..w1 {
                 if !(ys.0 <= y && y < ys.1 && xs.0 <= x && x < xs.1) {
-                    each([x, y], node(ix0 + x, iy0 + y), None);
+                    each(Visit::Alone([x, y], node(ix0 + x, iy0 + y)));
                 }
             }
         }
@@ -138,24 +258,76 @@ impl PreparedRobot {
                     let k = (iy as i64 + c[1]) as usize * nx + (ix as i64 + c[0]) as usize;
                     bilinear_row(heights, k, nx, *f, &mut row[..n]);
                 }
-                for i in 0..n {
+                let mut batched = [false; ROW];
+                for (i, batched) in batched[..n].iter_mut().enumerate() {
                     let p = node(ix + i, iy);
                     // The general pose's centre must be this node with no remainder (true on
                     // any sane grid; a node too far from the origin for its coordinates to
                     // snap is computed alone).
-                    if field.centre_split(p) != Some(([(ix + i) as i64, iy as i64], [0.0, 0.0])) {
-                        each([x0 + i, y], p, None);
-                        continue;
+                    *batched =
+                        field.centre_split(p) == Some(([(ix + i) as i64, iy as i64], [0.0, 0.0]));
+                    if !*batched {
+                        each(Visit::Alone([x0 + i, y], p));
                     }
+                }
+                each(Visit::Row([x0, y], &rows, n, &batched));
+            }
+        }
+        true
+    }
+}
+
+/// The working arrays of [`PreparedRobot::row_keeps_limits`] (kept over a block's rows).
+struct RowScratch {
+    tops: [[f64; ROW]; WHEEL_COUNT],
+    planes: [[[f64; ROW]; 3]; 20],
+    gaps: [[f64; ROW]; WHEEL_COUNT],
+}
+
+/// A visit of [`PreparedRobot::each_block_row`].
+enum Visit<'a> {
+    /// A node (its place in the block and its position) whose pose is computed alone.
+    Alone([usize; 2], Point2<f64>),
+    /// The `n` nodes of a row from the block's place `[x0, y]` on: their samples' heights
+    /// (`rows[s][i]`, sample `s` of node `x0 + i`; the entries past `n` are stale) and which
+    /// of them are batched (the others are visited alone).
+    Row(
+        [usize; 2],
+        &'a [[f64; ROW]; SAMPLES],
+        usize,
+        &'a [bool; ROW],
+    ),
+}
+
+#[cfg(test)]
+impl PreparedRobot {
+    /// For each node of the block (clipped to the grid), `each([x, y], p, placed)` with its
+    /// place in the block, its position and its wheels placed from the batched rows (the way
+    /// a single pose places them), or `None` where the node's pose is computed alone. True
+    /// when some nodes were batched.
+    fn each_node_placed(
+        &self,
+        field: &Heightfield,
+        frame: &PoseFrame,
+        origin: [usize; 2],
+        size: [usize; 2],
+        mut each: impl FnMut([usize; 2], Point2<f64>, Option<&Placed>),
+    ) -> bool {
+        let g = field.grid();
+        self.each_block_row(field, frame, origin, size, |visit| match visit {
+            Visit::Alone(at, p) => each(at, p, None),
+            Visit::Row([x0, y], rows, n, batched) => {
+                for i in (0..n).filter(|&i| batched[i]) {
+                    let [x, y] = [x0 + i, y];
+                    let [px, py] = g.node_position(origin[0] + x, origin[1] + y);
                     let sample: [f64; SAMPLES] = std::array::from_fn(|s| rows[s][i]);
                     let mut belly = [0.0; BELLY];
                     belly.copy_from_slice(&sample[PATCH_SAMPLES..]);
                     let placed = Placed::new(self, &sample, Belly::Heights(belly));
-                    each([x0 + i, y], p, Some(&placed));
+                    each([x, y], Point2::new(px, py), Some(&placed));
                 }
             }
-        }
-        true
+        })
     }
 }
 
@@ -191,6 +363,108 @@ mod tests {
         v.extend([q.step, q.clearance, q.roughness]);
         v.extend(q.wheel_support);
         v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// The row decisions are [`PreparedRobot::placed_keeps_limits`]'s on the same heights,
+    /// node by node, for heights made to tie and to sit on the limits: random; from a handful
+    /// of values (equal wheel tops, so resting-plane candidates of equal height and tilt);
+    /// planes (every candidate gives the same height over the centre); planes with one wheel
+    /// raised by a step near `max_step`; random rows with the limits set to the row's own
+    /// roll, pitch, step or clearance at one node (a decision on the boundary). Deliberately
+    /// breaking a rounding (`a + (b u + c v)` for a gap, a step scaled by 1 + 1e-15) fails it.
+    #[test]
+    fn row_decisions_are_the_placed_decisions() {
+        let mut rnd = rng(1313);
+        let grid = ElevationGrid::from_heights(vec![0.0; 16], 4, 4, 0.1, [0.0, 0.0]).unwrap();
+        let field = Heightfield::new(grid, Interpolation::Bilinear);
+        let mut scratch = RowScratch {
+            tops: [[0.0; ROW]; WHEEL_COUNT],
+            planes: [[[0.0; ROW]; 3]; 20],
+            gaps: [[0.0; ROW]; WHEEL_COUNT],
+        };
+        let (mut kept, mut failed, mut boundary) = (0, 0, 0);
+        for case in 0..4000 {
+            let mut robot = Robot::default();
+            if case % 3 == 1 {
+                robot.wheelbase *= 0.5 + rnd();
+                robot.track_width = robot.wheel_width + 0.4 * rnd() + 0.05;
+                robot.wheel_radius *= 0.5 + rnd();
+            }
+            robot.max_roll_deg = 1.0 + 30.0 * rnd();
+            robot.max_pitch_up_deg = 1.0 + 30.0 * rnd();
+            robot.max_pitch_down_deg = 1.0 + 30.0 * rnd();
+            robot.max_step = 0.001 + 0.1 * rnd();
+            robot.min_clearance = robot.ground_clearance * rnd();
+            let uv = robot.wheel_xy();
+            let prepared = robot.prepare();
+            let (a, b, c) = (rnd() - 0.5, rnd() - 0.5, rnd() - 0.5);
+            let raised = (rnd() * 6.0) as usize;
+            let mut rows = [[0.0f64; ROW]; SAMPLES];
+            for (s, row) in rows.iter_mut().enumerate() {
+                let (u, v) = if s < PATCH_SAMPLES {
+                    let w = s / PATCH_ALONG.len();
+                    (uv[w][0], uv[w][1])
+                } else {
+                    prepared.belly_uv[s - PATCH_SAMPLES]
+                };
+                for h in row.iter_mut() {
+                    *h = match case % 5 {
+                        0 | 4 => 0.3 * (rnd() - 0.5),
+                        1 => [0.0, 0.05, 0.1][(rnd() * 3.0) as usize],
+                        2 => a + b * u + c * v,
+                        _ => {
+                            let lift = if s / PATCH_ALONG.len() == raised && s < PATCH_SAMPLES {
+                                2.0 * robot.max_step * (0.9 + 0.2 * rnd())
+                            } else {
+                                0.0
+                            };
+                            a + b * u + c * v + lift
+                        }
+                    };
+                }
+            }
+            let placed_keeps = |prepared: &PreparedRobot, m: usize| {
+                let sample: [f64; SAMPLES] = std::array::from_fn(|s| rows[s][m]);
+                let mut belly = [0.0; BELLY];
+                belly.copy_from_slice(&sample[PATCH_SAMPLES..]);
+                let placed = Placed::new(prepared, &sample, Belly::Heights(belly));
+                let c = placed.clearance(prepared, &prepared.belly_uv, &field, None);
+                let pose = placed.pose(prepared, Point2::new(0.0, 0.0), 0.0, c);
+                (
+                    prepared.placed_keeps_limits(&field, &placed, Point2::origin(), 0.0),
+                    pose,
+                )
+            };
+            // A limit set to a node's own value: the decision on the boundary.
+            let prepared = if case % 5 == 4 {
+                let (_, pose) = placed_keeps(&prepared, (rnd() * ROW as f64) as usize);
+                let mut robot = robot;
+                match case % 4 {
+                    0 => robot.max_roll_deg = pose.roll_deg.abs(),
+                    1 if pose.pitch_deg > 0.0 => robot.max_pitch_up_deg = pose.pitch_deg,
+                    1 => robot.max_pitch_down_deg = -pose.pitch_deg,
+                    2 => robot.max_step = pose.step,
+                    _ => robot.min_clearance = pose.clearance.max(0.0),
+                }
+                boundary += 1;
+                robot.prepare()
+            } else {
+                prepared
+            };
+            let n = 1 + case % ROW;
+            let mut keeps = [[true, false]; ROW];
+            prepared.row_keeps_limits(&rows, n, &mut scratch, &mut keeps);
+            for (m, keeps) in keeps[..n].iter().enumerate() {
+                let (plain, _) = placed_keeps(&prepared, m);
+                assert_eq!(*keeps, plain, "case {case} node {m}");
+                kept += keeps.iter().filter(|&&k| k).count();
+                failed += keeps.iter().filter(|&&k| !k).count();
+            }
+        }
+        assert!(
+            kept > 3000 && failed > 3000 && boundary > 500,
+            "{kept} {failed}"
+        );
     }
 
     /// The batched poses at nodes are bit for bit the general pose at the node's position

@@ -206,20 +206,65 @@ impl Facets {
     /// better plane (both tests are pure, so the order of the two does not matter).
     #[inline]
     pub(crate) fn resting_plane(&self, z: &[f64; WHEEL_COUNT]) -> Plane {
+        self.choose(z, |t| self.facet_plane(t, z))
+    }
+
+    /// The plane of candidate `t` through the wheel centres of heights `z`: the rounded
+    /// operations of [`Plane::through`] on the layout's part.
+    #[inline(always)]
+    fn facet_plane(&self, t: usize, z: &[f64; WHEEL_COUNT]) -> Plane {
+        let t = &self.facets[t];
+        let [i, j, k] = t.wheels;
+        let (dz1, dz2) = (z[j] - z[i], z[k] - z[i]);
+        let b = (dz1 * t.dv2 - dz2 * t.dv1) / t.det;
+        let c = (t.du1 * dz2 - t.du2 * dz1) / t.det;
+        Plane {
+            a: z[i] - b * t.pu - c * t.pv,
+            b,
+            c,
+        }
+    }
+
+    /// The planes of every candidate for `N` sets of heights at once: `out[t][0..3][m]` is
+    /// the `a`, `b`, `c` of candidate `t`'s plane for the heights `z[..][m]`, bit for bit
+    /// [`Facets::facet_plane`] (the same rounded operations, in loops over `m` that
+    /// vectorise).
+    #[inline(always)]
+    pub(crate) fn row_planes<const N: usize>(
+        &self,
+        z: &[[f64; N]; WHEEL_COUNT],
+        out: &mut [[[f64; N]; 3]; 20],
+    ) {
+        for (t, o) in self.facets[..self.len].iter().zip(out.iter_mut()) {
+            let [i, j, k] = t.wheels;
+            let (zi, zj, zk) = (&z[i], &z[j], &z[k]);
+            let [oa, ob, oc] = o;
+            for m in 0..N {
+                let (dz1, dz2) = (zj[m] - zi[m], zk[m] - zi[m]);
+                let b = (dz1 * t.dv2 - dz2 * t.dv1) / t.det;
+                let c = (t.du1 * dz2 - t.du2 * dz1) / t.det;
+                oa[m] = zi[m] - b * t.pu - c * t.pv;
+                ob[m] = b;
+                oc[m] = c;
+            }
+        }
+    }
+
+    /// The choice of [`Facets::resting_plane`] among the candidates' planes `plane_of(t)`
+    /// (which must be [`Facets::facet_plane`]'s for the heights `z`), the fallback included.
+    #[inline(always)]
+    pub(crate) fn choose(
+        &self,
+        z: &[f64; WHEEL_COUNT],
+        plane_of: impl Fn(usize) -> Plane,
+    ) -> Plane {
         let scale = z.iter().fold(self.uv_scale, |m, z| m.max(z.abs()));
         let tol = 1e-9 * scale;
         // The best plane so far, its b² + c² and (once asked for) its tilt `hypot(b, c)`.
         let mut best: Option<(Plane, f64, Option<f64>)> = None;
-        for t in &self.facets[..self.len] {
-            let [i, j, k] = t.wheels;
-            let (dz1, dz2) = (z[j] - z[i], z[k] - z[i]);
-            let b = (dz1 * t.dv2 - dz2 * t.dv1) / t.det;
-            let c = (t.du1 * dz2 - t.du2 * dz1) / t.det;
-            let plane = Plane {
-                a: z[i] - b * t.pu - c * t.pv,
-                b,
-                c,
-            };
+        for t in 0..self.len {
+            let plane = plane_of(t);
+            let (b, c) = (plane.b, plane.c);
             let square = b * b + c * c;
             let mut tilt = None;
             if let Some((best, best_square, best_tilt)) = &mut best {
@@ -278,6 +323,54 @@ mod tests {
 
     fn bits(p: Plane) -> [u64; 3] {
         [p.a.to_bits(), p.b.to_bits(), p.c.to_bits()]
+    }
+
+    /// The candidates' planes for a row of height sets are each [`Facets::facet_plane`]'s
+    /// bit for bit, and the choice among them the prepared plane, on random layouts and
+    /// heights (random, from a handful of values, planes).
+    #[test]
+    fn row_planes_are_the_facet_planes_bit_for_bit() {
+        let mut rnd = rng(1314);
+        for case in 0..500 {
+            let mut robot = Robot::default();
+            if case % 2 == 1 {
+                robot.wheelbase = 0.01 + 2.0 * rnd();
+                robot.track_width = 0.01 + 2.0 * rnd();
+            }
+            let uv = robot.wheel_xy();
+            let facets = Facets::new(uv);
+            let mut z = [[0.0; 8]; WHEEL_COUNT];
+            let (a, b, c) = (rnd() - 0.5, rnd() - 0.5, rnd() - 0.5);
+            for (w, row) in z.iter_mut().enumerate() {
+                for h in row.iter_mut() {
+                    *h = match case % 3 {
+                        0 => rnd() - 0.5,
+                        1 => [0.0, 0.05, 0.1][(rnd() * 3.0) as usize],
+                        _ => a + b * uv[w][0] + c * uv[w][1],
+                    };
+                }
+            }
+            let mut out = [[[f64::NAN; 8]; 3]; 20];
+            facets.row_planes(&z, &mut out);
+            for m in 0..8 {
+                let zm = std::array::from_fn(|w| z[w][m]);
+                for (t, o) in out[..facets.len()].iter().enumerate() {
+                    let p = facets.facet_plane(t, &zm);
+                    assert_eq!(bits(p), [o[0][m], o[1][m], o[2][m]].map(f64::to_bits));
+                }
+                let chosen = facets.choose(&zm, |t| Plane {
+                    a: out[t][0][m],
+                    b: out[t][1][m],
+                    c: out[t][2][m],
+                });
+                assert_eq!(
+                    bits(chosen),
+                    bits(resting_plane(&std::array::from_fn(|w| {
+                        [uv[w][0], uv[w][1], zm[w]]
+                    })))
+                );
+            }
+        }
     }
 
     /// The prepared facets give the reference's plane bit for bit: random robots (from a

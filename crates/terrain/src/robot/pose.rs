@@ -13,7 +13,7 @@ use crate::{Heightfield, TerrainError};
 pub const WHEEL_COUNT: usize = 6;
 
 /// Pairs of neighbouring wheels along a side (front–middle, middle–rear).
-const NEIGHBOURS: [(usize, usize); 4] = [(0, 1), (1, 2), (3, 4), (4, 5)];
+pub(super) const NEIGHBOURS: [(usize, usize); 4] = [(0, 1), (1, 2), (3, 4), (4, 5)];
 
 /// Along-track offsets of the contact-patch samples, as fractions of the wheel radius.
 pub(crate) const PATCH_ALONG: [f64; 7] = [-0.9, -0.6, -0.3, 0.0, 0.3, 0.6, 0.9];
@@ -111,8 +111,8 @@ pub(super) enum Belly {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PreparedRobot {
     robot: Robot,
-    lifts: [f64; PATCH_ALONG.len()],
-    facets: Facets,
+    pub(super) lifts: [f64; PATCH_ALONG.len()],
+    pub(super) facets: Facets,
     pub(super) belly_uv: [(f64, f64); BELLY],
 }
 

@@ -93,7 +93,7 @@ impl PreparedRobot {
             *top = [f64::NEG_INFINITY; ROW];
             for (row, lift) in rows[w * ALONG..(w + 1) * ALONG].iter().zip(&self.lifts) {
                 for (t, h) in top.iter_mut().zip(row) {
-                    *t = t.max(h + lift);
+                    *t = above(*t, h + lift);
                 }
             }
         }
@@ -119,7 +119,7 @@ impl PreparedRobot {
         let mut step = [0.0f64; ROW];
         for &(i, j) in &NEIGHBOURS {
             for m in 0..ROW {
-                step[m] = step[m].max((gaps[i][m] - gaps[j][m]).abs());
+                step[m] = above(step[m], (gaps[i][m] - gaps[j][m]).abs());
             }
         }
         // The belly's clearance (`Placed::clearance` on the heights).
@@ -134,7 +134,7 @@ impl PreparedRobot {
         for (&(u, v), row) in self.belly_uv.iter().zip(&rows[PATCH_SAMPLES..]) {
             for m in 0..ROW {
                 let bottom = pa[m] + pb[m] * u + pc[m] * v + bottom_offset[m];
-                clearance[m] = clearance[m].min((bottom - row[m]) * tilt_cos[m]);
+                clearance[m] = below(clearance[m], (bottom - row[m]) * tilt_cos[m]);
             }
         }
         // The limits (`PreparedRobot::placed_keeps_limits`).
@@ -275,6 +275,24 @@ impl PreparedRobot {
         }
         true
     }
+}
+
+/// `t.max(x)` where `t` is not NaN and, if zero, `x` is not a zero of the other sign: `x`
+/// where it is greater, else `t` (a NaN `x` leaves `t`, as `max` does). One `maxpd` in a
+/// vectorised loop, where `max` also sorts out NaN operands. The row's maxima meet these
+/// conditions: they start at −∞ (wheel tops: a sample plus its lift, which is never −0 since
+/// the lift is at least +0) or at +0 (the step: absolute values, never −0).
+#[inline(always)]
+fn above(t: f64, x: f64) -> f64 {
+    if x > t { x } else { t }
+}
+
+/// `t.min(x)` where `t` is not NaN, up to the sign of a zero result: `x` where it is less,
+/// else `t`. The clearance starts at +∞; a zero clearance of either sign is judged alike
+/// (`clearance < min_clearance`), so the decisions are `min`'s.
+#[inline(always)]
+fn below(t: f64, x: f64) -> f64 {
+    if x < t { x } else { t }
 }
 
 /// The working arrays of [`PreparedRobot::row_keeps_limits`] (kept over a block's rows).

@@ -90,6 +90,20 @@ pub(crate) fn floor_i64(x: f64) -> i64 {
     t - i64::from((t as f64) > x)
 }
 
+/// [`floor_i64`] for `|x| < 2^51`, with the floor also as a float (the same integer): adding
+/// and subtracting 1.5 · 2^52 rounds `x` to an integer exactly (the sum's unit in the last
+/// place is 1), whose bits hold that integer; one less where it exceeds `x`. No conversion
+/// between integers and floats (each a few instructions for a checked cast).
+#[inline(always)]
+pub(crate) fn floor_small(x: f64) -> (i64, f64) {
+    const M: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52
+    let t = x + M;
+    let nearest = t - M;
+    let above = nearest > x;
+    let j = (t.to_bits() as i64).wrapping_sub(M.to_bits() as i64) - i64::from(above);
+    (j, if above { nearest - 1.0 } else { nearest })
+}
+
 /// A continuous heightfield over an [`ElevationGrid`].
 #[derive(Debug, Clone)]
 pub struct Heightfield {
@@ -804,6 +818,61 @@ impl Heightfield {
         self.locate_offset_general(cx, u, cy, v)
     }
 
+    /// True when every offset `d` with `reach[0] <= d <= reach[1]` (per axis) from the centre
+    /// split into `(base, r)` by [`Heightfield::centre_split`] lands in a cell inside the grid
+    /// and fully known: then [`Heightfield::locate_offset`] of each such offset is its first
+    /// answer, the cell `base + floor(r + d)` and the fraction `r + d − floor(r + d)`, with no
+    /// neighbour searched ([`Heightfield::locate_offset_inside`] computes just that). The
+    /// sample's cell is monotone in `d` (a rounded sum and `floor` both are), so the cells of
+    /// the two extreme offsets bound them all; one summed-area count
+    /// ([`Heightfield::unknown_cells_in`]) covers that range.
+    #[inline(always)]
+    pub(crate) fn offsets_inside(&self, base: [i64; 2], r: [f64; 2], reach: [[f64; 2]; 2]) -> bool {
+        let (nx, ny) = (self.grid.nx() as i64, self.grid.ny() as i64);
+        let cell =
+            |axis: usize, end: usize| base[axis].checked_add(floor_i64(r[axis] + reach[end][axis]));
+        let (Some(x0), Some(x1), Some(y0), Some(y1)) =
+            (cell(0, 0), cell(0, 1), cell(1, 0), cell(1, 1))
+        else {
+            return false;
+        };
+        // `floor_small`'s range (the sample coordinates lie between those of the extremes).
+        const SMALL: f64 = (1u64 << 50) as f64;
+        let small = |v: f64| v.abs() < SMALL;
+        small(r[0] + reach[0][0])
+            && small(r[0] + reach[1][0])
+            && small(r[1] + reach[0][1])
+            && small(r[1] + reach[1][1])
+            && x0 >= 0
+            && y0 >= 0
+            && x1 < nx - 1
+            && y1 < ny - 1
+            && (self.all_known
+                || self.unknown_cells_in(
+                    x0 as usize,
+                    y0 as usize,
+                    x1 as usize + 1,
+                    y1 as usize + 1,
+                ) == 0)
+    }
+
+    /// [`Heightfield::locate_offset`] of an offset that [`Heightfield::offsets_inside`] has
+    /// shown lands in a known cell inside the grid: the same cell and fractions, by the same
+    /// operations, without the checks.
+    #[inline(always)]
+    pub(crate) fn locate_offset_inside(base: [i64; 2], r: [f64; 2], d: [f64; 2]) -> Located {
+        let (x, y) = (r[0] + d[0], r[1] + d[1]);
+        let ((jx, fx), (jy, fy)) = (floor_small(x), floor_small(y));
+        let (u, v) = (x - fx, y - fy);
+        let (cx, cy) = (base[0].wrapping_add(jx), base[1].wrapping_add(jy));
+        Located {
+            ix: cx as usize,
+            iy: cy as usize,
+            u,
+            v,
+        }
+    }
+
     /// [`Heightfield::locate_offset`] where its cell is outside the grid or unknown.
     #[inline(never)]
     fn locate_offset_general(&self, cx: i64, u: f64, cy: i64, v: f64) -> Result<Located, bool> {
@@ -1318,6 +1387,47 @@ mod tests {
             }
         }
         ElevationGrid::from_heights(h, nx, ny, r, o).unwrap()
+    }
+
+    #[test]
+    fn floor_small_is_floor_i64_in_its_range() {
+        let mut xs = vec![
+            0.0, -0.0, 0.5, -0.5, 1.5, -1.5, 2.5, -2.5, 1.0, -1.0, 1e-300, -1e-300,
+        ];
+        for e in [
+            1.0f64,
+            3.0,
+            1e3,
+            1e9,
+            (1u64 << 50) as f64,
+            2.0f64.powi(51) - 1.0,
+        ] {
+            for x in [
+                e,
+                e + 0.5,
+                e - 0.5,
+                e * (1.0 + f64::EPSILON),
+                e * (1.0 - f64::EPSILON),
+            ] {
+                xs.extend([x, -x]);
+            }
+        }
+        let mut rnd = crate::test_rng::unit(77);
+        for _ in 0..100_000 {
+            let scale = 10f64.powf(16.0 * rnd() - 8.0);
+            xs.push(scale * (2.0 * rnd() - 1.0));
+            // Near integers and halves.
+            let k = (2000.0 * rnd() - 1000.0).round();
+            xs.push(k + [0.0, 0.5, 1e-12, -1e-12, 0.5 + 1e-12][(5.0 * rnd()) as usize]);
+        }
+        for x in xs {
+            if x.abs() >= 2.0f64.powi(51) {
+                continue;
+            }
+            let (j, f) = floor_small(x);
+            assert_eq!(j, floor_i64(x), "{x:e}");
+            assert_eq!(f.to_bits(), (floor_i64(x) as f64).to_bits(), "{x:e}");
+        }
     }
 
     #[test]

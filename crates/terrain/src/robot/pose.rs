@@ -5,7 +5,6 @@ use nalgebra::Point2;
 
 use super::Robot;
 use super::plane::{Facets, Plane, resting_plane};
-use crate::heightfield::Located;
 use crate::{Heightfield, TerrainError};
 
 /// The robot has six wheels: left front, left middle, left rear, right front, right middle,
@@ -95,12 +94,14 @@ pub(super) struct Placed {
     belly: Belly,
 }
 
-/// The belly's samples: their heights, or where they lie (to bound them first).
-// On the stack of one pose computation; boxing the larger variant would allocate per pose.
-#[allow(clippy::large_enum_variant)]
+/// The belly's samples: their heights, or the pose's centre split by
+/// [`Heightfield::centre_split`] when every sample of the pose lands in a known cell inside
+/// the grid ([`Heightfield::offsets_inside`]): the belly's samples are then located from the
+/// pose's frame when needed, and only their cells are read when the cells' height bounds
+/// decide.
 pub(super) enum Belly {
     Heights([f64; BELLY]),
-    Located([Located; BELLY]),
+    Inside { base: [i64; 2], r: [f64; 2] },
 }
 
 /// A robot with what every pose of it needs worked out once: the lift of each contact-patch
@@ -137,6 +138,14 @@ impl Placed {
     /// a disc of radius r resting on the highest), and the chassis plane resting on them.
     #[inline(always)]
     pub(super) fn new(model: &PreparedRobot, heights: &[f64; SAMPLES], belly: Belly) -> Placed {
+        let mut wheels = [0.0; PATCH_SAMPLES];
+        wheels.copy_from_slice(&heights[..PATCH_SAMPLES]);
+        Placed::new_wheels(model, &wheels, belly)
+    }
+
+    /// [`Placed::new`] from the contact patches' samples alone.
+    #[inline(always)]
+    fn new_wheels(model: &PreparedRobot, heights: &[f64; PATCH_SAMPLES], belly: Belly) -> Placed {
         Placed::new_with(
             &model.robot,
             &model.lifts,
@@ -150,7 +159,9 @@ impl Placed {
     /// plane by [`resting_plane`] from the six centres (the tests' reference).
     fn new_reference(robot: &Robot, heights: &[f64; SAMPLES], belly: Belly) -> Placed {
         let lifts = patch_lifts(robot.wheel_radius);
-        Placed::new_with(robot, &lifts, heights, belly, |centres, _| {
+        let mut wheels = [0.0; PATCH_SAMPLES];
+        wheels.copy_from_slice(&heights[..PATCH_SAMPLES]);
+        Placed::new_with(robot, &lifts, &wheels, belly, |centres, _| {
             resting_plane(centres)
         })
     }
@@ -159,7 +170,7 @@ impl Placed {
     fn new_with(
         robot: &Robot,
         lifts: &[f64; PATCH_ALONG.len()],
-        heights: &[f64; SAMPLES],
+        heights: &[f64; PATCH_SAMPLES],
         belly: Belly,
         plane_of: impl FnOnce(&[[f64; 3]; WHEEL_COUNT], &[f64; WHEEL_COUNT]) -> Plane,
     ) -> Placed {
@@ -232,6 +243,20 @@ impl Placed {
         field: &Heightfield,
         enough: Option<f64>,
     ) -> f64 {
+        self.clearance_in(robot, belly_uv, field, None, enough)
+    }
+
+    /// [`Placed::clearance`], the belly's samples located from `frame` (the pose's) when they
+    /// were not evaluated ([`Belly::Inside`]; NaN, which keeps no limit, without the frame).
+    #[inline(always)]
+    pub(super) fn clearance_in(
+        &self,
+        robot: &Robot,
+        belly_uv: &[(f64, f64); BELLY],
+        field: &Heightfield,
+        frame: Option<&PoseFrame>,
+        enough: Option<f64>,
+    ) -> f64 {
         let (plane, tilt_cos) = (self.plane, self.tilt_cos);
         let bottom_offset = (robot.ground_clearance - robot.wheel_radius) / tilt_cos;
         let bottom = |k: usize| {
@@ -245,10 +270,15 @@ impl Placed {
                     clearance = clearance.min((bottom(k) - h) * tilt_cos);
                 }
             }
-            Belly::Located(cells) => {
+            &Belly::Inside { base, r } => {
+                let Some(frame) = frame else {
+                    return f64::NAN;
+                };
+                let steps = &frame.steps[PATCH_SAMPLES..];
                 if let Some(enough) = enough {
                     let mut least = f64::INFINITY;
-                    for (k, c) in cells.iter().enumerate() {
+                    for (k, &d) in steps.iter().enumerate() {
+                        let c = Heightfield::locate_offset_inside(base, r, d);
                         let h = field.cell_height_bound(c.ix, c.iy);
                         least = least.min((bottom(k) - h) * tilt_cos);
                     }
@@ -256,7 +286,8 @@ impl Placed {
                         return least;
                     }
                 }
-                for (k, &c) in cells.iter().enumerate() {
+                for (k, &d) in steps.iter().enumerate() {
+                    let c = Heightfield::locate_offset_inside(base, r, d);
                     clearance =
                         clearance.min((bottom(k) - field.node_bilinear_located(c)) * tilt_cos);
                 }
@@ -376,10 +407,10 @@ impl PreparedRobot {
             &rebuilt
         };
         let yaw = frame.yaw;
-        let Some(placed) = self.place(field, p, frame, false) else {
+        let Some(placed) = self.place(field, p, frame) else {
             return self.pose_every_sample(field, p, frame);
         };
-        let clearance = placed.clearance(self, &self.belly_uv, field, None);
+        let clearance = placed.clearance_in(self, &self.belly_uv, field, Some(frame), None);
         Ok(placed.pose(self, p, yaw, clearance))
     }
 
@@ -419,14 +450,14 @@ impl PreparedRobot {
             rebuilt = self.pose_frame(field, frame.yaw);
             &rebuilt
         };
-        let Some(placed) = self.place(field, p, frame, true) else {
+        let Some(placed) = self.place(field, p, frame) else {
             let pose = self.pose_every_sample(field, p, frame)?;
             return Ok([
                 self.violation(&pose).is_none(),
                 self.violation(&pose.reversed()).is_none(),
             ]);
         };
-        Ok(self.placed_keeps_limits(field, &placed, p, frame.yaw))
+        Ok(self.placed_keeps_limits_in(field, &placed, p, Some(frame), frame.yaw))
     }
 
     /// The decision of [`Robot::pose_keeps_limits`] on the placed wheels (belly heights or
@@ -439,6 +470,20 @@ impl PreparedRobot {
         p: Point2<f64>,
         yaw: f64,
     ) -> [bool; 2] {
+        self.placed_keeps_limits_in(field, placed, p, None, yaw)
+    }
+
+    /// [`PreparedRobot::placed_keeps_limits`] with the pose's frame (for a belly not
+    /// evaluated, [`Belly::Inside`]).
+    #[inline(always)]
+    fn placed_keeps_limits_in(
+        &self,
+        field: &Heightfield,
+        placed: &Placed,
+        p: Point2<f64>,
+        frame: Option<&PoseFrame>,
+        yaw: f64,
+    ) -> [bool; 2] {
         // The other limits first, with no clearance limit in the way.
         let pose = placed.pose(self, p, yaw, f64::INFINITY);
         let keeps = [
@@ -448,7 +493,8 @@ impl PreparedRobot {
         if keeps == [false, false] {
             return keeps;
         }
-        let clearance = placed.clearance(self, &self.belly_uv, field, Some(self.min_clearance));
+        let clearance =
+            placed.clearance_in(self, &self.belly_uv, field, frame, Some(self.min_clearance));
         let pose = RobotPose { clearance, ..pose };
         [
             keeps[0] && self.violation(&pose).is_none(),
@@ -457,36 +503,38 @@ impl PreparedRobot {
     }
 
     /// The wheels placed on the terrain and the chassis plane, the belly's samples evaluated
-    /// or, with `bound_belly`, only located (for their bounds); `None` when a sample has no
-    /// height. `frame` fits `field`.
+    /// or, where every sample lands in a known cell inside the grid, left to be located from
+    /// `frame` when needed ([`Belly::Inside`]); `None` when a sample has no height. `frame`
+    /// fits `field`.
+    ///
+    /// Where the whole footprint is inside and known (one check of the range of its cells), the
+    /// samples are located with no per-sample check: the cells and fractions
+    /// [`Heightfield::locate_offset`] gives there, by the same operations.
     #[inline(always)]
-    fn place(
-        &self,
-        field: &Heightfield,
-        p: Point2<f64>,
-        frame: &PoseFrame,
-        bound_belly: bool,
-    ) -> Option<Placed> {
+    fn place(&self, field: &Heightfield, p: Point2<f64>, frame: &PoseFrame) -> Option<Placed> {
         let (base, r) = field.centre_split(p)?;
-        let mut heights = [0.0; SAMPLES];
+        let mut heights = [0.0; PATCH_SAMPLES];
+        if frame
+            .reach
+            .is_some_and(|reach| field.offsets_inside(base, r, reach))
+        {
+            for (d, h) in frame.steps[..PATCH_SAMPLES].iter().zip(&mut heights) {
+                *h = field.node_bilinear_located(Heightfield::locate_offset_inside(base, r, *d));
+            }
+            return Some(Placed::new_wheels(
+                self,
+                &heights,
+                Belly::Inside { base, r },
+            ));
+        }
         for (d, h) in frame.steps[..PATCH_SAMPLES].iter().zip(&mut heights) {
             *h = field.node_bilinear_located(field.locate_offset(base, r, *d).ok()?);
         }
-        let belly = if bound_belly {
-            let mut cells = [Located::default(); BELLY];
-            for (d, c) in frame.steps[PATCH_SAMPLES..].iter().zip(&mut cells) {
-                *c = field.locate_offset(base, r, *d).ok()?;
-            }
-            Belly::Located(cells)
-        } else {
-            let mut belly = [0.0; BELLY];
-            for (d, h) in frame.steps[PATCH_SAMPLES..].iter().zip(&mut belly) {
-                *h = field.node_bilinear_located(field.locate_offset(base, r, *d).ok()?);
-            }
-            heights[PATCH_SAMPLES..].copy_from_slice(&belly);
-            Belly::Heights(belly)
-        };
-        Some(Placed::new(self, &heights, belly))
+        let mut belly = [0.0; BELLY];
+        for (d, h) in frame.steps[PATCH_SAMPLES..].iter().zip(&mut belly) {
+            *h = field.node_bilinear_located(field.locate_offset(base, r, *d).ok()?);
+        }
+        Some(Placed::new_wheels(self, &heights, Belly::Heights(belly)))
     }
 }
 
@@ -535,12 +583,25 @@ impl Robot {
             yaw,
             resolution: res,
             steps: [[0.0; 2]; SAMPLES],
+            reach: None,
         };
         let mut put = |k: usize, u: f64, v: f64| {
             let (x, y) = (u * c - v * s, u * s + v * c);
             frame.steps[k] = [x / res, y / res];
         };
-        for (w, [u, v]) in self.wheel_xy().iter().enumerate() {
+        let wheels = self.wheel_xy();
+        // Bounds of the samples' |u| and |v| (up to their rounding: a few ulps): the wheels'
+        // patches reach 0.9 r along, the belly half the chassis.
+        let mut extent = [0.5 * self.chassis_length, 0.5 * self.chassis_width];
+        let mut finite = extent.iter().all(|x| x.is_finite()) && r.is_finite();
+        for [u, v] in wheels {
+            finite &= u.is_finite() && v.is_finite();
+            extent = [
+                extent[0].max(u.abs() + 0.9 * r.abs()),
+                extent[1].max(v.abs()),
+            ];
+        }
+        for (w, [u, v]) in wheels.iter().enumerate() {
             for (k, fa) in PATCH_ALONG.iter().enumerate() {
                 put(w * PATCH_ALONG.len() + k, u + fa * r, *v);
             }
@@ -548,6 +609,17 @@ impl Robot {
         for k in 0..BELLY {
             let (u, v) = self.belly_uv(k);
             put(PATCH_SAMPLES + k, u, v);
+        }
+        // |u c − v s| ≤ U |c| + V |s| (and alike for the other axis), U and V those bounds;
+        // the margin covers the rounding of the offsets and of the bounds (a few ulps), the
+        // absolute term their underflow.
+        let pad = |b: f64| b * (1.0 + 1e-12) + 1e-300;
+        let (rx, ry) = (
+            pad((extent[0] * c.abs() + extent[1] * s.abs()) / res),
+            pad((extent[0] * s.abs() + extent[1] * c.abs()) / res),
+        );
+        if finite && rx.is_finite() && ry.is_finite() {
+            frame.reach = Some([[-rx, -ry], [rx, ry]]);
         }
         frame
     }
@@ -570,6 +642,8 @@ pub struct PoseFrame {
     resolution: f64,
     /// Per sample, its offset from the centre in grid steps.
     pub(super) steps: [[f64; 2]; SAMPLES],
+    /// Bounds of the offsets per axis, `[least, largest]` (`None` if an offset is not finite).
+    reach: Option<[[f64; 2]; 2]>,
 }
 
 impl PoseFrame {
@@ -647,6 +721,99 @@ mod tests {
             eprintln!("at {p:?} yaw {yaw}: {fast:?} vs {plain:?}");
         }
         same
+    }
+
+    /// The fast location: where `offsets_inside` says the footprint's cells are inside the
+    /// grid and known, each of the 77 samples has exactly `locate_offset`'s cell and fractions
+    /// (bits), and the frame's reach bounds every offset. Random robots, headings and
+    /// resolutions; centres at random, on grid lines and nodes, next to the border and next to
+    /// unknown cells; origins up to 3 km. Both answers of `offsets_inside` occur, and the fast
+    /// path is refused whenever a sample's cell is outside or unknown.
+    #[test]
+    fn fast_location_is_locate_offset_where_the_footprint_is_inside_and_known() {
+        let mut rnd = rng(4242);
+        let (mut inside, mut refused) = (0, 0);
+        for case in 0..40 {
+            let n = 12 + (rnd() * 20.0) as usize;
+            let res = [0.02, 0.05, 0.1, 0.25, 0.3][case % 5];
+            let origin = if case % 2 == 0 {
+                [0.0, 0.0]
+            } else {
+                [3000.0 * (rnd() - 0.5), 3000.0 * (rnd() - 0.5)]
+            };
+            let mut h: Vec<f64> = (0..n * n).map(|_| rnd()).collect();
+            if case % 3 != 0 {
+                for _ in 0..3 {
+                    h[(rnd() * (n * n) as f64) as usize] = f64::NAN;
+                }
+            }
+            let grid = ElevationGrid::from_heights(h, n, n, res, origin).unwrap();
+            let field = Heightfield::new(grid, Interpolation::Bilinear);
+            let mut robot = Robot::default();
+            let s = (n as f64 * res / 3.0).min(2.0) * (0.2 + 0.8 * rnd());
+            robot.chassis_length *= s;
+            robot.chassis_width *= s;
+            robot.wheelbase *= s;
+            robot.track_width *= s;
+            robot.wheel_radius *= s * (0.5 + rnd());
+            let robot = robot.prepare();
+            let side = n as f64 * res;
+            for k in 0..400 {
+                let yaw = if k % 4 == 0 {
+                    (k / 4 % 8) as f64 * std::f64::consts::FRAC_PI_4
+                } else {
+                    6.3 * rnd() - 3.15
+                };
+                let frame = robot.pose_frame(&field, yaw);
+                let [lo, hi] = frame.reach.unwrap();
+                for d in &frame.steps {
+                    assert!(lo[0] <= d[0] && d[0] <= hi[0] && lo[1] <= d[1] && d[1] <= hi[1]);
+                }
+                let mut q = [rnd() * side, rnd() * side];
+                if k % 3 == 0 {
+                    // On a grid line, or a node.
+                    q[0] = (q[0] / res).round() * res;
+                    if k % 2 == 0 {
+                        q[1] = (q[1] / res).round() * res;
+                    }
+                }
+                let p = Point2::new(origin[0] + q[0], origin[1] + q[1]);
+                let Some((base, r)) = field.centre_split(p) else {
+                    continue;
+                };
+                let located: Vec<_> = frame
+                    .steps
+                    .iter()
+                    .map(|&d| field.locate_offset(base, r, d))
+                    .collect();
+                if field.offsets_inside(base, r, [lo, hi]) {
+                    inside += 1;
+                    for (&d, l) in frame.steps.iter().zip(&located) {
+                        let fast = Heightfield::locate_offset_inside(base, r, d);
+                        let plain = l.expect("a sample inside the grid and known");
+                        assert_eq!((fast.ix, fast.iy), (plain.ix, plain.iy));
+                        assert_eq!(fast.u.to_bits(), plain.u.to_bits());
+                        assert_eq!(fast.v.to_bits(), plain.v.to_bits());
+                    }
+                } else {
+                    refused += 1;
+                }
+                // A sample outside or on an unknown cell is never taken by the fast path
+                // (even when a neighbour within the snapping tolerance would answer).
+                let (nx, ny) = (field.grid().nx(), field.grid().ny());
+                let all_plain = frame.steps.iter().all(|&d| {
+                    let c = Heightfield::locate_offset_inside(base, r, d);
+                    c.ix < nx - 1 && c.iy < ny - 1 && field.cell_is_known(c.ix, c.iy)
+                });
+                if !all_plain {
+                    assert!(!field.offsets_inside(base, r, [lo, hi]));
+                }
+            }
+        }
+        assert!(
+            inside > 2000 && refused > 2000,
+            "{inside} inside, {refused} refused"
+        );
     }
 
     /// Skipping the samples that cannot decide (by the cells' height bounds) gives the same
@@ -774,8 +941,7 @@ mod tests {
                     for a in 0..4 {
                         let yaw = a as f64 * std::f64::consts::FRAC_PI_4;
                         let frame = robot.pose_frame(&field, yaw);
-                        let Some(placed) = robot.place(&field, Point2::new(x, y), &frame, true)
-                        else {
+                        let Some(placed) = robot.place(&field, Point2::new(x, y), &frame) else {
                             continue;
                         };
                         poses += 1;
@@ -787,8 +953,9 @@ mod tests {
                             continue;
                         }
                         let uv = &robot.belly_uv;
-                        let c = placed.clearance(&robot, uv, &field, Some(robot.min_clearance));
-                        let exact = placed.clearance(&robot, uv, &field, None);
+                        let (f, enough) = (Some(&frame), Some(robot.min_clearance));
+                        let c = placed.clearance_in(&robot, uv, &field, f, enough);
+                        let exact = placed.clearance_in(&robot, uv, &field, f, None);
                         if c != exact {
                             bounded += 1;
                         }

@@ -99,6 +99,8 @@ pub(super) struct Placed {
 /// the grid ([`Heightfield::offsets_inside`]): the belly's samples are then located from the
 /// pose's frame when needed, and only their cells are read when the cells' height bounds
 /// decide.
+// On the stack of one pose computation; boxing the larger variant would allocate per pose.
+#[allow(clippy::large_enum_variant)]
 pub(super) enum Belly {
     Heights([f64; BELLY]),
     Inside { base: [i64; 2], r: [f64; 2] },

@@ -68,7 +68,7 @@ impl PreparedRobot {
         })
     }
 
-    /// The decisions of [`PreparedRobot::placed_keeps_limits`] for the nodes of a row from
+    /// The decisions of `PreparedRobot::placed_keeps_limits` for the nodes of a row from
     /// their samples' heights (`rows[s][i]`: sample `s` of node `i`), computed in loops over
     /// the row's nodes: the wheel centres on their patches, each candidate plane of the
     /// resting plane ([`Facets::row_planes`]), the choice among them per node (the very code

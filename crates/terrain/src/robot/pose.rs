@@ -137,8 +137,9 @@ fn patch_lifts(r: f64) -> [f64; PATCH_ALONG.len()] {
 
 impl Placed {
     /// Each wheel's centre on its patch's samples (the first `PATCH_SAMPLES` of `heights`, as
-    /// a disc of radius r resting on the highest), and the chassis plane resting on them.
-    #[inline(always)]
+    /// a disc of radius r resting on the highest), and the chassis plane resting on them. (The
+    /// tests' entry: the poses place their wheels by `new_wheels`, the grid's rows their own way.)
+    #[cfg(test)]
     pub(super) fn new(model: &PreparedRobot, heights: &[f64; SAMPLES], belly: Belly) -> Placed {
         let mut wheels = [0.0; PATCH_SAMPLES];
         wheels.copy_from_slice(&heights[..PATCH_SAMPLES]);
@@ -463,8 +464,9 @@ impl PreparedRobot {
     }
 
     /// The decision of [`Robot::pose_keeps_limits`] on the placed wheels (belly heights or
-    /// their cells).
-    #[inline(always)]
+    /// their cells). (The tests' entry: the poses decide by `placed_keeps_limits_in`, the
+    /// grid's rows by `row_keeps_limits`.)
+    #[cfg(test)]
     pub(super) fn placed_keeps_limits(
         &self,
         field: &Heightfield,

@@ -5,6 +5,9 @@
 //! `rrt_profile [iterations] [seeds] [repeats] [tree]` prints, per seed, the cost, the node
 //! count and a checksum of the path's bits (with `tree`: of the whole tree's vertices, parents
 //! and costs too), then the median time of a run.
+#[path = "common/rrt_report.rs"]
+mod rrt_report;
+
 use nalgebra::Point2;
 use roughplan_planners::{Distance, Limits, MetricKind, RrtStarConfig, rrt_star};
 use roughplan_terrain::{ElevationGrid, Heightfield, Interpolation};
@@ -35,31 +38,9 @@ fn main() {
             let r = rrt_star(&field, (s, g), &metric, &Limits::none(), &config).unwrap();
             times.push(t.elapsed().as_secs_f64());
             if rep == 0 {
-                let mix = |h: u64, v: u64| h.rotate_left(7) ^ v;
-                let mut sum = r.path.iter().fold(0u64, |h, p| {
-                    [p.x, p.y, p.z].iter().fold(h, |h, v| mix(h, v.to_bits()))
-                });
-                if let Some(t) = &r.tree {
-                    for ((p, parent), c) in t.vertices.iter().zip(&t.parents).zip(&t.costs) {
-                        for v in [p.x, p.y, p.z, *c] {
-                            sum = mix(sum, v.to_bits());
-                        }
-                        sum = mix(sum, parent.map_or(u64::MAX, u64::from));
-                    }
-                }
-                println!(
-                    "seed {seed}: cost {:.17} nodes {} path {} checksum {sum:016x}",
-                    r.cost,
-                    r.nodes,
-                    r.path.len()
-                );
+                rrt_report::print_run(seed, &r);
             }
         }
     }
-    times.sort_by(f64::total_cmp);
-    println!(
-        "median {:.3} ms of {} runs",
-        1e3 * times[times.len() / 2],
-        times.len()
-    );
+    rrt_report::print_median(times);
 }

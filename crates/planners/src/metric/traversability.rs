@@ -78,8 +78,11 @@ impl Metric for Traversability {
         let mut total = 0.0;
         let mut count = 0usize;
         let robot = self.robot.prepare();
+        // The poses of a segment share its heading, so one frame of sample offsets serves all.
+        let mut frame = None;
         for (p, yaw) in Limits::robot_poses(&robot, a, b) {
-            let pose = robot.pose_unchecked(field, p, yaw).ok()?;
+            let frame = frame.get_or_insert_with(|| robot.pose_frame(field, yaw));
+            let pose = robot.pose_unchecked_in(field, p, frame).ok()?;
             total += self.risk(&pose);
             count += 1;
         }

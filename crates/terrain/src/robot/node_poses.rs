@@ -190,13 +190,8 @@ impl PreparedRobot {
             let [x, y] = g.node_position(ix, iy);
             Point2::new(x, y)
         };
-        let rebuilt;
-        let frame = if frame.fits(field) {
-            frame
-        } else {
-            rebuilt = self.pose_frame(field, frame.yaw());
-            &rebuilt
-        };
+        let frame = self.frame_on(field, frame);
+        let frame: &PoseFrame = &frame;
         // Each sample's cell offset and fractions at a node.
         let mut cells = [[0i64; 2]; SAMPLES];
         let mut fracs = [[0.0f64; 2]; SAMPLES];

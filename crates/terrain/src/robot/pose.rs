@@ -1,6 +1,8 @@
 //! A robot's pose on a heightfield: where its wheels rest, how its chassis tilts, how much room
 //! is left under its belly.
 
+use std::borrow::Cow;
+
 use nalgebra::Point2;
 
 use super::Robot;
@@ -402,13 +404,8 @@ impl PreparedRobot {
         p: Point2<f64>,
         frame: &PoseFrame,
     ) -> Result<RobotPose, TerrainError> {
-        let rebuilt;
-        let frame = if frame.fits(field) {
-            frame
-        } else {
-            rebuilt = self.pose_frame(field, frame.yaw);
-            &rebuilt
-        };
+        let frame = self.frame_on(field, frame);
+        let frame: &PoseFrame = &frame;
         let yaw = frame.yaw;
         let Some(placed) = self.place(field, p, frame) else {
             return self.pose_every_sample(field, p, frame);
@@ -446,13 +443,8 @@ impl PreparedRobot {
         p: Point2<f64>,
         frame: &PoseFrame,
     ) -> Result<[bool; 2], TerrainError> {
-        let rebuilt;
-        let frame = if frame.fits(field) {
-            frame
-        } else {
-            rebuilt = self.pose_frame(field, frame.yaw);
-            &rebuilt
-        };
+        let frame = self.frame_on(field, frame);
+        let frame: &PoseFrame = &frame;
         let Some(placed) = self.place(field, p, frame) else {
             let pose = self.pose_every_sample(field, p, frame)?;
             return Ok([
@@ -575,6 +567,20 @@ impl Robot {
             self.chassis_length * (i as f64 / (BELLY_ALONG - 1) as f64 - 0.5),
             self.chassis_width * (j as f64 / (BELLY_ACROSS - 1) as f64 - 0.5),
         )
+    }
+
+    /// `frame` where it was built for `field`'s grid resolution, otherwise the frame of its
+    /// heading rebuilt for `field`.
+    pub(super) fn frame_on<'a>(
+        &self,
+        field: &Heightfield,
+        frame: &'a PoseFrame,
+    ) -> Cow<'a, PoseFrame> {
+        if frame.fits(field) {
+            Cow::Borrowed(frame)
+        } else {
+            Cow::Owned(self.pose_frame(field, frame.yaw))
+        }
     }
 
     /// The frame of this robot's poses heading `yaw` on `field`'s grid: every sample's offset
